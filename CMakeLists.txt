@@ -1,0 +1,112 @@
+cmake_minimum_required(VERSION 3.16)
+project(auv_docking LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp std_msgs geometry_msgs nav_msgs rosgraph_msgs tf2 tf2_ros message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+find_package(yaml-cpp REQUIRED)
+
+# ROS messages of the MPC node (docking status, solver diagnostics, FOV geometry).
+file(GLOB MSG_FILES RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/msg CONFIGURE_DEPENDS msg/*.msg)
+if(MSG_FILES)
+  add_message_files(FILES ${MSG_FILES})
+  generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
+endif()
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES auv_docking_model auv_docking_config
+  CATKIN_DEPENDS roscpp std_msgs geometry_msgs nav_msgs tf2 tf2_ros message_runtime)
+
+# ---------------------------------------------------------------------------
+# ROS-free core. Nothing here includes ros/, tf2_ros/ or rviz/.
+# ---------------------------------------------------------------------------
+file(GLOB MODEL_SRC CONFIGURE_DEPENDS src/model/*.cpp)
+add_library(auv_docking_model ${MODEL_SRC})
+target_include_directories(auv_docking_model PUBLIC include ${EIGEN3_INCLUDE_DIR})
+
+file(GLOB CONFIG_SRC CONFIGURE_DEPENDS src/config/*.cpp)
+add_library(auv_docking_config ${CONFIG_SRC})
+target_include_directories(auv_docking_config PUBLIC include ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(auv_docking_config PUBLIC auv_docking_model yaml-cpp)
+
+file(GLOB MPC_SRC CONFIGURE_DEPENDS src/mpc/*.cpp)
+if(MPC_SRC)
+  add_library(auv_docking_mpc ${MPC_SRC})
+  target_include_directories(auv_docking_mpc PUBLIC include ${EIGEN3_INCLUDE_DIR})
+  target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_config PkgConfig::IPOPT)
+endif()
+
+file(GLOB SIM_SRC CONFIGURE_DEPENDS src/sim/*.cpp)
+if(SIM_SRC)
+  add_library(auv_docking_sim ${SIM_SRC})
+  target_include_directories(auv_docking_sim PUBLIC include ${EIGEN3_INCLUDE_DIR})
+  target_link_libraries(auv_docking_sim PUBLIC auv_docking_model auv_docking_config PkgConfig::ODE)
+endif()
+
+# Command-line tools of the core (demos, benchmarks, in-process campaigns).
+file(GLOB TOOL_SRC CONFIGURE_DEPENDS src/tools/*.cpp)
+foreach(tool_src ${TOOL_SRC})
+  get_filename_component(tool ${tool_src} NAME_WE)
+  add_executable(${tool} ${tool_src})
+  target_link_libraries(${tool} auv_docking_config auv_docking_model)
+  if(TARGET auv_docking_mpc)
+    target_link_libraries(${tool} auv_docking_mpc)
+  endif()
+  if(TARGET auv_docking_sim)
+    target_link_libraries(${tool} auv_docking_sim)
+  endif()
+endforeach()
+
+# ---------------------------------------------------------------------------
+# ROS layer (thin nodes): src/ros/<name>_node.cpp -> executable <name>_node.
+# ---------------------------------------------------------------------------
+file(GLOB ROS_LIB_SRC CONFIGURE_DEPENDS src/ros/*.cpp)
+list(FILTER ROS_LIB_SRC EXCLUDE REGEX ".*_node\\.cpp$")
+file(GLOB ROS_NODE_SRC CONFIGURE_DEPENDS src/ros/*_node.cpp)
+if(ROS_LIB_SRC)
+  add_library(auv_docking_ros ${ROS_LIB_SRC})
+  target_include_directories(auv_docking_ros PUBLIC include ${catkin_INCLUDE_DIRS})
+  target_link_libraries(auv_docking_ros PUBLIC auv_docking_config auv_docking_model ${catkin_LIBRARIES})
+  if(TARGET auv_docking_mpc)
+    target_link_libraries(auv_docking_ros PUBLIC auv_docking_mpc)
+  endif()
+  if(TARGET auv_docking_sim)
+    target_link_libraries(auv_docking_ros PUBLIC auv_docking_sim)
+  endif()
+  if(MSG_FILES)
+    add_dependencies(auv_docking_ros ${PROJECT_NAME}_generate_messages_cpp)
+  endif()
+endif()
+foreach(node_src ${ROS_NODE_SRC})
+  get_filename_component(node ${node_src} NAME_WE)
+  add_executable(${node} ${node_src})
+  target_include_directories(${node} PRIVATE include ${catkin_INCLUDE_DIRS})
+  target_link_libraries(${node} auv_docking_ros ${catkin_LIBRARIES})
+endforeach()
+
+# ---------------------------------------------------------------------------
+# Tests: one gtest binary per core folder (test/<part>/*.cpp), rostests in test/ros.
+# ---------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  foreach(part model config mpc sim)
+    file(GLOB PART_TESTS CONFIGURE_DEPENDS test/${part}/*.cpp)
+    if(PART_TESTS AND TARGET auv_docking_${part})
+      catkin_add_gtest(test_${part} ${PART_TESTS}
+        WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+      target_compile_definitions(test_${part} PRIVATE
+        AUV_DOCKING_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+      target_link_libraries(test_${part} auv_docking_${part} auv_docking_config auv_docking_model)
+    endif()
+  endforeach()
+endif()

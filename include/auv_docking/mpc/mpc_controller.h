@@ -1,0 +1,59 @@
+#pragma once
+// The docking NMPC loop (SPEC §6 pipeline, Fig. 4.1): predict the DS, build DP references, solve the
+// OCP of docs/ocp.md with Ipopt, return u_0 and keep the shifted solution as the next guess.
+// ROS-free. (API contract; mpc_settings.h holds MpcSettings and its loader.)
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/types.h"
+#include "auv_docking/mpc/mpc_settings.h"
+
+namespace auv_docking {
+
+/** Outcome of one solve. */
+enum class SolveStatus { kSolved, kAcceptable, kBudgetHit, kInfeasible, kFailed };
+const char* toString(SolveStatus status);
+
+struct MpcResult {
+  /** Thrust command to apply now [N]; always finite and within the bounds (fallback if needed). */
+  Vec8 command = Vec8::Zero();
+  SolveStatus status = SolveStatus::kFailed;
+  /** True when `command` is the fallback rather than u_0 of this solve. */
+  bool used_fallback = true;
+  /** Wall time of the solve [ms]. */
+  double solve_ms = 0.0;
+  int iterations = 0;
+  /** Optimal cost J of docs/ocp.md (NaN if no solution). */
+  double cost = 0.0;
+  /** Predicted AUV states x_0..x_ph (12 × (ph+1)). */
+  Eigen::MatrixXd predicted_auv;
+  /** DP references r_1..r_ph (12 × ph), after angle unwrapping: the predicted DP path. */
+  Eigen::MatrixXd reference;
+  /** Predicted (or repeated) DS states at steps 1..ph (12 × ph). */
+  Eigen::MatrixXd predicted_ds;
+  /** Largest FOV constraint value over the horizon (> 0 means violated) [m]. */
+  double max_fov_violation = 0.0;
+};
+
+class MpcController {
+ public:
+  MpcController(const MpcSettings& settings, const VehicleConfig& auv, const VehicleConfig& ds);
+  ~MpcController();
+
+  /** One control period at time t [s]: measured AUV and DS states. Records the DS state in the
+   *  predictor's history. Never throws for finite input; returns the fallback for non-finite. */
+  MpcResult step(double t, const Vec12& x_auv, const Vec12& x_ds);
+
+  /** Forget warm start and DS history. */
+  void reset();
+
+  const MpcSettings& settings() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace auv_docking
