@@ -1,0 +1,44 @@
+#pragma once
+// Docking-station motion predictors (SPEC §6 pipeline step 3, thesis (3.2)-(3.3)). ROS-free.
+#include <deque>
+#include <memory>
+#include <string>
+
+#include "auv_docking/model/mpc_model.h"
+#include "auv_docking/model/types.h"
+
+namespace auv_docking {
+
+enum class PredictorType {
+  kFixed,              ///< fixed goal: the current DS state repeated over the horizon (3.2)
+  kFreeDrift,          ///< dynamic goal: the DS model with zero input, as in the thesis (3.3)
+  kDisturbanceAware,   ///< dynamic goal: the DS model driven by a wrench estimated from odometry
+};
+PredictorType predictorFromString(const std::string& name);  // "fixed" | "free_drift" | "disturbance_aware"; throws ConfigError
+const char* toString(PredictorType type);
+
+class DsPredictor {
+ public:
+  virtual ~DsPredictor() = default;
+  /** Record one DS odometry sample (time [s], 12-state). Samples arrive in time order. */
+  virtual void observe(double t, const Vec12& x_ds) = 0;
+  /** States at steps 1..steps after x_ds_now, spaced dt (12 × steps). */
+  virtual Eigen::MatrixXd predict(const Vec12& x_ds_now, int steps, double dt) const = 0;
+  /** Forget the history. */
+  virtual void reset() = 0;
+};
+
+struct PredictorSettings {
+  PredictorType type = PredictorType::kDisturbanceAware;
+  /** Integration sub-steps per MPC step for the DS prediction (RK4). */
+  int substeps = 1;
+  /** History window used to estimate the disturbance wrench [s]. */
+  double estimation_window = 0.5;
+  /** Tikhonov regularisation of the wrench least squares (pulls the estimate toward 0). */
+  double estimation_regularisation = 1e-6;
+};
+
+/** The DS is the same vehicle as the AUV with no thrusters (SPEC §3): `ds_model` is its MPC model. */
+std::unique_ptr<DsPredictor> makePredictor(const PredictorSettings& settings, const MpcModel& ds_model);
+
+}  // namespace auv_docking
