@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <functional>
+#include <limits>
 #include <set>
 #include <string>
 #include <vector>
@@ -18,8 +19,10 @@ namespace auv_docking {
  *  never read (an unknown key, e.g. a typo in a weight name). */
 class YamlMap {
  public:
-  /** `path` is the dotted prefix used in messages, e.g. "mpc" or "vehicle.auv". */
-  YamlMap(const YAML::Node& node, std::string path);
+  /** `path` is the dotted prefix used in messages, e.g. "mpc" or "vehicle.auv" ("" for a file's
+   *  top level). `file`, if given, is named with the line of each error. A null node is an empty
+   *  map; any other non-map node throws. Duplicate keys throw. */
+  YamlMap(const YAML::Node& node, std::string path, std::string file = "");
 
   bool has(const std::string& key) const;
   const std::string& path() const { return path_; }
@@ -35,8 +38,10 @@ class YamlMap {
   std::string getChoice(const std::string& key, const std::vector<std::string>& choices);
   /** Required fixed-size list of finite doubles, each within [lo, hi]. */
   Eigen::VectorXd getVector(const std::string& key, int size, double lo, double hi);
-  /** Required rows × cols matrix given as a list of rows. */
-  Eigen::MatrixXd getMatrix(const std::string& key, int rows, int cols);
+  /** Required rows × cols matrix given as a list of rows, each entry finite and within [lo, hi]. */
+  Eigen::MatrixXd getMatrix(const std::string& key, int rows, int cols,
+                            double lo = -std::numeric_limits<double>::infinity(),
+                            double hi = std::numeric_limits<double>::infinity());
   /** Nested map. */
   YamlMap getMap(const std::string& key);
 
@@ -49,17 +54,28 @@ class YamlMap {
   /** Throw ConfigError for every key present but never read. */
   void finish() const;
 
+  /** Throw ConfigError "<path.key>: <what> (<file>:<line>)" for a check the getters cannot express
+   *  (e.g. thrust_min < thrust_max). `key` may end in an index, e.g. "inertia[1]". */
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const;
+
  private:
-  const YAML::Node& node(const std::string& key);
+  /** The value of a required key (marks it used); throws if absent. */
+  YAML::Node lookup(const std::string& key);
+  /** " (file:line)" of a node, or of this map when the node has no position. */
+  std::string where(const YAML::Node& at) const;
   YAML::Node node_;
   std::string path_;
+  std::string file_;
   std::set<std::string> used_;
 };
 
 /** Load a YAML file, turning parse errors into ConfigError naming the file. */
 YAML::Node loadYamlFile(const std::string& file);
 
-/** Render a YAML node compactly for error messages. */
+/** Render a YAML node compactly for error messages (flow style, long values shortened). */
 std::string describe(const YAML::Node& node);
+
+/** Shortest text that reads back as the same double (e.g. "0.1", "-40", "inf"). */
+std::string formatNumber(double value);
 
 }  // namespace auv_docking

@@ -1,0 +1,128 @@
+#include "auv_docking/config/vehicle_config.h"
+
+#include <cmath>
+#include <limits>
+
+namespace auv_docking {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kDegToRad = M_PI / 180.0;
+
+/** A required number strictly greater than zero (and at most hi). */
+double positive(YamlMap& map, const std::string& key, double hi = kInf) {
+  const double v = map.getDouble(key);
+  if (!(v > 0.0) || v > hi)
+    map.fail(key, "must be > 0" + (std::isfinite(hi) ? " and <= " + formatNumber(hi) : "") +
+                      ", got " + formatNumber(v));
+  return v;
+}
+
+/** A required list of finite numbers, each strictly greater than zero. */
+Eigen::VectorXd positiveVector(YamlMap& map, const std::string& key, int size) {
+  const Eigen::VectorXd v = map.getVector(key, size, -kInf, kInf);
+  for (int i = 0; i < size; ++i) {
+    if (!(v(i) > 0.0))
+      map.fail(key + "[" + std::to_string(i) + "]", "must be > 0, got " + formatNumber(v(i)));
+  }
+  return v;
+}
+
+/** Damping coefficients: the SPEC §3 decision is positive D, so a negative entry is most likely the
+ *  UUV Simulator sign convention copied from Table 5.1. */
+Vec6 dampingVector(YamlMap& map, const std::string& key) {
+  const Eigen::VectorXd v = map.getVector(key, 6, -kInf, kInf);
+  for (int i = 0; i < 6; ++i) {
+    if (v(i) < 0.0)
+      map.fail(key + "[" + std::to_string(i) + "]",
+               "must be >= 0, got " + formatNumber(v(i)) +
+                   " (damping is positive here, SPEC §3; Table 5.1 prints the UUV Simulator's "
+                        "negative convention)");
+  }
+  return v;
+}
+
+/** A pose (x, y, z [m], roll, pitch, yaw [rad]) given as a 6-list. */
+Pose poseFrom(YamlMap& map, const std::string& key) {
+  const Eigen::VectorXd v = map.getVector(key, 6, -kInf, kInf);
+  for (int i = 3; i < 6; ++i) {
+    if (std::abs(v(i)) > 2.0 * M_PI + 1e-9)
+      map.fail(key + "[" + std::to_string(i) + "]",
+               "angles are in radians and must be in [-2pi, 2pi], got " + formatNumber(v(i)));
+  }
+  return Pose::fromVec6(v);
+}
+
+CameraParams parseCamera(YamlMap map) {
+  CameraParams camera;
+  camera.position_in_body = map.getVector("position", 3, -10.0, 10.0);
+  // Half apertures of the FOV pyramid (4.6): a pyramid needs 0 < angle < 90°.
+  for (const char* key : {"half_angle_horizontal_deg", "half_angle_vertical_deg"}) {
+    const double deg = map.getDouble(key);
+    if (!(deg > 0.0 && deg < 90.0))
+      map.fail(key, "must be in (0, 90) degrees, got " + formatNumber(deg));
+    (std::string(key) == "half_angle_horizontal_deg" ? camera.half_angle_horizontal
+                                                     : camera.half_angle_vertical) =
+        deg * kDegToRad;
+  }
+  map.finish();
+  return camera;
+}
+
+DockingGeometry parseDocking(YamlMap map) {
+  DockingGeometry docking;
+  docking.auv_connector_in_auv = poseFrom(map, "auv_connector_in_auv");
+  docking.ds_connector_in_ds = poseFrom(map, "ds_connector_in_ds");
+  docking.auv_connector_in_ds_connector = poseFrom(map, "auv_connector_in_ds_connector");
+  docking.dock_tolerance = positive(map, "dock_tolerance", 1.0);
+  map.finish();
+  return docking;
+}
+
+}  // namespace
+
+VehicleConfig parseVehicleConfig(YamlMap map) {
+  VehicleConfig config;
+  VehicleParams& p = config.params;
+  // Table 5.1 (SPEC §3).
+  p.mass = positive(map, "mass");
+  p.inertia = positiveVector(map, "inertia", 3);
+  p.added_mass = map.getVector("added_mass", 6, 0.0, kInf);
+  p.linear_damping = dampingVector(map, "linear_damping");
+  p.quadratic_damping = dampingVector(map, "quadratic_damping");
+  // Restoring forces (2.7).
+  p.weight = map.getDouble("weight", 0.0, kInf);
+  p.buoyancy = map.getDouble("buoyancy", 0.0, kInf);
+  p.r_g = map.getVector("r_g", 3, -10.0, 10.0);
+  p.r_b = map.getVector("r_b", 3, -10.0, 10.0);
+  // Thrusters (5.1), (4.10).
+  p.tcm = map.getMatrix("tcm", 6, 8, -100.0, 100.0);
+  p.thrust_min = map.getDouble("thrust_min");
+  p.thrust_max = map.getDouble("thrust_max");
+  if (!(p.thrust_min < p.thrust_max))
+    map.fail("thrust_max", "must be greater than thrust_min (" + formatNumber(p.thrust_min) +
+                               "), got " + formatNumber(p.thrust_max));
+  // The MPC's first guess is zero thrust (SPEC §6 pipeline), so zero must be within the bounds.
+  if (p.thrust_min > 0.0)
+    map.fail("thrust_min", "must be <= 0 (zero thrust must be feasible), got " +
+                               formatNumber(p.thrust_min));
+  if (p.thrust_max < 0.0)
+    map.fail("thrust_max", "must be >= 0 (zero thrust must be feasible), got " +
+                               formatNumber(p.thrust_max));
+  p.thruster_time_constant = map.getDouble("thruster_time_constant", 0.0, 10.0);
+
+  config.camera = parseCamera(map.getMap("camera"));
+  config.docking = parseDocking(map.getMap("docking"));
+  map.finish();
+  return config;
+}
+
+VehicleConfig loadVehicleConfig(const std::string& file) {
+  YamlMap root(loadYamlFile(file), "", file);
+  VehicleConfig config = parseVehicleConfig(root.getMap("vehicle"));
+  root.finish();
+  return config;
+}
+
+}  // namespace auv_docking
