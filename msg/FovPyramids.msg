@@ -1,0 +1,11 @@
+# The two co-visibility pyramids (SPEC §5): the AUV camera must see the DS centre, the DS camera
+# must see the AUV centre. Everything is in header.frame_id ("world").
+Header header
+
+# AUV camera pyramid; observed point: the DS centre (the AUV FOV constraint).
+auv_docking/FovPyramid auv
+# DS camera pyramid; observed point: the AUV centre (the DS FOV constraint).
+auv_docking/FovPyramid ds
+# Whether each constraint is enforced by the MPC in this run.
+bool auv_fov_enabled
+bool ds_fov_enabled

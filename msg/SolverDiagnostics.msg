@@ -1,0 +1,25 @@
+# Diagnostics of one MPC solve. header.stamp is the stamp of the odometry the solve used (the
+# lockstep simulator matches it to its control period); header.frame_id is "world".
+Header header
+
+# Ipopt outcome: "solved", "acceptable", "budget_hit", "infeasible", "failed", or "stale_odometry"
+# / "invalid_odometry" when the node commanded zero thrust without solving.
+string status
+# Wall time of the solve [ms].
+float64 solve_ms
+# Wall time from the odometry pairing to the command being published [ms].
+float64 latency_ms
+# Ipopt iterations.
+int32 iterations
+# Optimal cost J of docs/ocp.md (NaN if no solution).
+float64 cost
+# Control period the solve had to fit into [s].
+float64 period
+# True when latency_ms exceeded the control period.
+bool deadline_missed
+# True when the command sent is the fallback rather than u_0 of this solve.
+bool used_fallback
+# Largest FOV constraint value over the horizon [m]; > 0 means a predicted step is outside a FOV.
+float64 max_fov_violation
+# Prediction mode used: "fixed" or the predictor name.
+string predictor
