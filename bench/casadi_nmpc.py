@@ -1,0 +1,370 @@
+#!/usr/bin/env python3
+"""CasADi + Ipopt comparator: exactly the docking OCP of docs/ocp.md (SPEC §5-6).
+
+Decision variables w = [u_0..u_{ch-1} (8 each), x_1..x_ph (12 each), slacks (soft mode)]; x_0 is
+fixed; the held inputs u_i = u_{ch-1} (i >= ch) are eliminated (4.5). The nlpsol is built ONCE per
+configuration (settings + vehicle) with the per-solve data (x0, references, DS positions, DS FOV
+apex and normals) as CasADi parameters, exact Hessian, the instance file's Ipopt options.
+
+Usage:
+  python3 bench/casadi_nmpc.py INSTANCES.json [--out RESULTS.json] [--check] [--no-tight]
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import casadi as ca
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import ocp_numpy  # noqa: E402
+
+TIGHT_TOL = 1e-8
+
+# Ipopt return_status -> the names of MpcResult's SolveStatus (mpc_controller.h).
+_STATUS = {
+    "Solve_Succeeded": "solved",
+    "Solved_To_Acceptable_Level": "acceptable",
+    "Maximum_Iterations_Exceeded": "budget_hit",
+    "Maximum_CpuTime_Exceeded": "budget_hit",
+    "Maximum_WallTime_Exceeded": "budget_hit",
+    "Infeasible_Problem_Detected": "infeasible",
+}
+
+
+def normalise_status(s):
+    """'kSolved', 'Solved', 'solved', 'Solve_Succeeded' -> 'solved' (and so on)."""
+    if s is None:
+        return "missing"
+    s = str(s)
+    if s in _STATUS:
+        return _STATUS[s]
+    t = s.lower().replace("-", "_")
+    if t.startswith("k") and len(t) > 1 and s[1].isupper():
+        t = t[1:]
+    t = t.replace("_", "")
+    for name in ("solved", "acceptable", "infeasible", "failed"):
+        if t == name:
+            return name
+    if t in ("budgethit", "maxiter", "maxiterations"):
+        return "budget_hit"
+    return t
+
+
+def is_success(status):
+    return normalise_status(status) in ("solved", "acceptable")
+
+
+# ----------------------------------------------------------------------------- model (SX)
+
+def _rotation(rpy):
+    """Body->world R = Rz(psi) Ry(theta) Rx(phi) (SPEC §2)."""
+    cf, sf = ca.cos(rpy[0]), ca.sin(rpy[0])
+    ct, st = ca.cos(rpy[1]), ca.sin(rpy[1])
+    cp, sp = ca.cos(rpy[2]), ca.sin(rpy[2])
+    rz = ca.vertcat(ca.horzcat(cp, -sp, 0), ca.horzcat(sp, cp, 0), ca.horzcat(0, 0, 1))
+    ry = ca.vertcat(ca.horzcat(ct, 0, st), ca.horzcat(0, 1, 0), ca.horzcat(-st, 0, ct))
+    rx = ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, cf, -sf), ca.horzcat(0, sf, cf))
+    return ca.mtimes([rz, ry, rx])
+
+
+def _euler_rate(rpy):
+    """J(Theta) of (2.11)."""
+    cf, sf = ca.cos(rpy[0]), ca.sin(rpy[0])
+    ct, tt = ca.cos(rpy[1]), ca.tan(rpy[1])
+    return ca.vertcat(ca.horzcat(1, sf * tt, cf * tt), ca.horzcat(0, cf, -sf),
+                      ca.horzcat(0, sf / ct, cf / ct))
+
+
+def model_function(veh):
+    """ca.Function f(x, u) of the MPC model (4.2) with the restoring wrench (2.7), z-up world."""
+    x = ca.SX.sym("x", 12)
+    u = ca.SX.sym("u", 8)
+    rpy = x[3:6]
+    R = _rotation(rpy)
+    f_g = ca.mtimes(R.T, ca.DM([0.0, 0.0, -veh.weight]))
+    f_b = ca.mtimes(R.T, ca.DM([0.0, 0.0, veh.buoyancy]))
+    g = -ca.vertcat(f_g + f_b, ca.cross(ca.DM(veh.r_g), f_g) + ca.cross(ca.DM(veh.r_b), f_b))
+    nu = x[6:12]
+    tau = ca.mtimes(ca.DM(veh.tcm), u) - ca.DM(veh.linear_damping) * nu - g
+    xdot = ca.vertcat(ca.mtimes(R, x[6:9]), ca.mtimes(_euler_rate(rpy), x[9:12]),
+                      tau / ca.DM(veh.mass_diag))
+    return ca.Function("f", [x, u], [xdot])
+
+
+def step_function(veh, dt, integrator):
+    """Phi(x, u): explicit Euler (4.4) or classic RK4."""
+    f = model_function(veh)
+    x = ca.SX.sym("x", 12)
+    u = ca.SX.sym("u", 8)
+    if integrator == "euler":
+        nxt = x + dt * f(x, u)
+    elif integrator == "rk4":
+        k1 = f(x, u)
+        k2 = f(x + 0.5 * dt * k1, u)
+        k3 = f(x + 0.5 * dt * k2, u)
+        k4 = f(x + dt * k3, u)
+        nxt = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    else:
+        raise ValueError("settings.integrator: expected 'euler' or 'rk4', got %r" % (integrator,))
+    return ca.Function("Phi", [x, u], [nxt])
+
+
+# ----------------------------------------------------------------------------- the OCP
+
+REQUIRED_SETTINGS = ("ph", "ch", "dt", "integrator", "ds_fov", "auv_fov", "soft", "soft_penalty",
+                     "q_diag", "qt_diag", "s_diag", "input_weight", "thrust_min", "thrust_max",
+                     "tol", "acceptable_tol", "acceptable_iter", "max_iter", "mu_strategy",
+                     "mu_init")
+
+
+def check_settings(s):
+    for key in REQUIRED_SETTINGS:
+        if key not in s:
+            raise ValueError("settings.%s: missing" % key)
+    if int(s["ph"]) < 1 or not 1 <= int(s["ch"]) <= int(s["ph"]):
+        raise ValueError("settings.ch: must be in 1..ph, got ch=%r ph=%r" % (s["ch"], s["ph"]))
+    for key, n in (("q_diag", 12), ("qt_diag", 12), ("s_diag", 8)):
+        if len(s[key]) != n:
+            raise ValueError("settings.%s: expected %d values, got %d" % (key, n, len(s[key])))
+    if not float(s["dt"]) > 0:
+        raise ValueError("settings.dt: must be > 0, got %r" % (s["dt"],))
+
+
+class CasadiNmpc:
+    """The docs/ocp.md NLP, built once, solved per instance."""
+
+    def __init__(self, settings, vehicle, tol=None):
+        check_settings(settings)
+        self.s = settings
+        self.veh = vehicle
+        ph, ch = int(settings["ph"]), int(settings["ch"])
+        self.ph, self.ch = ph, ch
+        self.soft = bool(settings["soft"])
+        self.ds_fov = bool(settings["ds_fov"])
+        self.auv_fov = bool(settings["auv_fov"])
+        self.n_rows = 4 * ph * (int(self.ds_fov) + int(self.auv_fov))
+        self.n_slack = self.n_rows if self.soft else 0
+
+        U = ca.SX.sym("U", 8, ch)
+        X = ca.SX.sym("X", 12, ph)
+        S = ca.SX.sym("S", self.n_slack)
+        # Parameters: x0, refs r_1..r_ph, DS positions q_i, DS FOV apex a_i and normals n_{k,i}.
+        P_x0 = ca.SX.sym("x0", 12)
+        P_ref = ca.SX.sym("ref", 12, ph)
+        P_q = ca.SX.sym("q", 3, ph)
+        P_a = ca.SX.sym("a", 3, ph)
+        P_n = ca.SX.sym("n", 12, ph)  # column i: n_1..n_4 of step i stacked
+        p = ca.vertcat(P_x0, ca.vec(P_ref), ca.vec(P_q), ca.vec(P_a), ca.vec(P_n))
+        w = ca.vertcat(ca.vec(U), ca.vec(X), S)
+        self.n_u, self.n_x = 8 * ch, 12 * ph
+
+        Phi = step_function(vehicle, float(settings["dt"]), settings["integrator"])
+        Q = ca.DM(settings["q_diag"])
+        Qt = ca.DM(settings["qt_diag"])
+        Sw = ca.DM(settings["s_diag"])
+        eps = float(settings["input_weight"])
+        nb = ca.DM(vehicle.camera_normals_body)  # 4 x 3
+        c = ca.DM(vehicle.camera_position)
+
+        J = 0
+        dyn = []
+        ds_rows = []
+        auv_rows = []
+        x_prev = P_x0
+        for i in range(ph):
+            u_i = U[:, min(i, ch - 1)]  # held inputs eliminated (4.5)
+            x_i1 = X[:, i]
+            dyn.append(x_i1 - Phi(x_prev, u_i))  # (4.4)
+            e = x_i1 - P_ref[:, i]
+            J += ca.sum1(Q * e * e)  # (4.3) B
+            J += eps * ca.sumsqr(u_i)  # input weight, every step
+            p_i = x_i1[0:3]
+            if self.ds_fov:  # n_{k,i} . (p_i - a_i) <= 0  (4.9)
+                N_i = ca.reshape(P_n[:, i], 3, 4).T
+                ds_rows.append(ca.mtimes(N_i, p_i - P_a[:, i]))
+            if self.auv_fov:  # n_k^b . (R^T (q_i - p_i) - c) <= 0
+                R_i = _rotation(x_i1[3:6])
+                auv_rows.append(ca.mtimes(nb, ca.mtimes(R_i.T, P_q[:, i] - p_i) - c))
+            x_prev = x_i1
+        e_t = X[:, ph - 1] - P_ref[:, ph - 1]
+        J += ca.sum1(Qt * e_t * e_t)  # (4.3) A
+        for i in range(ch - 1):  # (4.3) C, zero for i >= ch-1
+            du = U[:, i + 1] - U[:, i]
+            J += ca.sum1(Sw * du * du)
+        rows = ca.vertcat(*(ds_rows + auv_rows)) if self.n_rows else ca.SX(0, 1)
+        if self.soft:
+            J += float(settings["soft_penalty"]) * ca.sum1(S)  # exact L1 penalty
+            rows = rows - S
+        g = ca.vertcat(*dyn, rows)
+
+        self.n_w = w.shape[0]
+        self.n_g = g.shape[0]
+        self.lbx = np.concatenate([np.full(self.n_u, float(settings["thrust_min"])),
+                                   np.full(self.n_x, -np.inf), np.zeros(self.n_slack)])
+        self.ubx = np.concatenate([np.full(self.n_u, float(settings["thrust_max"])),
+                                   np.full(self.n_x, np.inf), np.full(self.n_slack, np.inf)])
+        self.lbg = np.concatenate([np.zeros(12 * ph), np.full(self.n_rows, -np.inf)])
+        self.ubg = np.zeros(self.n_g)
+
+        ipopt = {
+            "tol": float(settings["tol"] if tol is None else tol),
+            "acceptable_tol": float(settings["acceptable_tol"]),
+            "acceptable_iter": int(settings["acceptable_iter"]),
+            "max_iter": int(settings["max_iter"]),
+            "mu_strategy": str(settings["mu_strategy"]),
+            "mu_init": float(settings["mu_init"]),
+            "hessian_approximation": "exact",
+            "print_level": 0,
+            "sb": "yes",
+        }
+        if tol is not None:
+            # The tight re-solve must converge to tol, not stop at the loop's acceptable level.
+            ipopt["acceptable_tol"] = min(ipopt["acceptable_tol"], float(tol))
+        opts = {"ipopt": ipopt, "print_time": False, "record_time": True}
+        self.solver = ca.nlpsol("docking", "ipopt", {"x": w, "p": p, "f": J, "g": g}, opts)
+        self.rows_fn = ca.Function("rows", [w, p], [rows + S if self.soft else rows])
+
+    # -------------------------------------------------------------------------- per instance
+    def parameters(self, inst):
+        x0 = np.asarray(inst["x0"], float)
+        refs = ocp_numpy.unwrap_refs(x0, inst["refs"])
+        q = np.asarray(inst["ds_poses"], float)[:, :3]
+        a = np.asarray(inst["ds_apex"], float)
+        n = np.asarray(inst["ds_normals"], float).reshape(self.ph, 12)
+        for key, arr, shape in (("refs", refs, (self.ph, 12)), ("ds_poses", q, (self.ph, 3)),
+                                ("ds_apex", a, (self.ph, 3))):
+            if arr.shape != shape:
+                raise ValueError("instance.%s: expected shape %s, got %s" % (key, shape, arr.shape))
+        # Column-major vec of (12 x ph) etc. equals the row-major flattening of (ph x 12).
+        return np.concatenate([x0, refs.reshape(-1), q.reshape(-1), a.reshape(-1), n.reshape(-1)])
+
+    def initial_guess(self, inst, p):
+        gu = np.asarray(inst["guess_u"], float)
+        gx = np.asarray(inst["guess_x"], float)
+        if gu.shape != (self.ch, 8) or gx.shape != (self.ph, 12):
+            raise ValueError("instance.guess_u/guess_x: expected (%d,8)/(%d,12), got %s/%s"
+                             % (self.ch, self.ph, gu.shape, gx.shape))
+        w0 = np.concatenate([gu.reshape(-1), gx.reshape(-1), np.zeros(self.n_slack)])
+        if self.n_slack:
+            h = np.asarray(self.rows_fn(w0, p)).reshape(-1)
+            w0[self.n_u + self.n_x:] = np.maximum(0.0, h)  # slacks = max(0, h(guess))
+        return w0
+
+    def solve(self, inst):
+        """One timed solve from the instance's guess: dict(ms, iters, cost, status, ...)."""
+        p = self.parameters(inst)
+        w0 = self.initial_guess(inst, p)
+        t0 = time.perf_counter()
+        sol = self.solver(x0=w0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        ms = (time.perf_counter() - t0) * 1e3
+        st = self.solver.stats()
+        w = np.asarray(sol["x"]).reshape(-1)
+        return {
+            "ms": ms,
+            "ipopt_ms": 1e3 * float(st.get("t_wall_total", float("nan"))),
+            "iters": int(st.get("iter_count", -1)),
+            "cost": float(sol["f"]),
+            "status": normalise_status(st.get("return_status")),
+            "return_status": st.get("return_status"),
+            "w": w,
+        }
+
+    def split(self, w):
+        u = w[:self.n_u].reshape(self.ch, 8)
+        x = w[self.n_u:self.n_u + self.n_x].reshape(self.ph, 12)
+        s = w[self.n_u + self.n_x:]
+        return u, x, s
+
+
+def self_check(nmpc, inst, res, dyn_tol=1e-8, con_tol=1e-6):
+    """Independent NumPy check of a solution: dynamics residual, thrust bounds, FOV rows (with
+    slacks), and the cost recomputed. Returns a list of problems (empty = pass)."""
+    problems = []
+    u, x, s = nmpc.split(res["w"])
+    prob = ocp_numpy.Problem(nmpc.s, nmpc.veh, inst)
+    r = prob.dynamics_residual(u, x)
+    if r > dyn_tol:
+        problems.append("dynamics residual %.3g > %.1g" % (r, dyn_tol))
+    lo, hi = float(nmpc.s["thrust_min"]), float(nmpc.s["thrust_max"])
+    # Ipopt relaxes every bound by bound_relax_factor = 1e-8 (relative): allow that much.
+    if u.min() < lo - 1e-8 * max(1.0, abs(lo)) - 1e-12 or u.max() > hi + 1e-8 * max(1.0, abs(hi)) + 1e-12:
+        problems.append("thrust outside [%g, %g]: %g..%g" % (lo, hi, u.min(), u.max()))
+    rows = prob.active_rows(x)
+    if nmpc.soft:
+        if s.size and s.min() < -1.01e-8:
+            problems.append("negative slack %g" % s.min())
+        viol = float(np.max(rows - s)) if rows.size else -1.0
+    else:
+        viol = float(np.max(rows)) if rows.size else -1.0
+    if viol > con_tol:
+        problems.append("FOV row violated by %.3g" % viol)
+    J = prob.cost(u, x, s)
+    if abs(J - res["cost"]) > 1e-9 * max(1.0, abs(J)):
+        problems.append("cost mismatch: NumPy %.12g vs CasADi %.12g" % (J, res["cost"]))
+    return problems
+
+
+def load_instances(path):
+    with open(path) as fh:
+        data = json.load(fh)
+    for key in ("settings", "vehicle", "instances"):
+        if key not in data:
+            raise ValueError("%s: missing top-level key %r" % (path, key))
+    return data
+
+
+def run_file(data, tight=True, check=False, progress=None):
+    """Solve every instance of one configuration; return a list of per-instance records."""
+    veh = ocp_numpy.Vehicle(data["vehicle"])
+    loop = CasadiNmpc(data["settings"], veh)
+    tight_solver = CasadiNmpc(data["settings"], veh, tol=TIGHT_TOL) if tight else None
+    out = []
+    for k, inst in enumerate(data["instances"]):
+        res = loop.solve(inst)
+        rec = {key: res[key] for key in ("ms", "ipopt_ms", "iters", "cost", "status")}
+        if check:
+            rec["check"] = self_check(loop, inst, res)
+        if tight_solver is not None:
+            tr = tight_solver.solve(inst)
+            rec["tight"] = {"cost": tr["cost"], "status": tr["status"], "iters": tr["iters"]}
+            if check:
+                rec["tight_check"] = self_check(tight_solver, inst, tr, con_tol=1e-7)
+        out.append(rec)
+        if progress:
+            progress(k, len(data["instances"]))
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("instances")
+    ap.add_argument("--out", help="write per-instance results as JSON")
+    ap.add_argument("--check", action="store_true", help="NumPy self-check of every solution")
+    ap.add_argument("--no-tight", action="store_true", help="skip the tol=1e-8 re-solve")
+    args = ap.parse_args(argv)
+    data = load_instances(args.instances)
+    recs = run_file(data, tight=not args.no_tight, check=args.check)
+    ms = np.array([r["ms"] for r in recs])
+    it = np.array([r["iters"] for r in recs])
+    fails = sum(not is_success(r["status"]) for r in recs)
+    print("%s: %d solves, median %.2f ms, p90 %.2f, max %.2f, median iters %g, failures %d"
+          % (data.get("name", args.instances), len(recs), np.median(ms), np.percentile(ms, 90),
+             ms.max(), np.median(it), fails))
+    if args.check:
+        bad = [(k, r.get("check", []) + r.get("tight_check", [])) for k, r in enumerate(recs)]
+        bad = [(k, p) for k, p in bad if p]
+        print("self-check: %d of %d instances with problems" % (len(bad), len(recs)))
+        for k, p in bad[:10]:
+            print("  instance %d: %s" % (k, "; ".join(p)))
+    if args.out:
+        with open(args.out, "w") as fh:
+            json.dump(recs, fh, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,189 @@
+#!/usr/bin/env python3
+"""Generate valid OCP instance files (the bench_nmpc JSON format) without the C++ tool.
+
+A closed loop on the MPC's own model (SPEC §8): the plant is the MPC model (4.2) integrated with
+RK4 over each control period dt; the controller is the CasADi NMPC of casadi_nmpc.py; every solve
+instance (x0, DP references, DS data, shifted warm-start guess) is written. The first guess is
+u = 0 and x_i = x0 (SPEC §6 pipeline step 1), then the solution shifted one step.
+
+Scenarios (SPEC §7): static (DS at rest at (0,0,-2), yaw 0; AUV at rest at (3.5,0.4,-2.3), yaw pi),
+lateral (world wrench Fx=-1 N, Fy=4 N, Mz=1 N m on the DS for the first 1.5 s) and vertical
+(5 N down until the DS has descended 2 m, then 5 N up until it has risen 2 m, repeated). With
+prediction on, the DS is predicted with its own model and zero input (free drift, (3.3)).
+
+The records carry no "ours" block: they are for developing and testing the comparator.
+
+Usage: python3 bench/make_instances.py --config i --steps 150 --out /tmp/inst_i.json
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import ocp_numpy  # noqa: E402
+
+# The four benchmark configurations of the brief (scripts/bench); "prediction on" everywhere.
+CONFIGS = {
+    "i": dict(ph=25, ch=15, dt=0.02, ds_fov=True, auv_fov=False),
+    "ii": dict(ph=25, ch=15, dt=0.02, ds_fov=True, auv_fov=True),
+    "iii": dict(ph=50, ch=25, dt=0.02, ds_fov=True, auv_fov=True),
+    "iv": dict(ph=5, ch=5, dt=0.1, ds_fov=True, auv_fov=True),
+}
+
+DEFAULT_SETTINGS = dict(
+    integrator="euler", soft=True, soft_penalty=1000.0,
+    q_diag=[1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0],
+    qt_diag=[0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4],
+    s_diag=[1.0] * 8, input_weight=1e-4, thrust_min=-40.0, thrust_max=40.0,
+    tol=1e-6, acceptable_tol=1e-4, acceptable_iter=5, max_iter=100,
+    mu_strategy="monotone", mu_init=0.1,
+)
+
+
+def default_vehicle():
+    """SPEC §3 / Table 5.1 BlueROV2 Heavy; camera of SPEC §5."""
+    m_rb = np.array([11.5, 11.5, 11.5, 0.16, 0.16, 0.16])
+    m_a = np.array([5.5, 12.7, 14.6, 0.12, 0.12, 0.12])
+    normals = ocp_numpy.fov_normals_body(math.radians(40.0), math.radians(32.0))
+    return {
+        "mass_diag": (m_rb + m_a).tolist(),
+        "linear_damping": [4.03, 6.22, 5.18, 0.07, 0.07, 0.07],
+        "tcm": ocp_numpy.DEFAULT_TCM,
+        "weight": 11.5 * 9.81, "buoyancy": 11.5 * 9.81,
+        "r_g": [0.0, 0.0, 0.0], "r_b": [0.0, 0.0, 0.0],
+        "camera_position": [0.25, 0.0, 0.0],
+        "camera_normals_body": normals.tolist(),
+    }
+
+
+class Disturbance:
+    """World wrench on the DS (disturbance.h semantics)."""
+
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.direction = -1
+        self.z_start = None
+
+    def wrench(self, t, x_ds):
+        w = np.zeros(6)
+        if self.scenario == "lateral" and t < 1.5:
+            w[:] = [-1.0, 4.0, 0.0, 0.0, 0.0, 1.0]
+        elif self.scenario == "vertical":
+            if self.z_start is None:
+                self.z_start = x_ds[2]
+            if self.direction < 0 and x_ds[2] <= self.z_start - 2.0:
+                self.direction, self.z_start = 1, x_ds[2]
+            elif self.direction > 0 and x_ds[2] >= self.z_start + 2.0:
+                self.direction, self.z_start = -1, x_ds[2]
+            w[2] = 5.0 * self.direction
+        return w
+
+
+def body_wrench(x, w_world):
+    Rt = ocp_numpy.rotation(x[3:6]).T
+    return np.concatenate([Rt @ w_world[:3], Rt @ w_world[3:]])
+
+
+def ds_instance_data(veh, x_ds, ph, dt, integrator, prediction):
+    """DS states at steps 1..ph (free drift or repeated), DP references, FOV apex/normals."""
+    zero = np.zeros(8)
+    states = []
+    x = np.array(x_ds, float)
+    for _ in range(ph):
+        if prediction:
+            x = ocp_numpy.step(veh, x, zero, dt, integrator)
+        states.append(x.copy())
+    refs, poses, apex, normals = [], [], [], []
+    for xs in states:
+        refs.append(ocp_numpy.dp_state(xs))
+        poses.append(xs[:6])
+        a, n = ocp_numpy.fov_world(xs[:6], veh.camera_position, veh.camera_normals_body)
+        apex.append(a)
+        normals.append(n)
+    return np.array(refs), np.array(poses), np.array(apex), np.array(normals)
+
+
+def generate(config, steps, scenario="static", prediction=True, overrides=None, name=None):
+    import casadi_nmpc  # local import: the generator needs CasADi for the loop's controller
+
+    settings = dict(DEFAULT_SETTINGS)
+    settings.update(CONFIGS[config])
+    if overrides:
+        settings.update(overrides)
+    vehicle = default_vehicle()
+    veh = ocp_numpy.Vehicle(vehicle)
+    # The DS is the same vehicle with no thrusters (SPEC §3); its model is used for prediction.
+    ph, ch, dt = settings["ph"], settings["ch"], settings["dt"]
+    nmpc = casadi_nmpc.CasadiNmpc(settings, veh)
+
+    x_auv = np.zeros(12)
+    x_auv[:6] = [3.5, 0.4, -2.3, 0.0, 0.0, math.pi]
+    x_ds = np.zeros(12)
+    x_ds[:6] = [0.0, 0.0, -2.0, 0.0, 0.0, 0.0]
+    dist = Disturbance(scenario)
+    guess_u = np.zeros((ch, 8))
+    guess_x = np.tile(x_auv, (ph, 1))
+    instances = []
+    n_sub = 4
+    for k in range(steps):
+        t = k * dt
+        refs, poses, apex, normals = ds_instance_data(veh, x_ds, ph, dt, settings["integrator"],
+                                                      prediction)
+        refs = ocp_numpy.unwrap_refs(x_auv, refs)
+        inst = {"t": t, "x0": x_auv.tolist(), "refs": refs.tolist(), "ds_poses": poses.tolist(),
+                "ds_apex": apex.tolist(), "ds_normals": normals.tolist(),
+                "guess_u": guess_u.tolist(), "guess_x": guess_x.tolist()}
+        instances.append(inst)
+        res = nmpc.solve(inst)
+        u, x, _ = nmpc.split(res["w"])
+        if not casadi_nmpc.is_success(res["status"]):
+            u = guess_u  # fallback: keep the shifted previous plan
+            x = guess_x
+        # Plant: the MPC model, RK4 with sub-steps over one control period; the DS likewise.
+        h = dt / n_sub
+        w_ds = dist.wrench(t, x_ds)
+        for _ in range(n_sub):
+            x_auv = ocp_numpy.step(veh, x_auv, u[0], h, "rk4")
+            x_ds = ocp_numpy.step(veh, x_ds, np.zeros(8), h, "rk4", body_wrench(x_ds, w_ds))
+        # Warm start: the solution shifted one step (SPEC §6 pipeline step 6).
+        guess_u = np.vstack([u[1:], u[-1:]])
+        x_last = ocp_numpy.step(veh, x[-1], u[-1], dt, settings["integrator"])
+        guess_x = np.vstack([x[1:], x_last[None, :]])
+    return {"name": name or "gen_%s_%s" % (config, scenario), "settings": settings,
+            "vehicle": vehicle, "instances": instances}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--config", choices=sorted(CONFIGS), required=True)
+    ap.add_argument("--steps", type=int, default=150)
+    ap.add_argument("--scenario", choices=["static", "lateral", "vertical"], default="static")
+    ap.add_argument("--no-prediction", action="store_true", help="fixed goal (3.2)")
+    ap.add_argument("--integrator", choices=["euler", "rk4"])
+    ap.add_argument("--hard", action="store_true", help="hard FOV constraints (no slacks)")
+    ap.add_argument("--tol", type=float)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    if args.steps < 1:
+        ap.error("--steps: must be >= 1, got %d" % args.steps)
+    over = {}
+    if args.integrator:
+        over["integrator"] = args.integrator
+    if args.hard:
+        over["soft"] = False
+    if args.tol:
+        over["tol"] = args.tol
+    data = generate(args.config, args.steps, args.scenario, not args.no_prediction, over)
+    with open(args.out, "w") as fh:
+        json.dump(data, fh)
+    print("wrote %d instances of config %s (%s) to %s"
+          % (len(data["instances"]), args.config, args.scenario, args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
