@@ -64,14 +64,17 @@ void rotationSecondDerivatives(const Vec3& rpy, Mat3 d2R[3][3]) {
 }
 
 Vec3 eulerFromRotation(const Mat3& R) {
-  const double st = std::clamp(-R(2, 0), -1.0, 1.0);
-  const double theta = std::asin(st);
+  // θ from atan2, not asin(−R20): asin loses half the digits near ±π/2.
+  const double ct = std::hypot(R(0, 0), R(1, 0));
+  const double theta = std::atan2(-R(2, 0), ct);
   double phi, psi;
-  if (std::abs(st) < 1.0 - 1e-12) {
+  if (ct > 1e-9) {
+    // The atan2 arguments carry absolute rounding errors ~1e-16, so φ, ψ are off by ~1e-16/cos θ,
+    // but R(Θ) is off by only ~1e-16: the round trip is exact to rounding down to cos θ = 1e-9.
     phi = std::atan2(R(2, 1), R(2, 2));
     psi = std::atan2(R(1, 0), R(0, 0));
   } else {
-    // Gimbal lock: only φ ∓ ψ is defined; put it all in ψ.
+    // Gimbal lock: only φ ∓ ψ is defined; put it all in ψ (error O(cos θ) ≤ 1e-9).
     phi = 0.0;
     psi = std::atan2(-R(0, 1), R(1, 1));
   }
