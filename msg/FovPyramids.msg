@@ -3,9 +3,9 @@
 Header header
 
 # AUV camera pyramid; observed point: the DS centre (the AUV FOV constraint).
-auv_docking/FovPyramid auv
+auv_docking/VehicleFovPyramid auv
 # DS camera pyramid; observed point: the AUV centre (the DS FOV constraint).
-auv_docking/FovPyramid ds
+auv_docking/VehicleFovPyramid ds
 # Whether each constraint is enforced by the MPC in this run.
 bool auv_fov_enabled
 bool ds_fov_enabled
