@@ -1,0 +1,274 @@
+#!/usr/bin/env python3
+"""Side-by-side benchmark: our C++ Ipopt NMPC (bench_nmpc) against CasADi + Ipopt on the same
+solve instances. Entry point: scripts/bench (which makes sure CasADi is installed).
+
+For each configuration (i)-(iv) it runs `bench_nmpc --config NAME` (closed-loop episodes, every
+solve instance dumped to JSON with our timing, iterations, cost and status, plus our cost at
+tol = 1e-8), then solves every instance with CasADi from the same initial guess, timed at the
+loop's tolerance and re-solved untimed at tol = 1e-8, and prints one table.
+"""
+import argparse
+import glob
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+import casadi_nmpc  # noqa: E402
+import make_instances  # noqa: E402
+
+CONFIG_NAMES = ["i", "ii", "iii", "iv"]
+QUICK_STEPS = {"i": 60, "ii": 60, "iii": 40, "iv": 20}
+# Relative cost differences use max(|J_ours|, |J_casadi|, COST_FLOOR) as denominator: near the
+# docked pose J -> 0 and a pure ratio would measure the barrier's O(n mu) residue, not the problem.
+COST_FLOOR = 1.0
+
+
+def find_bench_nmpc(explicit=None):
+    """bench_nmpc: --bench-nmpc, $BENCH_NMPC, the catkin workspace, then private build dirs."""
+    cands = []
+    if explicit:
+        cands.append(explicit)
+    if os.environ.get("BENCH_NMPC"):
+        cands.append(os.environ["BENCH_NMPC"])
+    cands.append(os.path.join(ROOT, ".ws", "devel", "lib", "auv_docking", "bench_nmpc"))
+    private = glob.glob("/tmp/build_*/devel/lib/auv_docking/bench_nmpc")
+    cands += sorted(private, key=os.path.getmtime, reverse=True)
+    for c in cands:
+        if os.path.isfile(c) and os.access(c, os.X_OK):
+            return c
+    return None
+
+
+def tool_flags(tool):
+    """Read bench_nmpc --help to learn its flag names (output file, step count)."""
+    try:
+        out = subprocess.run([tool, "--help"], capture_output=True, text=True, timeout=30)
+        text = out.stdout + out.stderr
+    except (OSError, subprocess.TimeoutExpired):
+        text = ""
+    flags = set(re.findall(r"--[a-z][a-z0-9_-]*", text))
+
+    def pick(options, default):
+        for o in options:
+            if o in flags:
+                return o
+        return default
+
+    return {
+        "config": pick(["--config"], "--config"),
+        "out": pick(["--out", "--output", "--json", "--dump"], "--out"),
+        "steps": pick(["--steps", "--n-steps", "--num-steps", "--max-steps"], None),
+        "quick": pick(["--quick"], None),
+        "help": text,
+    }
+
+
+def run_ours(tool, flags, config, out_path, steps, quick, extra):
+    """One bench_nmpc run: closed-loop episodes of `config`, instances dumped to out_path."""
+    cmd = [tool, flags["config"], config, flags["out"], out_path]
+    if steps is not None:
+        cmd += [flags["steps"], str(steps)]
+    elif quick and flags["quick"]:
+        cmd += [flags["quick"]]
+    elif quick and flags["steps"]:
+        cmd += [flags["steps"], str(QUICK_STEPS[config])]
+    cmd += extra
+    print("[bench] " + " ".join(cmd), flush=True)
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    if r.returncode != 0 or not os.path.isfile(out_path):
+        sys.stderr.write(r.stdout[-3000:] + r.stderr[-3000:])
+        raise RuntimeError("bench_nmpc failed for config %s (exit %d)" % (config, r.returncode))
+
+
+def stats(ms, iters, statuses):
+    ms = np.asarray(ms, float)
+    ok = ms[np.isfinite(ms)]
+    if ok.size == 0:
+        nan = float("nan")
+        return dict(median_ms=nan, p90_ms=nan, p99_ms=nan, max_ms=nan, iters_median=nan,
+                    failures=len(statuses), solves=len(statuses))
+    return dict(median_ms=float(np.median(ok)), p90_ms=float(np.percentile(ok, 90)),
+                p99_ms=float(np.percentile(ok, 99)), max_ms=float(ok.max()),
+                iters_median=float(np.median(iters)) if len(iters) else float("nan"),
+                failures=int(sum(not casadi_nmpc.is_success(s) for s in statuses)),
+                solves=len(statuses))
+
+
+def rel_diff(a, b):
+    return abs(a - b) / max(abs(a), abs(b), COST_FLOOR)
+
+
+def compare(data, recs):
+    """Summary of one configuration: ours vs CasADi stats, speed-up, cost differences."""
+    s = data["settings"]
+    insts = data["instances"]
+    have_ours = all("ours" in i and i["ours"] for i in insts)
+    cas = stats([r["ms"] for r in recs], [r["iters"] for r in recs], [r["status"] for r in recs])
+    cas["ipopt_median_ms"] = float(np.median([r["ipopt_ms"] for r in recs]))
+    out = {
+        "name": data.get("name"),
+        "ph": int(s["ph"]), "ch": int(s["ch"]), "dt": float(s["dt"]),
+        "constraints": "+".join(k for k in ("ds_fov", "auv_fov") if s[k]) or "bounds",
+        "soft": bool(s["soft"]), "integrator": s["integrator"], "tol": float(s["tol"]),
+        "casadi": cas,
+    }
+    if not have_ours:
+        out.update(ours=None, speedup_median=None, cost_rel_diff_max=None,
+                   cost_rel_diff_max_tight=None)
+        return out
+    ours = stats([i["ours"]["ms"] for i in insts], [i["ours"]["iters"] for i in insts],
+                 [i["ours"]["status"] for i in insts])
+    out["ours"] = ours
+    out["speedup_median"] = cas["median_ms"] / ours["median_ms"] if ours["median_ms"] > 0 else None
+    # Cost differences only where both sides converged (a failure is counted, not compared).
+    loop = [rel_diff(i["ours"]["cost"], r["cost"]) for i, r in zip(insts, recs)
+            if casadi_nmpc.is_success(i["ours"]["status"]) and casadi_nmpc.is_success(r["status"])]
+    tight = []
+    for i, r in zip(insts, recs):
+        ot = i.get("ours_tight")
+        if ot and "tight" in r and casadi_nmpc.is_success(ot.get("status")) \
+                and casadi_nmpc.is_success(r["tight"]["status"]):
+            tight.append(rel_diff(ot["cost"], r["tight"]["cost"]))
+    out["cost_rel_diff_max"] = max(loop) if loop else None
+    out["cost_rel_diff_max_tight"] = max(tight) if tight else None
+    out["cost_compared"] = len(loop)
+    out["cost_compared_tight"] = len(tight)
+    return out
+
+
+def fmt(v, spec="%.2f"):
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "-"
+    return spec % v
+
+
+def print_table(rows):
+    head = ("cfg", "ph/ch/dt", "constraints", "n",
+            "ours med", "p90", "p99", "max", "it", "fail",
+            "casadi med", "p90", "p99", "max", "it", "fail",
+            "speedup", "dJ loop", "dJ 1e-8")
+    lines = []
+    for r in rows:
+        o = r["ours"] or {}
+        c = r["casadi"]
+        lines.append((r["config"], "%d/%d/%g" % (r["ph"], r["ch"], r["dt"]), r["constraints"],
+                      str(c["solves"]),
+                      fmt(o.get("median_ms")), fmt(o.get("p90_ms")), fmt(o.get("p99_ms")),
+                      fmt(o.get("max_ms")), fmt(o.get("iters_median"), "%g"),
+                      fmt(o.get("failures"), "%d"),
+                      fmt(c["median_ms"]), fmt(c["p90_ms"]), fmt(c["p99_ms"]), fmt(c["max_ms"]),
+                      fmt(c["iters_median"], "%g"), fmt(c["failures"], "%d"),
+                      fmt(r["speedup_median"], "%.2fx"), fmt(r["cost_rel_diff_max"], "%.1e"),
+                      fmt(r["cost_rel_diff_max_tight"], "%.1e")))
+    widths = [max(len(h), *(len(l[k]) for l in lines)) for k, h in enumerate(head)]
+    print("  ".join(h.rjust(w) for h, w in zip(head, widths)))
+    for l in lines:
+        print("  ".join(v.rjust(w) for v, w in zip(l, widths)))
+    print("times in ms (wall clock around the solver call); it = median Ipopt iterations; "
+          "dJ = max |J_ours - J_casadi| / max(|J|, %g) at the loop tol and at tol 1e-8"
+          % COST_FLOOR)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--json", metavar="FILE", help="also write the summary as a JSON list")
+    ap.add_argument("--quick", action="store_true", help="fewer closed-loop steps per config")
+    ap.add_argument("--steps", type=int, help="closed-loop steps per configuration")
+    ap.add_argument("--configs", default=",".join(CONFIG_NAMES),
+                    help="comma-separated subset of i,ii,iii,iv")
+    ap.add_argument("--bench-nmpc", help="path of the bench_nmpc executable")
+    ap.add_argument("--instances-dir", help="keep the instance files here (default: a temp dir)")
+    ap.add_argument("--from-instances", nargs="+", metavar="FILE",
+                    help="skip bench_nmpc, compare these existing instance files")
+    ap.add_argument("--generated", action="store_true",
+                    help="no C++ tool: generate instances with bench/make_instances.py "
+                         "(CasADi columns only)")
+    ap.add_argument("--scenario", default="static", choices=["static", "lateral", "vertical"],
+                    help="scenario for --generated")
+    ap.add_argument("--check", action="store_true",
+                    help="NumPy self-check of every CasADi solution (dynamics, constraints)")
+    ap.add_argument("--tool-arg", action="append", default=[],
+                    help="extra argument passed to bench_nmpc (repeatable)")
+    args = ap.parse_args(argv)
+    configs = [c for c in args.configs.split(",") if c]
+    for c in configs:
+        if c not in CONFIG_NAMES:
+            ap.error("--configs: unknown configuration %r (expected i, ii, iii, iv)" % c)
+    if args.steps is not None and args.steps < 1:
+        ap.error("--steps: must be >= 1, got %d" % args.steps)
+    work = args.instances_dir or os.path.join("/tmp", "auv_docking_bench_%d" % os.getpid())
+    os.makedirs(work, exist_ok=True)
+
+    files = []  # (config label, instance file)
+    if args.from_instances:
+        files = [(os.path.splitext(os.path.basename(f))[0], f) for f in args.from_instances]
+    elif args.generated:
+        for c in configs:
+            steps = args.steps or (QUICK_STEPS[c] if args.quick else 4 * QUICK_STEPS[c])
+            path = os.path.join(work, "gen_%s.json" % c)
+            print("[bench] generating %d instances of config %s (%s, CasADi closed loop)"
+                  % (steps, c, args.scenario), flush=True)
+            data = make_instances.generate(c, steps, args.scenario)
+            with open(path, "w") as fh:
+                json.dump(data, fh)
+            files.append((c, path))
+    else:
+        tool = find_bench_nmpc(args.bench_nmpc)
+        if tool is None:
+            sys.stderr.write("[bench] bench_nmpc not found (run scripts/setup, or pass "
+                             "--bench-nmpc PATH, or use --generated for the CasADi side alone)\n")
+            return 2
+        flags = tool_flags(tool)
+        if args.steps is not None and not flags["steps"]:
+            sys.stderr.write("[bench] %s --help shows no step-count flag; cannot pass --steps\n"
+                             % tool)
+            return 2
+        for c in configs:
+            path = os.path.join(work, "ours_%s.json" % c)
+            run_ours(tool, flags, c, path, args.steps, args.quick, args.tool_arg)
+            files.append((c, path))
+
+    rows = []
+    for label, path in files:
+        data = casadi_nmpc.load_instances(path)
+        n = len(data["instances"])
+        print("[bench] CasADi on %s: %d instances (timed at tol %g, re-solved at 1e-8)"
+              % (label, n, float(data["settings"]["tol"])), flush=True)
+        t0 = time.time()
+        recs = casadi_nmpc.run_file(data, tight=True, check=args.check)
+        row = compare(data, recs)
+        row["config"] = label
+        row["casadi_run_s"] = time.time() - t0
+        if args.check:
+            bad = sum(bool(r.get("check") or r.get("tight_check")) for r in recs)
+            row["self_check_failures"] = bad
+            print("[bench] self-check %s: %d of %d instances with problems" % (label, bad, n))
+            for k, r in enumerate(recs):
+                if r.get("check") or r.get("tight_check"):
+                    print("   %d: %s" % (k, "; ".join(r.get("check", []) + r.get("tight_check", []))))
+                    break
+        rows.append(row)
+    print()
+    print_table(rows)
+    tight_bad = [r["config"] for r in rows
+                 if r["cost_rel_diff_max_tight"] is not None and r["cost_rel_diff_max_tight"] >= 1e-6]
+    if tight_bad:
+        print("WARNING: cost difference at tol 1e-8 >= 1e-6 for %s: the two sides do not solve the "
+              "same problem" % ", ".join(tight_bad))
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+        print("[bench] wrote %s" % args.json)
+    return 1 if tight_bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
