@@ -1,8 +1,8 @@
 #include "auv_docking/config/yaml_reader.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <utility>
 
@@ -68,7 +68,10 @@ std::string closest(const std::string& word, const std::vector<std::string>& can
   std::string best;
   std::size_t best_d = std::max<std::size_t>(2, word.size() / 4) + 1;
   for (const auto& c : candidates) {
-    const std::size_t d = editDistance(word, c);
+    // A key that contains the other (e.g. "tolerance" for "dock_tolerance") counts as close.
+    const bool nested = std::min(word.size(), c.size()) >= 4 &&
+                        (c.find(word) != std::string::npos || word.find(c) != std::string::npos);
+    const std::size_t d = nested ? 1 : editDistance(word, c);
     if (d < best_d) {
       best_d = d;
       best = c;
@@ -82,12 +85,10 @@ std::string closest(const std::string& word, const std::vector<std::string>& can
 std::string formatNumber(double value) {
   if (std::isnan(value)) return ".nan";
   if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
-  char buf[40];
-  for (int precision = 1; precision <= 17; ++precision) {
-    std::snprintf(buf, sizeof buf, "%.*g", precision, value);
-    if (std::strtod(buf, nullptr) == value) break;
-  }
-  return buf;
+  char buf[64];
+  // Shortest text that reads back as the same double ("40", "0.1", "1e-04").
+  const auto result = std::to_chars(buf, buf + sizeof buf, value);
+  return std::string(buf, result.ptr);
 }
 
 std::string describe(const YAML::Node& node) {
