@@ -227,6 +227,7 @@ class CasadiNmpc:
         opts = {"ipopt": ipopt, "print_time": False, "record_time": True}
         self.solver = ca.nlpsol("docking", "ipopt", {"x": w, "p": p, "f": J, "g": g}, opts)
         self.rows_fn = ca.Function("rows", [w, p], [rows + S if self.soft else rows])
+        self.nlp_fn = ca.Function("nlp", [w, p], [J, g])  # for tests: cost and constraints
 
     # -------------------------------------------------------------------------- per instance
     def parameters(self, inst):

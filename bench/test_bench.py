@@ -1,0 +1,215 @@
+#!/usr/bin/env python3
+"""Tests of the benchmark comparator: the CasADi OCP against the independent NumPy model, the
+physics of the model and the FOV geometry, and the comparison logic.
+Run: python3 -m unittest discover -s bench -p 'test_*.py'   (needs casadi; scripts/bench installs it)
+"""
+import copy
+import math
+import os
+import sys
+import unittest
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import casadi_nmpc  # noqa: E402
+import make_instances  # noqa: E402
+import ocp_numpy  # noqa: E402
+import run_bench  # noqa: E402
+
+
+def vehicle(**over):
+    d = make_instances.default_vehicle()
+    d.update(over)
+    return ocp_numpy.Vehicle(d)
+
+
+def settings(config="iv", **over):
+    s = dict(make_instances.DEFAULT_SETTINGS)
+    s.update(make_instances.CONFIGS[config])
+    s.update(over)
+    return s
+
+
+class ModelTest(unittest.TestCase):
+    def test_casadi_and_numpy_models_agree_with_restoring_terms(self):
+        veh = vehicle(weight=120.0, buoyancy=113.0, r_g=[0.01, -0.02, -0.03], r_b=[0.0, 0.01, 0.04])
+        rng = np.random.default_rng(3)
+        f = casadi_nmpc.model_function(veh)
+        for integrator in ("euler", "rk4"):
+            phi = casadi_nmpc.step_function(veh, 0.05, integrator)
+            for _ in range(20):
+                x = rng.normal(size=12) * 0.5
+                u = rng.uniform(-40, 40, size=8)
+                np.testing.assert_allclose(np.asarray(f(x, u)).ravel(), ocp_numpy.mpc_f(veh, x, u),
+                                           rtol=1e-12, atol=1e-12)
+                np.testing.assert_allclose(np.asarray(phi(x, u)).ravel(),
+                                           ocp_numpy.step(veh, x, u, 0.05, integrator),
+                                           rtol=1e-12, atol=1e-12)
+
+    def test_neutral_vehicle_has_no_restoring_wrench(self):
+        veh = vehicle()
+        for rpy in ([0.3, -0.2, 1.0], [-1.0, 0.5, -2.5]):
+            np.testing.assert_allclose(ocp_numpy.restoring_wrench(veh, np.array(rpy)), 0, atol=1e-12)
+
+    def test_buoyancy_above_gravity_rights_the_vehicle(self):
+        # B above G: a positive roll or pitch gives an angular acceleration back toward level.
+        veh = vehicle(r_b=[0.0, 0.0, 0.05])
+        for axis in (3, 4):
+            x = np.zeros(12)
+            x[axis] = 0.2
+            acc = ocp_numpy.mpc_f(veh, x, np.zeros(8))[axis + 6]  # roll/pitch rate derivative
+            self.assertLess(acc, -1e-3)
+
+    def test_heavy_vehicle_sinks(self):
+        veh = vehicle(weight=120.0, buoyancy=110.0)
+        acc = ocp_numpy.mpc_f(veh, np.zeros(12), np.zeros(8))
+        self.assertAlmostEqual(acc[8], -10.0 / veh.mass_diag[2], places=12)  # body z up = world z
+
+    def test_rotation_is_body_to_world(self):
+        R = ocp_numpy.rotation([0.0, 0.0, math.pi / 2])
+        np.testing.assert_allclose(R @ [1, 0, 0], [0, 1, 0], atol=1e-12)  # yaw 90: x_b -> +y_w
+
+
+class GeometryTest(unittest.TestCase):
+    def setUp(self):
+        self.n = ocp_numpy.fov_normals_body(math.radians(40), math.radians(32))
+
+    def inside(self, p):
+        return bool(np.all(self.n @ np.asarray(p, float) <= 0))
+
+    def test_normals_unit_and_outward(self):
+        np.testing.assert_allclose(np.linalg.norm(self.n, axis=1), 1.0, atol=1e-12)
+        self.assertTrue(self.inside([2.0, 0, 0]))
+        self.assertFalse(self.inside([-0.5, 0, 0]))
+        self.assertTrue(self.inside([1.0, math.tan(math.radians(39)), 0]))
+        self.assertFalse(self.inside([1.0, math.tan(math.radians(41)), 0]))
+        self.assertTrue(self.inside([1.0, 0, -math.tan(math.radians(31))]))
+        self.assertFalse(self.inside([1.0, 0, -math.tan(math.radians(33))]))
+
+    def test_docked_pose_and_scenario_start_covisible(self):
+        dp = ocp_numpy.dp_state(np.concatenate([[0, 0, -2, 0, 0, 0], np.zeros(6)]))
+        np.testing.assert_allclose(dp[:3], [1, 0, -2], atol=1e-12)
+        self.assertAlmostEqual(abs(dp[5]), math.pi, places=12)
+        veh = vehicle()
+        auv = np.array([3.5, 0.4, -2.3, 0, 0, math.pi])
+        ds = np.array([0.0, 0, -2, 0, 0, 0])
+        a, n = ocp_numpy.fov_world(ds, veh.camera_position, veh.camera_normals_body)
+        self.assertTrue(np.all(n @ (auv[:3] - a) < 0))
+        a, n = ocp_numpy.fov_world(auv, veh.camera_position, veh.camera_normals_body)
+        self.assertTrue(np.all(n @ (ds[:3] - a) < 0))
+
+    def test_dp_velocity_matches_finite_differences(self):
+        x_ds = np.array([0.5, -1.0, -2.0, 0.1, -0.2, 0.7, 0.3, -0.1, 0.05, 0.2, -0.1, 0.4])
+        veh = vehicle()
+        h = 1e-6
+        # Pose kinematics only (velocities held): p_dot = R v, Theta_dot = J w.
+        xdot = ocp_numpy.mpc_f(veh, x_ds, np.zeros(8))
+        nxt = x_ds.copy()
+        nxt[:6] += h * xdot[:6]
+        prv = x_ds.copy()
+        prv[:6] -= h * xdot[:6]
+        dp0, dp1, dpm = ocp_numpy.dp_state(x_ds), ocp_numpy.dp_state(nxt), ocp_numpy.dp_state(prv)
+        R = ocp_numpy.rotation(dp0[3:6])
+        v_fd = R.T @ (dp1[:3] - dpm[:3]) / (2 * h)
+        np.testing.assert_allclose(v_fd, dp0[6:9], atol=1e-7)
+        dR = (ocp_numpy.rotation(dp1[3:6]) - ocp_numpy.rotation(dpm[3:6])) / (2 * h)
+        W = R.T @ dR  # skew(omega_body)
+        np.testing.assert_allclose([W[2, 1], W[0, 2], W[1, 0]], dp0[9:12], atol=1e-7)
+
+    def test_unwrap_refs_is_idempotent_and_nearest(self):
+        x0 = np.zeros(12)
+        x0[5] = -3.1
+        refs = np.zeros((3, 12))
+        refs[:, 5] = [3.1, 3.1 - 2 * math.pi + 0.01, 3.15]
+        r1 = ocp_numpy.unwrap_refs(x0, refs)
+        self.assertAlmostEqual(r1[0, 5], 3.1 - 2 * math.pi)
+        self.assertTrue(np.all(np.abs(np.diff(np.r_[x0[5], r1[:, 5]])) < 0.1))
+        np.testing.assert_allclose(ocp_numpy.unwrap_refs(x0, r1), r1)
+
+
+class OcpTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        # The lateral push turns the DS away within 0.4 s: its first 4 instances are feasible with
+        # hard constraints, later ones need the slacks (the thesis's hard-constraint failures).
+        cls.data = make_instances.generate("iv", 8, "lateral")
+
+    def test_cost_and_constraints_match_numpy(self):
+        for soft in (True, False):
+            s = settings("iv", ph=8, ch=3, soft=soft)  # ch < ph: held inputs and their weight
+            veh = vehicle()
+            nmpc = casadi_nmpc.CasadiNmpc(s, veh)
+            inst = make_instances.generate("iv", 1, "lateral", overrides=dict(ph=8, ch=3))[
+                "instances"][0]
+            p = nmpc.parameters(inst)
+            rng = np.random.default_rng(1)
+            prob = ocp_numpy.Problem(s, veh, inst)
+            for _ in range(5):
+                w = np.concatenate([rng.uniform(-40, 40, nmpc.n_u),
+                                    np.asarray(inst["guess_x"]).ravel() + rng.normal(size=nmpc.n_x),
+                                    rng.uniform(0, 1, nmpc.n_slack)])
+                J, g = (np.asarray(v).ravel() for v in nmpc.nlp_fn(w, p))
+                u, x, sl = nmpc.split(w)
+                self.assertAlmostEqual(J[0], prob.cost(u, x, sl), delta=1e-9 * abs(J[0]))
+                rows = prob.active_rows(x) - (sl if soft else 0)
+                np.testing.assert_allclose(g[12 * s["ph"]:], rows, atol=1e-10)
+
+    def test_solutions_pass_the_self_check(self):
+        for integrator in ("euler", "rk4"):
+            for soft in (True, False):
+                s = dict(self.data["settings"], integrator=integrator, soft=soft)
+                data = dict(self.data, settings=s,
+                            instances=self.data["instances"][:(8 if soft else 4)])
+                recs = casadi_nmpc.run_file(data, tight=True, check=True)
+                for r in recs:
+                    self.assertTrue(casadi_nmpc.is_success(r["status"]), r["status"])
+                    self.assertEqual(r["check"], [])
+                    self.assertEqual(r["tight_check"], [])
+                    self.assertLess(abs(r["cost"] - r["tight"]["cost"]),
+                                    1e-3 * max(1.0, abs(r["cost"])))
+
+    def test_hard_fov_with_auv_behind_the_ds_camera_is_a_failure(self):
+        s = settings("iv", soft=False)
+        veh = vehicle()
+        inst = copy.deepcopy(self.data["instances"][0])
+        inst["x0"] = [-1.0, 0, -2, 0, 0, 0] + [0.0] * 6  # behind the DS camera, at rest
+        inst["guess_x"] = [inst["x0"]] * s["ph"]
+        inst["guess_u"] = [[0.0] * 8] * s["ch"]
+        res = casadi_nmpc.CasadiNmpc(s, veh).solve(inst)
+        self.assertFalse(casadi_nmpc.is_success(res["status"]), res["status"])
+        # Soft mode still returns a solution with a positive slack.
+        soft = casadi_nmpc.CasadiNmpc(settings("iv", soft=True), veh)
+        res = soft.solve(inst)
+        self.assertTrue(casadi_nmpc.is_success(res["status"]))
+        self.assertGreater(soft.split(res["w"])[2].max(), 0.5)
+
+
+class CompareTest(unittest.TestCase):
+    def test_status_names(self):
+        for s, want in (("kSolved", "solved"), ("Solve_Succeeded", "solved"),
+                        ("acceptable", "acceptable"), ("kBudgetHit", "budget_hit"),
+                        ("Infeasible_Problem_Detected", "infeasible"), ("kFailed", "failed")):
+            self.assertEqual(casadi_nmpc.normalise_status(s), want)
+        self.assertFalse(casadi_nmpc.is_success("kInfeasible"))
+
+    def test_comparison_summary(self):
+        data = make_instances.generate("iv", 3, "static")
+        recs = casadi_nmpc.run_file(data, tight=True)
+        for inst, r in zip(data["instances"], recs):
+            inst["ours"] = {"ms": r["ms"] / 4.0, "iters": r["iters"], "cost": r["cost"] * (1 + 1e-4),
+                            "status": "solved"}
+            inst["ours_tight"] = {"cost": r["tight"]["cost"], "status": "kSolved"}
+        data["instances"][1]["ours"]["status"] = "kInfeasible"
+        row = run_bench.compare(data, recs)
+        self.assertAlmostEqual(row["speedup_median"], 4.0, places=6)
+        self.assertEqual(row["ours"]["failures"], 1)
+        self.assertEqual(row["cost_compared"], 2)
+        self.assertLess(row["cost_rel_diff_max"], 1.01e-4)
+        self.assertGreater(row["cost_rel_diff_max"], 0.99e-4 / (1 + 1e-4) * min(
+            1.0, min(abs(r["cost"]) for r in recs)))
+        self.assertEqual(row["cost_rel_diff_max_tight"], 0.0)
+
+
+if __name__ == "__main__":
+    unittest.main()
