@@ -52,9 +52,11 @@ class DisturbanceProfile {
   Vec6 wrench_ = Vec6::Zero();
   Vec3 current_ = Vec3::Zero();
   double last_t_ = 0.0;
+  double t0_ = 0.0;       ///< time of the first update: profiles are timed from it [s]
   bool started_ = false;
-  double z_start_ = 0.0;
-  int direction_ = -1;
+  double z_start_ = 0.0;  ///< vertical oscillation: extreme DS z of the current leg [m]
+  int direction_ = -1;    ///< vertical oscillation: −1 pushing down, +1 pushing up
+  Vec3 gm_state_ = Vec3::Zero();  ///< Gauss–Markov part of the current (world) [m/s]
   std::mt19937 rng_;
 };
 
