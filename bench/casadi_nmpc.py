@@ -137,7 +137,7 @@ def check_settings(s):
 class CasadiNmpc:
     """The docs/ocp.md NLP, built once, solved per instance."""
 
-    def __init__(self, settings, vehicle, tol=None):
+    def __init__(self, settings, vehicle, tol=None, dual_warm_start=False):
         check_settings(settings)
         self.s = settings
         self.veh = vehicle
@@ -146,7 +146,11 @@ class CasadiNmpc:
         self.soft = bool(settings["soft"])
         self.ds_fov = bool(settings["ds_fov"])
         self.auv_fov = bool(settings["auv_fov"])
-        self.n_rows = 4 * ph * (int(self.ds_fov) + int(self.auv_fov))
+        # Layout of docking_nlp.h, so that primal and dual vectors map one to one:
+        # w = [u_0..u_{ch-1}, x_1..x_ph, slacks of step 1 (DS rows, AUV rows), step 2, ...];
+        # g = [step 1: 12 dynamics rows, 4 DS-FOV rows, 4 AUV-FOV rows; step 2: ...].
+        self.rows_per_step = 4 * (int(self.ds_fov) + int(self.auv_fov))
+        self.n_rows = self.rows_per_step * ph
         self.n_slack = self.n_rows if self.soft else 0
 
         U = ca.SX.sym("U", 8, ch)
@@ -169,37 +173,41 @@ class CasadiNmpc:
         eps = float(settings["input_weight"])
         nb = ca.DM(vehicle.camera_normals_body)  # 4 x 3
         c = ca.DM(vehicle.camera_position)
+        nr = self.rows_per_step
 
         J = 0
-        dyn = []
-        ds_rows = []
-        auv_rows = []
+        g_parts = []
+        fov_parts = []  # FOV rows without slacks (for the slack initial guess)
         x_prev = P_x0
         for i in range(ph):
             u_i = U[:, min(i, ch - 1)]  # held inputs eliminated (4.5)
             x_i1 = X[:, i]
-            dyn.append(x_i1 - Phi(x_prev, u_i))  # (4.4)
+            g_parts.append(x_i1 - Phi(x_prev, u_i))  # (4.4)
             e = x_i1 - P_ref[:, i]
             J += ca.sum1(Q * e * e)  # (4.3) B
             J += eps * ca.sumsqr(u_i)  # input weight, every step
             p_i = x_i1[0:3]
+            fov = []
             if self.ds_fov:  # n_{k,i} . (p_i - a_i) <= 0  (4.9)
                 N_i = ca.reshape(P_n[:, i], 3, 4).T
-                ds_rows.append(ca.mtimes(N_i, p_i - P_a[:, i]))
+                fov.append(ca.mtimes(N_i, p_i - P_a[:, i]))
             if self.auv_fov:  # n_k^b . (R^T (q_i - p_i) - c) <= 0
                 R_i = _rotation(x_i1[3:6])
-                auv_rows.append(ca.mtimes(nb, ca.mtimes(R_i.T, P_q[:, i] - p_i) - c))
+                fov.append(ca.mtimes(nb, ca.mtimes(R_i.T, P_q[:, i] - p_i) - c))
+            if fov:
+                h_i = ca.vertcat(*fov)
+                fov_parts.append(h_i)
+                g_parts.append(h_i - S[nr * i:nr * (i + 1)] if self.soft else h_i)
             x_prev = x_i1
         e_t = X[:, ph - 1] - P_ref[:, ph - 1]
         J += ca.sum1(Qt * e_t * e_t)  # (4.3) A
         for i in range(ch - 1):  # (4.3) C, zero for i >= ch-1
             du = U[:, i + 1] - U[:, i]
             J += ca.sum1(Sw * du * du)
-        rows = ca.vertcat(*(ds_rows + auv_rows)) if self.n_rows else ca.SX(0, 1)
         if self.soft:
             J += float(settings["soft_penalty"]) * ca.sum1(S)  # exact L1 penalty
-            rows = rows - S
-        g = ca.vertcat(*dyn, rows)
+        g = ca.vertcat(*g_parts)
+        rows = ca.vertcat(*fov_parts) if fov_parts else ca.SX(0, 1)
 
         self.n_w = w.shape[0]
         self.n_g = g.shape[0]
@@ -207,7 +215,7 @@ class CasadiNmpc:
                                    np.full(self.n_x, -np.inf), np.zeros(self.n_slack)])
         self.ubx = np.concatenate([np.full(self.n_u, float(settings["thrust_max"])),
                                    np.full(self.n_x, np.inf), np.full(self.n_slack, np.inf)])
-        self.lbg = np.concatenate([np.zeros(12 * ph), np.full(self.n_rows, -np.inf)])
+        self.lbg = np.tile(np.concatenate([np.zeros(12), np.full(nr, -np.inf)]), ph)
         self.ubg = np.zeros(self.n_g)
 
         ipopt = {
@@ -221,12 +229,24 @@ class CasadiNmpc:
             "print_level": 0,
             "sb": "yes",
         }
+        # Optional keys that the C++ side may also set (mpc_settings.h): the push of the initial
+        # point into the bounds, and any further Ipopt options given verbatim.
+        if "bound_push" in settings:
+            for name in ("bound_push", "bound_frac", "warm_start_bound_push",
+                         "warm_start_bound_frac"):
+                ipopt[name] = float(settings["bound_push"])
+        if "mult_bound_push" in settings:
+            ipopt["warm_start_mult_bound_push"] = float(settings["mult_bound_push"])
+        ipopt.update(settings.get("ipopt_options", {}))
+        self.dual_warm_start = bool(dual_warm_start)
+        if self.dual_warm_start:
+            ipopt["warm_start_init_point"] = "yes"
         if tol is not None:
             # The tight re-solve must converge to tol, not stop at the loop's acceptable level.
             ipopt["acceptable_tol"] = min(ipopt["acceptable_tol"], float(tol))
         opts = {"ipopt": ipopt, "print_time": False, "record_time": True}
         self.solver = ca.nlpsol("docking", "ipopt", {"x": w, "p": p, "f": J, "g": g}, opts)
-        self.rows_fn = ca.Function("rows", [w, p], [rows + S if self.soft else rows])
+        self.rows_fn = ca.Function("rows", [w, p], [rows])
         self.nlp_fn = ca.Function("nlp", [w, p], [J, g])  # for tests: cost and constraints
 
     # -------------------------------------------------------------------------- per instance
@@ -259,8 +279,14 @@ class CasadiNmpc:
         """One timed solve from the instance's guess: dict(ms, iters, cost, status, ...)."""
         p = self.parameters(inst)
         w0 = self.initial_guess(inst, p)
+        args = dict(x0=w0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        if self.dual_warm_start:
+            # Ipopt's lambda and bound multipliers in the same layout; CasADi's lam_x = z_U - z_L.
+            args["lam_g0"] = np.asarray(inst["guess_lambda"], float)
+            args["lam_x0"] = np.asarray(inst["guess_z_u"], float) - np.asarray(inst["guess_z_l"],
+                                                                                  float)
         t0 = time.perf_counter()
-        sol = self.solver(x0=w0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        sol = self.solver(**args)
         ms = (time.perf_counter() - t0) * 1e3
         st = self.solver.stats()
         w = np.asarray(sol["x"]).reshape(-1)
@@ -321,8 +347,13 @@ def load_instances(path):
 def run_file(data, tight=True, check=False, progress=None):
     """Solve every instance of one configuration; return a list of per-instance records."""
     veh = ocp_numpy.Vehicle(data["vehicle"])
-    loop = CasadiNmpc(data["settings"], veh)
-    tight_solver = CasadiNmpc(data["settings"], veh, tol=TIGHT_TOL) if tight else None
+    # Primal-dual warm start only when the settings ask for it and every instance has the duals.
+    ws = normalise_status(data["settings"].get("warm_start", "primal")) in ("primaldual",) and all(
+        all(k in inst for k in ("guess_lambda", "guess_z_l", "guess_z_u"))
+        for inst in data["instances"])
+    loop = CasadiNmpc(data["settings"], veh, dual_warm_start=ws)
+    tight_solver = CasadiNmpc(data["settings"], veh, tol=TIGHT_TOL, dual_warm_start=ws) \
+        if tight else None
     out = []
     for k, inst in enumerate(data["instances"]):
         res = loop.solve(inst)

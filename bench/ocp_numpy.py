@@ -204,14 +204,15 @@ class Problem:
         return ds, auv
 
     def active_rows(self, x):
-        """The FOV rows switched on, concatenated in the order of the slacks."""
+        """The FOV rows switched on, in the order of the slacks: step 1 (DS rows, AUV rows),
+        step 2, ... (the layout of docking_nlp.h)."""
         ds, auv = self.fov_rows(x)
-        rows = []
+        parts = []
         if self.s["ds_fov"]:
-            rows.append(ds.reshape(-1))
+            parts.append(ds)
         if self.s["auv_fov"]:
-            rows.append(auv.reshape(-1))
-        return np.concatenate(rows) if rows else np.zeros(0)
+            parts.append(auv)
+        return np.hstack(parts).reshape(-1) if parts else np.zeros(0)
 
     def cost(self, u, x, slack=None):
         """J of docs/ocp.md (blocks A, B, C, input weight, L1 slack penalty)."""

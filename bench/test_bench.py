@@ -153,7 +153,9 @@ class OcpTest(unittest.TestCase):
                 u, x, sl = nmpc.split(w)
                 self.assertAlmostEqual(J[0], prob.cost(u, x, sl), delta=1e-9 * abs(J[0]))
                 rows = prob.active_rows(x) - (sl if soft else 0)
-                np.testing.assert_allclose(g[12 * s["ph"]:], rows, atol=1e-10)
+                per_step = g.reshape(s["ph"], -1)  # 12 dynamics rows then the FOV rows
+                np.testing.assert_allclose(per_step[:, 12:].ravel(), rows, atol=1e-10)
+                self.assertEqual(per_step.shape[1], 12 + 8)
 
     def test_solutions_pass_the_self_check(self):
         for integrator in ("euler", "rk4"):
