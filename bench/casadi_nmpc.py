@@ -285,13 +285,16 @@ class CasadiNmpc:
             args["lam_g0"] = np.asarray(inst["guess_lambda"], float)
             args["lam_x0"] = np.asarray(inst["guess_z_u"], float) - np.asarray(inst["guess_z_l"],
                                                                                   float)
+        c0 = time.process_time()
         t0 = time.perf_counter()
         sol = self.solver(**args)
         ms = (time.perf_counter() - t0) * 1e3
+        cpu_ms = (time.process_time() - c0) * 1e3
         st = self.solver.stats()
         w = np.asarray(sol["x"]).reshape(-1)
         return {
             "ms": ms,
+            "cpu_ms": cpu_ms,
             "ipopt_ms": 1e3 * float(st.get("t_wall_total", float("nan"))),
             "iters": int(st.get("iter_count", -1)),
             "cost": float(sol["f"]),
@@ -357,7 +360,7 @@ def run_file(data, tight=True, check=False, progress=None):
     out = []
     for k, inst in enumerate(data["instances"]):
         res = loop.solve(inst)
-        rec = {key: res[key] for key in ("ms", "ipopt_ms", "iters", "cost", "status")}
+        rec = {key: res[key] for key in ("ms", "cpu_ms", "ipopt_ms", "iters", "cost", "status")}
         if check:
             rec["check"] = self_check(loop, inst, res)
         if tight_solver is not None:
@@ -383,9 +386,11 @@ def main(argv=None):
     ms = np.array([r["ms"] for r in recs])
     it = np.array([r["iters"] for r in recs])
     fails = sum(not is_success(r["status"]) for r in recs)
-    print("%s: %d solves, median %.2f ms, p90 %.2f, max %.2f, median iters %g, failures %d"
+    cpu = np.array([r["cpu_ms"] for r in recs])
+    print("%s: %d solves, wall median %.2f ms, p90 %.2f, p99 %.2f, max %.2f (CPU median %.2f ms), "
+          "median iters %g, failures %d"
           % (data.get("name", args.instances), len(recs), np.median(ms), np.percentile(ms, 90),
-             ms.max(), np.median(it), fails))
+             np.percentile(ms, 99), ms.max(), np.median(cpu), np.median(it), fails))
     if args.check:
         bad = [(k, r.get("check", []) + r.get("tight_check", [])) for k, r in enumerate(recs)]
         bad = [(k, p) for k, p in bad if p]

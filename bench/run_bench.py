@@ -113,6 +113,7 @@ def compare(data, recs):
     have_ours = all("ours" in i and i["ours"] for i in insts)
     cas = stats([r["ms"] for r in recs], [r["iters"] for r in recs], [r["status"] for r in recs])
     cas["ipopt_median_ms"] = float(np.median([r["ipopt_ms"] for r in recs]))
+    cas["cpu_median_ms"] = float(np.median([r["cpu_ms"] for r in recs]))
     out = {
         "name": data.get("name"),
         "ph": int(s["ph"]), "ch": int(s["ch"]), "dt": float(s["dt"]),
