@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <random>
 #include <stdexcept>
 
@@ -55,6 +57,12 @@ Vec12 randomMultiplier() {
 template <typename M1, typename M2>
 double relativeError(const M1& analytic, const M2& fd) {
   return (analytic - fd).cwiseAbs().maxCoeff() / std::max(1.0, analytic.cwiseAbs().maxCoeff());
+}
+
+std::string sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3e", v);
+  return buf;
 }
 
 constexpr int kSamples = 1000;
@@ -143,8 +151,8 @@ TEST(MpcModel, JacobiansMatchCentralDifferences) {
     worst_A = std::max(worst_A, relativeError(A, A_fd));
     worst_B = std::max(worst_B, relativeError(B, B_fd));
   }
-  ::testing::Test::RecordProperty("worst_rel_err_A", std::to_string(worst_A));
-  ::testing::Test::RecordProperty("worst_rel_err_B", std::to_string(worst_B));
+  ::testing::Test::RecordProperty("worst_rel_err_A", sci(worst_A));
+  ::testing::Test::RecordProperty("worst_rel_err_B", sci(worst_B));
   EXPECT_LT(worst_A, kTol);
   EXPECT_LT(worst_B, kTol);
 }
@@ -170,7 +178,7 @@ TEST(MpcModel, ContractedHessianMatchesDifferencedJacobian) {
     }
     worst = std::max(worst, relativeError(H, H_fd));
   }
-  ::testing::Test::RecordProperty("worst_rel_err_Hxx", std::to_string(worst));
+  ::testing::Test::RecordProperty("worst_rel_err_Hxx", sci(worst));
   EXPECT_LT(worst, kTol);
 }
 
@@ -258,8 +266,8 @@ void checkDiscreteDerivatives(Integrator method) {
     max_hxu = std::max(max_hxu, Hxu.cwiseAbs().maxCoeff());
     max_huu = std::max(max_huu, Huu.cwiseAbs().maxCoeff());
   }
-  ::testing::Test::RecordProperty("worst_rel_err_jacobian", std::to_string(worst_J));
-  ::testing::Test::RecordProperty("worst_rel_err_hessian", std::to_string(worst_H));
+  ::testing::Test::RecordProperty("worst_rel_err_jacobian", sci(worst_J));
+  ::testing::Test::RecordProperty("worst_rel_err_hessian", sci(worst_H));
   EXPECT_LT(worst_J, kTol);
   EXPECT_LT(worst_H, kTol);
   if (method == Integrator::kEuler) {
