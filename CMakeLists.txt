@@ -101,8 +101,10 @@ endforeach()
 if(CATKIN_ENABLE_TESTING)
   foreach(part model config mpc sim)
     file(GLOB PART_TESTS CONFIGURE_DEPENDS test/${part}/*.cpp)
+    # One shared gtest main (test/test_main.cpp) for every binary.
+    list(FILTER PART_TESTS EXCLUDE REGEX ".*/(test_)?main\\.cpp$")
     if(PART_TESTS AND TARGET auv_docking_${part})
-      catkin_add_gtest(test_${part} ${PART_TESTS}
+      catkin_add_gtest(test_${part} ${PART_TESTS} test/test_main.cpp
         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
       target_compile_definitions(test_${part} PRIVATE
         AUV_DOCKING_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
