@@ -26,6 +26,10 @@ class DsPredictor {
   virtual Eigen::MatrixXd predict(const Vec12& x_ds_now, int steps, double dt) const = 0;
   /** Forget the history. */
   virtual void reset() = 0;
+  /** The world-frame wrench (Fx, Fy, Fz, Mx, My, Mz) [N, N·m] the predictor drives the DS model
+   *  with: zero for the fixed and free-drift predictors, and for the disturbance-aware one until
+   *  it has enough history. For diagnostics. */
+  virtual Vec6 estimatedWrench() const { return Vec6::Zero(); }
 };
 
 struct PredictorSettings {
@@ -34,8 +38,15 @@ struct PredictorSettings {
   int substeps = 1;
   /** History window used to estimate the disturbance wrench [s]. */
   double estimation_window = 0.5;
-  /** Tikhonov regularisation of the wrench least squares (pulls the estimate toward 0). */
+  /** Tikhonov regularisation of the wrench least squares (pulls the estimate toward 0). It is
+   *  relative: the estimate is the window's time-averaged wrench divided by (1 + this). */
   double estimation_regularisation = 1e-6;
+  /** Shortest history span that gives a wrench estimate; below it the disturbance-aware
+   *  predictor drifts freely (a short span amplifies velocity noise) [s]. */
+  double min_estimation_span = 0.2;
+  /** Consecutive odometry samples further apart than this are not used for the estimate
+   *  (a dropout or a paused simulation) [s]. */
+  double max_sample_gap = 0.2;
 };
 
 /** The DS is the same vehicle as the AUV with no thrusters (SPEC §3): `ds_model` is its MPC model. */
