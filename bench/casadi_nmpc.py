@@ -317,6 +317,7 @@ def self_check(nmpc, inst, res, dyn_tol=1e-8, con_tol=1e-6):
     u, x, s = nmpc.split(res["w"])
     prob = ocp_numpy.Problem(nmpc.s, nmpc.veh, inst)
     r = prob.dynamics_residual(u, x)
+    res["dyn_residual"] = r
     if r > dyn_tol:
         problems.append("dynamics residual %.3g > %.1g" % (r, dyn_tol))
     lo, hi = float(nmpc.s["thrust_min"]), float(nmpc.s["thrust_max"])
@@ -362,12 +363,17 @@ def run_file(data, tight=True, check=False, progress=None):
         res = loop.solve(inst)
         rec = {key: res[key] for key in ("ms", "cpu_ms", "ipopt_ms", "iters", "cost", "status")}
         if check:
-            rec["check"] = self_check(loop, inst, res)
+            # At the loop tolerance Ipopt only promises constraint violations of order tol.
+            rec["check"] = self_check(loop, inst, res,
+                                      dyn_tol=max(1e-8, float(data["settings"]["tol"])))
+            rec["dyn_residual"] = res["dyn_residual"]
         if tight_solver is not None:
             tr = tight_solver.solve(inst)
             rec["tight"] = {"cost": tr["cost"], "status": tr["status"], "iters": tr["iters"]}
             if check:
-                rec["tight_check"] = self_check(tight_solver, inst, tr, con_tol=1e-7)
+                rec["tight_check"] = self_check(tight_solver, inst, tr, dyn_tol=1e-8,
+                                                con_tol=1e-7)
+                rec["tight"]["dyn_residual"] = tr["dyn_residual"]
         out.append(rec)
         if progress:
             progress(k, len(data["instances"]))
