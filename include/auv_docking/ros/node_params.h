@@ -1,0 +1,33 @@
+#pragma once
+// ROS parameters shared by the SIL nodes: the config files of a run and the MPC switches that the
+// launch file may override. Bad values throw ConfigError naming the parameter and the value.
+#include <ros/node_handle.h>
+
+#include <optional>
+#include <string>
+
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/mpc/mpc_settings.h"
+
+namespace auv_docking {
+
+/** A required string parameter (a file path); throws ConfigError if unset, empty or not a string. */
+std::string requiredStringParam(const ros::NodeHandle& nh, const std::string& name);
+
+/** An optional bool parameter: unset or "" → nullopt; true/false or "true"/"false" → the value;
+ *  anything else throws ConfigError "<ns>/<name>: expected true or false, got ...". */
+std::optional<bool> optionalBoolParam(const ros::NodeHandle& nh, const std::string& name);
+
+/** An optional double parameter: unset or "" → fallback; a number within [lo, hi] → it;
+ *  anything else throws ConfigError. */
+double doubleParam(const ros::NodeHandle& nh, const std::string& name, double fallback, double lo,
+                   double hi);
+
+/** MPC settings of the run: ~mpc_config, then the overrides of ~scenario_file (if set), then the
+ *  ROS parameters ~predict, ~ds_fov, ~auv_fov, ~soft (if set). */
+MpcSettings loadMpcSettingsFromParams(const ros::NodeHandle& pnh);
+
+/** ~vehicle_config. */
+VehicleConfig loadVehicleConfigFromParams(const ros::NodeHandle& pnh);
+
+}  // namespace auv_docking

@@ -1,0 +1,111 @@
+#pragma once
+// Ground-truth monitor of one docking run (SPEC §7, §8): docking metrics at the first docking,
+// solve-time statistics, safety counters, and the result JSON + per-period CSV. ROS-free, so the
+// in-process campaigns can use it too.
+#include <string>
+#include <vector>
+
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/types.h"
+
+namespace auv_docking {
+
+/** Docking state of an AUV/DS pair (SPEC §4, §7). */
+struct DockingMetrics {
+  /** Every component of connector_error below the tolerance (thesis §6.1). */
+  bool docked = false;
+  /** Per-axis |Δ| between the AUV and DS connectors, world frame [m]. */
+  Vec3 connector_error = Vec3::Zero();
+  /** Euclidean connector distance [m]. */
+  double connector_distance = 0.0;
+  /** Angle between the AUV attitude and the docked-pose attitude [rad], in [0, π]. */
+  double attitude_error = 0.0;
+  /** Speed of the AUV connector relative to the DS connector, world frame [m/s]. */
+  double relative_speed = 0.0;
+};
+DockingMetrics dockingMetrics(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry);
+
+/** World velocity of a body-fixed point r of a vehicle at state x: R (v + ω × r) [m/s]. */
+Vec3 bodyPointVelocityInWorld(const Vec12& x, const Vec3& point_in_body);
+
+/** Quantile q ∈ [0, 1] of `values` with linear interpolation between order statistics; NaN if
+ *  empty. */
+double quantile(std::vector<double> values, double q);
+
+/** One control period of the run, for the CSV. */
+struct RunSample {
+  double t = 0.0;
+  Vec12 x_auv = Vec12::Zero();
+  Vec12 x_ds = Vec12::Zero();
+  /** Docked-pose reference (DP state of the true DS, SPEC §4). */
+  Vec12 x_dp = Vec12::Zero();
+  /** Thrust command in effect [N]. */
+  Vec8 command = Vec8::Zero();
+  /** Thrust applied by the simulator (after saturation and lag) [N]. */
+  Vec8 applied = Vec8::Zero();
+  DockingMetrics docking;
+};
+
+class RunRecorder {
+ public:
+  RunRecorder(const VehicleConfig& auv, const std::string& scenario, bool predict);
+
+  /** Record one control period: ground-truth states, the command in effect and the applied
+   *  thrust. Updates docking (first docking time and metrics) and the FOV-violation count. */
+  const RunSample& addSample(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8& command,
+                             const Vec8& applied);
+  /** One MPC solve: its wall time [ms] and whether it missed the control period. */
+  void addSolve(double solve_ms, bool deadline_missed);
+  /** A period whose command did not arrive in time (counts as a deadline miss, no solve time). */
+  void addMissedPeriod() { ++deadline_misses_; }
+  /** A received command: counts a thrust-bound violation if any entry is outside the bounds. */
+  void addCommand(const Vec8& command);
+  /** A rejected command with a non-finite entry. */
+  void addNanCommand() { ++nan_commands_; }
+  /** A rejected command of the wrong size. */
+  void addMalformedCommand() { ++malformed_commands_; }
+
+  bool docked() const { return docked_; }
+  double dockingTime() const { return docking_time_; }
+  /** Solve times recorded so far [ms]. */
+  const std::vector<double>& solveTimes() const { return solve_ms_; }
+  int deadlineMisses() const { return deadline_misses_; }
+  int thrustBoundViolations() const { return thrust_bound_violations_; }
+  int nanCommands() const { return nan_commands_; }
+  int fovViolations() const { return fov_violations_; }
+  const std::vector<RunSample>& samples() const { return samples_; }
+
+  /** The result JSON (keys of the SIL issue: docked, docking_time_s, connector_error_m,
+   *  attitude_error_rad, relative_speed_mps, solve_ms {median, p90, p99, max}, deadline_misses,
+   *  thrust_bound_violations, nan_commands, fov_violations, plus details). `end_reason` is
+   *  "settled" or "timeout". */
+  std::string resultJson(const std::string& end_reason, double real_time_factor,
+                         double wall_time_s) const;
+  /** Write the JSON to `file` and the CSV to the same path with extension .csv. Returns false
+   *  with `error` set when a file cannot be written. */
+  bool write(const std::string& file, const std::string& end_reason, double real_time_factor,
+             double wall_time_s, std::string* error) const;
+  /** The CSV path beside a result file: "r.json" -> "r.csv". */
+  static std::string csvPathFor(const std::string& result_file);
+
+ private:
+  VehicleConfig auv_;
+  Pose dp_in_ds_;
+  std::string scenario_;
+  bool predict_;
+  std::vector<RunSample> samples_;
+  std::vector<double> solve_ms_;
+  bool docked_ = false;
+  double docking_time_ = -1.0;
+  DockingMetrics at_docking_;
+  int deadline_misses_ = 0;
+  int thrust_bound_violations_ = 0;
+  int nan_commands_ = 0;
+  int malformed_commands_ = 0;
+  int fov_violations_ = 0;
+  int ds_fov_violations_ = 0;
+  int auv_fov_violations_ = 0;
+  int commands_ = 0;
+};
+
+}  // namespace auv_docking

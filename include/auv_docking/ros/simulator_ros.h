@@ -1,0 +1,97 @@
+#pragma once
+// simulator_node: owns the UnderwaterSimulator, publishes /clock, odometry and TF of both vehicles,
+// applies /auv/thrust_cmd, /ds/disturbance and /ocean_current, and monitors the run (ground-truth
+// docking, solve times, safety counters) into the result JSON + CSV (SIL issue, SPEC §7, §8).
+//
+// Pacing (~real_time_factor):
+//   > 0  the simulated clock runs at that multiple of wall time, in chunks of ~clock_step; odometry
+//        is published every control period and a command is applied as soon as it arrives. A
+//        period whose command (SolverDiagnostics stamped with that period's odometry) has not
+//        arrived by the next period counts as a missed deadline.
+//   = 0  lockstep: after publishing the odometry of period k the simulator waits (up to
+//        ~lockstep_timeout of wall time) for the MPC's answer for that stamp — its thrust command
+//        and its SolverDiagnostics — and for the disturbance of that stamp, then advances one
+//        period. The solve's wall time is recorded against the period.
+#include <geometry_msgs/Vector3Stamped.h>
+#include <geometry_msgs/WrenchStamped.h>
+#include <ros/ros.h>
+#include <std_msgs/Float64MultiArray.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <memory>
+#include <string>
+
+#include "auv_docking/SolverDiagnostics.h"
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/ros/run_recorder.h"
+#include "auv_docking/ros/scenario.h"
+#include "auv_docking/sim/simulator.h"
+
+namespace auv_docking {
+
+class SimulatorNode {
+ public:
+  /** Reads the parameters and configs; throws ConfigError on a bad one. */
+  SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh);
+  /** Runs until the run ends (docked + settle time, timeout) or ROS shuts down; writes the result.
+   *  Returns the process exit code. */
+  int run();
+
+ private:
+  void thrustCallback(const std_msgs::Float64MultiArray::ConstPtr& msg);
+  void disturbanceCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg);
+  void currentCallback(const geometry_msgs::Vector3Stamped::ConstPtr& msg);
+  void diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg);
+
+  /** Publish /clock, both odometries, TF and the ground-truth docking status at the current time,
+   *  and record the period (recorder sample). */
+  void publishState(bool record);
+  void publishClock();
+  /** Lockstep / start-up wait for the answers to the odometry of `stamp`. Re-publishes the
+   *  odometry every ~republish_period (late subscribers). Returns false on timeout. */
+  bool waitForAnswer(const ros::Time& stamp, double timeout_s);
+  bool answered(const ros::Time& stamp) const;
+  /** Ends the run when docked + settle time or timeout; sets end_reason_. */
+  bool finished();
+  void writeResult();
+  ros::Time stampOf(long period_index) const;
+
+  ros::NodeHandle nh_, pnh_;
+  VehicleConfig vehicle_;
+  ScenarioConfig scenario_;
+  MpcSettings mpc_;
+  std::unique_ptr<UnderwaterSimulator> sim_;
+  std::unique_ptr<RunRecorder> recorder_;
+
+  double period_ = 0.02;
+  double real_time_factor_ = 1.0;
+  double clock_step_ = 0.002;
+  double lockstep_timeout_ = 2.0;
+  double startup_timeout_ = 60.0;
+  double republish_period_ = 0.25;
+  bool wait_for_disturbance_ = true;
+  std::string result_file_;
+  std::string world_frame_ = "world";
+  std::string auv_frame_ = "auv/base_link";
+  std::string ds_frame_ = "ds/base_link";
+
+  ros::Publisher clock_pub_, auv_odom_pub_, ds_odom_pub_, status_pub_;
+  ros::Subscriber thrust_sub_, disturbance_sub_, current_sub_, diag_sub_;
+  tf2_ros::TransformBroadcaster tf_;
+  tf2_ros::StaticTransformBroadcaster static_tf_;
+
+  long period_index_ = 0;
+  ros::Time last_odom_stamp_;
+  Vec8 command_ = Vec8::Zero();
+  /** Receipt counters of the current wait. */
+  int thrust_msgs_since_odom_ = 0;
+  ros::Time last_diag_stamp_{0, 0};
+  bool have_diag_ = false;
+  ros::Time last_disturbance_stamp_{0, 0};
+  bool have_disturbance_ = false;
+  std::string end_reason_;
+  ros::WallTime wall_start_;
+};
+
+}  // namespace auv_docking

@@ -1,0 +1,174 @@
+#include "auv_docking/ros/conversions.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace auv_docking {
+
+namespace {
+
+Eigen::Quaterniond quaternionOf(const Vec3& rpy) {
+  Eigen::Quaterniond q(rotation(rpy));
+  q.normalize();
+  return q;
+}
+
+bool finite(double v) { return std::isfinite(v); }
+
+}  // namespace
+
+geometry_msgs::Pose poseToMsg(const Pose& pose) {
+  geometry_msgs::Pose m;
+  m.position.x = pose.p(0);
+  m.position.y = pose.p(1);
+  m.position.z = pose.p(2);
+  const Eigen::Quaterniond q = quaternionOf(pose.rpy);
+  m.orientation.w = q.w();
+  m.orientation.x = q.x();
+  m.orientation.y = q.y();
+  m.orientation.z = q.z();
+  return m;
+}
+
+geometry_msgs::Transform poseToTransform(const Pose& pose) {
+  const geometry_msgs::Pose m = poseToMsg(pose);
+  geometry_msgs::Transform t;
+  t.translation.x = m.position.x;
+  t.translation.y = m.position.y;
+  t.translation.z = m.position.z;
+  t.rotation = m.orientation;
+  return t;
+}
+
+nav_msgs::Odometry stateToOdometry(const Vec12& x, const ros::Time& stamp,
+                                   const std::string& world_frame, const std::string& body_frame) {
+  nav_msgs::Odometry o;
+  o.header.stamp = stamp;
+  o.header.frame_id = world_frame;
+  o.child_frame_id = body_frame;
+  o.pose.pose = poseToMsg(Pose(x.segment<3>(idx::kPos), x.segment<3>(idx::kAtt)));
+  // REP-105: the twist is expressed in the child (body) frame.
+  o.twist.twist.linear.x = x(idx::kLin + 0);
+  o.twist.twist.linear.y = x(idx::kLin + 1);
+  o.twist.twist.linear.z = x(idx::kLin + 2);
+  o.twist.twist.angular.x = x(idx::kAng + 0);
+  o.twist.twist.angular.y = x(idx::kAng + 1);
+  o.twist.twist.angular.z = x(idx::kAng + 2);
+  return o;
+}
+
+bool odometryToState(const nav_msgs::Odometry& odom, Vec12* x, std::string* why) {
+  const auto& p = odom.pose.pose.position;
+  const auto& q = odom.pose.pose.orientation;
+  const auto& v = odom.twist.twist.linear;
+  const auto& w = odom.twist.twist.angular;
+  const struct {
+    const char* name;
+    double value;
+  } fields[] = {{"pose.position.x", p.x},      {"pose.position.y", p.y},
+                {"pose.position.z", p.z},      {"pose.orientation.x", q.x},
+                {"pose.orientation.y", q.y},   {"pose.orientation.z", q.z},
+                {"pose.orientation.w", q.w},   {"twist.linear.x", v.x},
+                {"twist.linear.y", v.y},       {"twist.linear.z", v.z},
+                {"twist.angular.x", w.x},      {"twist.angular.y", w.y},
+                {"twist.angular.z", w.z}};
+  for (const auto& f : fields) {
+    if (!finite(f.value)) {
+      if (why) {
+        std::ostringstream os;
+        os << f.name << " is " << f.value;
+        *why = os.str();
+      }
+      return false;
+    }
+  }
+  Eigen::Quaterniond quat(q.w, q.x, q.y, q.z);
+  const double n = quat.norm();
+  if (n < 1e-6) {
+    if (why) *why = "pose.orientation has zero norm";
+    return false;
+  }
+  quat.coeffs() /= n;
+  Vec12 out;
+  out << p.x, p.y, p.z, eulerFromRotation(quat.toRotationMatrix()), v.x, v.y, v.z, w.x, w.y, w.z;
+  *x = out;
+  return true;
+}
+
+std_msgs::Float64MultiArray thrustToMsg(const Vec8& f) {
+  std_msgs::Float64MultiArray m;
+  m.layout.dim.resize(1);
+  m.layout.dim[0].label = "thrusters";
+  m.layout.dim[0].size = kNu;
+  m.layout.dim[0].stride = kNu;
+  m.layout.data_offset = 0;
+  m.data.assign(f.data(), f.data() + kNu);
+  return m;
+}
+
+bool msgToThrust(const std_msgs::Float64MultiArray& msg, Vec8* f, std::string* why) {
+  const size_t offset = msg.layout.data_offset;
+  if (msg.data.size() != kNu + offset) {
+    if (why) {
+      *why = "expected " + std::to_string(kNu) + " thruster forces, got " +
+             std::to_string(msg.data.size() - std::min(offset, msg.data.size()));
+    }
+    return false;
+  }
+  Vec8 out;
+  for (int i = 0; i < kNu; ++i) {
+    out(i) = msg.data[offset + i];
+    if (!finite(out(i))) {
+      if (why) {
+        std::ostringstream os;
+        os << "thruster " << (i + 1) << " force is " << out(i);
+        *why = os.str();
+      }
+      return false;
+    }
+  }
+  *f = out;
+  return true;
+}
+
+nav_msgs::Path statesToPath(const Eigen::MatrixXd& states, const ros::Time& stamp, double dt,
+                            int first_offset, const std::string& frame) {
+  nav_msgs::Path path;
+  path.header.stamp = stamp;
+  path.header.frame_id = frame;
+  if (states.rows() < 6) return path;
+  path.poses.resize(states.cols());
+  for (int i = 0; i < states.cols(); ++i) {
+    auto& ps = path.poses[i];
+    ps.header.frame_id = frame;
+    ps.header.stamp = stamp + ros::Duration(dt * (first_offset + i));
+    ps.pose = poseToMsg(Pose(states.col(i).segment<3>(idx::kPos), states.col(i).segment<3>(idx::kAtt)));
+  }
+  return path;
+}
+
+VehicleFovPyramid pyramidToMsg(const FovPyramid& pyramid, double depth, const std::string& vehicle,
+                               const std::string& observed, const Vec3& observed_point) {
+  VehicleFovPyramid m;
+  m.vehicle = vehicle;
+  m.observed = observed;
+  m.depth = depth;
+  m.apex.x = pyramid.apex(0);
+  m.apex.y = pyramid.apex(1);
+  m.apex.z = pyramid.apex(2);
+  for (int k = 0; k < 4; ++k) {
+    // The core's base vertices are at unit depth along the optical axis (4.6).
+    const Vec3 v = pyramid.apex + depth * (pyramid.vertices[k] - pyramid.apex);
+    m.vertices[k].x = v(0);
+    m.vertices[k].y = v(1);
+    m.vertices[k].z = v(2);
+    m.normals[k].x = pyramid.normals[k](0);
+    m.normals[k].y = pyramid.normals[k](1);
+    m.normals[k].z = pyramid.normals[k](2);
+  }
+  m.margin = fovMargin(pyramid, observed_point);
+  m.violated = m.margin < 0.0;
+  return m;
+}
+
+}  // namespace auv_docking

@@ -1,0 +1,207 @@
+#include "auv_docking/ros/mpc_ros.h"
+
+#include <nav_msgs/Path.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "auv_docking/DockingStatus.h"
+#include "auv_docking/FovPyramids.h"
+#include "auv_docking/config/config_error.h"
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
+#include "auv_docking/ros/conversions.h"
+#include "auv_docking/ros/node_params.h"
+#include "auv_docking/ros/run_recorder.h"
+
+namespace auv_docking {
+
+MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
+  settings_ = loadMpcSettingsFromParams(pnh_);
+  vehicle_ = loadVehicleConfigFromParams(pnh_);
+  odom_timeout_ = doubleParam(pnh_, "odom_timeout", 0.25, 1e-3, 60.0);
+  pair_tolerance_ = doubleParam(pnh_, "pair_tolerance", 0.25 * settings_.dt, 0.0, 10.0);
+  fov_depth_ = doubleParam(pnh_, "fov_depth", 2.0, 0.01, 100.0);
+  pnh_.param<std::string>("world_frame", world_frame_, "world");
+  // The DS is the same vehicle with no thrusters (SPEC §3).
+  controller_ = std::make_unique<MpcController>(settings_, vehicle_, vehicle_);
+
+  thrust_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("auv/thrust_cmd", 10);
+  diag_pub_ = nh_.advertise<SolverDiagnostics>("mpc/diagnostics", 10);
+  auv_path_pub_ = nh_.advertise<nav_msgs::Path>("mpc/predicted_auv_path", 2);
+  dp_path_pub_ = nh_.advertise<nav_msgs::Path>("mpc/predicted_dp_path", 2);
+  ds_path_pub_ = nh_.advertise<nav_msgs::Path>("mpc/predicted_ds_path", 2);
+  fov_pub_ = nh_.advertise<FovPyramids>("mpc/fov_pyramids", 2);
+  status_pub_ = nh_.advertise<DockingStatus>("mpc/docking_status", 10);
+  const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
+  auv_sub_ = nh_.subscribe("auv/odom", 1, &MpcNode::auvCallback, this, hints);
+  ds_sub_ = nh_.subscribe("ds/odom", 1, &MpcNode::dsCallback, this, hints);
+  watchdog_timer_ = nh_.createTimer(ros::Duration(settings_.dt), &MpcNode::watchdog, this);
+  ROS_INFO("mpc: ph %d, ch %d, dt %.3f s, %s goal, DS FOV %s, AUV FOV %s, %s constraints",
+           settings_.horizon, settings_.control_horizon, settings_.dt,
+           settings_.predict ? "dynamic (predicted)" : "fixed", settings_.ds_fov ? "on" : "off",
+           settings_.auv_fov ? "on" : "off", settings_.soft ? "soft" : "hard");
+}
+
+bool MpcNode::store(const nav_msgs::Odometry& msg, const ros::Subscriber& sub, Odom* odom) {
+  Vec12 x;
+  std::string why;
+  if (!odometryToState(msg, &x, &why)) {
+    ROS_ERROR_STREAM_THROTTLE(1.0, sub.getTopic() << ": rejected odometry (" << why << ")");
+    return false;
+  }
+  odom->x = x;
+  odom->stamp = msg.header.stamp;
+  odom->valid = true;
+  return true;
+}
+
+void MpcNode::auvCallback(const nav_msgs::Odometry::ConstPtr& msg) {
+  if (store(*msg, auv_sub_, &auv_)) tryStep();
+}
+
+void MpcNode::dsCallback(const nav_msgs::Odometry::ConstPtr& msg) {
+  if (store(*msg, ds_sub_, &ds_)) tryStep();
+}
+
+void MpcNode::tryStep() {
+  if (!auv_.valid || !ds_.valid) return;
+  if (std::abs((auv_.stamp - ds_.stamp).toSec()) > pair_tolerance_) return;  // wait for the pair
+  const ros::Time stamp = std::max(auv_.stamp, ds_.stamp);
+  if (solved_once_ && stamp == last_solve_stamp_) {
+    // The lockstep simulator re-sent this period's odometry (it missed the answer): re-send it.
+    thrust_pub_.publish(last_thrust_msg_);
+    diag_pub_.publish(last_diag_msg_);
+    return;
+  }
+  // One step per control period.
+  if (solved_once_ && (stamp - last_solve_stamp_).toSec() < 0.5 * settings_.dt) return;
+  const double age = (ros::Time::now() - stamp).toSec();
+  if (age > odom_timeout_) {
+    ROS_WARN_THROTTLE(1.0, "mpc: odometry is %.3f s old (timeout %.3f s); commanding zero thrust",
+                      age, odom_timeout_);
+    publishZero(stamp, "stale_odometry");
+    return;
+  }
+  step(stamp);
+}
+
+void MpcNode::step(const ros::Time& stamp) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point t0 = Clock::now();
+  if (!have_start_) {
+    have_start_ = true;
+    start_stamp_ = stamp;
+  }
+  const MpcResult result = controller_->step(stamp.toSec(), auv_.x, ds_.x);
+  Vec8 f = result.command;
+  bool sane = f.allFinite();
+  if (!sane) {
+    ROS_ERROR_THROTTLE(1.0, "mpc: controller returned a non-finite command; commanding zero");
+    f.setZero();
+  }
+  f = f.cwiseMax(vehicle_.params.thrust_min).cwiseMin(vehicle_.params.thrust_max);
+  last_thrust_msg_ = thrustToMsg(f);
+  thrust_pub_.publish(last_thrust_msg_);
+  const double latency_ms =
+      std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+
+  SolverDiagnostics d;
+  d.header.stamp = stamp;
+  d.header.frame_id = world_frame_;
+  d.status = toString(result.status);
+  d.solve_ms = result.solve_ms;
+  d.latency_ms = latency_ms;
+  d.iterations = result.iterations;
+  d.cost = result.cost;
+  d.period = settings_.dt;
+  d.deadline_missed = latency_ms > 1e3 * settings_.dt;
+  d.used_fallback = result.used_fallback || !sane;
+  d.max_fov_violation = result.max_fov_violation;
+  d.predictor = settings_.predict ? toString(settings_.predictor.type) : "fixed";
+  last_diag_msg_ = d;
+  diag_pub_.publish(d);
+  solved_once_ = true;
+  last_solve_stamp_ = stamp;
+  zero_commanded_ = false;
+  if (d.deadline_missed) {
+    ROS_WARN_THROTTLE(5.0, "mpc: solve + publish took %.1f ms, over the %.0f ms control period",
+                      latency_ms, 1e3 * settings_.dt);
+  }
+  publishVisuals(stamp, result);
+}
+
+void MpcNode::publishZero(const ros::Time& stamp, const std::string& status) {
+  thrust_pub_.publish(thrustToMsg(Vec8::Zero()));
+  SolverDiagnostics d;
+  d.header.stamp = stamp;
+  d.header.frame_id = world_frame_;
+  d.status = status;
+  d.cost = std::numeric_limits<double>::quiet_NaN();
+  d.period = settings_.dt;
+  d.used_fallback = true;
+  d.predictor = settings_.predict ? toString(settings_.predictor.type) : "fixed";
+  diag_pub_.publish(d);
+  zero_commanded_ = true;
+}
+
+void MpcNode::watchdog(const ros::TimerEvent&) {
+  if (!auv_.valid && !ds_.valid) return;  // nothing received yet: nothing to command
+  const ros::Time now = ros::Time::now();
+  const double auv_age = auv_.valid ? (now - auv_.stamp).toSec() : HUGE_VAL;
+  const double ds_age = ds_.valid ? (now - ds_.stamp).toSec() : HUGE_VAL;
+  if (auv_age <= odom_timeout_ && ds_age <= odom_timeout_) return;
+  const bool auv_stale = auv_age > odom_timeout_;
+  ROS_WARN_THROTTLE(1.0, "mpc: no valid odometry on %s for over %.3f s; commanding zero thrust",
+                    (auv_stale ? auv_sub_ : ds_sub_).getTopic().c_str(), odom_timeout_);
+  // Stamped with the last odometry (not now), so a lockstep simulator never takes it for an answer.
+  publishZero(auv_stale ? (auv_.valid ? auv_.stamp : ros::Time(0)) : ds_.stamp, "stale_odometry");
+}
+
+void MpcNode::publishVisuals(const ros::Time& stamp, const MpcResult& result) {
+  const double dt = settings_.dt;
+  if (auv_path_pub_.getNumSubscribers() > 0 && result.predicted_auv.cols() > 0) {
+    auv_path_pub_.publish(statesToPath(result.predicted_auv, stamp, dt, 0, world_frame_));
+  }
+  if (dp_path_pub_.getNumSubscribers() > 0 && result.reference.cols() > 0) {
+    dp_path_pub_.publish(statesToPath(result.reference, stamp, dt, 1, world_frame_));
+  }
+  if (ds_path_pub_.getNumSubscribers() > 0 && result.predicted_ds.cols() > 0) {
+    ds_path_pub_.publish(statesToPath(result.predicted_ds, stamp, dt, 1, world_frame_));
+  }
+  if (fov_pub_.getNumSubscribers() > 0) {
+    FovPyramids m;
+    m.header.stamp = stamp;
+    m.header.frame_id = world_frame_;
+    m.auv = pyramidToMsg(fovPyramid(poseOf(auv_.x), vehicle_.camera), fov_depth_, "auv", "ds",
+                         ds_.x.head<3>());
+    m.ds = pyramidToMsg(fovPyramid(poseOf(ds_.x), vehicle_.camera), fov_depth_, "ds", "auv",
+                        auv_.x.head<3>());
+    m.auv_fov_enabled = settings_.auv_fov;
+    m.ds_fov_enabled = settings_.ds_fov;
+    fov_pub_.publish(m);
+  }
+  const DockingMetrics dm = dockingMetrics(auv_.x, ds_.x, vehicle_.docking);
+  const double t = (stamp - start_stamp_).toSec();
+  if (dm.docked && !docked_once_) {
+    docked_once_ = true;
+    docking_time_ = t;
+  }
+  DockingStatus s;
+  s.header.stamp = stamp;
+  s.header.frame_id = world_frame_;
+  s.docked = dm.docked;
+  s.docked_once = docked_once_;
+  s.docking_time = docking_time_;
+  s.connector_error.x = dm.connector_error(0);
+  s.connector_error.y = dm.connector_error(1);
+  s.connector_error.z = dm.connector_error(2);
+  s.connector_distance = dm.connector_distance;
+  s.attitude_error = dm.attitude_error;
+  s.relative_speed = dm.relative_speed;
+  s.time = t;
+  status_pub_.publish(s);
+}
+
+}  // namespace auv_docking

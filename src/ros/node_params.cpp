@@ -1,0 +1,94 @@
+#include "auv_docking/ros/node_params.h"
+
+#include <XmlRpcValue.h>
+
+#include <cmath>
+
+#include "auv_docking/config/config_error.h"
+#include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/ros/scenario.h"
+
+namespace auv_docking {
+
+namespace {
+
+std::string fullName(const ros::NodeHandle& nh, const std::string& name) {
+  return nh.resolveName(name);
+}
+
+std::string describeParam(XmlRpc::XmlRpcValue& v) {
+  std::string s = v.toXml();
+  return s.size() > 80 ? s.substr(0, 77) + "..." : s;
+}
+
+}  // namespace
+
+std::string requiredStringParam(const ros::NodeHandle& nh, const std::string& name) {
+  XmlRpc::XmlRpcValue v;
+  if (!nh.getParam(name, v)) {
+    throw ConfigError(fullName(nh, name) + ": required ROS parameter is not set");
+  }
+  if (v.getType() != XmlRpc::XmlRpcValue::TypeString) {
+    throw ConfigError(fullName(nh, name) + ": expected a string (a file path), got " +
+                      describeParam(v));
+  }
+  const std::string s = static_cast<std::string>(v);
+  if (s.empty()) throw ConfigError(fullName(nh, name) + ": must not be empty");
+  return s;
+}
+
+std::optional<bool> optionalBoolParam(const ros::NodeHandle& nh, const std::string& name) {
+  XmlRpc::XmlRpcValue v;
+  if (!nh.getParam(name, v)) return std::nullopt;
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeBoolean) return static_cast<bool>(v);
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeString) {
+    const std::string s = static_cast<std::string>(v);
+    if (s.empty()) return std::nullopt;
+    if (s == "true" || s == "True") return true;
+    if (s == "false" || s == "False") return false;
+    throw ConfigError(fullName(nh, name) + ": expected true or false, got '" + s + "'");
+  }
+  throw ConfigError(fullName(nh, name) + ": expected true or false, got " + describeParam(v));
+}
+
+double doubleParam(const ros::NodeHandle& nh, const std::string& name, double fallback, double lo,
+                   double hi) {
+  XmlRpc::XmlRpcValue v;
+  if (!nh.getParam(name, v)) return fallback;
+  double d = 0.0;
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) {
+    d = static_cast<double>(v);
+  } else if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) {
+    d = static_cast<int>(v);
+  } else if (v.getType() == XmlRpc::XmlRpcValue::TypeString &&
+             static_cast<std::string>(v).empty()) {
+    return fallback;
+  } else {
+    throw ConfigError(fullName(nh, name) + ": expected a number, got " + describeParam(v));
+  }
+  if (!std::isfinite(d) || d < lo || d > hi) {
+    throw ConfigError(fullName(nh, name) + ": must be in [" + formatNumber(lo) + ", " +
+                      formatNumber(hi) + "], got " + formatNumber(d));
+  }
+  return d;
+}
+
+MpcSettings loadMpcSettingsFromParams(const ros::NodeHandle& pnh) {
+  const std::string mpc_file = requiredStringParam(pnh, "mpc_config");
+  std::string scenario_file;
+  pnh.getParam("scenario_file", scenario_file);
+  MpcSettings settings = loadRunMpcSettings(mpc_file, scenario_file);
+  MpcOverrides o;
+  o.predict = optionalBoolParam(pnh, "predict");
+  o.ds_fov = optionalBoolParam(pnh, "ds_fov");
+  o.auv_fov = optionalBoolParam(pnh, "auv_fov");
+  o.soft = optionalBoolParam(pnh, "soft");
+  applyMpcOverrides(o, &settings);
+  return settings;
+}
+
+VehicleConfig loadVehicleConfigFromParams(const ros::NodeHandle& pnh) {
+  return loadVehicleConfig(requiredStringParam(pnh, "vehicle_config"));
+}
+
+}  // namespace auv_docking

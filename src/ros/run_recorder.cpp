@@ -1,0 +1,199 @@
+#include "auv_docking/ros/run_recorder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
+#include "auv_docking/model/kinematics.h"
+
+namespace auv_docking {
+
+namespace {
+
+/** A JSON number; non-finite values become null (JSON has no NaN). */
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream os;
+  os << std::setprecision(10) << v;
+  return os.str();
+}
+
+std::string vec(const Vec3& v) { return "[" + num(v(0)) + ", " + num(v(1)) + ", " + num(v(2)) + "]"; }
+
+}  // namespace
+
+Vec3 bodyPointVelocityInWorld(const Vec12& x, const Vec3& point_in_body) {
+  const Vec3 v = x.segment<3>(idx::kLin);
+  const Vec3 w = x.segment<3>(idx::kAng);
+  return rotation(x.segment<3>(idx::kAtt)) * (v + w.cross(point_in_body));
+}
+
+DockingMetrics dockingMetrics(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& g) {
+  DockingMetrics m;
+  m.connector_error = connectorError(x_auv, x_ds, g);
+  m.docked = isDocked(x_auv, x_ds, g);
+  const Vec3 p_ac = bodyPointInWorld(x_auv, g.auv_connector_in_auv.p);
+  const Vec3 p_dc = bodyPointInWorld(x_ds, g.ds_connector_in_ds.p);
+  m.connector_distance = (p_ac - p_dc).norm();
+  // Attitude error against the docked pose: R_dp = R_ds R_dp^ds (SPEC §4).
+  const Mat3 R_world_dp = rotation(x_ds.segment<3>(idx::kAtt)) * g.dockedPoseInDs().R();
+  m.attitude_error = rotationAngleBetween(rotation(x_auv.segment<3>(idx::kAtt)), R_world_dp);
+  m.relative_speed = (bodyPointVelocityInWorld(x_auv, g.auv_connector_in_auv.p) -
+                      bodyPointVelocityInWorld(x_ds, g.ds_connector_in_ds.p))
+                         .norm();
+  return m;
+}
+
+double quantile(std::vector<double> values, double q) {
+  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(values.begin(), values.end());
+  const double pos = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, values.size() - 1);
+  return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
+}
+
+RunRecorder::RunRecorder(const VehicleConfig& auv, const std::string& scenario, bool predict)
+    : auv_(auv), dp_in_ds_(auv.docking.dockedPoseInDs()), scenario_(scenario), predict_(predict) {}
+
+const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec12& x_ds,
+                                        const Vec8& command, const Vec8& applied) {
+  RunSample s;
+  s.t = t;
+  s.x_auv = x_auv;
+  s.x_ds = x_ds;
+  s.x_dp = dockedPoseState(x_ds, dp_in_ds_);
+  s.command = command;
+  s.applied = applied;
+  s.docking = dockingMetrics(x_auv, x_ds, auv_.docking);
+  if (s.docking.docked && !docked_) {
+    docked_ = true;
+    docking_time_ = t;
+    at_docking_ = s.docking;
+  }
+  // Co-visibility on the true states (SPEC §5): the DS centre in the AUV pyramid, the AUV centre
+  // in the DS pyramid.
+  const bool auv_sees_ds = insideFov(fovPyramid(poseOf(x_auv), auv_.camera), x_ds.head<3>());
+  const bool ds_sees_auv = insideFov(fovPyramid(poseOf(x_ds), auv_.camera), x_auv.head<3>());
+  if (!auv_sees_ds) ++auv_fov_violations_;
+  if (!ds_sees_auv) ++ds_fov_violations_;
+  if (!auv_sees_ds || !ds_sees_auv) ++fov_violations_;
+  samples_.push_back(s);
+  return samples_.back();
+}
+
+void RunRecorder::addSolve(double solve_ms, bool deadline_missed) {
+  solve_ms_.push_back(solve_ms);
+  if (deadline_missed) ++deadline_misses_;
+}
+
+void RunRecorder::addCommand(const Vec8& command) {
+  ++commands_;
+  const double tol = 1e-9;
+  for (int i = 0; i < kNu; ++i) {
+    if (command(i) < auv_.params.thrust_min - tol || command(i) > auv_.params.thrust_max + tol) {
+      ++thrust_bound_violations_;
+      return;
+    }
+  }
+}
+
+std::string RunRecorder::resultJson(const std::string& end_reason, double real_time_factor,
+                                    double wall_time_s) const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const bool have = docked_;
+  std::ostringstream os;
+  os << "{\n";
+  os << "  \"scenario\": \"" << scenario_ << "\",\n";
+  os << "  \"predict\": " << (predict_ ? "true" : "false") << ",\n";
+  os << "  \"docked\": " << (docked_ ? "true" : "false") << ",\n";
+  os << "  \"docking_time_s\": " << num(have ? docking_time_ : nan) << ",\n";
+  os << "  \"connector_error_m\": " << num(have ? at_docking_.connector_distance : nan) << ",\n";
+  os << "  \"connector_error_xyz_m\": "
+     << (have ? vec(at_docking_.connector_error) : std::string("null")) << ",\n";
+  os << "  \"attitude_error_rad\": " << num(have ? at_docking_.attitude_error : nan) << ",\n";
+  os << "  \"relative_speed_mps\": " << num(have ? at_docking_.relative_speed : nan) << ",\n";
+  double mean = nan;
+  if (!solve_ms_.empty()) {
+    mean = 0.0;
+    for (double v : solve_ms_) mean += v;
+    mean /= static_cast<double>(solve_ms_.size());
+  }
+  os << "  \"solve_ms\": {\"median\": " << num(quantile(solve_ms_, 0.5))
+     << ", \"p90\": " << num(quantile(solve_ms_, 0.9)) << ", \"p99\": " << num(quantile(solve_ms_, 0.99))
+     << ", \"max\": " << num(quantile(solve_ms_, 1.0)) << ", \"mean\": " << num(mean)
+     << ", \"count\": " << solve_ms_.size() << "},\n";
+  os << "  \"deadline_misses\": " << deadline_misses_ << ",\n";
+  os << "  \"thrust_bound_violations\": " << thrust_bound_violations_ << ",\n";
+  os << "  \"nan_commands\": " << nan_commands_ << ",\n";
+  os << "  \"malformed_commands\": " << malformed_commands_ << ",\n";
+  os << "  \"commands\": " << commands_ << ",\n";
+  os << "  \"fov_violations\": " << fov_violations_ << ",\n";
+  os << "  \"fov_violations_detail\": {\"ds_fov\": " << ds_fov_violations_
+     << ", \"auv_fov\": " << auv_fov_violations_ << ", \"periods\": " << samples_.size() << "},\n";
+  const DockingMetrics end = samples_.empty() ? DockingMetrics() : samples_.back().docking;
+  os << "  \"docked_at_end\": " << (end.docked ? "true" : "false") << ",\n";
+  os << "  \"connector_error_at_end_m\": " << num(samples_.empty() ? nan : end.connector_distance)
+     << ",\n";
+  os << "  \"sim_time_s\": " << num(samples_.empty() ? 0.0 : samples_.back().t) << ",\n";
+  os << "  \"wall_time_s\": " << num(wall_time_s) << ",\n";
+  os << "  \"real_time_factor\": " << num(real_time_factor) << ",\n";
+  os << "  \"end_reason\": \"" << end_reason << "\"\n";
+  os << "}\n";
+  return os.str();
+}
+
+std::string RunRecorder::csvPathFor(const std::string& result_file) {
+  const size_t slash = result_file.find_last_of('/');
+  const size_t dot = result_file.find_last_of('.');
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) {
+    return result_file.substr(0, dot) + ".csv";
+  }
+  return result_file + ".csv";
+}
+
+bool RunRecorder::write(const std::string& file, const std::string& end_reason,
+                        double real_time_factor, double wall_time_s, std::string* error) const {
+  {
+    std::ofstream out(file);
+    if (!out) {
+      if (error) *error = "cannot write result file '" + file + "'";
+      return false;
+    }
+    out << resultJson(end_reason, real_time_factor, wall_time_s);
+  }
+  const std::string csv = csvPathFor(file);
+  std::ofstream out(csv);
+  if (!out) {
+    if (error) *error = "cannot write CSV file '" + csv + "'";
+    return false;
+  }
+  static const char* kState[12] = {"x", "y", "z", "roll", "pitch", "yaw",
+                                   "u", "v", "w", "p", "q", "r"};
+  out << "t";
+  for (const char* who : {"auv", "ds", "dp"}) {
+    for (const char* s : kState) out << "," << who << "_" << s;
+  }
+  for (int i = 1; i <= kNu; ++i) out << ",cmd_" << i;
+  for (int i = 1; i <= kNu; ++i) out << ",thrust_" << i;
+  out << ",connector_dx,connector_dy,connector_dz,docked\n";
+  out << std::setprecision(9);
+  for (const RunSample& s : samples_) {
+    out << s.t;
+    for (const Vec12* x : {&s.x_auv, &s.x_ds, &s.x_dp}) {
+      for (int i = 0; i < kNx; ++i) out << "," << (*x)(i);
+    }
+    for (int i = 0; i < kNu; ++i) out << "," << s.command(i);
+    for (int i = 0; i < kNu; ++i) out << "," << s.applied(i);
+    out << "," << s.docking.connector_error(0) << "," << s.docking.connector_error(1) << ","
+        << s.docking.connector_error(2) << "," << (s.docking.docked ? 1 : 0) << "\n";
+  }
+  return true;
+}
+
+}  // namespace auv_docking

@@ -1,0 +1,129 @@
+#include "auv_docking/ros/scenario.h"
+
+#include <cmath>
+
+#include "auv_docking/config/config_error.h"
+#include "auv_docking/model/types.h"
+
+namespace auv_docking {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/** A vehicle's initial state: `position` (world) [m], `rpy` [rad], `linear_velocity` and
+ *  `angular_velocity` (body) [m/s, rad/s]. All four keys are required (SPEC §7: every value is a
+ *  parameter of the scenario file). */
+Vec12 parseVehicleState(YamlMap map) {
+  const Vec3 p = map.getVector("position", 3, -1e4, 1e4);
+  const Vec3 rpy = map.getVector("rpy", 3, -2.0 * M_PI, 2.0 * M_PI);
+  const Vec3 v = map.getVector("linear_velocity", 3, -10.0, 10.0);
+  const Vec3 w = map.getVector("angular_velocity", 3, -10.0, 10.0);
+  map.finish();
+  if (std::abs(rpy(1)) >= M_PI / 2 - 1e-3) {
+    map.fail("rpy", "pitch must be within (-pi/2, pi/2) (ZYX Euler singularity), got " +
+                        formatNumber(rpy(1)));
+  }
+  return makeState(p, rpy, v, w);
+}
+
+RunSettings parseRunSettings(YamlMap map) {
+  RunSettings run;
+  run.timeout = map.getDouble("timeout", 0.1, 3600.0);
+  run.settle_time = map.getDouble("settle_time", 0.0, 600.0);
+  map.finish();
+  return run;
+}
+
+}  // namespace
+
+Vec12 makeState(const Vec3& position, const Vec3& rpy, const Vec3& linear_velocity_body,
+                const Vec3& angular_velocity_body) {
+  Vec12 x;
+  x << position, rpy, linear_velocity_body, angular_velocity_body;
+  return x;
+}
+
+DisturbanceSettings parseDisturbanceSettings(YamlMap map) {
+  DisturbanceSettings d;
+  const std::string type =
+      map.getChoice("type", {"none", "vertical", "lateral", "current", "wave"});
+  d.type = disturbanceFromString(type);
+  // Vertical oscillation (thesis ch. 6): 5 N down for 2 m, then 5 N up for 2 m, repeated.
+  d.vertical_force = map.getDoubleOr("vertical_force", d.vertical_force, 0.0, 1000.0);
+  d.vertical_travel = map.getDoubleOr("vertical_travel", d.vertical_travel, 1e-3, 1000.0);
+  // Lateral rotation (thesis ch. 6): Fx = −1 N, Fy = 4 N, Mz = 1 N·m for 1.5 s.
+  if (map.has("lateral_wrench")) d.lateral_wrench = map.getVector("lateral_wrench", 6, -1e3, 1e3);
+  d.lateral_duration = map.getDoubleOr("lateral_duration", d.lateral_duration, 0.0, 3600.0);
+  if (map.has("current_mean")) d.current_mean = map.getVector("current_mean", 3, -5.0, 5.0);
+  d.current_time_constant =
+      map.getDoubleOr("current_time_constant", d.current_time_constant, 1e-3, 1e6);
+  d.current_sigma = map.getDoubleOr("current_sigma", d.current_sigma, 0.0, 5.0);
+  d.wave_heave_amplitude =
+      map.getDoubleOr("wave_heave_amplitude", d.wave_heave_amplitude, 0.0, 1000.0);
+  d.wave_surge_amplitude =
+      map.getDoubleOr("wave_surge_amplitude", d.wave_surge_amplitude, 0.0, 1000.0);
+  d.wave_period = map.getDoubleOr("wave_period", d.wave_period, 1e-2, 1e4);
+  d.seed = static_cast<unsigned>(map.getIntOr("seed", static_cast<int>(d.seed), 0,
+                                              std::numeric_limits<int>::max()));
+  map.finish();
+  return d;
+}
+
+MpcOverrides parseMpcOverrides(YamlMap map) {
+  MpcOverrides o;
+  if (map.has("horizon")) o.horizon = map.getInt("horizon", 1, 1000);
+  if (map.has("control_horizon")) o.control_horizon = map.getInt("control_horizon", 1, 1000);
+  if (map.has("dt")) o.dt = map.getDouble("dt", 1e-4, 10.0);
+  if (map.has("predict")) o.predict = map.getBool("predict");
+  if (map.has("ds_fov")) o.ds_fov = map.getBool("ds_fov");
+  if (map.has("auv_fov")) o.auv_fov = map.getBool("auv_fov");
+  if (map.has("soft")) o.soft = map.getBool("soft");
+  if (map.has("predictor")) {
+    o.predictor = map.getChoice("predictor", {"free_drift", "disturbance_aware"});
+  }
+  if (map.has("time_budget_ms")) o.time_budget_ms = map.getDouble("time_budget_ms", 0.0, 1e5);
+  // Absent keys keep the mpc.yaml value; finish() names any other key (a typo).
+  map.finish();
+  return o;
+}
+
+void applyMpcOverrides(const MpcOverrides& o, MpcSettings* s) {
+  if (o.horizon) s->horizon = *o.horizon;
+  if (o.control_horizon) s->control_horizon = *o.control_horizon;
+  if (o.dt) s->dt = *o.dt;
+  if (o.predict) s->predict = *o.predict;
+  if (o.ds_fov) s->ds_fov = *o.ds_fov;
+  if (o.auv_fov) s->auv_fov = *o.auv_fov;
+  if (o.soft) s->soft = *o.soft;
+  if (o.predictor) s->predictor.type = predictorFromString(*o.predictor);
+  if (o.time_budget_ms) s->time_budget_ms = *o.time_budget_ms;
+  validateMpcSettings(*s);
+}
+
+ScenarioConfig parseScenario(YamlMap map) {
+  ScenarioConfig c;
+  c.name = map.getString("name");
+  c.x_auv0 = parseVehicleState(map.getMap("auv"));
+  c.x_ds0 = parseVehicleState(map.getMap("ds"));
+  c.disturbance = parseDisturbanceSettings(map.getMap("disturbance"));
+  c.mpc = parseMpcOverrides(map.getMap("mpc"));
+  c.run = parseRunSettings(map.getMap("run"));
+  map.finish();
+  return c;
+}
+
+ScenarioConfig loadScenario(const std::string& file) {
+  YamlMap root(loadYamlFile(file), "", file);
+  ScenarioConfig c = parseScenario(root.getMap("scenario"));
+  root.finish();
+  return c;
+}
+
+MpcSettings loadRunMpcSettings(const std::string& mpc_file, const std::string& scenario_file) {
+  MpcSettings settings = loadMpcSettings(mpc_file);
+  if (!scenario_file.empty()) applyMpcOverrides(loadScenario(scenario_file).mpc, &settings);
+  return settings;
+}
+
+}  // namespace auv_docking

@@ -1,0 +1,17 @@
+// simulator_node: the ODE underwater simulator in the loop (see auv_docking/ros/simulator_ros.h).
+#include <ros/ros.h>
+
+#include <exception>
+
+#include "auv_docking/ros/simulator_ros.h"
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "simulator");
+  try {
+    auv_docking::SimulatorNode node(ros::NodeHandle(), ros::NodeHandle("~"));
+    return node.run();
+  } catch (const std::exception& e) {
+    ROS_FATAL("simulator: %s", e.what());
+    return 1;
+  }
+}

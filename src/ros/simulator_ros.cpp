@@ -1,0 +1,312 @@
+#include "auv_docking/ros/simulator_ros.h"
+
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/callback_queue.h>
+#include <rosgraph_msgs/Clock.h>
+
+#include <cmath>
+
+#include "auv_docking/DockingStatus.h"
+#include "auv_docking/config/config_error.h"
+#include "auv_docking/model/docking.h"
+#include "auv_docking/ros/conversions.h"
+#include "auv_docking/ros/node_params.h"
+
+namespace auv_docking {
+
+namespace {
+
+geometry_msgs::TransformStamped transformMsg(const Pose& pose, const ros::Time& stamp,
+                                             const std::string& parent, const std::string& child) {
+  geometry_msgs::TransformStamped t;
+  t.header.stamp = stamp;
+  t.header.frame_id = parent;
+  t.child_frame_id = child;
+  t.transform = poseToTransform(pose);
+  return t;
+}
+
+bool allFinite(const geometry_msgs::Vector3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+/** Frame prefix of a base_link frame: "auv/base_link" -> "auv/". */
+std::string prefixOf(const std::string& base_link) {
+  const size_t slash = base_link.find_last_of('/');
+  return slash == std::string::npos ? std::string() : base_link.substr(0, slash + 1);
+}
+
+}  // namespace
+
+SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
+  vehicle_ = loadVehicleConfigFromParams(pnh_);
+  scenario_ = loadScenario(requiredStringParam(pnh_, "scenario_file"));
+  mpc_ = loadMpcSettingsFromParams(pnh_);
+  period_ = mpc_.dt;
+  real_time_factor_ = doubleParam(pnh_, "real_time_factor", 1.0, 0.0, 1000.0);
+  clock_step_ = doubleParam(pnh_, "clock_step", 0.002, 1e-4, 1.0);
+  lockstep_timeout_ = doubleParam(pnh_, "lockstep_timeout", 2.0, 0.01, 600.0);
+  startup_timeout_ = doubleParam(pnh_, "startup_timeout", 60.0, 0.1, 3600.0);
+  scenario_.run.timeout = doubleParam(pnh_, "timeout", scenario_.run.timeout, 0.1, 3600.0);
+  scenario_.run.settle_time =
+      doubleParam(pnh_, "settle_time", scenario_.run.settle_time, 0.0, 600.0);
+  wait_for_disturbance_ = optionalBoolParam(pnh_, "wait_for_disturbance").value_or(true);
+  pnh_.param<std::string>("result_file", result_file_, "");
+  pnh_.param<std::string>("world_frame", world_frame_, "world");
+  pnh_.param<std::string>("auv_frame", auv_frame_, "auv/base_link");
+  pnh_.param<std::string>("ds_frame", ds_frame_, "ds/base_link");
+
+  SimSettings sim_settings;
+  sim_settings.step = doubleParam(pnh_, "sim_step", sim_settings.step, 1e-5, 0.1);
+  sim_ = std::make_unique<UnderwaterSimulator>(sim_settings, vehicle_, vehicle_, scenario_.x_auv0,
+                                               scenario_.x_ds0);
+  recorder_ = std::make_unique<RunRecorder>(vehicle_, scenario_.name, mpc_.predict);
+
+  clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  auv_odom_pub_ = nh_.advertise<nav_msgs::Odometry>("auv/odom", 10);
+  ds_odom_pub_ = nh_.advertise<nav_msgs::Odometry>("ds/odom", 10);
+  status_pub_ = nh_.advertise<DockingStatus>("sim/docking_status", 10);
+  const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
+  thrust_sub_ = nh_.subscribe("auv/thrust_cmd", 10, &SimulatorNode::thrustCallback, this, hints);
+  disturbance_sub_ =
+      nh_.subscribe("ds/disturbance", 10, &SimulatorNode::disturbanceCallback, this, hints);
+  current_sub_ = nh_.subscribe("ocean_current", 10, &SimulatorNode::currentCallback, this, hints);
+  diag_sub_ = nh_.subscribe("mpc/diagnostics", 50, &SimulatorNode::diagnosticsCallback, this, hints);
+
+  // Camera and connector frames are fixed in the body frames (SPEC §4, §5).
+  const std::string auv_prefix = prefixOf(auv_frame_), ds_prefix = prefixOf(ds_frame_);
+  const Pose camera_in_body(vehicle_.camera.position_in_body, Vec3::Zero());
+  static_tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{
+      transformMsg(camera_in_body, ros::Time(0), auv_frame_, auv_prefix + "camera_link"),
+      transformMsg(vehicle_.docking.auv_connector_in_auv, ros::Time(0), auv_frame_,
+                   auv_prefix + "connector"),
+      transformMsg(camera_in_body, ros::Time(0), ds_frame_, ds_prefix + "camera_link"),
+      transformMsg(vehicle_.docking.ds_connector_in_ds, ros::Time(0), ds_frame_,
+                   ds_prefix + "connector")});
+}
+
+ros::Time SimulatorNode::stampOf(long k) const { return ros::Time(static_cast<double>(k) * period_); }
+
+void SimulatorNode::thrustCallback(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+  Vec8 f;
+  std::string why;
+  if (!msgToThrust(*msg, &f, &why)) {
+    if (msg->data.size() == static_cast<size_t>(kNu) + msg->layout.data_offset) {
+      recorder_->addNanCommand();
+    } else {
+      recorder_->addMalformedCommand();
+    }
+    ROS_ERROR_STREAM_THROTTLE(1.0, thrust_sub_.getTopic() << ": " << why << "; command ignored");
+    return;
+  }
+  recorder_->addCommand(f);
+  command_ = f;
+  sim_->setThrustCommand(f);  // saturated to the bounds by the simulator
+  ++thrust_msgs_since_odom_;
+}
+
+void SimulatorNode::disturbanceCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg) {
+  if (!allFinite(msg->wrench.force) || !allFinite(msg->wrench.torque)) {
+    ROS_ERROR_STREAM_THROTTLE(1.0, disturbance_sub_.getTopic()
+                                       << ": non-finite wrench; disturbance ignored");
+    return;
+  }
+  if (!msg->header.frame_id.empty() && msg->header.frame_id != world_frame_) {
+    ROS_ERROR_STREAM_THROTTLE(1.0, disturbance_sub_.getTopic()
+                                       << ": wrench in frame '" << msg->header.frame_id
+                                       << "', expected '" << world_frame_ << "'; ignored");
+    return;
+  }
+  Vec6 w;
+  w << msg->wrench.force.x, msg->wrench.force.y, msg->wrench.force.z, msg->wrench.torque.x,
+      msg->wrench.torque.y, msg->wrench.torque.z;
+  sim_->setDsDisturbance(w);
+  last_disturbance_stamp_ = msg->header.stamp;
+  have_disturbance_ = true;
+}
+
+void SimulatorNode::currentCallback(const geometry_msgs::Vector3Stamped::ConstPtr& msg) {
+  if (!allFinite(msg->vector)) {
+    ROS_ERROR_STREAM_THROTTLE(1.0, current_sub_.getTopic() << ": non-finite current; ignored");
+    return;
+  }
+  sim_->setCurrent(Vec3(msg->vector.x, msg->vector.y, msg->vector.z));
+}
+
+void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) {
+  // One record per control period: a re-sent answer (after a re-published odometry) and the
+  // watchdog's zero-thrust reports are not solves of a new period.
+  if (have_diag_ && msg->header.stamp <= last_diag_stamp_) return;
+  if (msg->header.stamp > last_odom_stamp_) return;  // not an answer to this simulator's odometry
+  have_diag_ = true;
+  last_diag_stamp_ = msg->header.stamp;
+  if (msg->status == "stale_odometry" || msg->status == "invalid_odometry") return;
+  // Lockstep: the solve's wall time (odometry pairing to command) against the control period. In
+  // real time, run() counts the periods whose answer came too late instead.
+  const bool missed = real_time_factor_ <= 0.0 && msg->latency_ms > 1e3 * period_;
+  recorder_->addSolve(msg->solve_ms, missed);
+}
+
+void SimulatorNode::publishClock() {
+  rosgraph_msgs::Clock c;
+  c.clock = ros::Time(sim_->time());
+  clock_pub_.publish(c);
+}
+
+void SimulatorNode::publishState(bool record) {
+  const ros::Time stamp = stampOf(period_index_);
+  rosgraph_msgs::Clock c;
+  c.clock = stamp;
+  clock_pub_.publish(c);
+  const Vec12 x_auv = sim_->auvState(), x_ds = sim_->dsState();
+  last_odom_stamp_ = stamp;
+  thrust_msgs_since_odom_ = 0;
+  ds_odom_pub_.publish(stateToOdometry(x_ds, stamp, world_frame_, ds_frame_));
+  auv_odom_pub_.publish(stateToOdometry(x_auv, stamp, world_frame_, auv_frame_));
+  tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{
+      transformMsg(poseOf(x_auv), stamp, world_frame_, auv_frame_),
+      transformMsg(poseOf(x_ds), stamp, world_frame_, ds_frame_)});
+  if (!record) return;
+  const RunSample& s = recorder_->addSample(stamp.toSec(), x_auv, x_ds, command_, sim_->appliedThrust());
+  DockingStatus st;
+  st.header.stamp = stamp;
+  st.header.frame_id = world_frame_;
+  st.docked = s.docking.docked;
+  st.docked_once = recorder_->docked();
+  st.docking_time = recorder_->dockingTime();
+  st.connector_error.x = s.docking.connector_error(0);
+  st.connector_error.y = s.docking.connector_error(1);
+  st.connector_error.z = s.docking.connector_error(2);
+  st.connector_distance = s.docking.connector_distance;
+  st.attitude_error = s.docking.attitude_error;
+  st.relative_speed = s.docking.relative_speed;
+  st.time = stamp.toSec();
+  status_pub_.publish(st);
+}
+
+bool SimulatorNode::answered(const ros::Time& stamp) const {
+  const bool mpc = have_diag_ && last_diag_stamp_ == stamp && thrust_msgs_since_odom_ > 0;
+  const bool dist =
+      !wait_for_disturbance_ || (have_disturbance_ && last_disturbance_stamp_ == stamp);
+  return mpc && dist;
+}
+
+bool SimulatorNode::waitForAnswer(const ros::Time& stamp, double timeout_s) {
+  ros::CallbackQueue* queue = ros::getGlobalCallbackQueue();
+  const ros::WallTime start = ros::WallTime::now();
+  ros::WallTime last_publish = start;
+  while (ros::ok()) {
+    queue->callAvailable(ros::WallDuration(0.0005));
+    if (answered(stamp)) return true;
+    const ros::WallTime now = ros::WallTime::now();
+    if ((now - start).toSec() > timeout_s) return false;
+    if ((now - last_publish).toSec() > republish_period_) {
+      // A subscriber that connected late missed it; the MPC answers a repeated stamp again.
+      const int received = thrust_msgs_since_odom_;
+      publishState(false);
+      thrust_msgs_since_odom_ = received;
+      last_publish = now;
+    }
+  }
+  return false;
+}
+
+bool SimulatorNode::finished() {
+  const double t = stampOf(period_index_).toSec();
+  if (recorder_->docked() && t >= recorder_->dockingTime() + scenario_.run.settle_time - 1e-9) {
+    end_reason_ = "settled";
+    return true;
+  }
+  if (t >= scenario_.run.timeout - 1e-9) {
+    end_reason_ = "timeout";
+    return true;
+  }
+  return false;
+}
+
+void SimulatorNode::writeResult() {
+  const double wall = (ros::WallTime::now() - wall_start_).toSec();
+  if (recorder_->docked()) {
+    ROS_INFO("simulator: %s run ended (%s): docked at %.2f s, %zu solves, median %.2f ms, "
+             "deadline misses %d",
+             scenario_.name.c_str(), end_reason_.c_str(), recorder_->dockingTime(),
+             recorder_->solveTimes().size(), quantile(recorder_->solveTimes(), 0.5),
+             recorder_->deadlineMisses());
+  } else {
+    ROS_WARN("simulator: %s run ended (%s) without docking", scenario_.name.c_str(),
+             end_reason_.c_str());
+  }
+  if (result_file_.empty()) return;
+  std::string error;
+  if (!recorder_->write(result_file_, end_reason_, real_time_factor_, wall, &error)) {
+    ROS_ERROR("simulator: %s", error.c_str());
+  } else {
+    ROS_INFO("simulator: result written to %s (+ %s)", result_file_.c_str(),
+             RunRecorder::csvPathFor(result_file_).c_str());
+  }
+}
+
+int SimulatorNode::run() {
+  ros::CallbackQueue* queue = ros::getGlobalCallbackQueue();
+  const bool lockstep = real_time_factor_ <= 0.0;
+  ROS_INFO("simulator: scenario %s, control period %.3f s, %s, timeout %.1f s, settle %.1f s",
+           scenario_.name.c_str(), period_,
+           lockstep ? "lockstep" : ("real-time factor " + std::to_string(real_time_factor_)).c_str(),
+           scenario_.run.timeout, scenario_.run.settle_time);
+  wall_start_ = ros::WallTime::now();
+
+  // Period 0: wait for the controller (and the disturbance node) to come up and answer.
+  period_index_ = 0;
+  publishState(true);
+  if (!waitForAnswer(stampOf(0), startup_timeout_)) {
+    if (!ros::ok()) return 0;
+    ROS_ERROR("simulator: no answer (thrust command + %s/mpc/diagnostics%s) for the first "
+              "odometry within %.0f s; is mpc_node running?",
+              nh_.getNamespace() == "/" ? "" : nh_.getNamespace().c_str(),
+              wait_for_disturbance_ ? " + ds/disturbance" : "", startup_timeout_);
+    end_reason_ = "no_controller";
+    writeResult();
+    return 1;
+  }
+  wall_start_ = ros::WallTime::now();
+
+  const int chunks = std::max(1, static_cast<int>(std::lround(period_ / clock_step_)));
+  const double chunk = period_ / chunks;
+  double wall_offset = 0.0;  // wall seconds of the sim time already paced
+  while (ros::ok()) {
+    const ros::Time stamp = stampOf(period_index_);
+    if (lockstep) {
+      if (period_index_ > 0 && !waitForAnswer(stamp, lockstep_timeout_)) {
+        if (!ros::ok()) break;
+        ROS_WARN_THROTTLE(5.0, "simulator: no MPC answer for t = %.3f s within %.1f s (lockstep); "
+                          "advancing with the last command", stamp.toSec(), lockstep_timeout_);
+        recorder_->addMissedPeriod();
+      }
+      sim_->advance(period_);
+    } else {
+      for (int c = 0; c < chunks && ros::ok(); ++c) {
+        wall_offset += chunk / real_time_factor_;
+        const ros::WallTime target = wall_start_ + ros::WallDuration(wall_offset);
+        while (ros::ok()) {
+          const ros::WallDuration left = target - ros::WallTime::now();
+          if (left <= ros::WallDuration(0)) break;
+          queue->callAvailable(std::min(left, ros::WallDuration(0.001)));
+        }
+        queue->callAvailable();
+        sim_->advance(chunk);
+        if (c + 1 < chunks) publishClock();
+      }
+      // Real time: the answer for this period must have arrived before the next one starts.
+      if (!(have_diag_ && last_diag_stamp_ >= stamp)) recorder_->addMissedPeriod();
+    }
+    ++period_index_;
+    publishState(true);
+    if (finished()) break;
+  }
+  if (end_reason_.empty()) end_reason_ = "interrupted";
+  writeResult();
+  return 0;
+}
+
+}  // namespace auv_docking
