@@ -1,0 +1,43 @@
+# Scenario "vertical" (SPEC §7). Vertical oscillation (thesis §6.3): the DS is pushed down, then up, repeatedly.
+# Loaded by auv_docking::loadScenario() (simulator_node, disturbance_node, mpc_node). Every key of
+# auv/ds/run is required; unknown keys are errors. Units SI, angles in radians, body frame x
+# forward, y left, z up; world z up.
+scenario:
+  name: vertical
+  # SPEC §7 decision: the DS starts at rest at (0, 0, -2), yaw 0.
+  ds:
+    position: [0.0, 0.0, -2.0]
+    rpy: [0.0, 0.0, 0.0]
+    linear_velocity: [0.0, 0.0, 0.0]
+    angular_velocity: [0.0, 0.0, 0.0]
+  # SPEC §7 decision: the AUV starts at rest at (3.5, 0.4, -2.3), yaw π, facing the DS, inside
+  # both FOVs (the docked pose is (1, 0, -2), yaw π: 2.5 m ahead of it).
+  auv:
+    position: [3.5, 0.4, -2.3]
+    rpy: [0.0, 0.0, 3.141592653589793]
+    linear_velocity: [0.0, 0.0, 0.0]
+    angular_velocity: [0.0, 0.0, 0.0]
+  disturbance:
+    # 5 N down until the DS has descended 2 m, then 5 N up until it has risen 2 m, repeated
+    # (thesis §6.3, SPEC §7).
+    type: vertical
+    # Force magnitude [N].
+    vertical_force: 5.0
+    # Travel before the force reverses [m].
+    vertical_travel: 2.0
+  # Overrides of config/mpc.yaml for this scenario (any of horizon, control_horizon, dt, predict,
+  # ds_fov, auv_fov, soft, predictor, time_budget_ms; absent keys keep the mpc.yaml value). The
+  # launch file's predict:= / auv_fov:= override these in turn. Default: every constraint on,
+  # ph = 25, ch = 15, dt = 0.02 s (thesis §6.3-6.4), prediction on.
+  mpc:
+    horizon: 25
+    control_horizon: 15
+    dt: 0.02
+    predict: true
+    ds_fov: true
+    auv_fov: true
+  run:
+    # Simulated time after which the run ends undocked [s] (the thesis docked within 7.5 s).
+    timeout: 20.0
+    # Simulated time the run continues after the first docking [s].
+    settle_time: 1.0

@@ -1,0 +1,61 @@
+<?xml version="1.0"?>
+<!-- Software in the loop (SPEC §3, §7): the ODE simulator, the DS disturbance and the docking NMPC.
+     roslaunch auv_docking dock.launch scenario:=vertical predict:=false real_time_factor:=0
+     The run ends by itself after docking + settle time or at the timeout (the simulator is
+     required="true"), having written result_file (JSON) and the CSV beside it. -->
+<launch>
+  <!-- static | vertical | lateral (config/scenarios/<scenario>.yaml), or scenario_file:= a path. -->
+  <arg name="scenario" default="static"/>
+  <arg name="scenario_file" default="$(find auv_docking)/config/scenarios/$(arg scenario).yaml"/>
+  <!-- Overrides of the scenario's MPC switches; "" keeps the scenario's value. -->
+  <arg name="predict" default=""/>
+  <arg name="ds_fov" default=""/>
+  <arg name="auv_fov" default=""/>
+  <arg name="soft" default=""/>
+  <!-- 1.0 = real time; 0 = lockstep (each period waits for the MPC's answer; fastest). -->
+  <arg name="real_time_factor" default="1.0"/>
+  <!-- Result JSON (and .csv beside it); "" writes nothing. -->
+  <arg name="result_file" default=""/>
+  <!-- Overrides of the scenario's run.timeout / run.settle_time [s of simulated time]; "" keeps them. -->
+  <arg name="timeout" default=""/>
+  <arg name="settle_time" default=""/>
+  <arg name="rviz" default="false"/>
+  <arg name="mpc_config" default="$(find auv_docking)/config/mpc.yaml"/>
+  <arg name="vehicle_config" default="$(find auv_docking)/config/bluerov2_heavy.yaml"/>
+  <arg name="output" default="screen"/>
+
+  <!-- Every node runs on the simulator's /clock. -->
+  <param name="use_sim_time" value="true"/>
+
+  <node pkg="auv_docking" type="simulator_node" name="simulator" output="$(arg output)" required="true">
+    <param name="scenario_file" value="$(arg scenario_file)"/>
+    <param name="mpc_config" value="$(arg mpc_config)"/>
+    <param name="vehicle_config" value="$(arg vehicle_config)"/>
+    <param name="predict" value="$(arg predict)"/>
+    <param name="ds_fov" value="$(arg ds_fov)"/>
+    <param name="auv_fov" value="$(arg auv_fov)"/>
+    <param name="soft" value="$(arg soft)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="result_file" value="$(arg result_file)"/>
+    <param name="timeout" value="$(arg timeout)"/>
+    <param name="settle_time" value="$(arg settle_time)"/>
+  </node>
+
+  <node pkg="auv_docking" type="disturbance_node" name="disturbance" output="$(arg output)" required="true">
+    <param name="scenario_file" value="$(arg scenario_file)"/>
+  </node>
+
+  <node pkg="auv_docking" type="mpc_node" name="mpc" output="$(arg output)" required="true">
+    <param name="scenario_file" value="$(arg scenario_file)"/>
+    <param name="mpc_config" value="$(arg mpc_config)"/>
+    <param name="vehicle_config" value="$(arg vehicle_config)"/>
+    <param name="predict" value="$(arg predict)"/>
+    <param name="ds_fov" value="$(arg ds_fov)"/>
+    <param name="auv_fov" value="$(arg auv_fov)"/>
+    <param name="soft" value="$(arg soft)"/>
+  </node>
+
+  <!-- RViz is optional: rviz/docking.rviz and the rviz binary may be absent; neither is required. -->
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" required="false"
+        args="-d $(find auv_docking)/rviz/docking.rviz"/>
+</launch>
