@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <iostream>
+#include <thread>
 
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/model/fossen_model.h"
@@ -139,6 +140,33 @@ TEST(UnderwaterSimulator, AuvMatchesRk4WithOffsetCogCobAndAsymmetricInertia) {
   EXPECT_LT(e.attitude, 0.1 * kDeg);
 }
 
+// Halving the step divides the error by ~4 with Heun (second order) and by ~2 with ODE's plain
+// semi-implicit Euler (first order).
+TEST(UnderwaterSimulator, ConvergenceOrderOfBothIntegrators) {
+  for (SimIntegrator integrator : {SimIntegrator::kHeun, SimIntegrator::kSemiImplicitEuler}) {
+    const bool heun = integrator == SimIntegrator::kHeun;
+    SCOPED_TRACE(heun ? "Heun" : "semi-implicit Euler");
+    SimSettings coarse, fine;
+    coarse.integrator = fine.integrator = integrator;
+    coarse.step = 0.002;
+    fine.step = 0.001;
+    const Errors e_coarse = compareAuv(defaultConfig(), coarse, nullptr);
+    const Errors e_fine = compareAuv(defaultConfig(), fine, nullptr);
+    const double ratio = e_coarse.position / e_fine.position;
+    std::cout << "[sim] " << (heun ? "Heun" : "semi-implicit Euler") << ": position error " << e_coarse.position * 1e3
+              << " mm at 2 ms, " << e_fine.position * 1e3 << " mm at 1 ms (ratio " << ratio << "), attitude "
+              << e_fine.attitude / kDeg << " deg at 1 ms\n";
+    if (heun) {
+      EXPECT_GT(ratio, 3.5);
+      EXPECT_LT(ratio, 4.5);
+    } else {
+      EXPECT_GT(ratio, 1.8);
+      EXPECT_LT(ratio, 2.2);
+      EXPECT_LT(e_fine.position, 2e-2);  // still a consistent scheme, just first order
+    }
+  }
+}
+
 TEST(UnderwaterSimulator, DsUnderDisturbanceWrenchMatchesRk4) {
   const VehicleConfig cfg = defaultConfig();
   const Vec3 current(-0.1, 0.2, 0.0);
@@ -200,9 +228,12 @@ TEST(UnderwaterSimulator, HeaveStepWithAddedMassLargerThanRigidMassIsStableAndMo
       (2.0 * p.quadratic_damping(2));
 
   for (double step : {0.001, 0.01, 0.05}) {
-    SCOPED_TRACE("step " + std::to_string(step));
+   for (SimIntegrator integrator : {SimIntegrator::kHeun, SimIntegrator::kSemiImplicitEuler}) {
+    const bool heun = integrator == SimIntegrator::kHeun;
+    SCOPED_TRACE("step " + std::to_string(step) + (heun ? " Heun" : " semi-implicit Euler"));
     SimSettings s;
     s.step = step;
+    s.integrator = integrator;
     const Vec12 x0 = stateAt(Vec3(0, 0, -2), Vec3::Zero());
     UnderwaterSimulator sim(s, cfg, cfg, x0, x0);
     sim.setThrustCommand(f);
@@ -213,7 +244,7 @@ TEST(UnderwaterSimulator, HeaveStepWithAddedMassLargerThanRigidMassIsStableAndMo
     const double a0 = Z / M_z;
     const double w_pred = step * a0;
     const double a1 = (Z - p.linear_damping(2) * w_pred - p.quadratic_damping(2) * w_pred * w_pred) / M_z;
-    EXPECT_NEAR(sim.auvState()(8), 0.5 * step * (a0 + a1), 1e-12);
+    EXPECT_NEAR(sim.auvState()(8), heun ? 0.5 * step * (a0 + a1) : step * a0, 1e-12);
     EXPECT_LT(sim.auvState()(8), 0.6 * step * Z / p.mass);
     double w_prev = sim.auvState()(8);
     for (int k = 0; k < static_cast<int>(std::lround(20.0 / step)); ++k) {
@@ -227,6 +258,7 @@ TEST(UnderwaterSimulator, HeaveStepWithAddedMassLargerThanRigidMassIsStableAndMo
     const Vec12 x = sim.auvState();
     EXPECT_LT(x.segment<3>(3).norm(), 1e-9);  // pure heave: no rotation
     EXPECT_LT(x.segment<2>(6).norm(), 1e-9);
+   }
   }
 }
 
@@ -415,6 +447,52 @@ TEST(UnderwaterSimulator, RejectsBadInputNamingTheKeyAndValue) {
   EXPECT_TRUE(sim.appliedThrust().allFinite());  // the last good command stays
   EXPECT_DOUBLE_EQ(sim.appliedThrust()(2), 5.0);
   EXPECT_THROW(sim.advance(-1.0), std::invalid_argument);
+}
+
+// Pitch exactly at the Euler singularity θ = π/2 (and spinning through it): nothing breaks, the
+// kinetic energy still decays, the state stays finite and θ within [−π/2, π/2].
+TEST(UnderwaterSimulator, PassesThroughPitchSingularity) {
+  const VehicleConfig cfg = defaultConfig();
+  const FossenModel model(cfg.params);
+  const Vec12 x0 = stateAt(Vec3(0, 0, -2), Vec3(0.0, M_PI / 2, 0.0), Vec3(0.3, 0, 0), Vec3(0.0, 1.5, 0.2));
+  UnderwaterSimulator sim(SimSettings{}, cfg, cfg, x0, x0);
+  auto energy = [&](const Vec12& x) { return 0.5 * x.segment<6>(6).dot(model.massMatrix() * x.segment<6>(6)); };
+  double e_prev = energy(sim.auvState());
+  for (int k = 0; k < 500; ++k) {
+    sim.advance(0.01);
+    const Vec12 x = sim.auvState();
+    ASSERT_TRUE(x.allFinite());
+    ASSERT_LE(std::abs(x(4)), M_PI / 2 + 1e-12);
+    const double e = energy(x);
+    ASSERT_LT(e, e_prev);
+    e_prev = e;
+  }
+}
+
+// Simulators in different threads (in-process campaigns) are independent and deterministic.
+TEST(UnderwaterSimulator, ThreadsGiveTheSameResultAsSerial) {
+  const VehicleConfig cfg = defaultConfig();
+  auto run = [&cfg]() {
+    UnderwaterSimulator sim(SimSettings{}, cfg, cfg, stateAt(Vec3(3.5, 0.4, -2.3), Vec3(0, 0, M_PI)),
+                            stateAt(Vec3(0, 0, -2), Vec3::Zero()));
+    sim.setCurrent(Vec3(0.1, 0.05, 0.0));
+    for (int k = 0; k < 300; ++k) {
+      sim.setThrustCommand(thrustSchedule(k * 0.01));
+      sim.setDsDisturbance(dsWrenchSchedule(k * 0.01));
+      sim.advance(0.01);
+    }
+    Eigen::Matrix<double, 24, 1> out;
+    out << sim.auvState(), sim.dsState();
+    return out;
+  };
+  const auto serial = run();
+  Eigen::Matrix<double, 24, 1> a, b;
+  std::thread ta([&] { a = run(); });
+  std::thread tb([&] { b = run(); });
+  ta.join();
+  tb.join();
+  EXPECT_EQ((a - serial).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((b - serial).cwiseAbs().maxCoeff(), 0.0);
 }
 
 // Not a timing assertion: prints the speed of 10 s at 1 kHz with the full schedule (both bodies).

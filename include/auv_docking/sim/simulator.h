@@ -24,7 +24,7 @@ enum class SimIntegrator {
   /** Second order (Heun / kick-drift-kick): the ODE step gets the wrench of half the step ν̇(x_n),
    *  so ODE's drift uses the mid-step velocity; after dWorldStep the closing half kick
    *  h/2 ν̇(x_{n+1}, ν_n + h ν̇_n) is applied to the body velocities as an impulse. Two model
-   *  evaluations per step (about 0.03 mm / 0.002° off RK4 on the same test). */
+   *  evaluations per step (about 0.004 mm / 0.0002° off RK4 on the same test). */
   kHeun,
 };
 
