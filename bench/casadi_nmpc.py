@@ -233,7 +233,8 @@ class CasadiNmpc:
         # point into the bounds, and any further Ipopt options given verbatim.
         if "bound_push" in settings:
             for name in ("bound_push", "bound_frac", "warm_start_bound_push",
-                         "warm_start_bound_frac"):
+                         "warm_start_bound_frac", "warm_start_slack_bound_push",
+                         "warm_start_slack_bound_frac"):
                 ipopt[name] = float(settings["bound_push"])
         if "mult_bound_push" in settings:
             ipopt["warm_start_mult_bound_push"] = float(settings["mult_bound_push"])
@@ -242,8 +243,11 @@ class CasadiNmpc:
         if self.dual_warm_start:
             ipopt["warm_start_init_point"] = "yes"
         if tol is not None:
-            # The tight re-solve must converge to tol, not stop at the loop's acceptable level.
+            # The tight re-solve must converge to tol, not stop at the loop's acceptable level, and
+            # gets the iterations it needs (bench_nmpc's tight solve: acceptable_tol = tol,
+            # max_iter 500).
             ipopt["acceptable_tol"] = min(ipopt["acceptable_tol"], float(tol))
+            ipopt["max_iter"] = max(500, ipopt["max_iter"])
         opts = {"ipopt": ipopt, "print_time": False, "record_time": True}
         self.solver = ca.nlpsol("docking", "ipopt", {"x": w, "p": p, "f": J, "g": g}, opts)
         self.rows_fn = ca.Function("rows", [w, p], [rows])

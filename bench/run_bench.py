@@ -71,6 +71,21 @@ def tool_flags(tool):
     }
 
 
+def mpc_yaml_solver_options(path=os.path.join(ROOT, "config", "mpc.yaml")):
+    """bound_push and mult_bound_push of config/mpc.yaml (bench_nmpc's loop sets them on Ipopt but
+    does not dump them): the CasADi side gets the same. A tiny reader, PyYAML not needed."""
+    found = {}
+    try:
+        with open(path) as fh:
+            for line in fh:
+                m = re.match(r"\s*(bound_push|mult_bound_push)\s*:\s*([-+0-9.eE]+)\s*(#.*)?$", line)
+                if m:
+                    found[m.group(1)] = float(m.group(2))
+    except OSError:
+        pass
+    return found
+
+
 def run_ours(tool, flags, config, out_path, steps, quick, extra):
     """One bench_nmpc run: closed-loop episodes of `config`, instances dumped to out_path."""
     cmd = [tool, flags["config"], config, flags["out"], out_path]
@@ -196,6 +211,11 @@ def main(argv=None):
                     help="scenario for --generated")
     ap.add_argument("--check", action="store_true",
                     help="NumPy self-check of every CasADi solution (dynamics, constraints)")
+    ap.add_argument("--ours-warm-start", choices=["primal", "primal_dual", "config"],
+                    default="primal",
+                    help="warm start of our loop: primal (default: the same primal guess as "
+                         "CasADi gets), primal_dual (also the shifted multipliers, which CasADi "
+                         "does not get) or config (config/mpc.yaml's choice)")
     ap.add_argument("--tool-arg", action="append", default=[],
                     help="extra argument passed to bench_nmpc (repeatable)")
     args = ap.parse_args(argv)
@@ -232,15 +252,24 @@ def main(argv=None):
             sys.stderr.write("[bench] %s --help shows no step-count flag; cannot pass --steps\n"
                              % tool)
             return 2
+        extra = list(args.tool_arg)
+        if args.ours_warm_start != "config":
+            extra += ["--warm-start", args.ours_warm_start]
         for c in configs:
             path = os.path.join(work, "ours_%s.json" % c)
-            run_ours(tool, flags, c, path, args.steps, args.quick, args.tool_arg)
+            run_ours(tool, flags, c, path, args.steps, args.quick, extra)
             files.append((c, path))
 
+    yaml_opts = {} if args.generated else mpc_yaml_solver_options()
     rows = []
     for label, path in files:
         data = casadi_nmpc.load_instances(path)
         n = len(data["instances"])
+        filled = {k: v for k, v in yaml_opts.items() if k not in data["settings"]}
+        if filled:
+            data["settings"].update(filled)
+            print("[bench] %s: from config/mpc.yaml (not in the dump): %s"
+                  % (label, ", ".join("%s=%g" % kv for kv in sorted(filled.items()))))
         print("[bench] CasADi on %s: %d instances (timed at tol %g, re-solved at 1e-8)"
               % (label, n, float(data["settings"]["tol"])), flush=True)
         t0 = time.time()
@@ -248,6 +277,8 @@ def main(argv=None):
         row = compare(data, recs)
         row["config"] = label
         row["casadi_run_s"] = time.time() - t0
+        row["ours_warm_start"] = None if args.generated or args.from_instances \
+            else args.ours_warm_start
         if args.check:
             bad = sum(bool(r.get("check") or r.get("tight_check")) for r in recs)
             row["self_check_failures"] = bad
