@@ -35,6 +35,16 @@ struct MpcResult {
   Eigen::MatrixXd predicted_ds;
   /** Largest FOV constraint value over the horizon (> 0 means violated) [m]. */
   double max_fov_violation = 0.0;
+
+  // ---- additions (nmpc) ----
+  /** The primal initial guess this solve started from: inputs u_0..u_{ch−1} (8 × ch) and states
+   *  x_1..x_ph (12 × ph), after the 2π re-alignment of its angles (for the benchmark dump). */
+  Eigen::MatrixXd guess_u;
+  Eigen::MatrixXd guess_x;
+  /** Wall time spent in the TNLP's eval_* callbacks during this solve [ms] (profiling). */
+  double eval_ms = 0.0;
+  /** Wall time spent in the linear solver (MUMPS) during this solve [ms] (profiling). */
+  double linsolve_ms = 0.0;
 };
 
 class MpcController {
@@ -50,6 +60,9 @@ class MpcController {
   void reset();
 
   const MpcSettings& settings() const;
+
+  /** The DP of the AUV body frame in the DS frame, η_dp^ds (SPEC §4). */
+  const Pose& dockedPoseInDs() const;
 
  private:
   struct Impl;

@@ -1,0 +1,95 @@
+# Docking NMPC (SPEC §5, §6, §8; the OCP is docs/ocp.md). Loaded by auv_docking::loadMpcSettings().
+# Every key is required; a missing, misspelt, mistyped or out-of-range value is an error naming the
+# key and the value. bench/casadi_nmpc.py (the CasADi comparator) reads the same values from the
+# bench_nmpc dump, so both sides solve the same problem with the same tolerances.
+mpc:
+  # Prediction horizon ph [steps]. Thesis §6.3: 25 steps of 0.02 s = 0.5 s of look-ahead.
+  horizon: 25
+  # Control horizon ch [steps], 1 <= ch <= ph; inputs beyond it are held, u_i = u_{ch-1} (4.5).
+  control_horizon: 15
+  # MPC step [s]; also the control period of the loop (50 Hz).
+  dt: 0.02
+  # Discretisation of the MPC model (4.2) over one step (4.4): euler (the thesis's) or rk4.
+  integrator: euler
+
+  # Cost (4.3), docs/ocp.md. No factor 1/2 anywhere.
+  weights:
+    # Q: stage weights of (x_i - r_i), i = 1..ph [1/m², 1/rad², s²/m², s²/rad²]. SPEC §6 decision:
+    # the pose at every step, pitch most.
+    q_diag: [1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0]
+    # Q_t: terminal weights of (x_ph - r_ph): the velocities at the end (same units).
+    qt_diag: [0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4]
+    # S: weights of the input increments (u_{i+1} - u_i) [1/N²].
+    s_diag: [1, 1, 1, 1, 1, 1, 1, 1]
+    # ε of ε Σ u_iᵀu_i over all ph steps [1/N²] (SPEC §6 decision: the 6×8 TCM has a 2-D null
+    # space, so without it the thrusts are not unique). >= 0.
+    input_weight: 1.0e-4
+
+  # Co-visibility (4.6)-(4.9), SPEC §5.
+  constraints:
+    # The AUV centre inside the DS camera pyramid at every step (linear in the AUV position).
+    ds_fov: true
+    # The DS centre inside the AUV camera pyramid at every step (nonlinear in the attitude).
+    auv_fov: true
+    # Soft constraints: one slack >= 0 per FOV row with an exact L1 penalty, so that the MPC still
+    # returns a sensible command when a constraint cannot hold (the thesis's future work).
+    soft: true
+    # ρ, the L1 penalty per metre of violation [1/m]. Exact when larger than the rows' multipliers;
+    # 1000 is two orders above those seen in the docking scenarios. > 0.
+    soft_penalty: 1000.0
+
+  # DS motion prediction (3.2)-(3.3), SPEC §6 pipeline step 3.
+  prediction:
+    # true: dynamic goal (the DS predicted over the horizon); false: fixed goal (3.2).
+    predict: true
+    # Predictor when predict is true: free_drift (the thesis's (3.3), zero input) or
+    # disturbance_aware (the wrench estimated from recent DS odometry); fixed = repeat the state.
+    predictor: disturbance_aware
+    # RK4 sub-steps per MPC step of the DS prediction. >= 1.
+    substeps: 1
+    # Window of DS odometry used to estimate the disturbance wrench [s].
+    estimation_window: 0.5
+    # Tikhonov regularisation of the wrench least squares (pulls the estimate toward 0). >= 0.
+    estimation_regularisation: 1.0e-6
+
+  # Ipopt 3.11 (options set once; the same TNLP object is re-solved every period).
+  solver:
+    # exact: the hand-written Hessian of the Lagrangian (a Newton step per iteration, ~5 iterations
+    # from a warm start); lbfgs: Ipopt's limited-memory approximation (cheaper iterations, many
+    # more of them, and poor after a shift because the memory is lost every solve).
+    hessian: exact
+    # Convergence tolerance of the scaled NLP error. 1e-6 is far below what moves the first input
+    # (the loop re-solves 50 times a second and only u_0 is applied); 1e-8 (Ipopt's default) costs
+    # 1-2 more iterations for no change in the command. > 0.
+    tol: 1.0e-6
+    # "Acceptable" tolerance: a solve that stalls just above tol but is this close is used.
+    acceptable_tol: 1.0e-4
+    # Consecutive acceptable iterations before stopping at the acceptable level.
+    acceptable_iter: 3
+    # Iteration limit per solve: a warm-started solve needs ~5-10; beyond 50 something is wrong and
+    # the fallback command is safer than waiting.
+    max_iter: 50
+    # Barrier update: monotone (Fiacco-McCormick) starting from a small mu_init suits warm starts:
+    # the shifted solution is already near-optimal, and a large initial barrier would first push it
+    # away from the active bounds and constraints. adaptive is the robust choice from a cold start.
+    mu_strategy: monotone
+    # Initial barrier parameter. Ipopt's default 0.1 is for cold starts; 1e-3 keeps a warm start
+    # near its (nearly complementary) point. > 0.
+    mu_init: 1.0e-3
+    # primal_dual: also shift the multipliers of the previous solution (warm_start_init_point =
+    # yes); primal: shift only the primal solution.
+    warm_start: primal_dual
+    # bound_push / bound_frac (and the warm-start versions): how far the initial point is moved
+    # into the interior of the bounds. Ipopt's 1e-2 would move saturated thrusts by 0.4 N every
+    # solve; 1e-4 keeps the warm start where it was. In (0, 0.5].
+    bound_push: 1.0e-4
+    # Lower limit of the initial bound multipliers in a primal-dual warm start.
+    mult_bound_push: 1.0e-4
+    # Sparse symmetric indefinite solver of the KKT systems: MUMPS (the one built into Debian's
+    # Ipopt); the KKT matrix of a multiple-shooting OCP is block-banded and factors in ~0.1 ms.
+    linear_solver: mumps
+    # Ipopt's console output: 0 = silent (libraries do not print).
+    print_level: 0
+    # Wall-clock budget of one solve [ms]: Ipopt is stopped after the iteration that exceeds it and
+    # the solve reports budget_hit. 15 ms leaves room in the 20 ms control period. 0 = no budget.
+    time_budget_ms: 15.0

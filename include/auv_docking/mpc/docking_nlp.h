@@ -1,0 +1,184 @@
+#pragma once
+// The docking OCP of docs/ocp.md as an Ipopt TNLP (SPEC §5, §6): multiple shooting with x_0 fixed,
+// held inputs eliminated, DS-FOV and AUV-FOV rows (hard or soft with L1 slacks), exact Hessian.
+// The TNLP only maps the OCP to Ipopt's arrays; the model and FOV derivatives live in model/.
+// Dimensions and sparsity depend only on the settings and are built once in the constructor; the
+// per-solve data (x0, references, DS pyramids, guess) is set between solves, so one object is
+// reused with IpoptApplication::ReOptimizeTNLP.
+#include <IpTNLP.hpp>
+
+#include <array>
+#include <chrono>
+#include <vector>
+
+#include "auv_docking/model/fov.h"
+#include "auv_docking/model/mpc_model.h"
+#include "auv_docking/model/types.h"
+#include "auv_docking/mpc/mpc_settings.h"
+
+namespace auv_docking {
+
+class DockingNlp : public Ipopt::TNLP {
+ public:
+  /** `auv_camera` gives the AUV's FOV pyramid (in its body frame) for the AUV-FOV rows. */
+  DockingNlp(const MpcSettings& settings, const MpcModel& model, const CameraParams& auv_camera);
+
+  // ---- layout (fixed at construction) ----
+  int horizon() const { return ph_; }
+  int controlHorizon() const { return ch_; }
+  int numVariables() const { return n_; }
+  int numConstraints() const { return m_; }
+  int numJacobianNonzeros() const { return static_cast<int>(jac_rows_.size()); }
+  int numHessianNonzeros() const { return static_cast<int>(hess_rows_.size()); }
+  /** Index of u_k's first component, k = 0..ph−1 (held inputs map to u_{ch−1}). */
+  int uIndex(int k) const { return kNu * (k < ch_ ? k : ch_ - 1); }
+  /** Index of x_i's first component, i = 1..ph. */
+  int xIndex(int i) const { return n_u_ + kNx * (i - 1); }
+  /** FOV rows (and slacks) per step: 4 per enabled pyramid. */
+  int fovRowsPerStep() const { return 4 * (ds_fov_ ? 1 : 0) + 4 * (auv_fov_ ? 1 : 0); }
+  /** Index of the first slack of step i = 1..ph (soft mode only). */
+  int slackIndex(int i) const { return n_u_ + n_x_ + fovRowsPerStep() * (i - 1); }
+  /** First constraint row of step i = 1..ph: 12 dynamics rows x_i − Φ(x_{i−1}, u_{i−1}), then 4
+   *  DS-FOV rows and 4 AUV-FOV rows at x_i (each if enabled). */
+  int rowIndex(int i) const { return rows_per_step_ * (i - 1); }
+  int dsFovRow(int i) const { return rowIndex(i) + kNx; }
+  int auvFovRow(int i) const { return rowIndex(i) + kNx + (ds_fov_ ? 4 : 0); }
+  bool soft() const { return soft_; }
+  bool dsFov() const { return ds_fov_; }
+  bool auvFov() const { return auv_fov_; }
+
+  // ---- per-solve data ----
+  void setInitialState(const Vec12& x0) { x0_ = x0; }
+  /** Reference r_i, i = 1..ph (angles already unwrapped). */
+  void setReference(int i, const Vec12& r) { refs_[i - 1] = r; }
+  /** DS-FOV pyramid at step i = 1..ph (world apex and unit outward normals). */
+  void setDsPyramid(int i, const FovPyramid& pyramid);
+  /** DS position q_i observed by the AUV camera at step i = 1..ph [m, world]. */
+  void setDsPosition(int i, const Vec3& q) { q_[i - 1] = q; }
+  /** Primal initial guess: inputs 8 × ch and states 12 × ph. Slacks are set to max(0, row value)
+   *  of the guess. */
+  void setPrimalGuess(const Eigen::MatrixXd& u, const Eigen::MatrixXd& x);
+  /** Dual initial guess (λ of size m, bound multipliers of size n), used when Ipopt warm starts
+   *  primal-dual. */
+  void setDualGuess(const std::vector<double>& lambda, const std::vector<double>& z_l,
+                    const std::vector<double>& z_u);
+  void clearDualGuess() { dual_guess_valid_ = false; }
+  bool hasDualGuess() const { return dual_guess_valid_; }
+  /** Wall-clock deadline of the next solve; intermediate_callback stops Ipopt after it. */
+  void setDeadline(std::chrono::steady_clock::time_point deadline, bool enabled);
+
+  /** Result of the last solve (filled by finalize_solution, never printed). */
+  struct Solution {
+    bool valid = false;
+    Ipopt::SolverReturn status = Ipopt::INTERNAL_ERROR;
+    std::vector<double> z, lambda, z_l, z_u, g;
+    double objective = 0.0;
+    int iterations = 0;
+    bool budget_hit = false;
+    /** Ipopt's cumulative wall time in the linear solver (MUMPS: symbolic + numeric factorisation
+     *  and back-solves) at the end of this solve [s]; the counter may persist across solves. */
+    double linear_solver_seconds = 0.0;
+  };
+  const Solution& solution() const { return solution_; }
+  /** u_k (k = 0..ph−1) and x_i (i = 0..ph, x_0 the fixed initial state) out of a variable vector. */
+  Vec8 inputOf(const double* z, int k) const;
+  Vec12 stateOf(const double* z, int i) const;
+
+  /** J of docs/ocp.md at z, written directly from the formula (used by tests). */
+  double costDirect(const double* z) const;
+
+  // ---- Ipopt::TNLP ----
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
+                    Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) override;
+  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m,
+                       Ipopt::Number* g_l, Ipopt::Number* g_u) override;
+  bool get_constraints_linearity(Ipopt::Index m, LinearityType* const_types) override;
+  bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z,
+                          Ipopt::Number* z_L, Ipopt::Number* z_U, Ipopt::Index m,
+                          bool init_lambda, Ipopt::Number* lambda) override;
+  bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x,
+              Ipopt::Number& obj_value) override;
+  bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x,
+                   Ipopt::Number* grad_f) override;
+  bool eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m,
+              Ipopt::Number* g) override;
+  bool eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m,
+                  Ipopt::Index nele_jac, Ipopt::Index* iRow, Ipopt::Index* jCol,
+                  Ipopt::Number* values) override;
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor,
+              Ipopt::Index m, const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess,
+              Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) override;
+  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
+                         const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
+                         const Ipopt::Number* g, const Ipopt::Number* lambda,
+                         Ipopt::Number obj_value, const Ipopt::IpoptData* ip_data,
+                         Ipopt::IpoptCalculatedQuantities* ip_cq) override;
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
+                             Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu,
+                             Ipopt::Number d_norm, Ipopt::Number regularization_size,
+                             Ipopt::Number alpha_du, Ipopt::Number alpha_pr,
+                             Ipopt::Index ls_trials, const Ipopt::IpoptData* ip_data,
+                             Ipopt::IpoptCalculatedQuantities* ip_cq) override;
+
+  /** Cumulative wall time spent inside eval_* since the last resetEvalTime() [s] (profiling). */
+  double evalSeconds() const { return eval_seconds_; }
+  void resetEvalTime() { eval_seconds_ = 0.0; }
+
+ private:
+  using Mat8 = Eigen::Matrix<double, 8, 8>;
+  /** One structural nonzero of a dense local block: local row, col and global value index. */
+  struct Entry {
+    int r, c, k;
+  };
+  void buildStructure();
+  void computeFovRowValues(const double* z, double* g) const;
+
+  // settings that fix the structure
+  int ph_, ch_;
+  bool ds_fov_, auv_fov_, soft_;
+  bool exact_hessian_;
+  int n_u_, n_x_, n_s_, n_, m_, rows_per_step_;
+  Vec12 q_w_, qt_w_;
+  Vec8 s_w_;
+  double eps_, rho_;
+  double u_min_, u_max_;
+  DiscreteModel model_;
+  FovPyramidBody auv_pyramid_body_;
+
+  // sparsity patterns of the model blocks (probed at construction at random points)
+  std::vector<std::pair<int, int>> pat_ax_, pat_bu_;        // ∂Φ/∂x, ∂Φ/∂u
+  std::vector<std::pair<int, int>> pat_hxx_, pat_hxu_, pat_huu_;  // lower Hxx, Hxu, lower Huu
+  std::vector<std::pair<int, int>> pat_fov_jac_;            // 4×6 ∂h/∂(p,Θ)
+  std::vector<std::pair<int, int>> pat_fov_hess_;           // lower 6×6
+
+  // Jacobian structure and offsets of each block's values
+  std::vector<Ipopt::Index> jac_rows_, jac_cols_;
+  std::vector<int> jac_dyn_off_, jac_ds_off_, jac_auv_off_;  // per step i−1
+  // Hessian structure and the entries of each block
+  std::vector<Ipopt::Index> hess_rows_, hess_cols_;
+  std::vector<std::vector<Entry>> hess_x_;   // x_i block (i−1), lower
+  std::vector<std::vector<Entry>> hess_u_;   // u_k block, lower
+  std::vector<std::vector<Entry>> hess_uu_;  // (u_{k+1}, u_k) diagonal
+  std::vector<std::vector<Entry>> hess_xu_;  // (x_i, u_{k(i)}) for i = 1..ph−1 (index i−1)
+
+  // per-solve data
+  Vec12 x0_ = Vec12::Zero();
+  std::vector<Vec12> refs_;
+  std::vector<Vec3> ds_apex_;
+  std::vector<std::array<Vec3, 4>> ds_normals_;
+  std::vector<Vec3> q_;
+  std::vector<double> guess_z_, guess_lambda_, guess_zl_, guess_zu_;
+  bool dual_guess_valid_ = false;
+  std::chrono::steady_clock::time_point deadline_;
+  bool deadline_enabled_ = false;
+
+  // per-iterate caches (allocated once)
+  std::vector<Mat12> ax_;
+  std::vector<Mat12x8> bu_;
+  std::vector<Mat8> hu_acc_;  ///< Hessian accumulators of the u blocks
+
+  Solution solution_;
+  double eval_seconds_ = 0.0;
+};
+
+}  // namespace auv_docking

@@ -1,0 +1,102 @@
+#pragma once
+// Settings of the docking NMPC (SPEC §5, §6, §8) and their strict loader (config/mpc.yaml).
+#include <string>
+
+#include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/model/mpc_model.h"
+#include "auv_docking/model/types.h"
+#include "auv_docking/mpc/ds_predictor.h"
+
+namespace auv_docking {
+
+/** Hessian of the Lagrangian given to Ipopt. */
+enum class HessianMode {
+  kExact,  ///< hand-written exact Hessian (cost + dynamics + AUV-FOV second derivatives)
+  kLbfgs,  ///< Ipopt's limited-memory quasi-Newton approximation
+};
+
+/** What Ipopt's initial point contains when the previous solution is reused. */
+enum class WarmStart {
+  kPrimal,      ///< shifted primal solution only; Ipopt initialises the duals itself
+  kPrimalDual,  ///< shifted primal and dual solution (Ipopt warm_start_init_point = yes)
+};
+
+struct MpcSettings {
+  /** Prediction horizon ph, in steps. */
+  int horizon = 25;
+  /** Control horizon ch, in steps (1 ≤ ch ≤ ph); u_i ≡ u_{ch−1} for i ≥ ch (4.5). */
+  int control_horizon = 15;
+  /** MPC time step [s]. */
+  double dt = 0.02;
+  /** Discretisation of the MPC model over one step (4.4): explicit Euler or classic RK4. */
+  Integrator integrator = Integrator::kEuler;
+
+  /** Q of (4.3) B: stage state weights [1/m², 1/rad², s²/m², s²/rad²]; SPEC §6 decision. */
+  Vec12 q_diag = (Vec12() << 1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0).finished();
+  /** Q_t of (4.3) A: terminal state weights (same units as q_diag). */
+  Vec12 qt_diag = (Vec12() << 0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4).finished();
+  /** S of (4.3) C: weights of the input increments u_{i+1} − u_i [1/N²]. */
+  Vec8 s_diag = Vec8::Ones();
+  /** ε of the regulariser ε Σ u_iᵀu_i over all ph steps (SPEC §6 decision) [1/N²]. */
+  double input_weight = 1e-4;
+
+  /** DS-FOV constraint: the AUV centre inside the DS camera pyramid at every step (4.9). */
+  bool ds_fov = true;
+  /** AUV-FOV constraint: the DS centre inside the AUV camera pyramid at every step (4.9). */
+  bool auv_fov = true;
+  /** Soft FOV constraints: one slack ≥ 0 per FOV row, penalised ρ Σ s (exact L1 penalty). */
+  bool soft = true;
+  /** ρ, the L1 penalty of the slacks [1/m]; must exceed the rows' multipliers to be exact. */
+  double soft_penalty = 1000.0;
+
+  /** Dynamic goal (true: the DS is predicted over the horizon) or fixed goal (false: the current
+   *  DS state repeated, (3.2)). */
+  bool predict = true;
+  /** DS predictor used when predict is true (its type is ignored when predict is false). */
+  PredictorSettings predictor;
+
+  /** Hessian of the Lagrangian: exact or L-BFGS. */
+  HessianMode hessian = HessianMode::kExact;
+  /** Ipopt tol: desired convergence tolerance (scaled NLP error). */
+  double tol = 1e-6;
+  /** Ipopt acceptable_tol: "acceptable" convergence tolerance. */
+  double acceptable_tol = 1e-4;
+  /** Ipopt acceptable_iter: consecutive acceptable iterations before stopping. */
+  int acceptable_iter = 3;
+  /** Ipopt max_iter: iteration limit per solve. */
+  int max_iter = 50;
+  /** Ipopt mu_strategy: "monotone" or "adaptive". */
+  std::string mu_strategy = "monotone";
+  /** Ipopt mu_init: initial barrier parameter. */
+  double mu_init = 1e-3;
+  /** Warm start content (primal or primal + dual). */
+  WarmStart warm_start = WarmStart::kPrimalDual;
+  /** Ipopt bound_push and bound_frac (and their warm-start versions): how far the initial point
+   *  is pushed into the interior of the bounds. */
+  double bound_push = 1e-4;
+  /** Ipopt warm_start_mult_bound_push: minimum of the initial bound multipliers. */
+  double mult_bound_push = 1e-4;
+  /** Ipopt linear_solver (only "mumps" is built into this Ipopt). */
+  std::string linear_solver = "mumps";
+  /** Ipopt print_level (0 = silent; the library never prints otherwise). */
+  int print_level = 0;
+  /** Wall-clock budget per solve [ms]; Ipopt is stopped after the iteration that exceeds it and
+   *  the solve reports kBudgetHit. 0 disables the budget. */
+  double time_budget_ms = 15.0;
+};
+
+/** Parse an mpc map (keys as in config/mpc.yaml, below its top-level `mpc:`). Every key is
+ *  required; unknown keys and bad values throw ConfigError naming the key and the value. */
+MpcSettings parseMpcSettings(YamlMap map);
+/** Load config/mpc.yaml (or another file of the same shape, root key `mpc`). Throws ConfigError. */
+MpcSettings loadMpcSettings(const std::string& file);
+
+/** Cross-field checks (ch ≤ ph, mode strings); throws ConfigError. Called by the parsers and by
+ *  MpcController's constructor for settings built in code. */
+void validateMpcSettings(const MpcSettings& settings);
+
+const char* toString(HessianMode mode);
+const char* toString(WarmStart mode);
+const char* integratorName(Integrator integrator);
+
+}  // namespace auv_docking

@@ -1,0 +1,388 @@
+#include "auv_docking/mpc/mpc_controller.h"
+
+#include <IpIpoptApplication.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+#include <limits>
+
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
+#include "auv_docking/mpc/docking_nlp.h"
+
+namespace auv_docking {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/** Largest |dynamics residual| of a primal iterate and its largest FOV row value (slacks removed). */
+double maxDynamicsResidual(const DockingNlp& nlp, const std::vector<double>& g) {
+  double r = 0.0;
+  for (int i = 1; i <= nlp.horizon(); ++i) {
+    for (int k = 0; k < kNx; ++k) r = std::max(r, std::abs(g[nlp.rowIndex(i) + k]));
+  }
+  return r;
+}
+
+}  // namespace
+
+const char* toString(SolveStatus status) {
+  switch (status) {
+    case SolveStatus::kSolved:
+      return "solved";
+    case SolveStatus::kAcceptable:
+      return "acceptable";
+    case SolveStatus::kBudgetHit:
+      return "budget_hit";
+    case SolveStatus::kInfeasible:
+      return "infeasible";
+    case SolveStatus::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+struct MpcController::Impl {
+  Impl(const MpcSettings& s, const VehicleConfig& auv_in, const VehicleConfig& ds_in)
+      : settings(s),
+        auv(auv_in),
+        ds(ds_in),
+        auv_model(auv_in.params),
+        ds_model(ds_in.params),
+        step_model(auv_model, s.dt, s.integrator),
+        dp_in_ds(auv_in.docking.dockedPoseInDs()) {
+    validateMpcSettings(settings);
+    PredictorSettings ps = settings.predictor;
+    if (!settings.predict) ps.type = PredictorType::kFixed;  // fixed goal (3.2)
+    predictor = makePredictor(ps, ds_model);
+    ph = settings.horizon;
+    ch = settings.control_horizon;
+    nlp = new DockingNlp(settings, auv_model, auv.camera);
+    app = IpoptApplicationFactory();
+    configureIpopt();
+    guess_u = Eigen::MatrixXd::Zero(kNu, ch);
+    guess_x = Eigen::MatrixXd::Zero(kNx, ph);
+  }
+
+  /** Ipopt options, set once (see config/mpc.yaml for why each suits the MPC). */
+  void configureIpopt() {
+    Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
+    o->SetNumericValue("tol", settings.tol);
+    o->SetNumericValue("acceptable_tol", settings.acceptable_tol);
+    o->SetIntegerValue("acceptable_iter", settings.acceptable_iter);
+    o->SetIntegerValue("max_iter", settings.max_iter);
+    o->SetStringValue("mu_strategy", settings.mu_strategy);
+    o->SetNumericValue("mu_init", settings.mu_init);
+    o->SetStringValue("linear_solver", settings.linear_solver);
+    o->SetIntegerValue("print_level", settings.print_level);
+    o->SetStringValue("sb", "yes");  // no banner
+    o->SetStringValue("hessian_approximation",
+                      settings.hessian == HessianMode::kExact ? "exact" : "limited-memory");
+    o->SetNumericValue("bound_push", settings.bound_push);
+    o->SetNumericValue("bound_frac", settings.bound_push);
+    o->SetNumericValue("warm_start_bound_push", settings.bound_push);
+    o->SetNumericValue("warm_start_bound_frac", settings.bound_push);
+    o->SetNumericValue("warm_start_slack_bound_push", settings.bound_push);
+    o->SetNumericValue("warm_start_slack_bound_frac", settings.bound_push);
+    o->SetNumericValue("warm_start_mult_bound_push", settings.mult_bound_push);
+    o->SetStringValue("warm_start_init_point", "no");
+    warm_dual_option = false;
+    if (const char* extra = std::getenv("NMPC_IPOPT_OPTS")) {  // TEMP experiment hook
+      std::string all(extra);
+      size_t pos = 0;
+      while (pos < all.size()) {
+        size_t end = all.find(';', pos);
+        if (end == std::string::npos) end = all.size();
+        const std::string kv = all.substr(pos, end - pos);
+        const size_t eq = kv.find('=');
+        if (eq != std::string::npos) o->SetStringValue(kv.substr(0, eq), kv.substr(eq + 1));
+        pos = end + 1;
+      }
+    }
+    const Ipopt::ApplicationReturnStatus st = app->Initialize();
+    if (st != Ipopt::Solve_Succeeded) {
+      throw ConfigError("mpc.solver: Ipopt rejected the options (status " +
+                        std::to_string(static_cast<int>(st)) + ")");
+    }
+  }
+
+  void reset() {
+    has_guess = false;
+    has_dual = false;
+    nlp->clearDualGuess();
+    predictor->reset();
+  }
+
+  /** Command when no solution of this period is usable: the previous plan's next input if there
+   *  is one (it is guess_u.col(0) after the shift), else zero; clamped and finite. */
+  Vec8 fallbackCommand() const {
+    Vec8 u = Vec8::Zero();
+    if (has_guess && guess_u.col(0).allFinite()) u = guess_u.col(0);
+    return clamp(u);
+  }
+
+  Vec8 clamp(const Vec8& u) const {
+    Vec8 c;
+    for (int k = 0; k < kNu; ++k) {
+      const double v = std::isfinite(u(k)) ? u(k) : 0.0;
+      c(k) = std::min(std::max(v, auv.params.thrust_min), auv.params.thrust_max);
+    }
+    return c;
+  }
+
+  /** Shift a solution one step: u_k ← u_{k+1} (u_{ch−1} held), x_i ← x_{i+1}, x_ph ← Φ(x_ph, u). */
+  void shiftPrimal(const Eigen::MatrixXd& u, const Eigen::MatrixXd& x) {
+    Eigen::MatrixXd u_new(kNu, ch), x_new(kNx, ph);
+    for (int k = 0; k < ch; ++k) u_new.col(k) = u.col(std::min(k + 1, ch - 1));
+    for (int i = 0; i + 1 < ph; ++i) x_new.col(i) = x.col(i + 1);
+    x_new.col(ph - 1) = step_model.step(x.col(ph - 1), u.col(ch - 1));
+    if (!x_new.allFinite()) x_new.col(ph - 1) = x.col(ph - 1);
+    guess_u = u_new;
+    guess_x = x_new;
+  }
+
+  /** Shift the multipliers the same way (constraint rows and slack bounds by step). */
+  void shiftDual(const DockingNlp::Solution& sol) {
+    lambda.assign(sol.lambda.size(), 0.0);
+    z_l.assign(sol.z_l.size(), 0.0);
+    z_u.assign(sol.z_u.size(), 0.0);
+    const int rows = nlp->rowIndex(2);
+    for (int i = 1; i <= ph; ++i) {
+      const int from = std::min(i + 1, ph);
+      std::copy_n(sol.lambda.begin() + nlp->rowIndex(from), rows, lambda.begin() + nlp->rowIndex(i));
+    }
+    for (int k = 0; k < ch; ++k) {
+      const int from = std::min(k + 1, ch - 1);
+      std::copy_n(sol.z_l.begin() + nlp->uIndex(from), kNu, z_l.begin() + nlp->uIndex(k));
+      std::copy_n(sol.z_u.begin() + nlp->uIndex(from), kNu, z_u.begin() + nlp->uIndex(k));
+    }
+    if (nlp->soft()) {
+      const int ns = nlp->fovRowsPerStep();
+      for (int i = 1; i <= ph; ++i) {
+        const int from = std::min(i + 1, ph);
+        std::copy_n(sol.z_l.begin() + nlp->slackIndex(from), ns, z_l.begin() + nlp->slackIndex(i));
+      }
+    }
+    bool finite = true;
+    for (double v : lambda) finite = finite && std::isfinite(v);
+    for (double v : z_l) finite = finite && std::isfinite(v);
+    has_dual = finite;
+  }
+
+  MpcResult step(double t, const Vec12& x_auv, const Vec12& x_ds);
+
+  MpcSettings settings;
+  VehicleConfig auv, ds;
+  MpcModel auv_model, ds_model;
+  DiscreteModel step_model;
+  Pose dp_in_ds;
+  std::unique_ptr<DsPredictor> predictor;
+  int ph = 0, ch = 0;
+  Ipopt::SmartPtr<DockingNlp> nlp;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  bool first_solve = true;
+  double last_linsolve_total = 0.0;
+  bool warm_dual_option = false;
+  bool has_guess = false;
+  bool has_dual = false;
+  Eigen::MatrixXd guess_u, guess_x;
+  std::vector<double> lambda, z_l, z_u;
+};
+
+MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
+  MpcResult res;
+  res.predicted_auv = Eigen::MatrixXd::Zero(kNx, ph + 1);
+  res.reference = Eigen::MatrixXd::Zero(kNx, ph);
+  res.predicted_ds = Eigen::MatrixXd::Zero(kNx, ph);
+  res.cost = std::numeric_limits<double>::quiet_NaN();
+  if (!x_auv.allFinite() || !x_ds.allFinite() || !std::isfinite(t)) {
+    // Non-finite measurement: never solve on it, never return NaN.
+    res.status = SolveStatus::kFailed;
+    res.used_fallback = true;
+    res.command = fallbackCommand();
+    if (has_guess) shiftPrimal(guess_u, guess_x);
+    has_dual = false;
+    return res;
+  }
+
+  // Pipeline (SPEC §6, Fig. 4.1) step 2-3: record the DS state, predict it over the horizon.
+  predictor->observe(t, x_ds);
+  res.predicted_ds = predictor->predict(x_ds, ph, settings.dt);
+  if (!res.predicted_ds.allFinite()) {
+    for (int i = 0; i < ph; ++i) res.predicted_ds.col(i) = x_ds;  // fixed goal (3.2) fallback
+  }
+  // Step 4: DP reference per predicted DS state (3.1), angles unwrapped (SPEC §4 decision).
+  for (int i = 0; i < ph; ++i) res.reference.col(i) = dockedPoseState(res.predicted_ds.col(i), dp_in_ds);
+  unwrapReferenceAngles(x_auv.segment<3>(idx::kAtt), res.reference);
+
+  // Step 5: data of the OCP.
+  nlp->setInitialState(x_auv);
+  for (int i = 1; i <= ph; ++i) {
+    const Vec12 x_ds_i = res.predicted_ds.col(i - 1);
+    nlp->setReference(i, res.reference.col(i - 1));
+    nlp->setDsPyramid(i, fovPyramid(poseOf(x_ds_i), ds.camera));  // (4.8) at the predicted pose
+    nlp->setDsPosition(i, x_ds_i.segment<3>(idx::kPos));
+  }
+  if (!has_guess) {
+    // First guess (SPEC §6 step 1): zero thrust, the states rolled out from x0 under it.
+    guess_u.setZero();
+    Vec12 x = x_auv;
+    for (int i = 0; i < ph; ++i) {
+      x = step_model.step(x, Vec8::Zero());
+      guess_x.col(i) = x;
+    }
+    has_dual = false;
+  } else {
+    // Keep the guess's angles on the same 2π branch as the measurement.
+    for (int a = 0; a < 3; ++a) {
+      const double k = std::round((guess_x(idx::kAtt + a, 0) - x_auv(idx::kAtt + a)) / (2.0 * M_PI));
+      if (k != 0.0) guess_x.row(idx::kAtt + a).array() -= 2.0 * M_PI * k;
+    }
+  }
+  res.guess_u = guess_u;
+  res.guess_x = guess_x;
+  nlp->setPrimalGuess(guess_u, guess_x);
+  const bool use_dual = settings.warm_start == WarmStart::kPrimalDual && has_dual;
+  if (use_dual) {
+    nlp->setDualGuess(lambda, z_l, z_u);
+  } else {
+    nlp->clearDualGuess();
+  }
+  if (use_dual != warm_dual_option) {
+    app->Options()->SetStringValue("warm_start_init_point", use_dual ? "yes" : "no");
+    warm_dual_option = use_dual;
+  }
+
+  const Clock::time_point t0 = Clock::now();
+  nlp->setDeadline(t0 + std::chrono::microseconds(static_cast<long>(settings.time_budget_ms * 1e3)),
+                   settings.time_budget_ms > 0.0);
+  nlp->resetEvalTime();
+  Ipopt::ApplicationReturnStatus st;
+  try {
+    st = first_solve ? app->OptimizeTNLP(nlp) : app->ReOptimizeTNLP(nlp);
+  } catch (...) {
+    st = Ipopt::NonIpopt_Exception_Thrown;
+  }
+  if (first_solve) {
+    // Same structure from now on: Ipopt keeps MUMPS's symbolic analysis (ordering, elimination
+    // tree) of the KKT matrix across ReOptimizeTNLP calls instead of redoing it every period.
+    app->Options()->SetStringValue("warm_start_same_structure", "yes");
+  }
+  first_solve = false;
+  res.solve_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  res.eval_ms = nlp->evalSeconds() * 1e3;
+  const DockingNlp::Solution& sol = nlp->solution();
+  res.iterations = sol.iterations;
+  {
+    const double total = sol.linear_solver_seconds;
+    const double delta = total >= last_linsolve_total ? total - last_linsolve_total : total;
+    last_linsolve_total = total;
+    res.linsolve_ms = delta * 1e3;
+  }
+
+  // Status mapping.
+  switch (st) {
+    case Ipopt::Solve_Succeeded:
+      res.status = SolveStatus::kSolved;
+      break;
+    case Ipopt::Solved_To_Acceptable_Level:
+      res.status = SolveStatus::kAcceptable;
+      break;
+    case Ipopt::User_Requested_Stop:
+    case Ipopt::Maximum_Iterations_Exceeded:
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      res.status = SolveStatus::kBudgetHit;
+      break;
+    case Ipopt::Infeasible_Problem_Detected:
+      res.status = SolveStatus::kInfeasible;
+      break;
+    default:
+      res.status = SolveStatus::kFailed;
+      break;
+  }
+  if (st == Ipopt::User_Requested_Stop && !sol.budget_hit) res.status = SolveStatus::kFailed;
+
+  bool finite = sol.valid;
+  if (finite) {
+    for (double v : sol.z) finite = finite && std::isfinite(v);
+  }
+  // A converged solve is used as is; an interrupted one (budget or iteration limit) only if its
+  // iterate is dynamically consistent (interior-point iterates always respect the thrust bounds).
+  const bool converged = res.status == SolveStatus::kSolved || res.status == SolveStatus::kAcceptable;
+  const bool usable =
+      finite && (converged ||
+                 (res.status == SolveStatus::kBudgetHit && maxDynamicsResidual(*nlp, sol.g) < 1e-3));
+
+  Eigen::MatrixXd u_sol(kNu, ch), x_sol(kNx, ph);
+  if (usable) {
+    for (int k = 0; k < ch; ++k) u_sol.col(k) = nlp->inputOf(sol.z.data(), k);
+    for (int i = 1; i <= ph; ++i) x_sol.col(i - 1) = nlp->stateOf(sol.z.data(), i);
+    res.command = clamp(u_sol.col(0));
+    res.used_fallback = false;
+    res.cost = converged ? sol.objective : nlp->costDirect(sol.z.data());
+  } else {
+    res.command = fallbackCommand();
+    res.used_fallback = true;
+    u_sol = guess_u;
+    x_sol = guess_x;
+  }
+  res.predicted_auv.col(0) = x_auv;
+  res.predicted_auv.rightCols(ph) = x_sol;
+
+  // Largest FOV row value over the horizon of the plan (enabled constraints only).
+  const FovPyramidBody auv_pyramid = fovPyramidInBody(auv.camera);
+  double viol = -std::numeric_limits<double>::infinity();
+  for (int i = 1; i <= ph; ++i) {
+    const Vec12 xi = x_sol.col(i - 1);
+    const Vec12 x_ds_i = res.predicted_ds.col(i - 1);
+    if (settings.ds_fov) {
+      const FovPyramid pyr = fovPyramid(poseOf(x_ds_i), ds.camera);
+      viol = std::max(viol, fovPlaneValues(pyr, xi.segment<3>(idx::kPos)).maxCoeff());
+    }
+    if (settings.auv_fov) {
+      Eigen::Vector4d h;
+      fovConstraintOnObserver(xi.segment<3>(idx::kPos), xi.segment<3>(idx::kAtt),
+                              x_ds_i.segment<3>(idx::kPos), auv_pyramid, &h, nullptr, nullptr,
+                              nullptr);
+      viol = std::max(viol, h.maxCoeff());
+    }
+  }
+  res.max_fov_violation = std::isfinite(viol) ? viol : 0.0;
+
+  // Step 6: keep the whole solution, shifted one step, as the next guess.
+  if (usable) {
+    shiftPrimal(u_sol, x_sol);
+    has_guess = true;
+    if (settings.warm_start == WarmStart::kPrimalDual && converged) {
+      shiftDual(sol);
+    } else {
+      has_dual = false;
+    }
+  } else {
+    if (has_guess) shiftPrimal(guess_u, guess_x);
+    has_dual = false;
+  }
+  return res;
+}
+
+MpcController::MpcController(const MpcSettings& settings, const VehicleConfig& auv,
+                             const VehicleConfig& ds)
+    : impl_(std::make_unique<Impl>(settings, auv, ds)) {}
+
+MpcController::~MpcController() = default;
+
+MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
+  return impl_->step(t, x_auv, x_ds);
+}
+
+void MpcController::reset() { impl_->reset(); }
+
+const MpcSettings& MpcController::settings() const { return impl_->settings; }
+
+const Pose& MpcController::dockedPoseInDs() const { return impl_->dp_in_ds; }
+
+}  // namespace auv_docking

@@ -1,0 +1,145 @@
+#include "auv_docking/mpc/mpc_settings.h"
+
+#include <cmath>
+#include <limits>
+
+namespace auv_docking {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+Integrator integratorFromName(YamlMap& map, const std::string& key) {
+  const std::string name = map.getChoice(key, {"euler", "rk4"});
+  return name == "rk4" ? Integrator::kRk4 : Integrator::kEuler;
+}
+
+}  // namespace
+
+const char* toString(HessianMode mode) {
+  return mode == HessianMode::kExact ? "exact" : "lbfgs";
+}
+
+const char* toString(WarmStart mode) {
+  return mode == WarmStart::kPrimal ? "primal" : "primal_dual";
+}
+
+const char* integratorName(Integrator integrator) {
+  return integrator == Integrator::kRk4 ? "rk4" : "euler";
+}
+
+void validateMpcSettings(const MpcSettings& s) {
+  auto fail = [](const std::string& what) { throw ConfigError("mpc." + what); };
+  if (s.horizon < 1) fail("horizon: must be a positive integer, got " + std::to_string(s.horizon));
+  if (s.control_horizon < 1 || s.control_horizon > s.horizon) {
+    fail("control_horizon: must be in [1, horizon = " + std::to_string(s.horizon) + "], got " +
+         std::to_string(s.control_horizon));
+  }
+  if (!(s.dt > 0.0) || !std::isfinite(s.dt)) fail("dt: must be > 0, got " + formatNumber(s.dt));
+  for (int k = 0; k < kNx; ++k) {
+    if (!(s.q_diag(k) >= 0.0) || !std::isfinite(s.q_diag(k)))
+      fail("weights.q_diag[" + std::to_string(k) + "]: must be finite and >= 0, got " +
+           formatNumber(s.q_diag(k)));
+    if (!(s.qt_diag(k) >= 0.0) || !std::isfinite(s.qt_diag(k)))
+      fail("weights.qt_diag[" + std::to_string(k) + "]: must be finite and >= 0, got " +
+           formatNumber(s.qt_diag(k)));
+  }
+  for (int k = 0; k < kNu; ++k) {
+    if (!(s.s_diag(k) >= 0.0) || !std::isfinite(s.s_diag(k)))
+      fail("weights.s_diag[" + std::to_string(k) + "]: must be finite and >= 0, got " +
+           formatNumber(s.s_diag(k)));
+  }
+  if (!(s.input_weight >= 0.0) || !std::isfinite(s.input_weight))
+    fail("weights.input_weight: must be finite and >= 0, got " + formatNumber(s.input_weight));
+  if (!(s.soft_penalty > 0.0) || !std::isfinite(s.soft_penalty))
+    fail("constraints.soft_penalty: must be finite and > 0, got " + formatNumber(s.soft_penalty));
+  if (s.mu_strategy != "monotone" && s.mu_strategy != "adaptive")
+    fail("solver.mu_strategy: must be one of monotone, adaptive, got " + s.mu_strategy);
+  if (s.linear_solver != "mumps")
+    fail("solver.linear_solver: must be mumps (the only solver in this Ipopt), got " +
+         s.linear_solver);
+  if (!(s.tol > 0.0)) fail("solver.tol: must be > 0, got " + formatNumber(s.tol));
+  if (!(s.acceptable_tol >= s.tol))
+    fail("solver.acceptable_tol: must be >= tol (" + formatNumber(s.tol) + "), got " +
+         formatNumber(s.acceptable_tol));
+  if (s.max_iter < 1) fail("solver.max_iter: must be >= 1, got " + std::to_string(s.max_iter));
+  if (!(s.mu_init > 0.0)) fail("solver.mu_init: must be > 0, got " + formatNumber(s.mu_init));
+  if (!(s.time_budget_ms >= 0.0) || !std::isfinite(s.time_budget_ms))
+    fail("solver.time_budget_ms: must be finite and >= 0, got " + formatNumber(s.time_budget_ms));
+}
+
+MpcSettings parseMpcSettings(YamlMap map) {
+  MpcSettings s;
+  s.horizon = map.getInt("horizon", 1, 1000);
+  s.control_horizon = map.getInt("control_horizon", 1, 1000);
+  if (s.control_horizon > s.horizon) {
+    map.fail("control_horizon", "must be <= horizon (" + std::to_string(s.horizon) + "), got " +
+                                    std::to_string(s.control_horizon));
+  }
+  s.dt = map.getDouble("dt", 1e-4, 10.0);
+  s.integrator = integratorFromName(map, "integrator");
+
+  {  // (4.3) weights, SPEC §6
+    YamlMap w = map.getMap("weights");
+    s.q_diag = w.getVector("q_diag", kNx, 0.0, 1e9);
+    s.qt_diag = w.getVector("qt_diag", kNx, 0.0, 1e9);
+    s.s_diag = w.getVector("s_diag", kNu, 0.0, 1e9);
+    s.input_weight = w.getDouble("input_weight", 0.0, 1e9);
+    w.finish();
+  }
+  {  // (4.6)-(4.9), SPEC §5
+    YamlMap c = map.getMap("constraints");
+    s.ds_fov = c.getBool("ds_fov");
+    s.auv_fov = c.getBool("auv_fov");
+    s.soft = c.getBool("soft");
+    s.soft_penalty = c.getDouble("soft_penalty", 1e-9, 1e12);
+    c.finish();
+  }
+  {  // (3.2)-(3.3), SPEC §6 pipeline step 3
+    YamlMap p = map.getMap("prediction");
+    s.predict = p.getBool("predict");
+    const std::string type =
+        p.getChoice("predictor", {"fixed", "free_drift", "disturbance_aware"});
+    s.predictor.type = predictorFromString(type);
+    s.predictor.substeps = p.getInt("substeps", 1, 1000);
+    s.predictor.estimation_window = p.getDouble("estimation_window", 1e-3, 60.0);
+    s.predictor.estimation_regularisation = p.getDouble("estimation_regularisation", 0.0, 1e6);
+    p.finish();
+  }
+  {  // Ipopt
+    YamlMap o = map.getMap("solver");
+    s.hessian = o.getChoice("hessian", {"exact", "lbfgs"}) == "lbfgs" ? HessianMode::kLbfgs
+                                                                      : HessianMode::kExact;
+    s.tol = o.getDouble("tol", 1e-14, 1.0);
+    s.acceptable_tol = o.getDouble("acceptable_tol", 1e-14, 1e6);
+    if (s.acceptable_tol < s.tol) {
+      o.fail("acceptable_tol", "must be >= tol (" + formatNumber(s.tol) + "), got " +
+                                   formatNumber(s.acceptable_tol));
+    }
+    s.acceptable_iter = o.getInt("acceptable_iter", 0, 1000);
+    s.max_iter = o.getInt("max_iter", 1, 100000);
+    s.mu_strategy = o.getChoice("mu_strategy", {"monotone", "adaptive"});
+    s.mu_init = o.getDouble("mu_init", 1e-12, 1e3);
+    s.warm_start = o.getChoice("warm_start", {"primal", "primal_dual"}) == "primal"
+                       ? WarmStart::kPrimal
+                       : WarmStart::kPrimalDual;
+    s.bound_push = o.getDouble("bound_push", 1e-12, 0.5);
+    s.mult_bound_push = o.getDouble("mult_bound_push", 1e-12, 1e3);
+    s.linear_solver = o.getChoice("linear_solver", {"mumps"});
+    s.print_level = o.getInt("print_level", 0, 12);
+    s.time_budget_ms = o.getDouble("time_budget_ms", 0.0, 1e6);
+    o.finish();
+  }
+  map.finish();
+  validateMpcSettings(s);
+  return s;
+}
+
+MpcSettings loadMpcSettings(const std::string& file) {
+  YamlMap root(loadYamlFile(file), "", file);
+  MpcSettings s = parseMpcSettings(root.getMap("mpc"));
+  root.finish();
+  return s;
+}
+
+}  // namespace auv_docking

@@ -1,0 +1,469 @@
+// bench_nmpc: closed-loop episodes of the docking NMPC on its own model (SPEC §8), every solve
+// instance dumped to JSON for the CasADi comparator (bench/casadi_nmpc.py), and our statistics.
+//
+//   bench_nmpc --config NAME --out FILE [--episodes N] [--steps N] [--scenario vertical|static]
+//              [--input-weight X] [--warm-start primal|primal_dual] [--mu-strategy S]
+//              [--mu-init X] [--no-tight] [--mpc FILE] [--vehicle FILE]
+//
+// Paths default to config/mpc.yaml and config/bluerov2_heavy.yaml relative to the working
+// directory (the repository root, as bench/run_bench.py runs it).
+// Configurations (SPEC §8 and the benchmark issue), all soft FOV constraints, Euler, exact Hessian:
+//   i    ph = 25, ch = 15, dt = 0.02, DS FOV, prediction on
+//   ii   (i) + AUV FOV
+//   iii  ph = 50, ch = 25, dt = 0.02, every constraint
+//   iv   ph = 5,  ch = 5,  dt = 0.1,  every constraint
+// Scenario: the vertical oscillation of SPEC §7 by default (the DS keeps moving, so every solve
+// of the episode tracks a moving goal, unlike the static case where solves become trivial once
+// docked). Episode e > 0 perturbs the AUV start by a seeded offset (±0.2 m, ±0.1 rad in yaw).
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <IpIpoptApplication.hpp>
+
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/disturbance.h"
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
+#include "auv_docking/mpc/docking_nlp.h"
+#include "auv_docking/mpc/model_plant.h"
+#include "auv_docking/mpc/mpc_controller.h"
+#include "auv_docking/mpc/mpc_settings.h"
+
+using namespace auv_docking;
+
+namespace {
+
+struct Options {
+  std::string config;
+  std::string out;
+  int episodes = 1;
+  int steps = -1;
+  std::string scenario = "vertical";
+  std::string mpc_file = "config/mpc.yaml";
+  std::string vehicle_file = "config/bluerov2_heavy.yaml";
+  double input_weight = -1.0;
+  std::string warm_start;
+  std::string mu_strategy;
+  double mu_init = -1.0;
+  bool tight = true;
+};
+
+void usage(FILE* f) {
+  std::fprintf(f,
+               "usage: bench_nmpc --config i|ii|iii|iv --out FILE [--episodes N] [--steps N]\n"
+               "                  [--scenario vertical|static] [--input-weight X]\n"
+               "                  [--warm-start primal|primal_dual] [--mu-strategy monotone|adaptive]\n"
+               "                  [--mu-init X] [--no-tight] [--mpc FILE] [--vehicle FILE]\n");
+}
+
+Options parseArgs(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::runtime_error(a + ": missing value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      usage(stdout);
+      std::exit(0);
+    } else if (a == "--config") {
+      o.config = value();
+    } else if (a == "--out") {
+      o.out = value();
+    } else if (a == "--episodes") {
+      o.episodes = std::stoi(value());
+    } else if (a == "--steps") {
+      o.steps = std::stoi(value());
+    } else if (a == "--scenario") {
+      o.scenario = value();
+    } else if (a == "--input-weight") {
+      o.input_weight = std::stod(value());
+    } else if (a == "--warm-start") {
+      o.warm_start = value();
+    } else if (a == "--mu-strategy") {
+      o.mu_strategy = value();
+    } else if (a == "--mu-init") {
+      o.mu_init = std::stod(value());
+    } else if (a == "--no-tight") {
+      o.tight = false;
+    } else if (a == "--mpc") {
+      o.mpc_file = value();
+    } else if (a == "--vehicle") {
+      o.vehicle_file = value();
+    } else {
+      throw std::runtime_error("unknown argument " + a);
+    }
+  }
+  if (o.config.empty()) throw std::runtime_error("--config is required");
+  if (o.episodes < 1) throw std::runtime_error("--episodes: must be >= 1");
+  if (o.scenario != "vertical" && o.scenario != "static")
+    throw std::runtime_error("--scenario: must be vertical or static, got " + o.scenario);
+  return o;
+}
+
+MpcSettings configSettings(const Options& o) {
+  MpcSettings s = loadMpcSettings(o.mpc_file);
+  s.integrator = Integrator::kEuler;
+  s.hessian = HessianMode::kExact;
+  s.soft = true;
+  s.predict = true;
+  s.ds_fov = true;
+  if (o.config == "i") {
+    s.horizon = 25, s.control_horizon = 15, s.dt = 0.02, s.auv_fov = false;
+  } else if (o.config == "ii") {
+    s.horizon = 25, s.control_horizon = 15, s.dt = 0.02, s.auv_fov = true;
+  } else if (o.config == "iii") {
+    s.horizon = 50, s.control_horizon = 25, s.dt = 0.02, s.auv_fov = true;
+  } else if (o.config == "iv") {
+    s.horizon = 5, s.control_horizon = 5, s.dt = 0.1, s.auv_fov = true;
+  } else {
+    throw std::runtime_error("--config: unknown configuration '" + o.config +
+                             "' (expected i, ii, iii, iv)");
+  }
+  if (o.input_weight >= 0.0) s.input_weight = o.input_weight;
+  if (!o.warm_start.empty()) {
+    if (o.warm_start == "primal") s.warm_start = WarmStart::kPrimal;
+    else if (o.warm_start == "primal_dual") s.warm_start = WarmStart::kPrimalDual;
+    else throw std::runtime_error("--warm-start: primal or primal_dual, got " + o.warm_start);
+  }
+  if (!o.mu_strategy.empty()) s.mu_strategy = o.mu_strategy;
+  if (o.mu_init > 0.0) s.mu_init = o.mu_init;
+  // The benchmark measures solve times: no wall-clock budget (a budget would cut the tail it
+  // measures). The loop itself runs with config/mpc.yaml's budget.
+  s.time_budget_ms = 0.0;
+  validateMpcSettings(s);
+  return s;
+}
+
+// ---- JSON output ----
+struct Json {
+  std::string s;
+  void num(double v) {
+    if (!std::isfinite(v)) {
+      s += "null";
+      return;
+    }
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    s += buf;
+  }
+  template <typename V>
+  void vec(const V& v) {
+    s += "[";
+    for (int k = 0; k < v.size(); ++k) {
+      if (k) s += ",";
+      num(v(k));
+    }
+    s += "]";
+  }
+  void key(const char* k) {
+    s += "\"";
+    s += k;
+    s += "\":";
+  }
+  void str(const std::string& v) { s += "\"" + v + "\""; }
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const double pos = p * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+/** The tight re-solve (tol = 1e-8, primal start from the same guess, untimed). */
+class TightSolver {
+ public:
+  TightSolver(const MpcSettings& s, const VehicleConfig& auv, const VehicleConfig& ds)
+      : ds_camera_(ds.camera) {
+    MpcSettings t = s;
+    t.tol = 1e-8;
+    t.acceptable_tol = 1e-8;
+    t.max_iter = 500;
+    t.time_budget_ms = 0.0;
+    MpcModel model(auv.params);
+    nlp_ = new DockingNlp(t, model, auv.camera);
+    app_ = IpoptApplicationFactory();
+    auto o = app_->Options();
+    o->SetNumericValue("tol", t.tol);
+    o->SetNumericValue("acceptable_tol", t.acceptable_tol);
+    o->SetIntegerValue("acceptable_iter", t.acceptable_iter);
+    o->SetIntegerValue("max_iter", t.max_iter);
+    o->SetStringValue("mu_strategy", t.mu_strategy);
+    o->SetNumericValue("mu_init", t.mu_init);
+    o->SetStringValue("linear_solver", "mumps");
+    o->SetIntegerValue("print_level", 0);
+    o->SetStringValue("sb", "yes");
+    app_->Initialize();
+  }
+  void solve(const Vec12& x0, const MpcResult& r, double* cost, std::string* status) {
+    nlp_->setInitialState(x0);
+    for (int i = 1; i <= nlp_->horizon(); ++i) {
+      const Vec12 xd = r.predicted_ds.col(i - 1);
+      nlp_->setReference(i, r.reference.col(i - 1));
+      nlp_->setDsPyramid(i, fovPyramid(poseOf(xd), ds_camera_));
+      nlp_->setDsPosition(i, xd.segment<3>(idx::kPos));
+    }
+    nlp_->setPrimalGuess(r.guess_u, r.guess_x);
+    nlp_->clearDualGuess();
+    nlp_->setDeadline({}, false);
+    const Ipopt::ApplicationReturnStatus st =
+        first_ ? app_->OptimizeTNLP(nlp_) : app_->ReOptimizeTNLP(nlp_);
+    first_ = false;
+    *cost = nlp_->solution().valid ? nlp_->solution().objective : std::nan("");
+    *status = st == Ipopt::Solve_Succeeded                ? "solved"
+              : st == Ipopt::Solved_To_Acceptable_Level   ? "acceptable"
+              : st == Ipopt::Maximum_Iterations_Exceeded  ? "budget_hit"
+              : st == Ipopt::Infeasible_Problem_Detected  ? "infeasible"
+                                                          : "failed";
+  }
+
+ private:
+  CameraParams ds_camera_;
+  Ipopt::SmartPtr<DockingNlp> nlp_;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
+  bool first_ = true;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  MpcSettings s;
+  VehicleConfig veh;
+  try {
+    opt = parseArgs(argc, argv);
+    s = configSettings(opt);
+    veh = loadVehicleConfig(opt.vehicle_file);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_nmpc: %s\n", e.what());
+    usage(stderr);
+    return 2;
+  }
+  const int steps = opt.steps > 0 ? opt.steps : static_cast<int>(std::lround(4.0 / s.dt));
+  const int ph = s.horizon, ch = s.control_horizon;
+
+  Json j;
+  j.s.reserve(1 << 24);
+  j.s += "{";
+  j.key("name");
+  j.str(opt.config);
+  j.s += ",";
+  j.key("scenario");
+  j.str(opt.scenario);
+  j.s += ",";
+  j.key("settings");
+  j.s += "{";
+  j.key("ph"); j.num(ph); j.s += ",";
+  j.key("ch"); j.num(ch); j.s += ",";
+  j.key("dt"); j.num(s.dt); j.s += ",";
+  j.key("integrator"); j.str(integratorName(s.integrator)); j.s += ",";
+  j.key("ds_fov"); j.s += s.ds_fov ? "true" : "false"; j.s += ",";
+  j.key("auv_fov"); j.s += s.auv_fov ? "true" : "false"; j.s += ",";
+  j.key("soft"); j.s += s.soft ? "true" : "false"; j.s += ",";
+  j.key("soft_penalty"); j.num(s.soft_penalty); j.s += ",";
+  j.key("q_diag"); j.vec(s.q_diag); j.s += ",";
+  j.key("qt_diag"); j.vec(s.qt_diag); j.s += ",";
+  j.key("s_diag"); j.vec(s.s_diag); j.s += ",";
+  j.key("input_weight"); j.num(s.input_weight); j.s += ",";
+  j.key("thrust_min"); j.num(veh.params.thrust_min); j.s += ",";
+  j.key("thrust_max"); j.num(veh.params.thrust_max); j.s += ",";
+  j.key("tol"); j.num(s.tol); j.s += ",";
+  j.key("acceptable_tol"); j.num(s.acceptable_tol); j.s += ",";
+  j.key("acceptable_iter"); j.num(s.acceptable_iter); j.s += ",";
+  j.key("max_iter"); j.num(s.max_iter); j.s += ",";
+  j.key("mu_strategy"); j.str(s.mu_strategy); j.s += ",";
+  j.key("mu_init"); j.num(s.mu_init);
+  j.s += "},";
+  j.key("vehicle");
+  j.s += "{";
+  j.key("mass_diag"); j.vec(veh.params.totalMassDiagonal()); j.s += ",";
+  j.key("linear_damping"); j.vec(veh.params.linear_damping); j.s += ",";
+  j.key("tcm");
+  j.s += "[";
+  for (int r = 0; r < 6; ++r) {
+    if (r) j.s += ",";
+    j.vec(Vec8(veh.params.tcm.row(r).transpose()));
+  }
+  j.s += "],";
+  j.key("weight"); j.num(veh.params.weight); j.s += ",";
+  j.key("buoyancy"); j.num(veh.params.buoyancy); j.s += ",";
+  j.key("r_g"); j.vec(veh.params.r_g); j.s += ",";
+  j.key("r_b"); j.vec(veh.params.r_b); j.s += ",";
+  j.key("camera_position"); j.vec(veh.camera.position_in_body); j.s += ",";
+  const FovPyramidBody pyr_body = fovPyramidInBody(veh.camera);
+  j.key("camera_normals_body");
+  j.s += "[";
+  for (int k = 0; k < 4; ++k) {
+    if (k) j.s += ",";
+    j.vec(pyr_body.normals[k]);
+  }
+  j.s += "]},";
+  j.key("instances");
+  j.s += "[";
+
+  std::vector<double> ms, eval_ms, lin_ms;
+  std::vector<double> iters;
+  int failures = 0, fallbacks = 0, n_inst = 0, docked_episodes = 0;
+  std::vector<double> dock_times;
+  std::unique_ptr<TightSolver> tight;
+  if (opt.tight) tight = std::make_unique<TightSolver>(s, veh, veh);
+
+  for (int e = 0; e < opt.episodes; ++e) {
+    // SPEC §7 default starts: DS at rest at (0, 0, −2), yaw 0; AUV at rest at (3.5, 0.4, −2.3),
+    // yaw π, facing the DS and inside both FOVs.
+    Vec12 x_ds0 = Vec12::Zero(), x_auv0 = Vec12::Zero();
+    x_ds0.segment<3>(0) = Vec3(0.0, 0.0, -2.0);
+    x_auv0.segment<3>(0) = Vec3(3.5, 0.4, -2.3);
+    x_auv0(5) = M_PI;
+    if (e > 0) {
+      std::mt19937 rng(1000 + e);
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      x_auv0(0) += 0.2 * u(rng);
+      x_auv0(1) += 0.2 * u(rng);
+      x_auv0(2) += 0.2 * u(rng);
+      x_auv0(5) = wrapAngle(x_auv0(5) + 0.1 * u(rng));
+    }
+    DisturbanceSettings ds_set;
+    ds_set.type = opt.scenario == "vertical" ? DisturbanceType::kVerticalOscillation
+                                             : DisturbanceType::kNone;
+    DisturbanceProfile dist(ds_set);
+    ModelPlant plant(veh, veh, x_auv0, x_ds0, 0.002);
+    MpcController mpc(s, veh, veh);
+    bool docked = false;
+    for (int k = 0; k < steps; ++k) {
+      const double t = plant.time();
+      const Vec12 x_auv = plant.auvState(), x_ds = plant.dsState();
+      dist.update(t, x_ds);
+      const MpcResult r = mpc.step(t, x_auv, x_ds);
+      ms.push_back(r.solve_ms);
+      eval_ms.push_back(r.eval_ms);
+      lin_ms.push_back(r.linsolve_ms);
+      iters.push_back(r.iterations);
+      const bool ok = r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable;
+      if (!ok) ++failures;
+      if (r.used_fallback) ++fallbacks;
+      if (!docked && isDocked(x_auv, x_ds, veh.docking)) {
+        docked = true;
+        dock_times.push_back(t);
+      }
+
+      if (!opt.out.empty()) {
+        if (n_inst) j.s += ",";
+        j.s += "{";
+        j.key("episode"); j.num(e); j.s += ",";
+        j.key("step"); j.num(k); j.s += ",";
+        j.key("x0"); j.vec(x_auv); j.s += ",";
+        j.key("refs");
+        j.s += "[";
+        for (int i = 0; i < ph; ++i) {
+          if (i) j.s += ",";
+          j.vec(Vec12(r.reference.col(i)));
+        }
+        j.s += "],";
+        j.key("ds_poses");
+        j.s += "[";
+        for (int i = 0; i < ph; ++i) {
+          if (i) j.s += ",";
+          j.vec(Vec6(r.predicted_ds.col(i).head<6>()));
+        }
+        j.s += "],";
+        std::vector<FovPyramid> pyrs;
+        for (int i = 0; i < ph; ++i) pyrs.push_back(fovPyramid(poseOf(r.predicted_ds.col(i)), veh.camera));
+        j.key("ds_apex");
+        j.s += "[";
+        for (int i = 0; i < ph; ++i) {
+          if (i) j.s += ",";
+          j.vec(pyrs[i].apex);
+        }
+        j.s += "],";
+        j.key("ds_normals");
+        j.s += "[";
+        for (int i = 0; i < ph; ++i) {
+          if (i) j.s += ",";
+          j.s += "[";
+          for (int q = 0; q < 4; ++q) {
+            if (q) j.s += ",";
+            j.vec(pyrs[i].normals[q]);
+          }
+          j.s += "]";
+        }
+        j.s += "],";
+        j.key("guess_u");
+        j.s += "[";
+        for (int c = 0; c < ch; ++c) {
+          if (c) j.s += ",";
+          j.vec(Vec8(r.guess_u.col(c)));
+        }
+        j.s += "],";
+        j.key("guess_x");
+        j.s += "[";
+        for (int i = 0; i < ph; ++i) {
+          if (i) j.s += ",";
+          j.vec(Vec12(r.guess_x.col(i)));
+        }
+        j.s += "],";
+        j.key("ours");
+        j.s += "{";
+        j.key("ms"); j.num(r.solve_ms); j.s += ",";
+        j.key("iters"); j.num(r.iterations); j.s += ",";
+        j.key("cost"); j.num(r.cost); j.s += ",";
+        j.key("status"); j.str(toString(r.status)); j.s += ",";
+        j.key("eval_ms"); j.num(r.eval_ms); j.s += ",";
+        j.key("linsolve_ms"); j.num(r.linsolve_ms);
+        j.s += "}";
+        if (tight) {
+          double c = 0.0;
+          std::string st;
+          tight->solve(x_auv, r, &c, &st);
+          j.s += ",";
+          j.key("ours_tight");
+          j.s += "{";
+          j.key("cost"); j.num(c); j.s += ",";
+          j.key("status"); j.str(st);
+          j.s += "}";
+        }
+        j.s += "}";
+        ++n_inst;
+      }
+      plant.advance(s.dt, r.command, dist.wrench());
+    }
+    if (docked) ++docked_episodes;
+  }
+  j.s += "]}";
+  if (!opt.out.empty()) {
+    FILE* f = std::fopen(opt.out.c_str(), "w");
+    if (!f) {
+      std::fprintf(stderr, "bench_nmpc: cannot write %s\n", opt.out.c_str());
+      return 1;
+    }
+    std::fwrite(j.s.data(), 1, j.s.size(), f);
+    std::fclose(f);
+  }
+  double sum_ms = 0, sum_eval = 0, sum_lin = 0;
+  for (size_t k = 0; k < ms.size(); ++k) {
+    sum_ms += ms[k];
+    sum_eval += eval_ms[k];
+    sum_lin += lin_ms[k];
+  }
+  std::printf(
+      "config %s (%s, ph=%d ch=%d dt=%g, ds_fov=%d auv_fov=%d soft=%d, eps=%g): %zu solves, "
+      "median %.3f ms, p90 %.3f, p99 %.3f, max %.3f ms, median iters %.0f, failures %d "
+      "(fallbacks %d); time in evals %.0f%%, in MUMPS %.0f%%; docked %d/%d episodes "
+      "(first at %.2f s)\n",
+      opt.config.c_str(), opt.scenario.c_str(), ph, ch, s.dt, s.ds_fov, s.auv_fov, s.soft,
+      s.input_weight, ms.size(), percentile(ms, 0.5), percentile(ms, 0.9), percentile(ms, 0.99),
+      percentile(ms, 1.0), percentile(iters, 0.5), failures, fallbacks,
+      100.0 * sum_eval / std::max(sum_ms, 1e-12), 100.0 * sum_lin / std::max(sum_ms, 1e-12),
+      docked_episodes, opt.episodes, dock_times.empty() ? std::nan("") : dock_times.front());
+  return 0;
+}
