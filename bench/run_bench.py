@@ -290,6 +290,12 @@ def main(argv=None):
         rows.append(row)
     print()
     print_table(rows)
+    if not args.generated and not args.from_instances:
+        print("ours: warm start %s (CasADi: the same primal guess, Ipopt initialises the duals); "
+              "both sides with the dump's Ipopt options%s"
+              % (args.ours_warm_start, " + " + ", ".join("%s=%g" % kv for kv in
+                                                       sorted(yaml_opts.items()))
+                 if yaml_opts else ""))
     tight_bad = [r["config"] for r in rows
                  if r["cost_rel_diff_max_tight"] is not None and r["cost_rel_diff_max_tight"] >= 1e-6]
     if tight_bad:
