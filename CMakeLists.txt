@@ -112,3 +112,40 @@ if(CATKIN_ENABLE_TESTING)
     endif()
   endforeach()
 endif()
+
+# ---------------------------------------------------------------------------
+# RViz display plugin (FOV pyramids, predicted paths, connectors) and its tests.
+# ---------------------------------------------------------------------------
+# rviz pulls in Debian's ament-based pluginlib, whose CMake runs Python3 with ament_package: use
+# catkin's (Debian's) python, not whatever python3 comes first on PATH.
+if(PYTHON_EXECUTABLE AND NOT Python3_EXECUTABLE)
+  set(Python3_EXECUTABLE ${PYTHON_EXECUTABLE})
+endif()
+find_package(rviz QUIET)
+find_package(Qt5 QUIET COMPONENTS Widgets)
+if(rviz_FOUND AND Qt5Widgets_FOUND AND MSG_FILES)
+  file(GLOB RVIZ_SRC CONFIGURE_DEPENDS src/rviz/*.cpp)
+  file(GLOB RVIZ_HDR CONFIGURE_DEPENDS include/auv_docking/rviz/*.h)
+  add_library(auv_docking_rviz_plugin ${RVIZ_SRC} ${RVIZ_HDR})
+  set_target_properties(auv_docking_rviz_plugin PROPERTIES AUTOMOC ON)
+  target_compile_definitions(auv_docking_rviz_plugin PRIVATE QT_NO_KEYWORDS)
+  target_include_directories(auv_docking_rviz_plugin PRIVATE include ${EIGEN3_INCLUDE_DIR}
+    ${catkin_INCLUDE_DIRS} ${rviz_INCLUDE_DIRS})
+  target_link_libraries(auv_docking_rviz_plugin ${rviz_LIBRARIES} ${catkin_LIBRARIES} Qt5::Widgets)
+  add_dependencies(auv_docking_rviz_plugin ${PROJECT_NAME}_generate_messages_cpp)
+endif()
+if(CATKIN_ENABLE_TESTING AND MSG_FILES)
+  file(GLOB RVIZ_TESTS CONFIGURE_DEPENDS test/rviz/*.cpp)
+  if(RVIZ_TESTS)
+    catkin_add_gtest(test_rviz_geometry ${RVIZ_TESTS} src/rviz/fov_geometry.cpp test/test_main.cpp
+      WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+    target_include_directories(test_rviz_geometry PRIVATE include ${catkin_INCLUDE_DIRS})
+    target_link_libraries(test_rviz_geometry auv_docking_model ${catkin_LIBRARIES})
+    add_dependencies(test_rviz_geometry ${PROJECT_NAME}_generate_messages_cpp)
+  endif()
+  # RViz under Xvfb: the real plugin drawing a published scene, checked on a screenshot.
+  find_package(rostest QUIET)
+  if(TARGET auv_docking_rviz_plugin AND rostest_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/rviz/rviz_screenshot.test)
+    add_rostest(test/rviz/rviz_screenshot.test ARGS output_dir:=${CMAKE_BINARY_DIR}/rviz_screenshots)
+  endif()
+endif()
