@@ -213,5 +213,30 @@ class CompareTest(unittest.TestCase):
         self.assertEqual(row["cost_rel_diff_max_tight"], 0.0)
 
 
+class RunnerTest(unittest.TestCase):
+    def test_flags_read_from_help(self):
+        import tempfile
+        with tempfile.TemporaryDirectory() as d:
+            tool = os.path.join(d, "bench_nmpc")
+            with open(tool, "w") as fh:
+                fh.write("#!/bin/sh\necho 'usage: bench_nmpc --config i|ii|iii|iv --output FILE "
+                         "[--steps N] [--no-tight]'\n")
+            os.chmod(tool, 0o755)
+            f = run_bench.tool_flags(tool)
+            self.assertEqual((f["config"], f["out"], f["steps"], f["quick"]),
+                             ("--config", "--output", "--steps", None))
+
+    def test_mpc_yaml_options(self):
+        import tempfile
+        with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as fh:
+            fh.write("mpc:\n  solver:\n    # bound_push: 3\n    bound_push: 1.0e-4  # note\n"
+                     "    mult_bound_push: 2e-3\n    warm_start_mult_bound_pushx: 5\n")
+        try:
+            self.assertEqual(run_bench.mpc_yaml_solver_options(fh.name),
+                             {"bound_push": 1e-4, "mult_bound_push": 2e-3})
+        finally:
+            os.unlink(fh.name)
+
+
 if __name__ == "__main__":
     unittest.main()
