@@ -140,6 +140,46 @@ TEST(UnderwaterSimulator, AuvMatchesRk4WithOffsetCogCobAndAsymmetricInertia) {
   EXPECT_LT(e.attitude, 0.1 * kDeg);
 }
 
+// With a thruster lag the applied thrust is the exact first-order response to the held commands;
+// the reference integrates f(t) = f_cmd + (f_k − f_cmd) e^{−(t − t_k)/T} inside every RK4 stage.
+TEST(UnderwaterSimulator, LaggedThrustersMatchRk4OfTheLaggedModel) {
+  VehicleConfig cfg;
+  const double T_lag = 0.15;
+  cfg.params.thruster_time_constant = T_lag;
+  const Vec3 current(0.05, 0.1, 0.0);
+  const Vec12 x0 = stateAt(Vec3(3.5, 0.4, -2.3), Vec3(0.0, 0.0, M_PI));
+  UnderwaterSimulator sim(SimSettings{}, cfg, cfg, x0, stateAt(Vec3(0, 0, -2), Vec3::Zero()));
+  sim.setCurrent(current);
+  const FossenModel model(cfg.params);
+  const double hold = 0.02, dt = 1e-4;
+  Vec12 x = x0;
+  Vec8 f_k = Vec8::Zero();
+  Errors e;
+  for (int k = 0; k < 500; ++k) {
+    const Vec8 cmd = thrustSchedule(k * hold);
+    auto deriv = [&](const Vec12& xs, double tau_t) {
+      const Vec8 f = cmd + (f_k - cmd) * std::exp(-tau_t / T_lag);
+      return model.stateDerivative(xs, cfg.params.tcm * f, current);
+    };
+    for (int j = 0; j < static_cast<int>(std::lround(hold / dt)); ++j) {
+      const double s0 = j * dt;
+      const Vec12 k1 = deriv(x, s0);
+      const Vec12 k2 = deriv(x + 0.5 * dt * k1, s0 + 0.5 * dt);
+      const Vec12 k3 = deriv(x + 0.5 * dt * k2, s0 + 0.5 * dt);
+      const Vec12 k4 = deriv(x + dt * k3, s0 + dt);
+      x += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    f_k = cmd + (f_k - cmd) * std::exp(-hold / T_lag);
+    sim.setThrustCommand(cmd);
+    sim.advance(hold);
+    ASSERT_LT((sim.appliedThrust() - f_k).cwiseAbs().maxCoeff(), 1e-9);
+    e.add(sim.auvState(), x);
+  }
+  std::cout << "[sim] lagged AUV vs RK4: position " << e.position * 1e3 << " mm, attitude " << e.attitude / kDeg << " deg\n";
+  EXPECT_LT(e.position, 1e-3);
+  EXPECT_LT(e.attitude, 0.1 * kDeg);
+}
+
 // Halving the step divides the error by ~4 with Heun (second order) and by ~2 with ODE's plain
 // semi-implicit Euler (first order).
 TEST(UnderwaterSimulator, ConvergenceOrderOfBothIntegrators) {
