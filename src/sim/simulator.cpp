@@ -226,7 +226,7 @@ struct UnderwaterSimulator::Impl {
   Vec8 meanThrust(double h) const {
     const double T = auv.cfg.params.thruster_time_constant;
     if (T <= 0.0) return applied;
-    const double mean_factor = T / h * (1.0 - std::exp(-h / T));
+    const double mean_factor = -T / h * std::expm1(-h / T);  // (1 − e^{−h/T}) T/h
     return command + (applied - command) * mean_factor;
   }
   // Exact discretisation f(t+h) = f_cmd + (f(t) − f_cmd) e^{−h/T}.
