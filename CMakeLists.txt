@@ -111,6 +111,17 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(test_${part} auv_docking_${part} auv_docking_config auv_docking_model)
     endif()
   endforeach()
+  # rostests of the SIL nodes (test/ros/*.test: scenarios, *_param_fail, odometry faults).
+  find_package(rostest REQUIRED)
+  set(ROS_NODE_TARGETS "")
+  foreach(node_src ${ROS_NODE_SRC})
+    get_filename_component(node ${node_src} NAME_WE)
+    list(APPEND ROS_NODE_TARGETS ${node})
+  endforeach()
+  file(GLOB ROS_TESTS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS test/ros/*.test)
+  foreach(ros_test ${ROS_TESTS})
+    add_rostest(${ros_test} DEPENDENCIES ${ROS_NODE_TARGETS})
+  endforeach()
 endif()
 
 # ---------------------------------------------------------------------------

@@ -79,8 +79,11 @@ class DisturbanceNode {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "disturbance");
+  // The handles outlive the node object: destroying the last one shuts roscpp down, and a
+  // ROS_FATAL after that would print nothing.
+  ros::NodeHandle nh, pnh("~");
   try {
-    auv_docking::DisturbanceNode node(ros::NodeHandle(), ros::NodeHandle("~"));
+    auv_docking::DisturbanceNode node(nh, pnh);
     ros::spin();
   } catch (const std::exception& e) {
     ROS_FATAL("disturbance: %s", e.what());

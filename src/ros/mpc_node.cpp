@@ -8,8 +8,11 @@
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "mpc");
+  // The handles outlive the node object: destroying the last one shuts roscpp down, and a
+  // ROS_FATAL after that would print nothing.
+  ros::NodeHandle nh, pnh("~");
   try {
-    auv_docking::MpcNode node(ros::NodeHandle(), ros::NodeHandle("~"));
+    auv_docking::MpcNode node(nh, pnh);
     ros::spin();
   } catch (const auv_docking::ConfigError& e) {
     ROS_FATAL("mpc: configuration error: %s", e.what());

@@ -7,8 +7,11 @@
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "simulator");
+  // The handles outlive the node object: destroying the last one shuts roscpp down, and a
+  // ROS_FATAL after that would print nothing.
+  ros::NodeHandle nh, pnh("~");
   try {
-    auv_docking::SimulatorNode node(ros::NodeHandle(), ros::NodeHandle("~"));
+    auv_docking::SimulatorNode node(nh, pnh);
     return node.run();
   } catch (const std::exception& e) {
     ROS_FATAL("simulator: %s", e.what());

@@ -1,0 +1,99 @@
+#!/usr/bin/python3
+"""rostest node: run docking scenarios in the loop and check the results.
+
+Each run is `roslaunch auv_docking dock.launch` in lockstep (real_time_factor 0) on a master of its
+own (a free port), so that runs are independent of each other and of the rostest master. The
+simulator writes the result JSON, which this test reads.
+
+Private parameters:
+  ~scenario    static | vertical | lateral
+  ~time_limit  prediction on must dock within this simulated time [s]
+  ~compare     also run with prediction off and require prediction to dock faster
+  ~timeout     simulated time after which a run ends undocked [s]
+"""
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import rospy
+import rostest
+
+PKG = "auv_docking"
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("localhost", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def run_scenario(scenario, predict, timeout, workdir):
+    """One lockstep run; returns the parsed result JSON (fails the test if there is none)."""
+    result = os.path.join(workdir, "%s_predict_%s.json" % (scenario, predict))
+    log = os.path.join(workdir, "%s_predict_%s.log" % (scenario, predict))
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI="http://localhost:%d" % port)
+    cmd = ["roslaunch", "-p", str(port), PKG, "dock.launch", "scenario:=" + scenario,
+           "predict:=" + ("true" if predict else "false"), "real_time_factor:=0",
+           "result_file:=" + result, "timeout:=%g" % timeout, "output:=log"]
+    with open(log, "w") as out:
+        # Generous wall-clock guard: a lockstep run takes about (solve time / dt) of simulated time.
+        subprocess.run(cmd, env=env, stdout=out, stderr=subprocess.STDOUT, timeout=60 + 20 * timeout)
+    if not os.path.exists(result):
+        with open(log) as f:
+            tail = f.read()[-3000:]
+        raise AssertionError("%s (prediction %s) wrote no result; log tail:\n%s" % (scenario, predict, tail))
+    with open(result) as f:
+        r = json.load(f)
+    rospy.loginfo("%s prediction %s: docked %s at %s s, connector error %s m, solve median %s ms",
+                  scenario, predict, r["docked"], r["docking_time_s"], r["connector_error_m"],
+                  r["solve_ms"]["median"])
+    return r
+
+
+class ScenarioTest(unittest.TestCase):
+    def check_safe(self, r, label):
+        # SPEC §8: never NaN thrust, never a command outside the thrust bounds.
+        self.assertEqual(r["nan_commands"], 0, label + ": NaN commands")
+        self.assertEqual(r["malformed_commands"], 0, label + ": malformed commands")
+        self.assertEqual(r["thrust_bound_violations"], 0, label + ": thrust-bound violations")
+        self.assertGreater(r["commands"], 0, label + ": no command received")
+
+    def check_docked(self, r, label, time_limit):
+        self.assertTrue(r["docked"], label + ": did not dock within %s s" % r["sim_time_s"])
+        self.assertLessEqual(r["docking_time_s"], time_limit,
+                             label + ": docked at %.2f s, limit %.2f s" % (r["docking_time_s"], time_limit))
+        # Docked per thesis §6.1: each connector axis within 4 cm.
+        for axis, e in zip("xyz", r["connector_error_xyz_m"]):
+            self.assertLess(e, 0.04, label + ": connector error on %s is %.3f m" % (axis, e))
+
+    def test_scenario(self):
+        scenario = rospy.get_param("~scenario")
+        time_limit = float(rospy.get_param("~time_limit"))
+        compare = bool(rospy.get_param("~compare", False))
+        timeout = float(rospy.get_param("~timeout", 20.0))
+        workdir = tempfile.mkdtemp(prefix="auv_docking_%s_" % scenario)
+        on = run_scenario(scenario, True, timeout, workdir)
+        self.check_safe(on, scenario + " prediction on")
+        self.check_docked(on, scenario + " prediction on", time_limit)
+        if not compare:
+            return
+        off = run_scenario(scenario, False, timeout, workdir)
+        self.check_safe(off, scenario + " prediction off")
+        # The thesis's headline (SPEC §1, §8): predicting the DS docks faster than a fixed goal.
+        # A fixed goal that never docks counts as slower.
+        if off["docked"]:
+            self.assertLess(on["docking_time_s"], off["docking_time_s"],
+                            "%s: prediction docked at %.2f s, fixed goal at %.2f s"
+                            % (scenario, on["docking_time_s"], off["docking_time_s"]))
+
+
+if __name__ == "__main__":
+    rospy.init_node("scenario_runner", anonymous=True)
+    rostest.rosrun(PKG, "scenario_runner_" + rospy.get_param("~scenario", "x"), ScenarioTest, sys.argv)
