@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "auv_docking/config/config_error.h"
@@ -344,6 +345,27 @@ TEST(DsPredictor, DisturbanceAwareBeatsFreeDriftOnTheLateralPush) {
   report("lateral push (0.5-1 s): disturbance_aware", pa);
   EXPECT_LT(pa.mean_25, 0.5 * pd.mean_25);
   EXPECT_LT(pa.mean_50, 0.5 * pd.mean_50);
+}
+
+TEST(DsPredictor, DisturbanceAwareBeatsFreeDriftInACurrentAndInWaves) {
+  // Beyond the thesis (SPEC §7): a Gauss–Markov current carries the DS along (free drift predicts
+  // it stops within M/D_L ≈ 4 s), and a sinusoidal wave force pushes it around.
+  for (DisturbanceType type : {DisturbanceType::kCurrent, DisturbanceType::kWave}) {
+    DisturbanceSettings ds;
+    ds.type = type;
+    ds.seed = 11;
+    const DsRun run = simulateDs(ds, 30.0);
+    auto aware = makePredictor(settingsOf(PredictorType::kDisturbanceAware), dsModel());
+    auto drift = makePredictor(settingsOf(PredictorType::kFreeDrift), dsModel());
+    const PredictionErrors ea = evaluate(*aware, run), ed = evaluate(*drift, run);
+    report((std::string(toString(type)) + ": free_drift").c_str(), ed);
+    report((std::string(toString(type)) + ": disturbance_aware").c_str(), ea);
+    // A wave force changes within the horizon, which a constant wrench (the window's average,
+    // i.e. the force of ≈ 0.25 s ago) cannot follow: a smaller margin at 50 steps there.
+    const double margin_50 = type == DisturbanceType::kWave ? 0.7 : 0.5;
+    EXPECT_LT(ea.mean_25, 0.5 * ed.mean_25) << toString(type);
+    EXPECT_LT(ea.mean_50, margin_50 * ed.mean_50) << toString(type);
+  }
 }
 
 TEST(DsPredictor, OdometryNoiseDoesNotBlowUpTheEstimate) {
