@@ -144,6 +144,10 @@ def compare(data, recs):
                  [i["ours"]["status"] for i in insts])
     out["ours"] = ours
     out["speedup_median"] = cas["median_ms"] / ours["median_ms"] if ours["median_ms"] > 0 else None
+    if all("cpu_ms" in i["ours"] for i in insts):  # optional: CPU time of our solves
+        ours["cpu_median_ms"] = float(np.median([i["ours"]["cpu_ms"] for i in insts]))
+        out["speedup_median_cpu"] = cas["cpu_median_ms"] / ours["cpu_median_ms"] \
+            if ours["cpu_median_ms"] > 0 else None
     # Cost differences only where both sides converged (a failure is counted, not compared).
     loop = [rel_diff(i["ours"]["cost"], r["cost"]) for i, r in zip(insts, recs)
             if casadi_nmpc.is_success(i["ours"]["status"]) and casadi_nmpc.is_success(r["status"])]
