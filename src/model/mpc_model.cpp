@@ -188,6 +188,23 @@ struct Rk4Stages {
   Eigen::Matrix<double, 12, 20> dK[4];  ///< ∂k_j/∂(x, u) = [A_j B] [dS_j; 0 I]
 };
 
+// dK = A dS for the block structure of MpcModel::jacobians (4.2): the p rows depend on Θ, v; the
+// Θ rows on Θ, ω; the ν rows on Θ and (diagonally) on ν. Small lazy products: Eigen would send a
+// dense 12×12 · 12×20 product through its GEMM path, which costs more than the flops.
+void applyStateJacobian(const Mat12& A, const Eigen::Matrix<double, 12, 20>& dS,
+                        Eigen::Matrix<double, 12, 20>* dK) {
+  const auto S_att = dS.middleRows<3>(idx::kAtt);
+  dK->middleRows<3>(idx::kPos) =
+      A.block<3, 3>(idx::kPos, idx::kAtt).lazyProduct(S_att) +
+      A.block<3, 3>(idx::kPos, idx::kLin).lazyProduct(dS.middleRows<3>(idx::kLin));
+  dK->middleRows<3>(idx::kAtt) =
+      A.block<3, 3>(idx::kAtt, idx::kAtt).lazyProduct(S_att) +
+      A.block<3, 3>(idx::kAtt, idx::kAng).lazyProduct(dS.middleRows<3>(idx::kAng));
+  dK->middleRows<6>(idx::kLin) =
+      A.block<6, 3>(idx::kLin, idx::kAtt).lazyProduct(S_att) +
+      A.block<6, 6>(idx::kLin, idx::kLin).diagonal().asDiagonal() * dS.middleRows<6>(idx::kLin);
+}
+
 void computeStages(const MpcModel& model, double dt, const Vec12& x, const Vec8& u,
                    Rk4Stages* st) {
   Mat12x8 B;  // ∂f/∂u is constant (f linear in u)
@@ -204,7 +221,7 @@ void computeStages(const MpcModel& model, double dt, const Vec12& x, const Vec8&
       st->dS[j].leftCols<12>() += Mat12::Identity();
     }
     model.jacobians(st->s[j], u, &st->A[j], nullptr);
-    st->dK[j] = st->A[j] * st->dS[j];
+    applyStateJacobian(st->A[j], st->dS[j], &st->dK[j]);
     st->dK[j].rightCols<8>() += B;
     k_prev = model.f(st->s[j], u);
   }
@@ -255,11 +272,20 @@ void DiscreteModel::hessianContracted(const Vec12& x, const Vec8& u, const Vec12
   kbar[3] = (dt_ / 6.0) * lambda;
   for (int j = 2; j >= 0; --j)
     kbar[j] = w[j] * (dt_ / 6.0) * lambda + c[j + 1] * (st.A[j + 1].transpose() * kbar[j + 1]);
+  // The model Hessian has no position rows/columns and no v–v, v–ω, ω–ω blocks (see
+  // MpcModel::hessianContracted), so dSᵀ Hs dS = Sθᵀ Hθθ Sθ + Sθᵀ G + Gᵀ Sθ with
+  // G = Hθv Sv + Hθω Sω: a tenth of the flops of the dense triple product.
   Eigen::Matrix<double, 20, 20> H = Eigen::Matrix<double, 20, 20>::Zero();
   for (int j = 0; j < 4; ++j) {
     Mat12 Hs;
     model_.hessianContracted(st.s[j], u, kbar[j], &Hs);
-    H.noalias() += st.dS[j].transpose() * Hs * st.dS[j];
+    const auto S_att = st.dS[j].middleRows<3>(idx::kAtt);
+    const Eigen::Matrix<double, 3, 20> G =
+        (0.5 * Hs.block<3, 3>(idx::kAtt, idx::kAtt)).lazyProduct(S_att) +
+        Hs.block<3, 3>(idx::kAtt, idx::kLin).lazyProduct(st.dS[j].middleRows<3>(idx::kLin)) +
+        Hs.block<3, 3>(idx::kAtt, idx::kAng).lazyProduct(st.dS[j].middleRows<3>(idx::kAng));
+    const Eigen::Matrix<double, 20, 20> P = S_att.transpose().lazyProduct(G);
+    H += P + P.transpose();
   }
   if (Hxx) *Hxx = 0.5 * (H.topLeftCorner<12, 12>() + H.topLeftCorner<12, 12>().transpose());
   if (Hxu) *Hxu = 0.5 * (H.topRightCorner<12, 8>() + H.bottomLeftCorner<8, 12>().transpose());
