@@ -2,6 +2,7 @@
 // disturbance-aware predictor of SPEC §6 "Beyond the thesis").
 #include "auv_docking/mpc/ds_predictor.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -30,9 +31,9 @@ void validate(const PredictorSettings& s) {
   if (!(s.estimation_regularisation >= 0.0) || !std::isfinite(s.estimation_regularisation))
     throw ConfigError("predictor.estimation_regularisation: must be a non-negative number, got " +
                       num(s.estimation_regularisation));
-  if (!(s.min_estimation_span >= 0.0) || !(s.min_estimation_span <= s.estimation_window))
-    throw ConfigError("predictor.min_estimation_span: must be in [0, estimation_window = " +
-                      num(s.estimation_window) + "] s, got " + num(s.min_estimation_span));
+  if (!(s.min_estimation_span >= 0.0) || !std::isfinite(s.min_estimation_span))
+    throw ConfigError("predictor.min_estimation_span: must be a non-negative number of seconds, got " +
+                      num(s.min_estimation_span));
   if (!(s.max_sample_gap > 0.0) || !std::isfinite(s.max_sample_gap))
     throw ConfigError("predictor.max_sample_gap: must be a positive number of seconds, got " +
                       num(s.max_sample_gap));
@@ -214,7 +215,9 @@ class DisturbanceAwarePredictor : public DsPredictor {
       rhs.noalias() += h * Bk.transpose() * y_body;
       span += h;
     }
-    if (span < settings_.min_estimation_span || span <= 0.0) return;  // free drift
+    // A full window spans at least estimation_window (observe() keeps the sample just before it).
+    const double min_span = std::min(settings_.min_estimation_span, settings_.estimation_window);
+    if (span < min_span - 1e-9 || span <= 0.0) return;  // free drift
     normal /= span;
     rhs /= span;
     normal.diagonal().array() += settings_.estimation_regularisation;

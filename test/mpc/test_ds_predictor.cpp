@@ -159,7 +159,7 @@ TEST(DsPredictor, BadSettingsAreConfigErrorsNamingTheKey) {
   s.estimation_regularisation = -1.0;
   expectError(s, "predictor.estimation_regularisation");
   s = PredictorSettings();
-  s.min_estimation_span = 1.0;  // longer than the window: never any estimate
+  s.min_estimation_span = -1.0;
   expectError(s, "predictor.min_estimation_span");
   s = PredictorSettings();
   s.max_sample_gap = 0.0;
@@ -294,6 +294,12 @@ TEST(DsPredictor, DisturbanceAwareSkipsTimeGapsAndRestartsWhenTimeGoesBack) {
   EXPECT_NEAR(p->estimatedWrench()(2), -F, 1e-5);
   p->reset();
   EXPECT_TRUE(p->estimatedWrench().isZero(0.0));
+  // A window shorter than min_estimation_span still gives an estimate once it is full.
+  PredictorSettings short_window = settingsOf(PredictorType::kDisturbanceAware);
+  short_window.estimation_window = 0.1;
+  auto q = makePredictor(short_window, dsModel());
+  for (int k = 0; k <= 5; ++k) q->observe(k * kDt, sample(k * kDt));
+  EXPECT_NEAR(q->estimatedWrench()(2), -F, 1e-5);
   // Non-finite samples are ignored.
   for (int k = 0; k <= 30; ++k) p->observe(k * kDt, sample(k * kDt));
   Vec12 bad = sample(0.62);

@@ -42,7 +42,8 @@ struct PredictorSettings {
    *  relative: the estimate is the window's time-averaged wrench divided by (1 + this). */
   double estimation_regularisation = 1e-6;
   /** Shortest history span that gives a wrench estimate; below it the disturbance-aware
-   *  predictor drifts freely (a short span amplifies velocity noise) [s]. */
+   *  predictor drifts freely (a short span amplifies velocity noise). Capped at
+   *  estimation_window [s]. */
   double min_estimation_span = 0.2;
   /** Consecutive odometry samples further apart than this are not used for the estimate
    *  (a dropout or a paused simulation) [s]. */
