@@ -32,4 +32,8 @@
   <test_depend>gtest</test_depend>
   <test_depend>rostest</test_depend>
 
+  <export>
+    <rviz plugin="${prefix}/plugin_description.xml"/>
+  </export>
+
 </package>
