@@ -590,9 +590,11 @@ void DockingNlp::finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n,
                                    Ipopt::Number obj_value, const Ipopt::IpoptData* ip_data,
                                    Ipopt::IpoptCalculatedQuantities* ip_cq) {
   solution_.status = status;
-  solution_.objective = obj_value;
   solution_.valid = (x != nullptr);
   if (x) std::copy(x, x + n_, solution_.z.begin());
+  // J at the returned point: Ipopt's obj_value predates the projection of the iterate back into
+  // the original bounds (bound_relax_factor), which moves zero slacks by ~1e-8.
+  solution_.objective = x ? costDirect(x) : obj_value;
   if (z_L) std::copy(z_L, z_L + n_, solution_.z_l.begin());
   if (z_U) std::copy(z_U, z_U + n_, solution_.z_u.begin());
   if (lambda) std::copy(lambda, lambda + m_, solution_.lambda.begin());

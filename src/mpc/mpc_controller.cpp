@@ -332,6 +332,7 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   }
   res.predicted_auv.col(0) = x_auv;
   res.predicted_auv.rightCols(ph) = x_sol;
+  res.planned_u = u_sol;
 
   // Largest FOV row value over the horizon of the plan (enabled constraints only).
   const FovPyramidBody auv_pyramid = fovPyramidInBody(auv.camera);

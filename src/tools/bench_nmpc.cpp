@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -171,6 +172,13 @@ struct Json {
   void str(const std::string& v) { s += "\"" + v + "\""; }
 };
 
+/** CPU time of this thread [ms]: robust to other processes on a loaded machine. */
+double threadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(v.begin(), v.end());
@@ -311,7 +319,7 @@ int main(int argc, char** argv) {
   j.key("instances");
   j.s += "[";
 
-  std::vector<double> ms, eval_ms, lin_ms;
+  std::vector<double> ms, cpu_ms, eval_ms, lin_ms;
   std::vector<double> iters;
   int failures = 0, fallbacks = 0, n_inst = 0, docked_episodes = 0;
   std::vector<double> dock_times;
@@ -344,7 +352,9 @@ int main(int argc, char** argv) {
       const double t = plant.time();
       const Vec12 x_auv = plant.auvState(), x_ds = plant.dsState();
       dist.update(t, x_ds);
+      const double cpu0 = threadCpuMs();
       const MpcResult r = mpc.step(t, x_auv, x_ds);
+      cpu_ms.push_back(threadCpuMs() - cpu0);
       ms.push_back(r.solve_ms);
       eval_ms.push_back(r.eval_ms);
       lin_ms.push_back(r.linsolve_ms);
@@ -457,12 +467,14 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "config %s (%s, ph=%d ch=%d dt=%g, ds_fov=%d auv_fov=%d soft=%d, eps=%g): %zu solves, "
-      "median %.3f ms, p90 %.3f, p99 %.3f, max %.3f ms, median iters %.0f, failures %d "
+      "median %.3f ms, p90 %.3f, p99 %.3f, max %.3f ms (CPU median %.3f, p99 %.3f ms), "
+      "median iters %.0f, failures %d "
       "(fallbacks %d); time in evals %.0f%%, in MUMPS %.0f%%; docked %d/%d episodes "
       "(first at %.2f s)\n",
       opt.config.c_str(), opt.scenario.c_str(), ph, ch, s.dt, s.ds_fov, s.auv_fov, s.soft,
       s.input_weight, ms.size(), percentile(ms, 0.5), percentile(ms, 0.9), percentile(ms, 0.99),
-      percentile(ms, 1.0), percentile(iters, 0.5), failures, fallbacks,
+      percentile(ms, 1.0), percentile(cpu_ms, 0.5), percentile(cpu_ms, 0.99),
+      percentile(iters, 0.5), failures, fallbacks,
       100.0 * sum_eval / std::max(sum_ms, 1e-12), 100.0 * sum_lin / std::max(sum_ms, 1e-12),
       docked_episodes, opt.episodes, dock_times.empty() ? std::nan("") : dock_times.front());
   return 0;

@@ -41,6 +41,9 @@ struct MpcResult {
    *  x_1..x_ph (12 × ph), after the 2π re-alignment of its angles (for the benchmark dump). */
   Eigen::MatrixXd guess_u;
   Eigen::MatrixXd guess_x;
+  /** The plan's inputs u_0..u_{ch−1} (8 × ch); u_i = u_{ch−1} beyond (the guess when no
+   *  solution was usable). */
+  Eigen::MatrixXd planned_u;
   /** Wall time spent in the TNLP's eval_* callbacks during this solve [ms] (profiling). */
   double eval_ms = 0.0;
   /** Wall time spent in the linear solver (MUMPS) during this solve [ms] (profiling). */

@@ -1,0 +1,421 @@
+// DockingNlp (docs/ocp.md as an Ipopt TNLP): derivatives against finite differences and Ipopt's own
+// derivative checker, structure, held inputs, thrust bounds and the cost at the solution.
+#include <gtest/gtest.h>
+
+#include <IpIpoptApplication.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
+#include "auv_docking/mpc/docking_nlp.h"
+
+using namespace auv_docking;
+
+namespace {
+
+struct Variant {
+  Integrator integrator;
+  bool soft;
+  bool ds_fov;
+  bool auv_fov;
+};
+
+std::string variantName(const Variant& v) {
+  return std::string(v.integrator == Integrator::kRk4 ? "rk4" : "euler") + (v.soft ? "_soft" : "_hard") +
+         (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "");
+}
+
+MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
+  MpcSettings s;
+  s.horizon = ph;
+  s.control_horizon = ch;
+  s.dt = 0.05;
+  s.integrator = v.integrator;
+  s.soft = v.soft;
+  s.ds_fov = v.ds_fov;
+  s.auv_fov = v.auv_fov;
+  s.soft_penalty = 50.0;
+  s.input_weight = 1e-3;
+  return s;
+}
+
+/** Fill the NLP with the data of the SPEC §7 scene (DS near (0,0,−2) yaw 0, drifting), the AUV at
+ *  x0, and a guess near the zero-input rollout, perturbed by `seed`. */
+void fillScene(DockingNlp& nlp, const MpcModel& model, const Vec12& x0, unsigned seed,
+               Eigen::MatrixXd* u_guess = nullptr, Eigen::MatrixXd* x_guess = nullptr) {
+  const CameraParams cam;
+  const DockingGeometry geo;
+  const Pose dp_in_ds = geo.dockedPoseInDs();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  const int ph = nlp.horizon(), ch = nlp.controlHorizon();
+  Eigen::MatrixXd refs(kNx, ph);
+  for (int i = 1; i <= ph; ++i) {
+    Vec12 x_ds = Vec12::Zero();
+    x_ds.segment<3>(0) = Vec3(0.02 * i, -0.01 * i, -2.0 + 0.03 * i);
+    x_ds.segment<3>(3) = Vec3(0.02, -0.03, 0.05 + 0.01 * i);
+    x_ds.segment<3>(6) = Vec3(0.1, -0.05, 0.15);
+    x_ds.segment<3>(9) = Vec3(0.01, 0.0, 0.02);
+    refs.col(i - 1) = dockedPoseState(x_ds, dp_in_ds);
+    nlp.setDsPyramid(i, fovPyramid(poseOf(x_ds), cam));
+    nlp.setDsPosition(i, x_ds.segment<3>(0));
+  }
+  unwrapReferenceAngles(x0.segment<3>(3), refs);
+  for (int i = 1; i <= ph; ++i) nlp.setReference(i, refs.col(i - 1));
+  nlp.setInitialState(x0);
+  DiscreteModel dm(model, 0.05, Integrator::kEuler);
+  Eigen::MatrixXd u(kNu, ch), x(kNx, ph);
+  for (int k = 0; k < ch; ++k)
+    for (int a = 0; a < kNu; ++a) u(a, k) = 10.0 * uni(rng);
+  Vec12 xi = x0;
+  for (int i = 0; i < ph; ++i) {
+    xi = dm.step(xi, u.col(std::min(i, ch - 1)));
+    Vec12 noise;
+    for (int a = 0; a < kNx; ++a) noise(a) = 0.05 * uni(rng);
+    x.col(i) = xi + noise;
+  }
+  nlp.setPrimalGuess(u, x);
+  if (u_guess) *u_guess = u;
+  if (x_guess) *x_guess = x;
+}
+
+Vec12 sceneStart(int which) {
+  Vec12 x0 = Vec12::Zero();
+  if (which == 0) {
+    x0 << 3.5, 0.4, -2.3, 0.0, 0.0, M_PI, 0, 0, 0, 0, 0, 0;  // SPEC §7 start
+  } else if (which == 1) {
+    x0 << 2.0, -0.3, -1.8, 0.1, -0.15, -3.0, 0.3, -0.1, 0.2, 0.05, -0.1, 0.2;  // moving, yaw near −π
+  } else {
+    x0 << 1.3, 0.1, -2.05, -0.2, 0.25, 2.8, -0.2, 0.3, -0.1, -0.2, 0.1, -0.3;
+  }
+  return x0;
+}
+
+/** A point z of the NLP (the guess plus noise, slacks positive). */
+std::vector<double> randomPoint(DockingNlp& nlp, unsigned seed) {
+  const int n = nlp.numVariables(), m = nlp.numConstraints();
+  std::vector<double> z(n), zl(n), zu(n), lam(m);
+  nlp.get_starting_point(n, true, z.data(), false, zl.data(), zu.data(), m, false, lam.data());
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int j = 0; j < n; ++j) z[j] += 0.01 * uni(rng);
+  if (nlp.soft()) {
+    for (int j = nlp.slackIndex(1); j < n; ++j) z[j] = 0.1 + 0.05 * uni(rng);
+  }
+  return z;
+}
+
+Eigen::MatrixXd denseJacobian(DockingNlp& nlp, const std::vector<double>& z) {
+  const int n = nlp.numVariables(), m = nlp.numConstraints(), nnz = nlp.numJacobianNonzeros();
+  std::vector<Ipopt::Index> r(nnz), c(nnz);
+  std::vector<double> v(nnz);
+  nlp.eval_jac_g(n, z.data(), true, m, nnz, r.data(), c.data(), nullptr);
+  nlp.eval_jac_g(n, z.data(), true, m, nnz, nullptr, nullptr, v.data());
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
+  for (int k = 0; k < nnz; ++k) J(r[k], c[k]) += v[k];
+  return J;
+}
+
+Eigen::VectorXd gradient(DockingNlp& nlp, const std::vector<double>& z) {
+  Eigen::VectorXd g(nlp.numVariables());
+  nlp.eval_grad_f(nlp.numVariables(), z.data(), true, g.data());
+  return g;
+}
+
+Eigen::VectorXd constraints(DockingNlp& nlp, const std::vector<double>& z) {
+  Eigen::VectorXd g(nlp.numConstraints());
+  nlp.eval_g(nlp.numVariables(), z.data(), true, nlp.numConstraints(), g.data());
+  return g;
+}
+
+class DockingNlpDerivatives : public ::testing::TestWithParam<Variant> {};
+
+}  // namespace
+
+TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
+  const Variant v = GetParam();
+  const MpcModel model{VehicleParams()};
+  DockingNlp nlp(smallSettings(v), model, CameraParams());
+  for (int scene = 0; scene < 3; ++scene) {
+    fillScene(nlp, model, sceneStart(scene), 10 + scene);
+    std::vector<double> z = randomPoint(nlp, 20 + scene);
+    const Eigen::VectorXd g = gradient(nlp, z);
+    for (int j = 0; j < nlp.numVariables(); ++j) {
+      const double h = 1e-6 * std::max(1.0, std::abs(z[j]));
+      std::vector<double> zp = z, zm = z;
+      zp[j] += h;
+      zm[j] -= h;
+      double fp, fm;
+      nlp.eval_f(nlp.numVariables(), zp.data(), true, fp);
+      nlp.eval_f(nlp.numVariables(), zm.data(), true, fm);
+      const double fd = (fp - fm) / (2 * h);
+      EXPECT_NEAR(g(j), fd, 1e-5 * std::max(1.0, std::abs(fd))) << variantName(v) << " var " << j;
+    }
+    // eval_f is J of docs/ocp.md written term by term.
+    double f;
+    nlp.eval_f(nlp.numVariables(), z.data(), true, f);
+    EXPECT_NEAR(f, nlp.costDirect(z.data()), 1e-9 * std::max(1.0, std::abs(f)));
+  }
+}
+
+TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
+  const Variant v = GetParam();
+  const MpcModel model{VehicleParams()};
+  DockingNlp nlp(smallSettings(v), model, CameraParams());
+  for (int scene = 0; scene < 3; ++scene) {
+    fillScene(nlp, model, sceneStart(scene), 30 + scene);
+    std::vector<double> z = randomPoint(nlp, 40 + scene);
+    const Eigen::MatrixXd J = denseJacobian(nlp, z);
+    Eigen::MatrixXd J_fd(nlp.numConstraints(), nlp.numVariables());
+    for (int j = 0; j < nlp.numVariables(); ++j) {
+      const double h = 1e-6 * std::max(1.0, std::abs(z[j]));
+      std::vector<double> zp = z, zm = z;
+      zp[j] += h;
+      zm[j] -= h;
+      J_fd.col(j) = (constraints(nlp, zp) - constraints(nlp, zm)) / (2 * h);
+    }
+    const double err = (J - J_fd).cwiseAbs().maxCoeff();
+    EXPECT_LT(err, 1e-6 * std::max(1.0, J.cwiseAbs().maxCoeff())) << variantName(v);
+  }
+}
+
+TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
+  const Variant v = GetParam();
+  const MpcModel model{VehicleParams()};
+  DockingNlp nlp(smallSettings(v), model, CameraParams());
+  const int n = nlp.numVariables(), m = nlp.numConstraints(), nnz = nlp.numHessianNonzeros();
+  std::vector<Ipopt::Index> r(nnz), c(nnz);
+  nlp.eval_h(n, nullptr, true, 1.0, m, nullptr, true, nnz, r.data(), c.data(), nullptr);
+  std::set<std::pair<int, int>> seen;
+  for (int k = 0; k < nnz; ++k) {
+    ASSERT_GE(r[k], c[k]) << "Hessian entry above the diagonal";
+    ASSERT_TRUE(seen.insert({r[k], c[k]}).second) << "duplicate Hessian entry " << r[k] << "," << c[k];
+  }
+  for (int scene = 0; scene < 3; ++scene) {
+    fillScene(nlp, model, sceneStart(scene), 50 + scene);
+    std::vector<double> z = randomPoint(nlp, 60 + scene);
+    std::mt19937 rng(70 + scene);
+    std::uniform_real_distribution<double> uni(-1.0, 1.0);
+    Eigen::VectorXd lambda(m);
+    for (int k = 0; k < m; ++k) lambda(k) = uni(rng);
+    const double sigma = 0.7;
+    std::vector<double> vals(nnz);
+    nlp.eval_h(n, z.data(), true, sigma, m, lambda.data(), true, nnz, nullptr, nullptr, vals.data());
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+    for (int k = 0; k < nnz; ++k) {
+      H(r[k], c[k]) += vals[k];
+      if (r[k] != c[k]) H(c[k], r[k]) += vals[k];
+    }
+    // ∇L = σ∇f + Jᵀλ, differentiated numerically.
+    auto gradL = [&](const std::vector<double>& zz) {
+      return Eigen::VectorXd(sigma * gradient(nlp, zz) + denseJacobian(nlp, zz).transpose() * lambda);
+    };
+    Eigen::MatrixXd H_fd(n, n);
+    for (int j = 0; j < n; ++j) {
+      const double h = 1e-6 * std::max(1.0, std::abs(z[j]));
+      std::vector<double> zp = z, zm = z;
+      zp[j] += h;
+      zm[j] -= h;
+      H_fd.col(j) = (gradL(zp) - gradL(zm)) / (2 * h);
+    }
+    const double err = (H - H_fd).cwiseAbs().maxCoeff();
+    EXPECT_LT(err, 1e-5 * std::max(1.0, H.cwiseAbs().maxCoeff())) << variantName(v) << " scene " << scene;
+  }
+}
+
+namespace {
+
+/** Run Ipopt's derivative checker (second order) on the NLP at its starting point and return the
+ *  checker's output (written to a file journal). */
+std::string runDerivativeChecker(const Ipopt::SmartPtr<DockingNlp>& nlp, const std::string& file) {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetStringValue("derivative_test", "second-order");
+  app->Options()->SetNumericValue("derivative_test_tol", 1e-4);
+  app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
+  app->Options()->SetNumericValue("point_perturbation_radius", 0.05);
+  app->Options()->SetIntegerValue("max_iter", 0);
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetStringValue("output_file", file);
+  app->Options()->SetIntegerValue("file_print_level", 5);
+  EXPECT_EQ(app->Initialize(), Ipopt::Solve_Succeeded);
+  app->OptimizeTNLP(nlp);
+  app = nullptr;  // closes the journal
+  std::ifstream in(file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::remove(file.c_str());
+  return ss.str();
+}
+
+}  // namespace
+
+TEST_P(DockingNlpDerivatives, IpoptSecondOrderDerivativeCheckerFindsNoError) {
+  const Variant v = GetParam();
+  const MpcModel model{VehicleParams()};
+  for (int scene = 0; scene < 3; ++scene) {
+    Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(smallSettings(v), model, CameraParams());
+    fillScene(*nlp, model, sceneStart(scene), 80 + scene);
+    const std::string out =
+        runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_" + variantName(v) + ".txt");
+    // The checker prints a summary line, and one line starting with '*' per mismatch.
+    ASSERT_NE(out.find("Starting derivative checker for second derivatives"), std::string::npos)
+        << out.substr(0, 2000);
+    EXPECT_NE(out.find("No errors detected by derivative checker."), std::string::npos)
+        << variantName(v) << " scene " << scene << "\n" << out.substr(0, 4000);
+    int flagged = 0;
+    std::istringstream lines(out);
+    for (std::string line; std::getline(lines, line);) {
+      if (!line.empty() && line[0] == '*') ++flagged;
+    }
+    EXPECT_EQ(flagged, 0) << variantName(v);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    AllConstraintModes, DockingNlpDerivatives,
+    ::testing::Values(Variant{Integrator::kEuler, true, true, true},
+                      Variant{Integrator::kEuler, false, true, true},
+                      Variant{Integrator::kRk4, true, true, true},
+                      Variant{Integrator::kRk4, false, true, true},
+                      Variant{Integrator::kEuler, true, false, true},
+                      Variant{Integrator::kRk4, false, true, false},
+                      Variant{Integrator::kEuler, false, false, false}),
+    [](const ::testing::TestParamInfo<Variant>& info) { return variantName(info.param); });
+
+TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
+  MpcSettings s;  // ph 25, ch 15, both FOVs, soft
+  const MpcModel model{VehicleParams()};
+  DockingNlp nlp(s, model, CameraParams());
+  EXPECT_EQ(nlp.numVariables(), 8 * 15 + 12 * 25 + 8 * 25);
+  EXPECT_EQ(nlp.numConstraints(), (12 + 8) * 25);
+  // Held inputs map to u_{ch−1}.
+  EXPECT_EQ(nlp.uIndex(14), nlp.uIndex(24));
+  EXPECT_EQ(nlp.uIndex(13) + 8, nlp.uIndex(14));
+  s.soft = false;
+  s.auv_fov = false;
+  DockingNlp hard(s, model, CameraParams());
+  EXPECT_EQ(hard.numVariables(), 8 * 15 + 12 * 25);
+  EXPECT_EQ(hard.numConstraints(), (12 + 4) * 25);
+}
+
+namespace {
+
+/** Solve one problem to tol 1e-9 with a fresh Ipopt application. */
+Ipopt::ApplicationReturnStatus solveOnce(const Ipopt::SmartPtr<DockingNlp>& nlp) {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetNumericValue("tol", 1e-9);
+  app->Options()->SetIntegerValue("max_iter", 500);
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Initialize();
+  return app->OptimizeTNLP(nlp);
+}
+
+}  // namespace
+
+TEST(DockingNlpSolution, HeldInputsAreHeldAndTheStatesFollowTheModel) {
+  const Variant v{Integrator::kRk4, true, true, true};
+  MpcSettings s = smallSettings(v, 10, 4);
+  const MpcModel model{VehicleParams()};
+  Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
+  fillScene(*nlp, model, sceneStart(0), 5);
+  ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded);
+  const DockingNlp::Solution& sol = nlp->solution();
+  ASSERT_TRUE(sol.valid);
+  // Roll the model out with u_i = u_{ch−1} for i ≥ ch: it must reproduce the optimal states.
+  DiscreteModel dm(model, s.dt, s.integrator);
+  Vec12 x = sceneStart(0);
+  double err_held = 0.0, err_other = 0.0;
+  Vec12 x_other = x;
+  for (int i = 0; i < s.horizon; ++i) {
+    const int k = std::min(i, s.control_horizon - 1);
+    const Vec8 u = Eigen::Map<const Vec8>(sol.z.data() + 8 * k);
+    x = dm.step(x, u);
+    err_held = std::max(err_held, (x - nlp->stateOf(sol.z.data(), i + 1)).cwiseAbs().maxCoeff());
+    // Counter-check: holding u_{ch−2} instead gives a different trajectory.
+    const int k2 = std::min(i, s.control_horizon - 2);
+    x_other = dm.step(x_other, Eigen::Map<const Vec8>(sol.z.data() + 8 * k2));
+    if (i + 1 == s.horizon)
+      err_other = (x_other - nlp->stateOf(sol.z.data(), i + 1)).cwiseAbs().maxCoeff();
+  }
+  EXPECT_LT(err_held, 1e-7);
+  EXPECT_GT(err_other, 1e-4);
+}
+
+TEST(DockingNlpSolution, ThrustBoundsHoldAndBindWhenTheGoalIsFar) {
+  const Variant v{Integrator::kEuler, true, true, true};
+  MpcSettings s = smallSettings(v, 10, 5);
+  s.s_diag = Vec8::Constant(1e-6);  // cheap increments: the optimum saturates thrusters
+  const VehicleParams params;
+  const MpcModel model{params};
+  Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
+  Vec12 x0 = sceneStart(0);
+  x0(0) = 12.0;  // far behind the DP
+  fillScene(*nlp, model, x0, 6);
+  ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded);
+  const DockingNlp::Solution& sol = nlp->solution();
+  double max_abs = 0.0;
+  for (int j = 0; j < 8 * s.control_horizon; ++j) {
+    EXPECT_GE(sol.z[j], params.thrust_min - 1e-7);
+    EXPECT_LE(sol.z[j], params.thrust_max + 1e-7);
+    max_abs = std::max(max_abs, std::abs(sol.z[j]));
+  }
+  EXPECT_NEAR(max_abs, 40.0, 1e-3) << "some thruster should saturate";
+}
+
+TEST(DockingNlpSolution, CostAtTheSolutionIsDocsOcpJ) {
+  for (const Variant& v : {Variant{Integrator::kEuler, true, true, true},
+                           Variant{Integrator::kRk4, false, true, true}}) {
+    MpcSettings s = smallSettings(v, 8, 5);
+    const MpcModel model{VehicleParams()};
+    Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
+    const Vec12 x0 = sceneStart(1);
+    fillScene(*nlp, model, x0, 7);
+    ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded) << variantName(v);
+    const DockingNlp::Solution& sol = nlp->solution();
+    // J of docs/ocp.md, recomputed here from the solution vector alone.
+    const int ph = s.horizon, ch = s.control_horizon;
+    std::vector<Vec8> u(ph);
+    for (int i = 0; i < ph; ++i) u[i] = Eigen::Map<const Vec8>(sol.z.data() + 8 * std::min(i, ch - 1));
+    // The references as set by fillScene.
+    const DockingGeometry geo;
+    Eigen::MatrixXd refs(12, ph);
+    for (int i = 1; i <= ph; ++i) {
+      Vec12 x_ds = Vec12::Zero();
+      x_ds.segment<3>(0) = Vec3(0.02 * i, -0.01 * i, -2.0 + 0.03 * i);
+      x_ds.segment<3>(3) = Vec3(0.02, -0.03, 0.05 + 0.01 * i);
+      x_ds.segment<3>(6) = Vec3(0.1, -0.05, 0.15);
+      x_ds.segment<3>(9) = Vec3(0.01, 0.0, 0.02);
+      refs.col(i - 1) = dockedPoseState(x_ds, geo.dockedPoseInDs());
+    }
+    unwrapReferenceAngles(x0.segment<3>(3), refs);
+    double J = 0.0;
+    for (int i = 1; i <= ph; ++i) {
+      const Vec12 e = nlp->stateOf(sol.z.data(), i) - refs.col(i - 1);
+      J += (e.array() * e.array() * s.q_diag.array()).sum();
+      if (i == ph) J += (e.array() * e.array() * s.qt_diag.array()).sum();
+    }
+    for (int i = 0; i + 1 < ph; ++i) {
+      const Vec8 d = u[i + 1] - u[i];
+      J += (d.array() * d.array() * s.s_diag.array()).sum();
+    }
+    for (int i = 0; i < ph; ++i) J += s.input_weight * u[i].squaredNorm();
+    if (s.soft) {
+      for (int j = nlp->slackIndex(1); j < nlp->numVariables(); ++j) J += s.soft_penalty * sol.z[j];
+    }
+    EXPECT_NEAR(sol.objective, J, 1e-8 * std::max(1.0, J)) << variantName(v);
+    EXPECT_NEAR(nlp->costDirect(sol.z.data()), J, 1e-8 * std::max(1.0, J));
+    // Feasible: dynamics residuals at the solution are tiny, FOV rows ≤ 0 (with slacks).
+    for (int i = 1; i <= ph; ++i) {
+      for (int k = 0; k < 12; ++k) EXPECT_LT(std::abs(sol.g[nlp->rowIndex(i) + k]), 1e-7);
+      for (int k = 0; k < nlp->fovRowsPerStep(); ++k) EXPECT_LT(sol.g[nlp->dsFovRow(i) + k], 1e-7);
+    }
+  }
+}

@@ -1,0 +1,204 @@
+// MpcController in closed loop with its own model as the plant (ModelPlant: RK4 at 2 ms), the
+// static scenario of SPEC §7, every constraint on; and its fallback behaviour.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
+#include "auv_docking/mpc/model_plant.h"
+#include "auv_docking/mpc/mpc_controller.h"
+
+using namespace auv_docking;
+
+namespace {
+
+VehicleConfig vehicle() {
+  return loadVehicleConfig(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/bluerov2_heavy.yaml");
+}
+
+MpcSettings loopSettings(int ph, int ch, double dt, bool soft) {
+  MpcSettings s = loadMpcSettings(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml");
+  s.horizon = ph;
+  s.control_horizon = ch;
+  s.dt = dt;
+  s.soft = soft;
+  s.ds_fov = true;
+  s.auv_fov = true;
+  s.predict = true;
+  // Tests must not depend on the machine's speed: no wall-clock budget (max_iter still bounds).
+  s.time_budget_ms = 0.0;
+  return s;
+}
+
+/** SPEC §7 default start: DS at rest at (0, 0, −2), yaw 0; AUV at rest at (3.5, 0.4, −2.3), yaw π. */
+void staticStart(Vec12* x_auv, Vec12* x_ds) {
+  x_ds->setZero();
+  (*x_ds)(2) = -2.0;
+  x_auv->setZero();
+  x_auv->head<3>() = Vec3(3.5, 0.4, -2.3);
+  (*x_auv)(5) = M_PI;
+}
+
+struct LoopOutcome {
+  double docked_at = -1.0;
+  int solves = 0, not_converged = 0;
+  bool finite = true;
+  double max_abs_thrust = 0.0;
+  double worst_fov = -1e9;  ///< largest FOV plane value actually reached by the plant [m]
+  double attitude_error_at_dock = 0.0;
+};
+
+LoopOutcome runStatic(const MpcSettings& s, double t_max) {
+  const VehicleConfig veh = vehicle();
+  Vec12 x_auv0, x_ds0;
+  staticStart(&x_auv0, &x_ds0);
+  ModelPlant plant(veh, veh, x_auv0, x_ds0, 0.002);
+  MpcController mpc(s, veh, veh);
+  const FovPyramidBody auv_pyr = fovPyramidInBody(veh.camera);
+  LoopOutcome out;
+  const int steps = static_cast<int>(std::lround(t_max / s.dt));
+  for (int k = 0; k < steps; ++k) {
+    const Vec12 x_auv = plant.auvState(), x_ds = plant.dsState();
+    if (isDocked(x_auv, x_ds, veh.docking)) {
+      out.docked_at = plant.time();
+      const Pose dp = compose(poseOf(x_ds), veh.docking.dockedPoseInDs());
+      out.attitude_error_at_dock = rotationAngleBetween(dp.R(), rotation(x_auv.segment<3>(3)));
+      break;
+    }
+    const MpcResult r = mpc.step(plant.time(), x_auv, x_ds);
+    ++out.solves;
+    if (r.status != SolveStatus::kSolved && r.status != SolveStatus::kAcceptable) ++out.not_converged;
+    out.finite = out.finite && r.command.allFinite();
+    out.max_abs_thrust = std::max(out.max_abs_thrust, r.command.cwiseAbs().maxCoeff());
+    // Co-visibility of the actual states: the AUV in the DS pyramid, the DS in the AUV pyramid.
+    const FovPyramid ds_pyr = fovPyramid(poseOf(x_ds), veh.camera);
+    out.worst_fov = std::max(out.worst_fov, fovPlaneValues(ds_pyr, x_auv.head<3>()).maxCoeff());
+    Eigen::Vector4d h;
+    fovConstraintOnObserver(x_auv.head<3>(), x_auv.segment<3>(3), x_ds.head<3>(), auv_pyr, &h,
+                            nullptr, nullptr, nullptr);
+    out.worst_fov = std::max(out.worst_fov, h.maxCoeff());
+    plant.advance(s.dt, r.command, Vec6::Zero());
+  }
+  return out;
+}
+
+}  // namespace
+
+// Time limits: on this formulation (S = I₈ on the thrust increments in N, SPEC §6) the loop on its
+// own model docks the static scenario in 6.2 s at ph = 25, dt = 0.02 and in 14.5 s at ph = ch = 5,
+// dt = 0.1 (measured with this test's plant). The limits leave ~30 % margin; the thesis's 2.29 s
+// was in Gazebo with its own plant and is not comparable to a test on the MPC's own model.
+TEST(MpcControllerClosedLoop, DocksStaticScenarioPh25SoftWithEveryConstraint) {
+  const LoopOutcome o = runStatic(loopSettings(25, 15, 0.02, true), 8.0);
+  EXPECT_GT(o.docked_at, 0.0) << "not docked within 8 s";
+  EXPECT_TRUE(o.finite);
+  EXPECT_LE(o.max_abs_thrust, 40.0);
+  EXPECT_EQ(o.not_converged, 0);
+  EXPECT_LT(o.worst_fov, 0.0) << "left a camera's FOV";
+  EXPECT_LT(o.attitude_error_at_dock, 0.1);
+}
+
+TEST(MpcControllerClosedLoop, DocksStaticScenarioPh25HardWithEveryConstraint) {
+  const LoopOutcome o = runStatic(loopSettings(25, 15, 0.02, false), 8.0);
+  EXPECT_GT(o.docked_at, 0.0) << "not docked within 8 s";
+  EXPECT_TRUE(o.finite);
+  EXPECT_LE(o.max_abs_thrust, 40.0);
+  EXPECT_EQ(o.not_converged, 0);
+  EXPECT_LT(o.worst_fov, 0.0);
+}
+
+TEST(MpcControllerClosedLoop, DocksStaticScenarioThesisPh5SoftAndHard) {
+  for (bool soft : {true, false}) {
+    const LoopOutcome o = runStatic(loopSettings(5, 5, 0.1, soft), 19.0);
+    EXPECT_GT(o.docked_at, 0.0) << (soft ? "soft" : "hard") << ": not docked within 19 s";
+    EXPECT_TRUE(o.finite);
+    EXPECT_LE(o.max_abs_thrust, 40.0);
+    EXPECT_EQ(o.not_converged, 0);
+    EXPECT_LT(o.worst_fov, 0.0);
+  }
+}
+
+TEST(MpcControllerClosedLoop, Rk4ModelAlsoDocks) {
+  MpcSettings s = loopSettings(25, 15, 0.02, true);
+  s.integrator = Integrator::kRk4;
+  const LoopOutcome o = runStatic(s, 8.0);
+  EXPECT_GT(o.docked_at, 0.0);
+  EXPECT_TRUE(o.finite);
+}
+
+TEST(MpcController, NonFiniteStatesGiveTheFiniteFallback) {
+  const VehicleConfig veh = vehicle();
+  MpcController mpc(loopSettings(10, 6, 0.02, true), veh, veh);
+  Vec12 x_auv, x_ds;
+  staticStart(&x_auv, &x_ds);
+  // No previous solution: the fallback is zero thrust.
+  Vec12 bad = x_auv;
+  bad(4) = std::nan("");
+  MpcResult r = mpc.step(0.0, bad, x_ds);
+  EXPECT_TRUE(r.used_fallback);
+  EXPECT_EQ(r.status, SolveStatus::kFailed);
+  EXPECT_EQ(r.command, Vec8::Zero());
+  // After a solve, the fallback is the plan's next input.
+  r = mpc.step(0.02, x_auv, x_ds);
+  ASSERT_EQ(r.status, SolveStatus::kSolved);
+  EXPECT_FALSE(r.used_fallback);
+  const Vec8 next = r.planned_u.col(1);
+  Vec12 bad_ds = x_ds;
+  bad_ds(0) = std::numeric_limits<double>::infinity();
+  const MpcResult f = mpc.step(0.04, x_auv, bad_ds);
+  EXPECT_TRUE(f.used_fallback);
+  EXPECT_TRUE(f.command.allFinite());
+  EXPECT_LT((f.command - next).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE(f.command.cwiseAbs().maxCoeff(), 40.0);
+  // And the loop recovers on the next finite measurement.
+  EXPECT_EQ(mpc.step(0.06, x_auv, x_ds).status, SolveStatus::kSolved);
+}
+
+TEST(MpcController, ResultHoldsPathsReferencesAndTheShiftedWarmStart) {
+  const VehicleConfig veh = vehicle();
+  const MpcSettings s = loopSettings(12, 8, 0.02, true);
+  MpcController mpc(s, veh, veh);
+  Vec12 x_auv, x_ds;
+  staticStart(&x_auv, &x_ds);
+  const MpcResult r1 = mpc.step(0.0, x_auv, x_ds);
+  ASSERT_EQ(r1.status, SolveStatus::kSolved);
+  EXPECT_EQ(r1.predicted_auv.cols(), s.horizon + 1);
+  EXPECT_EQ(r1.predicted_auv.col(0), x_auv);
+  EXPECT_EQ(r1.reference.cols(), s.horizon);
+  EXPECT_EQ(r1.predicted_ds.cols(), s.horizon);
+  // The DS at rest is predicted at rest; the reference is the DP (1, 0, 0, 0, 0, π) in the DS
+  // frame, i.e. (1, 0, −2) yaw π in the world, unwrapped next to the AUV's yaw π.
+  for (int i = 0; i < s.horizon; ++i) {
+    EXPECT_LT((r1.reference.col(i).head<3>() - Vec3(1.0, 0.0, -2.0)).norm(), 1e-9);
+    EXPECT_NEAR(r1.reference(5, i), M_PI, 1e-9);
+  }
+  EXPECT_LT(r1.max_fov_violation, 0.0);
+  EXPECT_TRUE(std::isfinite(r1.cost));
+  // The next solve starts from the shifted plan.
+  const MpcResult r2 = mpc.step(s.dt, r1.predicted_auv.col(1), x_ds);
+  ASSERT_EQ(r2.guess_u.cols(), s.control_horizon);
+  for (int k = 0; k + 1 < s.control_horizon; ++k)
+    EXPECT_LT((r2.guess_u.col(k) - r1.planned_u.col(k + 1)).norm(), 1e-12);
+  for (int i = 0; i + 1 < s.horizon; ++i)
+    EXPECT_LT((r2.guess_x.col(i) - r1.predicted_auv.col(i + 2)).norm(), 1e-12);
+  // Started from a consistent shifted plan, the solve needs few iterations.
+  EXPECT_LE(r2.iterations, r1.iterations);
+}
+
+TEST(MpcController, YawNearMinusPiDoesNotSpinTheAuv) {
+  // The AUV's yaw is reported as −π + 0.05 while the DP yaw is π: the 2π jump must not show.
+  const VehicleConfig veh = vehicle();
+  MpcController mpc(loopSettings(12, 8, 0.02, true), veh, veh);
+  Vec12 x_auv, x_ds;
+  staticStart(&x_auv, &x_ds);
+  x_auv(5) = -M_PI + 0.05;
+  const MpcResult r = mpc.step(0.0, x_auv, x_ds);
+  ASSERT_EQ(r.status, SolveStatus::kSolved);
+  for (int i = 0; i < r.reference.cols(); ++i) EXPECT_NEAR(r.reference(5, i), -M_PI, 1e-9);
+  // The planned yaw stays within a small turn of the start (no 2π excursion).
+  for (int i = 0; i < r.predicted_auv.cols(); ++i)
+    EXPECT_LT(std::abs(r.predicted_auv(5, i) - x_auv(5)), 0.2);
+}

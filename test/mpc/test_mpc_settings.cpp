@@ -1,0 +1,126 @@
+// MpcSettings: config/mpc.yaml holds the SPEC defaults; bad values are ConfigErrors naming key and
+// value.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "auv_docking/mpc/mpc_settings.h"
+
+using namespace auv_docking;
+
+namespace {
+
+const std::string kFile = std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml";
+
+/** Parse config/mpc.yaml after replacing `from` by `to` in its text; returns the error text or "". */
+std::string errorOfEdited(const std::string& from, const std::string& to) {
+  std::ifstream in(kFile);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const size_t pos = text.find(from);
+  if (pos == std::string::npos) return "pattern not found: " + from;
+  text.replace(pos, from.size(), to);
+  try {
+    YamlMap map(YAML::Load(text), "");
+    parseMpcSettings(map.getMap("mpc"));
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
+  const MpcSettings file = loadMpcSettings(kFile);
+  const MpcSettings code;
+  EXPECT_EQ(file.horizon, 25);
+  EXPECT_EQ(file.control_horizon, 15);
+  EXPECT_DOUBLE_EQ(file.dt, 0.02);
+  EXPECT_EQ(file.integrator, Integrator::kEuler);
+  // SPEC §6 decision: Q weighs the pose (pitch most), Q_t the final velocity, S = I₈, ε = 1e-4.
+  Vec12 q, qt;
+  q << 1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0;
+  qt << 0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4;
+  EXPECT_EQ(file.q_diag, q);
+  EXPECT_EQ(file.qt_diag, qt);
+  EXPECT_EQ(file.s_diag, Vec8::Ones());
+  EXPECT_DOUBLE_EQ(file.input_weight, 1e-4);
+  EXPECT_TRUE(file.ds_fov && file.auv_fov && file.soft && file.predict);
+  EXPECT_EQ(file.hessian, HessianMode::kExact);
+  EXPECT_EQ(file.linear_solver, "mumps");
+  EXPECT_EQ(file.print_level, 0);
+  // The file and the in-class defaults agree.
+  EXPECT_EQ(file.q_diag, code.q_diag);
+  EXPECT_EQ(file.qt_diag, code.qt_diag);
+  EXPECT_DOUBLE_EQ(file.tol, code.tol);
+  EXPECT_DOUBLE_EQ(file.acceptable_tol, code.acceptable_tol);
+  EXPECT_EQ(file.acceptable_iter, code.acceptable_iter);
+  EXPECT_EQ(file.max_iter, code.max_iter);
+  EXPECT_EQ(file.mu_strategy, code.mu_strategy);
+  EXPECT_DOUBLE_EQ(file.mu_init, code.mu_init);
+  EXPECT_EQ(file.warm_start, code.warm_start);
+  EXPECT_DOUBLE_EQ(file.soft_penalty, code.soft_penalty);
+  EXPECT_DOUBLE_EQ(file.time_budget_ms, code.time_budget_ms);
+  EXPECT_EQ(file.predictor.type, code.predictor.type);
+}
+
+TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
+  struct Case {
+    const char* from;
+    const char* to;
+    const char* key;
+    const char* value;
+  };
+  const Case cases[] = {
+      {"horizon: 25", "horizon: -1", "mpc.horizon", "-1"},
+      {"control_horizon: 15", "control_horizon: 30", "mpc.control_horizon", "30"},
+      {"dt: 0.02", "dt: 0", "mpc.dt", "0"},
+      {"integrator: euler", "integrator: rk5", "mpc.integrator", "rk5"},
+      {"input_weight: 1.0e-4", "input_weight: -1", "mpc.weights.input_weight", "-1"},
+      {"ds_fov: true", "ds_fov: maybe", "mpc.constraints.ds_fov", "maybe"},
+      {"mu_strategy: monotone", "mu_strategy: fast", "mpc.solver.mu_strategy", "fast"},
+      {"linear_solver: mumps", "linear_solver: ma27", "mpc.solver.linear_solver", "ma27"},
+      {"predictor: disturbance_aware", "predictor: psychic", "mpc.prediction.predictor", "psychic"},
+      {"tol: 1.0e-6", "tol: 2", "mpc.solver.tol", "2"},
+      {"hessian: exact", "hessian: bfgs", "mpc.solver.hessian", "bfgs"},
+  };
+  for (const Case& c : cases) {
+    const std::string err = errorOfEdited(c.from, c.to);
+    EXPECT_NE(err.find(c.key), std::string::npos) << c.to << " -> " << err;
+    EXPECT_NE(err.find(c.value), std::string::npos) << c.to << " -> " << err;
+  }
+}
+
+TEST(MpcSettings, UnknownAndMissingKeysAreErrors) {
+  // A typo in a weight name.
+  std::string err = errorOfEdited("qt_diag:", "qt_diagg:");
+  EXPECT_NE(err.find("mpc.weights.qt_diag"), std::string::npos) << err;
+  EXPECT_NE(err.find("qt_diagg"), std::string::npos) << err;
+  // An extra, unknown key.
+  err = errorOfEdited("    soft: true", "    soft: true\n    softness: 3");
+  EXPECT_NE(err.find("mpc.constraints.softness"), std::string::npos) << err;
+  // A wrong-sized weight vector.
+  err = errorOfEdited("s_diag: [1, 1, 1, 1, 1, 1, 1, 1]", "s_diag: [1, 1]");
+  EXPECT_NE(err.find("mpc.weights.s_diag"), std::string::npos) << err;
+  // A missing file.
+  EXPECT_THROW(loadMpcSettings("/nonexistent/mpc.yaml"), ConfigError);
+}
+
+TEST(MpcSettings, ValidationRejectsInconsistentSettingsBuiltInCode) {
+  MpcSettings s;
+  s.control_horizon = 30;
+  EXPECT_THROW(validateMpcSettings(s), ConfigError);
+  s = MpcSettings();
+  s.q_diag(4) = -1.0;
+  try {
+    validateMpcSettings(s);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("q_diag[4]"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(validateMpcSettings(MpcSettings()));
+}
