@@ -159,4 +159,8 @@ if(CATKIN_ENABLE_TESTING AND MSG_FILES)
   if(TARGET auv_docking_rviz_plugin AND rostest_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/rviz/rviz_screenshot.test)
     add_rostest(test/rviz/rviz_screenshot.test ARGS output_dir:=${CMAKE_BINARY_DIR}/rviz_screenshots)
   endif()
+  # scripts/plot_run on synthetic run logs.
+  if(rostest_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/rviz/plot_run.test)
+    add_rostest(test/rviz/plot_run.test)
+  endif()
 endif()

@@ -1,0 +1,61 @@
+"""A synthetic run log in RunRecorder's CSV columns (src/ros/run_recorder.cpp), for developing and
+testing scripts/plot_run without running the MPC: the AUV converges to the docked pose of a DS
+sinking at 0.1 m/s, with a first-order response of time constant `tau` (smaller = faster, as with
+prediction), and thrusts that saturate at ±40 N at first."""
+import csv
+import math
+
+STATES = ["x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
+NU = 8
+# SPEC §4: the docked pose in the DS frame is (1, 0, 0, 0, 0, π); the AUV starts at
+# (3.5, 0.4, −2.3), yaw π, the DS at (0, 0, −2) (SPEC §7).
+AUV0 = [3.5, 0.4, -2.3, 0.0, 0.0, -math.pi]  # yaw −π: the goal's +π must not make a 2π jump
+DS0 = [0.0, 0.0, -2.0, 0.0, 0.0, 0.0]
+DS_SINK = -0.1  # m/s
+
+
+def header():
+    cols = ["t"]
+    for who in ("auv", "ds", "dp"):
+        cols += ["%s_%s" % (who, s) for s in STATES]
+    cols += ["cmd_%d" % i for i in range(1, NU + 1)]
+    cols += ["thrust_%d" % i for i in range(1, NU + 1)]
+    return cols + ["connector_dx", "connector_dy", "connector_dz", "docked"]
+
+
+def rows(tau, duration=6.0, dt=0.02):
+    out = []
+    for k in range(int(round(duration / dt)) + 1):
+        t = k * dt
+        ds = list(DS0)
+        ds[2] += DS_SINK * t
+        dp = [ds[0] + 1.0, ds[1], ds[2], 0.0, 0.0, math.pi]
+        e = math.exp(-t / tau)
+        auv = [dp[i] + (AUV0[i] - dp[i]) * e for i in range(3)] + [0.0, 0.0, -math.pi]
+        vel = [-(AUV0[i] - dp[i]) * e / tau for i in range(3)]
+        # Body velocities of an AUV at yaw −π: u = −ẋ, v = −ẏ.
+        body = [-vel[0], -vel[1], vel[2] + DS_SINK * (1 - e), 0.0, 0.0, 0.0]
+        ds_state = ds + [0.0, 0.0, DS_SINK, 0.0, 0.0, 0.0]
+        dp_state = dp + [0.0, 0.0, DS_SINK, 0.0, 0.0, 0.0]
+        cmd = [max(-40.0, min(40.0, 60.0 * e * math.cos(0.7 * i + 2.0 * t))) for i in range(NU)]
+        applied = list(cmd)
+        # Connectors coincide exactly at the docked pose; their offset is the AUV's position error.
+        err = [abs(auv[i] - dp[i]) for i in range(3)]
+        docked = 1 if all(x < 0.04 for x in err) else 0
+        out.append([t] + auv + body + ds_state + dp_state + cmd + applied + err + [docked])
+    return out
+
+
+def write(path, tau=0.8, duration=6.0):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header())
+        for r in rows(tau, duration):
+            w.writerow(["%.9g" % v for v in r])
+    return path
+
+
+def docking_time(tau):
+    """When the first-order approach brings every axis within 4 cm: the largest initial error
+    (x: 2.5 m) decays as 2.5 e^{−t/τ}, and the DS sinking moves the goal but not the error."""
+    return tau * math.log(2.5 / 0.04)
