@@ -99,7 +99,7 @@ endforeach()
 # Tests: one gtest binary per core folder (test/<part>/*.cpp), rostests in test/ros.
 # ---------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  foreach(part model config mpc sim)
+  foreach(part model config mpc sim ros)
     file(GLOB PART_TESTS CONFIGURE_DEPENDS test/${part}/*.cpp)
     # One shared gtest main (test/test_main.cpp) for every binary.
     list(FILTER PART_TESTS EXCLUDE REGEX ".*/(test_)?main\\.cpp$")
