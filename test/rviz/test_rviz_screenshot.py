@@ -43,16 +43,13 @@ class RvizScreenshotTest(unittest.TestCase):
         rospy.init_node("test_rviz_screenshot")
         cls.out = rospy.get_param("~output_dir", "/tmp/auv_docking_rviz_screenshots")
         os.makedirs(cls.out, exist_ok=True)
+        # Class cleanups run even when setUpClass fails half-way (unlike tearDownClass).
         cls.xvfb = rviz_xvfb.Xvfb()
+        cls.addClassCleanup(cls.xvfb.close)
         cls.rviz = rviz_xvfb.start_rviz(cls.xvfb.display, CONFIG, os.path.join(cls.out, "rviz.log"))
+        cls.addClassCleanup(rviz_xvfb.stop, cls.rviz)
         cls.scene = rviz_scene.ScenePublisher()
         cls.counts = {}
-        cls.shots = {}
-
-    @classmethod
-    def tearDownClass(cls):
-        rviz_xvfb.stop(cls.rviz)
-        cls.xvfb.close()
 
     def shoot(self, phase, ready):
         """Publishes `phase` until a screenshot satisfies ready(counts) or 60 s pass."""
