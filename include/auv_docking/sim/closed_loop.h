@@ -1,0 +1,159 @@
+#pragma once
+// In-process closed-loop docking episode (SPEC §7, §8): the UnderwaterSimulator (full Fossen
+// model) as the plant, a DisturbanceProfile pushing the DS, noisy and delayed odometry of both
+// vehicles, and any controller called once per control period, all in lockstep in one thread with
+// no ROS. Ground-truth docking (thesis §6.1), the settle-window pose error after docking, solve
+// times and the safety counters (thrust bounds, NaN, deadline misses) are measured here, so that
+// the evaluation grid and the Monte Carlo campaign measure every run the same way.
+//
+// The runner does not depend on the MPC library: closed_loop_mpc.h adapts MpcController to
+// EpisodeController (header-only, for the tools that link auv_docking_mpc).
+#include <string>
+#include <vector>
+
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/disturbance.h"
+#include "auv_docking/model/types.h"
+#include "auv_docking/sim/simulator.h"
+
+namespace auv_docking {
+
+/** What a controller returns for one control period. */
+struct ControlOutput {
+  /** Thrust command [N]; the runner counts entries outside the bounds or non-finite. */
+  Vec8 command = Vec8::Zero();
+  /** The solver's own wall time for this period [ms] (0 if the controller has no solver). */
+  double solve_ms = 0.0;
+  /** Solver iterations (0 if none). */
+  int iterations = 0;
+  /** The solve did not converge (not solved / acceptable): budget hit, infeasible or failed. */
+  bool solver_failed = false;
+  /** The command is a fallback, not the solution of this period. */
+  bool used_fallback = false;
+};
+
+/** A feedback law, called once per control period with the measured (noisy, delayed) states. */
+class EpisodeController {
+ public:
+  virtual ~EpisodeController() = default;
+  /** `t_measurement` is the time stamp of the measurements [s] (the control time minus the
+   *  odometry delay). */
+  virtual ControlOutput control(double t_measurement, const Vec12& x_auv_measured,
+                                const Vec12& x_ds_measured) = 0;
+};
+
+/** Odometry imperfections (beyond the thesis, SPEC §7): white Gaussian noise on every state
+ *  component of each odometry sample, and a constant transport delay (a FIFO of samples). */
+struct OdometryNoiseSettings {
+  /** σ of the position noise, per axis [m]. */
+  double position_sigma = 0.0;
+  /** σ of the Euler-angle noise, per angle [rad]. */
+  double attitude_sigma = 0.0;
+  /** σ of the body linear-velocity noise, per axis [m/s]. */
+  double linear_velocity_sigma = 0.0;
+  /** σ of the body angular-rate noise, per axis [rad/s]. */
+  double angular_velocity_sigma = 0.0;
+  /** Odometry delay: the controller at time t sees the sample stamped t − delay [s] (≥ 0, a
+   *  whole number of odometry periods). */
+  double delay = 0.0;
+  /** Seed of the noise generator (the same seed gives the same noise sequence). */
+  unsigned seed = 1;
+};
+
+struct EpisodeSettings {
+  /** Control period: the controller is called every this many seconds [s]. */
+  double control_period = 0.02;
+  /** Odometry period: samples are taken (and docking checked, and the disturbance profile
+   *  updated) every this many seconds; must divide control_period [s]. */
+  double odometry_period = 0.01;
+  /** Simulated time after which the episode ends undocked [s]. */
+  double timeout = 20.0;
+  /** Window after the first docking over which the pose-error RMS is taken; the episode ends
+   *  at its end [s]. */
+  double settle_window = 2.0;
+  /** Odometry noise and delay. */
+  OdometryNoiseSettings noise;
+  /** The plant's integration settings. */
+  SimSettings sim;
+  /** Keep the per-odometry-period trajectory in the result (for plots and tests). */
+  bool record_trajectory = false;
+};
+
+/** One odometry period of the trajectory (ground truth). */
+struct EpisodeSample {
+  double t = 0.0;
+  Vec12 x_auv = Vec12::Zero();
+  Vec12 x_ds = Vec12::Zero();
+  /** The AUV state the controller saw last (noisy, delayed). */
+  Vec12 x_auv_measured = Vec12::Zero();
+  /** The command in effect [N]. */
+  Vec8 command = Vec8::Zero();
+};
+
+struct EpisodeResult {
+  /** "settled" (docked and the settle window completed), "timeout", "non_finite_state" or
+   *  "controller_exception". */
+  std::string end_reason;
+  /** Message of a controller exception (empty otherwise). */
+  std::string error;
+  bool docked = false;
+  /** Time of the first docking (every connector-error component < tolerance) [s]; −1 if none. */
+  double docking_time = -1.0;
+  /** Per-axis connector error at the first docking [m]. */
+  Vec3 connector_error_at_docking = Vec3::Zero();
+  /** Attitude error w.r.t. the docked pose at the first docking [rad]. */
+  double attitude_error_at_docking = 0.0;
+  /** Speed of the AUV connector relative to the DS connector at the first docking [m/s]. */
+  double relative_speed_at_docking = 0.0;
+  /** RMS of the Euclidean connector distance over the settle window [m] (NaN if not docked). */
+  double settle_position_rms = 0.0;
+  /** RMS of the attitude error (angle of R_auvᵀ R_dp) over the settle window [rad]. */
+  double settle_attitude_rms = 0.0;
+  /** Fraction of the settle-window samples that still satisfy the docking criterion. */
+  double settle_docked_fraction = 0.0;
+  /** Simulated time at the end [s]. */
+  double end_time = 0.0;
+
+  /** Control periods run. */
+  int periods = 0;
+  /** Solver wall time of each period [ms] (ControlOutput::solve_ms). */
+  std::vector<double> solve_ms;
+  /** Solver iterations of each period (ControlOutput::iterations). */
+  std::vector<int> iterations;
+  /** Wall time of each controller call, as measured by the runner [ms]. */
+  std::vector<double> call_ms;
+  /** CPU time of the calling thread during each controller call [ms]: unlike the wall time it
+   *  does not grow when other processes share the cores. */
+  std::vector<double> call_cpu_ms;
+  /** Periods whose controller call took longer than the control period (wall time). */
+  int deadline_misses = 0;
+  /** Periods whose controller call used more CPU time than the control period. */
+  int cpu_deadline_misses = 0;
+  /** Periods whose solve did not converge. */
+  int solver_failures = 0;
+  /** Periods whose command was a fallback. */
+  int fallbacks = 0;
+  /** Commands with an entry outside [thrust_min, thrust_max] (finite ones). */
+  int thrust_bound_violations = 0;
+  /** Commands with a non-finite entry (replaced by zero thrust before the plant). */
+  int nan_commands = 0;
+  /** Largest |command entry| seen [N]. */
+  double max_abs_command = 0.0;
+  /** Odometry periods (ground truth) with the AUV centre outside the DS FOV or the DS centre
+   *  outside the AUV FOV, before the first docking. */
+  int fov_violation_samples = 0;
+  /** Ground-truth trajectory (only with record_trajectory). */
+  std::vector<EpisodeSample> trajectory;
+};
+
+/** Run one episode from the given initial states (SPEC §7, §8). Throws ConfigError for bad
+ *  settings (naming the field and the value); a controller exception ends the episode with
+ *  end_reason "controller_exception" instead of propagating. */
+EpisodeResult runEpisode(const EpisodeSettings& settings, const VehicleConfig& auv,
+                         const VehicleConfig& ds, const Vec12& x_auv0, const Vec12& x_ds0,
+                         const DisturbanceSettings& disturbance, EpisodeController& controller);
+
+/** Attitude error between an AUV state and the docked pose of the DS state [rad], in [0, π]. */
+double dockedAttitudeError(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry);
+
+}  // namespace auv_docking

@@ -1,0 +1,36 @@
+#pragma once
+// MpcController as an EpisodeController (closed_loop.h). Header-only, so that auv_docking_sim
+// does not depend on auv_docking_mpc: include it only where the MPC library is linked (the
+// evaluate / montecarlo tools).
+#include "auv_docking/mpc/mpc_controller.h"
+#include "auv_docking/sim/closed_loop.h"
+
+namespace auv_docking {
+
+class MpcEpisodeController : public EpisodeController {
+ public:
+  MpcEpisodeController(const MpcSettings& settings, const VehicleConfig& auv, const VehicleConfig& ds)
+      : mpc_(settings, auv, ds) {}
+
+  ControlOutput control(double t, const Vec12& x_auv, const Vec12& x_ds) override {
+    const MpcResult r = mpc_.step(t, x_auv, x_ds);
+    ControlOutput out;
+    out.command = r.command;
+    out.solve_ms = r.solve_ms;
+    out.iterations = r.iterations;
+    out.solver_failed = !(r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable);
+    out.used_fallback = r.used_fallback;
+    ++status_counts_[static_cast<int>(r.status)];
+    return out;
+  }
+
+  /** Solves per SolveStatus (indexed by the enum's value) since construction. */
+  const int* statusCounts() const { return status_counts_; }
+  MpcController& mpc() { return mpc_; }
+
+ private:
+  MpcController mpc_;
+  int status_counts_[5] = {0, 0, 0, 0, 0};
+};
+
+}  // namespace auv_docking

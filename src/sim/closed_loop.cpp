@@ -1,0 +1,242 @@
+#include "auv_docking/sim/closed_loop.h"
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <random>
+
+#include <time.h>
+
+#include "auv_docking/config/config_error.h"
+#include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
+#include "auv_docking/model/kinematics.h"
+
+namespace auv_docking {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/** CPU time consumed by the calling thread [ms]. */
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+void requireFinitePositive(const std::string& key, double value) {
+  if (!(std::isfinite(value) && value > 0.0)) {
+    throw ConfigError("episode." + key + ": must be a finite number > 0, got " + formatNumber(value));
+  }
+}
+
+void requireFiniteNonNegative(const std::string& key, double value) {
+  if (!(std::isfinite(value) && value >= 0.0)) {
+    throw ConfigError("episode." + key + ": must be a finite number >= 0, got " +
+                      formatNumber(value));
+  }
+}
+
+/** n such that total = n · part (to 1e-9 relative), or throw naming `key`. */
+int wholeMultiple(const std::string& key, double total, double part, const std::string& what) {
+  const double ratio = total / part;
+  const long n = std::lround(ratio);
+  if (std::abs(ratio - static_cast<double>(n)) > 1e-6) {
+    throw ConfigError("episode." + key + ": must be a whole number of " + what + ", got " +
+                      formatNumber(total) + " (" + formatNumber(ratio) + " of " +
+                      formatNumber(part) + " s)");
+  }
+  return static_cast<int>(n);
+}
+
+/** World velocity of a body-fixed point r of a vehicle at x: R (v + ω × r). */
+Vec3 pointVelocityInWorld(const Vec12& x, const Vec3& r_in_body) {
+  const Vec3 v = x.segment<3>(idx::kLin), w = x.segment<3>(idx::kAng);
+  return rotation(x.segment<3>(idx::kAtt)) * (v + w.cross(r_in_body));
+}
+
+/** One noisy odometry sample of a vehicle: every component plus N(0, σ²), Euler angles wrapped. */
+Vec12 noisy(const Vec12& x, const OdometryNoiseSettings& n, std::mt19937& rng) {
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Vec12 y = x;
+  for (int a = 0; a < 3; ++a) {
+    y(idx::kPos + a) += n.position_sigma * gauss(rng);
+    y(idx::kAtt + a) = wrapAngle(y(idx::kAtt + a) + n.attitude_sigma * gauss(rng));
+    y(idx::kLin + a) += n.linear_velocity_sigma * gauss(rng);
+    y(idx::kAng + a) += n.angular_velocity_sigma * gauss(rng);
+  }
+  return y;
+}
+
+struct Measurement {
+  double t;
+  Vec12 x_auv, x_ds;
+};
+
+}  // namespace
+
+double dockedAttitudeError(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry) {
+  const Pose dp_in_ds = geometry.dockedPoseInDs();
+  const Mat3 R_world_dp = rotation(x_ds.segment<3>(idx::kAtt)) * dp_in_ds.R();
+  return rotationAngleBetween(rotation(x_auv.segment<3>(idx::kAtt)), R_world_dp);
+}
+
+EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, const VehicleConfig& ds,
+                         const Vec12& x_auv0, const Vec12& x_ds0,
+                         const DisturbanceSettings& disturbance, EpisodeController& controller) {
+  requireFinitePositive("control_period", s.control_period);
+  requireFinitePositive("odometry_period", s.odometry_period);
+  requireFinitePositive("timeout", s.timeout);
+  requireFiniteNonNegative("settle_window", s.settle_window);
+  requireFiniteNonNegative("noise.position_sigma", s.noise.position_sigma);
+  requireFiniteNonNegative("noise.attitude_sigma", s.noise.attitude_sigma);
+  requireFiniteNonNegative("noise.linear_velocity_sigma", s.noise.linear_velocity_sigma);
+  requireFiniteNonNegative("noise.angular_velocity_sigma", s.noise.angular_velocity_sigma);
+  requireFiniteNonNegative("noise.delay", s.noise.delay);
+  const int substeps =
+      wholeMultiple("control_period", s.control_period, s.odometry_period, "odometry periods");
+  if (substeps < 1) {
+    throw ConfigError("episode.odometry_period: must not exceed control_period (" +
+                      formatNumber(s.control_period) + "), got " + formatNumber(s.odometry_period));
+  }
+  const int delay_samples =
+      wholeMultiple("noise.delay", s.noise.delay, s.odometry_period, "odometry periods");
+
+  UnderwaterSimulator sim(s.sim, auv, ds, x_auv0, x_ds0);
+  DisturbanceProfile profile(disturbance);
+  std::mt19937 rng(s.noise.seed);
+  const DockingGeometry& geometry = auv.docking;
+  const Vec3 r_ac = geometry.auv_connector_in_auv.p, r_dc = geometry.ds_connector_in_ds.p;
+  const double f_min = auv.params.thrust_min, f_max = auv.params.thrust_max;
+  const long odometry_steps_total =
+      static_cast<long>(std::ceil(s.timeout / s.odometry_period - 1e-9));
+
+  EpisodeResult res;
+  std::deque<Measurement> fifo;  // odometry samples, oldest first; the newest delay_samples+1 kept
+  Vec8 command = Vec8::Zero();
+  Vec12 last_measured_auv = x_auv0;
+  double sq_pos = 0.0, sq_att = 0.0;
+  int settle_samples = 0, settle_docked = 0;
+  long odometry_index = 0;
+
+  // Ground truth of one odometry instant: docking, settle statistics, FOV; then the noisy sample.
+  // Returns false when the state is no longer finite.
+  auto sampleNow = [&]() -> bool {
+    const double t = static_cast<double>(odometry_index) * s.odometry_period;
+    const Vec12 xa = sim.auvState(), xd = sim.dsState();
+    if (!xa.allFinite() || !xd.allFinite()) return false;
+    const Vec3 err = connectorError(xa, xd, geometry);
+    const bool docked_now = (err.array() < geometry.dock_tolerance).all();
+    if (docked_now && !res.docked) {
+      res.docked = true;
+      res.docking_time = t;
+      res.connector_error_at_docking = err;
+      res.attitude_error_at_docking = dockedAttitudeError(xa, xd, geometry);
+      const Vec3 rel = pointVelocityInWorld(xa, r_ac) - pointVelocityInWorld(xd, r_dc);
+      res.relative_speed_at_docking = rel.norm();
+    }
+    if (res.docked) {
+      const double att = dockedAttitudeError(xa, xd, geometry);
+      sq_pos += err.squaredNorm();
+      sq_att += att * att;
+      ++settle_samples;
+      if (docked_now) ++settle_docked;
+    } else {
+      const FovPyramid ds_pyr = fovPyramid(poseOf(xd), ds.camera);
+      const FovPyramid auv_pyr = fovPyramid(poseOf(xa), auv.camera);
+      if (!insideFov(ds_pyr, xa.segment<3>(idx::kPos)) ||
+          !insideFov(auv_pyr, xd.segment<3>(idx::kPos))) {
+        ++res.fov_violation_samples;
+      }
+    }
+    fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng)});
+    while (static_cast<int>(fifo.size()) > delay_samples + 1) fifo.pop_front();
+    if (s.record_trajectory) res.trajectory.push_back({t, xa, xd, last_measured_auv, command});
+    res.end_time = t;
+    return true;
+  };
+
+  auto settled = [&]() {
+    return res.docked && res.end_time >= res.docking_time + s.settle_window - 1e-9;
+  };
+
+  if (!sampleNow()) {
+    res.end_reason = "non_finite_state";
+    return res;
+  }
+  while (true) {
+    if (settled()) {
+      res.end_reason = "settled";
+      break;
+    }
+    if (!res.docked && odometry_index >= odometry_steps_total) {
+      res.end_reason = "timeout";
+      break;
+    }
+    // Control: the oldest sample in the FIFO is the one stamped t − delay (or the first sample
+    // while fewer than delay_samples have been taken).
+    const Measurement& m = fifo.front();
+    last_measured_auv = m.x_auv;
+    ControlOutput out;
+    const Clock::time_point c0 = Clock::now();
+    const double cpu0 = threadCpuMs();
+    try {
+      out = controller.control(m.t, m.x_auv, m.x_ds);
+    } catch (const std::exception& e) {
+      res.end_reason = "controller_exception";
+      res.error = e.what();
+      break;
+    }
+    const double call_ms = std::chrono::duration<double, std::milli>(Clock::now() - c0).count();
+    const double call_cpu_ms = threadCpuMs() - cpu0;
+    ++res.periods;
+    res.solve_ms.push_back(out.solve_ms);
+    res.call_ms.push_back(call_ms);
+    res.iterations.push_back(out.iterations);
+    res.call_cpu_ms.push_back(call_cpu_ms);
+    if (call_ms > 1e3 * s.control_period) ++res.deadline_misses;
+    if (call_cpu_ms > 1e3 * s.control_period) ++res.cpu_deadline_misses;
+    if (out.solver_failed) ++res.solver_failures;
+    if (out.used_fallback) ++res.fallbacks;
+    if (!out.command.allFinite()) {
+      ++res.nan_commands;
+      command.setZero();  // never NaN thrust into the plant
+    } else {
+      command = out.command;
+      res.max_abs_command = std::max(res.max_abs_command, command.cwiseAbs().maxCoeff());
+      if ((command.array() < f_min - 1e-9).any() || (command.array() > f_max + 1e-9).any()) {
+        ++res.thrust_bound_violations;
+      }
+    }
+    sim.setThrustCommand(command);  // the simulator saturates to the bounds
+
+    bool finite = true;
+    for (int j = 0; j < substeps && finite; ++j) {
+      profile.update(sim.time(), sim.dsState());
+      sim.setDsDisturbance(profile.wrench());
+      sim.setCurrent(profile.current());
+      sim.advance(s.odometry_period);
+      ++odometry_index;
+      finite = sampleNow();
+      if (finite && settled()) break;
+    }
+    if (!finite) {
+      res.end_reason = "non_finite_state";
+      break;
+    }
+  }
+  if (res.docked && settle_samples > 0) {
+    res.settle_position_rms = std::sqrt(sq_pos / settle_samples);
+    res.settle_attitude_rms = std::sqrt(sq_att / settle_samples);
+    res.settle_docked_fraction = static_cast<double>(settle_docked) / settle_samples;
+  } else {
+    res.settle_position_rms = std::numeric_limits<double>::quiet_NaN();
+    res.settle_attitude_rms = std::numeric_limits<double>::quiet_NaN();
+  }
+  return res;
+}
+
+}  // namespace auv_docking

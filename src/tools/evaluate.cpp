@@ -1,0 +1,430 @@
+// evaluate: the thesis's chapter-6 grid (SPEC §7) run in-process, headless and in lockstep: the
+// UnderwaterSimulator (full Fossen model) as the plant, MpcController (Ipopt) as the controller,
+// one thread, no ROS. Prints a markdown table beside the thesis's numbers and writes it (with the
+// settings) to OUT/evaluation.md and the raw numbers to OUT/evaluation.json.
+//
+//   evaluate [--root DIR] [--out DIR] [--only NAME_SUBSTRING] [--settle S] [--timeout S]
+//            [--soft true|false] [--no-write]
+//
+// Rows: static (ph = ch = 5, dt = 0.1, both FOVs, the thesis's settings); vertical at ph = 5
+// (every constraint); vertical and lateral at ph = 25, ch = 15, dt = 0.02 with the DS FOV only
+// (the thesis's setting), prediction off / on (free drift, the thesis's (3.3)) / on (the
+// disturbance-aware predictor), and the same with every constraint (which the thesis could not
+// run); static at ph = 25 with every constraint. Everything else comes from config/mpc.yaml
+// (soft FOV constraints, tolerances, the 15 ms solve budget) and config/scenarios/*.yaml (initial
+// states, disturbance). Exit code 0 when it ran (whatever the results), 1 on a ConfigError, 2 on
+// bad arguments.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <numeric>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "auv_docking/config/config_error.h"
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/mpc/mpc_settings.h"
+#include "auv_docking/sim/closed_loop.h"
+#include "auv_docking/sim/closed_loop_mpc.h"
+// The scenario loader is ROS-free but is compiled into auv_docking_ros, which the core tools do
+// not link; this tool compiles its source in (it is the same loader the nodes use).
+#include "../ros/scenario.cpp"
+
+using namespace auv_docking;
+
+namespace {
+
+std::string defaultRoot() {
+  if (std::ifstream("config/mpc.yaml").good()) return ".";
+  std::string here = __FILE__;
+  const std::size_t slash = here.rfind("/src/tools/");
+  if (slash != std::string::npos) return here.substr(0, slash);
+  return ".";
+}
+
+struct Options {
+  std::string root = defaultRoot();
+  std::string out;  // default ROOT/results
+  std::string only;
+  double settle = 2.0;
+  double timeout = -1.0;  // scenario's
+  int soft = -1;          // -1: mpc.yaml's
+  double budget_ms = 0.0;  // lockstep: no wall-clock budget (results independent of load)
+  bool write = true;
+};
+
+/** One row of the grid. */
+struct Case {
+  std::string name;      // row label
+  std::string scenario;  // static | vertical | lateral
+  int ph, ch;
+  double dt;
+  bool ds_fov, auv_fov, predict;
+  PredictorType predictor;
+  /** Thesis numbers for this row (NaN if none). */
+  double thesis_time, thesis_mean_solve_s;
+  /** Row whose docking time this row's reduction is relative to (index into the grid, −1 none). */
+  int baseline;
+};
+
+struct Row {
+  Case c;
+  MpcSettings mpc;
+  EpisodeResult r;
+  double wall_s = 0.0;
+  int status_counts[5] = {0, 0, 0, 0, 0};
+};
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return std::nan("");
+  return std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+}
+double meanInt(const std::vector<int>& v) {
+  if (v.empty()) return std::nan("");
+  return std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+}
+double maxOf(const std::vector<double>& v) {
+  return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
+}
+double quantileOf(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+std::string fmt(double v, int prec = 2) {
+  if (!std::isfinite(v)) return "–";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", prec, v);
+  return b;
+}
+std::string jnum(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+std::string loadText() {
+  std::ifstream f("/proc/loadavg");
+  double a = 0, b = 0, c = 0;
+  if (!(f >> a >> b >> c)) return "unknown";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.1f / %.1f / %.1f over 1 / 5 / 15 min on %ld cores", a, b, c,
+                sysconf(_SC_NPROCESSORS_ONLN));
+  return buf;
+}
+
+std::vector<Case> grid() {
+  const double n = std::nan("");
+  const PredictorType fd = PredictorType::kFreeDrift, da = PredictorType::kDisturbanceAware;
+  std::vector<Case> g;
+  // 0: static, thesis settings (ph = ch = 5, dt = 0.1, both FOVs).
+  g.push_back({"static, ph5, both FOVs", "static", 5, 5, 0.1, true, true, true, fd, 2.29, n, -1});
+  // 1: vertical ph 5 with every constraint and prediction (thesis 1.63 s).
+  g.push_back({"vertical, ph5, both FOVs, pred (free drift)", "vertical", 5, 5, 0.1, true, true, true,
+               fd, 1.63, n, -1});
+  g.push_back({"vertical, ph5, both FOVs, pred (dist.-aware)", "vertical", 5, 5, 0.1, true, true,
+               true, da, n, n, -1});
+  // 3..5: vertical ph 25, DS FOV only, prediction off / on.
+  g.push_back({"vertical, ph25, DS FOV, no pred", "vertical", 25, 15, 0.02, true, false, false, fd,
+               7.50, 0.07, -1});
+  g.push_back({"vertical, ph25, DS FOV, pred (free drift)", "vertical", 25, 15, 0.02, true, false,
+               true, fd, 4.25, 0.04, 3});
+  g.push_back({"vertical, ph25, DS FOV, pred (dist.-aware)", "vertical", 25, 15, 0.02, true, false,
+               true, da, n, n, 3});
+  // 6..8: vertical ph 25, every constraint (the thesis could not run it).
+  g.push_back({"vertical, ph25, both FOVs, no pred", "vertical", 25, 15, 0.02, true, true, false, fd,
+               n, n, -1});
+  g.push_back({"vertical, ph25, both FOVs, pred (free drift)", "vertical", 25, 15, 0.02, true, true,
+               true, fd, n, n, 6});
+  g.push_back({"vertical, ph25, both FOVs, pred (dist.-aware)", "vertical", 25, 15, 0.02, true, true,
+               true, da, n, n, 6});
+  // 9..11: lateral ph 25, DS FOV only.
+  g.push_back({"lateral, ph25, DS FOV, no pred", "lateral", 25, 15, 0.02, true, false, false, fd,
+               1.60, 0.07, -1});
+  g.push_back({"lateral, ph25, DS FOV, pred (free drift)", "lateral", 25, 15, 0.02, true, false, true,
+               fd, 1.11, 0.10, 9});
+  g.push_back({"lateral, ph25, DS FOV, pred (dist.-aware)", "lateral", 25, 15, 0.02, true, false,
+               true, da, n, n, 9});
+  // 12..14: lateral ph 25, every constraint.
+  g.push_back({"lateral, ph25, both FOVs, no pred", "lateral", 25, 15, 0.02, true, true, false, fd, n,
+               n, -1});
+  g.push_back({"lateral, ph25, both FOVs, pred (free drift)", "lateral", 25, 15, 0.02, true, true,
+               true, fd, n, n, 12});
+  g.push_back({"lateral, ph25, both FOVs, pred (dist.-aware)", "lateral", 25, 15, 0.02, true, true,
+               true, da, n, n, 12});
+  // 15: static at the default settings (ph 25, every constraint).
+  g.push_back({"static, ph25, both FOVs", "static", 25, 15, 0.02, true, true, true, da, n, n, -1});
+  return g;
+}
+
+void usage(std::FILE* f) {
+  std::fprintf(f,
+               "usage: evaluate [--root DIR] [--out DIR] [--only SUBSTRING] [--settle S] "
+               "[--timeout S] [--soft true|false] [--budget-ms MS] [--no-write]\n");
+}
+
+Options parseArgs(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "evaluate: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    auto number = [&](const std::string& v) {
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(x) || x < 0) {
+        std::fprintf(stderr, "evaluate: %s: expected a number >= 0, got '%s'\n", a.c_str(), v.c_str());
+        std::exit(2);
+      }
+      return x;
+    };
+    if (a == "--root") o.root = next();
+    else if (a == "--out") o.out = next();
+    else if (a == "--only") o.only = next();
+    else if (a == "--settle") o.settle = number(next());
+    else if (a == "--timeout") o.timeout = number(next());
+    else if (a == "--budget-ms") o.budget_ms = number(next());
+    else if (a == "--soft") {
+      const std::string v = next();
+      if (v != "true" && v != "false") {
+        std::fprintf(stderr, "evaluate: --soft: expected true or false, got '%s'\n", v.c_str());
+        std::exit(2);
+      }
+      o.soft = v == "true";
+    } else if (a == "--no-write") o.write = false;
+    else if (a == "-h" || a == "--help") {
+      usage(stdout);
+      std::exit(0);
+    } else {
+      std::fprintf(stderr, "evaluate: unknown argument '%s'\n", a.c_str());
+      usage(stderr);
+      std::exit(2);
+    }
+  }
+  if (o.out.empty()) o.out = o.root + "/results";
+  return o;
+}
+
+std::string reductionText(const Row& row, const std::vector<Row>& rows, const std::vector<int>& index) {
+  if (row.c.baseline < 0 || index[row.c.baseline] < 0) return "";
+  const Row& b = rows[index[row.c.baseline]];
+  if (!b.r.docked || !row.r.docked) return "";
+  const double red = 100.0 * (row.r.docking_time - b.r.docking_time) / b.r.docking_time;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%+.1f %%", red);
+  return buf;
+}
+
+std::string thesisText(const Case& c, const std::vector<Case>& g) {
+  if (!std::isfinite(c.thesis_time)) return "–";
+  std::string s = fmt(c.thesis_time) + " s";
+  if (c.baseline >= 0 && std::isfinite(g[c.baseline].thesis_time)) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, " (%+.1f %%)",
+                  100.0 * (c.thesis_time - g[c.baseline].thesis_time) / g[c.baseline].thesis_time);
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options opt = parseArgs(argc, argv);
+  try {
+    const VehicleConfig vehicle = loadVehicleConfig(opt.root + "/config/bluerov2_heavy.yaml");
+    const MpcSettings base = loadMpcSettings(opt.root + "/config/mpc.yaml");
+    const std::vector<Case> g = grid();
+    std::vector<Row> rows;
+    std::vector<int> index(g.size(), -1);
+    std::fprintf(stderr,
+                 "[evaluate] in-process C++ closed loop (UnderwaterSimulator + MpcController, "
+                 "lockstep, one thread, no ROS)\n");
+    for (size_t k = 0; k < g.size(); ++k) {
+      const Case& c = g[k];
+      if (!opt.only.empty() && c.name.find(opt.only) == std::string::npos) continue;
+      const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
+      Row row;
+      row.c = c;
+      row.mpc = base;
+      row.mpc.horizon = c.ph;
+      row.mpc.control_horizon = c.ch;
+      row.mpc.dt = c.dt;
+      row.mpc.ds_fov = c.ds_fov;
+      row.mpc.auv_fov = c.auv_fov;
+      row.mpc.predict = c.predict;
+      row.mpc.predictor.type = c.predict ? c.predictor : PredictorType::kFixed;
+      if (opt.soft >= 0) row.mpc.soft = opt.soft == 1;
+      row.mpc.time_budget_ms = opt.budget_ms;
+      validateMpcSettings(row.mpc);
+      EpisodeSettings es;
+      es.control_period = c.dt;
+      es.odometry_period = 0.01;
+      es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
+      es.settle_window = opt.settle;
+      MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
+      const auto w0 = std::chrono::steady_clock::now();
+      row.r = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, ctrl);
+      row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      std::copy_n(ctrl.statusCounts(), 5, row.status_counts);
+      std::fprintf(stderr, "[evaluate] %-46s %s %6.2f s  solve mean %.2f max %.2f ms  (%.1f s wall)\n",
+                   c.name.c_str(), row.r.docked ? "docked" : "NOT docked",
+                   row.r.docked ? row.r.docking_time : row.r.end_time, mean(row.r.solve_ms),
+                   maxOf(row.r.solve_ms), row.wall_s);
+      std::fprintf(stderr, "[evaluate]   status: solved %d acceptable %d budget %d infeasible %d failed %d; mean iters %.1f\n",
+                   row.status_counts[0], row.status_counts[1], row.status_counts[2],
+                   row.status_counts[3], row.status_counts[4], meanInt(row.r.iterations));
+      index[k] = static_cast<int>(rows.size());
+      rows.push_back(row);
+    }
+
+    // ---- markdown ----
+    std::ostringstream md;
+    md << "# Evaluation: the thesis's chapter-6 grid (SPEC §7)\n\n"
+       << "Regenerate: `scripts/evaluate` (this file and `results/evaluation.json`).\n\n"
+       << "In-process C++ closed loop (`src/tools/evaluate.cpp`, `src/sim/closed_loop.cpp`): the "
+          "ODE UnderwaterSimulator with the full Fossen model as the plant, MpcController (Ipopt "
+          "3.11 + MUMPS) as the controller, in lockstep in one thread, no ROS; no sensor noise or "
+          "delay (the thesis's setting). Settings from `config/mpc.yaml` (soft FOV constraints: "
+       << ((rows.empty() ? base.soft : rows.front().mpc.soft) ? "on" : "off") << ", ρ = "
+       << base.soft_penalty << "; tol " << base.tol << "; max_iter " << base.max_iter
+       << "; wall-clock budget per solve "
+       << (opt.budget_ms > 0 ? fmt(opt.budget_ms, 0) + " ms" : std::string("off, so that the lockstep results do not depend on the machine's load"))
+       << ") and `config/scenarios/*.yaml`; plant step "
+       << SimSettings{}.step * 1e3
+       << " ms (Heun); docking checked every 10 ms on ground truth (every connector-error axis < 4 "
+          "cm). *Pose RMS* is over the "
+       << opt.settle
+       << " s after the first docking: connector distance and attitude error w.r.t. the docked "
+          "pose. *Deadline misses* are controller calls whose wall time (or CPU time of the thread) "
+          "exceeded the control period (100 ms at ph 5, 20 ms at ph 25); the wall time includes "
+          "the time other processes took the cores (load average when this ran: " << loadText() << "). *Failures* are solves that did not converge (budget "
+          "hit, infeasible, failed) / periods that used the fallback command. *Pred (free drift)* "
+          "is the thesis's predictor (3.3); *pred (dist.-aware)* estimates the DS disturbance "
+          "wrench from its odometry (beyond the thesis). Reductions are relative to the row "
+          "without prediction of the same block.\n\n";
+    md << "| case | thesis | docked at | reduction | pose RMS (pos / att) | solve mean / p99 / max "
+          "(wall) | CPU per period p99 / max | iters | failures / fallbacks | deadline misses wall / "
+          "CPU | thesis mean solve |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const Row& row : rows) {
+      md << "| " << row.c.name << " | " << thesisText(row.c, g) << " | "
+         << (row.r.docked ? fmt(row.r.docking_time) + " s" : "**not docked** (" + row.r.end_reason + ")")
+         << " | " << reductionText(row, rows, index) << " | "
+         << (row.r.docked ? fmt(1e3 * row.r.settle_position_rms, 1) + " mm / " +
+                                fmt(row.r.settle_attitude_rms * 180.0 / M_PI, 2) + "°"
+                          : "–")
+         << " | " << fmt(mean(row.r.solve_ms), 2) << " / " << fmt(quantileOf(row.r.solve_ms, 0.99), 2)
+         << " / " << fmt(maxOf(row.r.solve_ms), 2) << " ms"
+         << " | " << fmt(quantileOf(row.r.call_cpu_ms, 0.99), 2) << " / "
+         << fmt(maxOf(row.r.call_cpu_ms), 2) << " ms"
+         << " | " << fmt(meanInt(row.r.iterations), 1)
+         << " | " << row.r.solver_failures << " / " << row.r.fallbacks << " | "
+         << row.r.deadline_misses << " / " << row.r.cpu_deadline_misses << " of " << row.r.periods
+         << " | "
+         << (std::isfinite(row.c.thesis_mean_solve_s) ? fmt(row.c.thesis_mean_solve_s * 1e3, 0) + " ms"
+                                                       : "–")
+         << " |\n";
+    }
+    md << "\nAt the first docking (per row): connector error per axis, attitude error, relative "
+          "speed; and the share of the settle window that still met the 4 cm criterion.\n\n"
+       << "| case | connector error x / y / z | attitude error | relative speed | docked share "
+          "of window | p90 solve | wall time |\n|---|---|---|---|---|---|---|\n";
+    for (const Row& row : rows) {
+      const Vec3& e = row.r.connector_error_at_docking;
+      md << "| " << row.c.name << " | "
+         << (row.r.docked ? fmt(e(0) * 1e3, 1) + " / " + fmt(e(1) * 1e3, 1) + " / " +
+                                fmt(e(2) * 1e3, 1) + " mm"
+                          : "–")
+         << " | "
+         << (row.r.docked ? fmt(row.r.attitude_error_at_docking * 180.0 / M_PI, 2) + "°" : "–")
+         << " | " << (row.r.docked ? fmt(row.r.relative_speed_at_docking, 3) + " m/s" : "–") << " | "
+         << (row.r.docked ? fmt(100.0 * row.r.settle_docked_fraction, 0) + " %" : "–") << " | "
+         << fmt(quantileOf(row.r.solve_ms, 0.9)) << " ms | " << fmt(row.wall_s, 1) << " s |\n";
+    }
+    const std::string table = md.str();
+    std::cout << table;
+
+    // ---- json ----
+    std::ostringstream js;
+    js << "{\n  \"tool\": \"evaluate (in-process C++, lockstep)\",\n  \"settle_window_s\": "
+       << jnum(opt.settle) << ",\n  \"time_budget_ms\": " << jnum(opt.budget_ms)
+       << ",\n  \"load\": \"" << loadText() << "\",\n  \"cases\": [\n";
+    for (size_t i = 0; i < rows.size(); ++i) {
+      const Row& row = rows[i];
+      const EpisodeResult& r = row.r;
+      js << "    {\"name\": \"" << row.c.name << "\", \"scenario\": \"" << row.c.scenario
+         << "\", \"horizon\": " << row.c.ph << ", \"control_horizon\": " << row.c.ch
+         << ", \"dt\": " << jnum(row.c.dt) << ", \"ds_fov\": " << (row.c.ds_fov ? "true" : "false")
+         << ", \"auv_fov\": " << (row.c.auv_fov ? "true" : "false")
+         << ", \"soft\": " << (row.mpc.soft ? "true" : "false")
+         << ", \"predict\": " << (row.c.predict ? "true" : "false") << ", \"predictor\": \""
+         << toString(row.mpc.predictor.type) << "\", \"docked\": " << (r.docked ? "true" : "false")
+         << ", \"docking_time_s\": " << jnum(r.docked ? r.docking_time : std::nan(""))
+         << ", \"thesis_docking_time_s\": " << jnum(row.c.thesis_time)
+         << ", \"end_reason\": \"" << r.end_reason << "\""
+         << ", \"settle_position_rms_m\": " << jnum(r.settle_position_rms)
+         << ", \"settle_attitude_rms_rad\": " << jnum(r.settle_attitude_rms)
+         << ", \"settle_docked_fraction\": " << jnum(r.settle_docked_fraction)
+         << ", \"connector_error_at_docking_m\": [" << jnum(r.connector_error_at_docking(0)) << ", "
+         << jnum(r.connector_error_at_docking(1)) << ", " << jnum(r.connector_error_at_docking(2))
+         << "], \"attitude_error_at_docking_rad\": " << jnum(r.attitude_error_at_docking)
+         << ", \"relative_speed_at_docking_mps\": " << jnum(r.relative_speed_at_docking)
+         << ", \"solve_ms\": {\"mean\": " << jnum(mean(r.solve_ms))
+         << ", \"median\": " << jnum(quantileOf(r.solve_ms, 0.5))
+         << ", \"p90\": " << jnum(quantileOf(r.solve_ms, 0.9))
+         << ", \"p99\": " << jnum(quantileOf(r.solve_ms, 0.99)) << ", \"max\": " << jnum(maxOf(r.solve_ms))
+         << "}, \"call_ms_max\": " << jnum(maxOf(r.call_ms))
+         << ", \"call_cpu_ms\": {\"median\": " << jnum(quantileOf(r.call_cpu_ms, 0.5))
+         << ", \"p99\": " << jnum(quantileOf(r.call_cpu_ms, 0.99))
+         << ", \"max\": " << jnum(maxOf(r.call_cpu_ms)) << "}"
+         << ", \"cpu_deadline_misses\": " << r.cpu_deadline_misses
+         << ", \"mean_iterations\": " << jnum(meanInt(r.iterations)) << ", \"periods\": " << r.periods
+         << ", \"deadline_misses\": " << r.deadline_misses
+         << ", \"solver_failures\": " << r.solver_failures << ", \"fallbacks\": " << r.fallbacks
+         << ", \"status_counts\": {";
+      for (int s = 0; s < 5; ++s) {
+        js << (s ? ", " : "") << "\"" << toString(static_cast<SolveStatus>(s))
+           << "\": " << row.status_counts[s];
+      }
+      js << "}, \"thrust_bound_violations\": " << r.thrust_bound_violations
+         << ", \"nan_commands\": " << r.nan_commands
+         << ", \"fov_violation_samples\": " << r.fov_violation_samples
+         << ", \"wall_time_s\": " << jnum(row.wall_s) << "}" << (i + 1 < rows.size() ? "," : "")
+         << "\n";
+    }
+    js << "  ]\n}\n";
+
+    if (opt.write) {
+      std::ofstream mdf(opt.out + "/evaluation.md"), jsf(opt.out + "/evaluation.json");
+      if (!mdf || !jsf) {
+        std::fprintf(stderr, "evaluate: cannot write to %s\n", opt.out.c_str());
+        return 1;
+      }
+      mdf << table;
+      jsf << js.str();
+      std::fprintf(stderr, "[evaluate] wrote %s/evaluation.md and evaluation.json\n", opt.out.c_str());
+    }
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "evaluate: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,335 @@
+// runEpisode (sim/closed_loop.h): the in-process closed-loop episode runner of the evaluation grid
+// and the Monte Carlo campaign. A PD law allocated with the TCM pseudo-inverse stands in for the
+// MPC (this binary does not link the MPC library), so that every test asserts a property of the
+// runner itself: the docking criterion and time, the settle-window RMS, the odometry delay FIFO,
+// the noise statistics, the safety counters, the disturbance applied to the DS, bad settings.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <map>
+#include <stdexcept>
+
+#include "auv_docking/config/config_error.h"
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/kinematics.h"
+#include "auv_docking/sim/closed_loop.h"
+
+using namespace auv_docking;
+
+namespace {
+
+Vec12 state(const Vec3& p, double yaw) {
+  Vec12 x = Vec12::Zero();
+  x.segment<3>(idx::kPos) = p;
+  x(idx::kAtt + 2) = yaw;
+  return x;
+}
+
+/** SPEC §7 default start: DS at rest at (0, 0, −2), yaw 0; AUV at (3.5, 0.4, −2.3), yaw π. */
+const Vec12 kDs0 = state(Vec3(0.0, 0.0, -2.0), 0.0);
+const Vec12 kAuv0 = state(Vec3(3.5, 0.4, -2.3), M_PI);
+
+/** PD on the docked-pose error in the body frame, τ = Kp e − Kd ν, f = T⁺ τ clamped. */
+class PdController : public EpisodeController {
+ public:
+  explicit PdController(const VehicleConfig& v)
+      : v_(v), tcm_pinv_(v.params.tcm.completeOrthogonalDecomposition().pseudoInverse()) {}
+  ControlOutput control(double, const Vec12& x, const Vec12& x_ds) override {
+    const Vec12 dp = dockedPoseState(x_ds, v_.docking.dockedPoseInDs());
+    const Mat3 R = rotation(x.segment<3>(idx::kAtt));
+    Vec6 e;
+    e.head<3>() = R.transpose() * (dp.segment<3>(idx::kPos) - x.segment<3>(idx::kPos));
+    for (int a = 0; a < 3; ++a) e(3 + a) = wrapAngle(dp(idx::kAtt + a) - x(idx::kAtt + a));
+    Vec6 kp, kd;
+    kp << 20, 20, 20, 2, 2, 2;
+    kd << 30, 30, 30, 1.5, 1.5, 1.5;
+    const Vec6 nu = x.segment<6>(idx::kLin);
+    const Vec6 tau = kp.cwiseProduct(e) - kd.cwiseProduct(nu);
+    Vec8 f = tcm_pinv_ * tau;
+    f = f.cwiseMax(v_.params.thrust_min).cwiseMin(v_.params.thrust_max);
+    ControlOutput out;
+    out.command = f;
+    return out;
+  }
+
+ private:
+  VehicleConfig v_;
+  Eigen::Matrix<double, 8, 6> tcm_pinv_;
+};
+
+/** A controller defined by a lambda; records what it was given. */
+class FnController : public EpisodeController {
+ public:
+  using Fn = std::function<ControlOutput(double, const Vec12&, const Vec12&)>;
+  explicit FnController(Fn fn) : fn_(std::move(fn)) {}
+  ControlOutput control(double t, const Vec12& x, const Vec12& x_ds) override {
+    calls.push_back({t, x, x_ds});
+    return fn_(t, x, x_ds);
+  }
+  struct Call {
+    double t;
+    Vec12 x_auv, x_ds;
+  };
+  std::vector<Call> calls;
+
+ private:
+  Fn fn_;
+};
+
+ControlOutput zeroThrust(double, const Vec12&, const Vec12&) { return ControlOutput{}; }
+
+EpisodeSettings quickSettings() {
+  EpisodeSettings s;
+  s.control_period = 0.02;
+  s.odometry_period = 0.01;
+  s.timeout = 20.0;
+  s.settle_window = 1.0;
+  s.sim.step = 0.002;
+  return s;
+}
+
+}  // namespace
+
+TEST(ClosedLoop, PdControllerDocksAndTheDockingTimeIsTheFirstSampleWithinTolerance) {
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.record_trajectory = true;
+  PdController pd(v);
+  const EpisodeResult r = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, pd);
+  ASSERT_TRUE(r.docked) << r.end_reason;
+  EXPECT_EQ(r.end_reason, "settled");
+  // 2.6 m to go with a ~1 rad/s PD: docked within 3-15 s.
+  EXPECT_GT(r.docking_time, 2.0);
+  EXPECT_LT(r.docking_time, 15.0);
+  // The first trajectory sample that meets the 4 cm criterion is the docking time.
+  double first = -1.0;
+  for (const EpisodeSample& smp : r.trajectory) {
+    if (isDocked(smp.x_auv, smp.x_ds, v.docking)) {
+      first = smp.t;
+      break;
+    }
+  }
+  EXPECT_NEAR(first, r.docking_time, 1e-9);
+  EXPECT_TRUE((r.connector_error_at_docking.array() < 0.04).all());
+  EXPECT_GT(r.connector_error_at_docking.maxCoeff(), 0.02);  // it was just crossing in
+  // The episode ends one settle window after docking.
+  EXPECT_NEAR(r.end_time, r.docking_time + s.settle_window, 1e-9);
+  // Settle RMS recomputed from the trajectory.
+  double sq_p = 0.0, sq_a = 0.0;
+  int n = 0;
+  for (const EpisodeSample& smp : r.trajectory) {
+    if (smp.t < r.docking_time - 1e-9) continue;
+    sq_p += connectorError(smp.x_auv, smp.x_ds, v.docking).squaredNorm();
+    const double a = dockedAttitudeError(smp.x_auv, smp.x_ds, v.docking);
+    sq_a += a * a;
+    ++n;
+  }
+  EXPECT_EQ(n, 101);  // 1 s at 10 ms, both ends included
+  EXPECT_NEAR(r.settle_position_rms, std::sqrt(sq_p / n), 1e-12);
+  EXPECT_NEAR(r.settle_attitude_rms, std::sqrt(sq_a / n), 1e-12);
+  EXPECT_LT(r.settle_position_rms, 0.04);
+  EXPECT_GT(r.settle_docked_fraction, 0.9);  // the PD keeps converging
+  EXPECT_EQ(r.thrust_bound_violations, 0);
+  EXPECT_EQ(r.nan_commands, 0);
+  EXPECT_EQ(r.periods, static_cast<int>(r.solve_ms.size()));
+  EXPECT_EQ(r.periods, static_cast<int>(r.call_cpu_ms.size()));
+}
+
+TEST(ClosedLoop, DockedAttitudeErrorIsZeroAtTheDockedPoseAndTheYawOffsetOtherwise) {
+  const VehicleConfig v;
+  const Vec12 ds = state(Vec3(0.3, -0.2, -2.0), 0.4);
+  Vec12 auv = dockedPoseState(ds, v.docking.dockedPoseInDs());
+  EXPECT_NEAR(dockedAttitudeError(auv, ds, v.docking), 0.0, 1e-9);
+  auv(idx::kAtt + 2) = wrapAngle(auv(idx::kAtt + 2) + 0.3);
+  EXPECT_NEAR(dockedAttitudeError(auv, ds, v.docking), 0.3, 1e-9);
+}
+
+TEST(ClosedLoop, ZeroThrustTimesOutUndockedAfterTheTimeout) {
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.timeout = 2.0;
+  FnController zero(zeroThrust);
+  const EpisodeResult r = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, zero);
+  EXPECT_FALSE(r.docked);
+  EXPECT_EQ(r.end_reason, "timeout");
+  EXPECT_NEAR(r.end_time, 2.0, 1e-9);
+  EXPECT_EQ(r.periods, 100);
+  EXPECT_LT(r.docking_time, 0.0);
+  EXPECT_TRUE(std::isnan(r.settle_position_rms));
+  // Both at rest and neutrally buoyant: nothing moves, the AUV stays in both FOVs.
+  EXPECT_EQ(r.fov_violation_samples, 0);
+}
+
+TEST(ClosedLoop, DelayedOdometryIsTheTrueStateOneDelayEarlier) {
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.timeout = 3.0;
+  s.noise.delay = 0.05;
+  s.record_trajectory = true;
+  PdController pd(v);
+  FnController rec([&](double t, const Vec12& x, const Vec12& xd) { return pd.control(t, x, xd); });
+  const EpisodeResult r = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, rec);
+  ASSERT_EQ(rec.calls.size(), 150u);
+  std::map<long, Vec12> truth;  // by odometry index
+  for (const EpisodeSample& smp : r.trajectory) truth[std::lround(smp.t / 0.01)] = smp.x_auv;
+  for (size_t k = 0; k < rec.calls.size(); ++k) {
+    const double t_control = 0.02 * static_cast<double>(k);
+    const double expected_stamp = std::max(0.0, t_control - 0.05);
+    ASSERT_NEAR(rec.calls[k].t, expected_stamp, 1e-9) << "call " << k;
+    const Vec12& x_true = truth.at(std::lround(expected_stamp / 0.01));
+    ASSERT_LT((rec.calls[k].x_auv - x_true).norm(), 1e-12) << "call " << k;
+  }
+  // The AUV moves under the PD, so the delayed state is really behind the current one.
+  EXPECT_GT((truth.at(150) - truth.at(145)).segment<3>(0).norm(), 1e-3);
+}
+
+TEST(ClosedLoop, OdometryNoiseHasTheConfiguredStandardDeviationsAndIsSeeded) {
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.timeout = 20.0;
+  s.noise.position_sigma = 0.01;
+  s.noise.attitude_sigma = 0.5 * M_PI / 180.0;
+  s.noise.linear_velocity_sigma = 0.01;
+  s.noise.angular_velocity_sigma = 0.02;
+  s.noise.seed = 7;
+  FnController rec(zeroThrust);
+  runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, rec);
+  ASSERT_EQ(rec.calls.size(), 1000u);
+  // Nothing moves under zero thrust, so measured − initial is the noise itself.
+  Eigen::Matrix<double, 24, 1> sum = Eigen::Matrix<double, 24, 1>::Zero(), sq = sum;
+  for (const auto& c : rec.calls) {
+    Eigen::Matrix<double, 24, 1> d;
+    d << c.x_auv - kAuv0, c.x_ds - kDs0;
+    for (int a = 0; a < 3; ++a) {
+      d(3 + a) = wrapAngle(d(3 + a));
+      d(15 + a) = wrapAngle(d(15 + a));
+    }
+    sum += d;
+    sq += d.cwiseProduct(d);
+  }
+  const double n = static_cast<double>(rec.calls.size());
+  const double sigmas[4] = {s.noise.position_sigma, s.noise.attitude_sigma,
+                            s.noise.linear_velocity_sigma, s.noise.angular_velocity_sigma};
+  for (int i = 0; i < 24; ++i) {
+    const double sigma = sigmas[(i % 12) / 3];
+    const double mean = sum(i) / n, sd = std::sqrt(sq(i) / n - mean * mean);
+    // 1000 samples: the sample σ is within ~5 % (2.2 σ of its estimate) and the mean near 0.
+    EXPECT_NEAR(sd, sigma, 0.1 * sigma) << "component " << i;
+    EXPECT_LT(std::abs(mean), 4.0 * sigma / std::sqrt(n)) << "component " << i;
+  }
+  // The same seed gives the same noise; another seed gives other noise.
+  FnController again(zeroThrust), other(zeroThrust);
+  runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, again);
+  s.noise.seed = 8;
+  runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, other);
+  EXPECT_EQ((again.calls[10].x_auv - rec.calls[10].x_auv).norm(), 0.0);
+  EXPECT_GT((other.calls[10].x_auv - rec.calls[10].x_auv).norm(), 1e-4);
+}
+
+TEST(ClosedLoop, OutOfBoundAndNanCommandsAreCountedAndNanNeverReachesThePlant) {
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.timeout = 1.0;
+  s.record_trajectory = true;
+  FnController too_big([&](double, const Vec12&, const Vec12&) {
+    ControlOutput o;
+    o.command = Vec8::Constant(60.0);
+    o.solver_failed = true;
+    return o;
+  });
+  const EpisodeResult big = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, too_big);
+  EXPECT_EQ(big.thrust_bound_violations, big.periods);
+  EXPECT_EQ(big.solver_failures, big.periods);
+  EXPECT_DOUBLE_EQ(big.max_abs_command, 60.0);
+
+  int k = 0;
+  FnController nan_every_other([&](double, const Vec12&, const Vec12&) {
+    ControlOutput o;
+    o.command = Vec8::Constant(10.0);
+    if (k++ % 2 == 1) o.command(3) = std::nan("");
+    o.used_fallback = true;
+    return o;
+  });
+  const EpisodeResult nan = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, nan_every_other);
+  EXPECT_EQ(nan.nan_commands, 25);
+  EXPECT_EQ(nan.fallbacks, 50);
+  EXPECT_EQ(nan.thrust_bound_violations, 0);
+  EXPECT_EQ(nan.end_reason, "timeout");
+  for (const EpisodeSample& smp : nan.trajectory) {
+    ASSERT_TRUE(smp.x_auv.allFinite());
+    ASSERT_TRUE(smp.command.allFinite());
+  }
+}
+
+TEST(ClosedLoop, ControllerExceptionEndsTheEpisodeWithItsMessage) {
+  const VehicleConfig v;
+  int k = 0;
+  FnController thrower([&](double, const Vec12&, const Vec12&) -> ControlOutput {
+    if (++k == 5) throw std::runtime_error("solver exploded");
+    return ControlOutput{};
+  });
+  const EpisodeResult r =
+      runEpisode(quickSettings(), v, v, kAuv0, kDs0, DisturbanceSettings{}, thrower);
+  EXPECT_EQ(r.end_reason, "controller_exception");
+  EXPECT_EQ(r.error, "solver exploded");
+  EXPECT_EQ(r.periods, 4);
+}
+
+TEST(ClosedLoop, VerticalProfilePushesTheDsDownAndTheCurrentCarriesItAlong) {
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.timeout = 2.0;
+  s.record_trajectory = true;
+  DisturbanceSettings vertical;
+  vertical.type = DisturbanceType::kVerticalOscillation;
+  FnController zero(zeroThrust);
+  const EpisodeResult rv = runEpisode(s, v, v, kAuv0, kDs0, vertical, zero);
+  const Vec12 ds_end = rv.trajectory.back().x_ds;
+  // 5 N down on ~26 kg (heave M_RB + M_A) with damping: ~0.2-0.4 m in 2 s, no lateral motion.
+  EXPECT_LT(ds_end(2) - kDs0(2), -0.15);
+  EXPECT_GT(ds_end(2) - kDs0(2), -0.5);
+  EXPECT_LT(ds_end.head<2>().norm(), 1e-6);
+  // The AUV (no thrust) does not move.
+  EXPECT_LT((rv.trajectory.back().x_auv - kAuv0).head<3>().norm(), 1e-9);
+
+  DisturbanceSettings current;
+  current.type = DisturbanceType::kCurrent;
+  current.current_mean = Vec3(0.2, 0.0, 0.0);
+  current.current_sigma = 0.0;
+  const EpisodeResult rc = runEpisode(s, v, v, kAuv0, kDs0, current, zero);
+  // Both vehicles drift downstream, the same way (same body, same current).
+  const Vec3 d_ds = rc.trajectory.back().x_ds.head<3>() - kDs0.head<3>();
+  const Vec3 d_auv = rc.trajectory.back().x_auv.head<3>() - kAuv0.head<3>();
+  EXPECT_GT(d_ds(0), 0.05);
+  EXPECT_LT(d_ds(0), 0.4);
+  EXPECT_NEAR(d_auv(0), d_ds(0), 0.05);
+}
+
+TEST(ClosedLoop, BadSettingsThrowConfigErrorNamingTheField) {
+  const VehicleConfig v;
+  FnController zero(zeroThrust);
+  auto expectError = [&](EpisodeSettings s, const std::string& key) {
+    try {
+      runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, zero);
+      ADD_FAILURE() << "no ConfigError for " << key;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  EpisodeSettings s = quickSettings();
+  s.odometry_period = 0.015;  // does not divide 0.02
+  expectError(s, "episode.control_period");
+  s = quickSettings();
+  s.noise.delay = 0.055;  // not a whole number of 10 ms samples
+  expectError(s, "episode.noise.delay");
+  s = quickSettings();
+  s.noise.position_sigma = -0.01;
+  expectError(s, "episode.noise.position_sigma");
+  s = quickSettings();
+  s.timeout = std::nan("");
+  expectError(s, "episode.timeout");
+  s = quickSettings();
+  s.odometry_period = 0.04;
+  expectError(s, "episode.control_period");
+}
