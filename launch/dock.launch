@@ -14,6 +14,10 @@
   <arg name="soft" default=""/>
   <!-- 1.0 = real time; 0 = lockstep (each period waits for the MPC's answer; fastest). -->
   <arg name="real_time_factor" default="1.0"/>
+  <!-- Wall-clock budget per solve [ms] ("" keeps config/mpc.yaml's). In lockstep the simulator waits
+       for the answer, so by default the solve is not cut short there: the run is then the same on
+       a loaded or a fast machine, and each solve's wall time is still recorded against the period. -->
+  <arg name="time_budget_ms" default="$(eval '0' if float(arg('real_time_factor')) == 0 else '')"/>
   <!-- Result JSON (and .csv beside it); "" writes nothing. -->
   <arg name="result_file" default=""/>
   <!-- Overrides of the scenario's run.timeout / run.settle_time [s of simulated time]; "" keeps them. -->
@@ -53,6 +57,7 @@
     <param name="ds_fov" value="$(arg ds_fov)"/>
     <param name="auv_fov" value="$(arg auv_fov)"/>
     <param name="soft" value="$(arg soft)"/>
+    <param name="time_budget_ms" value="$(arg time_budget_ms)"/>
   </node>
 
   <!-- RViz is optional: rviz/docking.rviz and the rviz binary may be absent; neither is required. -->

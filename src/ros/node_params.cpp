@@ -83,6 +83,8 @@ MpcSettings loadMpcSettingsFromParams(const ros::NodeHandle& pnh) {
   o.ds_fov = optionalBoolParam(pnh, "ds_fov");
   o.auv_fov = optionalBoolParam(pnh, "auv_fov");
   o.soft = optionalBoolParam(pnh, "soft");
+  const double budget = doubleParam(pnh, "time_budget_ms", -1.0, 0.0, 1e5);
+  if (budget >= 0.0) o.time_budget_ms = budget;
   applyMpcOverrides(o, &settings);
   return settings;
 }

@@ -24,7 +24,7 @@ double doubleParam(const ros::NodeHandle& nh, const std::string& name, double fa
                    double hi);
 
 /** MPC settings of the run: ~mpc_config, then the overrides of ~scenario_file (if set), then the
- *  ROS parameters ~predict, ~ds_fov, ~auv_fov, ~soft (if set). */
+ *  ROS parameters ~predict, ~ds_fov, ~auv_fov, ~soft, ~time_budget_ms (if set). */
 MpcSettings loadMpcSettingsFromParams(const ros::NodeHandle& pnh);
 
 /** ~vehicle_config. */
