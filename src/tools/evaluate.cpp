@@ -30,6 +30,7 @@
 
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/docking.h"
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
@@ -58,6 +59,7 @@ struct Options {
   int soft = -1;          // -1: mpc.yaml's
   double budget_ms = 0.0;  // lockstep: no wall-clock budget (results independent of load)
   bool write = true;
+  std::string trajectories;  // directory for per-row CSVs (empty: none)
 };
 
 /** One row of the grid. */
@@ -169,10 +171,27 @@ std::vector<Case> grid() {
   return g;
 }
 
+/** Per-odometry-period CSV of one row (ground truth, the command, the connector error). */
+void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, const VehicleConfig& v) {
+  std::ofstream f(dir + "/case_" + std::to_string(k) + ".csv");
+  f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
+       "conn_err_x,conn_err_y,conn_err_z,att_err,f1,f2,f3,f4,f5,f6,f7,f8\n";
+  for (const EpisodeSample& smp : r.trajectory) {
+    const Vec3 e = connectorError(smp.x_auv, smp.x_ds, v.docking);
+    f << smp.t;
+    for (int i = 0; i < 6; ++i) f << "," << smp.x_auv(i);
+    for (int i = 0; i < 6; ++i) f << "," << smp.x_ds(i);
+    for (int i = 0; i < 3; ++i) f << "," << e(i);
+    f << "," << dockedAttitudeError(smp.x_auv, smp.x_ds, v.docking);
+    for (int i = 0; i < 8; ++i) f << "," << smp.command(i);
+    f << "\n";
+  }
+}
+
 void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: evaluate [--root DIR] [--out DIR] [--only SUBSTRING] [--settle S] "
-               "[--timeout S] [--soft true|false] [--budget-ms MS] [--no-write]\n");
+               "[--timeout S] [--soft true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]\n");
 }
 
 Options parseArgs(int argc, char** argv) {
@@ -209,6 +228,7 @@ Options parseArgs(int argc, char** argv) {
       }
       o.soft = v == "true";
     } else if (a == "--no-write") o.write = false;
+    else if (a == "--trajectories") o.trajectories = next();
     else if (a == "-h" || a == "--help") {
       usage(stdout);
       std::exit(0);
@@ -279,6 +299,7 @@ int main(int argc, char** argv) {
       es.odometry_period = 0.01;
       es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
       es.settle_window = opt.settle;
+      es.record_trajectory = !opt.trajectories.empty();
       MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
       const auto w0 = std::chrono::steady_clock::now();
       row.r = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, ctrl);
@@ -291,6 +312,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "[evaluate]   status: solved %d acceptable %d budget %d infeasible %d failed %d; mean iters %.1f\n",
                    row.status_counts[0], row.status_counts[1], row.status_counts[2],
                    row.status_counts[3], row.status_counts[4], meanInt(row.r.iterations));
+      if (!opt.trajectories.empty()) writeTrajectory(opt.trajectories, k, row.r, vehicle);
       index[k] = static_cast<int>(rows.size());
       rows.push_back(row);
     }

@@ -1,0 +1,423 @@
+// montecarlo: one worker of the seeded robustness campaign (SPEC §8), in-process: the
+// UnderwaterSimulator (full Fossen model) as the plant, MpcController as the controller, noisy and
+// delayed odometry, one thread, no ROS. scripts/montecarlo runs two of these in parallel (one
+// process per core, each with its own MpcController / Ipopt / MUMPS) and aggregates their output.
+//
+//   montecarlo --profile static|vertical|lateral|current --seeds FIRST:LAST[:STRIDE] --jsonl FILE
+//   montecarlo --profile NAME --seed S --replay [--csv FILE]     one run, printed in detail
+//
+// A run with seed S is fully determined by (profile, S): the random start, the odometry noise and
+// the current's direction and Gauss–Markov sequence all derive from it, and the MPC has no
+// wall-clock budget (its iteration limit bounds it), so a replay reproduces a campaign run
+// exactly. Starts: the DS at the scenario file's state; the AUV at rest, 1–5 m from the docked
+// pose in a uniformly random direction, yaw π ± 30° (uniform), roll = pitch = 0, rejected until
+// its centre is inside the DS camera pyramid and the DS centre inside its own, both with a 5 cm
+// margin. Odometry (both vehicles): σ 1 cm position, 0.5° per Euler angle, 1 cm/s linear
+// velocity, 0.5°/s angular rate, 50 ms delay, sampled at 100 Hz. MPC: config/mpc.yaml with
+// ph = 25, ch = 15, dt = 0.02, both FOV constraints, soft, prediction on (disturbance-aware).
+// Profiles: static (none), vertical and lateral (config/scenarios), current (the static scenario
+// with a 0.2 m/s mean current in a random horizontal direction plus a Gauss–Markov part, σ 5 cm/s,
+// τ 20 s, on both vehicles). Exit code 0 when it ran, 1 on a ConfigError, 2 on bad arguments.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <numeric>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "auv_docking/config/config_error.h"
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
+#include "auv_docking/mpc/mpc_settings.h"
+#include "auv_docking/sim/closed_loop.h"
+#include "auv_docking/sim/closed_loop_mpc.h"
+// The scenario loader is ROS-free but is compiled into auv_docking_ros, which the core tools do
+// not link; this tool compiles its source in (the same loader the nodes use).
+#include "../ros/scenario.cpp"
+
+using namespace auv_docking;
+
+namespace {
+
+std::string defaultRoot() {
+  if (std::ifstream("config/mpc.yaml").good()) return ".";
+  std::string here = __FILE__;
+  const std::size_t slash = here.rfind("/src/tools/");
+  if (slash != std::string::npos) return here.substr(0, slash);
+  return ".";
+}
+
+struct Options {
+  std::string root = defaultRoot();
+  std::string profile;
+  long first = 1, last = 0, stride = 1;
+  bool replay = false;
+  std::string jsonl;
+  std::string csv;
+  double timeout = 20.0;
+  double settle = 1.0;
+  double min_distance = 1.0, max_distance = 5.0;
+  double max_yaw_offset_deg = 30.0;
+  double fov_margin = 0.05;
+  double current_speed = 0.2;
+};
+
+/** The campaign's fixed odometry imperfections (SPEC §7 "beyond the thesis"). */
+OdometryNoiseSettings campaignNoise(unsigned seed) {
+  OdometryNoiseSettings n;
+  n.position_sigma = 0.01;
+  n.attitude_sigma = 0.5 * M_PI / 180.0;
+  n.linear_velocity_sigma = 0.01;
+  n.angular_velocity_sigma = 0.5 * M_PI / 180.0;
+  n.delay = 0.05;
+  n.seed = seed;
+  return n;
+}
+
+/** A stream-separated generator for (profile, seed, purpose). */
+std::mt19937 rngFor(const std::string& profile, unsigned seed, unsigned purpose) {
+  std::seed_seq seq{seed, purpose, static_cast<unsigned>(std::hash<std::string>{}(profile))};
+  return std::mt19937(seq);
+}
+
+struct Start {
+  Vec12 x_auv0 = Vec12::Zero();
+  double distance = 0.0;
+  double yaw_offset = 0.0;
+  int rejected = 0;
+};
+
+Start sampleStart(const Options& o, const std::string& profile, unsigned seed, const Vec12& x_ds0,
+                  const VehicleConfig& v) {
+  std::mt19937 rng = rngFor(profile, seed, 1);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const Vec12 dp = dockedPoseState(x_ds0, v.docking.dockedPoseInDs());
+  const FovPyramid ds_pyr = fovPyramid(poseOf(x_ds0), v.camera);
+  Start s;
+  for (int attempt = 0; attempt < 100000; ++attempt) {
+    Vec3 dir(gauss(rng), gauss(rng), gauss(rng));
+    dir.normalize();
+    // Uniform in the spherical shell's radius (not volume): every distance 1-5 m equally likely.
+    const double r = o.min_distance + (o.max_distance - o.min_distance) * u01(rng);
+    const double yaw_off = (2.0 * u01(rng) - 1.0) * o.max_yaw_offset_deg * M_PI / 180.0;
+    Vec12 x = Vec12::Zero();
+    x.segment<3>(idx::kPos) = dp.segment<3>(idx::kPos) + r * dir;
+    x(idx::kAtt + 2) = wrapAngle(dp(idx::kAtt + 2) + yaw_off);
+    const FovPyramid auv_pyr = fovPyramid(poseOf(x), v.camera);
+    if (fovMargin(ds_pyr, x.segment<3>(idx::kPos)) >= o.fov_margin &&
+        fovMargin(auv_pyr, x_ds0.segment<3>(idx::kPos)) >= o.fov_margin) {
+      s.x_auv0 = x;
+      s.distance = r;
+      s.yaw_offset = yaw_off;
+      return s;
+    }
+    ++s.rejected;
+  }
+  throw ConfigError("montecarlo: no start inside both FOVs found in 100000 samples");
+}
+
+struct Profile {
+  std::string scenario_file;
+  DisturbanceSettings disturbance;
+  Vec12 x_ds0;
+};
+
+Profile profileFor(const Options& o, const std::string& name, unsigned seed) {
+  Profile p;
+  const std::string scenario = name == "current" ? "static" : name;
+  if (scenario != "static" && scenario != "vertical" && scenario != "lateral") {
+    throw ConfigError("montecarlo --profile: must be static, vertical, lateral or current, got '" +
+                      name + "'");
+  }
+  p.scenario_file = o.root + "/config/scenarios/" + scenario + ".yaml";
+  const ScenarioConfig sc = loadScenario(p.scenario_file);
+  p.disturbance = sc.disturbance;
+  p.x_ds0 = sc.x_ds0;
+  if (name == "current") {
+    std::mt19937 rng = rngFor(name, seed, 3);
+    std::uniform_real_distribution<double> angle(-M_PI, M_PI);
+    const double a = angle(rng);
+    p.disturbance = DisturbanceSettings{};
+    p.disturbance.type = DisturbanceType::kCurrent;
+    p.disturbance.current_mean = Vec3(o.current_speed * std::cos(a), o.current_speed * std::sin(a), 0.0);
+    p.disturbance.current_sigma = 0.05;
+    p.disturbance.current_time_constant = 20.0;
+    p.disturbance.seed = seed;
+  }
+  return p;
+}
+
+MpcSettings campaignMpc(const Options& o) {
+  MpcSettings m = loadMpcSettings(o.root + "/config/mpc.yaml");
+  m.horizon = 25;
+  m.control_horizon = 15;
+  m.dt = 0.02;
+  m.ds_fov = true;
+  m.auv_fov = true;
+  m.soft = true;
+  m.predict = true;
+  m.predictor.type = PredictorType::kDisturbanceAware;
+  m.time_budget_ms = 0.0;  // deterministic (replayable); max_iter bounds each solve
+  validateMpcSettings(m);
+  return m;
+}
+
+double quantileOf(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+double maxOf(const std::vector<double>& v) {
+  return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
+}
+std::string jnum(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream s;
+  s.precision(8);
+  s << v;
+  return s.str();
+}
+
+/** Why a run counts as failed ("" for a success). */
+std::string failureReason(const EpisodeResult& r) {
+  if (r.end_reason == "controller_exception") return "crash: controller exception: " + r.error;
+  if (r.end_reason == "non_finite_state") return "crash: non-finite state";
+  if (r.nan_commands > 0) return "NaN command (" + std::to_string(r.nan_commands) + ")";
+  if (r.thrust_bound_violations > 0) {
+    return "thrust-bound violation (" + std::to_string(r.thrust_bound_violations) + ")";
+  }
+  if (!r.docked) return "not docked within the timeout (" + r.end_reason + ")";
+  return "";
+}
+
+struct RunOutput {
+  unsigned seed;
+  Start start;
+  Profile profile;
+  EpisodeResult r;
+  double wall_s;
+};
+
+RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mpc, unsigned seed,
+                 bool record) {
+  RunOutput out;
+  out.seed = seed;
+  out.profile = profileFor(o, o.profile, seed);
+  out.start = sampleStart(o, o.profile, seed, out.profile.x_ds0, v);
+  EpisodeSettings es;
+  es.control_period = mpc.dt;
+  es.odometry_period = 0.01;
+  es.timeout = o.timeout;
+  es.settle_window = o.settle;
+  es.noise = campaignNoise(seed);
+  es.record_trajectory = record;
+  MpcEpisodeController ctrl(mpc, v, v);
+  const auto w0 = std::chrono::steady_clock::now();
+  out.r = runEpisode(es, v, v, out.start.x_auv0, out.profile.x_ds0, out.profile.disturbance, ctrl);
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  return out;
+}
+
+std::string jsonLine(const Options& o, const RunOutput& x) {
+  const EpisodeResult& r = x.r;
+  const std::string reason = failureReason(r);
+  std::ostringstream s;
+  const Vec3 p = x.start.x_auv0.segment<3>(idx::kPos);
+  s << "{\"profile\": \"" << o.profile << "\", \"seed\": " << x.seed
+    << ", \"success\": " << (reason.empty() ? "true" : "false") << ", \"reason\": \"" << reason
+    << "\", \"docked\": " << (r.docked ? "true" : "false")
+    << ", \"docking_time_s\": " << jnum(r.docked ? r.docking_time : std::nan(""))
+    << ", \"end_reason\": \"" << r.end_reason << "\", \"start_position\": [" << jnum(p(0)) << ", "
+    << jnum(p(1)) << ", " << jnum(p(2)) << "], \"start_distance_m\": " << jnum(x.start.distance)
+    << ", \"start_yaw_offset_rad\": " << jnum(x.start.yaw_offset)
+    << ", \"current_mean\": [" << jnum(x.profile.disturbance.current_mean(0)) << ", "
+    << jnum(x.profile.disturbance.current_mean(1)) << "]"
+    << ", \"settle_position_rms_m\": " << jnum(r.settle_position_rms)
+    << ", \"settle_attitude_rms_rad\": " << jnum(r.settle_attitude_rms)
+    << ", \"settle_docked_fraction\": " << jnum(r.settle_docked_fraction)
+    << ", \"relative_speed_at_docking_mps\": " << jnum(r.relative_speed_at_docking)
+    << ", \"periods\": " << r.periods << ", \"solver_failures\": " << r.solver_failures
+    << ", \"fallbacks\": " << r.fallbacks
+    << ", \"thrust_bound_violations\": " << r.thrust_bound_violations
+    << ", \"nan_commands\": " << r.nan_commands << ", \"max_abs_command_n\": " << jnum(r.max_abs_command)
+    << ", \"deadline_misses_wall\": " << r.deadline_misses
+    << ", \"deadline_misses_cpu\": " << r.cpu_deadline_misses
+    << ", \"solve_ms_median\": " << jnum(quantileOf(r.solve_ms, 0.5))
+    << ", \"solve_ms_max\": " << jnum(maxOf(r.solve_ms))
+    << ", \"cpu_ms_median\": " << jnum(quantileOf(r.call_cpu_ms, 0.5))
+    << ", \"cpu_ms_p99\": " << jnum(quantileOf(r.call_cpu_ms, 0.99))
+    << ", \"cpu_ms_max\": " << jnum(maxOf(r.call_cpu_ms))
+    << ", \"fov_violation_samples\": " << r.fov_violation_samples
+    << ", \"wall_time_s\": " << jnum(x.wall_s) << "}";
+  return s.str();
+}
+
+void usage(std::FILE* f) {
+  std::fprintf(f,
+               "usage: montecarlo --profile static|vertical|lateral|current "
+               "(--seeds FIRST:LAST[:STRIDE] --jsonl FILE | --seed S --replay [--csv FILE])\n"
+               "                  [--root DIR] [--timeout S] [--settle S]\n");
+}
+
+long parseLong(const std::string& flag, const std::string& v) {
+  char* end = nullptr;
+  const long x = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || x < 0) {
+    std::fprintf(stderr, "montecarlo: %s: expected a non-negative integer, got '%s'\n", flag.c_str(),
+                 v.c_str());
+    std::exit(2);
+  }
+  return x;
+}
+
+Options parseArgs(int argc, char** argv) {
+  Options o;
+  bool have_seeds = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "montecarlo: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    auto number = [&](const std::string& v) {
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(x) || x <= 0) {
+        std::fprintf(stderr, "montecarlo: %s: expected a number > 0, got '%s'\n", a.c_str(), v.c_str());
+        std::exit(2);
+      }
+      return x;
+    };
+    if (a == "--root") o.root = next();
+    else if (a == "--profile") o.profile = next();
+    else if (a == "--seed") {
+      o.first = o.last = parseLong(a, next());
+      have_seeds = true;
+    } else if (a == "--seeds") {
+      const std::string v = next();
+      std::vector<std::string> parts;
+      std::stringstream ss(v);
+      std::string part;
+      while (std::getline(ss, part, ':')) parts.push_back(part);
+      if (parts.size() < 2 || parts.size() > 3) {
+        std::fprintf(stderr, "montecarlo: --seeds: expected FIRST:LAST[:STRIDE], got '%s'\n", v.c_str());
+        std::exit(2);
+      }
+      o.first = parseLong(a, parts[0]);
+      o.last = parseLong(a, parts[1]);
+      if (parts.size() == 3) o.stride = std::max(1L, parseLong(a, parts[2]));
+      have_seeds = true;
+    } else if (a == "--replay") o.replay = true;
+    else if (a == "--jsonl") o.jsonl = next();
+    else if (a == "--csv") o.csv = next();
+    else if (a == "--timeout") o.timeout = number(next());
+    else if (a == "--settle") o.settle = number(next());
+    else if (a == "-h" || a == "--help") {
+      usage(stdout);
+      std::exit(0);
+    } else {
+      std::fprintf(stderr, "montecarlo: unknown argument '%s'\n", a.c_str());
+      usage(stderr);
+      std::exit(2);
+    }
+  }
+  if (o.profile.empty() || !have_seeds || (!o.replay && o.jsonl.empty())) {
+    usage(stderr);
+    std::exit(2);
+  }
+  return o;
+}
+
+void printReplay(const Options& o, const RunOutput& x) {
+  const EpisodeResult& r = x.r;
+  const Vec3 p = x.start.x_auv0.segment<3>(idx::kPos);
+  std::printf("profile %s, seed %u (in-process C++, lockstep, deterministic)\n", o.profile.c_str(),
+              x.seed);
+  std::printf("  start: AUV at (%.3f, %.3f, %.3f) m, yaw %.1f deg (offset %+.1f deg), %.2f m from "
+              "the DP (%d rejected samples)\n",
+              p(0), p(1), p(2), x.start.x_auv0(idx::kAtt + 2) * 180 / M_PI,
+              x.start.yaw_offset * 180 / M_PI, x.start.distance, x.start.rejected);
+  if (x.profile.disturbance.type == DisturbanceType::kCurrent) {
+    std::printf("  current: mean (%.3f, %.3f) m/s + Gauss-Markov sigma %.2f m/s\n",
+                x.profile.disturbance.current_mean(0), x.profile.disturbance.current_mean(1),
+                x.profile.disturbance.current_sigma);
+  }
+  const std::string reason = failureReason(r);
+  std::printf("  result: %s%s\n", reason.empty() ? "success" : "FAILURE: ", reason.c_str());
+  if (r.docked) {
+    std::printf("  docked at %.2f s; settle RMS %.1f mm / %.2f deg; docked share of window %.0f %%\n",
+                r.docking_time, 1e3 * r.settle_position_rms, r.settle_attitude_rms * 180 / M_PI,
+                100 * r.settle_docked_fraction);
+  }
+  std::printf("  %d periods, solver failures %d, fallbacks %d, thrust-bound violations %d, NaN "
+              "commands %d, max |f| %.2f N\n",
+              r.periods, r.solver_failures, r.fallbacks, r.thrust_bound_violations, r.nan_commands,
+              r.max_abs_command);
+  std::printf("  solve median %.2f ms max %.2f ms; CPU per call p99 %.2f ms max %.2f ms; deadline "
+              "misses wall %d CPU %d; wall %.1f s\n",
+              quantileOf(r.solve_ms, 0.5), maxOf(r.solve_ms), quantileOf(r.call_cpu_ms, 0.99),
+              maxOf(r.call_cpu_ms), r.deadline_misses, r.cpu_deadline_misses, x.wall_s);
+  if (!o.csv.empty()) {
+    std::ofstream f(o.csv);
+    f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
+         "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8\n";
+    for (const EpisodeSample& smp : r.trajectory) {
+      const Vec3 e = connectorError(smp.x_auv, smp.x_ds, VehicleConfig{}.docking);
+      f << smp.t;
+      for (int k = 0; k < 6; ++k) f << "," << smp.x_auv(k);
+      for (int k = 0; k < 6; ++k) f << "," << smp.x_ds(k);
+      for (int k = 0; k < 3; ++k) f << "," << e(k);
+      for (int k = 0; k < 8; ++k) f << "," << smp.command(k);
+      f << "\n";
+    }
+    std::printf("  trajectory written to %s\n", o.csv.c_str());
+  }
+  std::printf("%s\n", jsonLine(o, x).c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parseArgs(argc, argv);
+  try {
+    const VehicleConfig v = loadVehicleConfig(o.root + "/config/bluerov2_heavy.yaml");
+    const MpcSettings mpc = campaignMpc(o);
+    if (o.replay) {
+      printReplay(o, runOne(o, v, mpc, static_cast<unsigned>(o.first), !o.csv.empty()));
+      return 0;
+    }
+    std::ofstream out(o.jsonl, std::ios::app);
+    if (!out) {
+      std::fprintf(stderr, "montecarlo: cannot write %s\n", o.jsonl.c_str());
+      return 1;
+    }
+    for (long seed = o.first; seed <= o.last; seed += o.stride) {
+      const RunOutput x = runOne(o, v, mpc, static_cast<unsigned>(seed), false);
+      out << jsonLine(o, x) << "\n";
+      out.flush();
+      const std::string reason = failureReason(x.r);
+      std::fprintf(stderr, "[montecarlo] %s seed %ld: %s%s (%.1f s wall)\n", o.profile.c_str(), seed,
+                   reason.empty() ? "docked at " : "FAILED: ",
+                   reason.empty() ? (std::to_string(x.r.docking_time).substr(0, 5) + " s").c_str()
+                                  : reason.c_str(),
+                   x.wall_s);
+    }
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "montecarlo: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
