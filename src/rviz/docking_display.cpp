@@ -322,7 +322,7 @@ bool DockingDisplay::frameToFixed(const std::string& frame, const QString& statu
     return true;
   }
   context_->getFrameManager()->transformHasProblems(frame, ros::Time(), error);
-  setStatus(StatusProperty::Error, status_name,
+  setStatus(StatusProperty::Warn, status_name,
             QString::fromStdString("No transform from [" + frame + "] to [" + fixed_frame_.toStdString() +
                                    "]" + (error.empty() ? "" : ": " + error)));
   return false;

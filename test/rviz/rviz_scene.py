@@ -185,10 +185,14 @@ class ScenePublisher:
         self.tf = rospy.Publisher("/tf_static", self.tf_message, queue_size=1, latch=True)
 
     def publish(self, phase):
-        """phase: "normal", "violated" (AUV pyramid misses the DS) or "docked"."""
+        """phase: "normal", "violated" (AUV pyramid misses the DS), "docked" or "invalid" (a NaN
+        in the AUV pyramid)."""
         stamp = self.rospy.Time.now()
         self.tf.publish(self.tf_message(transforms=transforms(stamp)))
-        self.fov.publish(fov_msg(stamp, force_auv_violated=(phase == "violated")))
+        fov = fov_msg(stamp, force_auv_violated=(phase == "violated"))
+        if phase == "invalid":
+            fov.auv.apex.x = float("nan")  # the display must reject the whole message
+        self.fov.publish(fov)
         self.status.publish(status_msg(stamp, docked=(phase == "docked")))
         # Fig. 6.2: the AUV's optimal path towards the docked pose, the DP and the DS predictions
         # (here a DS sinking by 0.3 m over the horizon, as in the vertical scenario).

@@ -5,7 +5,8 @@ three phases and the pixels of the display's colours are counted. Asserts that
 
 - both pyramids appear, one colour per vehicle (AUV pink, DS blue), with the predicted AUV path;
 - a violated AUV FOV constraint turns the AUV pyramid red;
-- docking turns the pyramids and connectors green.
+- docking turns the pyramids and connectors green;
+- a pyramid message with a NaN is rejected: no pyramid is drawn.
 
 The PNGs stay in ~output_dir (the build folder when run by catkin) for a person to look at."""
 import os
@@ -91,6 +92,15 @@ class RvizScreenshotTest(unittest.TestCase):
         self.assertGreater(docked["docked"], normal["docked"] + 2 * MIN_PYRAMID, docked)
         self.assertLess(docked["auv"], 0.5 * normal["auv"], docked)
         self.assertLess(docked["ds"], 0.5 * normal["ds"], docked)
+
+        # A NaN in a pyramid: the display rejects the message (status error) and draws no pyramid;
+        # only the hulls keep their colours.
+        # (The AUV hull is a third of the normal pink pixels, the DS hull a tenth of the blue.)
+        invalid = self.shoot("invalid", lambda c: c["auv"] < 0.5 * normal["auv"]
+                             and c["ds"] < 0.3 * normal["ds"])
+        self.assertLess(invalid["auv"], 0.5 * normal["auv"], invalid)
+        self.assertLess(invalid["ds"], 0.3 * normal["ds"], invalid)
+        self.assertLess(invalid["docked"], normal["docked"] + MIN_PYRAMID, invalid)
 
 
 if __name__ == "__main__":
