@@ -78,8 +78,11 @@ const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec1
   }
   // Co-visibility on the true states (SPEC §5): the DS centre in the AUV pyramid, the AUV centre
   // in the DS pyramid.
-  const bool auv_sees_ds = insideFov(fovPyramid(poseOf(x_auv), auv_.camera), x_ds.head<3>());
-  const bool ds_sees_auv = insideFov(fovPyramid(poseOf(x_ds), auv_.camera), x_auv.head<3>());
+  const double auv_margin = fovMargin(fovPyramid(poseOf(x_auv), auv_.camera), x_ds.head<3>());
+  const double ds_margin = fovMargin(fovPyramid(poseOf(x_ds), auv_.camera), x_auv.head<3>());
+  const bool auv_sees_ds = auv_margin >= 0.0;
+  const bool ds_sees_auv = ds_margin >= 0.0;
+  max_fov_violation_ = std::max(max_fov_violation_, -std::min(auv_margin, ds_margin));
   if (!auv_sees_ds) ++auv_fov_violations_;
   if (!ds_sees_auv) ++ds_fov_violations_;
   if (!auv_sees_ds || !ds_sees_auv) ++fov_violations_;
@@ -135,7 +138,9 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   os << "  \"commands\": " << commands_ << ",\n";
   os << "  \"fov_violations\": " << fov_violations_ << ",\n";
   os << "  \"fov_violations_detail\": {\"ds_fov\": " << ds_fov_violations_
-     << ", \"auv_fov\": " << auv_fov_violations_ << ", \"periods\": " << samples_.size() << "},\n";
+     << ", \"auv_fov\": " << auv_fov_violations_ << ", \"periods\": " << samples_.size()
+     << ", \"max_violation_m\": " << num(samples_.empty() ? nan : std::max(0.0, max_fov_violation_))
+     << "},\n";
   const DockingMetrics end = samples_.empty() ? DockingMetrics() : samples_.back().docking;
   os << "  \"docked_at_end\": " << (end.docked ? "true" : "false") << ",\n";
   os << "  \"connector_error_at_end_m\": " << num(samples_.empty() ? nan : end.connector_distance)

@@ -2,6 +2,7 @@
 // Ground-truth monitor of one docking run (SPEC §7, §8): docking metrics at the first docking,
 // solve-time statistics, safety counters, and the result JSON + per-period CSV. ROS-free, so the
 // in-process campaigns can use it too.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -105,6 +106,8 @@ class RunRecorder {
   int fov_violations_ = 0;
   int ds_fov_violations_ = 0;
   int auv_fov_violations_ = 0;
+  /** Largest distance of a vehicle centre outside the other's pyramid so far [m] (≤ 0: none). */
+  double max_fov_violation_ = -std::numeric_limits<double>::infinity();
   int commands_ = 0;
 };
 
