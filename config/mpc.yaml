@@ -88,6 +88,18 @@ mpc:
     # Sparse symmetric indefinite solver of the KKT systems: MUMPS (the one built into Debian's
     # Ipopt); the KKT matrix of a multiple-shooting OCP is block-banded and factors in ~0.1 ms.
     linear_solver: mumps
+    # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 0 = AMD. On this OCP's
+    # block-banded KKT matrix AMD gives smaller fronts than the automatic choice (7): measured
+    # 8.4 ms against 14.6 ms CPU per solve at ph = 25 with both FOVs. 0, 2, 4, 5, 6 or 7.
+    mumps_pivot_order: 0
+    # MUMPS scaling (ICNTL(8)): 0 = none. The OCP is already well scaled (metres, radians,
+    # newtons) and the automatic scaling (77) is recomputed at every factorisation.
+    mumps_scaling: 0
+    # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
+    # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).
+    # The same problem; the copies keep the KKT matrix banded, where an eliminated u_{ch-1} couples
+    # every later step (at ch = 1 eliminated was 12x slower).
+    held_input_copies: true
     # Ipopt's console output: 0 = silent (libraries do not print).
     print_level: 0
     # Wall-clock budget of one solve [ms]: Ipopt is stopped after the iteration that exceeds it and

@@ -63,6 +63,7 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
       auv_fov_(settings.auv_fov),
       soft_(settings.soft),
       exact_hessian_(settings.hessian == HessianMode::kExact),
+      held_copies_(settings.held_input_copies && settings.control_horizon < settings.horizon),
       q_w_(settings.q_diag),
       qt_w_(settings.qt_diag),
       s_w_(settings.s_diag),
@@ -76,12 +77,12 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
     throw std::invalid_argument("DockingNlp: need 1 <= control_horizon <= horizon, got ch = " +
                                 std::to_string(ch_) + ", ph = " + std::to_string(ph_));
   }
-  n_u_ = kNu * ch_;
+  n_u_ = kNu * (held_copies_ ? ph_ : ch_);
   n_x_ = kNx * ph_;
   n_s_ = soft_ ? fovRowsPerStep() * ph_ : 0;
   n_ = n_u_ + n_x_ + n_s_;
   rows_per_step_ = kNx + fovRowsPerStep();
-  m_ = rows_per_step_ * ph_;
+  m_ = rows_per_step_ * ph_ + (held_copies_ ? kNu * (ph_ - ch_) : 0);
 
   refs_.assign(ph_, Vec12::Zero());
   ds_apex_.assign(ph_, Vec3::Zero());
@@ -94,7 +95,7 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
   guess_zu_.assign(n_, 0.0);
   ax_.assign(ph_, Mat12::Zero());
   bu_.assign(ph_, Mat12x8::Zero());
-  hu_acc_.assign(ch_, Mat8::Zero());
+  hu_acc_.assign(numInputBlocks(), Mat8::Zero());
   solution_.z.assign(n_, 0.0);
   solution_.z_l.assign(n_, 0.0);
   solution_.z_u.assign(n_, 0.0);
@@ -198,11 +199,21 @@ void DockingNlp::buildStructure() {
     }
   }
 
+  jac_held_off_ = static_cast<int>(jac_rows_.size());
+  if (held_copies_) {
+    for (int k = ch_; k < ph_; ++k) {
+      for (int a = 0; a < kNu; ++a) {
+        push(heldRow(k) + a, uIndex(k) + a);      // +1 on the copy u_k
+        push(heldRow(k) + a, uIndex(k - 1) + a);  // −1 on u_{k−1}
+      }
+    }
+  }
+
   // ---- Hessian of the Lagrangian, lower triangle (variables ordered u, x, s) ----
   hess_rows_.clear();
   hess_cols_.clear();
   hess_x_.assign(ph_, {});
-  hess_u_.assign(ch_, {});
+  hess_u_.assign(numInputBlocks(), {});
   hess_uu_.assign(std::max(ch_ - 1, 0), {});
   hess_xu_.assign(std::max(ph_ - 1, 0), {});
   if (!exact_hessian_) return;
@@ -211,11 +222,11 @@ void DockingNlp::buildStructure() {
     hess_rows_.push_back(r0 + r);
     hess_cols_.push_back(c0 + c);
   };
-  for (int k = 0; k < ch_; ++k) {
-    // u_k: cost diagonal (2S, 2ε) ∪ −Σλᵀ∂²Φ/∂u² (RK4)
+  for (int k = 0; k < numInputBlocks(); ++k) {
+    // input block k: cost diagonal (2S, 2ε) ∪ −Σλᵀ∂²Φ/∂u² (RK4)
     Mask<8, 8> m = m_huu;
     m.diagonal().setConstant(1);
-    for (const auto& rc : maskToList(m, true)) hpush(hess_u_[k], uIndex(k), uIndex(k), rc.first, rc.second);
+    for (const auto& rc : maskToList(m, true)) hpush(hess_u_[k], kNu * k, kNu * k, rc.first, rc.second);
     if (k + 1 < ch_) {
       // (u_{k+1}, u_k): −2S, diagonal
       for (int a = 0; a < kNu; ++a) hpush(hess_uu_[k], uIndex(k + 1), uIndex(k), a, a);
@@ -246,7 +257,7 @@ void DockingNlp::setDeadline(std::chrono::steady_clock::time_point deadline, boo
 }
 
 Vec8 DockingNlp::inputOf(const double* z, int k) const {
-  return Eigen::Map<const Vec8>(z + uIndex(k));
+  return Eigen::Map<const Vec8>(z + kNu * std::min(k, ch_ - 1));
 }
 
 Vec12 DockingNlp::stateOf(const double* z, int i) const {
@@ -258,7 +269,9 @@ void DockingNlp::setPrimalGuess(const Eigen::MatrixXd& u, const Eigen::MatrixXd&
   if (u.rows() != kNu || u.cols() != ch_ || x.rows() != kNx || x.cols() != ph_) {
     throw std::invalid_argument("DockingNlp::setPrimalGuess: expected 8 x ch and 12 x ph");
   }
-  for (int k = 0; k < ch_; ++k) Eigen::Map<Vec8>(guess_z_.data() + uIndex(k)) = u.col(k);
+  for (int k = 0; k < ph_; ++k) {
+    Eigen::Map<Vec8>(guess_z_.data() + uIndex(k)) = u.col(std::min(k, ch_ - 1));
+  }
   for (int i = 1; i <= ph_; ++i) Eigen::Map<Vec12>(guess_z_.data() + xIndex(i)) = x.col(i - 1);
   if (n_s_ > 0) {
     // Slacks start at the rows' violation of the primal guess (0 when the guess is inside).
@@ -340,9 +353,10 @@ bool DockingNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nn
 
 bool DockingNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u,
                                  Ipopt::Index m, Ipopt::Number* g_l, Ipopt::Number* g_u) {
-  for (int j = 0; j < n_u_; ++j) {  // thrust bounds (4.10)
-    x_l[j] = u_min_;
-    x_u[j] = u_max_;
+  for (int j = 0; j < n_u_; ++j) {  // thrust bounds (4.10); held copies are tied to u_{ch−1}
+    const bool copy = j >= kNu * ch_;
+    x_l[j] = copy ? -kInf : u_min_;
+    x_u[j] = copy ? kInf : u_max_;
   }
   for (int j = n_u_; j < n_u_ + n_x_; ++j) {  // states free
     x_l[j] = -kInf;
@@ -362,6 +376,10 @@ bool DockingNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Numb
       g_u[dsFovRow(i) + j] = 0.0;
     }
   }
+  for (int j = rows_per_step_ * ph_; j < m_; ++j) {  // held copies u_k − u_{k−1} = 0
+    g_l[j] = 0.0;
+    g_u[j] = 0.0;
+  }
   return true;
 }
 
@@ -375,6 +393,7 @@ bool DockingNlp::get_constraints_linearity(Ipopt::Index m, LinearityType* const_
       for (int k = 0; k < 4; ++k) const_types[auvFovRow(i) + k] = NON_LINEAR;
     }
   }
+  for (int j = rows_per_step_ * ph_; j < m_; ++j) const_types[j] = LINEAR;
   return true;
 }
 
@@ -411,9 +430,8 @@ bool DockingNlp::eval_f(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
     const Vec8 d = Eigen::Map<const Vec8>(z + uIndex(k + 1)) - Eigen::Map<const Vec8>(z + uIndex(k));
     J += d.dot(s_w_.cwiseProduct(d));
   }
-  for (int k = 0; k < ch_; ++k) {  // ε Σ_{i<ph} uᵢᵀuᵢ, u_{ch−1} counted ph − ch + 1 times
-    const double count = (k == ch_ - 1) ? (ph_ - ch_ + 1) : 1.0;
-    J += eps_ * count * Eigen::Map<const Vec8>(z + uIndex(k)).squaredNorm();
+  for (int b = 0; b < numInputBlocks(); ++b) {  // ε Σ_{i<ph} uᵢᵀuᵢ
+    J += eps_ * inputCount(b) * Eigen::Map<const Vec8>(z + kNu * b).squaredNorm();
   }
   for (int j = n_u_ + n_x_; j < n_; ++j) J += rho_ * z[j];  // ρ Σ s
   obj_value = J;
@@ -424,9 +442,8 @@ bool DockingNlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
                              Ipopt::Number* grad_f) {
   EvalTimer timer(&eval_seconds_);
   Eigen::Map<Eigen::VectorXd> grad(grad_f, n_);
-  for (int k = 0; k < ch_; ++k) {
-    const double count = (k == ch_ - 1) ? (ph_ - ch_ + 1) : 1.0;
-    grad.segment<kNu>(uIndex(k)) = 2.0 * eps_ * count * Eigen::Map<const Vec8>(z + uIndex(k));
+  for (int b = 0; b < numInputBlocks(); ++b) {
+    grad.segment<kNu>(kNu * b) = 2.0 * eps_ * inputCount(b) * Eigen::Map<const Vec8>(z + kNu * b);
   }
   for (int k = 0; k + 1 < ch_; ++k) {
     const Vec8 d = Eigen::Map<const Vec8>(z + uIndex(k + 1)) - Eigen::Map<const Vec8>(z + uIndex(k));
@@ -460,6 +477,12 @@ bool DockingNlp::eval_g(Ipopt::Index n, const Ipopt::Number* z, bool new_x, Ipop
       for (int i = 1; i <= ph_; ++i) {
         for (int j = 0; j < fovRowsPerStep(); ++j) g[dsFovRow(i) + j] -= z[slackIndex(i) + j];
       }
+    }
+  }
+  if (held_copies_) {
+    for (int k = ch_; k < ph_; ++k) {  // (4.5): u_k − u_{k−1} = 0
+      Eigen::Map<Vec8>(g + heldRow(k)) =
+          Eigen::Map<const Vec8>(z + uIndex(k)) - Eigen::Map<const Vec8>(z + uIndex(k - 1));
     }
   }
   return true;
@@ -508,6 +531,15 @@ bool DockingNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* z, bool new_x, 
       }
     }
   }
+  if (held_copies_) {
+    int k = jac_held_off_;
+    for (int h = ch_; h < ph_; ++h) {
+      for (int a = 0; a < kNu; ++a) {
+        values[k++] = 1.0;   // row heldRow(h)+a, col u_h+a
+        values[k++] = -1.0;  // row heldRow(h)+a, col u_{h−1}+a
+      }
+    }
+  }
   return true;
 }
 
@@ -523,11 +555,11 @@ bool DockingNlp::eval_h(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
   }
   EvalTimer timer(&eval_seconds_);
   // Input blocks: cost (2S per increment touching u_k, 2ε per step using u_k).
-  for (int k = 0; k < ch_; ++k) {
-    const double count = (k == ch_ - 1) ? (ph_ - ch_ + 1) : 1.0;
-    const int increments = (ch_ == 1) ? 0 : ((k == 0 || k == ch_ - 1) ? 1 : 2);
+  for (int k = 0; k < numInputBlocks(); ++k) {
+    const int increments = (ch_ == 1 || k >= ch_) ? 0 : ((k == 0 || k == ch_ - 1) ? 1 : 2);
     hu_acc_[k].setZero();
-    hu_acc_[k].diagonal() = obj_factor * (2.0 * eps_ * count * Vec8::Ones() + 2.0 * increments * s_w_);
+    hu_acc_[k].diagonal() =
+        obj_factor * (2.0 * eps_ * inputCount(k) * Vec8::Ones() + 2.0 * increments * s_w_);
   }
   Mat12 Hxx;
   Mat12x8 Hxu;
@@ -542,7 +574,7 @@ bool DockingNlp::eval_h(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
     Hxu.setZero();
     Huu.setZero();
     model_.hessianContracted(x_prev, u, lam, &Hxx, &Hxu, &Huu);
-    hu_acc_[std::min(i - 1, ch_ - 1)] -= Huu;
+    hu_acc_[uIndex(i - 1) / kNu] -= Huu;
     if (i >= 2) {
       // x_{i−1} block: cost + this step's −Hxx + AUV FOV at step i−1
       const int s = i - 1;
@@ -574,7 +606,7 @@ bool DockingNlp::eval_h(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
     }
     for (const Entry& e : hess_x_[ph_ - 1]) values[e.k] = HX(e.r, e.c);  // row x_ph+r, col x_ph+c
   }
-  for (int k = 0; k < ch_; ++k) {
+  for (int k = 0; k < numInputBlocks(); ++k) {
     for (const Entry& e : hess_u_[k]) values[e.k] = hu_acc_[k](e.r, e.c);  // row u_k+r, col u_k+c
   }
   for (int k = 0; k + 1 < ch_; ++k) {

@@ -90,19 +90,9 @@ struct MpcController::Impl {
     o->SetNumericValue("warm_start_slack_bound_frac", settings.bound_push);
     o->SetNumericValue("warm_start_mult_bound_push", settings.mult_bound_push);
     o->SetStringValue("warm_start_init_point", "no");
+    o->SetIntegerValue("mumps_pivot_order", settings.mumps_pivot_order);
+    o->SetIntegerValue("mumps_scaling", settings.mumps_scaling);
     warm_dual_option = false;
-    if (const char* extra = std::getenv("NMPC_IPOPT_OPTS")) {  // TEMP experiment hook
-      std::string all(extra);
-      size_t pos = 0;
-      while (pos < all.size()) {
-        size_t end = all.find(';', pos);
-        if (end == std::string::npos) end = all.size();
-        const std::string kv = all.substr(pos, end - pos);
-        const size_t eq = kv.find('=');
-        if (eq != std::string::npos) o->SetStringValue(kv.substr(0, eq), kv.substr(eq + 1));
-        pos = end + 1;
-      }
-    }
     const Ipopt::ApplicationReturnStatus st = app->Initialize();
     if (st != Ipopt::Solve_Succeeded) {
       throw ConfigError("mpc.solver: Ipopt rejected the options (status " +

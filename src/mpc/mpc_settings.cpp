@@ -108,6 +108,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
   }
   {  // Ipopt
     YamlMap o = map.getMap("solver");
+    s.held_input_copies = o.getBool("held_input_copies");
     s.hessian = o.getChoice("hessian", {"exact", "lbfgs"}) == "lbfgs" ? HessianMode::kLbfgs
                                                                       : HessianMode::kExact;
     s.tol = o.getDouble("tol", 1e-14, 1.0);
@@ -126,6 +127,12 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.bound_push = o.getDouble("bound_push", 1e-12, 0.5);
     s.mult_bound_push = o.getDouble("mult_bound_push", 1e-12, 1e3);
     s.linear_solver = o.getChoice("linear_solver", {"mumps"});
+    s.mumps_pivot_order = o.getInt("mumps_pivot_order", 0, 7);
+    if (s.mumps_pivot_order == 1 || s.mumps_pivot_order == 3) {
+      o.fail("mumps_pivot_order", "must be 0, 2, 4, 5, 6 or 7 (1 needs a user ordering, 3 SCOTCH), got " +
+                                      std::to_string(s.mumps_pivot_order));
+    }
+    s.mumps_scaling = o.getInt("mumps_scaling", -2, 77);
     s.print_level = o.getInt("print_level", 0, 12);
     s.time_budget_ms = o.getDouble("time_budget_ms", 0.0, 1e6);
     o.finish();

@@ -53,6 +53,7 @@ struct Options {
   std::string mu_strategy;
   double mu_init = -1.0;
   bool tight = true;
+  bool eliminate_held = false;
 };
 
 void usage(FILE* f) {
@@ -60,7 +61,8 @@ void usage(FILE* f) {
                "usage: bench_nmpc --config i|ii|iii|iv --out FILE [--episodes N] [--steps N]\n"
                "                  [--scenario vertical|static] [--input-weight X]\n"
                "                  [--warm-start primal|primal_dual] [--mu-strategy monotone|adaptive]\n"
-               "                  [--mu-init X] [--no-tight] [--mpc FILE] [--vehicle FILE]\n");
+               "                  [--mu-init X] [--eliminate-held] [--no-tight] [--mpc FILE]\n"
+               "                  [--vehicle FILE]\n");
 }
 
 Options parseArgs(int argc, char** argv) {
@@ -92,6 +94,8 @@ Options parseArgs(int argc, char** argv) {
       o.mu_strategy = value();
     } else if (a == "--mu-init") {
       o.mu_init = std::stod(value());
+    } else if (a == "--eliminate-held") {
+      o.eliminate_held = true;
     } else if (a == "--no-tight") {
       o.tight = false;
     } else if (a == "--mpc") {
@@ -135,6 +139,7 @@ MpcSettings configSettings(const Options& o) {
     else throw std::runtime_error("--warm-start: primal or primal_dual, got " + o.warm_start);
   }
   if (!o.mu_strategy.empty()) s.mu_strategy = o.mu_strategy;
+  if (o.eliminate_held) s.held_input_copies = false;
   if (o.mu_init > 0.0) s.mu_init = o.mu_init;
   // The benchmark measures solve times: no wall-clock budget (a budget would cut the tail it
   // measures). The loop itself runs with config/mpc.yaml's budget.
@@ -209,6 +214,8 @@ class TightSolver {
     o->SetStringValue("mu_strategy", t.mu_strategy);
     o->SetNumericValue("mu_init", t.mu_init);
     o->SetStringValue("linear_solver", "mumps");
+    o->SetIntegerValue("mumps_pivot_order", t.mumps_pivot_order);
+    o->SetIntegerValue("mumps_scaling", t.mumps_scaling);
     o->SetIntegerValue("print_level", 0);
     o->SetStringValue("sb", "yes");
     app_->Initialize();

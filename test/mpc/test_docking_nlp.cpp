@@ -24,11 +24,12 @@ struct Variant {
   bool soft;
   bool ds_fov;
   bool auv_fov;
+  bool copies = true;  ///< held inputs as tied copies (true) or eliminated (false)
 };
 
 std::string variantName(const Variant& v) {
   return std::string(v.integrator == Integrator::kRk4 ? "rk4" : "euler") + (v.soft ? "_soft" : "_hard") +
-         (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "");
+         (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "") + (v.copies ? "" : "_eliminated");
 }
 
 MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
@@ -42,6 +43,7 @@ MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
   s.auv_fov = v.auv_fov;
   s.soft_penalty = 50.0;
   s.input_weight = 1e-3;
+  s.held_input_copies = v.copies;
   return s;
 }
 
@@ -157,7 +159,9 @@ TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
       const double fd = (fp - fm) / (2 * h);
       EXPECT_NEAR(g(j), fd, 1e-5 * std::max(1.0, std::abs(fd))) << variantName(v) << " var " << j;
     }
-    // eval_f is J of docs/ocp.md written term by term.
+    // eval_f is J of docs/ocp.md written term by term (at a point whose held copies are tied).
+    for (int k = nlp.controlHorizon(); k < nlp.horizon(); ++k)
+      for (int a = 0; a < 8; ++a) z[nlp.uIndex(k) + a] = z[nlp.uIndex(k - 1) + a];
     double f;
     nlp.eval_f(nlp.numVariables(), z.data(), true, f);
     EXPECT_NEAR(f, nlp.costDirect(z.data()), 1e-9 * std::max(1.0, std::abs(f)));
@@ -286,23 +290,27 @@ INSTANTIATE_TEST_SUITE_P(
                       Variant{Integrator::kRk4, false, true, true},
                       Variant{Integrator::kEuler, true, false, true},
                       Variant{Integrator::kRk4, false, true, false},
-                      Variant{Integrator::kEuler, false, false, false}),
+                      Variant{Integrator::kEuler, false, false, false},
+                      Variant{Integrator::kEuler, true, true, true, false},
+                      Variant{Integrator::kRk4, false, true, true, false}),
     [](const ::testing::TestParamInfo<Variant>& info) { return variantName(info.param); });
 
 TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
   MpcSettings s;  // ph 25, ch 15, both FOVs, soft
   const MpcModel model{VehicleParams()};
   DockingNlp nlp(s, model, CameraParams());
-  EXPECT_EQ(nlp.numVariables(), 8 * 15 + 12 * 25 + 8 * 25);
-  EXPECT_EQ(nlp.numConstraints(), (12 + 8) * 25);
-  // Held inputs map to u_{ch−1}.
-  EXPECT_EQ(nlp.uIndex(14), nlp.uIndex(24));
-  EXPECT_EQ(nlp.uIndex(13) + 8, nlp.uIndex(14));
+  // Held copies: u_0..u_24 (u_15..u_24 tied to u_14 by 8 equalities each), x_1..x_25, 8 slacks/step.
+  EXPECT_EQ(nlp.numVariables(), 8 * 25 + 12 * 25 + 8 * 25);
+  EXPECT_EQ(nlp.numConstraints(), (12 + 8) * 25 + 8 * 10);
   s.soft = false;
   s.auv_fov = false;
+  s.held_input_copies = false;
   DockingNlp hard(s, model, CameraParams());
+  // Eliminated: only u_0..u_14; steps >= 15 use u_14 itself.
   EXPECT_EQ(hard.numVariables(), 8 * 15 + 12 * 25);
   EXPECT_EQ(hard.numConstraints(), (12 + 4) * 25);
+  EXPECT_EQ(hard.uIndex(14), hard.uIndex(24));
+  EXPECT_EQ(hard.uIndex(13) + 8, hard.uIndex(14));
 }
 
 namespace {

@@ -30,8 +30,14 @@ class DockingNlp : public Ipopt::TNLP {
   int numConstraints() const { return m_; }
   int numJacobianNonzeros() const { return static_cast<int>(jac_rows_.size()); }
   int numHessianNonzeros() const { return static_cast<int>(hess_rows_.size()); }
-  /** Index of u_k's first component, k = 0..ph−1 (held inputs map to u_{ch−1}). */
-  int uIndex(int k) const { return kNu * (k < ch_ ? k : ch_ - 1); }
+  /** Index of the input variable used at step k = 0..ph−1: u_k for k < ch; for k ≥ ch either
+   *  u_{ch−1} itself (held inputs eliminated) or the held copy of step k (held_input_copies). */
+  int uIndex(int k) const { return kNu * (held_copies_ ? k : (k < ch_ ? k : ch_ - 1)); }
+  /** Number of input variable blocks: ch, or ph with held copies. */
+  int numInputBlocks() const { return n_u_ / kNu; }
+  /** With held copies: first row of the 8 equalities u_k − u_{k−1} = 0, k = ch..ph−1. */
+  int heldRow(int k) const { return rows_per_step_ * ph_ + kNu * (k - ch_); }
+  bool heldCopies() const { return held_copies_; }
   /** Index of x_i's first component, i = 1..ph. */
   int xIndex(int i) const { return n_u_ + kNx * (i - 1); }
   /** FOV rows (and slacks) per step: 4 per enabled pyramid. */
@@ -80,7 +86,8 @@ class DockingNlp : public Ipopt::TNLP {
     double linear_solver_seconds = 0.0;
   };
   const Solution& solution() const { return solution_; }
-  /** u_k (k = 0..ph−1) and x_i (i = 0..ph, x_0 the fixed initial state) out of a variable vector. */
+  /** u_k (k = 0..ph−1, docs/ocp.md: u_k = u_{ch−1} for k ≥ ch) and x_i (i = 0..ph, x_0 the fixed
+   *  initial state) out of a variable vector. */
   Vec8 inputOf(const double* z, int k) const;
   Vec12 stateOf(const double* z, int i) const;
 
@@ -131,12 +138,15 @@ class DockingNlp : public Ipopt::TNLP {
     int r, c, k;
   };
   void buildStructure();
+  /** How many steps use input block b in ε Σ uᵢᵀuᵢ: ph − ch + 1 for an eliminated u_{ch−1}. */
+  double inputCount(int b) const { return (!held_copies_ && b == ch_ - 1) ? (ph_ - ch_ + 1) : 1.0; }
   void computeFovRowValues(const double* z, double* g) const;
 
   // settings that fix the structure
   int ph_, ch_;
   bool ds_fov_, auv_fov_, soft_;
   bool exact_hessian_;
+  bool held_copies_;
   int n_u_, n_x_, n_s_, n_, m_, rows_per_step_;
   Vec12 q_w_, qt_w_;
   Vec8 s_w_;
@@ -154,6 +164,7 @@ class DockingNlp : public Ipopt::TNLP {
   // Jacobian structure and offsets of each block's values
   std::vector<Ipopt::Index> jac_rows_, jac_cols_;
   std::vector<int> jac_dyn_off_, jac_ds_off_, jac_auv_off_;  // per step i−1
+  int jac_held_off_ = 0;
   // Hessian structure and the entries of each block
   std::vector<Ipopt::Index> hess_rows_, hess_cols_;
   std::vector<std::vector<Entry>> hess_x_;   // x_i block (i−1), lower

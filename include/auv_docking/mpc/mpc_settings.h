@@ -30,6 +30,12 @@ struct MpcSettings {
   double dt = 0.02;
   /** Discretisation of the MPC model over one step (4.4): explicit Euler or classic RK4. */
   Integrator integrator = Integrator::kEuler;
+  /** How the held inputs u_i = u_{ch−1}, i ≥ ch (4.5), enter the NLP: false = eliminated (steps
+   *  i ≥ ch use the variable u_{ch−1} directly); true = one copy per held step tied by the linear
+   *  equalities u_i − u_{i−1} = 0. Same problem and solution; the copies keep the KKT matrix
+   *  banded (eliminated, u_{ch−1} couples every later step and MUMPS's fronts grow), which
+   *  measured 1.8× faster at ph = 25, ch = 15. */
+  bool held_input_copies = true;
 
   /** Q of (4.3) B: stage state weights [1/m², 1/rad², s²/m², s²/rad²]; SPEC §6 decision. */
   Vec12 q_diag = (Vec12() << 1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0).finished();
@@ -78,6 +84,12 @@ struct MpcSettings {
   double mult_bound_push = 1e-4;
   /** Ipopt linear_solver (only "mumps" is built into this Ipopt). */
   std::string linear_solver = "mumps";
+  /** Ipopt mumps_pivot_order (MUMPS ICNTL(7)): fill-reducing ordering of the KKT matrix,
+   *  0 = AMD, 2 = AMF, 4 = PORD, 5 = METIS, 6 = QAMD, 7 = automatic. */
+  int mumps_pivot_order = 0;
+  /** Ipopt mumps_scaling (MUMPS ICNTL(8)): 0 = none, 77 = automatic (recomputed every
+   *  factorisation). */
+  int mumps_scaling = 0;
   /** Ipopt print_level (0 = silent; the library never prints otherwise). */
   int print_level = 0;
   /** Wall-clock budget per solve [ms]; Ipopt is stopped after the iteration that exceeds it and
