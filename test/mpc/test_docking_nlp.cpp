@@ -427,3 +427,37 @@ TEST(DockingNlpSolution, CostAtTheSolutionIsDocsOcpJ) {
     }
   }
 }
+
+namespace {
+
+/** A DockingNlp whose Hessian is deliberately wrong in one entry: the negative control of the
+ *  derivative-checker assertion above. */
+class BrokenHessianNlp : public DockingNlp {
+ public:
+  using DockingNlp::DockingNlp;
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor,
+              Ipopt::Index m, const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess,
+              Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) override {
+    const bool ok = DockingNlp::eval_h(n, x, new_x, obj_factor, m, lambda, new_lambda, nele_hess,
+                                       iRow, jCol, values);
+    if (values) values[nele_hess / 2] += 0.5;
+    return ok;
+  }
+};
+
+}  // namespace
+
+TEST(DockingNlpDerivativeChecker, FlagsAWrongHessianEntry) {
+  const Variant v{Integrator::kEuler, true, true, true};
+  const MpcModel model{VehicleParams()};
+  Ipopt::SmartPtr<BrokenHessianNlp> nlp = new BrokenHessianNlp(smallSettings(v), model, CameraParams());
+  fillScene(*nlp, model, sceneStart(0), 99);
+  const std::string out = runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_broken.txt");
+  EXPECT_EQ(out.find("No errors detected by derivative checker."), std::string::npos);
+  int flagged = 0;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    if (!line.empty() && line[0] == '*') ++flagged;
+  }
+  EXPECT_GE(flagged, 1);
+}
