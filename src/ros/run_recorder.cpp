@@ -90,9 +90,12 @@ const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec1
   return samples_.back();
 }
 
-void RunRecorder::addSolve(double solve_ms, bool deadline_missed) {
+void RunRecorder::addSolve(double solve_ms, bool deadline_missed, const std::string& status,
+                           bool used_fallback) {
   solve_ms_.push_back(solve_ms);
   if (deadline_missed) ++deadline_misses_;
+  ++statuses_[status];
+  if (used_fallback) ++fallbacks_;
 }
 
 void RunRecorder::addCommand(const Vec8& command) {
@@ -131,6 +134,12 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
      << ", \"p90\": " << num(quantile(solve_ms_, 0.9)) << ", \"p99\": " << num(quantile(solve_ms_, 0.99))
      << ", \"max\": " << num(quantile(solve_ms_, 1.0)) << ", \"mean\": " << num(mean)
      << ", \"count\": " << solve_ms_.size() << "},\n";
+  os << "  \"solve_status\": {";
+  for (auto it = statuses_.begin(); it != statuses_.end(); ++it) {
+    os << (it == statuses_.begin() ? "" : ", ") << "\"" << it->first << "\": " << it->second;
+  }
+  os << "},\n";
+  os << "  \"fallback_commands\": " << fallbacks_ << ",\n";
   os << "  \"deadline_misses\": " << deadline_misses_ << ",\n";
   os << "  \"thrust_bound_violations\": " << thrust_bound_violations_ << ",\n";
   os << "  \"nan_commands\": " << nan_commands_ << ",\n";

@@ -145,7 +145,7 @@ void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) 
   // Lockstep: the solve's wall time (odometry pairing to command) against the control period. In
   // real time, run() counts the periods whose answer came too late instead.
   const bool missed = real_time_factor_ <= 0.0 && msg->latency_ms > 1e3 * period_;
-  recorder_->addSolve(msg->solve_ms, missed);
+  recorder_->addSolve(msg->solve_ms, missed, msg->status, msg->used_fallback);
 }
 
 void SimulatorNode::publishClock() {

@@ -3,6 +3,7 @@
 // solve-time statistics, safety counters, and the result JSON + per-period CSV. ROS-free, so the
 // in-process campaigns can use it too.
 #include <limits>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -55,8 +56,10 @@ class RunRecorder {
    *  thrust. Updates docking (first docking time and metrics) and the FOV-violation count. */
   const RunSample& addSample(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8& command,
                              const Vec8& applied);
-  /** One MPC solve: its wall time [ms] and whether it missed the control period. */
-  void addSolve(double solve_ms, bool deadline_missed);
+  /** One MPC solve: its wall time [ms], whether it missed the control period, its status name
+   *  and whether the command was the fallback. */
+  void addSolve(double solve_ms, bool deadline_missed, const std::string& status = "solved",
+                bool used_fallback = false);
   /** A period whose command did not arrive in time (counts as a deadline miss, no solve time). */
   void addMissedPeriod() { ++deadline_misses_; }
   /** A received command: counts a thrust-bound violation if any entry is outside the bounds. */
@@ -109,6 +112,8 @@ class RunRecorder {
   /** Largest distance of a vehicle centre outside the other's pyramid so far [m] (≤ 0: none). */
   double max_fov_violation_ = -std::numeric_limits<double>::infinity();
   int commands_ = 0;
+  int fallbacks_ = 0;
+  std::map<std::string, int> statuses_;
 };
 
 }  // namespace auv_docking
