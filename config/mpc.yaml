@@ -69,12 +69,13 @@ mpc:
     # Iteration limit per solve: a warm-started solve needs ~5-10; beyond 50 something is wrong and
     # the fallback command is safer than waiting.
     max_iter: 50
-    # Barrier update: monotone (Fiacco-McCormick) starting from a small mu_init suits warm starts:
-    # the shifted solution is already near-optimal, and a large initial barrier would first push it
-    # away from the active bounds and constraints. adaptive is the robust choice from a cold start.
-    mu_strategy: monotone
+    # Barrier update. adaptive (Mehrotra-type oracle: mu from the current complementarity) with
+    # the primal-dual warm start below converges in ~2 iterations, because the shifted solution
+    # is already nearly complementary; monotone (Fiacco-McCormick) from the same start needed 3
+    # with the same accuracy (cost within 1e-8 of a tol = 1e-8 solve either way).
+    mu_strategy: adaptive
     # Initial barrier parameter. Ipopt's default 0.1 is for cold starts; 1e-3 keeps a warm start
-    # near its (nearly complementary) point. > 0.
+    # near its (nearly complementary) point on the first iteration. > 0.
     mu_init: 1.0e-3
     # primal_dual: also shift the multipliers of the previous solution (warm_start_init_point =
     # yes); primal: shift only the primal solution.

@@ -86,7 +86,7 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"integrator: euler", "integrator: rk5", "mpc.integrator", "rk5"},
       {"input_weight: 1.0e-4", "input_weight: -1", "mpc.weights.input_weight", "-1"},
       {"ds_fov: true", "ds_fov: maybe", "mpc.constraints.ds_fov", "maybe"},
-      {"mu_strategy: monotone", "mu_strategy: fast", "mpc.solver.mu_strategy", "fast"},
+      {"mu_strategy: adaptive", "mu_strategy: fast", "mpc.solver.mu_strategy", "fast"},
       {"linear_solver: mumps", "linear_solver: ma27", "mpc.solver.linear_solver", "ma27"},
       {"predictor: disturbance_aware", "predictor: psychic", "mpc.prediction.predictor", "psychic"},
       {"tol: 1.0e-6", "tol: 2", "mpc.solver.tol", "2"},

@@ -72,7 +72,7 @@ struct MpcSettings {
   /** Ipopt max_iter: iteration limit per solve. */
   int max_iter = 50;
   /** Ipopt mu_strategy: "monotone" or "adaptive". */
-  std::string mu_strategy = "monotone";
+  std::string mu_strategy = "adaptive";
   /** Ipopt mu_init: initial barrier parameter. */
   double mu_init = 1e-3;
   /** Warm start content (primal or primal + dual). */
