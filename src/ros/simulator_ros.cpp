@@ -89,6 +89,8 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
 ros::Time SimulatorNode::stampOf(long k) const { return ros::Time(static_cast<double>(k) * period_); }
 
 void SimulatorNode::thrustCallback(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+  // Any command is the controller's answer for lockstep, even one that is then rejected.
+  ++thrust_msgs_since_odom_;
   Vec8 f;
   std::string why;
   if (!msgToThrust(*msg, &f, &why)) {
@@ -103,7 +105,6 @@ void SimulatorNode::thrustCallback(const std_msgs::Float64MultiArray::ConstPtr& 
   recorder_->addCommand(f);
   command_ = f;
   sim_->setThrustCommand(f);  // saturated to the bounds by the simulator
-  ++thrust_msgs_since_odom_;
 }
 
 void SimulatorNode::disturbanceCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg) {
