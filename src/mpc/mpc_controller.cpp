@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <string>
 #include <limits>
 
@@ -367,7 +366,19 @@ MpcController::MpcController(const MpcSettings& settings, const VehicleConfig& a
 MpcController::~MpcController() = default;
 
 MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
-  return impl_->step(t, x_auv, x_ds);
+  try {
+    return impl_->step(t, x_auv, x_ds);
+  } catch (const std::exception&) {
+    // Never let an exception of a library below (predictor, Ipopt) escape the control loop: the
+    // fallback command is always defined, finite and within the bounds.
+    MpcResult res;
+    res.status = SolveStatus::kFailed;
+    res.used_fallback = true;
+    res.command = impl_->fallbackCommand();
+    res.cost = std::numeric_limits<double>::quiet_NaN();
+    impl_->has_dual = false;
+    return res;
+  }
 }
 
 void MpcController::reset() { impl_->reset(); }
