@@ -133,6 +133,8 @@ void SimulatorNode::currentCallback(const geometry_msgs::Vector3Stamped::ConstPt
     return;
   }
   sim_->setCurrent(Vec3(msg->vector.x, msg->vector.y, msg->vector.z));
+  last_current_stamp_ = msg->header.stamp;
+  have_current_ = true;
 }
 
 void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) {
@@ -188,8 +190,9 @@ void SimulatorNode::publishState(bool record) {
 
 bool SimulatorNode::answered(const ros::Time& stamp) const {
   const bool mpc = have_diag_ && last_diag_stamp_ == stamp && thrust_msgs_since_odom_ > 0;
-  const bool dist =
-      !wait_for_disturbance_ || (have_disturbance_ && last_disturbance_stamp_ == stamp);
+  const bool dist = !wait_for_disturbance_ ||
+                    (have_disturbance_ && last_disturbance_stamp_ == stamp && have_current_ &&
+                     last_current_stamp_ == stamp);
   return mpc && dist;
 }
 

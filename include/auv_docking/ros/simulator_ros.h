@@ -10,7 +10,8 @@
 //        arrived by the next period counts as a missed deadline.
 //   = 0  lockstep: after publishing the odometry of period k the simulator waits (up to
 //        ~lockstep_timeout of wall time) for the MPC's answer for that stamp — its thrust command
-//        and its SolverDiagnostics — and for the disturbance of that stamp, then advances one
+//        and its SolverDiagnostics — and for the disturbance wrench and current of that stamp
+//        (unless ~wait_for_disturbance is false), then advances one
 //        period. The solve's wall time is recorded against the period.
 #include <geometry_msgs/Vector3Stamped.h>
 #include <geometry_msgs/WrenchStamped.h>
@@ -90,6 +91,8 @@ class SimulatorNode {
   bool have_diag_ = false;
   ros::Time last_disturbance_stamp_{0, 0};
   bool have_disturbance_ = false;
+  ros::Time last_current_stamp_{0, 0};
+  bool have_current_ = false;
   std::string end_reason_;
   ros::WallTime wall_start_;
 };
