@@ -150,6 +150,21 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
      << ", \"auv_fov\": " << auv_fov_violations_ << ", \"periods\": " << samples_.size()
      << ", \"max_violation_m\": " << num(samples_.empty() ? nan : std::max(0.0, max_fov_violation_))
      << "},\n";
+  // After the first docking (no latch, thesis §6.1): how well the AUV holds the docked pose.
+  double sq = 0.0, worst = 0.0;
+  int n_after = 0, n_docked = 0;
+  for (const RunSample& s : samples_) {
+    if (!docked_ || s.t < docking_time_) continue;
+    ++n_after;
+    sq += s.docking.connector_distance * s.docking.connector_distance;
+    worst = std::max(worst, s.docking.connector_distance);
+    if (s.docking.docked) ++n_docked;
+  }
+  os << "  \"after_docking\": {\"rms_connector_error_m\": "
+     << num(n_after ? std::sqrt(sq / n_after) : nan) << ", \"max_connector_error_m\": "
+     << num(n_after ? worst : nan) << ", \"docked_fraction\": "
+     << num(n_after ? static_cast<double>(n_docked) / n_after : nan) << ", \"periods\": " << n_after
+     << "},\n";
   const DockingMetrics end = samples_.empty() ? DockingMetrics() : samples_.back().docking;
   os << "  \"docked_at_end\": " << (end.docked ? "true" : "false") << ",\n";
   os << "  \"connector_error_at_end_m\": " << num(samples_.empty() ? nan : end.connector_distance)

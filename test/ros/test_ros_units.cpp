@@ -199,7 +199,9 @@ TEST(RunRecorder, DockingCountersAndFiles) {
                           "\"solve_ms\": {\"median\": 15", "\"p90\"", "\"p99\"", "\"max\": 25",
                           "\"deadline_misses\": 1", "\"thrust_bound_violations\": 1",
                           "\"nan_commands\": 1", "\"fov_violations\": 1",
-                          "\"end_reason\": \"settled\""}) {
+                          "\"end_reason\": \"settled\"",
+                          // after the first docking at 0.04 s: docked, then 1 m off: half the time
+                          "\"docked_fraction\": 0.5", "\"max_connector_error_m\": 1"}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " not in\n" << json;
   }
   EXPECT_EQ(RunRecorder::csvPathFor(file), ::testing::TempDir() + "run_result.csv");
