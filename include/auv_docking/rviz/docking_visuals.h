@@ -4,7 +4,7 @@
 // from fov_geometry.h, in the frame of the visual's scene node.
 #include <OgreMaterial.h>
 #include <OgreQuaternion.h>
-#include <OgreVector3.h>
+#include <rviz/ogre_helpers/ogre_vector.h>
 
 #include <memory>
 #include <string>
