@@ -92,6 +92,12 @@ class ScenarioTest(unittest.TestCase):
             self.assertLess(on["docking_time_s"], off["docking_time_s"],
                             "%s: prediction docked at %.2f s, fixed goal at %.2f s"
                             % (scenario, on["docking_time_s"], off["docking_time_s"]))
+            # ... and with smaller error (SPEC §8): the connector error over the settle window
+            # after the first docking (there is no latch; the first crossing is ~4 cm by definition).
+            e_on = on["after_docking"]["rms_connector_error_m"]
+            e_off = off["after_docking"]["rms_connector_error_m"]
+            self.assertLess(e_on, e_off, "%s: RMS connector error after docking %.3f m with prediction, "
+                            "%.3f m with a fixed goal" % (scenario, e_on, e_off))
 
 
 if __name__ == "__main__":
