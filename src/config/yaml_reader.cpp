@@ -338,6 +338,7 @@ void YamlMap::finish() const {
     if (!message.empty()) message += "; ";
     message += keyPath(key) + ": unknown key" +
                (hint.empty() ? std::string() : " (did you mean '" + hint + "'?)") +
+               ", got " + describe(kv.second) +
                where(kv.first);
   }
   if (!message.empty()) throw ConfigError(message);

@@ -164,6 +164,7 @@ TEST(YamlReader, UnknownKeyIsAnError) {
   m.getVector("linear_damping", 1, 0.0, 10.0);
   const std::string msg = errorOf([&] { m.finish(); });
   EXPECT_EQ(msg.rfind("vehicle.dampnig: unknown key", 0), 0u) << msg;
+  EXPECT_NE(msg.find("got 3"), std::string::npos) << msg;  // the value is named too
 }
 
 TEST(YamlReader, UnknownKeySuggestsTheKnownOne) {
