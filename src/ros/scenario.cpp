@@ -49,23 +49,34 @@ DisturbanceSettings parseDisturbanceSettings(YamlMap map) {
   const std::string type =
       map.getChoice("type", {"none", "vertical", "lateral", "current", "wave"});
   d.type = disturbanceFromString(type);
-  // Vertical oscillation (thesis ch. 6): 5 N down for 2 m, then 5 N up for 2 m, repeated.
-  d.vertical_force = map.getDoubleOr("vertical_force", d.vertical_force, 0.0, 1000.0);
-  d.vertical_travel = map.getDoubleOr("vertical_travel", d.vertical_travel, 1e-3, 1000.0);
-  // Lateral rotation (thesis ch. 6): Fx = −1 N, Fy = 4 N, Mz = 1 N·m for 1.5 s.
-  if (map.has("lateral_wrench")) d.lateral_wrench = map.getVector("lateral_wrench", 6, -1e3, 1e3);
-  d.lateral_duration = map.getDoubleOr("lateral_duration", d.lateral_duration, 0.0, 3600.0);
-  if (map.has("current_mean")) d.current_mean = map.getVector("current_mean", 3, -5.0, 5.0);
-  d.current_time_constant =
-      map.getDoubleOr("current_time_constant", d.current_time_constant, 1e-3, 1e6);
-  d.current_sigma = map.getDoubleOr("current_sigma", d.current_sigma, 0.0, 5.0);
-  d.wave_heave_amplitude =
-      map.getDoubleOr("wave_heave_amplitude", d.wave_heave_amplitude, 0.0, 1000.0);
-  d.wave_surge_amplitude =
-      map.getDoubleOr("wave_surge_amplitude", d.wave_surge_amplitude, 0.0, 1000.0);
-  d.wave_period = map.getDoubleOr("wave_period", d.wave_period, 1e-2, 1e4);
-  d.seed = static_cast<unsigned>(map.getIntOr("seed", static_cast<int>(d.seed), 0,
-                                              std::numeric_limits<int>::max()));
+  // Each profile's parameters are required for that profile and rejected for the others (a key
+  // of another profile is a mistake, not something to ignore): no silent defaults.
+  switch (d.type) {
+    case DisturbanceType::kNone:
+      break;
+    case DisturbanceType::kVerticalOscillation:
+      // Thesis ch. 6: 5 N down until the DS descended 2 m, then 5 N up until it rose 2 m, repeated.
+      d.vertical_force = map.getDouble("vertical_force", 0.0, 1000.0);
+      d.vertical_travel = map.getDouble("vertical_travel", 1e-3, 1000.0);
+      break;
+    case DisturbanceType::kLateralRotation:
+      // Thesis ch. 6: Fx = −1 N, Fy = 4 N, Mz = 1 N·m for 1.5 s.
+      d.lateral_wrench = map.getVector("lateral_wrench", 6, -1e3, 1e3);
+      d.lateral_duration = map.getDouble("lateral_duration", 0.0, 3600.0);
+      break;
+    case DisturbanceType::kCurrent:
+      d.current_mean = map.getVector("current_mean", 3, -5.0, 5.0);
+      d.current_time_constant = map.getDouble("current_time_constant", 1e-3, 1e6);
+      d.current_sigma = map.getDouble("current_sigma", 0.0, 5.0);
+      d.seed = static_cast<unsigned>(
+          map.getInt("seed", 0, std::numeric_limits<int>::max()));
+      break;
+    case DisturbanceType::kWave:
+      d.wave_heave_amplitude = map.getDouble("wave_heave_amplitude", 0.0, 1000.0);
+      d.wave_surge_amplitude = map.getDouble("wave_surge_amplitude", 0.0, 1000.0);
+      d.wave_period = map.getDouble("wave_period", 1e-2, 1e4);
+      break;
+  }
   map.finish();
   return d;
 }

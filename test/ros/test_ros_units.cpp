@@ -105,6 +105,16 @@ TEST(Scenario, BadValuesNameTheKey) {
                     {"scenario.auv.rpy", "pitch"});
 }
 
+TEST(Scenario, DisturbanceParametersAreRequiredForTheirProfileOnly) {
+  // The vertical profile's force is required: no silent default.
+  expectConfigError(scenarioText("    vertical_force: 5.0\n", ""),
+                    {"scenario.disturbance.vertical_force"});
+  // A key of another profile (here the lateral push's duration) is rejected, with its value.
+  expectConfigError(scenarioText("    vertical_travel: 2.0",
+                                 "    vertical_travel: 2.0\n    lateral_duration: 1.5"),
+                    {"scenario.disturbance.lateral_duration", "unknown key", "1.5"});
+}
+
 TEST(Scenario, OverridesApplyAndRevalidate) {
   MpcSettings s;
   MpcOverrides o;
