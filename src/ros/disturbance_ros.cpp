@@ -5,7 +5,7 @@
 
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/node_params.h"
-#include "auv_docking/ros/scenario.h"
+#include "auv_docking/mpc/scenario.h"
 
 namespace auv_docking {
 

@@ -6,7 +6,7 @@
 
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/config/yaml_reader.h"
-#include "auv_docking/ros/scenario.h"
+#include "auv_docking/mpc/scenario.h"
 
 namespace auv_docking {
 

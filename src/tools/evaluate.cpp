@@ -34,9 +34,7 @@
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
-// The scenario loader is ROS-free but is compiled into auv_docking_ros, which the core tools do
-// not link; this tool compiles its source in (it is the same loader the nodes use).
-#include "../ros/scenario.cpp"
+#include "auv_docking/mpc/scenario.h"
 
 using namespace auv_docking;
 

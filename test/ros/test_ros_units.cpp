@@ -12,7 +12,7 @@
 #include "auv_docking/model/fov.h"
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/run_recorder.h"
-#include "auv_docking/ros/scenario.h"
+#include "auv_docking/mpc/scenario.h"
 
 namespace auv_docking {
 namespace {

@@ -26,7 +26,7 @@
 #include "auv_docking/SolverDiagnostics.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/ros/run_recorder.h"
-#include "auv_docking/ros/scenario.h"
+#include "auv_docking/mpc/scenario.h"
 #include "auv_docking/sim/simulator.h"
 
 namespace auv_docking {

@@ -1,4 +1,4 @@
-#include "auv_docking/ros/scenario.h"
+#include "auv_docking/mpc/scenario.h"
 
 #include <cmath>
 
