@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """CasADi + Ipopt comparator: exactly the docking OCP of docs/ocp.md (SPEC §5-6).
 
-Decision variables w = [u_0..u_{ch-1} (8 each), x_1..x_ph (12 each), slacks (soft mode)]; x_0 is
-fixed; the held inputs u_i = u_{ch-1} (i >= ch) are eliminated (4.5). The nlpsol is built ONCE per
+Decision variables w = [input blocks (8 each), x_1..x_ph (12 each), slacks (soft mode)]; x_0 is
+fixed; the held inputs u_i = u_{ch-1} (i >= ch) (4.5) are ph - ch tied copies when the instance's
+settings say held_input_copies (bench_nmpc's dumps: our loop's layout, docking_nlp.h), else
+eliminated (ch blocks). The nlpsol is built ONCE per
 configuration (settings + vehicle) with the per-solve data (x0, references, DS positions, DS FOV
 apex and normals) as CasADi parameters, exact Hessian, the instance file's Ipopt options.
 
@@ -153,7 +155,12 @@ class CasadiNmpc:
         self.n_rows = self.rows_per_step * ph
         self.n_slack = self.n_rows if self.soft else 0
 
-        U = ca.SX.sym("U", 8, ch)
+        # Held inputs u_i = u_{ch-1}, i >= ch (4.5): tied copies (held_input_copies, our loop's
+        # default: one input block per step plus the rows u_k - u_{k-1} = 0 after all step rows,
+        # copies unbounded) or eliminated (steps >= ch use u_{ch-1}).
+        self.held_copies = bool(settings.get("held_input_copies", False)) and ch < ph
+        self.n_blocks = ph if self.held_copies else ch
+        U = ca.SX.sym("U", 8, self.n_blocks)
         X = ca.SX.sym("X", 12, ph)
         S = ca.SX.sym("S", self.n_slack)
         # Parameters: x0, refs r_1..r_ph, DS positions q_i, DS FOV apex a_i and normals n_{k,i}.
@@ -164,7 +171,7 @@ class CasadiNmpc:
         P_n = ca.SX.sym("n", 12, ph)  # column i: n_1..n_4 of step i stacked
         p = ca.vertcat(P_x0, ca.vec(P_ref), ca.vec(P_q), ca.vec(P_a), ca.vec(P_n))
         w = ca.vertcat(ca.vec(U), ca.vec(X), S)
-        self.n_u, self.n_x = 8 * ch, 12 * ph
+        self.n_u, self.n_x = 8 * self.n_blocks, 12 * ph
 
         Phi = step_function(vehicle, float(settings["dt"]), settings["integrator"])
         Q = ca.DM(settings["q_diag"])
@@ -180,7 +187,7 @@ class CasadiNmpc:
         fov_parts = []  # FOV rows without slacks (for the slack initial guess)
         x_prev = P_x0
         for i in range(ph):
-            u_i = U[:, min(i, ch - 1)]  # held inputs eliminated (4.5)
+            u_i = U[:, i] if self.held_copies else U[:, min(i, ch - 1)]  # (4.5)
             x_i1 = X[:, i]
             g_parts.append(x_i1 - Phi(x_prev, u_i))  # (4.4)
             e = x_i1 - P_ref[:, i]
@@ -206,16 +213,23 @@ class CasadiNmpc:
             J += ca.sum1(Sw * du * du)
         if self.soft:
             J += float(settings["soft_penalty"]) * ca.sum1(S)  # exact L1 penalty
+        if self.held_copies:
+            for k in range(ch, ph):
+                g_parts.append(U[:, k] - U[:, k - 1])
         g = ca.vertcat(*g_parts)
         rows = ca.vertcat(*fov_parts) if fov_parts else ca.SX(0, 1)
 
         self.n_w = w.shape[0]
         self.n_g = g.shape[0]
-        self.lbx = np.concatenate([np.full(self.n_u, float(settings["thrust_min"])),
+        n_copy = self.n_u - 8 * ch  # held copies: no bounds of their own (tied to u_{ch-1})
+        self.lbx = np.concatenate([np.full(8 * ch, float(settings["thrust_min"])),
+                                   np.full(n_copy, -np.inf),
                                    np.full(self.n_x, -np.inf), np.zeros(self.n_slack)])
-        self.ubx = np.concatenate([np.full(self.n_u, float(settings["thrust_max"])),
+        self.ubx = np.concatenate([np.full(8 * ch, float(settings["thrust_max"])),
+                                   np.full(n_copy, np.inf),
                                    np.full(self.n_x, np.inf), np.full(self.n_slack, np.inf)])
-        self.lbg = np.tile(np.concatenate([np.zeros(12), np.full(nr, -np.inf)]), ph)
+        self.lbg = np.concatenate([np.tile(np.concatenate([np.zeros(12), np.full(nr, -np.inf)]), ph),
+                                   np.zeros(self.n_g - (12 + nr) * ph)])
         self.ubg = np.zeros(self.n_g)
 
         ipopt = {
@@ -273,6 +287,8 @@ class CasadiNmpc:
         if gu.shape != (self.ch, 8) or gx.shape != (self.ph, 12):
             raise ValueError("instance.guess_u/guess_x: expected (%d,8)/(%d,12), got %s/%s"
                              % (self.ch, self.ph, gu.shape, gx.shape))
+        if self.held_copies:  # the copies start at the guess of u_{ch-1}, as in docking_nlp.cpp
+            gu = gu[[min(k, self.ch - 1) for k in range(self.ph)]]
         w0 = np.concatenate([gu.reshape(-1), gx.reshape(-1), np.zeros(self.n_slack)])
         if self.n_slack:
             h = np.asarray(self.rows_fn(w0, p)).reshape(-1)
@@ -308,7 +324,7 @@ class CasadiNmpc:
         }
 
     def split(self, w):
-        u = w[:self.n_u].reshape(self.ch, 8)
+        u = w[:8 * self.ch].reshape(self.ch, 8)  # u_0..u_{ch-1} (held copies equal u_{ch-1})
         x = w[self.n_u:self.n_u + self.n_x].reshape(self.ph, 12)
         s = w[self.n_u + self.n_x:]
         return u, x, s

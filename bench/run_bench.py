@@ -129,6 +129,7 @@ def compare(data, recs):
     cas = stats([r["ms"] for r in recs], [r["iters"] for r in recs], [r["status"] for r in recs])
     cas["ipopt_median_ms"] = float(np.median([r["ipopt_ms"] for r in recs]))
     cas["cpu_median_ms"] = float(np.median([r["cpu_ms"] for r in recs]))
+    cas["cpu_p99_ms"] = float(np.percentile([r["cpu_ms"] for r in recs], 99))
     out = {
         "name": data.get("name"),
         "ph": int(s["ph"]), "ch": int(s["ch"]), "dt": float(s["dt"]),
@@ -146,6 +147,7 @@ def compare(data, recs):
     out["speedup_median"] = cas["median_ms"] / ours["median_ms"] if ours["median_ms"] > 0 else None
     if all("cpu_ms" in i["ours"] for i in insts):  # optional: CPU time of our solves
         ours["cpu_median_ms"] = float(np.median([i["ours"]["cpu_ms"] for i in insts]))
+        ours["cpu_p99_ms"] = float(np.percentile([i["ours"]["cpu_ms"] for i in insts], 99))
         out["speedup_median_cpu"] = cas["cpu_median_ms"] / ours["cpu_median_ms"] \
             if ours["cpu_median_ms"] > 0 else None
     # Cost differences only where both sides converged (a failure is counted, not compared).
@@ -174,7 +176,8 @@ def print_table(rows):
     head = ("cfg", "ph/ch/dt", "constraints", "n",
             "ours med", "p90", "p99", "max", "it", "fail",
             "casadi med", "p90", "p99", "max", "it", "fail",
-            "speedup", "dJ loop", "dJ 1e-8")
+            "speedup", "dJ loop", "dJ 1e-8",
+            "ours cpu med", "p99", "casadi cpu med", "p99", "cpu speedup")
     lines = []
     for r in rows:
         o = r["ours"] or {}
@@ -187,12 +190,16 @@ def print_table(rows):
                       fmt(c["median_ms"]), fmt(c["p90_ms"]), fmt(c["p99_ms"]), fmt(c["max_ms"]),
                       fmt(c["iters_median"], "%g"), fmt(c["failures"], "%d"),
                       fmt(r["speedup_median"], "%.2fx"), fmt(r["cost_rel_diff_max"], "%.1e"),
-                      fmt(r["cost_rel_diff_max_tight"], "%.1e")))
+                      fmt(r["cost_rel_diff_max_tight"], "%.1e"),
+                      fmt(o.get("cpu_median_ms")), fmt(o.get("cpu_p99_ms")),
+                      fmt(c.get("cpu_median_ms")), fmt(c.get("cpu_p99_ms")),
+                      fmt(r.get("speedup_median_cpu"), "%.2fx")))
     widths = [max(len(h), *(len(l[k]) for l in lines)) for k, h in enumerate(head)]
     print("  ".join(h.rjust(w) for h, w in zip(head, widths)))
     for l in lines:
         print("  ".join(v.rjust(w) for v, w in zip(l, widths)))
-    print("times in ms (wall clock around the solver call); it = median Ipopt iterations; "
+    print("times in ms (wall clock around the solver call; cpu = process/thread CPU time of the "
+          "solve, robust to machine load); it = median Ipopt iterations; "
           "dJ = max |J_ours - J_casadi| / max(|J|, %g) at the loop tol and at tol 1e-8"
           % COST_FLOOR)
 
@@ -300,6 +307,14 @@ def main(argv=None):
               % (args.ours_warm_start, " + " + ", ".join("%s=%g" % kv for kv in
                                                        sorted(yaml_opts.items()))
                  if yaml_opts else ""))
+        dumped = rows and files and casadi_nmpc.load_instances(files[0][1])["settings"]
+        if dumped and "ipopt_options" in dumped:
+            print("Ipopt options of both sides (from the dump): %s; bound_push family %g, "
+                  "warm_start_mult_bound_push %g; held_input_copies %s"
+                  % (", ".join("%s=%s" % kv for kv in sorted(dumped["ipopt_options"].items())),
+                     dumped.get("bound_push", float("nan")),
+                     dumped.get("mult_bound_push", float("nan")),
+                     dumped.get("held_input_copies")))
     tight_bad = [r["config"] for r in rows
                  if r["cost_rel_diff_max_tight"] is not None and r["cost_rel_diff_max_tight"] >= 1e-6]
     if tight_bad:

@@ -171,6 +171,25 @@ class OcpTest(unittest.TestCase):
                     self.assertLess(abs(r["cost"] - r["tight"]["cost"]),
                                     1e-3 * max(1.0, abs(r["cost"])))
 
+    def test_held_input_copies_solve_the_same_problem(self):
+        # The layout of our loop (held_input_copies: ph input blocks, tied rows after the step
+        # rows, copies unbounded) and the eliminated one give the same optimum and first input.
+        s = settings("iv", ph=8, ch=3, soft=True, held_input_copies=False)
+        veh = vehicle()
+        inst = make_instances.generate("iv", 1, "lateral", overrides=dict(ph=8, ch=3))[
+            "instances"][0]
+        elim = casadi_nmpc.CasadiNmpc(s, veh, tol=1e-10)
+        held = casadi_nmpc.CasadiNmpc(dict(s, held_input_copies=True), veh, tol=1e-10)
+        self.assertEqual(held.n_u, 8 * 8)
+        self.assertEqual(held.n_g, elim.n_g + 8 * (8 - 3))
+        self.assertTrue(np.all(np.isinf(held.lbx[8 * 3:8 * 8])))  # copies: no bounds of their own
+        a, b = elim.solve(inst), held.solve(inst)
+        self.assertTrue(casadi_nmpc.is_success(a["status"]) and casadi_nmpc.is_success(b["status"]))
+        self.assertLess(abs(a["cost"] - b["cost"]), 1e-7 * max(1.0, abs(a["cost"])))
+        np.testing.assert_allclose(held.split(b["w"])[0], elim.split(a["w"])[0], atol=1e-5)
+        copies = b["w"][8 * 3:8 * 8].reshape(5, 8)
+        np.testing.assert_allclose(copies, np.tile(b["w"][8 * 2:8 * 3], (5, 1)), atol=1e-9)
+
     def test_hard_fov_with_auv_behind_the_ds_camera_is_a_failure(self):
         s = settings("iv", soft=False)
         veh = vehicle()

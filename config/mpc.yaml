@@ -89,13 +89,27 @@ mpc:
     # Sparse symmetric indefinite solver of the KKT systems: MUMPS (the one built into Debian's
     # Ipopt); the KKT matrix of a multiple-shooting OCP is block-banded and factors in ~0.1 ms.
     linear_solver: mumps
-    # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 0 = AMD. On this OCP's
-    # block-banded KKT matrix AMD gives smaller fronts than the automatic choice (7): measured
-    # 8.4 ms against 14.6 ms CPU per solve at ph = 25 with both FOVs. 0, 2, 4, 5, 6 or 7.
-    mumps_pivot_order: 0
+    # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 2 = AMF. On this OCP's
+    # block-banded KKT matrix the automatic choice (7) measured 14.6 ms against 8.4 ms CPU per
+    # solve for AMD (0) at ph = 25 with both FOVs; AMF is AMD's equal there (-0.3 % callgrind
+    # instructions) and 14 % fewer instructions at ph = 50 / ch = 25. 0, 2, 4, 5, 6 or 7.
+    mumps_pivot_order: 2
     # MUMPS scaling (ICNTL(8)): 0 = none. The OCP is already well scaled (metres, radians,
     # newtons) and the automatic scaling (77) is recomputed at every factorisation.
     mumps_scaling: 0
+    # MUMPS workspace over its own estimate (ICNTL(14)) [%]. Ipopt's default 1000 allocates 11x
+    # the estimate at every factorisation; 10 measured the same (callgrind instructions within
+    # 0.1 %, CPU time within noise) with a tenth of the memory. >= 0.
+    # Other MUMPS/Ipopt options measured at ph = 25 with both FOVs (callgrind, instructions per
+    # closed-loop step, 77 M with AMD): mumps_pivot_order 2 (AMF) / 5 (METIS) -0.3 %,
+    # 6 (QAMD) +0.5 %, 4 (PORD) +20 %; mumps_permuting_scaling 0 +8 %; mumps_pivtol 1e-8,
+    # linear_system_scaling none, print_timing_statistics no: no change. ~700 tiny fronts: MUMPS's
+    # per-front overhead (not flops, not options) dominates the factorisation and back-solves.
+    mumps_mem_percent: 10
+    # Relative relaxation of the variable bounds inside Ipopt (its default 1e-8). 0: the thrust
+    # bounds and slacks >= 0 are exact, so a returned slack is never below 0 (the same iterations
+    # and instruction count as 1e-8 here). The comparator gets the same value.
+    bound_relax_factor: 0.0
     # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
     # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).
     # The same problem; the copies keep the KKT matrix banded, where an eliminated u_{ch-1} couples

@@ -70,27 +70,22 @@ struct MpcController::Impl {
   /** Ipopt options, set once (see config/mpc.yaml for why each suits the MPC). */
   void configureIpopt() {
     Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
-    o->SetNumericValue("tol", settings.tol);
-    o->SetNumericValue("acceptable_tol", settings.acceptable_tol);
-    o->SetIntegerValue("acceptable_iter", settings.acceptable_iter);
-    o->SetIntegerValue("max_iter", settings.max_iter);
-    o->SetStringValue("mu_strategy", settings.mu_strategy);
-    o->SetNumericValue("mu_init", settings.mu_init);
-    o->SetStringValue("linear_solver", settings.linear_solver);
-    o->SetIntegerValue("print_level", settings.print_level);
-    o->SetStringValue("sb", "yes");  // no banner
-    o->SetStringValue("hessian_approximation",
-                      settings.hessian == HessianMode::kExact ? "exact" : "limited-memory");
-    o->SetNumericValue("bound_push", settings.bound_push);
-    o->SetNumericValue("bound_frac", settings.bound_push);
-    o->SetNumericValue("warm_start_bound_push", settings.bound_push);
-    o->SetNumericValue("warm_start_bound_frac", settings.bound_push);
-    o->SetNumericValue("warm_start_slack_bound_push", settings.bound_push);
-    o->SetNumericValue("warm_start_slack_bound_frac", settings.bound_push);
-    o->SetNumericValue("warm_start_mult_bound_push", settings.mult_bound_push);
+    for (const IpoptOption& opt : ipoptOptions(settings)) {
+      bool ok = true;
+      switch (opt.type) {
+        case IpoptOption::Type::kString:
+          ok = o->SetStringValue(opt.name, opt.text);
+          break;
+        case IpoptOption::Type::kNumber:
+          ok = o->SetNumericValue(opt.name, opt.number);
+          break;
+        case IpoptOption::Type::kInteger:
+          ok = o->SetIntegerValue(opt.name, static_cast<int>(opt.number));
+          break;
+      }
+      if (!ok) throw ConfigError("mpc.solver: Ipopt rejected the option " + opt.name);
+    }
     o->SetStringValue("warm_start_init_point", "no");
-    o->SetIntegerValue("mumps_pivot_order", settings.mumps_pivot_order);
-    o->SetIntegerValue("mumps_scaling", settings.mumps_scaling);
     warm_dual_option = false;
     const Ipopt::ApplicationReturnStatus st = app->Initialize();
     if (st != Ipopt::Solve_Succeeded) {

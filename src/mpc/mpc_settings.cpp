@@ -64,6 +64,10 @@ void validateMpcSettings(const MpcSettings& s) {
          formatNumber(s.acceptable_tol));
   if (s.max_iter < 1) fail("solver.max_iter: must be >= 1, got " + std::to_string(s.max_iter));
   if (!(s.mu_init > 0.0)) fail("solver.mu_init: must be > 0, got " + formatNumber(s.mu_init));
+  if (s.mumps_mem_percent < 0)
+    fail("solver.mumps_mem_percent: must be >= 0, got " + std::to_string(s.mumps_mem_percent));
+  if (!(s.bound_relax_factor >= 0.0 && s.bound_relax_factor <= 1.0))
+    fail("solver.bound_relax_factor: must be in [0, 1], got " + formatNumber(s.bound_relax_factor));
   if (!(s.time_budget_ms >= 0.0) || !std::isfinite(s.time_budget_ms))
     fail("solver.time_budget_ms: must be finite and >= 0, got " + formatNumber(s.time_budget_ms));
 }
@@ -133,6 +137,8 @@ MpcSettings parseMpcSettings(YamlMap map) {
                                       std::to_string(s.mumps_pivot_order));
     }
     s.mumps_scaling = o.getInt("mumps_scaling", -2, 77);
+    s.mumps_mem_percent = o.getInt("mumps_mem_percent", 0, 100000);
+    s.bound_relax_factor = o.getDouble("bound_relax_factor", 0.0, 1.0);
     s.print_level = o.getInt("print_level", 0, 12);
     s.time_budget_ms = o.getDouble("time_budget_ms", 0.0, 1e6);
     o.finish();
@@ -140,6 +146,42 @@ MpcSettings parseMpcSettings(YamlMap map) {
   map.finish();
   validateMpcSettings(s);
   return s;
+}
+
+std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
+  std::vector<IpoptOption> o;
+  auto str = [&o](const char* name, const std::string& v) {
+    o.push_back({name, IpoptOption::Type::kString, v, 0.0});
+  };
+  auto num = [&o](const char* name, double v) {
+    o.push_back({name, IpoptOption::Type::kNumber, "", v});
+  };
+  auto integer = [&o](const char* name, int v) {
+    o.push_back({name, IpoptOption::Type::kInteger, "", static_cast<double>(v)});
+  };
+  num("tol", s.tol);
+  num("acceptable_tol", s.acceptable_tol);
+  integer("acceptable_iter", s.acceptable_iter);
+  integer("max_iter", s.max_iter);
+  str("mu_strategy", s.mu_strategy);
+  num("mu_init", s.mu_init);
+  str("linear_solver", s.linear_solver);
+  integer("print_level", s.print_level);
+  str("sb", "yes");  // no banner
+  str("hessian_approximation", s.hessian == HessianMode::kExact ? "exact" : "limited-memory");
+  for (const char* name : {"bound_push", "bound_frac", "warm_start_bound_push", "warm_start_bound_frac",
+                           "warm_start_slack_bound_push", "warm_start_slack_bound_frac"}) {
+    num(name, s.bound_push);
+  }
+  num("warm_start_mult_bound_push", s.mult_bound_push);
+  num("bound_relax_factor", s.bound_relax_factor);
+  // Ipopt 3.11's default, stated because Ipopt 3.14 (the comparator's) changed it to "no": the
+  // returned point is projected into the original bounds (slacks ≥ 0, thrusts within ±40 N).
+  str("honor_original_bounds", "yes");
+  integer("mumps_pivot_order", s.mumps_pivot_order);
+  integer("mumps_scaling", s.mumps_scaling);
+  integer("mumps_mem_percent", s.mumps_mem_percent);
+  return o;
 }
 
 MpcSettings loadMpcSettings(const std::string& file) {

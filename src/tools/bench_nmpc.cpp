@@ -193,6 +193,20 @@ double percentile(std::vector<double> v, double p) {
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
 
+void setOption(const Ipopt::SmartPtr<Ipopt::OptionsList>& o, const IpoptOption& opt) {
+  switch (opt.type) {
+    case IpoptOption::Type::kString:
+      o->SetStringValue(opt.name, opt.text);
+      break;
+    case IpoptOption::Type::kNumber:
+      o->SetNumericValue(opt.name, opt.number);
+      break;
+    case IpoptOption::Type::kInteger:
+      o->SetIntegerValue(opt.name, static_cast<int>(opt.number));
+      break;
+  }
+}
+
 /** The tight re-solve (tol = 1e-8, primal start from the same guess, untimed). */
 class TightSolver {
  public:
@@ -206,18 +220,11 @@ class TightSolver {
     MpcModel model(auv.params);
     nlp_ = new DockingNlp(t, model, auv.camera);
     app_ = IpoptApplicationFactory();
+    // The loop's options (mpc_settings.h ipoptOptions) with the tight tolerances, primal start.
+    t.print_level = 0;
     auto o = app_->Options();
-    o->SetNumericValue("tol", t.tol);
-    o->SetNumericValue("acceptable_tol", t.acceptable_tol);
-    o->SetIntegerValue("acceptable_iter", t.acceptable_iter);
-    o->SetIntegerValue("max_iter", t.max_iter);
-    o->SetStringValue("mu_strategy", t.mu_strategy);
-    o->SetNumericValue("mu_init", t.mu_init);
-    o->SetStringValue("linear_solver", "mumps");
-    o->SetIntegerValue("mumps_pivot_order", t.mumps_pivot_order);
-    o->SetIntegerValue("mumps_scaling", t.mumps_scaling);
-    o->SetIntegerValue("print_level", 0);
-    o->SetStringValue("sb", "yes");
+    for (const IpoptOption& opt : ipoptOptions(t)) setOption(o, opt);
+    o->SetStringValue("warm_start_init_point", "no");
     app_->Initialize();
   }
   void solve(const Vec12& x0, const MpcResult& r, double* cost, std::string* status) {
@@ -297,7 +304,39 @@ int main(int argc, char** argv) {
   j.key("acceptable_iter"); j.num(s.acceptable_iter); j.s += ",";
   j.key("max_iter"); j.num(s.max_iter); j.s += ",";
   j.key("mu_strategy"); j.str(s.mu_strategy); j.s += ",";
-  j.key("mu_init"); j.num(s.mu_init);
+  j.key("mu_init"); j.num(s.mu_init); j.s += ",";
+  j.key("held_input_copies"); j.s += s.held_input_copies ? "true" : "false"; j.s += ",";
+  j.key("bound_push"); j.num(s.bound_push); j.s += ",";
+  j.key("mult_bound_push"); j.num(s.mult_bound_push); j.s += ",";
+  // Every other Ipopt option of the loop, verbatim, so that the comparator runs Ipopt with
+  // exactly our options (the keys above it sets itself; the tight solve changes tol).
+  j.key("ipopt_options");
+  j.s += "{";
+  {
+    const std::vector<std::string> own = {"tol", "acceptable_tol", "acceptable_iter", "max_iter",
+                                          "mu_strategy", "mu_init", "print_level", "sb",
+                                          "hessian_approximation", "bound_push", "bound_frac",
+                                          "warm_start_bound_push", "warm_start_bound_frac",
+                                          "warm_start_slack_bound_push",
+                                          "warm_start_slack_bound_frac",
+                                          "warm_start_mult_bound_push"};
+    bool first = true;
+    for (const IpoptOption& opt : ipoptOptions(s)) {
+      if (std::find(own.begin(), own.end(), opt.name) != own.end()) continue;
+      if (!first) j.s += ",";
+      first = false;
+      j.key(opt.name.c_str());
+      if (opt.type == IpoptOption::Type::kString) {
+        j.str(opt.text);
+      } else {
+        j.num(opt.number);
+        // A numeric option keeps a decimal point (Python float), an integer one does not.
+        if (opt.type == IpoptOption::Type::kNumber && j.s.find_last_of(".eE") < j.s.rfind(':'))
+          j.s += ".0";
+      }
+    }
+  }
+  j.s += "}";
   j.s += "},";
   j.key("vehicle");
   j.s += "{";
@@ -432,6 +471,7 @@ int main(int argc, char** argv) {
         j.key("ours");
         j.s += "{";
         j.key("ms"); j.num(r.solve_ms); j.s += ",";
+        j.key("cpu_ms"); j.num(cpu_ms.back()); j.s += ",";
         j.key("iters"); j.num(r.iterations); j.s += ",";
         j.key("cost"); j.num(r.cost); j.s += ",";
         j.key("status"); j.str(toString(r.status)); j.s += ",";

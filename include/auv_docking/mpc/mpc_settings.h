@@ -1,6 +1,7 @@
 #pragma once
 // Settings of the docking NMPC (SPEC §5, §6, §8) and their strict loader (config/mpc.yaml).
 #include <string>
+#include <vector>
 
 #include "auv_docking/config/yaml_reader.h"
 #include "auv_docking/model/mpc_model.h"
@@ -86,16 +87,36 @@ struct MpcSettings {
   std::string linear_solver = "mumps";
   /** Ipopt mumps_pivot_order (MUMPS ICNTL(7)): fill-reducing ordering of the KKT matrix,
    *  0 = AMD, 2 = AMF, 4 = PORD, 5 = METIS, 6 = QAMD, 7 = automatic. */
-  int mumps_pivot_order = 0;
+  int mumps_pivot_order = 2;
   /** Ipopt mumps_scaling (MUMPS ICNTL(8)): 0 = none, 77 = automatic (recomputed every
    *  factorisation). */
   int mumps_scaling = 0;
+  /** Ipopt mumps_mem_percent (MUMPS ICNTL(14)): extra workspace of each factorisation over
+   *  MUMPS's estimate [%]. Ipopt's default is 1000. */
+  int mumps_mem_percent = 10;
+  /** Ipopt bound_relax_factor: relative relaxation of the variable bounds (thrusts, slacks ≥ 0)
+   *  inside the interior-point method. 0 = the bounds are exact (slacks never below 0). */
+  double bound_relax_factor = 0.0;
   /** Ipopt print_level (0 = silent; the library never prints otherwise). */
   int print_level = 0;
   /** Wall-clock budget per solve [ms]; Ipopt is stopped after the iteration that exceeds it and
    *  the solve reports kBudgetHit. 0 disables the budget. */
   double time_budget_ms = 15.0;
 };
+
+/** One Ipopt option (name and value) as MpcController sets it on its IpoptApplication. */
+struct IpoptOption {
+  enum class Type { kString, kNumber, kInteger };
+  std::string name;
+  Type type = Type::kString;
+  std::string text;    ///< value of a string option
+  double number = 0.0; ///< value of a numeric or integer option
+};
+
+/** Every Ipopt option the controller sets from `settings` before its first solve (the same list
+ *  that bench_nmpc dumps for the CasADi comparator, so both sides run Ipopt identically).
+ *  warm_start_init_point and warm_start_same_structure are switched per solve and not listed. */
+std::vector<IpoptOption> ipoptOptions(const MpcSettings& settings);
 
 /** Parse an mpc map (keys as in config/mpc.yaml, below its top-level `mpc:`). Every key is
  *  required; unknown keys and bad values throw ConfigError naming the key and the value. */
