@@ -70,6 +70,39 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_EQ(file.mumps_pivot_order, code.mumps_pivot_order);
   EXPECT_EQ(file.mumps_scaling, code.mumps_scaling);
   EXPECT_DOUBLE_EQ(file.bound_push, code.bound_push);
+  EXPECT_EQ(file.mumps_mem_percent, code.mumps_mem_percent);
+  EXPECT_DOUBLE_EQ(file.bound_relax_factor, code.bound_relax_factor);
+}
+
+TEST(MpcSettings, IpoptOptionListCarriesEverySolverSetting) {
+  // The one list the controller applies and bench_nmpc dumps for the comparator.
+  MpcSettings s = loadMpcSettings(kFile);
+  s.mumps_mem_percent = 37;
+  s.bound_relax_factor = 2.5e-9;
+  s.bound_push = 3e-3;
+  const std::vector<IpoptOption> opts = ipoptOptions(s);
+  auto find = [&opts](const std::string& name) -> const IpoptOption* {
+    for (const IpoptOption& o : opts) {
+      if (o.name == name) return &o;
+    }
+    return nullptr;
+  };
+  for (const char* name : {"tol", "acceptable_tol", "acceptable_iter", "max_iter", "mu_strategy",
+                           "mu_init", "linear_solver", "mumps_pivot_order", "mumps_scaling",
+                           "mumps_mem_percent", "bound_relax_factor", "honor_original_bounds",
+                           "bound_push", "bound_frac", "warm_start_bound_push",
+                           "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
+    EXPECT_NE(find(name), nullptr) << name;
+  }
+  ASSERT_NE(find("mumps_mem_percent"), nullptr);
+  EXPECT_EQ(find("mumps_mem_percent")->type, IpoptOption::Type::kInteger);
+  EXPECT_EQ(find("mumps_mem_percent")->number, 37.0);
+  EXPECT_EQ(find("bound_relax_factor")->type, IpoptOption::Type::kNumber);
+  EXPECT_EQ(find("bound_relax_factor")->number, 2.5e-9);
+  EXPECT_EQ(find("warm_start_bound_frac")->number, 3e-3);
+  EXPECT_EQ(find("honor_original_bounds")->text, "yes");
+  // Switched per solve by the controller, so never in the fixed list.
+  EXPECT_EQ(find("warm_start_init_point"), nullptr);
 }
 
 TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
@@ -91,6 +124,8 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"predictor: disturbance_aware", "predictor: psychic", "mpc.prediction.predictor", "psychic"},
       {"tol: 1.0e-6", "tol: 2", "mpc.solver.tol", "2"},
       {"hessian: exact", "hessian: bfgs", "mpc.solver.hessian", "bfgs"},
+      {"mumps_mem_percent: 10", "mumps_mem_percent: -5", "mpc.solver.mumps_mem_percent", "-5"},
+      {"bound_relax_factor: 0.0", "bound_relax_factor: 2", "mpc.solver.bound_relax_factor", "2"},
   };
   for (const Case& c : cases) {
     const std::string err = errorOfEdited(c.from, c.to);
