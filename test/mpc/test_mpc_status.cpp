@@ -107,6 +107,24 @@ TEST(MpcStatus, TinyTimeBudgetReportsBudgetHitWithABoundedFiniteCommand) {
   }
 }
 
+TEST(MpcStatus, IterationLimitAlsoReportsBudgetHit) {
+  // mpc_controller.cpp maps Ipopt's Maximum_Iterations_Exceeded to kBudgetHit as well (same
+  // handling: the iterate is used only if dynamically consistent, else the fallback).
+  const VehicleConfig veh = statusVehicle();
+  MpcSettings s = statusSettings(true);
+  s.max_iter = 1;
+  MpcController mpc(s, veh, veh);
+  Vec12 x_auv, x_ds;
+  statusStaticStart(&x_auv, &x_ds);
+  const MpcResult r = mpc.step(0.0, x_auv, x_ds);
+  EXPECT_EQ(r.status, SolveStatus::kBudgetHit) << toString(r.status);
+  EXPECT_EQ(r.iterations, 1);
+  expectFiniteWithinBounds(r.command, veh.params, "max_iter 1");
+  if (r.used_fallback) {
+    EXPECT_EQ(r.command, Vec8::Zero());  // no previous plan
+  }
+}
+
 TEST(MpcStatus, ZeroBudgetMeansNoBudget) {
   // time_budget_ms = 0 disables the budget (mpc_settings.h): the same first solve converges.
   const VehicleConfig veh = statusVehicle();
@@ -562,8 +580,8 @@ StatusLoop runStatusStatic(const MpcSettings& s, double t_max) {
 }  // namespace
 
 // L-BFGS (Ipopt's limited-memory Hessian) on the static scenario, every constraint on, soft. At the
-// real ph = 25, dt = 0.02 it docks too, but each solve runs into max_iter (50) and the loop takes
-// ~70 s of CPU, beyond this file's budget; with max_iter 10 (≈ a 15 ms budget) it does not dock
+// real ph = 25, dt = 0.02 it docks within 8 s too, but nearly every solve runs into max_iter (50)
+// and the loop took ~70 s (on a loaded 2-core machine), beyond this file's budget; with max_iter 10 (≈ a 15 ms budget) it does not dock
 // in 8 s (0.32 m left). So this runs the same 0.5 s look-ahead at ph = 10, ch = 6, dt = 0.05:
 // measured docked at 7.9 s (exact Hessian at ph = 25: 6.2 s, test_mpc_controller.cpp), ~60 % of
 // the solves ending at max_iter; the 10 s limit leaves ~25 % margin.
