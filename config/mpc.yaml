@@ -110,6 +110,11 @@ mpc:
     # bounds and slacks >= 0 are exact, so a returned slack is never below 0 (the same iterations
     # and instruction count as 1e-8 here). The comparator gets the same value.
     bound_relax_factor: 0.0
+    # Ipopt fast_step_computation: true = no residual computation / iterative refinement after
+    # each KKT solve. Measured at ph = 25 with both FOVs: -14 % callgrind instructions per step
+    # (77 M -> 66 M; -14 % at ph = 50 too), the same iteration counts, and costs equal to the
+    # comparator's (which gets the same option) to ~1e-14 at tol 1e-8 (results/bench.md).
+    fast_step_computation: true
     # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
     # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).
     # The same problem; the copies keep the KKT matrix banded, where an eliminated u_{ch-1} couples

@@ -139,6 +139,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.mumps_scaling = o.getInt("mumps_scaling", -2, 77);
     s.mumps_mem_percent = o.getInt("mumps_mem_percent", 0, 100000);
     s.bound_relax_factor = o.getDouble("bound_relax_factor", 0.0, 1.0);
+    s.fast_step_computation = o.getBool("fast_step_computation");
     s.print_level = o.getInt("print_level", 0, 12);
     s.time_budget_ms = o.getDouble("time_budget_ms", 0.0, 1e6);
     o.finish();
@@ -178,6 +179,7 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
   // Ipopt 3.11's default, stated because Ipopt 3.14 (the comparator's) changed it to "no": the
   // returned point is projected into the original bounds (slacks ≥ 0, thrusts within ±40 N).
   str("honor_original_bounds", "yes");
+  str("fast_step_computation", s.fast_step_computation ? "yes" : "no");
   integer("mumps_pivot_order", s.mumps_pivot_order);
   integer("mumps_scaling", s.mumps_scaling);
   integer("mumps_mem_percent", s.mumps_mem_percent);

@@ -72,6 +72,7 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.bound_push, code.bound_push);
   EXPECT_EQ(file.mumps_mem_percent, code.mumps_mem_percent);
   EXPECT_DOUBLE_EQ(file.bound_relax_factor, code.bound_relax_factor);
+  EXPECT_EQ(file.fast_step_computation, code.fast_step_computation);
 }
 
 TEST(MpcSettings, IpoptOptionListCarriesEverySolverSetting) {
@@ -90,6 +91,7 @@ TEST(MpcSettings, IpoptOptionListCarriesEverySolverSetting) {
   for (const char* name : {"tol", "acceptable_tol", "acceptable_iter", "max_iter", "mu_strategy",
                            "mu_init", "linear_solver", "mumps_pivot_order", "mumps_scaling",
                            "mumps_mem_percent", "bound_relax_factor", "honor_original_bounds",
+                           "fast_step_computation",
                            "bound_push", "bound_frac", "warm_start_bound_push",
                            "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
     EXPECT_NE(find(name), nullptr) << name;

@@ -97,6 +97,9 @@ struct MpcSettings {
   /** Ipopt bound_relax_factor: relative relaxation of the variable bounds (thrusts, slacks ≥ 0)
    *  inside the interior-point method. 0 = the bounds are exact (slacks never below 0). */
   double bound_relax_factor = 0.0;
+  /** Ipopt fast_step_computation: trust the KKT solve (no residual check, no iterative
+   *  refinement of the search direction). */
+  bool fast_step_computation = true;
   /** Ipopt print_level (0 = silent; the library never prints otherwise). */
   int print_level = 0;
   /** Wall-clock budget per solve [ms]; Ipopt is stopped after the iteration that exceeds it and
