@@ -1,6 +1,7 @@
 #include "auv_docking/sim/simulator.h"
 
 #include <ode/ode.h>
+#include <ode/threading_impl.h>
 
 #include <cmath>
 #include <mutex>
@@ -202,8 +203,19 @@ struct UnderwaterSimulator::Impl {
     // No gravity in ODE: weight and buoyancy are both in the model's g(Θ) (2.7).
     dWorldSetGravity(world, 0.0, 0.0, 0.0);
     dWorldSetAutoDisableFlag(world, 0);
+    // Each world gets its own (single-threaded) stepping implementation: without one, ODE steps
+    // every world through one process-wide default whose job bookkeeping is not thread-safe, and
+    // two simulators stepping in two threads abort inside ODE (seen: "ODE INTERNAL ERROR 1:
+    // current_job->m_dependencies_count != 0").
+    threading = dThreadingAllocateSelfThreadedImplementation();
+    if (threading == nullptr) throw std::runtime_error("UnderwaterSimulator: cannot allocate ODE threading");
+    dWorldSetStepThreadingImplementation(world, dThreadingImplementationGetFunctions(threading), threading);
   }
-  ~Impl() { dWorldDestroy(world); }
+  ~Impl() {
+    dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
+    dWorldDestroy(world);
+    dThreadingFreeImplementation(threading);
+  }
 
   void step(double h) {
     const bool heun = settings.integrator == SimIntegrator::kHeun;
@@ -241,6 +253,7 @@ struct UnderwaterSimulator::Impl {
 
   SimSettings settings;
   dWorldID world;
+  dThreadingImplementationID threading = nullptr;
   Vehicle auv;
   Vehicle ds;
   Vec8 command = Vec8::Zero();  ///< saturated command [N]
