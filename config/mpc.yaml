@@ -88,7 +88,7 @@ mpc:
     mult_bound_push: 1.0e-4
     # Sparse symmetric indefinite solver of the KKT systems: MUMPS (the one built into Debian's
     # Ipopt); the KKT matrix of a multiple-shooting OCP is block-banded and factors in ~0.1 ms.
-    linear_solver: mumps
+    linear_solver: ldl
     # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 2 = AMF. On this OCP's
     # block-banded KKT matrix the automatic choice (7) measured 14.6 ms against 8.4 ms CPU per
     # solve for AMD (0) at ph = 25 with both FOVs; AMF is AMD's equal there (-0.3 % callgrind

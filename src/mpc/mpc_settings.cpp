@@ -1,5 +1,7 @@
 #include "auv_docking/mpc/mpc_settings.h"
 
+#include "auv_docking/mpc/ipopt_ldl.h"
+
 #include <cmath>
 #include <limits>
 
@@ -55,9 +57,8 @@ void validateMpcSettings(const MpcSettings& s) {
     fail("constraints.soft_penalty: must be finite and > 0, got " + formatNumber(s.soft_penalty));
   if (s.mu_strategy != "monotone" && s.mu_strategy != "adaptive")
     fail("solver.mu_strategy: must be one of monotone, adaptive, got " + s.mu_strategy);
-  if (s.linear_solver != "mumps")
-    fail("solver.linear_solver: must be mumps (the only solver in this Ipopt), got " +
-         s.linear_solver);
+  if (s.linear_solver != "mumps" && s.linear_solver != "ldl")
+    fail("solver.linear_solver: must be ldl or mumps, got " + s.linear_solver);
   if (!(s.tol > 0.0)) fail("solver.tol: must be > 0, got " + formatNumber(s.tol));
   if (!(s.acceptable_tol >= s.tol))
     fail("solver.acceptable_tol: must be >= tol (" + formatNumber(s.tol) + "), got " +
@@ -130,7 +131,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
                        : WarmStart::kPrimalDual;
     s.bound_push = o.getDouble("bound_push", 1e-12, 0.5);
     s.mult_bound_push = o.getDouble("mult_bound_push", 1e-12, 1e3);
-    s.linear_solver = o.getChoice("linear_solver", {"mumps"});
+    s.linear_solver = o.getChoice("linear_solver", {"ldl", "mumps"});
     s.mumps_pivot_order = o.getInt("mumps_pivot_order", 0, 7);
     if (s.mumps_pivot_order == 1 || s.mumps_pivot_order == 3) {
       o.fail("mumps_pivot_order", "must be 0, 2, 4, 5, 6 or 7 (1 needs a user ordering, 3 SCOTCH), got " +
@@ -166,7 +167,15 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
   integer("max_iter", s.max_iter);
   str("mu_strategy", s.mu_strategy);
   num("mu_init", s.mu_init);
-  str("linear_solver", s.linear_solver);
+  if (s.linear_solver == "ldl") {
+    // Our SparseLdl, installed into Ipopt as its MA27 (ipopt_ldl.h). Registering here means that
+    // every IpoptApplication configured from these options has it.
+    registerSparseLdlWithIpopt();
+    str("linear_solver", "ma27");
+    str("linear_system_scaling", "none");  // MC19 (MA27's default scaling) is not available
+  } else {
+    str("linear_solver", s.linear_solver);
+  }
   integer("print_level", s.print_level);
   str("sb", "yes");  // no banner
   str("hessian_approximation", s.hessian == HessianMode::kExact ? "exact" : "limited-memory");

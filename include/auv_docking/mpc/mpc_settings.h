@@ -83,8 +83,9 @@ struct MpcSettings {
   double bound_push = 1e-4;
   /** Ipopt warm_start_mult_bound_push: minimum of the initial bound multipliers. */
   double mult_bound_push = 1e-4;
-  /** Ipopt linear_solver (only "mumps" is built into this Ipopt). */
-  std::string linear_solver = "mumps";
+  /** KKT solver: "ldl" (SparseLdl, sparse_ldl.h, installed as Ipopt's MA27) or "mumps" (the one
+   *  built into Debian's Ipopt). */
+  std::string linear_solver = "ldl";
   /** Ipopt mumps_pivot_order (MUMPS ICNTL(7)): fill-reducing ordering of the KKT matrix,
    *  0 = AMD, 2 = AMF, 4 = PORD, 5 = METIS, 6 = QAMD, 7 = automatic. */
   int mumps_pivot_order = 2;

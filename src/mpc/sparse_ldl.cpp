@@ -1,0 +1,498 @@
+#include "auv_docking/mpc/sparse_ldl.h"
+
+#include <algorithm>
+#include <array>
+#include <iterator>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace auv_docking {
+
+void SparseLdl::setPattern(int n, int nz, const int* rows, const int* cols, int base) {
+  if (n < 0 || nz < 0) {
+    throw std::invalid_argument("SparseLdl: n = " + std::to_string(n) + ", nz = " + std::to_string(nz));
+  }
+  n_ = n;
+  std::vector<std::int64_t> keys(nz);
+  for (int k = 0; k < nz; ++k) {
+    const int r = rows[k] - base;
+    const int c = cols[k] - base;
+    if (r < 0 || r >= n || c < 0 || c >= n) {
+      throw std::invalid_argument("SparseLdl: entry " + std::to_string(k) + " at (" +
+                                  std::to_string(rows[k]) + ", " + std::to_string(cols[k]) +
+                                  ") is outside a " + std::to_string(n) + "x" + std::to_string(n) +
+                                  " matrix with index base " + std::to_string(base));
+    }
+    const int i = std::max(r, c);
+    const int j = std::min(r, c);
+    keys[k] = static_cast<std::int64_t>(i) * n + j;
+  }
+  std::vector<std::int64_t> unique = keys;
+  std::sort(unique.begin(), unique.end());
+  unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
+  ent_i_.resize(unique.size());
+  ent_j_.resize(unique.size());
+  for (std::size_t e = 0; e < unique.size(); ++e) {
+    ent_i_[e] = static_cast<int>(unique[e] / n);
+    ent_j_[e] = static_cast<int>(unique[e] % n);
+  }
+  input_to_entry_.resize(nz);
+  for (int k = 0; k < nz; ++k) {
+    input_to_entry_[k] =
+        static_cast<int>(std::lower_bound(unique.begin(), unique.end(), keys[k]) - unique.begin());
+  }
+  analysed_ = false;
+  force_weak_.assign(n, 0);
+  entry_vals_.assign(unique.size(), 0.0);
+  work_.assign(n, 0.0);
+  work2_.assign(n, 0.0);
+  stats_ = Stats();
+  stats_.n = n;
+}
+
+void SparseLdl::analyse(const std::vector<double>& ev) {
+  const int n = n_;
+  ++stats_.analyses;
+  // Diagonal, largest off-diagonal, adjacency with |values|.
+  std::vector<double> diag(n, 0.0), offmax(n, 0.0);
+  std::vector<std::vector<std::pair<int, double>>> adj(n);
+  for (std::size_t e = 0; e < ev.size(); ++e) {
+    const int i = ent_i_[e], j = ent_j_[e];
+    const double a = std::fabs(ev[e]);
+    if (i == j) {
+      diag[i] = a;
+    } else {
+      adj[i].push_back({j, a});
+      adj[j].push_back({i, a});
+      offmax[i] = std::max(offmax[i], a);
+      offmax[j] = std::max(offmax[j], a);
+    }
+  }
+  std::vector<char> weak(n, 0);
+  for (int i = 0; i < n; ++i) {
+    weak[i] = force_weak_[i] || !(diag[i] >= opt_.weak_ratio * offmax[i]) || diag[i] == 0.0;
+  }
+  // Pair every weak row with a neighbour (a weak one first: a dual with its primal of zero
+  // curvature, or a dual with a state), fewest candidates first.
+  std::vector<int> mate(n, -1);
+  std::vector<int> weak_rows;
+  std::vector<int> candidates(n, 0);
+  for (int i = 0; i < n; ++i) {
+    if (!weak[i]) continue;
+    weak_rows.push_back(i);
+    for (const auto& nb : adj[i]) candidates[i] += (nb.second > 0.0 && weak[nb.first]) ? 1 : 0;
+  }
+  std::stable_sort(weak_rows.begin(), weak_rows.end(),
+                   [&](int a, int b) { return candidates[a] < candidates[b]; });
+  for (int i : weak_rows) {
+    if (mate[i] >= 0) continue;
+    int best = -1;
+    double best_val = 0.0;
+    for (int pass = 0; pass < 2 && best < 0; ++pass) {
+      for (const auto& nb : adj[i]) {
+        const int j = nb.first;
+        if (mate[j] >= 0 || nb.second <= 0.0) continue;
+        if (pass == 0 && !weak[j]) continue;
+        if (nb.second > best_val) {
+          best_val = nb.second;
+          best = j;
+        }
+      }
+    }
+    if (best >= 0) {
+      mate[i] = best;
+      mate[best] = i;
+    }
+  }
+  // A weak row left alone: free a neighbour j by re-pairing its mate k with another free
+  // neighbour of k (a short augmenting path i - j = k - l).
+  for (int i : weak_rows) {
+    if (mate[i] >= 0) continue;
+    bool done_i = false;
+    for (const auto& nj : adj[i]) {
+      const int j = nj.first, k = mate[j];
+      if (nj.second <= 0.0 || k < 0 || k == i) continue;
+      for (const auto& nl : adj[k]) {
+        const int l = nl.first;
+        if (l == i || l == j || mate[l] >= 0 || nl.second <= 0.0) continue;
+        mate[k] = l;
+        mate[l] = k;
+        mate[i] = j;
+        mate[j] = i;
+        done_i = true;
+        break;
+      }
+      if (done_i) break;
+    }
+  }
+  // Pivot groups (1 or 2 rows) and their graph.
+  std::vector<int> group_of(n, -1);
+  std::vector<std::array<int, 2>> members;
+  std::vector<int> width;
+  for (int i = 0; i < n; ++i) {
+    if (group_of[i] >= 0) continue;
+    const int g = static_cast<int>(members.size());
+    group_of[i] = g;
+    if (mate[i] >= 0) {
+      group_of[mate[i]] = g;
+      members.push_back({i, mate[i]});
+      width.push_back(2);
+    } else {
+      members.push_back({i, -1});
+      width.push_back(1);
+    }
+  }
+  const int ng = static_cast<int>(members.size());
+  std::vector<std::vector<int>> nb(ng);
+  for (std::size_t e = 0; e < ev.size(); ++e) {
+    const int gi = group_of[ent_i_[e]], gj = group_of[ent_j_[e]];
+    if (gi == gj) continue;
+    nb[gi].push_back(gj);
+    nb[gj].push_back(gi);
+  }
+  std::vector<int> degree(ng, 0);
+  for (int g = 0; g < ng; ++g) {
+    std::sort(nb[g].begin(), nb[g].end());
+    nb[g].erase(std::unique(nb[g].begin(), nb[g].end()), nb[g].end());
+    for (int q : nb[g]) degree[g] += width[q];
+  }
+  // Exact minimum degree on the group graph; the neighbours at elimination are the pattern of
+  // the group's block column of L.
+  std::vector<char> done(ng, 0);
+  std::vector<int> order;
+  order.reserve(ng);
+  std::vector<std::vector<int>> pattern(ng);
+  std::vector<int> merged;
+  for (int step = 0; step < ng; ++step) {
+    int p = -1;
+    for (int g = 0; g < ng; ++g) {
+      if (!done[g] && (p < 0 || degree[g] < degree[p])) p = g;
+    }
+    done[p] = 1;
+    order.push_back(p);
+    pattern[p] = nb[p];
+    for (int q : nb[p]) {
+      merged.clear();
+      std::set_union(nb[q].begin(), nb[q].end(), nb[p].begin(), nb[p].end(),
+                     std::back_inserter(merged));
+      nb[q].clear();
+      degree[q] = 0;
+      for (int r : merged) {
+        if (r == p || r == q) continue;
+        nb[q].push_back(r);
+        degree[q] += width[r];
+      }
+    }
+    nb[p].clear();
+    nb[p].shrink_to_fit();
+  }
+  // Permuted scalar numbering: groups in elimination order, their rows consecutive.
+  perm_.assign(n, -1);
+  inv_perm_.assign(n, -1);
+  std::vector<int> group_first(ng, 0);
+  std::vector<int> block_index(ng, 0);
+  blocks_.assign(ng, Block());
+  int next = 0;
+  for (int t = 0; t < ng; ++t) {
+    const int g = order[t];
+    block_index[g] = t;
+    group_first[g] = next;
+    blocks_[t].width = width[g];
+    blocks_[t].first = next;
+    for (int a = 0; a < width[g]; ++a) {
+      perm_[next] = members[g][a];
+      inv_perm_[members[g][a]] = next;
+      ++next;
+    }
+  }
+  block_of_.assign(n, 0);
+  for (int t = 0; t < ng; ++t) {
+    for (int a = 0; a < blocks_[t].width; ++a) block_of_[blocks_[t].first + a] = t;
+  }
+  // Patterns of L per block (scalar rows, sorted) and value offsets.
+  rows_.clear();
+  std::int64_t vals = 0;
+  stats_.pivots_2x2 = 0;
+  for (int t = 0; t < ng; ++t) {
+    const int g = order[t];
+    Block& b = blocks_[t];
+    b.row_begin = static_cast<int>(rows_.size());
+    for (int q : pattern[g]) {
+      for (int a = 0; a < width[q]; ++a) rows_.push_back(group_first[q] + a);
+    }
+    std::sort(rows_.begin() + b.row_begin, rows_.end());
+    b.row_end = static_cast<int>(rows_.size());
+    b.val_begin = vals;
+    vals += static_cast<std::int64_t>(b.row_end - b.row_begin) * b.width;
+    if (b.width == 2) ++stats_.pivots_2x2;
+  }
+  stats_.factor_nonzeros = vals;
+  lval_.assign(vals, 0.0);
+  wval_.assign(vals, 0.0);
+  dinv_.assign(4 * static_cast<std::size_t>(ng), 0.0);
+  // Entries of A per permuted column (lower triangle).
+  acol_ptr_.assign(n + 1, 0);
+  for (std::size_t e = 0; e < ev.size(); ++e) {
+    const int c = std::min(inv_perm_[ent_i_[e]], inv_perm_[ent_j_[e]]);
+    ++acol_ptr_[c + 1];
+  }
+  std::partial_sum(acol_ptr_.begin(), acol_ptr_.end(), acol_ptr_.begin());
+  acol_row_.assign(ev.size(), 0);
+  acol_ent_.assign(ev.size(), 0);
+  std::vector<int> fill(acol_ptr_.begin(), acol_ptr_.end() - 1);
+  for (std::size_t e = 0; e < ev.size(); ++e) {
+    const int pi = inv_perm_[ent_i_[e]], pj = inv_perm_[ent_j_[e]];
+    const int c = std::min(pi, pj);
+    acol_row_[fill[c]] = std::max(pi, pj);
+    acol_ent_[fill[c]] = static_cast<int>(e);
+    ++fill[c];
+  }
+  // Left-looking updates: block J is updated by every earlier block K whose pattern holds J's
+  // rows, from the position of J's first row in K's pattern.
+  upd_ptr_.assign(ng + 1, 0);
+  for (int k = 0; k < ng; ++k) {
+    for (int idx = blocks_[k].row_begin; idx < blocks_[k].row_end; ++idx) {
+      const int j = block_of_[rows_[idx]];
+      if (blocks_[j].first == rows_[idx]) ++upd_ptr_[j + 1];
+    }
+  }
+  std::partial_sum(upd_ptr_.begin(), upd_ptr_.end(), upd_ptr_.begin());
+  upd_.assign(upd_ptr_[ng], Update());
+  std::vector<int> ufill(upd_ptr_.begin(), upd_ptr_.end() - 1);
+  for (int k = 0; k < ng; ++k) {
+    for (int idx = blocks_[k].row_begin; idx < blocks_[k].row_end; ++idx) {
+      const int j = block_of_[rows_[idx]];
+      if (blocks_[j].first == rows_[idx]) upd_[ufill[j]++] = {k, idx - blocks_[k].row_begin};
+    }
+  }
+  analysed_ = true;
+}
+
+SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<int>* bad_rows) {
+  const int nb = static_cast<int>(blocks_.size());
+  double* w[2] = {work_.data(), work2_.data()};
+  int neg = 0;
+  for (int t = 0; t < nb; ++t) {
+    const Block& bj = blocks_[t];
+    const int wj = bj.width;
+    const int c0 = bj.first;
+    // A's column(s).
+    for (int a = 0; a < wj; ++a) {
+      const int c = c0 + a;
+      for (int p = acol_ptr_[c]; p < acol_ptr_[c + 1]; ++p) w[a][acol_row_[p]] += ev[acol_ent_[p]];
+    }
+    // Updates from earlier blocks: w_a[r] -= L(r, K) · W(c_a, K)ᵀ.
+    for (int u = upd_ptr_[t]; u < upd_ptr_[t + 1]; ++u) {
+      const Block& bk = blocks_[upd_[u].block];
+      const int off = upd_[u].offset;
+      const int nr = bk.row_end - bk.row_begin;
+      const int* rk = rows_.data() + bk.row_begin;
+      const double* L = lval_.data() + bk.val_begin;
+      const double* W = wval_.data() + bk.val_begin;
+      if (bk.width == 1) {
+        for (int a = 0; a < wj; ++a) {
+          const double m = W[off + a];
+          if (m == 0.0) continue;
+          double* wa = w[a];
+          for (int idx = off + a; idx < nr; ++idx) wa[rk[idx]] -= L[idx] * m;
+        }
+      } else {
+        for (int a = 0; a < wj; ++a) {
+          const double m0 = W[2 * (off + a)], m1 = W[2 * (off + a) + 1];
+          double* wa = w[a];
+          for (int idx = off + a; idx < nr; ++idx) {
+            wa[rk[idx]] -= L[2 * idx] * m0 + L[2 * idx + 1] * m1;
+          }
+        }
+      }
+    }
+    // Pivot block D_J and its inverse.
+    const int* rj = rows_.data() + bj.row_begin;
+    const int nr = bj.row_end - bj.row_begin;
+    double colmax[2] = {0.0, 0.0};
+    for (int a = 0; a < wj; ++a) {
+      for (int idx = 0; idx < nr; ++idx) colmax[a] = std::max(colmax[a], std::fabs(w[a][rj[idx]]));
+    }
+    double* di = dinv_.data() + 4 * static_cast<std::size_t>(t);
+    bool bad = false;
+    if (wj == 1) {
+      const double d = w[0][c0];
+      bad = !std::isfinite(d) || d == 0.0 || std::fabs(d) <= opt_.singular_tol * colmax[0] ||
+            !std::isfinite(colmax[0]);
+      if (!bad) {
+        di[0] = 1.0 / d;
+        if (d < 0.0) ++neg;
+      }
+    } else {
+      const double a = w[0][c0], b = w[0][c0 + 1], c = w[1][c0 + 1];
+      const double det = a * c - b * b;
+      const double scale = std::max(std::fabs(a * c), b * b);
+      bad = !std::isfinite(det) || det == 0.0 || std::fabs(det) <= opt_.singular_tol * scale ||
+            !std::isfinite(colmax[0]) || !std::isfinite(colmax[1]);
+      if (!bad) {
+        di[0] = c / det;
+        di[1] = -b / det;
+        di[2] = -b / det;
+        di[3] = a / det;
+        if (det < 0.0) {
+          ++neg;
+        } else if (a < 0.0) {
+          neg += 2;
+        }
+      }
+    }
+    double* W = wval_.data() + bj.val_begin;
+    double* L = lval_.data() + bj.val_begin;
+    if (!bad) {
+      if (wj == 1) {
+        for (int idx = 0; idx < nr; ++idx) {
+          const double v = w[0][rj[idx]];
+          W[idx] = v;
+          L[idx] = v * di[0];
+        }
+      } else {
+        for (int idx = 0; idx < nr; ++idx) {
+          const double v0 = w[0][rj[idx]], v1 = w[1][rj[idx]];
+          W[2 * idx] = v0;
+          W[2 * idx + 1] = v1;
+          L[2 * idx] = v0 * di[0] + v1 * di[2];
+          L[2 * idx + 1] = v0 * di[1] + v1 * di[3];
+        }
+      }
+    }
+    // Clear the work vectors (updates only touch J's rows and its pattern).
+    for (int a = 0; a < wj; ++a) {
+      w[a][c0] = 0.0;
+      if (wj == 2) w[a][c0 + 1] = 0.0;
+      for (int idx = 0; idx < nr; ++idx) w[a][rj[idx]] = 0.0;
+    }
+    if (bad) {
+      // Leave the work vectors clean for the next call: the rows of later blocks may hold
+      // scattered values only up to this block (left-looking), so nothing else is dirty.
+      if (bad_rows) {
+        for (int a = 0; a < wj; ++a) bad_rows->push_back(perm_[c0 + a]);
+      }
+      return Status::kSingular;
+    }
+  }
+  neg_ = neg;
+  return Status::kOk;
+}
+
+SparseLdl::Status SparseLdl::factor(const double* vals) {
+  std::fill(entry_vals_.begin(), entry_vals_.end(), 0.0);
+  for (std::size_t k = 0; k < input_to_entry_.size(); ++k) entry_vals_[input_to_entry_[k]] += vals[k];
+  ++stats_.factorizations;
+  if (!analysed_) analyse(entry_vals_);
+  std::vector<int> bad;
+  Status st = numeric(entry_vals_, &bad);
+  if (st == Status::kOk) return st;
+  // Repair once: pair the rows whose pivot failed (if they were not paired for that already).
+  bool changed = false;
+  for (int i : bad) {
+    if (!force_weak_[i]) {
+      force_weak_[i] = 1;
+      changed = true;
+    }
+  }
+  if (!changed) return st;
+  analyse(entry_vals_);
+  bad.clear();
+  return numeric(entry_vals_, &bad);
+}
+
+void SparseLdl::solve(double* b) const {
+  // The pivot order is static, so the factor can carry some growth: refine with the original
+  // matrix (residual in the entries' values) until the residual stops improving, at most
+  // max_refinement steps.
+  const int n = n_;
+  if (opt_.max_refinement <= 0) {
+    solveOnce(b);
+    return;
+  }
+  rhs_copy_.assign(b, b + n);
+  solveOnce(b);
+  std::vector<double>& r = work2_;
+  double bnorm = 0.0;
+  for (int i = 0; i < n; ++i) bnorm = std::max(bnorm, std::fabs(rhs_copy_[i]));
+  double last = INFINITY;
+  for (int it = 0; it < opt_.max_refinement; ++it) {
+    for (int i = 0; i < n; ++i) r[i] = rhs_copy_[i];
+    for (std::size_t e = 0; e < entry_vals_.size(); ++e) {
+      const int i = ent_i_[e], j = ent_j_[e];
+      const double v = entry_vals_[e];
+      r[i] -= v * b[j];
+      if (i != j) r[j] -= v * b[i];
+    }
+    double rn = 0.0;
+    for (int i = 0; i < n; ++i) rn = std::max(rn, std::fabs(r[i]));
+    if (!(rn > opt_.refinement_tol * bnorm) || !(rn < 0.5 * last)) break;
+    last = rn;
+    solveOnce(r.data());
+    for (int i = 0; i < n; ++i) b[i] += r[i];
+  }
+  for (int i = 0; i < n; ++i) r[i] = 0.0;
+}
+
+void SparseLdl::solveOnce(double* b) const {
+  const int n = n_;
+  double* y = work_.data();
+  for (int i = 0; i < n; ++i) y[i] = b[perm_[i]];
+  const int nb = static_cast<int>(blocks_.size());
+  // L z = P b
+  for (int t = 0; t < nb; ++t) {
+    const Block& bj = blocks_[t];
+    const int* rj = rows_.data() + bj.row_begin;
+    const int nr = bj.row_end - bj.row_begin;
+    const double* L = lval_.data() + bj.val_begin;
+    if (bj.width == 1) {
+      const double yc = y[bj.first];
+      if (yc != 0.0) {
+        for (int idx = 0; idx < nr; ++idx) y[rj[idx]] -= L[idx] * yc;
+      }
+    } else {
+      const double y0 = y[bj.first], y1 = y[bj.first + 1];
+      for (int idx = 0; idx < nr; ++idx) y[rj[idx]] -= L[2 * idx] * y0 + L[2 * idx + 1] * y1;
+    }
+  }
+  // D
+  for (int t = 0; t < nb; ++t) {
+    const Block& bj = blocks_[t];
+    const double* di = dinv_.data() + 4 * static_cast<std::size_t>(t);
+    if (bj.width == 1) {
+      y[bj.first] *= di[0];
+    } else {
+      const double y0 = y[bj.first], y1 = y[bj.first + 1];
+      y[bj.first] = di[0] * y0 + di[1] * y1;
+      y[bj.first + 1] = di[2] * y0 + di[3] * y1;
+    }
+  }
+  // Lᵀ x = z
+  for (int t = nb - 1; t >= 0; --t) {
+    const Block& bj = blocks_[t];
+    const int* rj = rows_.data() + bj.row_begin;
+    const int nr = bj.row_end - bj.row_begin;
+    const double* L = lval_.data() + bj.val_begin;
+    if (bj.width == 1) {
+      double s = 0.0;
+      for (int idx = 0; idx < nr; ++idx) s += L[idx] * y[rj[idx]];
+      y[bj.first] -= s;
+    } else {
+      double s0 = 0.0, s1 = 0.0;
+      for (int idx = 0; idx < nr; ++idx) {
+        const double v = y[rj[idx]];
+        s0 += L[2 * idx] * v;
+        s1 += L[2 * idx + 1] * v;
+      }
+      y[bj.first] -= s0;
+      y[bj.first + 1] -= s1;
+    }
+  }
+  for (int i = 0; i < n; ++i) b[perm_[i]] = y[i];
+  for (int i = 0; i < n; ++i) y[i] = 0.0;
+}
+
+}  // namespace auv_docking

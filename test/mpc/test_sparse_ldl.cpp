@@ -1,0 +1,279 @@
+// SparseLdl (sparse_ldl.h): the KKT solver installed into Ipopt as its MA27 (ipopt_ldl.h).
+// Inertia against Eigen's eigenvalues, solves against the matrix (residuals), the pattern input
+// contract, and the closed loop with ldl against the same loop with MUMPS.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/mpc/ipopt_ldl.h"
+#include "auv_docking/mpc/model_plant.h"
+#include "auv_docking/mpc/mpc_controller.h"
+#include "auv_docking/mpc/sparse_ldl.h"
+
+using namespace auv_docking;
+
+namespace {
+
+struct Triplets {
+  std::vector<int> r, c;
+  std::vector<double> v;
+};
+
+/** Lower triangle of K as 1-based triplets, with every diagonal entry present (as Ipopt's KKT
+ *  matrix has them), plus optional zero-valued structural entries. */
+Triplets lowerTriplets(const Eigen::MatrixXd& K) {
+  Triplets t;
+  for (int j = 0; j < K.cols(); ++j) {
+    for (int i = j; i < K.rows(); ++i) {
+      if (K(i, j) != 0.0 || i == j) {
+        t.r.push_back(i + 1);
+        t.c.push_back(j + 1);
+        t.v.push_back(K(i, j));
+      }
+    }
+  }
+  return t;
+}
+
+int negativeEigenvalues(const Eigen::MatrixXd& K, double* min_abs) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(K);
+  int neg = 0;
+  *min_abs = INFINITY;
+  for (int i = 0; i < K.rows(); ++i) {
+    neg += es.eigenvalues()(i) < 0.0 ? 1 : 0;
+    *min_abs = std::min(*min_abs, std::fabs(es.eigenvalues()(i)));
+  }
+  return neg;
+}
+
+/** Normwise backward error of a solve of K x = b with a random b: |K x - b| / (|K| |x| + |b|)
+ *  (max norms). Matrices with barrier terms of 1e8 next to entries of 1 are ill conditioned by
+ *  design; the backward error, not the forward error, is what a solver controls. */
+double relativeResidual(const Eigen::MatrixXd& K, const SparseLdl& ldl, std::mt19937* rng) {
+  std::normal_distribution<double> n01;
+  Eigen::VectorXd b(K.rows());
+  for (int i = 0; i < b.size(); ++i) b(i) = n01(*rng);
+  Eigen::VectorXd x = b;
+  ldl.solve(x.data());
+  const double knorm = K.cwiseAbs().rowwise().sum().maxCoeff();
+  return (K * x - b).lpNorm<Eigen::Infinity>() /
+         (knorm * x.lpNorm<Eigen::Infinity>() + b.lpNorm<Eigen::Infinity>());
+}
+
+/** An interior-point KKT matrix of a small multiple-shooting OCP in Ipopt's layout
+ *  [x, s, y_c, y_d]: stages of 6 states (velocities without cost: zero Hessian diagonal) and 3
+ *  inputs (barrier Σ > 0), dynamics x_{k+1} = A x_k + B u_k, two inequality rows per stage with
+ *  Ipopt's slack (Σ_s from 1e-6, inactive, to 1e8, active), duals with -δ_c on the diagonal. */
+Eigen::MatrixXd ocpKkt(int stages, double delta_c, std::mt19937* rng) {
+  std::normal_distribution<double> n01;
+  std::uniform_real_distribution<double> logu(-6.0, 8.0);
+  const int nx = 6, nu = 3, nd = 2;
+  const int nprim = stages * (nx + nu) + nx;  // x_0..x_N, u_0..u_{N-1}
+  const int ns = stages * nd, mc = stages * nx + nx, md = ns;
+  const int n = nprim + ns + mc + md;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);
+  auto xi = [&](int k, int i) { return k * (nx + nu) + i; };
+  auto ui = [&](int k, int i) { return k * (nx + nu) + nx + i; };
+  const int s0 = nprim, c0 = nprim + ns, d0 = nprim + ns + mc;
+  auto sym = [&](int i, int j, double v) {
+    K(i, j) += v;
+    if (i != j) K(j, i) += v;
+  };
+  for (int k = 0; k <= stages; ++k) {
+    for (int i = 0; i < 3; ++i) sym(xi(k, i), xi(k, i), 1.0 + std::fabs(n01(*rng)));
+    sym(xi(k, 3), xi(k, 0), 0.1 * n01(*rng));  // curvature of the dynamics / FOV terms
+    if (k < stages) {
+      for (int i = 0; i < nu; ++i) sym(ui(k, i), ui(k, i), 1.0 + std::pow(10.0, logu(*rng)));
+    }
+  }
+  // x_0 = given (equality rows on x_0), then dynamics.
+  for (int i = 0; i < nx; ++i) sym(c0 + i, xi(0, i), 1.0);
+  for (int k = 0; k < stages; ++k) {
+    for (int i = 0; i < nx; ++i) {
+      const int row = c0 + nx + k * nx + i;
+      sym(row, xi(k + 1, i), 1.0);
+      sym(row, xi(k, i), -1.0);
+      if (i < 3) sym(row, xi(k, i + 3), -0.02);  // position += dt · velocity
+      if (i >= 3) {
+        for (int j = 0; j < nu; ++j) sym(row, ui(k, j), 0.02 * n01(*rng));
+      }
+    }
+    for (int j = 0; j < nd; ++j) {
+      const int s = s0 + k * nd + j, d = d0 + k * nd + j;
+      sym(s, s, std::pow(10.0, logu(*rng)));  // Σ_s
+      sym(d, s, -1.0);
+      for (int i = 0; i < 3; ++i) sym(d, xi(k + 1, i), n01(*rng));
+    }
+  }
+  for (int i = c0; i < n; ++i) K(i, i) -= delta_c;
+  return K;
+}
+
+TEST(SparseLdl, OcpKktInertiaAndSolveMatchTheDenseMatrix) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 60; ++trial) {
+    const double delta_c = (trial % 2 == 0) ? 0.0 : 1e-8;
+    const Eigen::MatrixXd K = ocpKkt(5 + trial % 20, delta_c, &rng);
+    const Triplets t = lowerTriplets(K);
+    SparseLdl ldl;
+    ldl.setPattern(static_cast<int>(K.rows()), static_cast<int>(t.r.size()), t.r.data(), t.c.data(), 1);
+    ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk) << "trial " << trial;
+    double min_abs = 0.0;
+    EXPECT_EQ(ldl.negativeEigenvalues(), negativeEigenvalues(K, &min_abs)) << "trial " << trial;
+    EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-14) << "trial " << trial;
+    EXPECT_GT(ldl.stats().pivots_2x2, 0);
+  }
+}
+
+TEST(SparseLdl, NewValuesOnTheSamePatternReuseTheAnalysis) {
+  std::mt19937 rng(3);
+  Eigen::MatrixXd K = ocpKkt(25, 0.0, &rng);
+  Triplets t = lowerTriplets(K);
+  SparseLdl ldl;
+  ldl.setPattern(static_cast<int>(K.rows()), static_cast<int>(t.r.size()), t.r.data(), t.c.data(), 1);
+  std::uniform_real_distribution<double> scale(0.5, 2.0);
+  for (int f = 0; f < 20; ++f) {
+    // Same pattern, new values: an Ipopt iteration (barrier terms and curvature change).
+    Eigen::MatrixXd K2 = K;
+    for (int i = 0; i < K.rows(); ++i) {
+      if (K(i, i) > 0.0) K2(i, i) = K(i, i) * scale(rng);
+    }
+    const Triplets t2 = lowerTriplets(K2);
+    ASSERT_EQ(t2.v.size(), t.v.size());
+    ASSERT_EQ(ldl.factor(t2.v.data()), SparseLdl::Status::kOk);
+    double min_abs = 0.0;
+    EXPECT_EQ(ldl.negativeEigenvalues(), negativeEigenvalues(K2, &min_abs));
+    EXPECT_LT(relativeResidual(K2, ldl, &rng), 1e-14);
+  }
+  EXPECT_EQ(ldl.stats().analyses, 1);
+  EXPECT_EQ(ldl.stats().factorizations, 20);
+}
+
+TEST(SparseLdl, RandomIndefiniteKktIsEitherSolvedExactlyOrReportedSingular) {
+  // Harder than an OCP: random couplings and random indefinite curvature. Static pivoting may
+  // give up on some (reported singular: Ipopt then regularises), but an accepted factorisation is
+  // always right: inertia and residual.
+  std::mt19937 rng(1);
+  std::normal_distribution<double> n01;
+  int accepted = 0, regular = 0;
+  const int trials = 200;
+  for (int trial = 0; trial < trials; ++trial) {
+    const int n = 5 + static_cast<int>(rng() % 30), m = 1 + static_cast<int>(rng() % n);
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n), A = Eigen::MatrixXd::Zero(m, n);
+    for (int i = 0; i < n; ++i) {
+      if (rng() % 3) H(i, i) = std::fabs(n01(rng)) + ((rng() % 2) ? 0.0 : 1.0);
+    }
+    for (int k = 0; k < n; ++k) {
+      const int i = static_cast<int>(rng() % n), j = static_cast<int>(rng() % n);
+      const double v = n01(rng);
+      H(i, j) += v;
+      H(j, i) += v;
+    }
+    for (int r = 0; r < m; ++r) {
+      A(r, r % n) = 1.0;
+      for (int k = 0; k < 2; ++k) A(r, rng() % n) += n01(rng);
+    }
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + m, n + m);
+    K.topLeftCorner(n, n) = H;
+    K.block(n, 0, m, n) = A;
+    K.block(0, n, n, m) = A.transpose();
+    const Triplets t = lowerTriplets(K);
+    SparseLdl ldl;
+    ldl.setPattern(n + m, static_cast<int>(t.r.size()), t.r.data(), t.c.data(), 1);
+    double min_abs = 0.0;
+    const int neg = negativeEigenvalues(K, &min_abs);
+    if (min_abs < 1e-6) continue;  // (numerically) singular: no inertia to compare
+    ++regular;
+    if (ldl.factor(t.v.data()) != SparseLdl::Status::kOk) continue;
+    ++accepted;
+    EXPECT_EQ(ldl.negativeEigenvalues(), neg) << "trial " << trial;
+    EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-12) << "trial " << trial;
+  }
+  std::printf("random KKT: %d of %d regular matrices factorised\n", accepted, regular);
+  EXPECT_GT(accepted, regular * 3 / 4);
+}
+
+TEST(SparseLdl, ZeroRowIsSingular) {
+  // [[1, 0], [0, 0]]: the second row has no entry but its zero diagonal.
+  const int r[] = {1, 2}, c[] = {1, 2};
+  const double v[] = {1.0, 0.0};
+  SparseLdl ldl;
+  ldl.setPattern(2, 2, r, c, 1);
+  EXPECT_EQ(ldl.factor(v), SparseLdl::Status::kSingular);
+}
+
+TEST(SparseLdl, DuplicatesAreSummedAndEitherTriangleAndBaseAreAccepted) {
+  // K = [[4, 1, 0], [1, 0, 2], [0, 2, -3]] given as upper-triangle 0-based triplets with the
+  // (0,0) entry split in two and (1,2) given once in each triangle (halves).
+  const int r[] = {0, 0, 0, 1, 2, 2};
+  const int c[] = {0, 0, 1, 2, 1, 2};
+  const double v[] = {3.0, 1.0, 1.0, 1.0, 1.0, -3.0};
+  SparseLdl ldl;
+  ldl.setPattern(3, 6, r, c, 0);
+  ASSERT_EQ(ldl.factor(v), SparseLdl::Status::kOk);
+  Eigen::Matrix3d K;
+  K << 4, 1, 0, 1, 0, 2, 0, 2, -3;
+  double min_abs = 0.0;
+  EXPECT_EQ(ldl.negativeEigenvalues(), negativeEigenvalues(K, &min_abs));
+  Eigen::Vector3d b(1.0, -2.0, 0.5), x = b;
+  ldl.solve(x.data());
+  EXPECT_LT((K * x - b).norm(), 1e-12);
+}
+
+TEST(SparseLdl, IndexOutOfRangeNamesTheEntry) {
+  const int r[] = {1, 3}, c[] = {1, 1};
+  SparseLdl ldl;
+  try {
+    ldl.setPattern(2, 2, r, c, 1);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("entry 1 at (3, 1)"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("2x2"), std::string::npos) << msg;
+  }
+}
+
+MpcSettings loopSettings(const std::string& solver) {
+  MpcSettings s = loadMpcSettings(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml");
+  s.linear_solver = solver;
+  s.time_budget_ms = 0.0;  // no dependence on the machine's speed
+  s.tol = 1e-9;             // both loops converge tightly, so they must agree tightly
+  s.acceptable_tol = 1e-9;
+  s.ds_fov = s.auv_fov = true;
+  return s;
+}
+
+TEST(SparseLdlInIpopt, ClosedLoopMatchesMumps) {
+  const VehicleConfig veh =
+      loadVehicleConfig(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/bluerov2_heavy.yaml");
+  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
+  x_ds(2) = -2.0;
+  x_auv.head<3>() = Vec3(3.5, 0.4, -2.3);
+  x_auv(5) = M_PI;
+  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002);
+  MpcController ldl(loopSettings("ldl"), veh, veh);
+  MpcController mumps(loopSettings("mumps"), veh, veh);
+  EXPECT_TRUE(sparseLdlRegistered());
+  double worst_du = 0.0, worst_dj = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    const MpcResult a = ldl.step(plant.time(), plant.auvState(), plant.dsState());
+    const MpcResult b = mumps.step(plant.time(), plant.auvState(), plant.dsState());
+    ASSERT_FALSE(a.used_fallback) << "step " << k << " " << toString(a.status);
+    ASSERT_FALSE(b.used_fallback) << "step " << k << " " << toString(b.status);
+    worst_du = std::max(worst_du, (a.command - b.command).cwiseAbs().maxCoeff());
+    worst_dj = std::max(worst_dj, std::fabs(a.cost - b.cost) / std::max(1.0, std::fabs(b.cost)));
+    plant.advance(0.02, a.command, Vec6::Zero());
+  }
+  EXPECT_LT(worst_du, 1e-4);  // [N], of commands up to 40 N
+  EXPECT_LT(worst_dj, 1e-7);
+}
+
+}  // namespace
