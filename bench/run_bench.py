@@ -315,6 +315,10 @@ def main(argv=None):
                      dumped.get("bound_push", float("nan")),
                      dumped.get("mult_bound_push", float("nan")),
                      dumped.get("held_input_copies")))
+            if dumped.get("linear_solver_ours", "mumps") != "mumps":
+                print("KKT solver: ours %s (SparseLdl, our sparse LDL^T installed as Ipopt's MA27, "
+                      "include/auv_docking/mpc/sparse_ldl.h); CasADi MUMPS with the options above"
+                      % dumped["linear_solver_ours"])
     tight_bad = [r["config"] for r in rows
                  if r["cost_rel_diff_max_tight"] is not None and r["cost_rel_diff_max_tight"] >= 1e-6]
     if tight_bad:

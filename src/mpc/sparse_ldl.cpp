@@ -75,15 +75,18 @@ void SparseLdl::analyse(const std::vector<double>& ev) {
   for (int i = 0; i < n; ++i) {
     weak[i] = force_weak_[i] || !(diag[i] >= opt_.weak_ratio * offmax[i]) || diag[i] == 0.0;
   }
-  // Pair every weak row with a neighbour (a weak one first: a dual with its primal of zero
-  // curvature, or a dual with a state), fewest candidates first.
+  // Pair every weak row with a neighbour: a maximum matching of the weak rows into the graph of
+  // nonzero couplings. First greedily (fewest candidates first, the strongest coupling: a
+  // dynamics row takes the state it defines, coefficient 1), then along augmenting paths for the
+  // rows left over (a chain i - j = k - ... - free), so that a dual never stays a 1×1 pivot with a
+  // zero diagonal just because its neighbours were taken first.
   std::vector<int> mate(n, -1);
   std::vector<int> weak_rows;
   std::vector<int> candidates(n, 0);
   for (int i = 0; i < n; ++i) {
     if (!weak[i]) continue;
     weak_rows.push_back(i);
-    for (const auto& nb : adj[i]) candidates[i] += (nb.second > 0.0 && weak[nb.first]) ? 1 : 0;
+    for (const auto& nb : adj[i]) candidates[i] += nb.second > 0.0 ? 1 : 0;
   }
   std::stable_sort(weak_rows.begin(), weak_rows.end(),
                    [&](int a, int b) { return candidates[a] < candidates[b]; });
@@ -91,41 +94,62 @@ void SparseLdl::analyse(const std::vector<double>& ev) {
     if (mate[i] >= 0) continue;
     int best = -1;
     double best_val = 0.0;
-    for (int pass = 0; pass < 2 && best < 0; ++pass) {
-      for (const auto& nb : adj[i]) {
-        const int j = nb.first;
-        if (mate[j] >= 0 || nb.second <= 0.0) continue;
-        if (pass == 0 && !weak[j]) continue;
-        if (nb.second > best_val) {
-          best_val = nb.second;
-          best = j;
-        }
-      }
+    for (const auto& nb : adj[i]) {
+      if (mate[nb.first] >= 0 || nb.second <= best_val) continue;
+      best_val = nb.second;
+      best = nb.first;
     }
     if (best >= 0) {
       mate[i] = best;
       mate[best] = i;
     }
   }
-  // A weak row left alone: free a neighbour j by re-pairing its mate k with another free
-  // neighbour of k (a short augmenting path i - j = k - l).
-  for (int i : weak_rows) {
-    if (mate[i] >= 0) continue;
-    bool done_i = false;
-    for (const auto& nj : adj[i]) {
-      const int j = nj.first, k = mate[j];
-      if (nj.second <= 0.0 || k < 0 || k == i) continue;
-      for (const auto& nl : adj[k]) {
-        const int l = nl.first;
-        if (l == i || l == j || mate[l] >= 0 || nl.second <= 0.0) continue;
-        mate[k] = l;
-        mate[l] = k;
-        mate[i] = j;
-        mate[j] = i;
-        done_i = true;
-        break;
+  {
+    // Augmenting paths from each unmatched weak row: i -(free edge)- j =(matched)= k -(free
+    // edge)- ... until an unmatched row. Depth-first, each row visited once per search.
+    std::vector<int> visit_mark(n, -1), parent(n, -1), edge_pos(n, 0);
+    std::vector<int> stack;
+    int search = 0;
+    for (int root : weak_rows) {
+      if (mate[root] >= 0) continue;
+      ++search;
+      stack.assign(1, root);
+      visit_mark[root] = search;
+      edge_pos[root] = 0;
+      int found = -1;  // the free row that ends the path
+      while (!stack.empty() && found < 0) {
+        const int u = stack.back();
+        if (edge_pos[u] >= static_cast<int>(adj[u].size())) {
+          stack.pop_back();
+          continue;
+        }
+        const auto& e = adj[u][edge_pos[u]++];
+        const int j = e.first;
+        if (e.second <= 0.0 || visit_mark[j] == search || j == mate[u]) continue;
+        visit_mark[j] = search;
+        parent[j] = u;
+        if (mate[j] < 0) {
+          found = j;
+          break;
+        }
+        const int k = mate[j];
+        if (visit_mark[k] == search) continue;
+        visit_mark[k] = search;
+        parent[k] = j;
+        edge_pos[k] = 0;
+        stack.push_back(k);
       }
-      if (done_i) break;
+      if (found < 0) continue;
+      // Flip the path: found - parent(found) is new, parent - its mate becomes free, ...
+      int j = found;
+      while (true) {
+        const int u = parent[j];  // u is the root or a row whose old mate is parent[u]
+        const int old = (u == root) ? -1 : parent[u];
+        mate[j] = u;
+        mate[u] = j;
+        if (old < 0) break;
+        j = old;
+      }
     }
   }
   // Pivot groups (1 or 2 rows) and their graph.
@@ -292,19 +316,37 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
       const int* rk = rows_.data() + bk.row_begin;
       const double* L = lval_.data() + bk.val_begin;
       const double* W = wval_.data() + bk.val_begin;
+      // One pass over K's rows for both columns of J (the second starts one row later).
       if (bk.width == 1) {
-        for (int a = 0; a < wj; ++a) {
-          const double m = W[off + a];
-          if (m == 0.0) continue;
-          double* wa = w[a];
-          for (int idx = off + a; idx < nr; ++idx) wa[rk[idx]] -= L[idx] * m;
+        const double m0 = W[off];
+        double* w0 = w[0];
+        if (wj == 1) {
+          for (int idx = off; idx < nr; ++idx) w0[rk[idx]] -= L[idx] * m0;
+        } else {
+          const double m1 = W[off + 1];
+          double* w1 = w[1];
+          w0[rk[off]] -= L[off] * m0;
+          for (int idx = off + 1; idx < nr; ++idx) {
+            const double l = L[idx];
+            const int r = rk[idx];
+            w0[r] -= l * m0;
+            w1[r] -= l * m1;
+          }
         }
       } else {
-        for (int a = 0; a < wj; ++a) {
-          const double m0 = W[2 * (off + a)], m1 = W[2 * (off + a) + 1];
-          double* wa = w[a];
-          for (int idx = off + a; idx < nr; ++idx) {
-            wa[rk[idx]] -= L[2 * idx] * m0 + L[2 * idx + 1] * m1;
+        const double m00 = W[2 * off], m01 = W[2 * off + 1];
+        double* w0 = w[0];
+        if (wj == 1) {
+          for (int idx = off; idx < nr; ++idx) w0[rk[idx]] -= L[2 * idx] * m00 + L[2 * idx + 1] * m01;
+        } else {
+          const double m10 = W[2 * off + 2], m11 = W[2 * off + 3];
+          double* w1 = w[1];
+          w0[rk[off]] -= L[2 * off] * m00 + L[2 * off + 1] * m01;
+          for (int idx = off + 1; idx < nr; ++idx) {
+            const double l0 = L[2 * idx], l1 = L[2 * idx + 1];
+            const int r = rk[idx];
+            w0[r] -= l0 * m00 + l1 * m01;
+            w1[r] -= l0 * m10 + l1 * m11;
           }
         }
       }
@@ -385,6 +427,19 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
 SparseLdl::Status SparseLdl::factor(const double* vals) {
   std::fill(entry_vals_.begin(), entry_vals_.end(), 0.0);
   for (std::size_t k = 0; k < input_to_entry_.size(); ++k) entry_vals_[input_to_entry_[k]] += vals[k];
+  {
+    std::vector<double>& rs = work2_;  // zero between calls
+    for (std::size_t e = 0; e < entry_vals_.size(); ++e) {
+      const double a = std::fabs(entry_vals_[e]);
+      rs[ent_i_[e]] += a;
+      if (ent_i_[e] != ent_j_[e]) rs[ent_j_[e]] += a;
+    }
+    row_abs_max_ = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      row_abs_max_ = std::max(row_abs_max_, rs[i]);
+      rs[i] = 0.0;
+    }
+  }
   ++stats_.factorizations;
   if (!analysed_) analyse(entry_vals_);
   std::vector<int> bad;
@@ -405,9 +460,10 @@ SparseLdl::Status SparseLdl::factor(const double* vals) {
 }
 
 void SparseLdl::solve(double* b) const {
-  // The pivot order is static, so the factor can carry some growth: refine with the original
-  // matrix (residual in the entries' values) until the residual stops improving, at most
-  // max_refinement steps.
+  // The pivot order is static, so the factor can carry some growth: when the normwise backward
+  // error max|A x - b| / (max_i Σ_j |a_ij| · max|x| + max|b|) is above refinement_tol, refine
+  // with the original matrix, at most max_refinement steps. On the docking OCP it is ~1e-17
+  // after the first solve, so this costs one residual (a sparse product) per solve.
   const int n = n_;
   if (opt_.max_refinement <= 0) {
     solveOnce(b);
@@ -427,9 +483,12 @@ void SparseLdl::solve(double* b) const {
       r[i] -= v * b[j];
       if (i != j) r[j] -= v * b[i];
     }
-    double rn = 0.0;
-    for (int i = 0; i < n; ++i) rn = std::max(rn, std::fabs(r[i]));
-    if (!(rn > opt_.refinement_tol * bnorm) || !(rn < 0.5 * last)) break;
+    double rn = 0.0, xn = 0.0;
+    for (int i = 0; i < n; ++i) {
+      rn = std::max(rn, std::fabs(r[i]));
+      xn = std::max(xn, std::fabs(b[i]));
+    }
+    if (!(rn > opt_.refinement_tol * (row_abs_max_ * xn + bnorm)) || !(rn < 0.5 * last)) break;
     last = rn;
     solveOnce(r.data());
     for (int i = 0; i < n; ++i) b[i] += r[i];

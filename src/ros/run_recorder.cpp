@@ -134,6 +134,10 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
      << ", \"p90\": " << num(quantile(solve_ms_, 0.9)) << ", \"p99\": " << num(quantile(solve_ms_, 0.99))
      << ", \"max\": " << num(quantile(solve_ms_, 1.0)) << ", \"mean\": " << num(mean)
      << ", \"count\": " << solve_ms_.size() << "},\n";
+  // Every solve's wall time in period order [ms], for finding where the slow ones are.
+  os << "  \"solve_ms_each\": [";
+  for (std::size_t k = 0; k < solve_ms_.size(); ++k) os << (k ? ", " : "") << num(solve_ms_[k]);
+  os << "],\n";
   os << "  \"solve_status\": {";
   for (auto it = statuses_.begin(); it != statuses_.end(); ++it) {
     os << (it == statuses_.begin() ? "" : ", ") << "\"" << it->first << "\": " << it->second;

@@ -305,6 +305,7 @@ int main(int argc, char** argv) {
   j.key("max_iter"); j.num(s.max_iter); j.s += ",";
   j.key("mu_strategy"); j.str(s.mu_strategy); j.s += ",";
   j.key("mu_init"); j.num(s.mu_init); j.s += ",";
+  j.key("linear_solver_ours"); j.str(s.linear_solver); j.s += ",";
   j.key("held_input_copies"); j.s += s.held_input_copies ? "true" : "false"; j.s += ",";
   j.key("bound_push"); j.num(s.bound_push); j.s += ",";
   j.key("mult_bound_push"); j.num(s.mult_bound_push); j.s += ",";
@@ -326,7 +327,11 @@ int main(int argc, char** argv) {
       if (!first) j.s += ",";
       first = false;
       j.key(opt.name.c_str());
-      if (opt.type == IpoptOption::Type::kString) {
+      if (opt.name == "linear_solver" && opt.text == "ma27") {
+        // Ours is SparseLdl installed as Ipopt's MA27 (ipopt_ldl.h); the comparator's Ipopt has
+        // no such hook and runs MUMPS with the same MUMPS options.
+        j.str("mumps");
+      } else if (opt.type == IpoptOption::Type::kString) {
         j.str(opt.text);
       } else {
         j.num(opt.number);

@@ -41,8 +41,8 @@ class SparseLdl {
     double singular_tol = 1e-13;
     /** Iterative refinement steps of solve() with the original matrix (0 = none). */
     int max_refinement = 2;
-    /** Refinement stops when max|A x - b| <= this · max|b|. */
-    double refinement_tol = 1e-13;
+    /** Refinement stops when max|A x - b| <= this · (max_i Σ_j |a_ij| · max|x| + max|b|). */
+    double refinement_tol = 1e-15;
   };
 
   struct Stats {
@@ -110,6 +110,7 @@ class SparseLdl {
   std::vector<double> lval_, wval_;  ///< L and W = L·D per block, row-major
   std::vector<double> dinv_;         ///< per block: inverse of D (4 entries, 2×2 row-major)
   mutable std::vector<double> work_, work2_, rhs_copy_;
+  double row_abs_max_ = 0.0;  ///< max_i Σ_j |a_ij| of the last factorised matrix
   int neg_ = 0;
   Stats stats_;
 };
