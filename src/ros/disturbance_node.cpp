@@ -3,6 +3,7 @@
 
 #include <exception>
 
+#include "auv_docking/ros/node_params.h"
 #include "auv_docking/ros/disturbance_ros.h"
 
 int main(int argc, char** argv) {
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   // ROS_FATAL after that would print nothing.
   ros::NodeHandle nh, pnh("~");
   try {
+    auv_docking::lockMemoryForRealTime(pnh, "disturbance");
     auv_docking::DisturbanceNode node(nh, pnh);
     ros::spin();
   } catch (const std::exception& e) {

@@ -4,6 +4,7 @@
 #include <exception>
 
 #include "auv_docking/config/config_error.h"
+#include "auv_docking/ros/node_params.h"
 #include "auv_docking/ros/mpc_ros.h"
 
 int main(int argc, char** argv) {
@@ -12,6 +13,7 @@ int main(int argc, char** argv) {
   // ROS_FATAL after that would print nothing.
   ros::NodeHandle nh, pnh("~");
   try {
+    auv_docking::lockMemoryForRealTime(pnh, "mpc");
     auv_docking::MpcNode node(nh, pnh);
     ros::spin();
   } catch (const auv_docking::ConfigError& e) {

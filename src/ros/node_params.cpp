@@ -1,5 +1,11 @@
 #include "auv_docking/ros/node_params.h"
 
+#include <ros/console.h>
+#include <sys/mman.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <XmlRpcValue.h>
 
 #include <cmath>
@@ -9,6 +15,19 @@
 #include "auv_docking/mpc/scenario.h"
 
 namespace auv_docking {
+
+bool lockMemoryForRealTime(const ros::NodeHandle& pnh, const char* node) {
+  const std::optional<bool> want = optionalBoolParam(pnh, "lock_memory");
+  if (want.has_value() && !*want) return false;
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    const int err = errno;
+    ROS_WARN("%s: could not lock memory (mlockall: %s); page faults may delay control periods "
+             "(set %s/lock_memory false to silence this)",
+             node, std::strerror(err), pnh.getNamespace().c_str());
+    return false;
+  }
+  return true;
+}
 
 namespace {
 

@@ -145,6 +145,12 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   os << "},\n";
   os << "  \"fallback_commands\": " << fallbacks_ << ",\n";
   os << "  \"deadline_misses\": " << deadline_misses_ << ",\n";
+  // The simulated start times of the periods whose answer came too late [s].
+  os << "  \"deadline_miss_times_s\": [";
+  for (std::size_t k = 0; k < missed_period_times_.size(); ++k) {
+    os << (k ? ", " : "") << num(missed_period_times_[k]);
+  }
+  os << "],\n";
   os << "  \"thrust_bound_violations\": " << thrust_bound_violations_ << ",\n";
   os << "  \"nan_commands\": " << nan_commands_ << ",\n";
   os << "  \"malformed_commands\": " << malformed_commands_ << ",\n";

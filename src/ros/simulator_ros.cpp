@@ -285,7 +285,7 @@ int SimulatorNode::run() {
         if (!ros::ok()) break;
         ROS_WARN_THROTTLE(5.0, "simulator: no MPC answer for t = %.3f s within %.1f s (lockstep); "
                           "advancing with the last command", stamp.toSec(), lockstep_timeout_);
-        recorder_->addMissedPeriod();
+        recorder_->addMissedPeriod(stamp.toSec());
       }
       sim_->advance(period_);
     } else {
@@ -302,7 +302,7 @@ int SimulatorNode::run() {
         if (c + 1 < chunks) publishClock();
       }
       // Real time: the answer for this period must have arrived before the next one starts.
-      if (!(have_diag_ && last_diag_stamp_ >= stamp)) recorder_->addMissedPeriod();
+      if (!(have_diag_ && last_diag_stamp_ >= stamp)) recorder_->addMissedPeriod(stamp.toSec());
     }
     ++period_index_;
     publishState(true);

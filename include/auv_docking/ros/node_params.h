@@ -27,6 +27,13 @@ double doubleParam(const ros::NodeHandle& nh, const std::string& name, double fa
  *  ROS parameters ~predict, ~ds_fov, ~auv_fov, ~soft, ~time_budget_ms (if set). */
 MpcSettings loadMpcSettingsFromParams(const ros::NodeHandle& pnh);
 
+/** Real-time memory: unless ~lock_memory is false, lock the process's pages in RAM
+ *  (mlockall(MCL_CURRENT | MCL_FUTURE)), so that a control period never waits for a page to be
+ *  brought back (this machine's kernel runs DAMON with a "pageout" scheme, which evicts the code
+ *  pages of an idle-looking process: a 180 ms stall of mpc_node was measured). A failure (no
+ *  CAP_IPC_LOCK, RLIMIT_MEMLOCK) is a warning, not an error. Returns whether memory is locked. */
+bool lockMemoryForRealTime(const ros::NodeHandle& pnh, const char* node);
+
 /** ~vehicle_config. */
 VehicleConfig loadVehicleConfigFromParams(const ros::NodeHandle& pnh);
 

@@ -60,8 +60,12 @@ class RunRecorder {
    *  and whether the command was the fallback. */
   void addSolve(double solve_ms, bool deadline_missed, const std::string& status = "solved",
                 bool used_fallback = false);
-  /** A period whose command did not arrive in time (counts as a deadline miss, no solve time). */
-  void addMissedPeriod() { ++deadline_misses_; }
+  /** A period (starting at simulated time t) whose command did not arrive in time (counts as a
+   *  deadline miss, no solve time). */
+  void addMissedPeriod(double t) {
+    ++deadline_misses_;
+    missed_period_times_.push_back(t);
+  }
   /** A received command: counts a thrust-bound violation if any entry is outside the bounds. */
   void addCommand(const Vec8& command);
   /** A rejected command with a non-finite entry. */
@@ -103,6 +107,7 @@ class RunRecorder {
   double docking_time_ = -1.0;
   DockingMetrics at_docking_;
   int deadline_misses_ = 0;
+  std::vector<double> missed_period_times_;
   int thrust_bound_violations_ = 0;
   int nan_commands_ = 0;
   int malformed_commands_ = 0;
