@@ -80,6 +80,11 @@ mpc:
     # primal_dual: also shift the multipliers of the previous solution (warm_start_init_point =
     # yes); primal: shift only the primal solution.
     warm_start: primal_dual
+    # true: the warm start's states are re-simulated from the measured x_0 under the shifted
+    # inputs (the MPC model), so the guess meets every dynamics row despite model mismatch; false:
+    # the previous plan's states, shifted. Measured on the ODE plant (in-process, ph 25, both FOVs):
+    # 90th-percentile solve 5.3 -> 3.9 ms (static), 4.4 -> 3.1 ms (vertical), same docking times.
+    warm_start_rollout: true
     # bound_push / bound_frac (and the warm-start versions): how far the initial point is moved
     # into the interior of the bounds. Ipopt's 1e-2 would move saturated thrusts by 0.4 N every
     # solve; 1e-4 keeps the warm start where it was. In (0, 0.5].

@@ -226,6 +226,19 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
       const double k = std::round((guess_x(idx::kAtt + a, 0) - x_auv(idx::kAtt + a)) / (2.0 * M_PI));
       if (k != 0.0) guess_x.row(idx::kAtt + a).array() -= 2.0 * M_PI * k;
     }
+    if (settings.warm_start_rollout) {
+      // The shifted states were predicted from last period's x_0 on the MPC model; the plant
+      // (and a real vehicle) moved a little differently. Re-simulate them from the measured x_0
+      // under the shifted inputs, so that the guess meets every dynamics row exactly: on the
+      // ODE plant this cut the 90th-percentile solve by a quarter (fewer iterations).
+      Vec12 x = x_auv;
+      Eigen::MatrixXd xr(kNx, ph);
+      for (int i = 0; i < ph; ++i) {
+        x = step_model.step(x, guess_u.col(std::min(i, ch - 1)));
+        xr.col(i) = x;
+      }
+      if (xr.allFinite()) guess_x = xr;
+    }
   }
   res.guess_u = guess_u;
   res.guess_x = guess_x;

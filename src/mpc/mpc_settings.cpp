@@ -129,6 +129,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.warm_start = o.getChoice("warm_start", {"primal", "primal_dual"}) == "primal"
                        ? WarmStart::kPrimal
                        : WarmStart::kPrimalDual;
+    s.warm_start_rollout = o.getBool("warm_start_rollout");
     s.bound_push = o.getDouble("bound_push", 1e-12, 0.5);
     s.mult_bound_push = o.getDouble("mult_bound_push", 1e-12, 1e3);
     s.linear_solver = o.getChoice("linear_solver", {"ldl", "mumps"});

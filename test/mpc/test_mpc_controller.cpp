@@ -8,6 +8,7 @@
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
+#include "auv_docking/model/mpc_model.h"
 #include "auv_docking/mpc/model_plant.h"
 #include "auv_docking/mpc/mpc_controller.h"
 
@@ -159,7 +160,8 @@ TEST(MpcController, NonFiniteStatesGiveTheFiniteFallback) {
 
 TEST(MpcController, ResultHoldsPathsReferencesAndTheShiftedWarmStart) {
   const VehicleConfig veh = vehicle();
-  const MpcSettings s = loopSettings(12, 8, 0.02, true);
+  MpcSettings s = loopSettings(12, 8, 0.02, true);
+  s.warm_start_rollout = false;  // the plain shift (the rollout is tested below)
   MpcController mpc(s, veh, veh);
   Vec12 x_auv, x_ds;
   staticStart(&x_auv, &x_ds);
@@ -186,6 +188,35 @@ TEST(MpcController, ResultHoldsPathsReferencesAndTheShiftedWarmStart) {
     EXPECT_LT((r2.guess_x.col(i) - r1.predicted_auv.col(i + 2)).norm(), 1e-12);
   // Started from a consistent shifted plan, the solve needs few iterations.
   EXPECT_LE(r2.iterations, r1.iterations);
+}
+
+TEST(MpcController, RolloutWarmStartMeetsTheDynamicsFromTheMeasuredState) {
+  // warm_start_rollout: the guess's states are the MPC model run from the measured x_0 under the
+  // shifted inputs, even when the measurement is not where the last plan predicted it.
+  const VehicleConfig veh = vehicle();
+  MpcSettings s = loopSettings(12, 8, 0.02, true);
+  s.warm_start_rollout = true;
+  MpcController mpc(s, veh, veh);
+  Vec12 x_auv, x_ds;
+  staticStart(&x_auv, &x_ds);
+  const MpcResult r1 = mpc.step(0.0, x_auv, x_ds);
+  ASSERT_EQ(r1.status, SolveStatus::kSolved);
+  Vec12 x_meas = r1.predicted_auv.col(1);
+  x_meas(0) += 0.05;   // 5 cm off in x
+  x_meas(8) -= 0.1;    // heave rate off by 0.1 m/s
+  const MpcResult r2 = mpc.step(s.dt, x_meas, x_ds);
+  for (int k = 0; k + 1 < s.control_horizon; ++k)
+    EXPECT_LT((r2.guess_u.col(k) - r1.planned_u.col(k + 1)).norm(), 1e-12);
+  const MpcModel model(veh.params);
+  const DiscreteModel step(model, s.dt, s.integrator);
+  Vec12 x = x_meas;
+  for (int i = 0; i < s.horizon; ++i) {
+    x = step.step(x, r2.guess_u.col(std::min(i, s.control_horizon - 1)));
+    EXPECT_LT((r2.guess_x.col(i) - x).norm(), 1e-12) << "step " << i + 1;
+  }
+  // The shifted plan alone would start 5 cm and 0.1 m/s off the dynamics.
+  EXPECT_GT((r2.guess_x.col(0) - r1.predicted_auv.col(2)).norm(), 0.01);
+  EXPECT_EQ(r2.status, SolveStatus::kSolved);
 }
 
 TEST(MpcController, YawNearMinusPiDoesNotSpinTheAuv) {

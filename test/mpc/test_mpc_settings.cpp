@@ -67,6 +67,7 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.time_budget_ms, code.time_budget_ms);
   EXPECT_EQ(file.predictor.type, code.predictor.type);
   EXPECT_EQ(file.held_input_copies, code.held_input_copies);
+  EXPECT_EQ(file.warm_start_rollout, code.warm_start_rollout);
   EXPECT_EQ(file.mumps_pivot_order, code.mumps_pivot_order);
   EXPECT_EQ(file.mumps_scaling, code.mumps_scaling);
   EXPECT_DOUBLE_EQ(file.bound_push, code.bound_push);

@@ -78,6 +78,10 @@ struct MpcSettings {
   double mu_init = 1e-3;
   /** Warm start content (primal or primal + dual). */
   WarmStart warm_start = WarmStart::kPrimalDual;
+  /** The warm start's states re-simulated from the measured x_0 under the shifted inputs (MPC
+   *  model), instead of the previous plan's states shifted: the guess then satisfies the dynamics
+   *  rows exactly despite model mismatch. */
+  bool warm_start_rollout = true;
   /** Ipopt bound_push and bound_frac (and their warm-start versions): how far the initial point
    *  is pushed into the interior of the bounds. */
   double bound_push = 1e-4;
