@@ -300,7 +300,7 @@ class CasadiNmpc:
         p = self.parameters(inst)
         w0 = self.initial_guess(inst, p)
         args = dict(x0=w0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
-        if self.dual_warm_start:
+        if self.dual_warm_start and has_dual_guess(inst):
             # Ipopt's lambda and bound multipliers in the same layout; CasADi's lam_x = z_U - z_L.
             args["lam_g0"] = np.asarray(inst["guess_lambda"], float)
             args["lam_x0"] = np.asarray(inst["guess_z_u"], float) - np.asarray(inst["guess_z_l"],
@@ -359,6 +359,10 @@ def self_check(nmpc, inst, res, dyn_tol=1e-8, con_tol=1e-6):
     return problems
 
 
+def has_dual_guess(inst):
+    return all(k in inst for k in ("guess_lambda", "guess_z_l", "guess_z_u"))
+
+
 def load_instances(path):
     with open(path) as fh:
         data = json.load(fh)
@@ -371,10 +375,10 @@ def load_instances(path):
 def run_file(data, tight=True, check=False, progress=None):
     """Solve every instance of one configuration; return a list of per-instance records."""
     veh = ocp_numpy.Vehicle(data["vehicle"])
-    # Primal-dual warm start only when the settings ask for it and every instance has the duals.
-    ws = normalise_status(data["settings"].get("warm_start", "primal")) in ("primaldual",) and all(
-        all(k in inst for k in ("guess_lambda", "guess_z_l", "guess_z_u"))
-        for inst in data["instances"])
+    # Primal-dual warm start when the settings ask for it: every instance that carries our loop's
+    # dual guess starts from it (the first solve of a run has none and starts primal only).
+    ws = normalise_status(data["settings"].get("warm_start", "primal")) in ("primaldual",) and any(
+        has_dual_guess(inst) for inst in data["instances"])
     loop = CasadiNmpc(data["settings"], veh, dual_warm_start=ws)
     tight_solver = CasadiNmpc(data["settings"], veh, tol=TIGHT_TOL, dual_warm_start=ws) \
         if tight else None

@@ -302,9 +302,13 @@ def main(argv=None):
     print()
     print_table(rows)
     if not args.generated and not args.from_instances:
-        print("ours: warm start %s (CasADi: the same primal guess, Ipopt initialises the duals); "
+        casadi_duals = args.ours_warm_start == "primal_dual"
+        print("ours: warm start %s (CasADi: %s); "
               "both sides with the dump's Ipopt options%s"
-              % (args.ours_warm_start, " + " + ", ".join("%s=%g" % kv for kv in
+              % (args.ours_warm_start,
+                 "the same primal guess and the same shifted multipliers (warm_start_init_point yes)"
+                 if casadi_duals else "the same primal guess, Ipopt initialises the duals",
+                 " + " + ", ".join("%s=%g" % kv for kv in
                                                        sorted(yaml_opts.items()))
                  if yaml_opts else ""))
         dumped = rows and files and casadi_nmpc.load_instances(files[0][1])["settings"]

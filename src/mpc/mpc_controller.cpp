@@ -246,6 +246,9 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   const bool use_dual = settings.warm_start == WarmStart::kPrimalDual && has_dual;
   if (use_dual) {
     nlp->setDualGuess(lambda, z_l, z_u);
+    res.guess_lambda = lambda;
+    res.guess_z_l = z_l;
+    res.guess_z_u = z_u;
   } else {
     nlp->clearDualGuess();
   }

@@ -351,25 +351,57 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
         }
       }
     }
-    // Pivot block D_J and its inverse.
+    // Gather W(:, J) (and clear the work vectors: the updates only touch J's rows and its
+    // pattern) in one pass, then the pivot block D_J, its inverse and L(:, J) = W D_J⁻¹.
     const int* rj = rows_.data() + bj.row_begin;
     const int nr = bj.row_end - bj.row_begin;
+    double* W = wval_.data() + bj.val_begin;
+    double* L = lval_.data() + bj.val_begin;
     double colmax[2] = {0.0, 0.0};
-    for (int a = 0; a < wj; ++a) {
-      for (int idx = 0; idx < nr; ++idx) colmax[a] = std::max(colmax[a], std::fabs(w[a][rj[idx]]));
+    double d00 = w[0][c0], d10 = 0.0, d11 = 0.0;
+    w[0][c0] = 0.0;
+    if (wj == 1) {
+      double* w0 = w[0];
+      for (int idx = 0; idx < nr; ++idx) {
+        const int r = rj[idx];
+        const double v = w0[r];
+        w0[r] = 0.0;
+        W[idx] = v;
+        colmax[0] = std::max(colmax[0], std::fabs(v));
+      }
+    } else {
+      double* w0 = w[0];
+      double* w1 = w[1];
+      d10 = w0[c0 + 1];
+      d11 = w1[c0 + 1];
+      w0[c0 + 1] = 0.0;
+      w1[c0] = 0.0;
+      w1[c0 + 1] = 0.0;
+      for (int idx = 0; idx < nr; ++idx) {
+        const int r = rj[idx];
+        const double v0 = w0[r], v1 = w1[r];
+        w0[r] = 0.0;
+        w1[r] = 0.0;
+        W[2 * idx] = v0;
+        W[2 * idx + 1] = v1;
+        colmax[0] = std::max(colmax[0], std::fabs(v0));
+        colmax[1] = std::max(colmax[1], std::fabs(v1));
+      }
     }
     double* di = dinv_.data() + 4 * static_cast<std::size_t>(t);
     bool bad = false;
     if (wj == 1) {
-      const double d = w[0][c0];
+      const double d = d00;
       bad = !std::isfinite(d) || d == 0.0 || std::fabs(d) <= opt_.singular_tol * colmax[0] ||
             !std::isfinite(colmax[0]);
       if (!bad) {
         di[0] = 1.0 / d;
         if (d < 0.0) ++neg;
+        const double inv = di[0];
+        for (int idx = 0; idx < nr; ++idx) L[idx] = W[idx] * inv;
       }
     } else {
-      const double a = w[0][c0], b = w[0][c0 + 1], c = w[1][c0 + 1];
+      const double a = d00, b = d10, c = d11;
       const double det = a * c - b * b;
       const double scale = std::max(std::fabs(a * c), b * b);
       bad = !std::isfinite(det) || det == 0.0 || std::fabs(det) <= opt_.singular_tol * scale ||
@@ -384,38 +416,19 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
         } else if (a < 0.0) {
           neg += 2;
         }
-      }
-    }
-    double* W = wval_.data() + bj.val_begin;
-    double* L = lval_.data() + bj.val_begin;
-    if (!bad) {
-      if (wj == 1) {
+        const double i00 = di[0], i01 = di[1], i11 = di[3];
         for (int idx = 0; idx < nr; ++idx) {
-          const double v = w[0][rj[idx]];
-          W[idx] = v;
-          L[idx] = v * di[0];
-        }
-      } else {
-        for (int idx = 0; idx < nr; ++idx) {
-          const double v0 = w[0][rj[idx]], v1 = w[1][rj[idx]];
-          W[2 * idx] = v0;
-          W[2 * idx + 1] = v1;
-          L[2 * idx] = v0 * di[0] + v1 * di[2];
-          L[2 * idx + 1] = v0 * di[1] + v1 * di[3];
+          const double v0 = W[2 * idx], v1 = W[2 * idx + 1];
+          L[2 * idx] = v0 * i00 + v1 * i01;
+          L[2 * idx + 1] = v0 * i01 + v1 * i11;
         }
       }
-    }
-    // Clear the work vectors (updates only touch J's rows and its pattern).
-    for (int a = 0; a < wj; ++a) {
-      w[a][c0] = 0.0;
-      if (wj == 2) w[a][c0 + 1] = 0.0;
-      for (int idx = 0; idx < nr; ++idx) w[a][rj[idx]] = 0.0;
     }
     if (bad) {
-      // Leave the work vectors clean for the next call: the rows of later blocks may hold
-      // scattered values only up to this block (left-looking), so nothing else is dirty.
+      // The work vectors are already clean for the next call (left-looking: later blocks' rows
+      // hold nothing yet).
       if (bad_rows) {
-        for (int a = 0; a < wj; ++a) bad_rows->push_back(perm_[c0 + a]);
+        for (int q = 0; q < wj; ++q) bad_rows->push_back(perm_[c0 + q]);
       }
       return Status::kSingular;
     }

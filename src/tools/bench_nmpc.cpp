@@ -306,6 +306,8 @@ int main(int argc, char** argv) {
   j.key("mu_strategy"); j.str(s.mu_strategy); j.s += ",";
   j.key("mu_init"); j.num(s.mu_init); j.s += ",";
   j.key("linear_solver_ours"); j.str(s.linear_solver); j.s += ",";
+  j.key("warm_start"); j.str(s.warm_start == WarmStart::kPrimalDual ? "primal_dual" : "primal");
+  j.s += ",";
   j.key("held_input_copies"); j.s += s.held_input_copies ? "true" : "false"; j.s += ",";
   j.key("bound_push"); j.num(s.bound_push); j.s += ",";
   j.key("mult_bound_push"); j.num(s.mult_bound_push); j.s += ",";
@@ -473,6 +475,22 @@ int main(int argc, char** argv) {
           j.vec(Vec12(r.guess_x.col(i)));
         }
         j.s += "],";
+        if (!r.guess_lambda.empty()) {
+          // The shifted multipliers our solve started from, in the same layout as the CasADi
+          // comparator's w and g (docking_nlp.h), so that it can start from them too.
+          auto dvec = [&j](const char* key, const std::vector<double>& v) {
+            j.key(key);
+            j.s += "[";
+            for (std::size_t q = 0; q < v.size(); ++q) {
+              if (q) j.s += ",";
+              j.num(v[q]);
+            }
+            j.s += "],";
+          };
+          dvec("guess_lambda", r.guess_lambda);
+          dvec("guess_z_l", r.guess_z_l);
+          dvec("guess_z_u", r.guess_z_u);
+        }
         j.key("ours");
         j.s += "{";
         j.key("ms"); j.num(r.solve_ms); j.s += ",";

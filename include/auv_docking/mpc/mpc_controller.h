@@ -44,6 +44,9 @@ struct MpcResult {
   /** The plan's inputs u_0..u_{ch−1} (8 × ch); u_i = u_{ch−1} beyond (the guess when no
    *  solution was usable). */
   Eigen::MatrixXd planned_u;
+  /** The dual initial guess this solve started from (Ipopt's λ, z_L, z_U in DockingNlp's
+   *  layout); empty when the solve had none (primal warm start, first solve, after a reset). */
+  std::vector<double> guess_lambda, guess_z_l, guess_z_u;
   /** Wall time spent in the TNLP's eval_* callbacks during this solve [ms] (profiling). */
   double eval_ms = 0.0;
   /** Wall time spent in the linear solver (MUMPS) during this solve [ms] (profiling). */
