@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   try {
     auv_docking::lockMemoryForRealTime(pnh, "mpc");
+    // The solver's thread is the one that must not be preempted (it sleeps between periods).
+    auv_docking::setRealTimePriority(pnh, "mpc", 20);
     auv_docking::MpcNode node(nh, pnh);
     ros::spin();
   } catch (const auv_docking::ConfigError& e) {

@@ -1,9 +1,12 @@
 #include "auv_docking/ros/node_params.h"
 
 #include <ros/console.h>
+#include <dirent.h>
+#include <sched.h>
 #include <sys/mman.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 
 #include <XmlRpcValue.h>
@@ -27,6 +30,47 @@ bool lockMemoryForRealTime(const ros::NodeHandle& pnh, const char* node) {
     return false;
   }
   return true;
+}
+
+int setRealTimePriority(const ros::NodeHandle& pnh, const char* node, int default_priority) {
+  int priority = default_priority;
+  if (pnh.hasParam("realtime_priority")) {
+    XmlRpc::XmlRpcValue v;
+    pnh.getParam("realtime_priority", v);
+    if (v.getType() != XmlRpc::XmlRpcValue::TypeInt || static_cast<int>(v) < 0 ||
+        static_cast<int>(v) > 99) {
+      throw ConfigError(pnh.resolveName("realtime_priority") +
+                        ": expected an integer in [0, 99] (0 = normal scheduling), got " +
+                        v.toXml());
+    }
+    priority = static_cast<int>(v);
+  }
+  if (priority <= 0) return 0;
+  // Every thread of the process (roscpp's network threads exist already), SCHED_FIFO.
+  sched_param sp{};
+  sp.sched_priority = priority;
+  int failed = 0, err = 0;
+  if (DIR* dir = opendir("/proc/self/task")) {
+    while (dirent* e = readdir(dir)) {
+      if (e->d_name[0] == '.') continue;
+      const pid_t tid = static_cast<pid_t>(std::atoi(e->d_name));
+      if (sched_setscheduler(tid, SCHED_FIFO, &sp) != 0) {
+        ++failed;
+        err = errno;
+      }
+    }
+    closedir(dir);
+  } else if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+    ++failed;
+    err = errno;
+  }
+  if (failed > 0) {
+    ROS_WARN("%s: could not set real-time priority %d (sched_setscheduler SCHED_FIFO: %s); other "
+             "processes may delay control periods (set %s/realtime_priority 0 to silence this)",
+             node, priority, std::strerror(err), pnh.getNamespace().c_str());
+    return 0;
+  }
+  return priority;
 }
 
 namespace {

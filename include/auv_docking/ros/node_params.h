@@ -34,6 +34,13 @@ MpcSettings loadMpcSettingsFromParams(const ros::NodeHandle& pnh);
  *  CAP_IPC_LOCK, RLIMIT_MEMLOCK) is a warning, not an error. Returns whether memory is locked. */
 bool lockMemoryForRealTime(const ros::NodeHandle& pnh, const char* node);
 
+/** Real-time scheduling: SCHED_FIFO at ~realtime_priority (integer 0-99, default
+ *  `default_priority`; 0 = normal scheduling) for every thread of the process, so that the
+ *  control loop is not preempted by the other nodes on a 2-core machine. A failure (no
+ *  CAP_SYS_NICE) is a warning; a bad value throws ConfigError naming the parameter. Returns the
+ *  priority in effect (0 if none). */
+int setRealTimePriority(const ros::NodeHandle& pnh, const char* node, int default_priority);
+
 /** ~vehicle_config. */
 VehicleConfig loadVehicleConfigFromParams(const ros::NodeHandle& pnh);
 
