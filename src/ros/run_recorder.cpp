@@ -146,6 +146,14 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   os << "  \"fallback_commands\": " << fallbacks_ << ",\n";
   os << "  \"deadline_misses\": " << deadline_misses_ << ",\n";
   // The simulated start times of the periods whose answer came too late [s].
+  // Real time only: the simulator's own stalls (its clock slipped instead of catching up).
+  os << "  \"clock_slips\": " << clock_slip_times_.size() << ",\n";
+  os << "  \"clock_slip_s\": " << num(clock_slip_total_) << ",\n";
+  os << "  \"clock_slip_times_s\": [";
+  for (std::size_t k = 0; k < clock_slip_times_.size(); ++k) {
+    os << (k ? ", " : "") << num(clock_slip_times_[k]);
+  }
+  os << "],\n";
   os << "  \"deadline_miss_times_s\": [";
   for (std::size_t k = 0; k < missed_period_times_.size(); ++k) {
     os << (k ? ", " : "") << num(missed_period_times_[k]);

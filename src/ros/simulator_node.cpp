@@ -13,6 +13,10 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   try {
     auv_docking::lockMemoryForRealTime(pnh, "simulator");
+    // At real_time_factor 1 the simulator paces the clock: a stalled simulator falls behind and
+    // then runs periods back to back to catch up, which the controller cannot meet. Below the
+    // controller's priority (mpc_node: 20).
+    auv_docking::setRealTimePriority(pnh, "simulator", 10);
     auv_docking::SimulatorNode node(nh, pnh);
     return node.run();
   } catch (const std::exception& e) {

@@ -46,6 +46,7 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   period_ = mpc_.dt;
   real_time_factor_ = doubleParam(pnh_, "real_time_factor", 1.0, 0.0, 1000.0);
   clock_step_ = doubleParam(pnh_, "clock_step", 0.002, 1e-4, 1.0);
+  clock_slip_threshold_ = doubleParam(pnh_, "clock_slip_threshold", 0.005, 1e-4, 10.0);
   lockstep_timeout_ = doubleParam(pnh_, "lockstep_timeout", 2.0, 0.01, 600.0);
   startup_timeout_ = doubleParam(pnh_, "startup_timeout", 60.0, 0.1, 3600.0);
   scenario_.run.timeout = doubleParam(pnh_, "timeout", scenario_.run.timeout, 0.1, 3600.0);
@@ -278,6 +279,11 @@ int SimulatorNode::run() {
   const int chunks = std::max(1, static_cast<int>(std::lround(period_ / clock_step_)));
   const double chunk = period_ / chunks;
   double wall_offset = 0.0;  // wall seconds of the sim time already paced
+  // Pacing origin. When the simulator itself was not scheduled for more than the slip threshold
+  // (a stalled process or VM), the clock slips: the origin moves by the lag instead of the
+  // simulator running the lost periods back to back, which no controller could answer in time.
+  // Slips are counted and written to the result (clock_slips, clock_slip_s).
+  ros::WallTime pace_start = wall_start_;
   while (ros::ok()) {
     const ros::Time stamp = stampOf(period_index_);
     if (lockstep) {
@@ -291,7 +297,13 @@ int SimulatorNode::run() {
     } else {
       for (int c = 0; c < chunks && ros::ok(); ++c) {
         wall_offset += chunk / real_time_factor_;
-        const ros::WallTime target = wall_start_ + ros::WallDuration(wall_offset);
+        ros::WallTime target = pace_start + ros::WallDuration(wall_offset);
+        const double lag = (ros::WallTime::now() - target).toSec();
+        if (lag > clock_slip_threshold_) {
+          pace_start += ros::WallDuration(lag);
+          target += ros::WallDuration(lag);
+          recorder_->addClockSlip(sim_->time(), lag);
+        }
         while (ros::ok()) {
           const ros::WallDuration left = target - ros::WallTime::now();
           if (left <= ros::WallDuration(0)) break;

@@ -66,6 +66,12 @@ class RunRecorder {
     ++deadline_misses_;
     missed_period_times_.push_back(t);
   }
+  /** Real time: the simulator lagged wall-clock pacing by `lag` [s] at simulated time t and its
+   *  clock slipped by that much (not a controller deadline miss; reported separately). */
+  void addClockSlip(double t, double lag) {
+    clock_slip_times_.push_back(t);
+    clock_slip_total_ += lag;
+  }
   /** A received command: counts a thrust-bound violation if any entry is outside the bounds. */
   void addCommand(const Vec8& command);
   /** A rejected command with a non-finite entry. */
@@ -108,6 +114,8 @@ class RunRecorder {
   DockingMetrics at_docking_;
   int deadline_misses_ = 0;
   std::vector<double> missed_period_times_;
+  std::vector<double> clock_slip_times_;
+  double clock_slip_total_ = 0.0;
   int thrust_bound_violations_ = 0;
   int nan_commands_ = 0;
   int malformed_commands_ = 0;

@@ -95,6 +95,9 @@ class SimulatorNode {
   bool have_current_ = false;
   std::string end_reason_;
   ros::WallTime wall_start_;
+  /** Real time: a lag of the simulator behind wall-clock pacing above this [s] slips the clock
+   *  (~clock_slip_threshold, default 5 ms) rather than being caught up. */
+  double clock_slip_threshold_ = 0.005;
 };
 
 }  // namespace auv_docking
