@@ -321,7 +321,7 @@ int main(int argc, char** argv) {
        << "Regenerate: `scripts/evaluate` (this file and `results/evaluation.json`).\n\n"
        << "In-process C++ closed loop (`src/tools/evaluate.cpp`, `src/sim/closed_loop.cpp`): the "
           "ODE UnderwaterSimulator with the full Fossen model as the plant, MpcController (Ipopt "
-          "3.11 + MUMPS) as the controller, in lockstep in one thread, no ROS; no sensor noise or "
+          "3.11 + the SparseLdl KKT solver) as the controller, in lockstep in one thread, no ROS; no sensor noise or "
           "delay (the thesis's setting). Settings from `config/mpc.yaml` (soft FOV constraints: "
        << ((rows.empty() ? base.soft : rows.front().mpc.soft) ? "on" : "off") << ", ρ = "
        << base.soft_penalty << "; tol " << base.tol << "; max_iter " << base.max_iter
