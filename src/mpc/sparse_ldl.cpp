@@ -49,6 +49,7 @@ void SparseLdl::setPattern(int n, int nz, const int* rows, const int* cols, int 
   entry_vals_.assign(unique.size(), 0.0);
   work_.assign(n, 0.0);
   work2_.assign(n, 0.0);
+  pair_work_.assign(2 * static_cast<std::size_t>(n), 0.0);
   stats_ = Stats();
   stats_.n = n;
 }
@@ -292,12 +293,31 @@ void SparseLdl::analyse(const std::vector<double>& ev) {
       if (blocks_[j].first == rows_[idx]) upd_[ufill[j]++] = {k, idx - blocks_[k].row_begin};
     }
   }
+  // Each block's updates grouped by the width of the updating block (fewer mispredicted
+  // branches in numeric()).
+  for (int j = 0; j < ng; ++j) {
+    std::stable_sort(upd_.begin() + upd_ptr_[j], upd_.begin() + upd_ptr_[j + 1],
+                     [this](const Update& a, const Update& b) {
+                       return blocks_[a.block].width < blocks_[b.block].width;
+                     });
+  }
   analysed_ = true;
 }
 
+namespace {
+// Two doubles as one value (GCC/Clang vector extension; 8-byte alignment, so any even or odd
+// position of a double array can be read): the two columns of a 2×2 pivot block are updated
+// together.
+typedef double Pair __attribute__((vector_size(16), aligned(8)));
+inline Pair loadPair(const double* p) { return *reinterpret_cast<const Pair*>(p); }
+inline void storePair(double* p, Pair v) { *reinterpret_cast<Pair*>(p) = v; }
+}  // namespace
+
 SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<int>* bad_rows) {
   const int nb = static_cast<int>(blocks_.size());
-  double* w[2] = {work_.data(), work2_.data()};
+  // Work vector of row pairs: pw[2r + a] is row r of the current block's column a, so that the
+  // two columns of a 2×2 block are one 16-byte location per row.
+  double* pw = pair_work_.data();
   int neg = 0;
   for (int t = 0; t < nb; ++t) {
     const Block& bj = blocks_[t];
@@ -306,7 +326,7 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
     // A's column(s).
     for (int a = 0; a < wj; ++a) {
       const int c = c0 + a;
-      for (int p = acol_ptr_[c]; p < acol_ptr_[c + 1]; ++p) w[a][acol_row_[p]] += ev[acol_ent_[p]];
+      for (int p = acol_ptr_[c]; p < acol_ptr_[c + 1]; ++p) pw[2 * acol_row_[p] + a] += ev[acol_ent_[p]];
     }
     // Updates from earlier blocks: w_a[r] -= L(r, K) · W(c_a, K)ᵀ.
     for (int u = upd_ptr_[t]; u < upd_ptr_[t + 1]; ++u) {
@@ -319,69 +339,59 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
       // One pass over K's rows for both columns of J (the second starts one row later).
       if (bk.width == 1) {
         const double m0 = W[off];
-        double* w0 = w[0];
         if (wj == 1) {
-          for (int idx = off; idx < nr; ++idx) w0[rk[idx]] -= L[idx] * m0;
+          for (int idx = off; idx < nr; ++idx) pw[2 * rk[idx]] -= L[idx] * m0;
         } else {
-          const double m1 = W[off + 1];
-          double* w1 = w[1];
-          w0[rk[off]] -= L[off] * m0;
+          const Pair m = {m0, W[off + 1]};
+          pw[2 * rk[off]] -= L[off] * m0;
           for (int idx = off + 1; idx < nr; ++idx) {
-            const double l = L[idx];
-            const int r = rk[idx];
-            w0[r] -= l * m0;
-            w1[r] -= l * m1;
+            double* q = pw + 2 * rk[idx];
+            storePair(q, loadPair(q) - L[idx] * m);
           }
         }
       } else {
         const double m00 = W[2 * off], m01 = W[2 * off + 1];
-        double* w0 = w[0];
         if (wj == 1) {
-          for (int idx = off; idx < nr; ++idx) w0[rk[idx]] -= L[2 * idx] * m00 + L[2 * idx + 1] * m01;
+          for (int idx = off; idx < nr; ++idx) pw[2 * rk[idx]] -= L[2 * idx] * m00 + L[2 * idx + 1] * m01;
         } else {
           const double m10 = W[2 * off + 2], m11 = W[2 * off + 3];
-          double* w1 = w[1];
-          w0[rk[off]] -= L[2 * off] * m00 + L[2 * off + 1] * m01;
+          const Pair mc0 = {m00, m10}, mc1 = {m01, m11};
+          pw[2 * rk[off]] -= L[2 * off] * m00 + L[2 * off + 1] * m01;
           for (int idx = off + 1; idx < nr; ++idx) {
-            const double l0 = L[2 * idx], l1 = L[2 * idx + 1];
-            const int r = rk[idx];
-            w0[r] -= l0 * m00 + l1 * m01;
-            w1[r] -= l0 * m10 + l1 * m11;
+            double* q = pw + 2 * rk[idx];
+            storePair(q, loadPair(q) - (L[2 * idx] * mc0 + L[2 * idx + 1] * mc1));
           }
         }
       }
     }
-    // Gather W(:, J) (and clear the work vectors: the updates only touch J's rows and its
+    // Gather W(:, J) (and clear the work vector: the updates only touch J's rows and its
     // pattern) in one pass, then the pivot block D_J, its inverse and L(:, J) = W D_J⁻¹.
     const int* rj = rows_.data() + bj.row_begin;
     const int nr = bj.row_end - bj.row_begin;
     double* W = wval_.data() + bj.val_begin;
     double* L = lval_.data() + bj.val_begin;
     double colmax[2] = {0.0, 0.0};
-    double d00 = w[0][c0], d10 = 0.0, d11 = 0.0;
-    w[0][c0] = 0.0;
+    double d00 = pw[2 * c0], d10 = 0.0, d11 = 0.0;
+    pw[2 * c0] = 0.0;
     if (wj == 1) {
-      double* w0 = w[0];
       for (int idx = 0; idx < nr; ++idx) {
-        const int r = rj[idx];
-        const double v = w0[r];
-        w0[r] = 0.0;
+        double* q = pw + 2 * rj[idx];
+        const double v = *q;
+        *q = 0.0;
         W[idx] = v;
         colmax[0] = std::max(colmax[0], std::fabs(v));
       }
     } else {
-      double* w0 = w[0];
-      double* w1 = w[1];
-      d10 = w0[c0 + 1];
-      d11 = w1[c0 + 1];
-      w0[c0 + 1] = 0.0;
-      w1[c0] = 0.0;
-      w1[c0 + 1] = 0.0;
+      d10 = pw[2 * (c0 + 1)];
+      d11 = pw[2 * (c0 + 1) + 1];
+      pw[2 * c0 + 1] = 0.0;
+      pw[2 * (c0 + 1)] = 0.0;
+      pw[2 * (c0 + 1) + 1] = 0.0;
       for (int idx = 0; idx < nr; ++idx) {
-        const int r = rj[idx];
-        const double v0 = w0[r], v1 = w1[r];
-        w0[r] = 0.0;
-        w1[r] = 0.0;
+        double* q = pw + 2 * rj[idx];
+        const double v0 = q[0], v1 = q[1];
+        q[0] = 0.0;
+        q[1] = 0.0;
         W[2 * idx] = v0;
         W[2 * idx + 1] = v1;
         colmax[0] = std::max(colmax[0], std::fabs(v0));

@@ -110,6 +110,7 @@ class SparseLdl {
   std::vector<double> lval_, wval_;  ///< L and W = L·D per block, row-major
   std::vector<double> dinv_;         ///< per block: inverse of D (4 entries, 2×2 row-major)
   mutable std::vector<double> work_, work2_, rhs_copy_;
+  std::vector<double> pair_work_;  ///< numeric(): row pairs (2 per row), zero between blocks
   double row_abs_max_ = 0.0;  ///< max_i Σ_j |a_ij| of the last factorised matrix
   int neg_ = 0;
   Stats stats_;
