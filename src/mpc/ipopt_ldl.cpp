@@ -3,6 +3,7 @@
 #include <HSLLoader.h>
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -21,49 +22,68 @@ constexpr ipfint kFatal = -1;
 constexpr ipfint kMagic = 0x4C444C54;  // "LDLT": marks our handle in IKEEP / IW
 
 struct Slot {
-  std::unique_ptr<SparseLdl> ldl;
+  std::shared_ptr<SparseLdl> ldl;
   ipfint id = 0;
+  ipfint n = 0, nz = 0;
   std::uint64_t last_use = 0;
 };
 
-/** Factorisations of this thread. Ipopt calls analysis, factorisation and solves from the
- *  thread that runs the solve; the table is bounded (least recently used slot is reused). */
-struct Table {
-  static constexpr std::size_t kMaxSlots = 32;
-  std::vector<Slot> slots;
-  ipfint next_id = 1;
-  std::uint64_t clock = 0;
+/** Every factorisation of the process, behind a mutex (Ipopt calls analysis, factorisation and
+ *  solves of one solver from the thread that runs its solve; different solvers may run in
+ *  different threads). Ids are unique in the process. The table is bounded: beyond kMaxSlots the
+ *  least recently used slot is reused; a solver whose slot was reused gets a new one, analysed
+ *  again from the pattern MA27BD receives, so eviction costs time, never a wrong answer. */
+class Table {
+ public:
+  static constexpr std::size_t kMaxSlots = 64;
 
-  Slot& create() {
-    ++clock;
-    if (slots.size() < kMaxSlots) {
-      slots.emplace_back();
+  /** A new slot for a pattern; returns its id. */
+  ipfint create(ipfint n, ipfint nz, const ipfint* irn, const ipfint* icn) {
+    auto ldl = std::make_shared<SparseLdl>();
+    ldl->setPattern(n, nz, irn, icn, 1);  // may throw (bad index): nothing is inserted
+    std::lock_guard<std::mutex> lock(mutex_);
+    Slot* s = nullptr;
+    if (slots_.size() < kMaxSlots) {
+      slots_.emplace_back();
+      s = &slots_.back();
     } else {
-      std::size_t lru = 0;
-      for (std::size_t s = 1; s < slots.size(); ++s) {
-        if (slots[s].last_use < slots[lru].last_use) lru = s;
+      s = &slots_.front();
+      for (Slot& c : slots_) {
+        if (c.last_use < s->last_use) s = &c;
       }
-      std::swap(slots[lru], slots.back());
     }
-    Slot& s = slots.back();
-    s.ldl = std::make_unique<SparseLdl>();
-    s.id = next_id++;
-    s.last_use = clock;
-    return s;
+    s->ldl = std::move(ldl);
+    s->id = next_id_++;
+    if (next_id_ <= 0) next_id_ = 1;
+    s->n = n;
+    s->nz = nz;
+    s->last_use = ++clock_;
+    return s->id;
   }
-  SparseLdl* find(ipfint id) {
-    for (Slot& s : slots) {
+
+  /** The factorisation of `id` if it exists and has this size (nz < 0: any), else null. Shared:
+   *  it outlives its slot if the slot is reused meanwhile. */
+  std::shared_ptr<SparseLdl> find(ipfint id, ipfint n, ipfint nz) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (Slot& s : slots_) {
       if (s.id == id) {
-        s.last_use = ++clock;
-        return s.ldl.get();
+        if (s.n != n || (nz >= 0 && s.nz != nz)) return nullptr;
+        s.last_use = ++clock_;
+        return s.ldl;
       }
     }
     return nullptr;
   }
+
+ private:
+  std::mutex mutex_;
+  std::deque<Slot> slots_;  // stable addresses
+  ipfint next_id_ = 1;
+  std::uint64_t clock_ = 0;
 };
 
 Table& table() {
-  thread_local Table t;
+  static Table t;
   return t;
 }
 
@@ -84,44 +104,57 @@ extern "C" void ldlMa27ad(ipfint* n, ipfint* nz, const ipfint* irn, const ipfint
   clearInfo(info);
   *ops = 0.0;
   *nsteps = 1;
+  info[4] = 1;  // LA: Ipopt keeps max(NZ, 5 LA) doubles for the values; the factor is ours
+  info[5] = 4;  // LIW: IW(1:2) carries the handle to MA27CD
+  if (*n < 1) return;  // nothing to factorise (and IKEEP has no room)
   try {
-    Slot& s = table().create();
-    s.ldl->setPattern(*n, *nz, irn, icn, 1);
+    const ipfint id = table().create(*n, *nz, irn, icn);
     ikeep[0] = kMagic;
-    ikeep[1] = s.id;
-    info[4] = *nz + 2;  // LA: Ipopt keeps the values in A(1:NZ); the factor is ours
-    info[5] = 4;        // LIW: IW(1:2) carries the handle to MA27CD
+    ikeep[1] = id;
   } catch (const std::exception&) {
     info[0] = kIndexOutOfRange;
   }
 }
 
-extern "C" void ldlMa27bd(ipfint* /*n*/, ipfint* /*nz*/, const ipfint* /*irn*/, const ipfint* /*icn*/,
-                          double* a, ipfint* /*la*/, ipfint* iw, ipfint* liw, ipfint* ikeep,
+extern "C" void ldlMa27bd(ipfint* n, ipfint* nz, const ipfint* irn, const ipfint* icn, double* a,
+                          ipfint* /*la*/, ipfint* iw, ipfint* liw, ipfint* ikeep,
                           ipfint* /*nsteps*/, ipfint* maxfrt, ipfint* /*iw1*/, ipfint* /*icntl*/,
                           double* /*cntl*/, ipfint* info) {
   clearInfo(info);
   *maxfrt = 1;
-  SparseLdl* ldl = ikeep[0] == kMagic ? table().find(ikeep[1]) : nullptr;
-  if (ldl == nullptr || *liw < 2) {
+  if (*n < 1) return;  // an empty matrix: nothing to do, no negative eigenvalue
+  if (*liw < 2) {
     info[0] = kFatal;
     return;
   }
-  iw[0] = kMagic;
-  iw[1] = ikeep[1];
-  const SparseLdl::Status st = ldl->factor(a);
-  if (st != SparseLdl::Status::kOk) {
-    info[0] = kSingular;
-    return;
+  try {
+    std::shared_ptr<SparseLdl> ldl =
+        ikeep[0] == kMagic ? table().find(ikeep[1], *n, *nz) : nullptr;
+    if (ldl == nullptr) {
+      // Evicted (or never analysed): analyse again from the pattern given here.
+      const ipfint id = table().create(*n, *nz, irn, icn);
+      ikeep[0] = kMagic;
+      ikeep[1] = id;
+      ldl = table().find(id, *n, *nz);
+    }
+    iw[0] = kMagic;
+    iw[1] = ikeep[1];
+    if (ldl == nullptr || ldl->factor(a) != SparseLdl::Status::kOk) {
+      info[0] = ldl == nullptr ? kFatal : kSingular;
+      return;
+    }
+    info[0] = kOk;
+    info[14] = ldl->negativeEigenvalues();
+  } catch (const std::exception&) {
+    info[0] = kFatal;  // (bad_alloc) Ipopt reports an error; the controller falls back
   }
-  info[0] = kOk;
-  info[14] = ldl->negativeEigenvalues();
 }
 
 extern "C" void ldlMa27cd(ipfint* n, double* /*a*/, ipfint* /*la*/, ipfint* iw, ipfint* /*liw*/,
                           double* /*w*/, ipfint* /*maxfrt*/, double* rhs, ipfint* /*iw1*/,
                           ipfint* /*nsteps*/, ipfint* /*icntl*/, double* /*cntl*/) {
-  SparseLdl* ldl = iw[0] == kMagic ? table().find(iw[1]) : nullptr;
+  if (*n < 1) return;
+  const std::shared_ptr<SparseLdl> ldl = iw[0] == kMagic ? table().find(iw[1], *n, -1) : nullptr;
   // MA27CD has no status. Ipopt calls it only after a successful factorisation, so the handle
   // exists; if it did not (a bug here), a zero step makes the solve stall and report failure
   // (the controller's fallback) rather than crash.

@@ -319,6 +319,7 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
   // two columns of a 2×2 block are one 16-byte location per row.
   double* pw = pair_work_.data();
   int neg = 0;
+  growth_ = 0.0;
   for (int t = 0; t < nb; ++t) {
     const Block& bj = blocks_[t];
     const int wj = bj.width;
@@ -398,6 +399,7 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
         colmax[1] = std::max(colmax[1], std::fabs(v1));
       }
     }
+    growth_ = std::max(growth_, std::max(colmax[0], colmax[1]));
     double* di = dinv_.data() + 4 * static_cast<std::size_t>(t);
     bool bad = false;
     if (wj == 1) {
@@ -407,25 +409,32 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
       if (!bad) {
         di[0] = 1.0 / d;
         if (d < 0.0) ++neg;
+        growth_ = std::max(growth_, std::fabs(d));
         const double inv = di[0];
         for (int idx = 0; idx < nr; ++idx) L[idx] = W[idx] * inv;
       }
     } else {
-      const double a = d00, b = d10, c = d11;
+      // Scaled by the block's largest entry, so that the determinant neither overflows nor
+      // underflows: D = s D', D⁻¹ = D'⁻¹ / s.
+      const double sc = std::max(std::fabs(d00), std::max(std::fabs(d10), std::fabs(d11)));
+      const double a = d00 / sc, b = d10 / sc, c = d11 / sc;
       const double det = a * c - b * b;
       const double scale = std::max(std::fabs(a * c), b * b);
-      bad = !std::isfinite(det) || det == 0.0 || std::fabs(det) <= opt_.singular_tol * scale ||
-            !std::isfinite(colmax[0]) || !std::isfinite(colmax[1]);
+      bad = !(sc > 0.0) || !std::isfinite(sc) || !std::isfinite(det) || det == 0.0 ||
+            std::fabs(det) <= opt_.singular_tol * scale || !std::isfinite(colmax[0]) ||
+            !std::isfinite(colmax[1]);
       if (!bad) {
-        di[0] = c / det;
-        di[1] = -b / det;
-        di[2] = -b / det;
-        di[3] = a / det;
+        const double f = 1.0 / (det * sc);
+        di[0] = c * f;
+        di[1] = -b * f;
+        di[2] = -b * f;
+        di[3] = a * f;
         if (det < 0.0) {
           ++neg;
         } else if (a < 0.0) {
           neg += 2;
         }
+        growth_ = std::max(growth_, sc);
         const double i00 = di[0], i01 = di[1], i11 = di[3];
         for (int idx = 0; idx < nr; ++idx) {
           const double v0 = W[2 * idx], v1 = W[2 * idx + 1];
@@ -464,11 +473,25 @@ SparseLdl::Status SparseLdl::factor(const double* vals) {
     }
   }
   ++stats_.factorizations;
-  if (!analysed_) analyse(entry_vals_);
+  for (double v : entry_vals_) {
+    if (!std::isfinite(v)) return Status::kSingular;  // never analysed or factorised
+  }
+  bool fresh = false;  // the analysis was made from these values
+  if (!analysed_) {
+    analyse(entry_vals_);
+    fresh = true;
+  }
+  // Element growth (max |W|, |D| over max_i Σ_j |a_ij|) beyond growth_limit, or beyond 100 times
+  // what the analysis's own values gave, means the static pivots no longer suit the values.
+  const double growth_limit = std::max(opt_.growth_limit, 100.0 * analysed_growth_);
   std::vector<int> bad;
   Status st = numeric(entry_vals_, &bad);
-  if (st == Status::kOk) return st;
-  // Repair once: pair the rows whose pivot failed (if they were not paired for that already).
+  if (st == Status::kOk && (fresh || growth_ <= growth_limit * row_abs_max_)) {
+    if (fresh) analysed_growth_ = growth_ / row_abs_max_;
+    return st;
+  }
+  // Repair once: pair the rows whose pivot failed and analyse again from these values. (A
+  // fresh analysis that failed with no new row to pair would fail the same way.)
   bool changed = false;
   for (int i : bad) {
     if (!force_weak_[i]) {
@@ -476,10 +499,12 @@ SparseLdl::Status SparseLdl::factor(const double* vals) {
       changed = true;
     }
   }
-  if (!changed) return st;
+  if (fresh && !changed) return st;
   analyse(entry_vals_);
   bad.clear();
-  return numeric(entry_vals_, &bad);
+  st = numeric(entry_vals_, &bad);
+  if (st == Status::kOk) analysed_growth_ = growth_ / row_abs_max_;
+  return st;
 }
 
 void SparseLdl::solve(double* b) const {
@@ -511,9 +536,15 @@ void SparseLdl::solve(double* b) const {
       rn = std::max(rn, std::fabs(r[i]));
       xn = std::max(xn, std::fabs(b[i]));
     }
+    if (!(rn < last)) {
+      // The last correction made it worse: take it back.
+      for (int i = 0; i < n; ++i) b[i] -= corr_[i];
+      break;
+    }
     if (!(rn > opt_.refinement_tol * (row_abs_max_ * xn + bnorm)) || !(rn < 0.5 * last)) break;
     last = rn;
     solveOnce(r.data());
+    corr_.assign(r.begin(), r.end());
     for (int i = 0; i < n; ++i) b[i] += r[i];
   }
   for (int i = 0; i < n; ++i) r[i] = 0.0;

@@ -6,7 +6,11 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
+#include <memory>
+#include <limits>
+#include <thread>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -129,7 +133,8 @@ TEST(SparseLdl, OcpKktInertiaAndSolveMatchTheDenseMatrix) {
     double min_abs = 0.0;
     EXPECT_EQ(ldl.negativeEigenvalues(), negativeEigenvalues(K, &min_abs)) << "trial " << trial;
     EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-14) << "trial " << trial;
-    EXPECT_GT(ldl.stats().pivots_2x2, 0);
+    // Every dual row of the OCP is in a 2×2 pivot (its diagonal is 0 or -δ_c).
+    EXPECT_GE(ldl.stats().pivots_2x2, (5 + trial % 20 + 1) * 6);
   }
 }
 
@@ -239,6 +244,229 @@ TEST(SparseLdl, IndexOutOfRangeNamesTheEntry) {
     EXPECT_NE(msg.find("entry 1 at (3, 1)"), std::string::npos) << msg;
     EXPECT_NE(msg.find("2x2"), std::string::npos) << msg;
   }
+}
+
+Triplets withValues(const Triplets& pattern, const Eigen::MatrixXd& K) {
+  Triplets t = pattern;
+  for (std::size_t e = 0; e < t.r.size(); ++e) t.v[e] = K(t.r[e] - 1, t.c[e] - 1);
+  return t;
+}
+
+TEST(SparseLdl, AnAnalysisFromOtherValuesIsRepairedNotTrusted) {
+  // Ipopt factorises new values on the first values' analysis. Start from a matrix that says
+  // nothing about the pivots (all zeros: singular), then OCP matrices: each must be factorised
+  // with the right inertia, the analysis repeated from good values.
+  std::mt19937 rng(11);
+  const Eigen::MatrixXd K0 = ocpKkt(8, 0.0, &rng);
+  const Triplets pattern = lowerTriplets(K0);
+  SparseLdl ldl;
+  ldl.setPattern(static_cast<int>(K0.rows()), static_cast<int>(pattern.r.size()), pattern.r.data(),
+                 pattern.c.data(), 1);
+  const std::vector<double> zeros(pattern.v.size(), 0.0);
+  EXPECT_EQ(ldl.factor(zeros.data()), SparseLdl::Status::kSingular);
+  for (int f = 0; f < 10; ++f) {
+    Eigen::MatrixXd K = ocpKkt(8, f % 2 ? 1e-8 : 0.0, &rng);
+    // The same pattern (ocpKkt's structure does not depend on the draw); values differ.
+    const Triplets t = withValues(pattern, K);
+    ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk) << "matrix " << f;
+    double min_abs = 0.0;
+    EXPECT_EQ(ldl.negativeEigenvalues(), negativeEigenvalues(K, &min_abs)) << "matrix " << f;
+    EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-14) << "matrix " << f;
+  }
+  EXPECT_GE(ldl.stats().analyses, 2);
+}
+
+TEST(SparseLdl, NonFiniteValuesAreSingularAndLeaveTheAnalysisIntact) {
+  std::mt19937 rng(12);
+  const Eigen::MatrixXd K = ocpKkt(6, 0.0, &rng);
+  const Triplets t = lowerTriplets(K);
+  SparseLdl ldl;
+  ldl.setPattern(static_cast<int>(K.rows()), static_cast<int>(t.r.size()), t.r.data(), t.c.data(), 1);
+  ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk);
+  const int analyses = ldl.stats().analyses;
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), inf, -inf}) {
+    std::vector<double> v = t.v;
+    v[v.size() / 2] = bad;
+    EXPECT_EQ(ldl.factor(v.data()), SparseLdl::Status::kSingular) << bad;
+  }
+  EXPECT_EQ(ldl.stats().analyses, analyses);  // nothing was analysed from the bad values
+  ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk);
+  double min_abs = 0.0;
+  EXPECT_EQ(ldl.negativeEigenvalues(), negativeEigenvalues(K, &min_abs));
+  EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-14);
+}
+
+TEST(SparseLdl, ExtremeScalesOfA2x2PivotAreNotSingular) {
+  // [[0, s], [s, s]]: one negative eigenvalue at any scale (the determinant is formed scaled).
+  for (double s : {1e-300, 1e-150, 1.0, 1e150, 1e300}) {
+    const int r[] = {1, 2, 2}, c[] = {1, 1, 2};
+    const double v[] = {0.0, s, s};
+    SparseLdl ldl;
+    ldl.setPattern(2, 3, r, c, 1);
+    ASSERT_EQ(ldl.factor(v), SparseLdl::Status::kOk) << s;
+    EXPECT_EQ(ldl.negativeEigenvalues(), 1) << s;
+    double x[] = {s, 2.0 * s};  // K (1, 1)ᵀ
+    ldl.solve(x);
+    EXPECT_NEAR(x[0], 1.0, 1e-12) << s;
+    EXPECT_NEAR(x[1], 1.0, 1e-12) << s;
+  }
+}
+
+TEST(SparseLdl, ReusedAnalysisUnderChangingValuesKeepsTheInertia) {
+  // Random KKT patterns, 30 value sets each on one analysis (what Ipopt does): every accepted
+  // factorisation has the right inertia and a small backward error.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  int accepted = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 4 + static_cast<int>(rng() % 12), m = 1 + static_cast<int>(rng() % n);
+    const int N = n + m;
+    Eigen::MatrixXi P = Eigen::MatrixXi::Identity(N, N);
+    for (int k = 0; k < 2 * N; ++k) {
+      const int i = static_cast<int>(rng() % n), j = static_cast<int>(rng() % n);
+      P(i, j) = P(j, i) = 1;
+    }
+    for (int r = 0; r < m; ++r) {
+      for (int k = 0; k < 3; ++k) {
+        const int j = static_cast<int>(rng() % n);
+        P(n + r, j) = P(j, n + r) = 1;
+      }
+    }
+    Triplets t;
+    for (int j = 0; j < N; ++j) {
+      for (int i = j; i < N; ++i) {
+        if (P(i, j)) {
+          t.r.push_back(i + 1);
+          t.c.push_back(j + 1);
+          t.v.push_back(0.0);
+        }
+      }
+    }
+    SparseLdl ldl;
+    ldl.setPattern(N, static_cast<int>(t.r.size()), t.r.data(), t.c.data(), 1);
+    for (int f = 0; f < 30; ++f) {
+      Eigen::MatrixXd K = Eigen::MatrixXd::Zero(N, N);
+      for (std::size_t e = 0; e < t.r.size(); ++e) {
+        const int i = t.r[e] - 1, j = t.c[e] - 1;
+        double x = 0.0;
+        if (i == j) {
+          x = i < n ? ((rng() % 3) ? std::fabs(n01(rng)) * std::pow(10.0, static_cast<int>(rng() % 8) - 3) : 0.0)
+                    : 0.0;
+        } else {
+          x = (rng() % 5 == 0) ? 0.0 : n01(rng);
+        }
+        t.v[e] = x;
+        K(i, j) = K(j, i) = x;
+      }
+      double min_abs = 0.0;
+      const int neg = negativeEigenvalues(K, &min_abs);
+      if (ldl.factor(t.v.data()) != SparseLdl::Status::kOk) continue;
+      if (min_abs < 1e-6) continue;  // numerically singular: no inertia to compare
+      ++accepted;
+      EXPECT_EQ(ldl.negativeEigenvalues(), neg) << "trial " << trial << " values " << f;
+      EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-6) << "trial " << trial << " values " << f;
+    }
+  }
+  EXPECT_GT(accepted, 300);
+}
+
+// Ipopt's MA27 entry points (its HSL loader forwards them to what LSL_setMA27 installed).
+extern "C" {
+void ma27id_(int* icntl, double* cntl);
+void ma27ad_(int* n, int* nz, const int* irn, const int* icn, int* iw, int* liw, int* ikeep,
+             int* iw1, int* nsteps, int* iflag, int* icntl, double* cntl, int* info, double* ops);
+void ma27bd_(int* n, int* nz, const int* irn, const int* icn, double* a, int* la, int* iw,
+             int* liw, int* ikeep, int* nsteps, int* maxfrt, int* iw1, int* icntl, double* cntl,
+             int* info);
+void ma27cd_(int* n, double* a, int* la, int* iw, int* liw, double* w, int* maxfrt, double* rhs,
+             int* iw1, int* nsteps, int* icntl, double* cntl);
+}
+
+/** One MA27 solver as Ipopt's Ma27TSolverInterface drives it (its array sizes from INFO). */
+struct Ma27Like {
+  int n = 0, nz = 0, nsteps = 0, maxfrt = 0, la = 0, liw = 0;
+  int icntl[30] = {}, info[20] = {};
+  double cntl[5] = {};
+  std::vector<int> irn, icn, iw, ikeep;
+  std::vector<double> a;
+  Ma27Like(int n_in, const Triplets& t) : n(n_in), nz(static_cast<int>(t.r.size())), irn(t.r), icn(t.c) {
+    ma27id_(icntl, cntl);
+    liw = 2 * (2 * nz + 3 * n + 1);
+    iw.assign(liw, 0);
+    ikeep.assign(3 * n, 0);
+    std::vector<int> iw1(2 * n);
+    int iflag = 0;
+    double ops = 0.0;
+    ma27ad_(&n, &nz, irn.data(), icn.data(), iw.data(), &liw, ikeep.data(), iw1.data(), &nsteps,
+            &iflag, icntl, cntl, info, &ops);
+    liw = std::max(2, 5 * info[5]);
+    iw.assign(liw, 0);
+    la = std::max(nz, 5 * info[4]);
+    a.assign(la, 0.0);
+  }
+  int factor(const std::vector<double>& v) {
+    std::copy(v.begin(), v.end(), a.begin());
+    std::vector<int> iw1(2 * n);
+    cntl[0] = 1e-8;  // Ipopt's ma27_pivtol
+    ma27bd_(&n, &nz, irn.data(), icn.data(), a.data(), &la, iw.data(), &liw, ikeep.data(), &nsteps,
+            &maxfrt, iw1.data(), icntl, cntl, info);
+    return info[0];
+  }
+  void solve(double* rhs) {
+    std::vector<double> w(std::max(1, maxfrt));
+    std::vector<int> iw1(std::max(1, nsteps));
+    ma27cd_(&n, a.data(), &la, iw.data(), &liw, w.data(), &maxfrt, rhs, iw1.data(), &nsteps, icntl,
+            cntl);
+  }
+};
+
+TEST(SparseLdlInIpopt, Ma27EntryPointsFactorSolveAndRecover) {
+  registerSparseLdlWithIpopt();
+  ASSERT_TRUE(sparseLdlRegistered());
+  std::mt19937 rng(21);
+  const Eigen::MatrixXd K = ocpKkt(6, 0.0, &rng);
+  const int n = static_cast<int>(K.rows());
+  const Triplets t = lowerTriplets(K);
+  Ma27Like solver(n, t);
+  EXPECT_EQ(solver.info[0], 0);
+  // INFO(15) is the number of negative eigenvalues; MA27CD solves in place.
+  ASSERT_EQ(solver.factor(t.v), 0);
+  double min_abs = 0.0;
+  EXPECT_EQ(solver.info[14], negativeEigenvalues(K, &min_abs));
+  Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, -1.0, 2.0), x = b;
+  solver.solve(x.data());
+  EXPECT_LT((K * x - b).norm() / b.norm(), 1e-9);
+  // A singular matrix: IFLAG -5 (Ipopt regularises); then the next matrix factorises again.
+  EXPECT_EQ(solver.factor(std::vector<double>(t.v.size(), 0.0)), -5);
+  ASSERT_EQ(solver.factor(t.v), 0);
+  EXPECT_EQ(solver.info[14], negativeEigenvalues(K, &min_abs));
+  // The same solver used from another thread (a multi-threaded spinner, a moved controller)
+  // while this thread has other solvers of other sizes: the handle is process-wide.
+  std::vector<std::unique_ptr<Ma27Like>> others;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::MatrixXd Kk = ocpKkt(3 + k, 0.0, &rng);
+    others.push_back(std::make_unique<Ma27Like>(static_cast<int>(Kk.rows()), lowerTriplets(Kk)));
+  }
+  int info0 = -99, neg = -1;
+  Eigen::VectorXd y = b;
+  std::thread other([&] {
+    info0 = solver.factor(t.v);
+    neg = solver.info[14];
+    solver.solve(y.data());
+  });
+  other.join();
+  EXPECT_EQ(info0, 0);
+  EXPECT_EQ(neg, negativeEigenvalues(K, &min_abs));
+  EXPECT_LT((K * y - b).norm() / b.norm(), 1e-9);
+  // A handle whose slot was reused (more patterns than the table holds) is analysed again.
+  std::vector<std::unique_ptr<Ma27Like>> many;
+  for (int k = 0; k < 70; ++k) many.push_back(std::make_unique<Ma27Like>(n, t));
+  ASSERT_EQ(solver.factor(t.v), 0);
+  EXPECT_EQ(solver.info[14], negativeEigenvalues(K, &min_abs));
+  x = b;
+  solver.solve(x.data());
+  EXPECT_LT((K * x - b).norm() / b.norm(), 1e-9);
 }
 
 MpcSettings loopSettings(const std::string& solver) {

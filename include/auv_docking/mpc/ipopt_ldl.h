@@ -9,8 +9,9 @@
  * them through its own Ma27TSolverInterface (analysis, factorisation with inertia, solves).
  * `linear_system_scaling` must be "none" (MC19 is not available).
  *
- * Factorisations live in a per-thread table, so controllers in different threads never share
- * one; a handle is kept in the MA27 work arrays that Ipopt owns.
+ * Factorisations live in one process-wide table behind a mutex (unique ids; bounded, least
+ * recently used reused, and a solver whose slot was reused is analysed again); the handle is
+ * kept in the MA27 work arrays that Ipopt owns (IKEEP, IW).
  */
 
 namespace auv_docking {

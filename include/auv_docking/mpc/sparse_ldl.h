@@ -39,6 +39,10 @@ class SparseLdl {
     double weak_ratio = 0.1;
     /** A pivot is singular when |d| (1×1) or |det| (2×2) is below this times its scale. */
     double singular_tol = 1e-13;
+    /** Element growth max(|W|, |D|) above this times max_i Σ_j |a_ij| (and above 100 times the
+     *  growth of the values the analysis came from) means the static pivots no longer suit the
+     *  values: the factorisation is repeated with an analysis from the current values. */
+    double growth_limit = 1e8;
     /** Iterative refinement steps of solve() with the original matrix (0 = none). */
     int max_refinement = 2;
     /** Refinement stops when max|A x - b| <= this · (max_i Σ_j |a_ij| · max|x| + max|b|). */
@@ -112,6 +116,9 @@ class SparseLdl {
   mutable std::vector<double> work_, work2_, rhs_copy_;
   std::vector<double> pair_work_;  ///< numeric(): row pairs (2 per row), zero between blocks
   double row_abs_max_ = 0.0;  ///< max_i Σ_j |a_ij| of the last factorised matrix
+  double growth_ = 0.0;       ///< max |W| and |D| entry of the last numeric factorisation
+  double analysed_growth_ = 0.0;  ///< growth / max row sum of the values the analysis came from
+  mutable std::vector<double> corr_;  ///< solve(): the last refinement correction
   int neg_ = 0;
   Stats stats_;
 };
