@@ -11,7 +11,7 @@
 // (the thesis's setting), prediction off / on (free drift, the thesis's (3.3)) / on (the
 // disturbance-aware predictor), and the same with every constraint (which the thesis could not
 // run); static at ph = 25 with every constraint. Everything else comes from config/mpc.yaml
-// (soft FOV constraints, tolerances, the 15 ms solve budget) and config/scenarios/*.yaml (initial
+// (soft FOV constraints, tolerances, the wall-clock solve budget) and config/scenarios/*.yaml (initial
 // states, disturbance). Exit code 0 when it ran (whatever the results), 1 on a ConfigError, 2 on
 // bad arguments.
 #include <algorithm>

@@ -109,7 +109,7 @@ struct MpcSettings {
   int print_level = 0;
   /** Wall-clock budget per solve [ms]; Ipopt is stopped after the iteration that exceeds it and
    *  the solve reports kBudgetHit. 0 disables the budget. */
-  double time_budget_ms = 15.0;
+  double time_budget_ms = 12.0;
 };
 
 /** One Ipopt option (name and value) as MpcController sets it on its IpoptApplication. */
