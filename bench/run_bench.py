@@ -323,6 +323,11 @@ def main(argv=None):
                 print("KKT solver: ours %s (SparseLdl, our sparse LDL^T installed as Ipopt's MA27, "
                       "include/auv_docking/mpc/sparse_ldl.h); CasADi MUMPS with the options above"
                       % dumped["linear_solver_ours"])
+            if "ipopt_clock_ours" in dumped:
+                print("Ipopt timing clock: ours %s (Ipopt 3.11 times its sections always; wall = "
+                      "monotonic clock, process = its getrusage calls; interposed: %s); CasADi's "
+                      "Ipopt 3.14 default timing_statistics=no"
+                      % (dumped["ipopt_clock_ours"], dumped.get("ipopt_clock_interposed")))
     tight_bad = [r["config"] for r in rows
                  if r["cost_rel_diff_max_tight"] is not None and r["cost_rel_diff_max_tight"] >= 1e-6]
     if tight_bad:

@@ -126,6 +126,13 @@ mpc:
     # (77 M -> 66 M; -14 % at ph = 50 too), the same iteration counts, and costs equal to the
     # comparator's (which gets the same option) to ~1e-14 at tol 1e-8 (results/bench.md).
     fast_step_computation: true
+    # Clock of Ipopt 3.11's timing statistics, which it keeps for ~100 sections of every
+    # iteration whether printed or not (Ipopt 3.14, the comparator's, made them optional and off
+    # by default). wall: the monotonic clock (no system call); Ipopt's CPU-time statistics and
+    # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (~790 system
+    # calls per solve here). Measured at ph = 25 with both FOVs: median solve 1.75 -> 1.49 ms
+    # (results/bench.md). Process-wide (include/auv_docking/mpc/ipopt_clock.h).
+    ipopt_clock: wall
     # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
     # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).
     # The same problem; the copies keep the KKT matrix banded, where an eliminated u_{ch-1} couples

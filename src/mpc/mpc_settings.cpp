@@ -1,5 +1,6 @@
 #include "auv_docking/mpc/mpc_settings.h"
 
+#include "auv_docking/mpc/ipopt_clock.h"
 #include "auv_docking/mpc/ipopt_ldl.h"
 
 #include <cmath>
@@ -59,6 +60,8 @@ void validateMpcSettings(const MpcSettings& s) {
     fail("solver.mu_strategy: must be one of monotone, adaptive, got " + s.mu_strategy);
   if (s.linear_solver != "mumps" && s.linear_solver != "ldl")
     fail("solver.linear_solver: must be ldl or mumps, got " + s.linear_solver);
+  if (s.ipopt_clock != "wall" && s.ipopt_clock != "process")
+    fail("solver.ipopt_clock: must be wall or process, got " + s.ipopt_clock);
   if (!(s.tol > 0.0)) fail("solver.tol: must be > 0, got " + formatNumber(s.tol));
   if (!(s.acceptable_tol >= s.tol))
     fail("solver.acceptable_tol: must be >= tol (" + formatNumber(s.tol) + "), got " +
@@ -142,6 +145,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.mumps_mem_percent = o.getInt("mumps_mem_percent", 0, 100000);
     s.bound_relax_factor = o.getDouble("bound_relax_factor", 0.0, 1.0);
     s.fast_step_computation = o.getBool("fast_step_computation");
+    s.ipopt_clock = o.getChoice("ipopt_clock", {"wall", "process"});
     s.print_level = o.getInt("print_level", 0, 12);
     s.time_budget_ms = o.getDouble("time_budget_ms", 0.0, 1e6);
     o.finish();
@@ -177,6 +181,9 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
   } else {
     str("linear_solver", s.linear_solver);
   }
+  // Not an Ipopt option: the clock of Ipopt's internal timing (ipopt_clock.h), process-wide, set
+  // here for the same reason as the KKT solver above.
+  setIpoptClock(s.ipopt_clock == "process" ? IpoptClock::kProcess : IpoptClock::kWall);
   integer("print_level", s.print_level);
   str("sb", "yes");  // no banner
   str("hessian_approximation", s.hessian == HessianMode::kExact ? "exact" : "limited-memory");

@@ -34,6 +34,7 @@
 #include "auv_docking/mpc/docking_nlp.h"
 #include "auv_docking/mpc/model_plant.h"
 #include "auv_docking/mpc/mpc_controller.h"
+#include "auv_docking/mpc/ipopt_clock.h"
 #include "auv_docking/mpc/mpc_settings.h"
 
 using namespace auv_docking;
@@ -54,6 +55,7 @@ struct Options {
   double mu_init = -1.0;
   bool tight = true;
   bool eliminate_held = false;
+  std::string ipopt_clock;
 };
 
 void usage(FILE* f) {
@@ -62,7 +64,7 @@ void usage(FILE* f) {
                "                  [--scenario vertical|static] [--input-weight X]\n"
                "                  [--warm-start primal|primal_dual] [--mu-strategy monotone|adaptive]\n"
                "                  [--mu-init X] [--eliminate-held] [--no-tight] [--mpc FILE]\n"
-               "                  [--vehicle FILE]\n");
+               "                  [--vehicle FILE] [--ipopt-clock wall|process]\n");
 }
 
 Options parseArgs(int argc, char** argv) {
@@ -102,6 +104,10 @@ Options parseArgs(int argc, char** argv) {
       o.mpc_file = value();
     } else if (a == "--vehicle") {
       o.vehicle_file = value();
+    } else if (a == "--ipopt-clock") {
+      o.ipopt_clock = value();
+      if (o.ipopt_clock != "wall" && o.ipopt_clock != "process")
+        throw std::runtime_error("--ipopt-clock: wall or process, got " + o.ipopt_clock);
     } else {
       throw std::runtime_error("unknown argument " + a);
     }
@@ -133,6 +139,7 @@ MpcSettings configSettings(const Options& o) {
                              "' (expected i, ii, iii, iv)");
   }
   if (o.input_weight >= 0.0) s.input_weight = o.input_weight;
+  if (!o.ipopt_clock.empty()) s.ipopt_clock = o.ipopt_clock;
   if (!o.warm_start.empty()) {
     if (o.warm_start == "primal") s.warm_start = WarmStart::kPrimal;
     else if (o.warm_start == "primal_dual") s.warm_start = WarmStart::kPrimalDual;
@@ -306,6 +313,10 @@ int main(int argc, char** argv) {
   j.key("mu_strategy"); j.str(s.mu_strategy); j.s += ",";
   j.key("mu_init"); j.num(s.mu_init); j.s += ",";
   j.key("linear_solver_ours"); j.str(s.linear_solver); j.s += ",";
+  // Not an Ipopt option (ipopt_clock.h): ours with Ipopt 3.11's timing on the monotonic clock
+  // or on getrusage; the comparator's Ipopt 3.14 has its timing statistics off by default.
+  j.key("ipopt_clock_ours"); j.str(s.ipopt_clock); j.s += ",";
+  j.key("ipopt_clock_interposed"); j.s += ipoptClockInterposed() ? "true" : "false"; j.s += ",";
   j.key("warm_start"); j.str(s.warm_start == WarmStart::kPrimalDual ? "primal_dual" : "primal");
   j.s += ",";
   j.key("held_input_copies"); j.s += s.held_input_copies ? "true" : "false"; j.s += ",";

@@ -74,6 +74,7 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_EQ(file.mumps_mem_percent, code.mumps_mem_percent);
   EXPECT_DOUBLE_EQ(file.bound_relax_factor, code.bound_relax_factor);
   EXPECT_EQ(file.fast_step_computation, code.fast_step_computation);
+  EXPECT_EQ(file.ipopt_clock, code.ipopt_clock);
 }
 
 TEST(MpcSettings, IpoptOptionListCarriesEverySolverSetting) {
@@ -124,6 +125,7 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"ds_fov: true", "ds_fov: maybe", "mpc.constraints.ds_fov", "maybe"},
       {"mu_strategy: adaptive", "mu_strategy: fast", "mpc.solver.mu_strategy", "fast"},
       {"linear_solver: ldl", "linear_solver: ma27", "mpc.solver.linear_solver", "ma27"},
+      {"ipopt_clock: wall", "ipopt_clock: tsc", "mpc.solver.ipopt_clock", "tsc"},
       {"predictor: disturbance_aware", "predictor: psychic", "mpc.prediction.predictor", "psychic"},
       {"tol: 1.0e-6", "tol: 2", "mpc.solver.tol", "2"},
       {"hessian: exact", "hessian: bfgs", "mpc.solver.hessian", "bfgs"},

@@ -105,6 +105,9 @@ struct MpcSettings {
   /** Ipopt fast_step_computation: trust the KKT solve (no residual check, no iterative
    *  refinement of the search direction). */
   bool fast_step_computation = true;
+  /** Clock behind Ipopt 3.11's always-on timing statistics (ipopt_clock.h): "wall" (monotonic,
+   *  no system call) or "process" (Ipopt's own: two getrusage calls per timed section). */
+  std::string ipopt_clock = "wall";
   /** Ipopt print_level (0 = silent; the library never prints otherwise). */
   int print_level = 0;
   /** Wall-clock budget per solve [ms]; Ipopt is stopped after the iteration that exceeds it and
