@@ -138,6 +138,46 @@ TEST(SparseLdl, OcpKktInertiaAndSolveMatchTheDenseMatrix) {
   }
 }
 
+TEST(SparseLdl, MinimumFillOrderingBookkeepingMatchesARecount) {
+  // check_ordering recounts every group's fill after each elimination step and throws on a
+  // mismatch with the incremental bookkeeping.
+  std::mt19937 rng(11);
+  SparseLdl::Options o;
+  o.check_ordering = true;
+  for (int stages : {1, 4, 12, 25}) {
+    const Eigen::MatrixXd K = ocpKkt(stages, 1e-8, &rng);
+    const Triplets t = lowerTriplets(K);
+    SparseLdl ldl(o);
+    ldl.setPattern(static_cast<int>(K.rows()), static_cast<int>(t.r.size()), t.r.data(), t.c.data(), 1);
+    SparseLdl::Status st = SparseLdl::Status::kSingular;
+    ASSERT_NO_THROW(st = ldl.factor(t.v.data())) << stages << " stages";
+    ASSERT_EQ(st, SparseLdl::Status::kOk);
+    double min_abs = 0.0;
+    EXPECT_EQ(ldl.negativeEigenvalues(), negativeEigenvalues(K, &min_abs));
+  }
+}
+
+TEST(SparseLdl, MinimumFillOrderingAddsNoFillWhereNoneIsNeeded) {
+  // An arrow matrix with its hub first: eliminating the hub first would fill everything; the
+  // ordering takes the leaves first (no fill: L has one entry per leaf). And a tridiagonal
+  // matrix factorises without fill in any end-first order.
+  const int n = 40;
+  for (int shape = 0; shape < 2; ++shape) {
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n, n);
+    for (int i = 0; i < n; ++i) K(i, i) = 4.0 + i;
+    for (int i = 1; i < n; ++i) {
+      const int j = shape == 0 ? 0 : i - 1;
+      K(i, j) = K(j, i) = 1.0;
+    }
+    const Triplets t = lowerTriplets(K);
+    SparseLdl ldl;
+    ldl.setPattern(n, static_cast<int>(t.r.size()), t.r.data(), t.c.data(), 1);
+    ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk);
+    EXPECT_EQ(ldl.stats().factor_nonzeros, n - 1) << (shape == 0 ? "arrow" : "tridiagonal");
+    EXPECT_EQ(ldl.negativeEigenvalues(), 0);
+  }
+}
+
 TEST(SparseLdl, NewValuesOnTheSamePatternReuseTheAnalysis) {
   std::mt19937 rng(3);
   Eigen::MatrixXd K = ocpKkt(25, 0.0, &rng);

@@ -15,9 +15,9 @@
  *    a neighbour j into a 2×2 pivot [[a_ii, a_ij], [a_ij, a_jj]]; with a_ij ≠ 0 and a_ii ≈ 0 its
  *    determinant a_ii a_jj - a_ij² is negative, so the block is well defined. Every other row is
  *    a 1×1 pivot. The pairing is chosen from the values of the first factorisation.
- *  - Ordering. Exact minimum degree on the graph of pivot blocks (the elimination graph also
- *    gives the factor's pattern); on a multiple-shooting OCP this is a stage-wise (Riccati-like)
- *    elimination.
+ *  - Ordering. Minimum fill on the graph of pivot blocks (the elimination graph also gives the
+ *    factor's pattern), kept up to date incrementally; on a multiple-shooting OCP this is a
+ *    stage-wise (Riccati-like) elimination.
  *  - Numerics. Left-looking block LDLᵀ into dense work vectors; the pivot order is fixed (static
  *    pivoting). A pivot that is singular to working precision triggers one re-analysis with the
  *    current values (the offending rows are then paired); if that fails too the matrix is
@@ -47,6 +47,9 @@ class SparseLdl {
     int max_refinement = 2;
     /** Refinement stops when max|A x - b| <= this · (max_i Σ_j |a_ij| · max|x| + max|b|). */
     double refinement_tol = 1e-15;
+    /** Tests: recount the fill of every group after each elimination step of the ordering and
+     *  throw std::logic_error if the incremental bookkeeping disagrees (O(n³)). */
+    bool check_ordering = false;
   };
 
   struct Stats {
