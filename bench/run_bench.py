@@ -227,6 +227,9 @@ def main(argv=None):
                     help="warm start of our loop: primal (default: the same primal guess as "
                          "CasADi gets), primal_dual (also the shifted multipliers, which CasADi "
                          "does not get) or config (config/mpc.yaml's choice)")
+    ap.add_argument("--repeat", type=int, default=1, metavar="N",
+                    help="N rounds per configuration, ours then CasADi in turn, timings pooled "
+                         "(the cost check at tol 1e-8 in the first round)")
     ap.add_argument("--tool-arg", action="append", default=[],
                     help="extra argument passed to bench_nmpc (repeatable)")
     args = ap.parse_args(argv)
@@ -234,6 +237,8 @@ def main(argv=None):
     for c in configs:
         if c not in CONFIG_NAMES:
             ap.error("--configs: unknown configuration %r (expected i, ii, iii, iv)" % c)
+    if args.repeat < 1:
+        ap.error("--repeat: must be >= 1, got %d" % args.repeat)
     if args.steps is not None and args.steps < 1:
         ap.error("--steps: must be >= 1, got %d" % args.steps)
     work = args.instances_dir or os.path.join("/tmp", "auv_docking_bench_%d" % os.getpid())
@@ -267,25 +272,46 @@ def main(argv=None):
         if args.ours_warm_start != "config":
             extra += ["--warm-start", args.ours_warm_start]
         for c in configs:
-            path = os.path.join(work, "ours_%s.json" % c)
-            run_ours(tool, flags, c, path, args.steps, args.quick, extra)
-            files.append((c, path))
+            # Run lazily, round by round, so that our runs and CasADi's alternate in time
+            # (--repeat): slow phases of a shared machine then hit both sides alike.
+            def produce(r, c=c):
+                path = os.path.join(work, "ours_%s_%d.json" % (c, r))
+                run_ours(tool, flags, c, path, args.steps, args.quick, extra)
+                return path
+            files.append((c, produce))
 
     yaml_opts = {} if args.generated else mpc_yaml_solver_options()
     rows = []
-    for label, path in files:
-        data = casadi_nmpc.load_instances(path)
-        n = len(data["instances"])
-        filled = {k: v for k, v in yaml_opts.items() if k not in data["settings"]}
-        if filled:
-            data["settings"].update(filled)
-            print("[bench] %s: from config/mpc.yaml (not in the dump): %s"
-                  % (label, ", ".join("%s=%g" % kv for kv in sorted(filled.items()))))
-        print("[bench] CasADi on %s: %d instances (timed at tol %g, re-solved at 1e-8)"
-              % (label, n, float(data["settings"]["tol"])), flush=True)
+    first_paths = []
+    for label, source in files:
         t0 = time.time()
-        recs = casadi_nmpc.run_file(data, tight=True, check=args.check)
+        merged, recs = None, []
+        for r in range(args.repeat):
+            path = source(r) if callable(source) else source
+            if r == 0:
+                first_paths.append(path)
+            data = casadi_nmpc.load_instances(path)
+            n = len(data["instances"])
+            filled = {k: v for k, v in yaml_opts.items() if k not in data["settings"]}
+            if filled:
+                data["settings"].update(filled)
+                if r == 0:
+                    print("[bench] %s: from config/mpc.yaml (not in the dump): %s"
+                          % (label, ", ".join("%s=%g" % kv for kv in sorted(filled.items()))))
+            # The tol = 1e-8 cost check needs one round only.
+            print("[bench] CasADi on %s: %d instances (timed at tol %g%s)%s"
+                  % (label, n, float(data["settings"]["tol"]),
+                     ", re-solved at 1e-8" if r == 0 else "",
+                     " round %d of %d" % (r + 1, args.repeat) if args.repeat > 1 else ""),
+                  flush=True)
+            recs += casadi_nmpc.run_file(data, tight=(r == 0), check=args.check)
+            if merged is None:
+                merged = data
+            else:
+                merged["instances"] += data["instances"]
+        data = merged
         row = compare(data, recs)
+        row["rounds"] = args.repeat
         row["config"] = label
         row["casadi_run_s"] = time.time() - t0
         row["ours_warm_start"] = None if args.generated or args.from_instances \
@@ -311,7 +337,7 @@ def main(argv=None):
                  " + " + ", ".join("%s=%g" % kv for kv in
                                                        sorted(yaml_opts.items()))
                  if yaml_opts else ""))
-        dumped = rows and files and casadi_nmpc.load_instances(files[0][1])["settings"]
+        dumped = rows and first_paths and casadi_nmpc.load_instances(first_paths[0])["settings"]
         if dumped and "ipopt_options" in dumped:
             print("Ipopt options of both sides (from the dump): %s; bound_push family %g, "
                   "warm_start_mult_bound_push %g; held_input_copies %s"

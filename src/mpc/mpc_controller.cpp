@@ -27,6 +27,15 @@ double maxDynamicsResidual(const DockingNlp& nlp, const std::vector<double>& g) 
   return r;
 }
 
+/** Largest violation of a FOV row (rows ≤ 0; in soft mode they include the slack). */
+double maxFovRowViolation(const DockingNlp& nlp, const std::vector<double>& g) {
+  double r = 0.0;
+  for (int i = 1; i <= nlp.horizon(); ++i) {
+    for (int j = 0; j < nlp.fovRowsPerStep(); ++j) r = std::max(r, g[nlp.dsFovRow(i) + j]);
+  }
+  return r;
+}
+
 }  // namespace
 
 const char* toString(SolveStatus status) {
@@ -311,11 +320,14 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
     for (double v : sol.z) finite = finite && std::isfinite(v);
   }
   // A converged solve is used as is; an interrupted one (budget or iteration limit) only if its
-  // iterate is dynamically consistent (interior-point iterates always respect the thrust bounds).
+  // iterate is dynamically consistent and meets the FOV rows (hard: the constraints themselves;
+  // soft: with their slacks), each within 1e-3 (interior-point iterates always respect the
+  // thrust bounds).
   const bool converged = res.status == SolveStatus::kSolved || res.status == SolveStatus::kAcceptable;
   const bool usable =
-      finite && (converged ||
-                 (res.status == SolveStatus::kBudgetHit && maxDynamicsResidual(*nlp, sol.g) < 1e-3));
+      finite && (converged || (res.status == SolveStatus::kBudgetHit &&
+                               maxDynamicsResidual(*nlp, sol.g) < 1e-3 &&
+                               maxFovRowViolation(*nlp, sol.g) < 1e-3));
 
   Eigen::MatrixXd u_sol(kNu, ch), x_sol(kNx, ph);
   if (usable) {

@@ -125,6 +125,23 @@ TEST(MpcStatus, IterationLimitAlsoReportsBudgetHit) {
   }
 }
 
+TEST(MpcStatus, InterruptedHardIterateOutsideTheFovIsNotUsed) {
+  // Hard FOV rows, one iteration, the AUV behind the DS (no input can meet the DS-FOV rows of
+  // step 1): the interrupted iterate may be dynamically consistent but it violates a hard row,
+  // so the command is the fallback.
+  const VehicleConfig veh = statusVehicle();
+  MpcSettings s = statusSettings(false);
+  Vec12 x_auv, x_ds;
+  statusStaticStart(&x_auv, &x_ds);
+  s.max_iter = 1;
+  MpcController limited(s, veh, veh);
+  ASSERT_EQ(limited.step(0.0, x_auv, x_ds).status, SolveStatus::kBudgetHit);
+  const MpcResult r2 = limited.step(s.dt, behindTheDs(), x_ds);
+  EXPECT_EQ(r2.status, SolveStatus::kBudgetHit) << toString(r2.status);
+  EXPECT_TRUE(r2.used_fallback);
+  expectFiniteWithinBounds(r2.command, veh.params, "hard, max_iter 1, behind the DS");
+}
+
 TEST(MpcStatus, ZeroBudgetMeansNoBudget) {
   // time_budget_ms = 0 disables the budget (mpc_settings.h): the same first solve converges.
   const VehicleConfig veh = statusVehicle();
