@@ -35,18 +35,15 @@
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
 #include "auv_docking/mpc/scenario.h"
+#include "tool_util.h"
 
 using namespace auv_docking;
 
 namespace {
 
-std::string defaultRoot() {
-  if (std::ifstream("config/mpc.yaml").good()) return ".";
-  std::string here = __FILE__;
-  const std::size_t slash = here.rfind("/src/tools/");
-  if (slash != std::string::npos) return here.substr(0, slash);
-  return ".";
-}
+using tools::defaultRoot;
+using tools::maxOf;
+using tools::quantileOf;
 
 struct Options {
   std::string root = defaultRoot();
@@ -90,16 +87,6 @@ double meanInt(const std::vector<int>& v) {
   if (v.empty()) return std::nan("");
   return std::accumulate(v.begin(), v.end(), 0.0) / v.size();
 }
-double maxOf(const std::vector<double>& v) {
-  return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
-}
-double quantileOf(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
 
 std::string fmt(double v, int prec = 2) {
   if (!std::isfinite(v)) return "–";
@@ -107,13 +94,7 @@ std::string fmt(double v, int prec = 2) {
   std::snprintf(b, sizeof b, "%.*f", prec, v);
   return b;
 }
-std::string jnum(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
+std::string jnum(double v) { return tools::jnum(v, 10); }
 
 std::string loadText() {
   std::ifstream f("/proc/loadavg");

@@ -39,18 +39,15 @@
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
 #include "auv_docking/mpc/scenario.h"
+#include "tool_util.h"
 
 using namespace auv_docking;
 
 namespace {
 
-std::string defaultRoot() {
-  if (std::ifstream("config/mpc.yaml").good()) return ".";
-  std::string here = __FILE__;
-  const std::size_t slash = here.rfind("/src/tools/");
-  if (slash != std::string::npos) return here.substr(0, slash);
-  return ".";
-}
+using tools::defaultRoot;
+using tools::maxOf;
+using tools::quantileOf;
 
 struct Options {
   std::string root = defaultRoot();
@@ -168,23 +165,7 @@ MpcSettings campaignMpc(const Options& o) {
   return m;
 }
 
-double quantileOf(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
-double maxOf(const std::vector<double>& v) {
-  return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
-}
-std::string jnum(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s.precision(8);
-  s << v;
-  return s.str();
-}
+std::string jnum(double v) { return tools::jnum(v, 8); }
 
 /** Why a run counts as failed ("" for a success). */
 std::string failureReason(const EpisodeResult& r) {

@@ -14,6 +14,7 @@
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/mpc/docking_nlp.h"
+#include "mpc_test_util.h"
 
 using namespace auv_docking;
 
@@ -55,7 +56,6 @@ void fillScene(DockingNlp& nlp, const MpcModel& model, const Vec12& x0, unsigned
   const DockingGeometry geo;
   const Pose dp_in_ds = geo.dockedPoseInDs();
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0);
   const int ph = nlp.horizon(), ch = nlp.controlHorizon();
   Eigen::MatrixXd refs(kNx, ph);
   for (int i = 1; i <= ph; ++i) {
@@ -72,19 +72,7 @@ void fillScene(DockingNlp& nlp, const MpcModel& model, const Vec12& x0, unsigned
   for (int i = 1; i <= ph; ++i) nlp.setReference(i, refs.col(i - 1));
   nlp.setInitialState(x0);
   DiscreteModel dm(model, 0.05, Integrator::kEuler);
-  Eigen::MatrixXd u(kNu, ch), x(kNx, ph);
-  for (int k = 0; k < ch; ++k)
-    for (int a = 0; a < kNu; ++a) u(a, k) = 10.0 * uni(rng);
-  Vec12 xi = x0;
-  for (int i = 0; i < ph; ++i) {
-    xi = dm.step(xi, u.col(std::min(i, ch - 1)));
-    Vec12 noise;
-    for (int a = 0; a < kNx; ++a) noise(a) = 0.05 * uni(rng);
-    x.col(i) = xi + noise;
-  }
-  nlp.setPrimalGuess(u, x);
-  if (u_guess) *u_guess = u;
-  if (x_guess) *x_guess = x;
+  test::setNoisyRolloutGuess(nlp, dm, x0, ch, ph, rng, u_guess, x_guess);
 }
 
 Vec12 sceneStart(int which) {
@@ -233,33 +221,6 @@ TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
   }
 }
 
-namespace {
-
-/** Run Ipopt's derivative checker (second order) on the NLP at its starting point and return the
- *  checker's output (written to a file journal). */
-std::string runDerivativeChecker(const Ipopt::SmartPtr<DockingNlp>& nlp, const std::string& file) {
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetStringValue("derivative_test", "second-order");
-  app->Options()->SetNumericValue("derivative_test_tol", 1e-4);
-  app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
-  app->Options()->SetNumericValue("point_perturbation_radius", 0.05);
-  app->Options()->SetIntegerValue("max_iter", 0);
-  app->Options()->SetIntegerValue("print_level", 0);
-  app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("output_file", file);
-  app->Options()->SetIntegerValue("file_print_level", 5);
-  EXPECT_EQ(app->Initialize(), Ipopt::Solve_Succeeded);
-  app->OptimizeTNLP(nlp);
-  app = nullptr;  // closes the journal
-  std::ifstream in(file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::remove(file.c_str());
-  return ss.str();
-}
-
-}  // namespace
-
 TEST_P(DockingNlpDerivatives, IpoptSecondOrderDerivativeCheckerFindsNoError) {
   const Variant v = GetParam();
   const MpcModel model{VehicleParams()};
@@ -267,7 +228,7 @@ TEST_P(DockingNlpDerivatives, IpoptSecondOrderDerivativeCheckerFindsNoError) {
     Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(smallSettings(v), model, CameraParams());
     fillScene(*nlp, model, sceneStart(scene), 80 + scene);
     const std::string out =
-        runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_" + variantName(v) + ".txt");
+        test::runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_" + variantName(v) + ".txt");
     // The checker prints a summary line, and one line starting with '*' per mismatch.
     ASSERT_NE(out.find("Starting derivative checker for second derivatives"), std::string::npos)
         << out.substr(0, 2000);
@@ -452,7 +413,7 @@ TEST(DockingNlpDerivativeChecker, FlagsAWrongHessianEntry) {
   const MpcModel model{VehicleParams()};
   Ipopt::SmartPtr<BrokenHessianNlp> nlp = new BrokenHessianNlp(smallSettings(v), model, CameraParams());
   fillScene(*nlp, model, sceneStart(0), 99);
-  const std::string out = runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_broken.txt");
+  const std::string out = test::runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_broken.txt");
   EXPECT_EQ(out.find("No errors detected by derivative checker."), std::string::npos);
   int flagged = 0;
   std::istringstream lines(out);

@@ -22,6 +22,7 @@
 #include "auv_docking/mpc/docking_nlp.h"
 #include "auv_docking/mpc/model_plant.h"
 #include "auv_docking/mpc/mpc_controller.h"
+#include "mpc_test_util.h"
 
 using namespace auv_docking;
 
@@ -314,7 +315,6 @@ void fillDriftingStatusScene(DockingNlp& nlp, const MpcSettings& s, const MpcMod
   const CameraParams cam;
   const DockingGeometry geo;
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0);
   const int ph = nlp.horizon(), ch = nlp.controlHorizon();
   Eigen::MatrixXd refs(kNx, ph);
   for (int i = 1; i <= ph; ++i) {
@@ -331,43 +331,9 @@ void fillDriftingStatusScene(DockingNlp& nlp, const MpcSettings& s, const MpcMod
   for (int i = 1; i <= ph; ++i) nlp.setReference(i, refs.col(i - 1));
   nlp.setInitialState(x0);
   DiscreteModel dm(model, s.dt, s.integrator);
-  Eigen::MatrixXd u(kNu, ch), x(kNx, ph);
-  for (int k = 0; k < ch; ++k)
-    for (int a = 0; a < kNu; ++a) u(a, k) = 10.0 * uni(rng);
-  Vec12 xi = x0;
-  for (int i = 0; i < ph; ++i) {
-    xi = dm.step(xi, u.col(std::min(i, ch - 1)));
-    Vec12 noise;
-    for (int a = 0; a < kNx; ++a) noise(a) = 0.05 * uni(rng);
-    x.col(i) = xi + noise;
-  }
-  nlp.setPrimalGuess(u, x);
+  test::setNoisyRolloutGuess(nlp, dm, x0, ch, ph, rng);
 }
 
-/** Ipopt's derivative checker (second order) at the NLP's starting point; returns its journal. */
-std::string runStatusDerivativeChecker(const Ipopt::SmartPtr<DockingNlp>& nlp,
-                                       const std::string& file, int first_index = -1) {
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetStringValue("derivative_test",
-                                 first_index < 0 ? "second-order" : "only-second-order");
-  app->Options()->SetIntegerValue("derivative_test_first_index", first_index < 0 ? -2 : first_index);
-  app->Options()->SetNumericValue("derivative_test_tol", 1e-4);
-  app->Options()->SetNumericValue("derivative_test_perturbation", 1e-7);
-  app->Options()->SetNumericValue("point_perturbation_radius", 0.05);
-  app->Options()->SetIntegerValue("max_iter", 0);
-  app->Options()->SetIntegerValue("print_level", 0);
-  app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("output_file", file);
-  app->Options()->SetIntegerValue("file_print_level", 5);
-  EXPECT_EQ(app->Initialize(), Ipopt::Solve_Succeeded);
-  app->OptimizeTNLP(nlp);
-  app = nullptr;  // closes the journal
-  std::ifstream in(file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::remove(file.c_str());
-  return ss.str();
-}
 
 int countFlaggedLines(const std::string& out) {
   int flagged = 0;
@@ -428,7 +394,7 @@ TEST(MpcStatus, IpoptSecondOrderCheckerPh25NonNeutralBuoyancyBothFovsSoftAndHard
     const int first = nlp->rowIndex(s.horizon);
     ASSERT_EQ(nlp->numConstraints() - first, kNx + 8);
     const std::string out =
-        runStatusDerivativeChecker(nlp, "/tmp/test_mpc_status_derivcheck_" + name + ".txt", first);
+        test::runDerivativeChecker(nlp, "/tmp/test_mpc_status_derivcheck_" + name + ".txt", first);
     ASSERT_NE(out.find("Starting derivative checker for second derivatives"), std::string::npos)
         << name << "\n" << out.substr(0, 2000);
     EXPECT_NE(out.find("No errors detected by derivative checker."), std::string::npos)
@@ -546,7 +512,7 @@ TEST(MpcStatus, CheckerAssertionFlagsAWrongHessianEntryAtPh25) {
   x0 << 2.0, -0.3, -1.8, 0.1, -0.15, -3.0, 0.3, -0.1, 0.2, 0.05, -0.1, 0.2;
   fillDriftingStatusScene(*nlp, s, model, x0, 13u);
   const std::string out =
-      runStatusDerivativeChecker(nlp, "/tmp/test_mpc_status_derivcheck_broken.txt", first);
+      test::runDerivativeChecker(nlp, "/tmp/test_mpc_status_derivcheck_broken.txt", first);
   EXPECT_EQ(out.find("No errors detected by derivative checker."), std::string::npos);
   EXPECT_GE(countFlaggedLines(out), 1);
 }
