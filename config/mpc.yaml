@@ -140,9 +140,10 @@ mpc:
     held_input_copies: true
     # Ipopt's console output: 0 = silent (libraries do not print).
     print_level: 0
-    # Wall-clock budget of one solve [ms]: Ipopt is stopped after the iteration that exceeds it and
+    # Wall-clock budget of one solve [ms]: Ipopt does not start an iteration that, as long as the
+    # last one, would end after it (it used to stop only after the iteration that crossed it), and
     # the solve reports budget_hit. 0 = no budget. 12 ms leaves 8 ms of the 20 ms control period
-    # for the iteration that crosses it, the prediction, publishing and transport: through ROS at
+    # for a slower last iteration, the prediction, publishing and transport: through ROS at
     # real time, a budget-hit solve with 15 ms took 20.2 ms (a deadline miss). The chapter-6 grid
     # with 12 ms: all 16 cases dock, 0 budget hits (results/evaluation_budget12.md).
     time_budget_ms: 12.0

@@ -254,6 +254,7 @@ void DockingNlp::setDsPyramid(int i, const FovPyramid& pyramid) {
 void DockingNlp::setDeadline(std::chrono::steady_clock::time_point deadline, bool enabled) {
   deadline_ = deadline;
   deadline_enabled_ = enabled;
+  last_callback_ = Clock::now();
 }
 
 Vec8 DockingNlp::inputOf(const double* z, int k) const {
@@ -647,7 +648,10 @@ bool DockingNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index i
                                        Ipopt::Index ls_trials, const Ipopt::IpoptData* ip_data,
                                        Ipopt::IpoptCalculatedQuantities* ip_cq) {
   solution_.iterations = iter;
-  if (deadline_enabled_ && Clock::now() > deadline_) {
+  const Clock::time_point now = Clock::now();
+  const Clock::duration last_iteration = now - last_callback_;
+  last_callback_ = now;
+  if (deadline_enabled_ && !anotherIterationFits(now, deadline_, last_iteration)) {
     solution_.budget_hit = true;
     return false;  // → USER_REQUESTED_STOP
   }

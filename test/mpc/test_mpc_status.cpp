@@ -8,6 +8,7 @@
 
 #include <IpIpoptApplication.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -141,6 +142,16 @@ TEST(MpcStatus, InterruptedHardIterateOutsideTheFovIsNotUsed) {
   EXPECT_EQ(r2.status, SolveStatus::kBudgetHit) << toString(r2.status);
   EXPECT_TRUE(r2.used_fallback);
   expectFiniteWithinBounds(r2.command, veh.params, "hard, max_iter 1, behind the DS");
+}
+
+TEST(MpcStatus, BudgetStartsAnIterationOnlyIfOneAsLongAsTheLastStillFits) {
+  using std::chrono::milliseconds;
+  const std::chrono::steady_clock::time_point t0{};
+  const auto deadline = t0 + milliseconds(12);
+  EXPECT_TRUE(anotherIterationFits(t0 + milliseconds(2), deadline, milliseconds(2)));
+  EXPECT_TRUE(anotherIterationFits(t0 + milliseconds(9), deadline, milliseconds(3)));   // ends at 12
+  EXPECT_FALSE(anotherIterationFits(t0 + milliseconds(9), deadline, milliseconds(4)));  // 13 > 12
+  EXPECT_FALSE(anotherIterationFits(t0 + milliseconds(13), deadline, milliseconds(0)));  // past it
 }
 
 TEST(MpcStatus, ZeroBudgetMeansNoBudget) {

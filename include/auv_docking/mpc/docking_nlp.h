@@ -18,6 +18,16 @@
 
 namespace auv_docking {
 
+/** The per-solve budget: another Ipopt iteration is started only if one more iteration as long
+ *  as the last one (from the previous intermediate callback, or from the solve's start) still
+ *  ends by the deadline. The solve then ends near the budget instead of up to one iteration
+ *  after it. */
+inline bool anotherIterationFits(std::chrono::steady_clock::time_point now,
+                                 std::chrono::steady_clock::time_point deadline,
+                                 std::chrono::steady_clock::duration last_iteration) {
+  return now + last_iteration <= deadline;
+}
+
 class DockingNlp : public Ipopt::TNLP {
  public:
   /** `auv_camera` gives the AUV's FOV pyramid (in its body frame) for the AUV-FOV rows. */
@@ -70,7 +80,8 @@ class DockingNlp : public Ipopt::TNLP {
                     const std::vector<double>& z_u);
   void clearDualGuess() { dual_guess_valid_ = false; }
   bool hasDualGuess() const { return dual_guess_valid_; }
-  /** Wall-clock deadline of the next solve; intermediate_callback stops Ipopt after it. */
+  /** Wall-clock deadline of the solve that starts now: intermediate_callback stops Ipopt before
+   *  an iteration that would end after it (anotherIterationFits). */
   void setDeadline(std::chrono::steady_clock::time_point deadline, bool enabled);
 
   /** Result of the last solve (filled by finalize_solution, never printed). */
@@ -181,6 +192,7 @@ class DockingNlp : public Ipopt::TNLP {
   std::vector<double> guess_z_, guess_lambda_, guess_zl_, guess_zu_;
   bool dual_guess_valid_ = false;
   std::chrono::steady_clock::time_point deadline_;
+  std::chrono::steady_clock::time_point last_callback_;  ///< solve start, then the last callback
   bool deadline_enabled_ = false;
 
   // per-iterate caches (allocated once)

@@ -110,8 +110,8 @@ struct MpcSettings {
   std::string ipopt_clock = "wall";
   /** Ipopt print_level (0 = silent; the library never prints otherwise). */
   int print_level = 0;
-  /** Wall-clock budget per solve [ms]; Ipopt is stopped after the iteration that exceeds it and
-   *  the solve reports kBudgetHit. 0 disables the budget. */
+  /** Wall-clock budget per solve [ms]; Ipopt does not start an iteration that (as long as the
+   *  last one) would end after it, and the solve reports kBudgetHit. 0 disables the budget. */
   double time_budget_ms = 12.0;
 };
 
