@@ -220,14 +220,20 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
     nlp->setDsPyramid(i, fovPyramid(poseOf(x_ds_i), ds.camera));  // (4.8) at the predicted pose
     nlp->setDsPosition(i, x_ds_i.segment<3>(idx::kPos));
   }
+  // The states of the MPC model from the measured x_0 under the inputs u (held after ch).
+  auto rollout = [&](const Eigen::MatrixXd& u) {
+    Eigen::MatrixXd xr(kNx, ph);
+    Vec12 x = x_auv;
+    for (int i = 0; i < ph; ++i) {
+      x = step_model.step(x, u.col(std::min(i, ch - 1)));
+      xr.col(i) = x;
+    }
+    return xr;
+  };
   if (!has_guess) {
     // First guess (SPEC §6 step 1): zero thrust, the states rolled out from x0 under it.
     guess_u.setZero();
-    Vec12 x = x_auv;
-    for (int i = 0; i < ph; ++i) {
-      x = step_model.step(x, Vec8::Zero());
-      guess_x.col(i) = x;
-    }
+    guess_x = rollout(guess_u);
     has_dual = false;
   } else {
     // Keep the guess's angles on the same 2π branch as the measurement.
@@ -240,12 +246,7 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
       // (and a real vehicle) moved a little differently. Re-simulate them from the measured x_0
       // under the shifted inputs, so that the guess meets every dynamics row exactly: on the
       // ODE plant this cut the 90th-percentile solve by a quarter (fewer iterations).
-      Vec12 x = x_auv;
-      Eigen::MatrixXd xr(kNx, ph);
-      for (int i = 0; i < ph; ++i) {
-        x = step_model.step(x, guess_u.col(std::min(i, ch - 1)));
-        xr.col(i) = x;
-      }
+      const Eigen::MatrixXd xr = rollout(guess_u);
       if (xr.allFinite()) guess_x = xr;
     }
   }
