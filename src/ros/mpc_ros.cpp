@@ -11,6 +11,7 @@
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
+#include "auv_docking/mpc/ipopt_clock.h"
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/node_params.h"
 #include "auv_docking/ros/run_recorder.h"
@@ -26,6 +27,10 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   pnh_.param<std::string>("world_frame", world_frame_, "world");
   // The DS is the same vehicle with no thrusters (SPEC §3).
   controller_ = std::make_unique<MpcController>(settings_, vehicle_, vehicle_);
+  if (settings_.ipopt_clock == "wall" && !ipoptClockInterposed()) {
+    ROS_WARN("mpc: solver.ipopt_clock is wall, but Ipopt's own CpuTime() is the one in use (is "
+             "libipopt linked before libauv_docking_mpc?): Ipopt keeps its getrusage timing");
+  }
 
   thrust_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("auv/thrust_cmd", 10);
   diag_pub_ = nh_.advertise<SolverDiagnostics>("mpc/diagnostics", 10);
