@@ -407,6 +407,12 @@ MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
 
 void MpcController::reset() { impl_->reset(); }
 
+double MpcController::prepare(const Vec12& x_auv, const Vec12& x_ds) {
+  const MpcResult r = step(0.0, x_auv, x_ds);
+  reset();
+  return r.solve_ms;
+}
+
 const MpcSettings& MpcController::settings() const { return impl_->settings; }
 
 const Pose& MpcController::dockedPoseInDs() const { return impl_->dp_in_ds; }

@@ -27,6 +27,16 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   pnh_.param<std::string>("world_frame", world_frame_, "world");
   // The DS is the same vehicle with no thrusters (SPEC §3).
   controller_ = std::make_unique<MpcController>(settings_, vehicle_, vehicle_);
+  {
+    // Set the solver up before the first period (SPEC §7 static start as the sample states):
+    // the first real solve then has no one-time analysis in it.
+    Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
+    x_ds(2) = -2.0;
+    x_auv.head<3>() = Vec3(3.5, 0.4, -2.3);
+    x_auv(5) = M_PI;
+    const double ms = controller_->prepare(x_auv, x_ds);
+    ROS_INFO("mpc: solver set up (one solve on sample states, %.1f ms)", ms);
+  }
   if (settings_.ipopt_clock == "wall" && !ipoptClockInterposed()) {
     ROS_WARN("mpc: solver.ipopt_clock is wall, but Ipopt's own CpuTime() is the one in use (is "
              "libipopt linked before libauv_docking_mpc?): Ipopt keeps its getrusage timing");

@@ -130,6 +130,32 @@ TEST(MpcControllerClosedLoop, Rk4ModelAlsoDocks) {
   EXPECT_TRUE(o.finite);
 }
 
+TEST(MpcController, PrepareLeavesTheControllerAsAFreshOne) {
+  // prepare() solves once on other states and resets: the first period afterwards starts cold
+  // (no warm start, no DS history) and gives the command of a fresh controller.
+  const VehicleConfig veh =
+      loadVehicleConfig(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/bluerov2_heavy.yaml");
+  MpcSettings s = loadMpcSettings(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml");
+  s.time_budget_ms = 0.0;
+  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
+  x_ds(2) = -2.0;
+  x_auv.head<3>() = Vec3(2.5, -0.3, -2.1);
+  x_auv(5) = M_PI - 0.1;
+  Vec12 other_auv = x_auv, other_ds = x_ds;
+  other_auv.head<3>() = Vec3(4.0, 0.8, -2.6);
+  other_ds(8) = 0.2;  // a sinking DS: a history the predictor must forget
+  MpcController fresh(s, veh, veh), prepared(s, veh, veh);
+  EXPECT_GT(prepared.prepare(other_auv, other_ds), 0.0);
+  const MpcResult a = fresh.step(0.0, x_auv, x_ds);
+  const MpcResult b = prepared.step(0.0, x_auv, x_ds);
+  ASSERT_EQ(a.status, SolveStatus::kSolved) << toString(a.status);
+  ASSERT_EQ(b.status, SolveStatus::kSolved) << toString(b.status);
+  EXPECT_TRUE(b.guess_lambda.empty());  // cold: no dual warm start
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_LT((a.command - b.command).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((a.predicted_ds - b.predicted_ds).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 TEST(MpcController, NonFiniteStatesGiveTheFiniteFallback) {
   const VehicleConfig veh = vehicle();
   MpcController mpc(loopSettings(10, 6, 0.02, true), veh, veh);

@@ -65,6 +65,12 @@ class MpcController {
   /** Forget warm start and DS history. */
   void reset();
 
+  /** One solve on the given states, then reset(): Ipopt's set-up, the KKT solver's analysis of
+   *  the problem's structure (~5 ms at ph 25) and the first touch of its memory happen here, not
+   *  in the first control period, which then starts cold as after reset(). Returns that solve's
+   *  wall time [ms]. */
+  double prepare(const Vec12& x_auv, const Vec12& x_ds);
+
   const MpcSettings& settings() const;
 
   /** The DP of the AUV body frame in the DS frame, η_dp^ds (SPEC §4). */
