@@ -286,6 +286,7 @@ def main(argv=None):
     for label, source in files:
         t0 = time.time()
         merged, recs = None, []
+        round_cpu = []  # per round: (ours, CasADi) median CPU ms
         for r in range(args.repeat):
             path = source(r) if callable(source) else source
             if r == 0:
@@ -304,7 +305,11 @@ def main(argv=None):
                      ", re-solved at 1e-8" if r == 0 else "",
                      " round %d of %d" % (r + 1, args.repeat) if args.repeat > 1 else ""),
                   flush=True)
-            recs += casadi_nmpc.run_file(data, tight=(r == 0), check=args.check)
+            round_recs = casadi_nmpc.run_file(data, tight=(r == 0), check=args.check)
+            recs += round_recs
+            if all("cpu_ms" in (i.get("ours") or {}) for i in data["instances"]):
+                round_cpu.append((float(np.median([i["ours"]["cpu_ms"] for i in data["instances"]])),
+                                  float(np.median([x["cpu_ms"] for x in round_recs]))))
             if merged is None:
                 merged = data
             else:
@@ -312,6 +317,14 @@ def main(argv=None):
         data = merged
         row = compare(data, recs)
         row["rounds"] = args.repeat
+        if round_cpu:
+            # A shared machine's noise only slows a side down: the fastest round of each side is
+            # the estimate of its own speed least disturbed by the others.
+            row["rounds_cpu_median_ms"] = {"ours": [o for o, _ in round_cpu],
+                                           "casadi": [c for _, c in round_cpu]}
+            best_ours = min(o for o, _ in round_cpu)
+            row["speedup_best_rounds_cpu"] = min(c for _, c in round_cpu) / best_ours \
+                if best_ours > 0 else None
         row["config"] = label
         row["casadi_run_s"] = time.time() - t0
         row["ours_warm_start"] = None if args.generated or args.from_instances \
@@ -327,6 +340,13 @@ def main(argv=None):
         rows.append(row)
     print()
     print_table(rows)
+    for r in rows:
+        rc = r.get("rounds_cpu_median_ms")
+        if rc and len(rc["ours"]) > 1:
+            print("%s: CPU median per round, ours / CasADi [ms]: %s; fastest round of each side: "
+                  "%.2f / %.2f ms = %.2fx"
+                  % (r["config"], ", ".join("%.2f / %.2f" % oc for oc in zip(rc["ours"], rc["casadi"])),
+                     min(rc["ours"]), min(rc["casadi"]), r["speedup_best_rounds_cpu"]))
     if not args.generated and not args.from_instances:
         casadi_duals = args.ours_warm_start == "primal_dual"
         print("ours: warm start %s (CasADi: %s); "
