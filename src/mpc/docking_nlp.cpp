@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include <IpIpoptCalculatedQuantities.hpp>
 #include <IpIpoptData.hpp>
 #include <IpTimingStatistics.hpp>
 #include <stdexcept>
@@ -73,6 +74,7 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
       u_max_(model.params().thrust_max),
       model_(model, settings.dt, settings.integrator),
       auv_pyramid_body_(fovPyramidInBody(auv_camera)) {
+  tol_ = settings.tol;
   if (ph_ < 1 || ch_ < 1 || ch_ > ph_) {
     throw std::invalid_argument("DockingNlp: need 1 <= control_horizon <= horizon, got ch = " +
                                 std::to_string(ch_) + ", ph = " + std::to_string(ph_));
@@ -652,6 +654,10 @@ bool DockingNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index i
   const Clock::duration last_iteration = now - last_callback_;
   last_callback_ = now;
   if (deadline_enabled_ && !anotherIterationFits(now, deadline_, last_iteration)) {
+    // Ipopt calls this before its convergence test: an iterate that already meets tol is let
+    // through, so that Ipopt reports it converged (with its multipliers for the next warm
+    // start) instead of a budget hit.
+    if (ip_cq != nullptr && ip_cq->curr_nlp_error() <= tol_) return true;
     solution_.budget_hit = true;
     return false;  // → USER_REQUESTED_STOP
   }

@@ -18,20 +18,29 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-/** Largest |dynamics residual| of a primal iterate and its largest FOV row value (slacks removed). */
+/** Largest residual of the equality rows of an iterate: the dynamics and the tied held-input
+ *  copies (infinite if any row value is not finite). */
 double maxDynamicsResidual(const DockingNlp& nlp, const std::vector<double>& g) {
   double r = 0.0;
+  auto add = [&r](double v) {
+    r = std::isfinite(v) ? std::max(r, std::abs(v)) : std::numeric_limits<double>::infinity();
+  };
   for (int i = 1; i <= nlp.horizon(); ++i) {
-    for (int k = 0; k < kNx; ++k) r = std::max(r, std::abs(g[nlp.rowIndex(i) + k]));
+    for (int k = 0; k < kNx; ++k) add(g[nlp.rowIndex(i) + k]);
   }
+  for (std::size_t j = static_cast<std::size_t>(nlp.rowIndex(nlp.horizon() + 1)); j < g.size(); ++j) add(g[j]);
   return r;
 }
 
-/** Largest violation of a FOV row (rows ≤ 0; in soft mode they include the slack). */
+/** Largest violation of a FOV row (rows ≤ 0; in soft mode they include the slack; infinite if
+ *  a row value is not finite). */
 double maxFovRowViolation(const DockingNlp& nlp, const std::vector<double>& g) {
   double r = 0.0;
   for (int i = 1; i <= nlp.horizon(); ++i) {
-    for (int j = 0; j < nlp.fovRowsPerStep(); ++j) r = std::max(r, g[nlp.dsFovRow(i) + j]);
+    for (int j = 0; j < nlp.fovRowsPerStep(); ++j) {
+      const double v = g[nlp.dsFovRow(i) + j];
+      r = std::isfinite(v) ? std::max(r, v) : std::numeric_limits<double>::infinity();
+    }
   }
   return r;
 }

@@ -193,6 +193,7 @@ class DockingNlp : public Ipopt::TNLP {
   bool dual_guess_valid_ = false;
   std::chrono::steady_clock::time_point deadline_;
   std::chrono::steady_clock::time_point last_callback_;  ///< solve start, then the last callback
+  double tol_ = 1e-6;  ///< Ipopt tol: an iterate at it is never stopped by the budget
   bool deadline_enabled_ = false;
 
   // per-iterate caches (allocated once)
