@@ -4,6 +4,7 @@
 
 #include <IpIpoptApplication.hpp>
 
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <random>
@@ -316,6 +317,48 @@ TEST(DockingNlpSolution, HeldInputsAreHeldAndTheStatesFollowTheModel) {
   }
   EXPECT_LT(err_held, 1e-7);
   EXPECT_GT(err_other, 1e-4);
+}
+
+TEST(DockingNlpBudget, AnIterateAtTolIsNotStoppedByAPassedDeadline) {
+  // Ipopt calls intermediate_callback before its convergence test. Re-solved from its own optimum
+  // (primal and dual) with the deadline already passed, the first iterate meets tol: the solve
+  // must end converged, not as a budget hit. From a point that is not optimal, the passed deadline
+  // stops it.
+  const Variant v{Integrator::kEuler, true, true, true};
+  MpcSettings s = smallSettings(v, 10, 4);
+  const MpcModel model{VehicleParams()};
+  Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
+  fillScene(*nlp, model, sceneStart(0), 5);
+  ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded);  // to 1e-9
+  const DockingNlp::Solution opt = nlp->solution();
+  Eigen::MatrixXd u(kNu, s.control_horizon), x(kNx, s.horizon);
+  for (int k = 0; k < s.control_horizon; ++k) u.col(k) = nlp->inputOf(opt.z.data(), k);
+  for (int i = 1; i <= s.horizon; ++i) x.col(i - 1) = nlp->stateOf(opt.z.data(), i);
+  nlp->setPrimalGuess(u, x);
+  nlp->setDualGuess(opt.lambda, opt.z_l, opt.z_u);
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetNumericValue("tol", s.tol);
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetStringValue("warm_start_init_point", "yes");
+  for (const char* name : {"warm_start_bound_push", "warm_start_bound_frac",
+                           "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
+                           "warm_start_mult_bound_push"}) {
+    app->Options()->SetNumericValue(name, 1e-12);  // keep the optimum where it is
+  }
+  app->Options()->SetNumericValue("mu_init", 1e-12);
+  ASSERT_EQ(app->Initialize(), Ipopt::Solve_Succeeded);
+  nlp->setDeadline(std::chrono::steady_clock::now() - std::chrono::seconds(1), true);
+  EXPECT_EQ(app->OptimizeTNLP(nlp), Ipopt::Solve_Succeeded);
+  EXPECT_FALSE(nlp->solution().budget_hit);
+  EXPECT_EQ(nlp->solution().iterations, 0);
+  // The noisy guess of fillScene, primal only: stopped at once.
+  fillScene(*nlp, model, sceneStart(0), 5);
+  nlp->clearDualGuess();
+  app->Options()->SetStringValue("warm_start_init_point", "no");
+  nlp->setDeadline(std::chrono::steady_clock::now() - std::chrono::seconds(1), true);
+  EXPECT_EQ(app->ReOptimizeTNLP(nlp), Ipopt::User_Requested_Stop);
+  EXPECT_TRUE(nlp->solution().budget_hit);
 }
 
 TEST(DockingNlpSolution, ThrustBoundsHoldAndBindWhenTheGoalIsFar) {
