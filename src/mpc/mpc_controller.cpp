@@ -286,12 +286,14 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   } catch (...) {
     st = Ipopt::NonIpopt_Exception_Thrown;
   }
-  if (first_solve) {
-    // Same structure from now on: Ipopt keeps MUMPS's symbolic analysis (ordering, elimination
-    // tree) of the KKT matrix across ReOptimizeTNLP calls instead of redoing it every period.
+  // A status below -10 (problem definition, options, exceptions, memory) means Ipopt may not
+  // have set the problem's structure up: the next period then starts over with OptimizeTNLP.
+  if (first_solve && static_cast<int>(st) > -10) {
+    // Same structure from now on: Ipopt keeps the KKT solver's symbolic analysis (ordering,
+    // elimination tree) across ReOptimizeTNLP calls instead of redoing it every period.
     app->Options()->SetStringValue("warm_start_same_structure", "yes");
+    first_solve = false;
   }
-  first_solve = false;
   res.solve_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   res.eval_ms = nlp->evalSeconds() * 1e3;
   const DockingNlp::Solution& sol = nlp->solution();
