@@ -145,6 +145,6 @@ mpc:
     # the solve reports budget_hit. 0 = no budget. 12 ms leaves 8 ms of the 20 ms control period
     # for a slower last iteration, the prediction, publishing and transport: through ROS at
     # real time, a budget-hit solve with 15 ms took 20.2 ms (a deadline miss). The chapter-6 grid
-    # with 12 ms: all 16 cases dock, at the same times as without a budget; on a slow phase of the
-    # VM 1-8 solves of a case hit it (2 fallbacks in one case) (results/evaluation_budget12.md).
+    # with 12 ms: all 16 cases dock, at the same times as without a budget; 0-3 solves of a case
+    # hit it, 13 in one (1 fallback) (results/evaluation_budget12.md).
     time_budget_ms: 12.0
