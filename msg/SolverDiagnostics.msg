@@ -9,6 +9,11 @@ string status
 float64 solve_ms
 # Wall time from the odometry pairing to the command being published [ms].
 float64 latency_ms
+# System (wall) clock at the odometry pairing and right after the command was published [s since
+# the epoch]; with the publisher's own wall times they split a period's answer time into transport
+# to the node, the node's work and transport back (the processes share the machine's clock).
+float64 wall_start
+float64 wall_end
 # Ipopt iterations.
 int32 iterations
 # Optimal cost J of docs/ocp.md (NaN if no solution).

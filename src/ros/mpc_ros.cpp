@@ -105,6 +105,7 @@ void MpcNode::tryStep() {
 void MpcNode::step(const ros::Time& stamp) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t0 = Clock::now();
+  const double wall_start = ros::WallTime::now().toSec();
   if (!have_start_) {
     have_start_ = true;
     start_stamp_ = stamp;
@@ -121,6 +122,7 @@ void MpcNode::step(const ros::Time& stamp) {
   thrust_pub_.publish(last_thrust_msg_);
   const double latency_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  const double wall_end = ros::WallTime::now().toSec();
 
   SolverDiagnostics d;
   d.header.stamp = stamp;
@@ -128,6 +130,8 @@ void MpcNode::step(const ros::Time& stamp) {
   d.status = toString(result.status);
   d.solve_ms = result.solve_ms;
   d.latency_ms = latency_ms;
+  d.wall_start = wall_start;
+  d.wall_end = wall_end;
   d.iterations = result.iterations;
   d.cost = result.cost;
   d.period = settings_.dt;

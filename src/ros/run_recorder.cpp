@@ -159,6 +159,52 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
     os << (k ? ", " : "") << num(missed_period_times_[k]);
   }
   os << "],\n";
+  // Where each period's answer time went (wall ms; see AnswerTiming), and for every missed
+  // period its own answer (null if none ever came) and the clock slips inside it.
+  {
+    std::vector<double> answer, to_node, node, from_node;
+    for (const AnswerTiming& a : answers_) {
+      answer.push_back(a.answer_ms);
+      to_node.push_back(a.to_node_ms);
+      node.push_back(a.node_ms);
+      from_node.push_back(a.from_node_ms);
+    }
+    auto stats = [&](const std::vector<double>& v) {
+      std::ostringstream o;
+      o << "{\"median\": " << num(quantile(v, 0.5)) << ", \"p99\": " << num(quantile(v, 0.99))
+        << ", \"max\": " << num(quantile(v, 1.0)) << "}";
+      return o.str();
+    };
+    os << "  \"answer_ms\": {\"total\": " << stats(answer) << ", \"to_node\": " << stats(to_node)
+       << ", \"node\": " << stats(node) << ", \"from_node\": " << stats(from_node)
+       << ", \"count\": " << answers_.size() << "},\n";
+    os << "  \"deadline_miss_detail\": [";
+    const double period = samples_.size() > 1 ? samples_[1].t - samples_[0].t : 0.0;
+    for (std::size_t k = 0; k < missed_period_times_.size(); ++k) {
+      const double t = missed_period_times_[k];
+      os << (k ? ", " : "") << "{\"t\": " << num(t);
+      const AnswerTiming* found = nullptr;
+      for (const AnswerTiming& a : answers_) {
+        if (std::abs(a.t - t) < 1e-9) found = &a;
+      }
+      if (found) {
+        os << ", \"answer_ms\": " << num(found->answer_ms) << ", \"to_node_ms\": "
+           << num(found->to_node_ms) << ", \"node_ms\": " << num(found->node_ms)
+           << ", \"solve_ms\": " << num(found->solve_ms) << ", \"from_node_ms\": "
+           << num(found->from_node_ms);
+      } else {
+        os << ", \"answer_ms\": null";
+      }
+      double slip = 0.0;
+      for (std::size_t j = 0; j < clock_slip_times_.size(); ++j) {
+        if (clock_slip_times_[j] >= t - 1e-9 && clock_slip_times_[j] < t + period - 1e-9) {
+          slip += clock_slip_lags_[j];
+        }
+      }
+      os << ", \"clock_slip_ms\": " << num(1e3 * slip) << "}";
+    }
+    os << "],\n";
+  }
   os << "  \"thrust_bound_violations\": " << thrust_bound_violations_ << ",\n";
   os << "  \"nan_commands\": " << nan_commands_ << ",\n";
   os << "  \"malformed_commands\": " << malformed_commands_ << ",\n";

@@ -5,6 +5,7 @@
 #include <ros/callback_queue.h>
 #include <rosgraph_msgs/Clock.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "auv_docking/DockingStatus.h"
@@ -12,6 +13,7 @@
 #include "auv_docking/model/docking.h"
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/node_params.h"
+#include "auv_docking/sim/wall_pacer.h"
 
 namespace auv_docking {
 
@@ -150,6 +152,23 @@ void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) 
   // real time, run() counts the periods whose answer came too late instead.
   const bool missed = real_time_factor_ <= 0.0 && msg->latency_ms > 1e3 * period_;
   recorder_->addSolve(msg->solve_ms, missed, msg->status, msg->used_fallback);
+  const auto sent = std::find_if(odom_wall_.begin(), odom_wall_.end(),
+                                 [&](const std::pair<ros::Time, double>& p) {
+                                   return p.first == msg->header.stamp;
+                                 });
+  // Period 0 is the start-up handshake (odometry re-sent until the controller is up): not timed.
+  if (sent != odom_wall_.end() && msg->wall_end > 0.0 && msg->header.stamp > stampOf(0)) {
+    const double now = ros::WallTime::now().toSec();
+    const double odom_wall = sent->second;
+    RunRecorder::AnswerTiming a;
+    a.t = msg->header.stamp.toSec();
+    a.answer_ms = 1e3 * (now - odom_wall);
+    a.to_node_ms = 1e3 * (msg->wall_start - odom_wall);
+    a.node_ms = msg->latency_ms;
+    a.solve_ms = msg->solve_ms;
+    a.from_node_ms = 1e3 * (now - msg->wall_end);
+    recorder_->addAnswer(a);
+  }
 }
 
 void SimulatorNode::publishClock() {
@@ -164,6 +183,10 @@ void SimulatorNode::publishState(bool record) {
   c.clock = stamp;
   clock_pub_.publish(c);
   const Vec12 x_auv = sim_->auvState(), x_ds = sim_->dsState();
+  if (odom_wall_.empty() || odom_wall_.back().first != stamp) {
+    odom_wall_.emplace_back(stamp, ros::WallTime::now().toSec());
+    if (odom_wall_.size() > 16) odom_wall_.pop_front();
+  }
   last_odom_stamp_ = stamp;
   thrust_msgs_since_odom_ = 0;
   ds_odom_pub_.publish(stateToOdometry(x_ds, stamp, world_frame_, ds_frame_));
@@ -278,12 +301,16 @@ int SimulatorNode::run() {
 
   const int chunks = std::max(1, static_cast<int>(std::lround(period_ / clock_step_)));
   const double chunk = period_ / chunks;
-  double wall_offset = 0.0;  // wall seconds of the sim time already paced
-  // Pacing origin. When the simulator itself was not scheduled for more than the slip threshold
-  // (a stalled process or VM), the clock slips: the origin moves by the lag instead of the
-  // simulator running the lost periods back to back, which no controller could answer in time.
-  // Slips are counted and written to the result (clock_slips, clock_slip_s).
-  ros::WallTime pace_start = wall_start_;
+  // Wall-clock pacing with clock slips instead of catching up after a stall of this process or
+  // the VM (auv_docking/sim/wall_pacer.h); slips go to the result (clock_slips, clock_slip_s).
+  WallPacer pacer(wall_start_.toSec(), clock_slip_threshold_);
+  std::size_t slips_recorded = 0;
+  auto recordSlips = [&]() {
+    for (; slips_recorded < pacer.slips().size(); ++slips_recorded) {
+      recorder_->addClockSlip(sim_->time(), pacer.slips()[slips_recorded].lag);
+    }
+  };
+  const double max_sleep = 0.001;
   while (ros::ok()) {
     const ros::Time stamp = stampOf(period_index_);
     if (lockstep) {
@@ -296,18 +323,16 @@ int SimulatorNode::run() {
       sim_->advance(period_);
     } else {
       for (int c = 0; c < chunks && ros::ok(); ++c) {
-        wall_offset += chunk / real_time_factor_;
-        ros::WallTime target = pace_start + ros::WallDuration(wall_offset);
-        const double lag = (ros::WallTime::now() - target).toSec();
-        if (lag > clock_slip_threshold_) {
-          pace_start += ros::WallDuration(lag);
-          target += ros::WallDuration(lag);
-          recorder_->addClockSlip(sim_->time(), lag);
-        }
+        double target = pacer.beginChunk(chunk / real_time_factor_, ros::WallTime::now().toSec());
+        recordSlips();
         while (ros::ok()) {
-          const ros::WallDuration left = target - ros::WallTime::now();
-          if (left <= ros::WallDuration(0)) break;
-          queue->callAvailable(std::min(left, ros::WallDuration(0.001)));
+          const double asleep = ros::WallTime::now().toSec();
+          const double left = target - asleep;
+          if (left <= 0.0) break;
+          const double request = std::min(left, max_sleep);
+          queue->callAvailable(ros::WallDuration(request));
+          target = pacer.wake(asleep, request, ros::WallTime::now().toSec());
+          recordSlips();
         }
         queue->callAvailable();
         sim_->advance(chunk);

@@ -165,6 +165,12 @@ void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, c
     for (int i = 0; i < 8; ++i) f << "," << smp.command(i);
     f << "\n";
   }
+  // Per control period: the solve's wall time and Ipopt iterations (where the slow solves are).
+  std::ofstream g(dir + "/case_" + std::to_string(k) + "_solves.csv");
+  g << "period,solve_ms,iterations\n";
+  for (size_t i = 0; i < r.solve_ms.size(); ++i) {
+    g << i << "," << r.solve_ms[i] << "," << (i < r.iterations.size() ? r.iterations[i] : -1) << "\n";
+  }
 }
 
 void usage(std::FILE* f) {

@@ -222,6 +222,30 @@ TEST(RunRecorder, DockingCountersAndFiles) {
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);  // header + 4 periods
 }
 
+TEST(RunRecorder, MissedPeriodsCarryTheirAnswerTimingAndSlips) {
+  VehicleConfig vc;
+  RunRecorder rec(vc, "static", true);
+  const Vec12 x_ds = state(0, 0, -2, 0, 0, 0);
+  for (int k = 0; k < 4; ++k) rec.addSample(0.02 * k, x_ds, x_ds, Vec8::Zero(), Vec8::Zero());
+  RunRecorder::AnswerTiming on_time{0.02, 3.0, 0.2, 2.6, 2.4, 0.2};
+  RunRecorder::AnswerTiming late{0.04, 23.5, 0.3, 22.9, 12.1, 0.3};
+  rec.addAnswer(on_time);
+  rec.addMissedPeriod(0.04);
+  rec.addClockSlip(0.047, 0.008);  // inside the missed period [0.04, 0.06)
+  rec.addClockSlip(0.061, 0.006);  // in the next one
+  rec.addAnswer(late);             // the late answer arrives after the miss was counted
+  rec.addMissedPeriod(0.06);       // never answered
+  const std::string json = rec.resultJson("settled", 1.0, 1.0);
+  for (const char* key :
+       {"\"deadline_misses\": 2",
+        "{\"t\": 0.04, \"answer_ms\": 23.5, \"to_node_ms\": 0.3, \"node_ms\": 22.9, "
+        "\"solve_ms\": 12.1, \"from_node_ms\": 0.3, \"clock_slip_ms\": 8}",
+        "{\"t\": 0.06, \"answer_ms\": null, \"clock_slip_ms\": 6}",
+        "\"answer_ms\": {\"total\": {\"median\": 13.25", "\"count\": 2}"}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " not in\n" << json;
+  }
+}
+
 TEST(Conversions, OdometryRoundTrip) {
   Vec12 x;
   x << 1.0, -2.0, -3.0, 0.1, -0.3, 3.1, 0.4, -0.1, 0.2, 0.01, 0.02, -0.3;

@@ -70,8 +70,22 @@ class RunRecorder {
    *  clock slipped by that much (not a controller deadline miss; reported separately). */
   void addClockSlip(double t, double lag) {
     clock_slip_times_.push_back(t);
+    clock_slip_lags_.push_back(lag);
     clock_slip_total_ += lag;
   }
+  /** Timing of the answer to the odometry of the period starting at simulated time t, all wall
+   *  time [ms]: `answer_ms` from the odometry's publication to the answer's receipt by the
+   *  simulator; of it, `to_node_ms` until the controller had the pair, `node_ms` the controller's
+   *  work (solve + publish), `solve_ms` the solve alone, `from_node_ms` back to the simulator. */
+  struct AnswerTiming {
+    double t = 0.0;
+    double answer_ms = 0.0;
+    double to_node_ms = 0.0;
+    double node_ms = 0.0;
+    double solve_ms = 0.0;
+    double from_node_ms = 0.0;
+  };
+  void addAnswer(const AnswerTiming& a) { answers_.push_back(a); }
   /** A received command: counts a thrust-bound violation if any entry is outside the bounds. */
   void addCommand(const Vec8& command);
   /** A rejected command with a non-finite entry. */
@@ -115,7 +129,9 @@ class RunRecorder {
   int deadline_misses_ = 0;
   std::vector<double> missed_period_times_;
   std::vector<double> clock_slip_times_;
+  std::vector<double> clock_slip_lags_;
   double clock_slip_total_ = 0.0;
+  std::vector<AnswerTiming> answers_;
   int thrust_bound_violations_ = 0;
   int nan_commands_ = 0;
   int malformed_commands_ = 0;

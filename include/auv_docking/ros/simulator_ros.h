@@ -20,7 +20,9 @@
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <deque>
 #include <memory>
+#include <utility>
 #include <string>
 
 #include "auv_docking/SolverDiagnostics.h"
@@ -84,6 +86,9 @@ class SimulatorNode {
 
   long period_index_ = 0;
   ros::Time last_odom_stamp_;
+  /** Wall time of the first publication of the odometry of the last few periods [s since the
+   *  epoch], by stamp (answer timing; a late answer is matched to its own period). */
+  std::deque<std::pair<ros::Time, double>> odom_wall_;
   Vec8 command_ = Vec8::Zero();
   /** Receipt counters of the current wait. */
   int thrust_msgs_since_odom_ = 0;
