@@ -178,8 +178,21 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
     os << "  \"answer_ms\": {\"total\": " << stats(answer) << ", \"to_node\": " << stats(to_node)
        << ", \"node\": " << stats(node) << ", \"from_node\": " << stats(from_node)
        << ", \"count\": " << answers_.size() << "},\n";
-    os << "  \"deadline_miss_detail\": [";
     const double period = samples_.size() > 1 ? samples_[1].t - samples_[0].t : 0.0;
+    // Cumulative steal at the last reading at or before t (the first one before any).
+    auto stealAt = [&](double t) {
+      double v = steal_.empty() ? 0.0 : steal_.front().second;
+      for (const auto& p : steal_) {
+        if (p.first > t + 1e-9) break;
+        v = p.second;
+      }
+      return v;
+    };
+    os << "  \"cpu_steal_ms\": "
+       << (steal_.empty() ? std::string("null")
+                          : num(1e3 * (steal_.back().second - steal_.front().second)))
+       << ",\n";
+    os << "  \"deadline_miss_detail\": [";
     for (std::size_t k = 0; k < missed_period_times_.size(); ++k) {
       const double t = missed_period_times_[k];
       os << (k ? ", " : "") << "{\"t\": " << num(t);
@@ -201,7 +214,12 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
           slip += clock_slip_lags_[j];
         }
       }
-      os << ", \"clock_slip_ms\": " << num(1e3 * slip) << "}";
+      os << ", \"clock_slip_ms\": " << num(1e3 * slip);
+      // Steal from the start of the period before to the end of the one after (tick resolution).
+      os << ", \"steal_ms_around\": "
+         << (steal_.empty() ? std::string("null")
+                            : num(1e3 * (stealAt(t + 2.0 * period) - stealAt(t - period))))
+         << "}";
     }
     os << "],\n";
   }

@@ -13,6 +13,7 @@
 #include "auv_docking/model/docking.h"
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/node_params.h"
+#include "auv_docking/sim/cpu_steal.h"
 #include "auv_docking/sim/wall_pacer.h"
 
 namespace auv_docking {
@@ -195,6 +196,7 @@ void SimulatorNode::publishState(bool record) {
       transformMsg(poseOf(x_auv), stamp, world_frame_, auv_frame_),
       transformMsg(poseOf(x_ds), stamp, world_frame_, ds_frame_)});
   if (!record) return;
+  recorder_->addSteal(stamp.toSec(), cpuStealSeconds());
   const RunSample& s = recorder_->addSample(stamp.toSec(), x_auv, x_ds, command_, sim_->appliedThrust());
   DockingStatus st;
   st.header.stamp = stamp;

@@ -229,6 +229,7 @@ TEST(RunRecorder, MissedPeriodsCarryTheirAnswerTimingAndSlips) {
   for (int k = 0; k < 4; ++k) rec.addSample(0.02 * k, x_ds, x_ds, Vec8::Zero(), Vec8::Zero());
   RunRecorder::AnswerTiming on_time{0.02, 3.0, 0.2, 2.6, 2.4, 0.2};
   RunRecorder::AnswerTiming late{0.04, 23.5, 0.3, 22.9, 12.1, 0.3};
+  for (int k = 0; k < 5; ++k) rec.addSteal(0.02 * k, k < 3 ? 1.0 : 1.01);  // 10 ms from 0.06 s
   rec.addAnswer(on_time);
   rec.addMissedPeriod(0.04);
   rec.addClockSlip(0.047, 0.008);  // inside the missed period [0.04, 0.06)
@@ -239,8 +240,9 @@ TEST(RunRecorder, MissedPeriodsCarryTheirAnswerTimingAndSlips) {
   for (const char* key :
        {"\"deadline_misses\": 2",
         "{\"t\": 0.04, \"answer_ms\": 23.5, \"to_node_ms\": 0.3, \"node_ms\": 22.9, "
-        "\"solve_ms\": 12.1, \"from_node_ms\": 0.3, \"clock_slip_ms\": 8}",
-        "{\"t\": 0.06, \"answer_ms\": null, \"clock_slip_ms\": 6}",
+        "\"solve_ms\": 12.1, \"from_node_ms\": 0.3, \"clock_slip_ms\": 8, \"steal_ms_around\": 10}",
+        "{\"t\": 0.06, \"answer_ms\": null, \"clock_slip_ms\": 6, \"steal_ms_around\": 10}",
+        "\"cpu_steal_ms\": 10",
         "\"answer_ms\": {\"total\": {\"median\": 13.25", "\"count\": 2}"}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " not in\n" << json;
   }

@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "auv_docking/config/vehicle_config.h"
@@ -86,6 +87,11 @@ class RunRecorder {
     double from_node_ms = 0.0;
   };
   void addAnswer(const AnswerTiming& a) { answers_.push_back(a); }
+  /** The machine's cumulative CPU steal [s] (sim/cpu_steal.h) read at the start of the period at
+   *  simulated time t; NaN values are ignored. */
+  void addSteal(double t, double steal_s) {
+    if (steal_s == steal_s) steal_.emplace_back(t, steal_s);
+  }
   /** A received command: counts a thrust-bound violation if any entry is outside the bounds. */
   void addCommand(const Vec8& command);
   /** A rejected command with a non-finite entry. */
@@ -132,6 +138,7 @@ class RunRecorder {
   std::vector<double> clock_slip_lags_;
   double clock_slip_total_ = 0.0;
   std::vector<AnswerTiming> answers_;
+  std::vector<std::pair<double, double>> steal_;  // (t, cumulative steal [s])
   int thrust_bound_violations_ = 0;
   int nan_commands_ = 0;
   int malformed_commands_ = 0;
