@@ -159,8 +159,8 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
     os << (k ? ", " : "") << num(missed_period_times_[k]);
   }
   os << "],\n";
-  // Where each period's answer time went (wall ms; see AnswerTiming), and for every missed
-  // period its own answer (null if none ever came) and the clock slips inside it.
+  // Where each period's answer time went (wall ms; see AnswerTiming); every missed period and
+  // every late answer with its timing, the clock slips inside it and the steal around it.
   {
     std::vector<double> answer, to_node, node, from_node;
     for (const AnswerTiming& a : answers_) {
@@ -178,7 +178,9 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
     os << "  \"answer_ms\": {\"total\": " << stats(answer) << ", \"to_node\": " << stats(to_node)
        << ", \"node\": " << stats(node) << ", \"from_node\": " << stats(from_node)
        << ", \"count\": " << answers_.size() << "},\n";
-    const double period = samples_.size() > 1 ? samples_[1].t - samples_[0].t : 0.0;
+    const double period = control_period_ > 0.0 ? control_period_
+                          : samples_.size() > 1 ? samples_[1].t - samples_[0].t
+                                                : 0.0;
     // Cumulative steal at the last reading at or before t (the first one before any).
     auto stealAt = [&](double t) {
       double v = steal_.empty() ? 0.0 : steal_.front().second;
@@ -192,21 +194,24 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
        << (steal_.empty() ? std::string("null")
                           : num(1e3 * (steal_.back().second - steal_.front().second)))
        << ",\n";
-    os << "  \"deadline_miss_detail\": [";
-    for (std::size_t k = 0; k < missed_period_times_.size(); ++k) {
-      const double t = missed_period_times_[k];
-      os << (k ? ", " : "") << "{\"t\": " << num(t);
-      const AnswerTiming* found = nullptr;
-      for (const AnswerTiming& a : answers_) {
-        if (std::abs(a.t - t) < 1e-9) found = &a;
+    auto isMissed = [&](double t) {
+      for (double m : missed_period_times_) {
+        if (std::abs(m - t) < 1e-9) return true;
       }
-      if (found) {
-        os << ", \"answer_ms\": " << num(found->answer_ms) << ", \"to_node_ms\": "
-           << num(found->to_node_ms) << ", \"node_ms\": " << num(found->node_ms)
-           << ", \"solve_ms\": " << num(found->solve_ms) << ", \"from_node_ms\": "
-           << num(found->from_node_ms);
+      return false;
+    };
+    // One period's record: its answer's timing (null when it was not timed: no answer, or one
+    // the simulator could not match to its odometry), the clock slips inside it, and the steal
+    // from the start of the period before to the end of the one after (tick resolution).
+    auto detail = [&](double t, const AnswerTiming* a) {
+      std::ostringstream o;
+      o << "{\"t\": " << num(t);
+      if (a) {
+        o << ", \"answer_ms\": " << num(a->answer_ms) << ", \"to_node_ms\": " << num(a->to_node_ms)
+          << ", \"node_ms\": " << num(a->node_ms) << ", \"solve_ms\": " << num(a->solve_ms)
+          << ", \"from_node_ms\": " << num(a->from_node_ms);
       } else {
-        os << ", \"answer_ms\": null";
+        o << ", \"answer_ms\": null";
       }
       double slip = 0.0;
       for (std::size_t j = 0; j < clock_slip_times_.size(); ++j) {
@@ -214,14 +219,34 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
           slip += clock_slip_lags_[j];
         }
       }
-      os << ", \"clock_slip_ms\": " << num(1e3 * slip);
-      // Steal from the start of the period before to the end of the one after (tick resolution).
-      os << ", \"steal_ms_around\": "
-         << (steal_.empty() ? std::string("null")
-                            : num(1e3 * (stealAt(t + 2.0 * period) - stealAt(t - period))))
-         << "}";
+      o << ", \"clock_slip_ms\": " << num(1e3 * slip);
+      o << ", \"steal_ms_around\": "
+        << (steal_.empty() ? std::string("null")
+                           : num(1e3 * (stealAt(t + 2.0 * period) - stealAt(t - period))))
+        << ", \"missed\": " << (isMissed(t) ? "true" : "false") << "}";
+      return o.str();
+    };
+    os << "  \"deadline_miss_detail\": [";
+    for (std::size_t k = 0; k < missed_period_times_.size(); ++k) {
+      const double t = missed_period_times_[k];
+      const AnswerTiming* found = nullptr;
+      for (const AnswerTiming& a : answers_) {
+        if (std::abs(a.t - t) < 1e-9) found = &a;
+      }
+      os << (k ? ", " : "") << detail(t, found);
     }
     os << "],\n";
+    int late = 0;
+    std::ostringstream late_detail;
+    for (const AnswerTiming& a : answers_) {
+      if (!(answer_deadline_ms_ > 0.0) || !(a.answer_ms > answer_deadline_ms_)) continue;
+      late_detail << (late ? ", " : "") << detail(a.t, &a);
+      ++late;
+    }
+    os << "  \"answer_deadline_ms\": " << num(answer_deadline_ms_ > 0.0 ? answer_deadline_ms_ : nan)
+       << ",\n";
+    os << "  \"late_answers\": " << late << ",\n";
+    os << "  \"late_answer_detail\": [" << late_detail.str() << "],\n";
   }
   os << "  \"thrust_bound_violations\": " << thrust_bound_violations_ << ",\n";
   os << "  \"nan_commands\": " << nan_commands_ << ",\n";

@@ -66,6 +66,7 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   sim_ = std::make_unique<UnderwaterSimulator>(sim_settings, vehicle_, vehicle_, scenario_.x_auv0,
                                                scenario_.x_ds0);
   recorder_ = std::make_unique<RunRecorder>(vehicle_, scenario_.name, mpc_.predict);
+  recorder_->setTiming(period_, 1e3 * period_ / (real_time_factor_ > 0.0 ? real_time_factor_ : 1.0));
 
   clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
   auv_odom_pub_ = nh_.advertise<nav_msgs::Odometry>("auv/odom", 10);
@@ -300,6 +301,9 @@ int SimulatorNode::run() {
     return 1;
   }
   wall_start_ = ros::WallTime::now();
+  // The steal of the run, not of the start-up wait.
+  recorder_->restartSteal();
+  recorder_->addSteal(0.0, cpuStealSeconds());
 
   const int chunks = std::max(1, static_cast<int>(std::lround(period_ / clock_step_)));
   const double chunk = period_ / chunks;

@@ -225,6 +225,7 @@ TEST(RunRecorder, DockingCountersAndFiles) {
 TEST(RunRecorder, MissedPeriodsCarryTheirAnswerTimingAndSlips) {
   VehicleConfig vc;
   RunRecorder rec(vc, "static", true);
+  rec.setTiming(0.02, 20.0);
   const Vec12 x_ds = state(0, 0, -2, 0, 0, 0);
   for (int k = 0; k < 4; ++k) rec.addSample(0.02 * k, x_ds, x_ds, Vec8::Zero(), Vec8::Zero());
   RunRecorder::AnswerTiming on_time{0.02, 3.0, 0.2, 2.6, 2.4, 0.2};
@@ -236,14 +237,21 @@ TEST(RunRecorder, MissedPeriodsCarryTheirAnswerTimingAndSlips) {
   rec.addClockSlip(0.061, 0.006);  // in the next one
   rec.addAnswer(late);             // the late answer arrives after the miss was counted
   rec.addMissedPeriod(0.06);       // never answered
+  // A slow answer covered by a slip: not a deadline miss on the simulator's clock, but late.
+  rec.addAnswer({0.08, 31.0, 0.2, 30.5, 30.2, 0.3});
   const std::string json = rec.resultJson("settled", 1.0, 1.0);
   for (const char* key :
        {"\"deadline_misses\": 2",
         "{\"t\": 0.04, \"answer_ms\": 23.5, \"to_node_ms\": 0.3, \"node_ms\": 22.9, "
-        "\"solve_ms\": 12.1, \"from_node_ms\": 0.3, \"clock_slip_ms\": 8, \"steal_ms_around\": 10}",
-        "{\"t\": 0.06, \"answer_ms\": null, \"clock_slip_ms\": 6, \"steal_ms_around\": 10}",
+        "\"solve_ms\": 12.1, \"from_node_ms\": 0.3, \"clock_slip_ms\": 8, \"steal_ms_around\": 10, "
+        "\"missed\": true}",
+        "{\"t\": 0.06, \"answer_ms\": null, \"clock_slip_ms\": 6, \"steal_ms_around\": 10, "
+        "\"missed\": true}",
         "\"cpu_steal_ms\": 10",
-        "\"answer_ms\": {\"total\": {\"median\": 13.25", "\"count\": 2}"}) {
+        // The 23.5 ms answer is over the 20 ms wall deadline: a late answer (the on-time one not).
+        "\"late_answers\": 2", "\"late_answer_detail\": [{\"t\": 0.04, \"answer_ms\": 23.5",
+        "{\"t\": 0.08, \"answer_ms\": 31, \"to_node_ms\": 0.2, \"node_ms\": 30.5",
+        "\"answer_ms\": {\"total\": {\"median\": 23.5", "\"count\": 3}"}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " not in\n" << json;
   }
 }

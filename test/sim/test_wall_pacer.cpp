@@ -51,8 +51,8 @@ TEST(WallPacer, AStallWhileWaitingMovesTheEndOfTheChunkByTheOversleep) {
   for (int k = 0; k < 9; ++k) p.beginChunk(kChunk, k * kChunk);
   double target = p.beginChunk(kChunk, 0.018);  // the last chunk of a 20 ms period
   EXPECT_NEAR(target, 0.020, 1e-12);
-  // Asked to sleep 1 ms at 18.5 ms, woken at 43.5 ms: 24 ms not scheduled. The period's end moves
-  // to 44 ms, so a controller stalled with the simulator keeps the 1.5 ms it had left.
+  // Asked to sleep 1 ms at 18.5 ms, woken at 43.5 ms: 24 ms more than asked. The period's end
+  // moves by those 24 ms, to 44 ms (the 1 ms asked for counts as time the process had).
   target = p.wake(0.0185, 0.001, 0.0435);
   ASSERT_EQ(p.slips().size(), 1u);
   EXPECT_NEAR(p.slips()[0].lag, 0.024, 1e-12);

@@ -75,9 +75,10 @@ class RunRecorder {
     clock_slip_total_ += lag;
   }
   /** Timing of the answer to the odometry of the period starting at simulated time t, all wall
-   *  time [ms]: `answer_ms` from the odometry's publication to the answer's receipt by the
-   *  simulator; of it, `to_node_ms` until the controller had the pair, `node_ms` the controller's
-   *  work (solve + publish), `solve_ms` the solve alone, `from_node_ms` back to the simulator. */
+   *  time [ms]: `answer_ms` from the odometry's first publication to the simulator's receipt of
+   *  the controller's SolverDiagnostics for it (published right after the thrust command); of it,
+   *  `to_node_ms` until the controller had the odometry pair, `node_ms` the controller's work
+   *  (solve + publish), `solve_ms` the solve alone, `from_node_ms` back to the simulator. */
   struct AnswerTiming {
     double t = 0.0;
     double answer_ms = 0.0;
@@ -87,6 +88,17 @@ class RunRecorder {
     double from_node_ms = 0.0;
   };
   void addAnswer(const AnswerTiming& a) { answers_.push_back(a); }
+  /** Control period [s of simulated time] and the wall time an answer may take [ms] (the period
+   *  divided by the real-time factor; in lockstep the period). An answer over it is a *late
+   *  answer*, counted whatever the simulator's clock did (slips included): the strict,
+   *  wall-clock view of the controller and its transport, beside deadline_misses, which judge
+   *  against the simulator's paced (and slipped) clock. */
+  void setTiming(double control_period, double answer_deadline_ms) {
+    control_period_ = control_period;
+    answer_deadline_ms_ = answer_deadline_ms;
+  }
+  /** Drop the steal readings so far (the next one is the run's start). */
+  void restartSteal() { steal_.clear(); }
   /** The machine's cumulative CPU steal [s] (sim/cpu_steal.h) read at the start of the period at
    *  simulated time t; NaN values are ignored. */
   void addSteal(double t, double steal_s) {
@@ -138,6 +150,8 @@ class RunRecorder {
   std::vector<double> clock_slip_lags_;
   double clock_slip_total_ = 0.0;
   std::vector<AnswerTiming> answers_;
+  double control_period_ = 0.0;
+  double answer_deadline_ms_ = 0.0;
   std::vector<std::pair<double, double>> steal_;  // (t, cumulative steal [s])
   int thrust_bound_violations_ = 0;
   int nan_commands_ = 0;

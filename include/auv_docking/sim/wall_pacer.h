@@ -5,8 +5,10 @@
 // The simulated clock advances in chunks; chunk k ends at wall time origin + Σ dt_wall. When the
 // process was not scheduled for longer than the slip threshold (a stalled process or VM), the run
 // does not catch up by running the lost chunks back to back (no controller could answer those
-// periods in time, and the controller's own process was most likely stalled too): the origin
-// moves by the stall instead — the clock *slips* — and the slip is recorded. A stall is seen
+// periods in time): the origin moves by the stall instead — the clock *slips* — and the slip is
+// recorded. A slip extends the period it falls in. That is fair to a controller stalled with the
+// simulator (a VM-wide stall), and generous to one that was not: the SIL result therefore also
+// counts *late answers* against the wall clock alone (RunRecorder::setTiming). A stall is seen
 // either as the lag at the start of a chunk (the stall happened while simulating or publishing)
 // or as a wake-up that came later than asked while waiting for a chunk's end (the stall happened
 // during the wait).
