@@ -40,11 +40,18 @@ add_library(auv_docking_config ${CONFIG_SRC})
 target_include_directories(auv_docking_config PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(auv_docking_config PUBLIC auv_docking_model yaml-cpp)
 
+# Estimators on the MPC models (the wrench estimator behind the DS predictor and the offset-free
+# MPC's τ̂).
+file(GLOB ESTIMATION_SRC CONFIGURE_DEPENDS src/estimation/*.cpp)
+add_library(auv_docking_estimation ${ESTIMATION_SRC})
+target_include_directories(auv_docking_estimation PUBLIC include ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(auv_docking_estimation PUBLIC auv_docking_model)
+
 file(GLOB MPC_SRC CONFIGURE_DEPENDS src/mpc/*.cpp)
 if(MPC_SRC)
   add_library(auv_docking_mpc ${MPC_SRC})
   target_include_directories(auv_docking_mpc PUBLIC include ${EIGEN3_INCLUDE_DIR})
-  target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_config PkgConfig::IPOPT)
+  target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_estimation auv_docking_config PkgConfig::IPOPT)
 endif()
 
 file(GLOB SIM_SRC CONFIGURE_DEPENDS src/sim/*.cpp)

@@ -11,6 +11,23 @@ mpc:
   dt: 0.02
   # Discretisation of the MPC model (4.2) over one step (4.4): euler (the thesis's) or rk4.
   integrator: euler
+  # Prediction model (docs/model.md): fossen = the full Fossen model (2.5) (Coriolis and
+  # added-mass coupling, linear and smoothed quadratic damping, restoring wrench, and the
+  # offset-free wrench estimate below); thesis = the thesis's reduced model (4.2) (diagonal mass,
+  # linear damping, no Coriolis), kept for the reproduction rows of the chapter-6 grid.
+  model: fossen
+  # δ of the smoothed quadratic damping ψ(ν)_i = ν_i sqrt(ν_i² + δ²) (fossen), which makes the
+  # Hessian exist at ν_i = 0 [m/s, rad/s]. > 0. The simulator keeps the exact |ν|ν.
+  damping_smoothing: 0.01
+  # Offset-free MPC (fossen only): τ̂, the AUV's unmodelled body wrench (currents, model error),
+  # estimated by windowed least squares from its odometry and the thrust it was commanded (the
+  # same estimator as the DS predictor's) and held constant over the horizon.
+  offset_free:
+    enabled: true
+    # Window of AUV odometry used for the estimate [s]. > 0.
+    estimation_window: 0.5
+    # Tikhonov regularisation of the estimate (relative; pulls it toward 0). >= 0.
+    estimation_regularisation: 1.0e-6
 
   # Cost (4.3), docs/ocp.md. No factor 1/2 anywhere.
   weights:

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "auv_docking/model/fossen_model.h"
 #include "auv_docking/model/kinematics.h"
 
 namespace auv_docking {
@@ -67,30 +68,105 @@ Vec6 restoringWrench(const VehicleParams& params, const Vec3& rpy) {
   return restoringFromRotation(params, rotation(rpy));
 }
 
-MpcModel::MpcModel(const VehicleParams& params) : params_(params) {
-  const Vec6 m = params_.totalMassDiagonal();
-  for (int i = 0; i < 6; ++i) {
-    if (!(m(i) > 0.0) || !std::isfinite(m(i)))
-      throw std::invalid_argument("MpcModel: total mass diagonal entry " + std::to_string(i) +
-                                  " must be positive and finite, got " + std::to_string(m(i)));
+const char* toString(ModelKind kind) {
+  switch (kind) {
+    case ModelKind::kFossen:
+      return "fossen";
+    case ModelKind::kThesis:
+      return "thesis";
   }
-  m_inv_ = m.cwiseInverse();
+  return "unknown";
 }
 
-// (4.2): ṗ = R(Θ) v, Θ̇ = J(Θ) ω, ν̇ = M⁻¹ (T f − D_L ν − g(Θ)).
-Vec12 MpcModel::f(const Vec12& x, const Vec8& u) const {
+namespace {
+
+// ψ(ν) = ν √(ν² + δ²) and its first two derivatives:
+//   ψ' = (2ν² + δ²)/s,  ψ'' = ν (2ν² + 3δ²)/s³,  s = √(ν² + δ²).
+struct Smoothed {
+  double psi, d1, d2;
+};
+Smoothed smoothedSquare(double v, double delta) {
+  const double s2 = v * v + delta * delta;
+  const double s = std::sqrt(s2);
+  return {v * s, (2.0 * v * v + delta * delta) / s, v * (2.0 * v * v + 3.0 * delta * delta) / (s2 * s)};
+}
+
+}  // namespace
+
+MpcModel::MpcModel(const VehicleParams& params, const MpcModelOptions& options)
+    : params_(params), options_(options) {
+  if (options_.kind == ModelKind::kThesis) {
+    const Vec6 m = params_.totalMassDiagonal();
+    for (int i = 0; i < 6; ++i) {
+      if (!(m(i) > 0.0) || !std::isfinite(m(i)))
+        throw std::invalid_argument("MpcModel: total mass diagonal entry " + std::to_string(i) +
+                                    " must be positive and finite, got " + std::to_string(m(i)));
+    }
+    m_inv_ = m.cwiseInverse();
+    M_ = Mat6(m.asDiagonal());
+    M_inv_ = Mat6(m_inv_.asDiagonal());
+  } else {
+    if (!(options_.damping_smoothing > 0.0) || !std::isfinite(options_.damping_smoothing))
+      throw std::invalid_argument("MpcModel: damping_smoothing must be positive and finite, got " +
+                                  std::to_string(options_.damping_smoothing));
+    M_ = fossenMassMatrix(params_);
+    Eigen::LDLT<Mat6> ldlt(M_);
+    if (!M_.allFinite() || ldlt.info() != Eigen::Success || !ldlt.isPositive() ||
+        ldlt.vectorD().minCoeff() <= 0.0)
+      throw std::invalid_argument("MpcModel: the mass matrix M_RB + M_A must be positive definite");
+    M_inv_ = ldlt.solve(Mat6::Identity());
+    M_inv_ = 0.5 * (M_inv_ + M_inv_.transpose());
+    m_inv_ = M_inv_.diagonal();
+  }
+  minv_tcm_ = M_inv_ * params_.tcm;
+}
+
+void MpcModel::setWrenchOffset(const Vec6& tau_hat_body) {
+  if (!tau_hat_body.allFinite())
+    throw std::invalid_argument("MpcModel::setWrenchOffset: the wrench must be finite");
+  if (options_.kind == ModelKind::kThesis && !tau_hat_body.isZero(0.0))
+    throw std::invalid_argument("MpcModel::setWrenchOffset: the thesis model (4.2) has no wrench offset");
+  tau_hat_ = tau_hat_body;
+}
+
+// fossen: ν̇ = M⁻¹ (T f + τ − c(ν) − D_L ν − D_Q ψ(ν) − g(Θ));  thesis (4.2): M⁻¹ (T f + τ − D_L ν − g(Θ)).
+Vec6 MpcModel::velocityRate(const Vec12& x, const Vec8& u, const Vec6& tau_extra,
+                            Mat6* d_nu) const {
   const Vec3 rpy = x.segment<3>(idx::kAtt);
   const Vec6 nu = x.segment<6>(idx::kLin);
+  Vec6 rhs = params_.tcm * u + tau_extra - params_.linear_damping.cwiseProduct(nu) -
+             restoringWrench(params_, rpy);
+  if (options_.kind == ModelKind::kThesis) {
+    if (d_nu) *d_nu = Mat6((-m_inv_.cwiseProduct(params_.linear_damping)).asDiagonal());
+    return m_inv_.cwiseProduct(rhs);
+  }
+  rhs -= coriolisWrench(params_, nu);
+  Vec6 dpsi;
+  for (int i = 0; i < 6; ++i) {
+    const Smoothed q = smoothedSquare(nu(i), options_.damping_smoothing);
+    rhs(i) -= params_.quadratic_damping(i) * q.psi;
+    dpsi(i) = q.d1;
+  }
+  if (d_nu) {
+    Mat6 dn = coriolisJacobian(params_, nu);
+    dn.diagonal() += params_.linear_damping + params_.quadratic_damping.cwiseProduct(dpsi);
+    *d_nu = -M_inv_ * dn;
+  }
+  return M_inv_ * rhs;
+}
+
+Vec12 MpcModel::f(const Vec12& x, const Vec8& u) const { return f(x, u, tau_hat_); }
+
+Vec12 MpcModel::f(const Vec12& x, const Vec8& u, const Vec6& tau_extra_body) const {
+  const Vec3 rpy = x.segment<3>(idx::kAtt);
   Vec12 dx;
   dx.segment<3>(idx::kPos) = rotation(rpy) * x.segment<3>(idx::kLin);
   dx.segment<3>(idx::kAtt) = eulerRateMatrix(rpy) * x.segment<3>(idx::kAng);
-  const Vec6 tau = params_.tcm * u - params_.linear_damping.cwiseProduct(nu) -
-                   restoringWrench(params_, rpy);
-  dx.segment<6>(idx::kLin) = m_inv_.cwiseProduct(tau);
+  dx.segment<6>(idx::kLin) = velocityRate(x, u, tau_extra_body, nullptr);
   return dx;
 }
 
-void MpcModel::jacobians(const Vec12& x, const Vec8& /*u*/, Mat12* A, Mat12x8* B) const {
+void MpcModel::jacobians(const Vec12& x, const Vec8& u, Mat12* A, Mat12x8* B) const {
   if (A) {
     const Vec3 rpy = x.segment<3>(idx::kAtt);
     const Vec3 v_body = x.segment<3>(idx::kLin);
@@ -104,18 +180,18 @@ void MpcModel::jacobians(const Vec12& x, const Vec8& /*u*/, Mat12* A, Mat12x8* B
       // ∂(R v)/∂Θ_a = (∂R/∂Θ_a) v
       A->block<3, 1>(idx::kPos, idx::kAtt + a) = dR[a] * v_body;
       // ∂ν̇/∂Θ_a = −M⁻¹ ∂g/∂Θ_a
-      A->block<6, 1>(idx::kLin, idx::kAtt + a) =
-          -m_inv_.cwiseProduct(restoringFromRotation(params_, dR[a]));
+      A->block<6, 1>(idx::kLin, idx::kAtt + a) = -M_inv_ * restoringFromRotation(params_, dR[a]);
     }
     for (int a = 0; a < 2; ++a) A->block<3, 1>(idx::kAtt, idx::kAtt + a) = dJ[a] * w_body;
     A->block<3, 3>(idx::kPos, idx::kLin) = rotation(rpy);
     A->block<3, 3>(idx::kAtt, idx::kAng) = eulerRateMatrix(rpy);
-    for (int i = 0; i < 6; ++i)
-      (*A)(idx::kLin + i, idx::kLin + i) = -m_inv_(i) * params_.linear_damping(i);
+    Mat6 d_nu;
+    velocityRate(x, u, tau_hat_, &d_nu);
+    A->block<6, 6>(idx::kLin, idx::kLin) = d_nu;
   }
   if (B) {
     B->setZero();
-    B->block<6, 8>(idx::kLin, 0) = m_inv_.asDiagonal() * params_.tcm;
+    B->block<6, 8>(idx::kLin, 0) = minv_tcm_;
   }
 }
 
@@ -127,8 +203,10 @@ void MpcModel::hessianContracted(const Vec12& x, const Vec8& /*u*/, const Vec12&
   const Vec3 w_body = x.segment<3>(idx::kAng);
   const Vec3 l_pos = lambda.segment<3>(idx::kPos);
   const Vec3 l_att = lambda.segment<3>(idx::kAtt);
-  // Multiplier of the velocity rows scaled by −M⁻¹: λ_νᵀ ν̇ = −(M⁻¹λ_ν)ᵀ g(Θ) + (terms linear in x).
-  const Vec6 l_nu = -m_inv_.cwiseProduct(lambda.segment<6>(idx::kLin));
+  // λ_νᵀ ν̇ = μᵀ (T f + τ − n(ν) − g(Θ)) with μ = M⁻¹ λ_ν (M symmetric): the velocity rows
+  // contribute −μᵀ ∇²g over Θ and −μᵀ ∇²n over ν (n = c(ν) + D_L ν + D_Q ψ(ν)).
+  const Vec6 mu = M_inv_ * lambda.segment<6>(idx::kLin);
+  const Vec6 l_nu = -mu;
 
   Mat3 dR[3];
   rotationDerivatives(rpy, dR);
@@ -159,6 +237,14 @@ void MpcModel::hessianContracted(const Vec12& x, const Vec8& /*u*/, const Vec12&
     Hxx->block<1, 3>(idx::kAtt + a, idx::kAng) = hw.transpose();
     Hxx->block<3, 1>(idx::kAng, idx::kAtt + a) = hw;
   }
+  if (options_.kind == ModelKind::kFossen) {
+    Mat6 Hnu = -coriolisHessianContracted(params_, mu);
+    for (int i = 0; i < 6; ++i) {
+      const Smoothed q = smoothedSquare(x(idx::kLin + i), options_.damping_smoothing);
+      Hnu(i, i) -= mu(i) * params_.quadratic_damping(i) * q.d2;
+    }
+    Hxx->block<6, 6>(idx::kLin, idx::kLin) = Hnu;
+  }
 }
 
 DiscreteModel::DiscreteModel(const MpcModel& model, double dt, Integrator method)
@@ -188,10 +274,11 @@ struct Rk4Stages {
   Eigen::Matrix<double, 12, 20> dK[4];  ///< ∂k_j/∂(x, u) = [A_j B] [dS_j; 0 I]
 };
 
-// dK = A dS for the block structure of MpcModel::jacobians (4.2): the p rows depend on Θ, v; the
-// Θ rows on Θ, ω; the ν rows on Θ and (diagonally) on ν. Small lazy products: Eigen would send a
-// dense 12×12 · 12×20 product through its GEMM path, which costs more than the flops.
-void applyStateJacobian(const Mat12& A, const Eigen::Matrix<double, 12, 20>& dS,
+// dK = A dS for the block structure of MpcModel::jacobians: the p rows depend on Θ, v; the
+// Θ rows on Θ, ω; the ν rows on Θ and on ν (diagonally for the thesis model, densely for the
+// fossen one). Small lazy products: Eigen would send a dense 12×12 · 12×20 product through its
+// GEMM path, which costs more than the flops.
+void applyStateJacobian(const Mat12& A, const Eigen::Matrix<double, 12, 20>& dS, bool dense_nu,
                         Eigen::Matrix<double, 12, 20>* dK) {
   const auto S_att = dS.middleRows<3>(idx::kAtt);
   dK->middleRows<3>(idx::kPos) =
@@ -200,9 +287,15 @@ void applyStateJacobian(const Mat12& A, const Eigen::Matrix<double, 12, 20>& dS,
   dK->middleRows<3>(idx::kAtt) =
       A.block<3, 3>(idx::kAtt, idx::kAtt).lazyProduct(S_att) +
       A.block<3, 3>(idx::kAtt, idx::kAng).lazyProduct(dS.middleRows<3>(idx::kAng));
-  dK->middleRows<6>(idx::kLin) =
-      A.block<6, 3>(idx::kLin, idx::kAtt).lazyProduct(S_att) +
-      A.block<6, 6>(idx::kLin, idx::kLin).diagonal().asDiagonal() * dS.middleRows<6>(idx::kLin);
+  if (dense_nu) {
+    dK->middleRows<6>(idx::kLin) =
+        A.block<6, 3>(idx::kLin, idx::kAtt).lazyProduct(S_att) +
+        A.block<6, 6>(idx::kLin, idx::kLin).lazyProduct(dS.middleRows<6>(idx::kLin));
+  } else {
+    dK->middleRows<6>(idx::kLin) =
+        A.block<6, 3>(idx::kLin, idx::kAtt).lazyProduct(S_att) +
+        A.block<6, 6>(idx::kLin, idx::kLin).diagonal().asDiagonal() * dS.middleRows<6>(idx::kLin);
+  }
 }
 
 void computeStages(const MpcModel& model, double dt, const Vec12& x, const Vec8& u,
@@ -221,7 +314,7 @@ void computeStages(const MpcModel& model, double dt, const Vec12& x, const Vec8&
       st->dS[j].leftCols<12>() += Mat12::Identity();
     }
     model.jacobians(st->s[j], u, &st->A[j], nullptr);
-    applyStateJacobian(st->A[j], st->dS[j], &st->dK[j]);
+    applyStateJacobian(st->A[j], st->dS[j], model.kind() == ModelKind::kFossen, &st->dK[j]);
     st->dK[j].rightCols<8>() += B;
     k_prev = model.f(st->s[j], u);
   }
@@ -272,9 +365,11 @@ void DiscreteModel::hessianContracted(const Vec12& x, const Vec8& u, const Vec12
   kbar[3] = (dt_ / 6.0) * lambda;
   for (int j = 2; j >= 0; --j)
     kbar[j] = w[j] * (dt_ / 6.0) * lambda + c[j + 1] * (st.A[j + 1].transpose() * kbar[j + 1]);
-  // The model Hessian has no position rows/columns and no v–v, v–ω, ω–ω blocks (see
-  // MpcModel::hessianContracted), so dSᵀ Hs dS = Sθᵀ Hθθ Sθ + Sθᵀ G + Gᵀ Sθ with
-  // G = Hθv Sv + Hθω Sω: a tenth of the flops of the dense triple product.
+  // The model Hessian has no position rows/columns and no Θ–ν coupling beyond Θ–v (from R v)
+  // and Θ–ω (from J ω); the thesis model has no ν–ν block, the fossen one a dense one. So
+  // dSᵀ Hs dS = Sθᵀ Hθθ Sθ + Sθᵀ G + Gᵀ Sθ (+ Sνᵀ Hνν Sν) with G = Hθv Sv + Hθω Sω: a fraction
+  // of the flops of the dense triple product.
+  const bool dense_nu = model_.kind() == ModelKind::kFossen;
   Eigen::Matrix<double, 20, 20> H = Eigen::Matrix<double, 20, 20>::Zero();
   for (int j = 0; j < 4; ++j) {
     Mat12 Hs;
@@ -286,6 +381,11 @@ void DiscreteModel::hessianContracted(const Vec12& x, const Vec8& u, const Vec12
         Hs.block<3, 3>(idx::kAtt, idx::kAng).lazyProduct(st.dS[j].middleRows<3>(idx::kAng));
     const Eigen::Matrix<double, 20, 20> P = S_att.transpose().lazyProduct(G);
     H += P + P.transpose();
+    if (dense_nu) {
+      const auto S_nu = st.dS[j].middleRows<6>(idx::kLin);
+      const Eigen::Matrix<double, 6, 20> HS = Hs.block<6, 6>(idx::kLin, idx::kLin).lazyProduct(S_nu);
+      H += S_nu.transpose().lazyProduct(HS);
+    }
   }
   if (Hxx) *Hxx = 0.5 * (H.topLeftCorner<12, 12>() + H.topLeftCorner<12, 12>().transpose());
   if (Hxu) *Hxu = 0.5 * (H.topRightCorner<12, 8>() + H.bottomLeftCorner<8, 12>().transpose());

@@ -8,9 +8,9 @@
 namespace auv_docking {
 
 ModelPlant::ModelPlant(const VehicleConfig& auv, const VehicleConfig& ds, const Vec12& x_auv0,
-                       const Vec12& x_ds0, double step)
-    : auv_model_(auv.params),
-      ds_model_(ds.params),
+                       const Vec12& x_ds0, double step, const MpcModelOptions& model)
+    : auv_model_(auv.params, model),
+      ds_model_(ds.params, model),
       auv_step_(auv_model_, step, Integrator::kRk4),
       ds_step_(ds_model_, step, Integrator::kRk4),
       thrust_min_(auv.params.thrust_min),
@@ -18,7 +18,7 @@ ModelPlant::ModelPlant(const VehicleConfig& auv, const VehicleConfig& ds, const 
       step_(step),
       x_auv_(x_auv0),
       x_ds_(x_ds0) {
-  // The DS has no thrusters; its disturbance wrench τ enters (4.2) exactly like T f, and T (6×8)
+  // The DS has no thrusters; its disturbance wrench τ enters the model exactly like T f, and T (6×8)
   // has full row rank, so the "thrusts" T⁺ τ reproduce τ exactly (T T⁺ = I).
   const Mat6x8& T = ds.params.tcm;
   tcm_pinv_ds_ = T.transpose() * (T * T.transpose()).inverse();

@@ -8,6 +8,7 @@
 #include <string>
 #include <limits>
 
+#include "auv_docking/estimation/wrench_estimator.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/mpc/docking_nlp.h"
@@ -68,14 +69,23 @@ struct MpcController::Impl {
       : settings(s),
         auv(auv_in),
         ds(ds_in),
-        auv_model(auv_in.params),
-        ds_model(ds_in.params),
+        auv_model(auv_in.params, s.model),
+        ds_model(ds_in.params, s.model),
         step_model(auv_model, s.dt, s.integrator),
         dp_in_ds(auv_in.docking.dockedPoseInDs()) {
     validateMpcSettings(settings);
     PredictorSettings ps = settings.predictor;
     if (!settings.predict) ps.type = PredictorType::kFixed;  // fixed goal (3.2)
     predictor = makePredictor(ps, ds_model);
+    if (settings.offset_free.enabled) {
+      WrenchEstimatorSettings es;
+      es.frame = WrenchFrame::kBody;
+      es.window = settings.offset_free.estimation_window;
+      es.regularisation = settings.offset_free.estimation_regularisation;
+      es.min_span = settings.predictor.min_estimation_span;
+      es.max_sample_gap = settings.predictor.max_sample_gap;
+      wrench_estimator = std::make_unique<WrenchEstimator>(es, auv_model);
+    }
     ph = settings.horizon;
     ch = settings.control_horizon;
     nlp = new DockingNlp(settings, auv_model, auv.camera);
@@ -117,6 +127,14 @@ struct MpcController::Impl {
     has_dual = false;
     nlp->clearDualGuess();
     predictor->reset();
+    if (wrench_estimator) wrench_estimator->reset();
+    setWrenchOffset(Vec6::Zero());
+    last_command.setZero();
+  }
+
+  void setWrenchOffset(const Vec6& tau_hat) {
+    nlp->setWrenchOffset(tau_hat);
+    step_model.setWrenchOffset(tau_hat);
   }
 
   /** Command when no solution of this period is usable: the previous plan's next input if there
@@ -183,6 +201,8 @@ struct MpcController::Impl {
   DiscreteModel step_model;
   Pose dp_in_ds;
   std::unique_ptr<DsPredictor> predictor;
+  std::unique_ptr<WrenchEstimator> wrench_estimator;  ///< τ̂ (offset-free), null when off
+  Vec8 last_command = Vec8::Zero();                   ///< the command returned last period
   int ph = 0, ch = 0;
   Ipopt::SmartPtr<DockingNlp> nlp;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
@@ -206,10 +226,20 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
     res.status = SolveStatus::kFailed;
     res.used_fallback = true;
     res.command = fallbackCommand();
+    res.wrench_estimate = nlp->wrenchOffset();
+    last_command = res.command;
     if (has_guess) shiftPrimal(guess_u, guess_x);
     has_dual = false;
     return res;
   }
+
+  // Offset-free MPC: τ̂ from the AUV's odometry and the thrust in effect since the last sample
+  // (this controller's previous command), held over the horizon.
+  if (wrench_estimator) {
+    wrench_estimator->observe(t, x_auv, last_command);
+    setWrenchOffset(wrench_estimator->wrench());
+  }
+  res.wrench_estimate = nlp->wrenchOffset();
 
   // Pipeline (SPEC §6, Fig. 4.1) step 2-3: record the DS state, predict it over the horizon.
   predictor->observe(t, x_ds);
@@ -391,6 +421,7 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
     if (has_guess) shiftPrimal(guess_u, guess_x);
     has_dual = false;
   }
+  last_command = res.command;
   return res;
 }
 
@@ -412,6 +443,7 @@ MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
     res.command = impl_->fallbackCommand();
     res.cost = std::numeric_limits<double>::quiet_NaN();
     impl_->has_dual = false;
+    impl_->last_command = res.command;
     return res;
   }
 }

@@ -39,6 +39,19 @@ void validateMpcSettings(const MpcSettings& s) {
          std::to_string(s.control_horizon));
   }
   if (!(s.dt > 0.0) || !std::isfinite(s.dt)) fail("dt: must be > 0, got " + formatNumber(s.dt));
+  if (s.model.kind == ModelKind::kFossen &&
+      (!(s.model.damping_smoothing > 0.0) || !std::isfinite(s.model.damping_smoothing)))
+    fail("damping_smoothing: must be finite and > 0, got " + formatNumber(s.model.damping_smoothing));
+  if (s.offset_free.enabled && s.model.kind == ModelKind::kThesis)
+    fail("offset_free.enabled: true needs model: fossen (the thesis model (4.2) has no wrench "
+         "offset), got model: thesis");
+  if (!(s.offset_free.estimation_window > 0.0) || !std::isfinite(s.offset_free.estimation_window))
+    fail("offset_free.estimation_window: must be finite and > 0, got " +
+         formatNumber(s.offset_free.estimation_window));
+  if (!(s.offset_free.estimation_regularisation >= 0.0) ||
+      !std::isfinite(s.offset_free.estimation_regularisation))
+    fail("offset_free.estimation_regularisation: must be finite and >= 0, got " +
+         formatNumber(s.offset_free.estimation_regularisation));
   for (int k = 0; k < kNx; ++k) {
     if (!(s.q_diag(k) >= 0.0) || !std::isfinite(s.q_diag(k)))
       fail("weights.q_diag[" + std::to_string(k) + "]: must be finite and >= 0, got " +
@@ -86,6 +99,16 @@ MpcSettings parseMpcSettings(YamlMap map) {
   }
   s.dt = map.getDouble("dt", 1e-4, 10.0);
   s.integrator = integratorFromName(map, "integrator");
+  s.model.kind = map.getChoice("model", {"fossen", "thesis"}) == "thesis" ? ModelKind::kThesis
+                                                                        : ModelKind::kFossen;
+  s.model.damping_smoothing = map.getDouble("damping_smoothing", 1e-9, 10.0);
+  {  // offset-free MPC: τ̂ from the AUV's odometry and commanded thrust
+    YamlMap o = map.getMap("offset_free");
+    s.offset_free.enabled = o.getBool("enabled");
+    s.offset_free.estimation_window = o.getDouble("estimation_window", 1e-3, 60.0);
+    s.offset_free.estimation_regularisation = o.getDouble("estimation_regularisation", 0.0, 1e6);
+    o.finish();
+  }
 
   {  // (4.3) weights, SPEC §6
     YamlMap w = map.getMap("weights");

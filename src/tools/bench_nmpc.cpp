@@ -224,7 +224,7 @@ class TightSolver {
     t.acceptable_tol = 1e-8;
     t.max_iter = 500;
     t.time_budget_ms = 0.0;
-    MpcModel model(auv.params);
+    MpcModel model(auv.params, s.model);
     nlp_ = new DockingNlp(t, model, auv.camera);
     app_ = IpoptApplicationFactory();
     // The loop's options (mpc_settings.h ipoptOptions) with the tight tolerances, primal start.

@@ -123,9 +123,9 @@ int main(int argc, char** argv) {
   for (int i = 0; i < kNu; ++i) std::printf(" %.3f", f(i));
   std::printf("\nwrench T f   : [%.4f, %.2e, %.2e, %.2e, %.2e, %.2e] (N, N·m)\n", tau(0), tau(1),
               tau(2), tau(3), tau(4), tau(5));
-  std::printf("RK4 on the MPC model (4.2), dt = %g s, %g s\n\n", dt, duration);
+  std::printf("RK4 on the MPC model (fossen, (2.5)), dt = %g s, %g s\n\n", dt, duration);
 
-  const MpcModel model(params);
+  const MpcModel model(params, MpcModelOptions{});  // the default (fossen) MPC model
   const DiscreteModel discrete(model, dt, Integrator::kRk4);
   const long steps = std::lround(duration / dt);
   const long print_stride = std::max(1L, std::lround(print_every / dt));

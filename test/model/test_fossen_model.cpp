@@ -122,7 +122,7 @@ TEST(FossenModel, AgreesWithMpcModelAtRest) {
     VehicleParams p = randomParams();
     p.r_g.setZero();
     const FossenModel fossen(p);
-    const MpcModel mpc(p);
+    const MpcModel mpc(p, thesisModel());
     Vec12 x = randomState();
     x.tail<6>().setZero();
     Vec8 u;

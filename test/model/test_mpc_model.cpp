@@ -111,7 +111,7 @@ TEST(RestoringWrench, UprightHeavyVehicleIsPulledDown) {
 
 TEST(MpcModel, DerivativeIsEquation42) {
   const VehicleParams params = randomParams();
-  const MpcModel model(params);
+  const MpcModel model(params, thesisModel());
   const Vec6 Minv = params.totalMassDiagonal().cwiseInverse();
   for (int n = 0; n < 100; ++n) {
     const Vec12 x = randomState();
@@ -127,10 +127,23 @@ TEST(MpcModel, DerivativeIsEquation42) {
   }
 }
 
-TEST(MpcModel, JacobiansMatchCentralDifferences) {
+// Every derivative test runs on both prediction models.
+class MpcModelKinds : public ::testing::TestWithParam<ModelKind> {
+ protected:
+  MpcModelOptions options() const {
+    return GetParam() == ModelKind::kThesis ? thesisModel() : fossenModel(0.05);
+  }
+};
+INSTANTIATE_TEST_SUITE_P(BothModels, MpcModelKinds,
+                         ::testing::Values(ModelKind::kThesis, ModelKind::kFossen),
+                         [](const ::testing::TestParamInfo<ModelKind>& info) {
+                           return std::string(toString(info.param));
+                         });
+
+TEST_P(MpcModelKinds, JacobiansMatchCentralDifferences) {
   double worst_A = 0.0, worst_B = 0.0;
   for (int n = 0; n < kSamples; ++n) {
-    const MpcModel model(randomParams());
+    const MpcModel model(randomParams(), options());
     const Vec12 x = randomState();
     const Vec8 u = randomInput();
     Mat12 A;
@@ -157,10 +170,10 @@ TEST(MpcModel, JacobiansMatchCentralDifferences) {
   EXPECT_LT(worst_B, kTol);
 }
 
-TEST(MpcModel, ContractedHessianMatchesDifferencedJacobian) {
+TEST_P(MpcModelKinds, ContractedHessianMatchesDifferencedJacobian) {
   double worst = 0.0;
   for (int n = 0; n < kSamples; ++n) {
-    const MpcModel model(randomParams());
+    const MpcModel model(randomParams(), options());
     const Vec12 x = randomState();
     const Vec8 u = randomInput();
     const Vec12 lambda = randomMultiplier();
@@ -182,8 +195,8 @@ TEST(MpcModel, ContractedHessianMatchesDifferencedJacobian) {
   EXPECT_LT(worst, kTol);
 }
 
-TEST(MpcModel, DerivativesFiniteAtPitchSingularity) {
-  const MpcModel model(randomParams());
+TEST_P(MpcModelKinds, DerivativesFiniteAtPitchSingularity) {
+  const MpcModel model(randomParams(), options());
   Vec12 x = randomState();
   x(4) = M_PI / 2;
   Mat12 A;
@@ -200,10 +213,10 @@ TEST(MpcModel, DerivativesFiniteAtPitchSingularity) {
 TEST(MpcModel, RejectsNonPositiveMass) {
   VehicleParams params;
   params.added_mass(2) = -20.0;  // 11.5 − 20 < 0 in heave
-  EXPECT_THROW(MpcModel{params}, std::invalid_argument);
-  EXPECT_THROW(DiscreteModel(MpcModel(VehicleParams()), 0.0, Integrator::kEuler),
+  EXPECT_THROW((MpcModel{params, thesisModel()}), std::invalid_argument);
+  EXPECT_THROW(DiscreteModel(MpcModel(VehicleParams(), thesisModel()), 0.0, Integrator::kEuler),
                std::invalid_argument);
-  EXPECT_THROW(DiscreteModel(MpcModel(VehicleParams()), std::nan(""), Integrator::kRk4),
+  EXPECT_THROW(DiscreteModel(MpcModel(VehicleParams(), thesisModel()), std::nan(""), Integrator::kRk4),
                std::invalid_argument);
 }
 
@@ -230,11 +243,11 @@ Vec20 gradient(const DiscreteModel& dm, const Vec12& x, const Vec8& u, const Vec
   return g;
 }
 
-void checkDiscreteDerivatives(Integrator method) {
+void checkDiscreteDerivatives(Integrator method, const MpcModelOptions& options) {
   double worst_J = 0.0, worst_H = 0.0, max_hxu = 0.0, max_huu = 0.0;
   for (int n = 0; n < kSamples; ++n) {
     const double dt = (n % 2 == 0) ? 0.1 : 0.02;
-    const DiscreteModel dm(MpcModel(randomParams()), dt, method);
+    const DiscreteModel dm(MpcModel(randomParams(), options), dt, method);
     const Vec12 x = randomState();
     const Vec8 u = randomInput();
     const Vec12 lambda = randomMultiplier();
@@ -282,15 +295,23 @@ void checkDiscreteDerivatives(Integrator method) {
 }
 
 TEST(DiscreteModel, EulerDerivativesMatchFiniteDifferences) {
-  checkDiscreteDerivatives(Integrator::kEuler);
+  checkDiscreteDerivatives(Integrator::kEuler, thesisModel());
+}
+
+TEST(DiscreteModel, FossenEulerDerivativesMatchFiniteDifferences) {
+  checkDiscreteDerivatives(Integrator::kEuler, fossenModel(0.05));
+}
+
+TEST(DiscreteModel, FossenRk4DerivativesMatchFiniteDifferences) {
+  checkDiscreteDerivatives(Integrator::kRk4, fossenModel(0.05));
 }
 
 TEST(DiscreteModel, Rk4DerivativesMatchFiniteDifferences) {
-  checkDiscreteDerivatives(Integrator::kRk4);
+  checkDiscreteDerivatives(Integrator::kRk4, thesisModel());
 }
 
 TEST(DiscreteModel, EulerStepIsEquation44) {
-  const MpcModel model(randomParams());
+  const MpcModel model(randomParams(), thesisModel());
   const DiscreteModel dm(model, 0.1, Integrator::kEuler);
   for (int n = 0; n < 100; ++n) {
     const Vec12 x = randomState();
@@ -315,7 +336,7 @@ TEST(DiscreteModel, ConvergenceOrders) {
   VehicleParams params;  // slightly heavy, COB above COG: a stable pendulum in roll and pitch
   params.weight = params.buoyancy + 5.0;
   params.r_b = Vec3(0.0, 0.0, 0.02);
-  const MpcModel model(params);
+  const MpcModel model(params, thesisModel());
   // A manoeuvring state well away from the pitch singularity over the whole second.
   Vec12 x0;
   x0 << 1.0, -2.0, -3.0, 0.3, -0.2, 2.5, 0.8, -0.3, 0.2, 0.5, -0.4, 0.7;

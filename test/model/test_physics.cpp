@@ -48,7 +48,7 @@ double kineticEnergy(const Mat6& M, const Vec12& x) {
 }
 
 TEST(Physics, MpcModelKineticEnergyNeverIncreasesWithoutInput) {
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   const Mat6 M = Mat6(model.params().totalMassDiagonal().asDiagonal());
   for (Integrator method : {Integrator::kEuler, Integrator::kRk4}) {
     const DiscreteModel dm(model, 0.02, method);
@@ -134,7 +134,7 @@ TEST(Physics, MpcModelSurgeReachesTerminalVelocity) {
   // A pure surge wrench τ = (20 N, 0, …) from thrust T f (5.1); at steady state (4.2) gives
   // D_L,x u = τ_x, u = 20 / 4.03 = 4.9628 m/s.
   const VehicleParams p;
-  const MpcModel model(p);
+  const MpcModel model(p, thesisModel());
   Vec6 tau = Vec6::Zero();
   tau(0) = 20.0;
   const Vec8 f = p.tcm.completeOrthogonalDecomposition().solve(tau);
@@ -268,7 +268,7 @@ TEST(Physics, HeavyVehicleSinksInZUp) {
   EXPECT_NEAR(end(8), w_terminal, 1e-8);
   EXPECT_LT(end(2), -2.0 + 30.0 * w_terminal * 0.8);
   // MPC model: linear damping only, w = −10 / 5.18.
-  const DiscreteModel dm(MpcModel(p), 0.05, Integrator::kRk4);
+  const DiscreteModel dm(MpcModel(p, thesisModel()), 0.05, Integrator::kRk4);
   Vec12 x = x0;
   for (int i = 0; i < 2000; ++i) x = dm.step(x, Vec8::Zero());
   EXPECT_NEAR(x(8), -10.0 / 5.18, 1e-8);

@@ -131,7 +131,7 @@ class DockingNlpDerivatives : public ::testing::TestWithParam<Variant> {};
 
 TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   for (int scene = 0; scene < 3; ++scene) {
     fillScene(nlp, model, sceneStart(scene), 10 + scene);
@@ -159,7 +159,7 @@ TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   for (int scene = 0; scene < 3; ++scene) {
     fillScene(nlp, model, sceneStart(scene), 30 + scene);
@@ -180,7 +180,7 @@ TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   const int n = nlp.numVariables(), m = nlp.numConstraints(), nnz = nlp.numHessianNonzeros();
   std::vector<Ipopt::Index> r(nnz), c(nnz);
@@ -224,7 +224,7 @@ TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, IpoptSecondOrderDerivativeCheckerFindsNoError) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   for (int scene = 0; scene < 3; ++scene) {
     Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(smallSettings(v), model, CameraParams());
     fillScene(*nlp, model, sceneStart(scene), 80 + scene);
@@ -259,7 +259,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
   MpcSettings s;  // ph 25, ch 15, both FOVs, soft
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   DockingNlp nlp(s, model, CameraParams());
   // Held copies: u_0..u_24 (u_15..u_24 tied to u_14 by 8 equalities each), x_1..x_25, 8 slacks/step.
   EXPECT_EQ(nlp.numVariables(), 8 * 25 + 12 * 25 + 8 * 25);
@@ -293,7 +293,7 @@ Ipopt::ApplicationReturnStatus solveOnce(const Ipopt::SmartPtr<DockingNlp>& nlp)
 TEST(DockingNlpSolution, HeldInputsAreHeldAndTheStatesFollowTheModel) {
   const Variant v{Integrator::kRk4, true, true, true};
   MpcSettings s = smallSettings(v, 10, 4);
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
   fillScene(*nlp, model, sceneStart(0), 5);
   ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded);
@@ -326,7 +326,7 @@ TEST(DockingNlpBudget, AnIterateAtTolIsNotStoppedByAPassedDeadline) {
   // stops it.
   const Variant v{Integrator::kEuler, true, true, true};
   MpcSettings s = smallSettings(v, 10, 4);
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
   fillScene(*nlp, model, sceneStart(0), 5);
   ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded);  // to 1e-9
@@ -366,7 +366,7 @@ TEST(DockingNlpSolution, ThrustBoundsHoldAndBindWhenTheGoalIsFar) {
   MpcSettings s = smallSettings(v, 10, 5);
   s.s_diag = Vec8::Constant(1e-6);  // cheap increments: the optimum saturates thrusters
   const VehicleParams params;
-  const MpcModel model{params};
+  const MpcModel model{params, thesisModel()};
   Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
   Vec12 x0 = sceneStart(0);
   x0(0) = 12.0;  // far behind the DP
@@ -386,7 +386,7 @@ TEST(DockingNlpSolution, CostAtTheSolutionIsDocsOcpJ) {
   for (const Variant& v : {Variant{Integrator::kEuler, true, true, true},
                            Variant{Integrator::kRk4, false, true, true}}) {
     MpcSettings s = smallSettings(v, 8, 5);
-    const MpcModel model{VehicleParams()};
+    const MpcModel model{VehicleParams(), thesisModel()};
     Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
     const Vec12 x0 = sceneStart(1);
     fillScene(*nlp, model, x0, 7);
@@ -453,7 +453,7 @@ class BrokenHessianNlp : public DockingNlp {
 
 TEST(DockingNlpDerivativeChecker, FlagsAWrongHessianEntry) {
   const Variant v{Integrator::kEuler, true, true, true};
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   Ipopt::SmartPtr<BrokenHessianNlp> nlp = new BrokenHessianNlp(smallSettings(v), model, CameraParams());
   fillScene(*nlp, model, sceneStart(0), 99);
   const std::string out = test::runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_broken.txt");

@@ -122,7 +122,7 @@ void report(const char* name, const PredictionErrors& e) {
 }
 
 const MpcModel& dsModel() {
-  static const MpcModel model{VehicleParams{}};
+  static const MpcModel model{VehicleParams{}, thesisModel()};
   return model;
 }
 

@@ -97,7 +97,7 @@ TEST(MpcStatus, TinyTimeBudgetReportsBudgetHitWithABoundedFiniteCommand) {
       // An interrupted iterate is used only when dynamically consistent: its u_0 is the command,
       // and its predicted path follows the model from x_0 under the plan.
       EXPECT_LT((r.command - r.planned_u.col(0)).cwiseAbs().maxCoeff(), 1e-9) << what;
-      DiscreteModel dm(MpcModel(veh.params), s.dt, s.integrator);
+      DiscreteModel dm(MpcModel(veh.params, thesisModel()), s.dt, s.integrator);
       Vec12 x = x_auv;
       for (int i = 0; i < s.horizon; ++i) {
         x = dm.step(x, r.planned_u.col(std::min(i, s.control_horizon - 1)));
@@ -268,7 +268,7 @@ TEST(MpcStatus, SoftSlacksAtTheSolutionAreThePositivePartsOfTheFovRows) {
   // max(0, row value) of its FOV row (docs/ocp.md), so the step-1 DS-FOV slacks are > 0.
   const VehicleConfig veh = statusVehicle();
   const MpcSettings s = statusSettings(true);
-  const MpcModel model(veh.params);
+  const MpcModel model(veh.params, thesisModel());
   Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, veh.camera);
   Vec12 x_auv, x_ds;
   statusStaticStart(&x_auv, &x_ds);
@@ -362,8 +362,8 @@ TEST(MpcStatus, RestoringWrenchHessianTermsAreNonzeroForTheNonNeutralVehicle) {
   // differs from the neutral one (the g(Θ) terms), and the NLP's Hessian has more structural
   // nonzeros (they are pruned when they vanish identically).
   const MpcSettings s = statusSettings(true);
-  const DiscreteModel neutral(MpcModel(VehicleParams()), s.dt, s.integrator);
-  const DiscreteModel heavy(MpcModel(nonNeutralParams()), s.dt, s.integrator);
+  const DiscreteModel neutral(MpcModel(VehicleParams(), thesisModel()), s.dt, s.integrator);
+  const DiscreteModel heavy(MpcModel(nonNeutralParams(), thesisModel()), s.dt, s.integrator);
   Vec12 x, lam;
   x << 0.3, -0.2, -2.1, 0.3, -0.25, 2.0, 0.2, 0.1, -0.1, 0.05, -0.1, 0.2;
   lam << 0.5, -0.4, 0.3, 0.7, -0.6, 0.2, 0.9, -0.8, 0.6, -0.7, 0.5, 0.4;
@@ -392,7 +392,7 @@ TEST(MpcStatus, RestoringWrenchHessianTermsAreNonzeroForTheNonNeutralVehicle) {
 // (every row, every column, both integrators) is checked against finite differences by the next
 // test, and the checker over all rows at small ph by test_docking_nlp.cpp.
 TEST(MpcStatus, IpoptSecondOrderCheckerPh25NonNeutralBuoyancyBothFovsSoftAndHard) {
-  const MpcModel model{nonNeutralParams()};
+  const MpcModel model{nonNeutralParams(), thesisModel()};
   Vec12 x0;
   x0 << 2.0, -0.3, -1.8, 0.1, -0.15, -3.0, 0.3, -0.1, 0.2, 0.05, -0.1, 0.2;  // moving, yaw near −π
   for (bool soft : {true, false}) {
@@ -434,7 +434,7 @@ Eigen::VectorXd statusGradLagrangian(DockingNlp& nlp, const std::vector<double>&
 }  // namespace
 
 TEST(MpcStatus, FullLagrangianHessianMatchesFiniteDifferencesPh25NonNeutralSoftAndHard) {
-  const MpcModel model{nonNeutralParams()};
+  const MpcModel model{nonNeutralParams(), thesisModel()};
   Vec12 x0;
   x0 << 2.0, -0.3, -1.8, 0.1, -0.15, -3.0, 0.3, -0.1, 0.2, 0.05, -0.1, 0.2;
   for (Integrator integ : {Integrator::kEuler, Integrator::kRk4}) {
@@ -504,7 +504,7 @@ class DropOneHessianEntryNlp : public DockingNlp {
 }  // namespace
 
 TEST(MpcStatus, CheckerAssertionFlagsAWrongHessianEntryAtPh25) {
-  const MpcModel model{nonNeutralParams()};
+  const MpcModel model{nonNeutralParams(), thesisModel()};
   MpcSettings s = statusSettings(false);
   s.held_input_copies = false;
   Ipopt::SmartPtr<DropOneHessianEntryNlp> nlp = new DropOneHessianEntryNlp(s, model, CameraParams());

@@ -10,6 +10,23 @@
 
 namespace auv_docking {
 
+/** M = M_RB + M_A about the body origin with the COG at r_g (Fossen 2011 eq. 3.44, parallel
+ *  axes eq. 3.37): M_RB = [m I, −m S(r_g); m S(r_g), I_g − m S(r_g)²], M_A diagonal. */
+Mat6 fossenMassMatrix(const VehicleParams& params);
+
+/** The Coriolis-centripetal wrench c(ν) = C_RB(ν) ν + C_A(ν) ν (Fossen 2011 eq. 3.60, the
+ *  linear-velocity-independent C_RB, and eq. 6.54 for diagonal M_A), as cross products:
+ *    [m ω×v + m ω×(ω×r_g) + ω×(A₁v);  m r_g×(ω×v) + ω×(I_b ω) + v×(A₁v) + ω×(A₂ω)],
+ *  with I_b = I_g − m S(r_g)², A₁ = diag(added mass, surge..heave), A₂ = diag(roll..yaw).
+ *  It is a homogeneous quadratic in ν. */
+Vec6 coriolisWrench(const VehicleParams& params, const Vec6& nu);
+
+/** ∂c/∂ν (6×6), linear in ν. */
+Mat6 coriolisJacobian(const VehicleParams& params, const Vec6& nu);
+
+/** Σ_k μ_k ∂²c_k/∂ν² (symmetric 6×6, independent of ν because c is quadratic). */
+Mat6 coriolisHessianContracted(const VehicleParams& params, const Vec6& mu);
+
 class FossenModel {
  public:
   explicit FossenModel(const VehicleParams& params);

@@ -65,6 +65,10 @@ class DockingNlp : public Ipopt::TNLP {
 
   // ---- per-solve data ----
   void setInitialState(const Vec12& x0) { x0_ = x0; }
+  /** τ̂ of the fossen model, held over the horizon (offset-free MPC; body frame [N, N·m]). It
+   *  shifts the dynamics rows only, so the derivatives and their structure are unchanged. */
+  void setWrenchOffset(const Vec6& tau_hat_body) { model_.setWrenchOffset(tau_hat_body); }
+  const Vec6& wrenchOffset() const { return model_.model().wrenchOffset(); }
   /** Reference r_i, i = 1..ph (angles already unwrapped). */
   void setReference(int i, const Vec12& r) { refs_[i - 1] = r; }
   /** DS-FOV pyramid at step i = 1..ph (world apex and unit outward normals). */

@@ -11,9 +11,9 @@ namespace auv_docking {
 
 class ModelPlant {
  public:
-  /** `step` is the internal RK4 step [s]. */
+  /** `step` is the internal RK4 step [s]; `model` the MPC model to integrate. */
   ModelPlant(const VehicleConfig& auv, const VehicleConfig& ds, const Vec12& x_auv0,
-             const Vec12& x_ds0, double step = 0.002);
+             const Vec12& x_ds0, double step = 0.002, const MpcModelOptions& model = {});
 
   /** Advance by `duration` [s] with the AUV thrust `f` [N] (saturated to the bounds) held and the
    *  DS disturbance (world wrench) held. */

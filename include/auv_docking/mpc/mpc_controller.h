@@ -35,6 +35,9 @@ struct MpcResult {
   Eigen::MatrixXd predicted_ds;
   /** Largest FOV constraint value over the horizon (> 0 means violated) [m]. */
   double max_fov_violation = 0.0;
+  /** τ̂, the AUV body wrench the offset-free MPC held over this horizon [N, N·m] (zero when
+   *  offset_free is off or the estimate has too little history). */
+  Vec6 wrench_estimate = Vec6::Zero();
 
   // ---- additions (nmpc) ----
   /** The primal initial guess this solve started from: inputs u_0..u_{ch−1} (8 × ch) and states

@@ -22,6 +22,16 @@ enum class WarmStart {
   kPrimalDual,  ///< shifted primal and dual solution (Ipopt warm_start_init_point = yes)
 };
 
+/** Offset-free MPC: τ̂, the AUV's unmodelled body wrench, estimated from its odometry and the
+ *  thrust it was commanded (WrenchEstimator, body frame) and held over the horizon. */
+struct OffsetFreeSettings {
+  bool enabled = true;
+  /** History window of the estimate [s]. */
+  double estimation_window = 0.5;
+  /** Relative Tikhonov regularisation of the estimate (pulls it toward 0). */
+  double estimation_regularisation = 1e-6;
+};
+
 struct MpcSettings {
   /** Prediction horizon ph, in steps. */
   int horizon = 25;
@@ -31,6 +41,10 @@ struct MpcSettings {
   double dt = 0.02;
   /** Discretisation of the MPC model over one step (4.4): explicit Euler or classic RK4. */
   Integrator integrator = Integrator::kEuler;
+  /** The prediction model: fossen (the full (2.5), default) or thesis ((4.2)). */
+  MpcModelOptions model;
+  /** τ̂ of the fossen model (offset-free MPC). */
+  OffsetFreeSettings offset_free;
   /** How the held inputs u_i = u_{ch−1}, i ≥ ch (4.5), enter the NLP: false = eliminated (steps
    *  i ≥ ch use the variable u_{ch−1} directly); true = one copy per held step tied by the linear
    *  equalities u_i − u_{i−1} = 0. Same problem and solution; the copies keep the KKT matrix
