@@ -36,15 +36,14 @@ mpc:
     q_diag: [1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0]
     # Q_t: terminal weights of (x_ph - r_ph): the velocities at the end (same units).
     qt_diag: [0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4]
-    # S: weights of the input increments (u_{i+1} - u_i) [1/N²]. The thesis's S = I₈ weighs a
-    # 1 N change of one thruster like 1 m of position error at one step: it makes the plan so
-    # reluctant to vary its thrust within the horizon that small position errors close very
-    # slowly and the lateral push is answered late and hard (docs/decisions.md; the grid's
-    # "S = I" rows show it). 0.01 keeps the plans smooth; the thesis reproduction rows use I₈.
-    s_diag: [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01]
-    # ε of ε Σ u_iᵀu_i over all ph steps [1/N²] (SPEC §6 decision: the 6×8 TCM has a 2-D null
-    # space, so without it the thrusts are not unique). >= 0.
-    input_weight: 1.0e-4
+    # S: weights of the input increments (u_{i+1} - u_i) [1/N²].
+    s_diag: [1, 1, 1, 1, 1, 1, 1, 1]
+    # ε of ε Σ u_iᵀu_i over all ph steps [1/N²]. >= 0. The 6×8 TCM has a 2-D null space, so
+    # without it the thrusts are not unique (docs/decisions.md). It must stay small: over a
+    # 0.5 s horizon a thrust moves the AUV very little, so ε trades position error against thrust
+    # magnitude, and a larger ε leaves a steady offset wherever a force must be held (a heavy
+    # AUV, following a sinking DS): see the "input weight" rows of results/evaluation.md.
+    input_weight: 1.0e-6
 
   # Co-visibility (4.6)-(4.9), SPEC §5.
   constraints:

@@ -27,11 +27,17 @@ struct Variant {
   bool ds_fov;
   bool auv_fov;
   bool copies = true;  ///< held inputs as tied copies (true) or eliminated (false)
+  ModelKind model = ModelKind::kFossen;  ///< the prediction model
 };
+
+MpcModelOptions optionsOf(const Variant& v) {
+  return v.model == ModelKind::kThesis ? thesisModel() : fossenModel(0.05);
+}
 
 std::string variantName(const Variant& v) {
   return std::string(v.integrator == Integrator::kRk4 ? "rk4" : "euler") + (v.soft ? "_soft" : "_hard") +
-         (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "") + (v.copies ? "" : "_eliminated");
+         (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "") + (v.copies ? "" : "_eliminated") +
+         "_" + toString(v.model);
 }
 
 MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
@@ -131,7 +137,7 @@ class DockingNlpDerivatives : public ::testing::TestWithParam<Variant> {};
 
 TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams(), thesisModel()};
+  const MpcModel model{VehicleParams(), optionsOf(v)};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   for (int scene = 0; scene < 3; ++scene) {
     fillScene(nlp, model, sceneStart(scene), 10 + scene);
@@ -159,7 +165,7 @@ TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams(), thesisModel()};
+  const MpcModel model{VehicleParams(), optionsOf(v)};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   for (int scene = 0; scene < 3; ++scene) {
     fillScene(nlp, model, sceneStart(scene), 30 + scene);
@@ -180,7 +186,7 @@ TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams(), thesisModel()};
+  const MpcModel model{VehicleParams(), optionsOf(v)};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   const int n = nlp.numVariables(), m = nlp.numConstraints(), nnz = nlp.numHessianNonzeros();
   std::vector<Ipopt::Index> r(nnz), c(nnz);
@@ -224,7 +230,7 @@ TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, IpoptSecondOrderDerivativeCheckerFindsNoError) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams(), thesisModel()};
+  const MpcModel model{VehicleParams(), optionsOf(v)};
   for (int scene = 0; scene < 3; ++scene) {
     Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(smallSettings(v), model, CameraParams());
     fillScene(*nlp, model, sceneStart(scene), 80 + scene);
@@ -254,7 +260,9 @@ INSTANTIATE_TEST_SUITE_P(
                       Variant{Integrator::kRk4, false, true, false},
                       Variant{Integrator::kEuler, false, false, false},
                       Variant{Integrator::kEuler, true, true, true, false},
-                      Variant{Integrator::kRk4, false, true, true, false}),
+                      Variant{Integrator::kRk4, false, true, true, false},
+                      Variant{Integrator::kEuler, true, true, true, true, ModelKind::kThesis},
+                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kThesis}),
     [](const ::testing::TestParamInfo<Variant>& info) { return variantName(info.param); });
 
 TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {

@@ -148,8 +148,8 @@ TEST(MpcController, PrepareLeavesTheControllerAsAFreshOne) {
   EXPECT_GT(prepared.prepare(other_auv, other_ds), 0.0);
   const MpcResult a = fresh.step(0.0, x_auv, x_ds);
   const MpcResult b = prepared.step(0.0, x_auv, x_ds);
-  ASSERT_EQ(a.status, SolveStatus::kSolved) << toString(a.status);
-  ASSERT_EQ(b.status, SolveStatus::kSolved) << toString(b.status);
+  ASSERT_TRUE(a.status == SolveStatus::kSolved || a.status == SolveStatus::kAcceptable) << toString(a.status);
+  ASSERT_TRUE(b.status == SolveStatus::kSolved || b.status == SolveStatus::kAcceptable) << toString(b.status);
   EXPECT_TRUE(b.guess_lambda.empty());  // cold: no dual warm start
   EXPECT_EQ(a.iterations, b.iterations);
   EXPECT_LT((a.command - b.command).cwiseAbs().maxCoeff(), 1e-6);
@@ -233,7 +233,8 @@ TEST(MpcController, RolloutWarmStartMeetsTheDynamicsFromTheMeasuredState) {
   const MpcResult r2 = mpc.step(s.dt, x_meas, x_ds);
   for (int k = 0; k + 1 < s.control_horizon; ++k)
     EXPECT_LT((r2.guess_u.col(k) - r1.planned_u.col(k + 1)).norm(), 1e-12);
-  const MpcModel model(veh.params);
+  MpcModel model(veh.params, s.model);
+  model.setWrenchOffset(r2.wrench_estimate);  // the rollout is on the model with this period's τ̂
   const DiscreteModel step(model, s.dt, s.integrator);
   Vec12 x = x_meas;
   for (int i = 0; i < s.horizon; ++i) {

@@ -48,7 +48,11 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_EQ(file.q_diag, q);
   EXPECT_EQ(file.qt_diag, qt);
   EXPECT_EQ(file.s_diag, Vec8::Ones());
-  EXPECT_DOUBLE_EQ(file.input_weight, 1e-4);
+  EXPECT_DOUBLE_EQ(file.input_weight, 1e-6);
+  EXPECT_EQ(file.model.kind, ModelKind::kFossen);
+  EXPECT_DOUBLE_EQ(file.model.damping_smoothing, 0.01);
+  EXPECT_TRUE(file.offset_free.enabled);
+  EXPECT_DOUBLE_EQ(file.offset_free.estimation_window, 0.5);
   EXPECT_TRUE(file.ds_fov && file.auv_fov && file.soft && file.predict);
   EXPECT_EQ(file.hessian, HessianMode::kExact);
   EXPECT_EQ(file.linear_solver, "ldl");
@@ -121,7 +125,10 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"control_horizon: 15", "control_horizon: 30", "mpc.control_horizon", "30"},
       {"dt: 0.02", "dt: 0", "mpc.dt", "0"},
       {"integrator: euler", "integrator: rk5", "mpc.integrator", "rk5"},
-      {"input_weight: 1.0e-4", "input_weight: -1", "mpc.weights.input_weight", "-1"},
+      {"input_weight: 1.0e-6", "input_weight: -1", "mpc.weights.input_weight", "-1"},
+      {"model: fossen", "model: fosen", "mpc.model", "fosen"},
+      {"damping_smoothing: 0.01", "damping_smoothing: -0.5", "mpc.damping_smoothing", "-0.5"},
+      {"estimation_window: 0.5\n    # Tikhonov regularisation of the estimate", "estimation_window: 0\n    # Tikhonov regularisation of the estimate", "mpc.offset_free.estimation_window", "0"},
       {"ds_fov: true", "ds_fov: maybe", "mpc.constraints.ds_fov", "maybe"},
       {"mu_strategy: adaptive", "mu_strategy: fast", "mpc.solver.mu_strategy", "fast"},
       {"linear_solver: ldl", "linear_solver: ma27", "mpc.solver.linear_solver", "ma27"},
@@ -167,4 +174,20 @@ TEST(MpcSettings, ValidationRejectsInconsistentSettingsBuiltInCode) {
     EXPECT_NE(std::string(e.what()).find("q_diag[4]"), std::string::npos) << e.what();
   }
   EXPECT_NO_THROW(validateMpcSettings(MpcSettings()));
+}
+
+TEST(MpcSettings, OffsetFreeNeedsTheFossenModel) {
+  MpcSettings s;
+  s.model = thesisModel();
+  s.offset_free.enabled = true;
+  try {
+    validateMpcSettings(s);
+    FAIL() << "offset_free with the thesis model must be rejected";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("mpc.offset_free.enabled"), std::string::npos) << what;
+    EXPECT_NE(what.find("thesis"), std::string::npos) << what;
+  }
+  s.offset_free.enabled = false;
+  EXPECT_NO_THROW(validateMpcSettings(s));
 }

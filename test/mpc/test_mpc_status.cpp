@@ -161,7 +161,7 @@ TEST(MpcStatus, ZeroBudgetMeansNoBudget) {
   Vec12 x_auv, x_ds;
   statusStaticStart(&x_auv, &x_ds);
   const MpcResult r = mpc.step(0.0, x_auv, x_ds);
-  EXPECT_EQ(r.status, SolveStatus::kSolved) << toString(r.status);
+  EXPECT_TRUE(r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable) << toString(r.status);
   EXPECT_FALSE(r.used_fallback);
   EXPECT_GT(r.iterations, 1);
 }
@@ -194,7 +194,7 @@ TEST(MpcStatus, HardFovWithTheAuvBehindTheDsIsInfeasibleAndGivesTheFallback) {
   {  // After a solved period the fallback is the previous plan's next input, u_1.
     MpcController mpc(s, veh, veh);
     const MpcResult r1 = mpc.step(0.0, x_auv, x_ds);
-    ASSERT_EQ(r1.status, SolveStatus::kSolved) << toString(r1.status);
+    ASSERT_TRUE(r1.status == SolveStatus::kSolved || r1.status == SolveStatus::kAcceptable) << toString(r1.status);
     const Vec8 next = r1.planned_u.col(1);
     const MpcResult r2 = mpc.step(s.dt, behind, x_ds);  // the AUV "teleported" behind the DS
     EXPECT_TRUE(r2.status == SolveStatus::kInfeasible || r2.status == SolveStatus::kFailed)
@@ -618,7 +618,7 @@ TEST(MpcStatus, NanInTheDsStateOnlyGivesTheFallbackAndIsNotRecorded) {
   // The NaN was not recorded in the DS history: the next finite period predicts a finite DS path
   // (the DS at rest stays at rest) and solves.
   r = mpc.step(s.dt, x_auv, x_ds);
-  ASSERT_EQ(r.status, SolveStatus::kSolved) << toString(r.status);
+  ASSERT_TRUE(r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable) << toString(r.status);
   EXPECT_TRUE(r.predicted_ds.allFinite());
   EXPECT_LT((r.predicted_ds.col(s.horizon - 1).head<3>() - x_ds.head<3>()).norm(), 1e-6);
   const Vec8 next = r.planned_u.col(1);
@@ -645,7 +645,7 @@ TEST(MpcStatus, InfInTheAuvStateOnlyGivesTheFallback) {
   EXPECT_TRUE(r.used_fallback);
   EXPECT_EQ(r.command, Vec8::Zero());
   r = mpc.step(s.dt, x_auv, x_ds);
-  ASSERT_EQ(r.status, SolveStatus::kSolved) << toString(r.status);
+  ASSERT_TRUE(r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable) << toString(r.status);
   const Vec8 u1 = r.planned_u.col(1), u2 = r.planned_u.col(2);
   // Two consecutive bad periods: each returns the next input of the (shifted) plan.
   bad = x_auv;

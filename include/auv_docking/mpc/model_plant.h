@@ -19,6 +19,10 @@ class ModelPlant {
    *  DS disturbance (world wrench) held. */
   void advance(double duration, const Vec8& f, const Vec6& ds_wrench_world);
 
+  /** A constant body wrench on the AUV that the MPC does not know (e.g. a weight-buoyancy
+   *  mismatch) [N, N·m]; needs the fossen model. */
+  void setAuvWrench(const Vec6& tau_body) { auv_step_.setWrenchOffset(tau_body); }
+
   double time() const { return t_; }
   const Vec12& auvState() const { return x_auv_; }
   const Vec12& dsState() const { return x_ds_; }

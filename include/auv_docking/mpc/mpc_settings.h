@@ -59,7 +59,7 @@ struct MpcSettings {
   /** S of (4.3) C: weights of the input increments u_{i+1} − u_i [1/N²]. */
   Vec8 s_diag = Vec8::Ones();
   /** ε of the regulariser ε Σ u_iᵀu_i over all ph steps (SPEC §6 decision) [1/N²]. */
-  double input_weight = 1e-4;
+  double input_weight = 1e-6;
 
   /** DS-FOV constraint: the AUV centre inside the DS camera pyramid at every step (4.9). */
   bool ds_fov = true;
