@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
-"""CasADi + Ipopt comparator: exactly the docking OCP of docs/ocp.md (SPEC §5-6).
+"""CasADi + Ipopt comparator: exactly the docking OCP of docs/ocp.md (SPEC §5-6), with either
+MPC model of the instance's settings.model: fossen (the full model (2.5) with the smoothed
+quadratic damping and the per-solve wrench offset tau_hat of the instance) or thesis ((4.2)).
 
 Decision variables w = [input blocks (8 each), x_1..x_ph (12 each), slacks (soft mode)]; x_0 is
 fixed; the held inputs u_i = u_{ch-1} (i >= ch) (4.5) are ph - ch tied copies when the instance's
 settings say held_input_copies (bench_nmpc's dumps: our loop's layout, docking_nlp.h), else
-eliminated (ch blocks). The nlpsol is built ONCE per
-configuration (settings + vehicle) with the per-solve data (x0, references, DS positions, DS FOV
-apex and normals) as CasADi parameters, exact Hessian, the instance file's Ipopt options.
+eliminated (ch blocks). The nlpsol is built ONCE per configuration (settings + vehicle) with the
+per-solve data (x0, references, DS positions, DS FOV apex and normals, and tau_hat for fossen) as
+CasADi parameters, exact Hessian, the instance file's Ipopt options.
 
 Usage:
   python3 bench/casadi_nmpc.py INSTANCES.json [--out RESULTS.json] [--check] [--no-tight]
@@ -81,8 +83,14 @@ def _euler_rate(rpy):
                       ca.horzcat(0, sf / ct, cf / ct))
 
 
-def model_function(veh):
-    """ca.Function f(x, u) of the MPC model (4.2) with the restoring wrench (2.7), z-up world."""
+def model_function(veh, model="thesis", delta=None):
+    """ca.Function of the MPC model, z-up world, restoring wrench (2.7):
+    thesis (4.2): f(x, u), nu_dot = M^-1 (T u - D_L nu - g(Theta)), M diagonal;
+    fossen (2.5): f(x, u, tau_hat), M nu_dot = T u + tau_hat - C_RB(nu) nu - C_A(nu) nu - D_L nu
+    - D_Q psi(nu) - g(Theta), M = M_RB + M_A, psi(nu)_i = nu_i sqrt(nu_i^2 + delta^2).
+    The Coriolis products are the cross-product forms of Fossen 2011 eq. 3.60 and 6.54:
+    C_RB(nu) nu = [m w x v + m w x (w x r_g); m r_g x (w x v) + w x (I_b w)], I_b = I_g - m S(r_g)^2,
+    C_A(nu) nu = [w x (A1 v); v x (A1 v) + w x (A2 w)], M_A = diag(A1, A2)."""
     x = ca.SX.sym("x", 12)
     u = ca.SX.sym("u", 8)
     rpy = x[3:6]
@@ -92,27 +100,57 @@ def model_function(veh):
     g = -ca.vertcat(f_g + f_b, ca.cross(ca.DM(veh.r_g), f_g) + ca.cross(ca.DM(veh.r_b), f_b))
     nu = x[6:12]
     tau = ca.mtimes(ca.DM(veh.tcm), u) - ca.DM(veh.linear_damping) * nu - g
-    xdot = ca.vertcat(ca.mtimes(R, x[6:9]), ca.mtimes(_euler_rate(rpy), x[9:12]),
-                      tau / ca.DM(veh.mass_diag))
-    return ca.Function("f", [x, u], [xdot])
+    kin = ca.vertcat(ca.mtimes(R, x[6:9]), ca.mtimes(_euler_rate(rpy), x[9:12]))
+    if model == "thesis":
+        return ca.Function("f", [x, u], [ca.vertcat(kin, tau / ca.DM(veh.mass_diag))])
+    if model != "fossen":
+        raise ValueError("settings.model: expected 'fossen' or 'thesis', got %r" % (model,))
+    veh.require_full_model()
+    if delta is None:
+        raise ValueError("settings.damping_smoothing: missing (needed by settings.model fossen)")
+    tau_hat = ca.SX.sym("tau_hat", 6)
+    m = veh.mass
+    v, w = nu[0:3], nu[3:6]
+    r_g = ca.DM(veh.r_g)
+    S_rg = ocp_numpy.skew(veh.r_g)
+    I_b_np = np.diag(veh.inertia) - m * S_rg @ S_rg
+    I_b = ca.DM(I_b_np)
+    a1v = ca.DM(veh.added_mass[0:3]) * v
+    a2w = ca.DM(veh.added_mass[3:6]) * w
+    w_x_v = ca.cross(w, v)
+    c_rb = ca.vertcat(m * w_x_v + m * ca.cross(w, ca.cross(w, r_g)),
+                      m * ca.cross(r_g, w_x_v) + ca.cross(w, ca.mtimes(I_b, w)))
+    c_a = ca.vertcat(ca.cross(w, a1v), ca.cross(v, a1v) + ca.cross(w, a2w))
+    psi = nu * ca.sqrt(nu * nu + float(delta) ** 2)
+    rhs = tau + tau_hat - c_rb - c_a - ca.DM(veh.quadratic_damping) * psi
+    # M = M_RB + M_A is constant: its inverse once, in double precision.
+    M = np.block([[m * np.eye(3), -m * S_rg], [m * S_rg, I_b_np]]) + np.diag(veh.added_mass)
+    M_inv = np.linalg.inv(M)
+    M_inv = 0.5 * (M_inv + M_inv.T)
+    return ca.Function("f", [x, u, tau_hat], [ca.vertcat(kin, ca.mtimes(ca.DM(M_inv), rhs))])
 
 
-def step_function(veh, dt, integrator):
-    """Phi(x, u): explicit Euler (4.4) or classic RK4."""
-    f = model_function(veh)
+def step_function(veh, dt, integrator, model="thesis", delta=None):
+    """Phi(x, u) (thesis) or Phi(x, u, tau_hat) (fossen, tau_hat held over the step): explicit
+    Euler (4.4) or classic RK4."""
+    f = model_function(veh, model, delta)
     x = ca.SX.sym("x", 12)
     u = ca.SX.sym("u", 8)
+    extra = [ca.SX.sym("tau_hat", 6)] if model == "fossen" else []
+
+    def fx(z):
+        return f(z, u, *extra)
     if integrator == "euler":
-        nxt = x + dt * f(x, u)
+        nxt = x + dt * fx(x)
     elif integrator == "rk4":
-        k1 = f(x, u)
-        k2 = f(x + 0.5 * dt * k1, u)
-        k3 = f(x + 0.5 * dt * k2, u)
-        k4 = f(x + dt * k3, u)
+        k1 = fx(x)
+        k2 = fx(x + 0.5 * dt * k1)
+        k3 = fx(x + 0.5 * dt * k2)
+        k4 = fx(x + dt * k3)
         nxt = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     else:
         raise ValueError("settings.integrator: expected 'euler' or 'rk4', got %r" % (integrator,))
-    return ca.Function("Phi", [x, u], [nxt])
+    return ca.Function("Phi", [x, u] + extra, [nxt])
 
 
 # ----------------------------------------------------------------------------- the OCP
@@ -120,13 +158,14 @@ def step_function(veh, dt, integrator):
 REQUIRED_SETTINGS = ("ph", "ch", "dt", "integrator", "ds_fov", "auv_fov", "soft", "soft_penalty",
                      "q_diag", "qt_diag", "s_diag", "input_weight", "thrust_min", "thrust_max",
                      "tol", "acceptable_tol", "acceptable_iter", "max_iter", "mu_strategy",
-                     "mu_init")
+                     "mu_init", "model")
 
 
 def check_settings(s):
     for key in REQUIRED_SETTINGS:
         if key not in s:
             raise ValueError("settings.%s: missing" % key)
+    ocp_numpy.model_options(s)  # settings.model and, for fossen, settings.damping_smoothing
     if int(s["ph"]) < 1 or not 1 <= int(s["ch"]) <= int(s["ph"]):
         raise ValueError("settings.ch: must be in 1..ph, got ch=%r ph=%r" % (s["ch"], s["ph"]))
     for key, n in (("q_diag", 12), ("qt_diag", 12), ("s_diag", 8)):
@@ -169,11 +208,16 @@ class CasadiNmpc:
         P_q = ca.SX.sym("q", 3, ph)
         P_a = ca.SX.sym("a", 3, ph)
         P_n = ca.SX.sym("n", 12, ph)  # column i: n_1..n_4 of step i stacked
-        p = ca.vertcat(P_x0, ca.vec(P_ref), ca.vec(P_q), ca.vec(P_a), ca.vec(P_n))
+        # fossen: the wrench offset tau_hat (body frame), one per solve, held over the horizon.
+        self.model, self.delta = ocp_numpy.model_options(settings)
+        P_tau = ca.SX.sym("tau_hat", 6 if self.model == "fossen" else 0)
+        p = ca.vertcat(P_x0, ca.vec(P_ref), ca.vec(P_q), ca.vec(P_a), ca.vec(P_n), P_tau)
         w = ca.vertcat(ca.vec(U), ca.vec(X), S)
         self.n_u, self.n_x = 8 * self.n_blocks, 12 * ph
 
-        Phi = step_function(vehicle, float(settings["dt"]), settings["integrator"])
+        Phi = step_function(vehicle, float(settings["dt"]), settings["integrator"], self.model,
+                            self.delta)
+        extra = [P_tau] if self.model == "fossen" else []
         Q = ca.DM(settings["q_diag"])
         Qt = ca.DM(settings["qt_diag"])
         Sw = ca.DM(settings["s_diag"])
@@ -189,7 +233,7 @@ class CasadiNmpc:
         for i in range(ph):
             u_i = U[:, i] if self.held_copies else U[:, min(i, ch - 1)]  # (4.5)
             x_i1 = X[:, i]
-            g_parts.append(x_i1 - Phi(x_prev, u_i))  # (4.4)
+            g_parts.append(x_i1 - Phi(x_prev, u_i, *extra))  # (4.4)
             e = x_i1 - P_ref[:, i]
             J += ca.sum1(Q * e * e)  # (4.3) B
             J += eps * ca.sumsqr(u_i)  # input weight, every step
@@ -278,8 +322,11 @@ class CasadiNmpc:
                                 ("ds_apex", a, (self.ph, 3))):
             if arr.shape != shape:
                 raise ValueError("instance.%s: expected shape %s, got %s" % (key, shape, arr.shape))
+        tau = ocp_numpy.instance_tau_hat(inst, self.model)
+        tau = tau if self.model == "fossen" else np.zeros(0)
         # Column-major vec of (12 x ph) etc. equals the row-major flattening of (ph x 12).
-        return np.concatenate([x0, refs.reshape(-1), q.reshape(-1), a.reshape(-1), n.reshape(-1)])
+        return np.concatenate([x0, refs.reshape(-1), q.reshape(-1), a.reshape(-1), n.reshape(-1),
+                               tau])
 
     def initial_guess(self, inst, p):
         gu = np.asarray(inst["guess_u"], float)

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Generate valid OCP instance files (the bench_nmpc JSON format) without the C++ tool.
 
-A closed loop on the MPC's own model (SPEC §8): the plant is the MPC model (4.2) integrated with
-RK4 over each control period dt; the controller is the CasADi NMPC of casadi_nmpc.py; every solve
+A closed loop on the MPC's own model (SPEC §8): the plant is the MPC model (settings.model: the
+full model (2.5) with the smoothed damping, or the thesis's (4.2)) integrated with RK4 over each
+control period dt; the controller is the CasADi NMPC of casadi_nmpc.py; every solve
 instance (x0, DP references, DS data, shifted warm-start guess) is written. The first guess is
 u = 0 and x_i = x0 (SPEC §6 pipeline step 1), then the solution shifted one step.
 
@@ -10,6 +11,7 @@ Scenarios (SPEC §7): static (DS at rest at (0,0,-2), yaw 0; AUV at rest at (3.5
 lateral (world wrench Fx=-1 N, Fy=4 N, Mz=1 N m on the DS for the first 1.5 s) and vertical
 (5 N down until the DS has descended 2 m, then 5 N up until it has risen 2 m, repeated). With
 prediction on, the DS is predicted with its own model and zero input (free drift, (3.3)).
+--auv-wrench puts a constant body wrench on the AUV, which a fossen MPC gets as its tau_hat.
 
 The records carry no "ours" block: they are for developing and testing the comparator.
 
@@ -35,6 +37,9 @@ CONFIGS = {
 }
 
 DEFAULT_SETTINGS = dict(
+    # The MPC model (config/mpc.yaml mpc.model, mpc.damping_smoothing): fossen (the default) or
+    # thesis.
+    model="fossen", damping_smoothing=0.01,
     integrator="euler", soft=True, soft_penalty=1000.0,
     q_diag=[1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0],
     qt_diag=[0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4],
@@ -53,7 +58,9 @@ def default_vehicle():
     normals = ocp_numpy.fov_normals_body(math.radians(40.0), math.radians(32.0))
     return {
         "mass_diag": (m_rb + m_a).tolist(),
+        "mass": 11.5, "inertia": [0.16, 0.16, 0.16], "added_mass": m_a.tolist(),
         "linear_damping": [4.03, 6.22, 5.18, 0.07, 0.07, 0.07],
+        "quadratic_damping": [18.18, 21.66, 36.99, 1.55, 1.55, 1.55],
         "tcm": ocp_numpy.DEFAULT_TCM,
         "weight": 11.5 * 9.81, "buoyancy": 11.5 * 9.81,
         "r_g": [0.0, 0.0, 0.0], "r_b": [0.0, 0.0, 0.0],
@@ -90,14 +97,15 @@ def body_wrench(x, w_world):
     return np.concatenate([Rt @ w_world[:3], Rt @ w_world[3:]])
 
 
-def ds_instance_data(veh, x_ds, ph, dt, integrator, prediction):
-    """DS states at steps 1..ph (free drift or repeated), DP references, FOV apex/normals."""
+def ds_instance_data(veh, x_ds, ph, dt, integrator, prediction, model="thesis", delta=None):
+    """DS states at steps 1..ph (free drift with the MPC model, or repeated), DP references, FOV
+    apex/normals."""
     zero = np.zeros(8)
     states = []
     x = np.array(x_ds, float)
     for _ in range(ph):
         if prediction:
-            x = ocp_numpy.step(veh, x, zero, dt, integrator)
+            x = ocp_numpy.step(veh, x, zero, dt, integrator, None, model, delta)
         states.append(x.copy())
     refs, poses, apex, normals = [], [], [], []
     for xs in states:
@@ -109,13 +117,22 @@ def ds_instance_data(veh, x_ds, ph, dt, integrator, prediction):
     return np.array(refs), np.array(poses), np.array(apex), np.array(normals)
 
 
-def generate(config, steps, scenario="static", prediction=True, overrides=None, name=None):
+def generate(config, steps, scenario="static", prediction=True, overrides=None, name=None,
+             auv_wrench=None):
+    """auv_wrench: a constant body-frame wrench on the AUV plant, given to a fossen MPC as its
+    tau_hat (a perfect offset-free estimate); every instance records its tau_hat."""
     import casadi_nmpc  # local import: the generator needs CasADi for the loop's controller
 
     settings = dict(DEFAULT_SETTINGS)
     settings.update(CONFIGS[config])
     if overrides:
         settings.update(overrides)
+    model, delta = ocp_numpy.model_options(settings)
+    tau_hat = np.zeros(6) if auv_wrench is None else np.asarray(auv_wrench, float)
+    if tau_hat.shape != (6,):
+        raise ValueError("auv_wrench: expected 6 values, got %r" % (auv_wrench,))
+    if model == "thesis" and np.any(tau_hat != 0.0):
+        raise ValueError("auv_wrench: the thesis model has no wrench offset (settings.model thesis)")
     vehicle = default_vehicle()
     veh = ocp_numpy.Vehicle(vehicle)
     # The DS is the same vehicle with no thrusters (SPEC §3); its model is used for prediction.
@@ -134,11 +151,12 @@ def generate(config, steps, scenario="static", prediction=True, overrides=None, 
     for k in range(steps):
         t = k * dt
         refs, poses, apex, normals = ds_instance_data(veh, x_ds, ph, dt, settings["integrator"],
-                                                      prediction)
+                                                      prediction, model, delta)
         refs = ocp_numpy.unwrap_refs(x_auv, refs)
         inst = {"t": t, "x0": x_auv.tolist(), "refs": refs.tolist(), "ds_poses": poses.tolist(),
                 "ds_apex": apex.tolist(), "ds_normals": normals.tolist(),
-                "guess_u": guess_u.tolist(), "guess_x": guess_x.tolist()}
+                "guess_u": guess_u.tolist(), "guess_x": guess_x.tolist(),
+                "tau_hat": tau_hat.tolist()}
         instances.append(inst)
         res = nmpc.solve(inst)
         u, x, _ = nmpc.split(res["w"])
@@ -148,12 +166,14 @@ def generate(config, steps, scenario="static", prediction=True, overrides=None, 
         # Plant: the MPC model, RK4 with sub-steps over one control period; the DS likewise.
         h = dt / n_sub
         w_ds = dist.wrench(t, x_ds)
+        aw = tau_hat if model == "fossen" else None
         for _ in range(n_sub):
-            x_auv = ocp_numpy.step(veh, x_auv, u[0], h, "rk4")
-            x_ds = ocp_numpy.step(veh, x_ds, np.zeros(8), h, "rk4", body_wrench(x_ds, w_ds))
+            x_auv = ocp_numpy.step(veh, x_auv, u[0], h, "rk4", aw, model, delta)
+            x_ds = ocp_numpy.step(veh, x_ds, np.zeros(8), h, "rk4", body_wrench(x_ds, w_ds),
+                                  model, delta)
         # Warm start: the solution shifted one step (SPEC §6 pipeline step 6).
         guess_u = np.vstack([u[1:], u[-1:]])
-        x_last = ocp_numpy.step(veh, x[-1], u[-1], dt, settings["integrator"])
+        x_last = ocp_numpy.step(veh, x[-1], u[-1], dt, settings["integrator"], aw, model, delta)
         guess_x = np.vstack([x[1:], x_last[None, :]])
     return {"name": name or "gen_%s_%s" % (config, scenario), "settings": settings,
             "vehicle": vehicle, "instances": instances}
@@ -168,6 +188,9 @@ def main(argv=None):
     ap.add_argument("--integrator", choices=["euler", "rk4"])
     ap.add_argument("--hard", action="store_true", help="hard FOV constraints (no slacks)")
     ap.add_argument("--tol", type=float)
+    ap.add_argument("--model", choices=list(ocp_numpy.MODELS), help="MPC model (default fossen)")
+    ap.add_argument("--auv-wrench", type=float, nargs=6, metavar="W",
+                    help="constant body wrench on the AUV, the fossen MPC's tau_hat")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     if args.steps < 1:
@@ -179,7 +202,10 @@ def main(argv=None):
         over["soft"] = False
     if args.tol:
         over["tol"] = args.tol
-    data = generate(args.config, args.steps, args.scenario, not args.no_prediction, over)
+    if args.model:
+        over["model"] = args.model
+    data = generate(args.config, args.steps, args.scenario, not args.no_prediction, over,
+                    auv_wrench=args.auv_wrench)
     with open(args.out, "w") as fh:
         json.dump(data, fh)
     print("wrote %d instances of config %s (%s) to %s"

@@ -72,9 +72,14 @@ def unwrap_refs(x0, refs):
     return refs
 
 
+MODELS = ("fossen", "thesis")
+
+
 class Vehicle:
     """The vehicle block of an instance file (M = M_RB + M_A diagonal, D_L, T, W, B, r_g, r_b,
-    camera position and unit outward body-frame FOV normals)."""
+    camera position and unit outward body-frame FOV normals). The full model (`fossen`) also
+    needs the parts of M and the quadratic damping: mass, inertia (principal, about the COG),
+    added_mass and quadratic_damping; they are optional for the thesis model."""
 
     def __init__(self, d):
         self.mass_diag = np.asarray(d["mass_diag"], float)
@@ -91,6 +96,97 @@ class Vehicle:
         if self.camera_normals_body.shape != (4, 3):
             raise ValueError("vehicle.camera_normals_body: expected 4 rows of 3, got shape %s"
                              % (self.camera_normals_body.shape,))
+        self.mass = float(d["mass"]) if "mass" in d else None
+        self.inertia = _vector(d, "inertia", 3)
+        self.added_mass = _vector(d, "added_mass", 6)
+        self.quadratic_damping = _vector(d, "quadratic_damping", 6)
+        if self.has_full_model():
+            want = np.concatenate([np.full(3, self.mass), self.inertia]) + self.added_mass
+            if not np.allclose(want, self.mass_diag, rtol=1e-12, atol=1e-12):
+                raise ValueError("vehicle.mass_diag: %s is not [m, m, m, inertia] + added_mass "
+                                 "= %s" % (self.mass_diag.tolist(), want.tolist()))
+
+    def has_full_model(self):
+        return not any(v is None for v in (self.mass, self.inertia, self.added_mass,
+                                           self.quadratic_damping))
+
+    def require_full_model(self):
+        for key in ("mass", "inertia", "added_mass", "quadratic_damping"):
+            if getattr(self, key) is None:
+                raise ValueError("vehicle.%s: missing (the fossen model needs it)" % key)
+
+
+def _vector(d, key, n):
+    if key not in d:
+        return None
+    v = np.asarray(d[key], float)
+    if v.shape != (n,):
+        raise ValueError("vehicle.%s: expected %d values, got shape %s" % (key, n, v.shape))
+    return v
+
+
+def model_options(settings):
+    """(kind, delta) of the MPC model: settings.model ('fossen' or 'thesis') and, for fossen,
+    settings.damping_smoothing (delta > 0 of psi(nu) = nu sqrt(nu^2 + delta^2))."""
+    if "model" not in settings:
+        raise ValueError("settings.model: missing (expected 'fossen' or 'thesis')")
+    kind = settings["model"]
+    if kind not in MODELS:
+        raise ValueError("settings.model: expected 'fossen' or 'thesis', got %r" % (kind,))
+    if kind == "thesis":
+        return kind, None
+    if "damping_smoothing" not in settings:
+        raise ValueError("settings.damping_smoothing: missing (needed by settings.model fossen)")
+    delta = float(settings["damping_smoothing"])
+    if not (math.isfinite(delta) and delta > 0.0):
+        raise ValueError("settings.damping_smoothing: must be finite and > 0, got %r"
+                         % (settings["damping_smoothing"],))
+    return kind, delta
+
+
+def skew(a):
+    """S(a) with S(a) b = a x b."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def rigid_body_mass(veh):
+    """M_RB about the body origin with the COG at r_g (Fossen 2011 eq. 3.44):
+    [m I, -m S(r_g); m S(r_g), I_g - m S(r_g)^2]."""
+    m = veh.mass
+    S = skew(veh.r_g)
+    M = np.zeros((6, 6))
+    M[:3, :3] = m * np.eye(3)
+    M[:3, 3:] = -m * S
+    M[3:, :3] = m * S
+    M[3:, 3:] = np.diag(veh.inertia) - m * S @ S
+    return M
+
+
+def coriolis_rigid_body(veh, nu):
+    """C_RB(nu) of Fossen 2011 eq. 3.60, the linear-velocity-independent form:
+    [m S(w), -m S(w) S(r_g); m S(r_g) S(w), -S(I_b w)], I_b = I_g - m S(r_g)^2."""
+    m = veh.mass
+    Sw = skew(nu[3:])
+    Sr = skew(veh.r_g)
+    I_b = np.diag(veh.inertia) - m * Sr @ Sr
+    C = np.zeros((6, 6))
+    C[:3, :3] = m * Sw
+    C[:3, 3:] = -m * Sw @ Sr
+    C[3:, :3] = m * Sr @ Sw
+    C[3:, 3:] = -skew(I_b @ nu[3:])
+    return C
+
+
+def coriolis_added_mass(veh, nu):
+    """C_A(nu) of Fossen 2011 eq. 6.54 for diagonal M_A = diag(A1, A2), added masses positive:
+    [0, -S(A1 v); -S(A1 v), -S(A2 w)]."""
+    a1v = veh.added_mass[:3] * nu[:3]
+    a2w = veh.added_mass[3:] * nu[3:]
+    C = np.zeros((6, 6))
+    C[:3, 3:] = -skew(a1v)
+    C[3:, :3] = -skew(a1v)
+    C[3:, 3:] = -skew(a2w)
+    return C
 
 
 def restoring_wrench(veh, rpy):
@@ -102,27 +198,46 @@ def restoring_wrench(veh, rpy):
     return -np.concatenate([f_g + f_b, np.cross(veh.r_g, f_g) + np.cross(veh.r_b, f_b)])
 
 
-def mpc_f(veh, x, u, tau_extra=None):
-    """The MPC model (4.2): p_dot = R v, Theta_dot = J omega, nu_dot = M^-1 (T u - D_L nu - g)."""
+def mpc_f(veh, x, u, tau_extra=None, model="thesis", delta=None):
+    """x_dot of the MPC model with the extra body wrench tau_extra (tau_hat of the fossen model,
+    or the DS's disturbance in the instance generator's plant).
+    thesis (4.2): p_dot = R v, Theta_dot = J omega, nu_dot = M^-1 (T u - D_L nu - g), M diagonal.
+    fossen (2.5): M nu_dot = T u + tau_hat - C_RB(nu) nu - C_A(nu) nu - D_L nu - D_Q psi(nu) - g,
+    M = M_RB + M_A (full 6x6 when r_g != 0), psi(nu)_i = nu_i sqrt(nu_i^2 + delta^2); delta = 0
+    gives the plant's exact |nu| nu."""
     x = np.asarray(x, float)
     rpy = x[3:6]
     nu = x[6:12]
     tau = veh.tcm @ np.asarray(u, float) - veh.linear_damping * nu - restoring_wrench(veh, rpy)
     if tau_extra is not None:
         tau = tau + tau_extra
-    return np.concatenate([rotation(rpy) @ x[6:9], euler_rate_matrix(rpy) @ x[9:12],
-                           tau / veh.mass_diag])
+    if model == "thesis":
+        nu_dot = tau / veh.mass_diag
+    elif model == "fossen":
+        veh.require_full_model()
+        if delta is None:
+            raise ValueError("mpc_f: the fossen model needs the damping smoothing delta")
+        psi = nu * np.sqrt(nu * nu + delta * delta)
+        tau = tau - (coriolis_rigid_body(veh, nu) + coriolis_added_mass(veh, nu)) @ nu \
+            - veh.quadratic_damping * psi
+        M = rigid_body_mass(veh) + np.diag(veh.added_mass)
+        nu_dot = np.linalg.solve(M, tau)
+    else:
+        raise ValueError("settings.model: expected 'fossen' or 'thesis', got %r" % (model,))
+    return np.concatenate([rotation(rpy) @ x[6:9], euler_rate_matrix(rpy) @ x[9:12], nu_dot])
 
 
-def step(veh, x, u, dt, integrator, tau_extra=None):
-    """x+ = Phi(x, u): explicit Euler (4.4) or classic RK4, u held over the step."""
+def step(veh, x, u, dt, integrator, tau_extra=None, model="thesis", delta=None):
+    """x+ = Phi(x, u): explicit Euler (4.4) or classic RK4, u (and tau_extra) held over the step."""
+    def f(z):
+        return mpc_f(veh, z, u, tau_extra, model, delta)
     if integrator == "euler":
-        return x + dt * mpc_f(veh, x, u, tau_extra)
+        return x + dt * f(x)
     if integrator == "rk4":
-        k1 = mpc_f(veh, x, u, tau_extra)
-        k2 = mpc_f(veh, x + 0.5 * dt * k1, u, tau_extra)
-        k3 = mpc_f(veh, x + 0.5 * dt * k2, u, tau_extra)
-        k4 = mpc_f(veh, x + dt * k3, u, tau_extra)
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
         return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     raise ValueError("settings.integrator: expected 'euler' or 'rk4', got %r" % (integrator,))
 
@@ -164,6 +279,20 @@ def dp_state(x_ds):
     return np.concatenate([pose, v, w])
 
 
+def instance_tau_hat(inst, model):
+    """The instance's wrench offset tau_hat (body frame, held over the horizon; zeros when the
+    instance has none). The thesis model has no tau_hat: a nonzero one is an error."""
+    if "tau_hat" not in inst or inst["tau_hat"] is None:
+        return np.zeros(6)
+    t = np.asarray(inst["tau_hat"], float)
+    if t.shape != (6,) or not np.all(np.isfinite(t)):
+        raise ValueError("instance.tau_hat: expected 6 finite values, got %r" % (inst["tau_hat"],))
+    if model == "thesis" and np.any(t != 0.0):
+        raise ValueError("instance.tau_hat: %s, but settings.model thesis has no wrench offset"
+                         % (t.tolist(),))
+    return t
+
+
 class Problem:
     """One instance's OCP, for evaluating a candidate solution (u: ch x 8, x: ph x 12)."""
 
@@ -177,6 +306,8 @@ class Problem:
         self.q = np.asarray(inst["ds_poses"], float)[:, :3]
         self.apex = np.asarray(inst["ds_apex"], float)
         self.normals = np.asarray(inst["ds_normals"], float)
+        self.model, self.delta = model_options(settings)
+        self.tau_hat = instance_tau_hat(inst, self.model)
 
     def inputs(self, u):
         """u_0..u_{ph-1} with the held inputs (4.5)."""
@@ -187,7 +318,8 @@ class Problem:
         prev = self.x0
         worst = 0.0
         for i, ui in enumerate(self.inputs(u)):
-            nxt = step(self.veh, prev, ui, float(self.s["dt"]), self.s["integrator"])
+            nxt = step(self.veh, prev, ui, float(self.s["dt"]), self.s["integrator"],
+                       self.tau_hat if self.model == "fossen" else None, self.model, self.delta)
             worst = max(worst, float(np.max(np.abs(x[i] - nxt))))
             prev = x[i]
         return worst

@@ -31,21 +31,162 @@ def settings(config="iv", **over):
     return s
 
 
+def heavy_offset_vehicle(**over):
+    """A vehicle with every term nonzero: W != B, r_g and r_b off the origin."""
+    return vehicle(weight=120.0, buoyancy=113.0, r_g=[0.01, -0.02, -0.03], r_b=[0.0, 0.01, 0.04],
+                   **over)
+
+
 class ModelTest(unittest.TestCase):
     def test_casadi_and_numpy_models_agree_with_restoring_terms(self):
-        veh = vehicle(weight=120.0, buoyancy=113.0, r_g=[0.01, -0.02, -0.03], r_b=[0.0, 0.01, 0.04])
+        veh = heavy_offset_vehicle()
         rng = np.random.default_rng(3)
-        f = casadi_nmpc.model_function(veh)
-        for integrator in ("euler", "rk4"):
-            phi = casadi_nmpc.step_function(veh, 0.05, integrator)
-            for _ in range(20):
-                x = rng.normal(size=12) * 0.5
-                u = rng.uniform(-40, 40, size=8)
-                np.testing.assert_allclose(np.asarray(f(x, u)).ravel(), ocp_numpy.mpc_f(veh, x, u),
-                                           rtol=1e-12, atol=1e-12)
-                np.testing.assert_allclose(np.asarray(phi(x, u)).ravel(),
-                                           ocp_numpy.step(veh, x, u, 0.05, integrator),
-                                           rtol=1e-12, atol=1e-12)
+        for model in ("thesis", "fossen"):
+            delta = 0.01 if model == "fossen" else None
+            f = casadi_nmpc.model_function(veh, model, delta)
+            for integrator in ("euler", "rk4"):
+                phi = casadi_nmpc.step_function(veh, 0.05, integrator, model, delta)
+                for _ in range(20):
+                    x = rng.normal(size=12) * 0.5
+                    u = rng.uniform(-40, 40, size=8)
+                    tau = rng.normal(size=6) * 3.0 if model == "fossen" else None
+                    extra = [tau] if model == "fossen" else []
+                    want = ocp_numpy.mpc_f(veh, x, u, tau, model, delta)
+                    np.testing.assert_allclose(np.asarray(f(x, u, *extra)).ravel(), want,
+                                               rtol=1e-12, atol=1e-12)
+                    np.testing.assert_allclose(
+                        np.asarray(phi(x, u, *extra)).ravel(),
+                        ocp_numpy.step(veh, x, u, 0.05, integrator, tau, model, delta),
+                        rtol=1e-12, atol=1e-12)
+
+    def test_fossen_mass_matrix_couples_through_the_centre_of_gravity(self):
+        # r_g != 0: M_RB is the full 6x6 of Fossen (3.44), symmetric positive definite, and a pure
+        # surge force on a vehicle at rest also accelerates pitch (r_g below the origin).
+        veh = vehicle(r_g=[0.0, 0.0, -0.05])
+        M = ocp_numpy.rigid_body_mass(veh)
+        np.testing.assert_allclose(M, M.T, atol=1e-15)
+        self.assertGreater(np.linalg.eigvalsh(M).min(), 0.0)
+        self.assertAlmostEqual(M[4, 0], -11.5 * 0.05, places=12)  # (m S(r_g))_{pitch, surge}
+        f = casadi_nmpc.model_function(veh, "fossen", 0.01)
+        tau = np.array([10.0, 0, 0, 0, 0, 0])
+        acc = np.asarray(f(np.zeros(12), np.zeros(8), tau)).ravel()[6:]
+        Mt = M + np.diag(veh.added_mass)
+        np.testing.assert_allclose(Mt @ acc, tau, atol=1e-12)
+        self.assertGreater(abs(acc[4]), 1e-3)
+        # The thesis model (diagonal M) sees no pitch.
+        thesis = casadi_nmpc.model_function(veh, "thesis")
+        u = np.linalg.lstsq(veh.tcm, tau, rcond=None)[0]
+        self.assertAlmostEqual(float(thesis(np.zeros(12), u)[10]), 0.0, places=12)
+
+    def test_fossen_coriolis_terms_do_no_work(self):
+        # C_RB and C_A are skew-symmetric (Fossen Property 6.1/6.2): with no thrust, damping,
+        # restoring wrench or tau_hat the kinetic energy 1/2 nu^T M nu is conserved,
+        # nu^T M nu_dot = 0, whatever nu and r_g.
+        veh = vehicle(r_g=[0.02, -0.01, -0.04], r_b=[0.02, -0.01, -0.04],  # g = 0: W = B, r_b = r_g
+                      linear_damping=[0.0] * 6, quadratic_damping=[0.0] * 6)
+        np.testing.assert_allclose(ocp_numpy.restoring_wrench(veh, [0.3, -0.4, 1.0]), 0, atol=1e-12)
+        M = ocp_numpy.rigid_body_mass(veh) + np.diag(veh.added_mass)
+        f = casadi_nmpc.model_function(veh, "fossen", 0.01)
+        rng = np.random.default_rng(7)
+        for _ in range(20):
+            x = np.concatenate([rng.normal(size=3), rng.uniform(-0.5, 0.5, 3), rng.normal(size=6)])
+            nu = x[6:]
+            nu_dot = np.asarray(f(x, np.zeros(8), np.zeros(6))).ravel()[6:]
+            self.assertLess(abs(nu @ M @ nu_dot), 1e-11 * (nu @ M @ nu))
+            self.assertGreater(np.abs(nu_dot).max(), 1e-2)  # the terms are there
+
+    def test_fossen_sees_the_munk_moment(self):
+        # Surge u and heave w at zero rates: the pitch moment of C_A is (A11 - A33) u w (6.54),
+        # the destabilising moment the thesis model cannot see (SPEC §3's reason for fossen).
+        veh = vehicle()
+        u_, w_ = 0.4, -0.2
+        x = np.zeros(12)
+        x[6], x[8] = u_, w_
+        f = casadi_nmpc.model_function(veh, "fossen", 0.01)
+        q_dot = float(f(x, np.zeros(8), np.zeros(6))[10])
+        a11, a33 = veh.added_mass[0], veh.added_mass[2]
+        self.assertAlmostEqual(q_dot * veh.mass_diag[4], -(a11 - a33) * u_ * w_, places=12)
+        self.assertAlmostEqual(float(casadi_nmpc.model_function(veh, "thesis")(x, np.zeros(8))[10]),
+                               0.0, places=14)
+
+    def test_fossen_damping_is_the_smoothed_quadratic(self):
+        # One velocity at a time, nothing else: M nu_dot_i = -D_L,i nu_i - D_Q,i nu_i
+        # sqrt(nu_i^2 + delta^2); as delta -> 0 the plant's exact |nu| nu; smooth at nu = 0
+        # (slope D_L + D_Q delta), where |nu| nu is not twice differentiable.
+        veh = vehicle()
+        for delta in (0.01, 0.1):
+            f = casadi_nmpc.model_function(veh, "fossen", delta)
+            for i in range(6):
+                for nu in (-0.7, 0.0, 0.3):
+                    x = np.zeros(12)
+                    x[6 + i] = nu
+                    acc = float(f(x, np.zeros(8), np.zeros(6))[6 + i])
+                    want = -(veh.linear_damping[i] * nu
+                             + veh.quadratic_damping[i] * nu * math.sqrt(nu * nu + delta * delta))
+                    self.assertAlmostEqual(acc * veh.mass_diag[i], want, places=11)
+        x = np.zeros(12)
+        x[6] = -0.7
+        exact = ocp_numpy.mpc_f(veh, x, np.zeros(8), None, "fossen", 0.0)
+        self.assertAlmostEqual(exact[6] * veh.mass_diag[0],
+                               -(4.03 * -0.7 + 18.18 * -0.7 * 0.7), places=11)
+        near = np.asarray(casadi_nmpc.model_function(veh, "fossen", 1e-4)(x, np.zeros(8),
+                                                                           np.zeros(6))).ravel()
+        np.testing.assert_allclose(near, exact, atol=1e-7)
+        import casadi as ca
+        z = ca.SX.sym("z", 12)
+        f = casadi_nmpc.model_function(veh, "fossen", 0.01)
+        H = ca.Function("H", [z], [ca.hessian(f(z, ca.DM.zeros(8), ca.DM.zeros(6))[6], z)[0]])
+        h00 = float(H(np.zeros(12))[6, 6])
+        self.assertTrue(math.isfinite(h00))  # psi'' exists at 0 (it is 0 there by symmetry)
+        x = np.zeros(12)
+        x[6] = 0.005
+        # psi''(v) = v (2 v^2 + 3 delta^2) / (v^2 + delta^2)^1.5, times -D_Q / M.
+        v, d = 0.005, 0.01
+        want = -18.18 * v * (2 * v * v + 3 * d * d) / (v * v + d * d) ** 1.5 / veh.mass_diag[0]
+        self.assertAlmostEqual(float(H(x)[6, 6]), want, places=9)
+
+    def test_tau_hat_is_a_body_wrench_held_in_the_dynamics(self):
+        veh = heavy_offset_vehicle()
+        f = casadi_nmpc.model_function(veh, "fossen", 0.01)
+        M = ocp_numpy.rigid_body_mass(veh) + np.diag(veh.added_mass)
+        rng = np.random.default_rng(5)
+        x = rng.normal(size=12) * 0.3
+        u = rng.uniform(-40, 40, 8)
+        tau = np.array([1.0, -2.0, 3.0, 0.1, -0.2, 0.3])
+        d = np.asarray(f(x, u, tau) - f(x, u, np.zeros(6))).ravel()
+        np.testing.assert_allclose(d[:6], 0.0, atol=1e-14)
+        np.testing.assert_allclose(M @ d[6:], tau, atol=1e-12)
+
+    def test_bad_model_settings_are_errors_naming_the_key(self):
+        veh = vehicle()
+        for over, key in ((dict(model="fossn"), "settings.model"),
+                          (dict(damping_smoothing=0.0), "settings.damping_smoothing"),
+                          (dict(damping_smoothing=float("nan")), "settings.damping_smoothing")):
+            with self.assertRaisesRegex(ValueError, key):
+                casadi_nmpc.CasadiNmpc(settings("iv", **over), veh)
+        s = settings("iv")
+        del s["model"]
+        with self.assertRaisesRegex(ValueError, "settings.model"):
+            casadi_nmpc.CasadiNmpc(s, veh)
+        d = make_instances.default_vehicle()
+        del d["quadratic_damping"]
+        with self.assertRaisesRegex(ValueError, "vehicle.quadratic_damping"):
+            casadi_nmpc.CasadiNmpc(settings("iv"), ocp_numpy.Vehicle(d))
+        casadi_nmpc.CasadiNmpc(settings("iv", model="thesis"), ocp_numpy.Vehicle(d))  # not needed
+        d = make_instances.default_vehicle()
+        d["mass"] = 12.0
+        with self.assertRaisesRegex(ValueError, "vehicle.mass_diag"):
+            ocp_numpy.Vehicle(d)
+        inst = make_instances.generate("iv", 1, "static", overrides=dict(model="thesis"))[
+            "instances"][0]
+        thesis = casadi_nmpc.CasadiNmpc(settings("iv", model="thesis"), veh)
+        thesis.parameters(inst)  # zeros are fine
+        inst["tau_hat"] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+        with self.assertRaisesRegex(ValueError, "instance.tau_hat"):
+            thesis.parameters(inst)
+        inst["tau_hat"] = [0.0, 1.0]
+        with self.assertRaisesRegex(ValueError, "instance.tau_hat"):
+            casadi_nmpc.CasadiNmpc(settings("iv"), veh).parameters(inst)
 
     def test_neutral_vehicle_has_no_restoring_wrench(self):
         veh = vehicle()
@@ -128,56 +269,97 @@ class GeometryTest(unittest.TestCase):
         np.testing.assert_allclose(ocp_numpy.unwrap_refs(x0, r1), r1)
 
 
+# A constant wrench on the AUV (body frame): the fossen MPC's tau_hat in the generated instances.
+AUV_WRENCH = [0.8, -0.5, 1.5, 0.05, -0.1, 0.08]
+
+
 class OcpTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         # The lateral push turns the DS away within 0.4 s: its first 4 instances are feasible with
         # hard constraints, later ones need the slacks (the thesis's hard-constraint failures).
-        cls.data = make_instances.generate("iv", 8, "lateral")
+        cls.data = {"fossen": make_instances.generate("iv", 8, "lateral", auv_wrench=AUV_WRENCH),
+                    "thesis": make_instances.generate("iv", 8, "lateral",
+                                                      overrides=dict(model="thesis"))}
+
+    def test_generated_instances_carry_the_model_and_tau_hat(self):
+        self.assertEqual(self.data["fossen"]["settings"]["model"], "fossen")
+        for inst in self.data["fossen"]["instances"]:
+            self.assertEqual(inst["tau_hat"], AUV_WRENCH)
+        for inst in self.data["thesis"]["instances"]:
+            self.assertEqual(inst["tau_hat"], [0.0] * 6)
 
     def test_cost_and_constraints_match_numpy(self):
-        for soft in (True, False):
-            s = settings("iv", ph=8, ch=3, soft=soft)  # ch < ph: held inputs and their weight
-            veh = vehicle()
-            nmpc = casadi_nmpc.CasadiNmpc(s, veh)
-            inst = make_instances.generate("iv", 1, "lateral", overrides=dict(ph=8, ch=3))[
-                "instances"][0]
-            p = nmpc.parameters(inst)
-            rng = np.random.default_rng(1)
-            prob = ocp_numpy.Problem(s, veh, inst)
-            for _ in range(5):
-                w = np.concatenate([rng.uniform(-40, 40, nmpc.n_u),
-                                    np.asarray(inst["guess_x"]).ravel() + rng.normal(size=nmpc.n_x),
-                                    rng.uniform(0, 1, nmpc.n_slack)])
-                J, g = (np.asarray(v).ravel() for v in nmpc.nlp_fn(w, p))
-                u, x, sl = nmpc.split(w)
-                self.assertAlmostEqual(J[0], prob.cost(u, x, sl), delta=1e-9 * abs(J[0]))
-                rows = prob.active_rows(x) - (sl if soft else 0)
-                per_step = g.reshape(s["ph"], -1)  # 12 dynamics rows then the FOV rows
-                np.testing.assert_allclose(per_step[:, 12:].ravel(), rows, atol=1e-10)
-                self.assertEqual(per_step.shape[1], 12 + 8)
+        for model in ("fossen", "thesis"):
+            for soft in (True, False):
+                # ch < ph: held inputs and their weight; r_g, r_b, W != B: every model term.
+                s = settings("iv", ph=8, ch=3, soft=soft, model=model)
+                veh = heavy_offset_vehicle()
+                nmpc = casadi_nmpc.CasadiNmpc(s, veh)
+                inst = make_instances.generate("iv", 1, "lateral", overrides=dict(
+                    ph=8, ch=3, model=model))["instances"][0]
+                if model == "fossen":
+                    inst["tau_hat"] = AUV_WRENCH
+                p = nmpc.parameters(inst)
+                self.assertEqual(p.size, 12 + 8 * (12 + 3 + 3 + 12) + (6 if model == "fossen" else 0))
+                rng = np.random.default_rng(1)
+                prob = ocp_numpy.Problem(s, veh, inst)
+                tau = np.asarray(AUV_WRENCH) if model == "fossen" else None
+                delta = s["damping_smoothing"] if model == "fossen" else None
+                for _ in range(5):
+                    w = np.concatenate([rng.uniform(-40, 40, nmpc.n_u),
+                                        np.asarray(inst["guess_x"]).ravel()
+                                        + rng.normal(size=nmpc.n_x),
+                                        rng.uniform(0, 1, nmpc.n_slack)])
+                    J, g = (np.asarray(v).ravel() for v in nmpc.nlp_fn(w, p))
+                    u, x, sl = nmpc.split(w)
+                    self.assertAlmostEqual(J[0], prob.cost(u, x, sl), delta=1e-9 * abs(J[0]))
+                    rows = prob.active_rows(x) - (sl if soft else 0)
+                    per_step = g.reshape(s["ph"], -1)  # 12 dynamics rows then the FOV rows
+                    np.testing.assert_allclose(per_step[:, 12:].ravel(), rows, atol=1e-10)
+                    self.assertEqual(per_step.shape[1], 12 + 8)
+                    prev = np.asarray(inst["x0"], float)
+                    for i, ui in enumerate(prob.inputs(u)):
+                        want = x[i] - ocp_numpy.step(veh, prev, ui, s["dt"], s["integrator"], tau,
+                                                     model, delta)
+                        np.testing.assert_allclose(per_step[i, :12], want, atol=1e-10)
+                        prev = x[i]
 
     def test_solutions_pass_the_self_check(self):
-        for integrator in ("euler", "rk4"):
-            for soft in (True, False):
-                s = dict(self.data["settings"], integrator=integrator, soft=soft)
-                data = dict(self.data, settings=s,
-                            instances=self.data["instances"][:(8 if soft else 4)])
-                recs = casadi_nmpc.run_file(data, tight=True, check=True)
-                for r in recs:
-                    self.assertTrue(casadi_nmpc.is_success(r["status"]), r["status"])
-                    self.assertEqual(r["check"], [])
-                    self.assertEqual(r["tight_check"], [])
-                    self.assertLess(abs(r["cost"] - r["tight"]["cost"]),
-                                    1e-3 * max(1.0, abs(r["cost"])))
+        for model in ("fossen", "thesis"):
+            for integrator in ("euler", "rk4"):
+                for soft in (True, False):
+                    base = self.data[model]
+                    s = dict(base["settings"], integrator=integrator, soft=soft)
+                    data = dict(base, settings=s, instances=base["instances"][:(8 if soft else 4)])
+                    recs = casadi_nmpc.run_file(data, tight=True, check=True)
+                    for r in recs:
+                        self.assertTrue(casadi_nmpc.is_success(r["status"]), r["status"])
+                        self.assertEqual(r["check"], [])
+                        self.assertEqual(r["tight_check"], [])
+                        self.assertLess(abs(r["cost"] - r["tight"]["cost"]),
+                                        1e-3 * max(1.0, abs(r["cost"])))
+
+    def test_self_check_sees_a_wrong_tau_hat(self):
+        # The NumPy check uses the instance's tau_hat: a solution of the problem with another
+        # tau_hat fails its dynamics residual (so the parameter really reaches the dynamics).
+        base = self.data["fossen"]
+        inst = copy.deepcopy(base["instances"][2])
+        nmpc = casadi_nmpc.CasadiNmpc(base["settings"], ocp_numpy.Vehicle(base["vehicle"]),
+                                      tol=1e-9)
+        res = nmpc.solve(inst)
+        self.assertEqual(casadi_nmpc.self_check(nmpc, inst, res), [])
+        inst["tau_hat"] = [0.0] * 6
+        problems = casadi_nmpc.self_check(nmpc, inst, res)
+        self.assertTrue(any("dynamics residual" in p for p in problems), problems)
 
     def test_held_input_copies_solve_the_same_problem(self):
         # The layout of our loop (held_input_copies: ph input blocks, tied rows after the step
         # rows, copies unbounded) and the eliminated one give the same optimum and first input.
         s = settings("iv", ph=8, ch=3, soft=True, held_input_copies=False)
         veh = vehicle()
-        inst = make_instances.generate("iv", 1, "lateral", overrides=dict(ph=8, ch=3))[
-            "instances"][0]
+        inst = make_instances.generate("iv", 1, "lateral", overrides=dict(ph=8, ch=3),
+                                       auv_wrench=AUV_WRENCH)["instances"][0]
         elim = casadi_nmpc.CasadiNmpc(s, veh, tol=1e-10)
         held = casadi_nmpc.CasadiNmpc(dict(s, held_input_copies=True), veh, tol=1e-10)
         self.assertEqual(held.n_u, 8 * 8)
@@ -193,7 +375,7 @@ class OcpTest(unittest.TestCase):
     def test_hard_fov_with_auv_behind_the_ds_camera_is_a_failure(self):
         s = settings("iv", soft=False)
         veh = vehicle()
-        inst = copy.deepcopy(self.data["instances"][0])
+        inst = copy.deepcopy(self.data["fossen"]["instances"][0])
         inst["x0"] = [-1.0, 0, -2, 0, 0, 0] + [0.0] * 6  # behind the DS camera, at rest
         inst["guess_x"] = [inst["x0"]] * s["ph"]
         inst["guess_u"] = [[0.0] * 8] * s["ch"]
