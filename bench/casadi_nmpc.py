@@ -406,6 +406,32 @@ def self_check(nmpc, inst, res, dyn_tol=1e-8, con_tol=1e-6):
     return problems
 
 
+# Largest accepted |f_ours - f_casadi| / max(1, |f_ours|) over bench_nmpc's model samples.
+MODEL_SAMPLE_TOL = 1e-10
+
+
+def check_model_samples(data):
+    """Our MPC model against the comparator's: bench_nmpc dumps x_dot = f(x, u) (with tau_hat for
+    fossen) at seeded random points (`model_samples`). Returns (samples, largest difference
+    max_k |f_ours - f_casadi|_k / max(1, |f_ours|_k)); (0, None) when the file has none."""
+    samples = data.get("model_samples") or []
+    if not samples:
+        return 0, None
+    model, delta = ocp_numpy.model_options(data["settings"])
+    f = model_function(ocp_numpy.Vehicle(data["vehicle"]), model, delta)
+    worst = 0.0
+    for k, smp in enumerate(samples):
+        x = np.asarray(smp["x"], float)
+        u = np.asarray(smp["u"], float)
+        tau = ocp_numpy.instance_tau_hat(smp, model)
+        ours = np.asarray(smp["xdot"], float)
+        if x.shape != (12,) or u.shape != (8,) or ours.shape != (12,):
+            raise ValueError("model_samples[%d]: expected x, u, xdot of 12, 8, 12 values" % k)
+        theirs = np.asarray(f(x, u, tau) if model == "fossen" else f(x, u)).ravel()
+        worst = max(worst, float(np.max(np.abs(theirs - ours) / np.maximum(1.0, np.abs(ours)))))
+    return len(samples), worst
+
+
 def has_dual_guess(inst):
     return all(k in inst for k in ("guess_lambda", "guess_z_l", "guess_z_u"))
 
@@ -459,6 +485,11 @@ def main(argv=None):
     ap.add_argument("--no-tight", action="store_true", help="skip the tol=1e-8 re-solve")
     args = ap.parse_args(argv)
     data = load_instances(args.instances)
+    n_smp, f_diff = check_model_samples(data)
+    if n_smp:
+        print("model %s: f(x, u) of ours and CasADi at %d points: largest difference %.1e%s"
+              % (data["settings"]["model"], n_smp, f_diff,
+                 "" if f_diff <= MODEL_SAMPLE_TOL else "  WARNING: not the same model"))
     recs = run_file(data, tight=not args.no_tight, check=args.check)
     ms = np.array([r["ms"] for r in recs])
     it = np.array([r["iters"] for r in recs])

@@ -2,10 +2,11 @@
 """Side-by-side benchmark: our C++ Ipopt NMPC (bench_nmpc) against CasADi + Ipopt on the same
 solve instances. Entry point: scripts/bench (which makes sure CasADi is installed).
 
-For each configuration (i)-(iv) it runs `bench_nmpc --config NAME` (closed-loop episodes, every
-solve instance dumped to JSON with our timing, iterations, cost and status, plus our cost at
-tol = 1e-8), then solves every instance with CasADi from the same initial guess, timed at the
-loop's tolerance and re-solved untimed at tol = 1e-8, and prints one table.
+For each configuration (i)-(iv) and MPC model (fossen, thesis) it runs
+`bench_nmpc --config NAME --model MODEL` (closed-loop episodes, every solve instance dumped to JSON
+with our timing, iterations, cost and status, plus our cost at tol = 1e-8), then solves every
+instance with CasADi from the same initial guess, timed at the loop's tolerance and re-solved
+untimed at tol = 1e-8, and prints one table per model and, for both models, the two side by side.
 """
 import argparse
 import glob
@@ -25,6 +26,7 @@ import casadi_nmpc  # noqa: E402
 import make_instances  # noqa: E402
 
 CONFIG_NAMES = ["i", "ii", "iii", "iv"]
+MODEL_NAMES = ["fossen", "thesis"]
 QUICK_STEPS = {"i": 60, "ii": 60, "iii": 40, "iv": 20}
 # Relative cost differences use max(|J_ours|, |J_casadi|, COST_FLOOR) as denominator: near the
 # docked pose J -> 0 and a pure ratio would measure the barrier's O(n mu) residue, not the problem.
@@ -67,6 +69,7 @@ def tool_flags(tool):
         "out": pick(["--out", "--output", "--json", "--dump"], "--out"),
         "steps": pick(["--steps", "--n-steps", "--num-steps", "--max-steps"], None),
         "quick": pick(["--quick"], None),
+        "model": pick(["--model"], None),
         "help": text,
     }
 
@@ -86,9 +89,12 @@ def mpc_yaml_solver_options(path=os.path.join(ROOT, "config", "mpc.yaml")):
     return found
 
 
-def run_ours(tool, flags, config, out_path, steps, quick, extra):
-    """One bench_nmpc run: closed-loop episodes of `config`, instances dumped to out_path."""
+def run_ours(tool, flags, config, out_path, steps, quick, extra, model=None):
+    """One bench_nmpc run: closed-loop episodes of `config` with the MPC model `model` (None:
+    config/mpc.yaml's), instances dumped to out_path."""
     cmd = [tool, flags["config"], config, flags["out"], out_path]
+    if model is not None:
+        cmd += [flags["model"], model]
     if steps is not None:
         cmd += [flags["steps"], str(steps)]
     elif quick and flags["quick"]:
@@ -132,6 +138,7 @@ def compare(data, recs):
     cas["cpu_p99_ms"] = float(np.percentile([r["cpu_ms"] for r in recs], 99))
     out = {
         "name": data.get("name"),
+        "model": s.get("model"),
         "ph": int(s["ph"]), "ch": int(s["ch"]), "dt": float(s["dt"]),
         "constraints": "+".join(k for k in ("ds_fov", "auv_fov") if s[k]) or "bounds",
         "soft": bool(s["soft"]), "integrator": s["integrator"], "tol": float(s["tol"]),
@@ -173,7 +180,7 @@ def fmt(v, spec="%.2f"):
 
 
 def print_table(rows):
-    head = ("cfg", "ph/ch/dt", "constraints", "n",
+    head = ("cfg", "model", "ph/ch/dt", "constraints", "n",
             "ours med", "p90", "p99", "max", "it", "fail",
             "casadi med", "p90", "p99", "max", "it", "fail",
             "speedup", "dJ loop", "dJ 1e-8",
@@ -182,7 +189,8 @@ def print_table(rows):
     for r in rows:
         o = r["ours"] or {}
         c = r["casadi"]
-        lines.append((r["config"], "%d/%d/%g" % (r["ph"], r["ch"], r["dt"]), r["constraints"],
+        lines.append((r["config"], str(r.get("model")), "%d/%d/%g" % (r["ph"], r["ch"], r["dt"]),
+                      r["constraints"],
                       str(c["solves"]),
                       fmt(o.get("median_ms")), fmt(o.get("p90_ms")), fmt(o.get("p99_ms")),
                       fmt(o.get("max_ms")), fmt(o.get("iters_median"), "%g"),
@@ -204,6 +212,43 @@ def print_table(rows):
           % COST_FLOOR)
 
 
+def print_side_by_side(rows, models):
+    """Ours and CasADi per configuration, the models' columns side by side."""
+    stats_cols = (("med", "median_ms", "%.2f"), ("p90", "p90_ms", "%.2f"), ("p99", "p99_ms", "%.2f"),
+                  ("max", "max_ms", "%.2f"), ("it", "iters_median", "%g"), ("fail", "failures", "%d"),
+                  ("cpu med", "cpu_median_ms", "%.2f"))
+    by = {(r["config"], r.get("model")): r for r in rows}
+    configs = []
+    for r in rows:
+        if r["config"] not in configs:
+            configs.append(r["config"])
+    head = ["cfg", "side"]
+    for m in models:
+        head += ["%s %s" % (m, stats_cols[0][0])] + [c[0] for c in stats_cols[1:]]
+    lines = []
+    for c in configs:
+        for side in ("ours", "casadi", "casadi/ours"):
+            line = [c, side]
+            for m in models:
+                r = by.get((c, m))
+                for _, key, spec in stats_cols:
+                    if r is None:
+                        line.append("-")
+                    elif side == "casadi/ours":
+                        o, k = (r["ours"] or {}).get(key), r["casadi"].get(key)
+                        ok = key.endswith("_ms") and bool(o) and k is not None
+                        line.append(fmt(k / o if ok else None, "%.2fx"))
+                    else:
+                        line.append(fmt((r[side] or {}).get(key), spec))
+            lines.append(line)
+    widths = [max(len(h), *(len(l[k]) for l in lines)) for k, h in enumerate(head)]
+    print("  ".join(h.rjust(w) for h, w in zip(head, widths)))
+    for l in lines:
+        print("  ".join(v.rjust(w) for v, w in zip(l, widths)))
+    print("wall ms per solve (cpu med: CPU time of the solve); it = median Ipopt iterations; "
+          "fail = solves not solved/acceptable; casadi/ours = ratio of the times (the speed-up)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--json", metavar="FILE", help="also write the summary as a JSON list")
@@ -211,6 +256,9 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, help="closed-loop steps per configuration")
     ap.add_argument("--configs", default=",".join(CONFIG_NAMES),
                     help="comma-separated subset of i,ii,iii,iv")
+    ap.add_argument("--model", default="both", choices=MODEL_NAMES + ["both"],
+                    help="MPC model of both sides: fossen, thesis or both (default: both, one "
+                         "table each and the two side by side)")
     ap.add_argument("--bench-nmpc", help="path of the bench_nmpc executable")
     ap.add_argument("--instances-dir", help="keep the instance files here (default: a temp dir)")
     ap.add_argument("--from-instances", nargs="+", metavar="FILE",
@@ -241,22 +289,25 @@ def main(argv=None):
         ap.error("--repeat: must be >= 1, got %d" % args.repeat)
     if args.steps is not None and args.steps < 1:
         ap.error("--steps: must be >= 1, got %d" % args.steps)
+    models = MODEL_NAMES if args.model == "both" else [args.model]
     work = args.instances_dir or os.path.join("/tmp", "auv_docking_bench_%d" % os.getpid())
     os.makedirs(work, exist_ok=True)
 
-    files = []  # (config label, instance file)
+    files = []  # (config label, instance file or a function of the round giving one)
     if args.from_instances:
+        # Each file says its own model (settings.model); --model is not applied to them.
         files = [(os.path.splitext(os.path.basename(f))[0], f) for f in args.from_instances]
     elif args.generated:
         for c in configs:
-            steps = args.steps or (QUICK_STEPS[c] if args.quick else 4 * QUICK_STEPS[c])
-            path = os.path.join(work, "gen_%s.json" % c)
-            print("[bench] generating %d instances of config %s (%s, CasADi closed loop)"
-                  % (steps, c, args.scenario), flush=True)
-            data = make_instances.generate(c, steps, args.scenario)
-            with open(path, "w") as fh:
-                json.dump(data, fh)
-            files.append((c, path))
+            for m in models:
+                steps = args.steps or (QUICK_STEPS[c] if args.quick else 4 * QUICK_STEPS[c])
+                path = os.path.join(work, "gen_%s_%s.json" % (c, m))
+                print("[bench] generating %d instances of config %s, model %s (%s, CasADi closed "
+                      "loop)" % (steps, c, m, args.scenario), flush=True)
+                data = make_instances.generate(c, steps, args.scenario, overrides=dict(model=m))
+                with open(path, "w") as fh:
+                    json.dump(data, fh)
+                files.append((c, path))
     else:
         tool = find_bench_nmpc(args.bench_nmpc)
         if tool is None:
@@ -268,17 +319,23 @@ def main(argv=None):
             sys.stderr.write("[bench] %s --help shows no step-count flag; cannot pass --steps\n"
                              % tool)
             return 2
+        if not flags["model"]:
+            sys.stderr.write("[bench] %s --help shows no --model flag (an older build?): cannot "
+                             "run the %s model(s); rebuild it (scripts/setup)\n"
+                             % (tool, ", ".join(models)))
+            return 2
         extra = list(args.tool_arg)
         if args.ours_warm_start != "config":
             extra += ["--warm-start", args.ours_warm_start]
         for c in configs:
-            # Run lazily, round by round, so that our runs and CasADi's alternate in time
-            # (--repeat): slow phases of a shared machine then hit both sides alike.
-            def produce(r, c=c):
-                path = os.path.join(work, "ours_%s_%d.json" % (c, r))
-                run_ours(tool, flags, c, path, args.steps, args.quick, extra)
-                return path
-            files.append((c, produce))
+            for m in models:
+                # Run lazily, round by round, so that our runs and CasADi's alternate in time
+                # (--repeat): slow phases of a shared machine then hit both sides alike.
+                def produce(r, c=c, m=m):
+                    path = os.path.join(work, "ours_%s_%s_%d.json" % (c, m, r))
+                    run_ours(tool, flags, c, path, args.steps, args.quick, extra, m)
+                    return path
+                files.append((c, produce))
 
     yaml_opts = {} if args.generated else mpc_yaml_solver_options()
     rows = []
@@ -293,6 +350,12 @@ def main(argv=None):
                 first_paths.append(path)
             data = casadi_nmpc.load_instances(path)
             n = len(data["instances"])
+            model = data["settings"].get("model")
+            if r == 0:
+                n_smp, f_diff = casadi_nmpc.check_model_samples(data)
+                if n_smp:
+                    print("[bench] %s, model %s: f(x, u) of ours and CasADi at %d points: largest "
+                          "difference %.1e" % (label, model, n_smp, f_diff), flush=True)
             filled = {k: v for k, v in yaml_opts.items() if k not in data["settings"]}
             if filled:
                 data["settings"].update(filled)
@@ -300,8 +363,8 @@ def main(argv=None):
                     print("[bench] %s: from config/mpc.yaml (not in the dump): %s"
                           % (label, ", ".join("%s=%g" % kv for kv in sorted(filled.items()))))
             # The tol = 1e-8 cost check needs one round only.
-            print("[bench] CasADi on %s: %d instances (timed at tol %g%s)%s"
-                  % (label, n, float(data["settings"]["tol"]),
+            print("[bench] CasADi on %s, model %s: %d instances (timed at tol %g%s)%s"
+                  % (label, model, n, float(data["settings"]["tol"]),
                      ", re-solved at 1e-8" if r == 0 else "",
                      " round %d of %d" % (r + 1, args.repeat) if args.repeat > 1 else ""),
                   flush=True)
@@ -317,6 +380,7 @@ def main(argv=None):
         data = merged
         row = compare(data, recs)
         row["rounds"] = args.repeat
+        row["model_f_diff_max"] = f_diff if n_smp else None
         if round_cpu:
             # A shared machine's noise only slows a side down: the fastest round of each side is
             # the estimate of its own speed least disturbed by the others.
@@ -332,20 +396,37 @@ def main(argv=None):
         if args.check:
             bad = sum(bool(r.get("check") or r.get("tight_check")) for r in recs)
             row["self_check_failures"] = bad
-            print("[bench] self-check %s: %d of %d instances with problems" % (label, bad, n))
+            print("[bench] self-check %s (%s): %d of %d instances with problems"
+                  % (label, row["model"], bad, n))
             for k, r in enumerate(recs):
                 if r.get("check") or r.get("tight_check"):
                     print("   %d: %s" % (k, "; ".join(r.get("check", []) + r.get("tight_check", []))))
                     break
         rows.append(row)
-    print()
-    print_table(rows)
+    row_models = []
+    for r in rows:
+        if r.get("model") not in row_models:
+            row_models.append(r.get("model"))
+    for m in row_models:
+        print()
+        print("MPC model: %s" % m)
+        print_table([r for r in rows if r.get("model") == m])
+    if len(row_models) > 1:
+        print()
+        print("Both models side by side")
+        print_side_by_side(rows, row_models)
+    checked = [r for r in rows if r.get("model_f_diff_max") is not None]
+    if checked:
+        print("model check, f(x, u) of ours vs CasADi at bench_nmpc's sample points, largest "
+              "|difference| / max(1, |f|): %s"
+              % ", ".join("%s (%s) %.1e" % (r["config"], r.get("model"), r["model_f_diff_max"])
+                          for r in checked))
     for r in rows:
         rc = r.get("rounds_cpu_median_ms")
         if rc and len(rc["ours"]) > 1:
-            print("%s: CPU median per round, ours / CasADi [ms]: %s; fastest round of each side: "
-                  "%.2f / %.2f ms = %.2fx"
-                  % (r["config"], ", ".join("%.2f / %.2f" % oc for oc in zip(rc["ours"], rc["casadi"])),
+            print("%s (%s): CPU median per round, ours / CasADi [ms]: %s; fastest round of each "
+                  "side: %.2f / %.2f ms = %.2fx"
+                  % (r["config"], r.get("model"), ", ".join("%.2f / %.2f" % oc for oc in zip(rc["ours"], rc["casadi"])),
                      min(rc["ours"]), min(rc["casadi"]), r["speedup_best_rounds_cpu"]))
     if not args.generated and not args.from_instances:
         casadi_duals = args.ours_warm_start == "primal_dual"
@@ -374,16 +455,22 @@ def main(argv=None):
                       "monotonic clock, process = its getrusage calls; interposed: %s); CasADi's "
                       "Ipopt 3.14 default timing_statistics=no"
                       % (dumped["ipopt_clock_ours"], dumped.get("ipopt_clock_interposed")))
-    tight_bad = [r["config"] for r in rows
+    tight_bad = ["%s (%s)" % (r["config"], r.get("model")) for r in rows
                  if r["cost_rel_diff_max_tight"] is not None and r["cost_rel_diff_max_tight"] >= 1e-6]
     if tight_bad:
         print("WARNING: cost difference at tol 1e-8 >= 1e-6 for %s: the two sides do not solve the "
               "same problem" % ", ".join(tight_bad))
+    f_bad = ["%s (%s)" % (r["config"], r.get("model")) for r in rows
+             if r["model_f_diff_max"] is not None
+             and r["model_f_diff_max"] > casadi_nmpc.MODEL_SAMPLE_TOL]
+    if f_bad:
+        print("WARNING: f(x, u) of ours and CasADi differ by more than %g for %s: not the same model"
+              % (casadi_nmpc.MODEL_SAMPLE_TOL, ", ".join(f_bad)))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)
         print("[bench] wrote %s" % args.json)
-    return 1 if tight_bad else 0
+    return 1 if tight_bad or f_bad else 0
 
 
 if __name__ == "__main__":

@@ -414,6 +414,120 @@ class CompareTest(unittest.TestCase):
         self.assertEqual(row["cost_rel_diff_max_tight"], 0.0)
 
 
+class ModelSamplesTest(unittest.TestCase):
+    def samples(self, model, veh, n=6):
+        # Written by the NumPy model (bench_nmpc writes them with our C++ model).
+        rng = np.random.default_rng(11)
+        out = []
+        for _ in range(n):
+            x, u = rng.normal(size=12), rng.uniform(-40, 40, 8)
+            tau = rng.normal(size=6) if model == "fossen" else np.zeros(6)
+            xdot = ocp_numpy.mpc_f(veh, x, u, tau if model == "fossen" else None, model,
+                                   0.01 if model == "fossen" else None)
+            out.append({"x": x.tolist(), "u": u.tolist(), "tau_hat": tau.tolist(),
+                        "xdot": xdot.tolist()})
+        return out
+
+    def test_model_samples_agree_and_a_wrong_model_is_seen(self):
+        d = make_instances.default_vehicle()
+        d.update(r_g=[0.01, -0.02, -0.03], r_b=[0.0, 0.01, 0.04], weight=120.0)
+        veh = ocp_numpy.Vehicle(d)
+        for model in ("fossen", "thesis"):
+            data = {"settings": settings("iv", model=model), "vehicle": d,
+                    "model_samples": self.samples(model, veh)}
+            n, diff = casadi_nmpc.check_model_samples(data)
+            self.assertEqual(n, 6)
+            self.assertLess(diff, casadi_nmpc.MODEL_SAMPLE_TOL)
+        # Samples of the thesis model checked as fossen (the Coriolis and quadratic terms
+        # missing), or with another damping smoothing: seen.
+        data = {"settings": settings("iv", model="fossen"), "vehicle": d,
+                "model_samples": self.samples("thesis", veh)}
+        self.assertGreater(casadi_nmpc.check_model_samples(data)[1], 1e-3)
+        data = {"settings": settings("iv", model="fossen", damping_smoothing=0.2), "vehicle": d,
+                "model_samples": self.samples("fossen", veh)}
+        self.assertGreater(casadi_nmpc.check_model_samples(data)[1], 1e-6)
+        self.assertEqual(casadi_nmpc.check_model_samples({"settings": {}, "vehicle": d}), (0, None))
+
+    def test_side_by_side_table(self):
+        import contextlib
+        import io
+        rows = []
+        for model, ours_ms in (("fossen", 2.0), ("thesis", 1.0)):
+            st = dict(median_ms=ours_ms, p90_ms=2 * ours_ms, p99_ms=3 * ours_ms, max_ms=4 * ours_ms,
+                      iters_median=3.0, failures=0, solves=10, cpu_median_ms=ours_ms)
+            cas = {k: (v * 5 if k.endswith("_ms") else v) for k, v in st.items()}
+            rows.append({"config": "ii", "model": model, "ours": st, "casadi": cas})
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            run_bench.print_side_by_side(rows, ["fossen", "thesis"])
+        lines = buf.getvalue().splitlines()
+        self.assertIn("fossen med", lines[0])
+        self.assertIn("thesis med", lines[0])
+        ours = lines[1].split()
+        self.assertEqual(ours[:2], ["ii", "ours"])
+        self.assertEqual(ours[2:9], ["2.00", "4.00", "6.00", "8.00", "3", "0", "2.00"])
+        self.assertEqual(ours[9:16], ["1.00", "2.00", "3.00", "4.00", "3", "0", "1.00"])
+        self.assertEqual(lines[2].split()[2], "10.00")
+        self.assertEqual(lines[3].split()[2:4], ["5.00x", "5.00x"])
+
+
+def offset_vehicle_yaml(path):
+    """config/bluerov2_heavy.yaml with every restoring and coupling term switched on: slightly
+    heavy, the COG below and off the origin (full M_RB), the COB above it."""
+    with open(os.path.join(run_bench.ROOT, "config", "bluerov2_heavy.yaml")) as fh:
+        text = fh.read()
+    for key, value in (("weight", "113.5"), ("r_g", "[0.005, -0.003, -0.02]"),
+                       ("r_b", "[0.0, 0.0, 0.01]")):
+        text, n = __import__("re").subn(r"(?m)^(  %s: ).*$" % key, r"\g<1>" + value, text)
+        assert n == 1, key
+    with open(path, "w") as fh:
+        fh.write(text)
+
+
+class CppComparisonTest(unittest.TestCase):
+    """Our C++ NMPC (bench_nmpc, built by scripts/setup) and the comparator on the same instances:
+    the same model f(x, u) and the same optimum, for both MPC models."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tool = run_bench.find_bench_nmpc()
+        if cls.tool is None:
+            raise unittest.SkipTest("bench_nmpc not built (scripts/setup)")
+        if not run_bench.tool_flags(cls.tool)["model"]:
+            raise unittest.SkipTest("%s has no --model flag (an older build)" % cls.tool)
+
+    def run_tool(self, model, d):
+        import subprocess
+        veh = os.path.join(d, "vehicle.yaml")
+        offset_vehicle_yaml(veh)
+        out = os.path.join(d, "inst_%s.json" % model)
+        cmd = [self.tool, "--config", "iv", "--model", model, "--steps", "6", "--out", out,
+               "--vehicle", veh, "--warm-start", "primal"]
+        r = subprocess.run(cmd, cwd=run_bench.ROOT, capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        return casadi_nmpc.load_instances(out)
+
+    def test_same_model_and_same_optimum(self):
+        import tempfile
+        with tempfile.TemporaryDirectory() as d:
+            for model in ("fossen", "thesis"):
+                data = self.run_tool(model, d)
+                self.assertEqual(data["settings"]["model"], model)
+                self.assertNotEqual(data["vehicle"]["r_g"], [0.0, 0.0, 0.0])
+                n, diff = casadi_nmpc.check_model_samples(data)
+                self.assertGreater(n, 0)
+                self.assertLess(diff, casadi_nmpc.MODEL_SAMPLE_TOL, model)
+                if model == "thesis":
+                    for inst in data["instances"]:
+                        self.assertEqual(inst["tau_hat"], [0.0] * 6)
+                recs = casadi_nmpc.run_file(data, tight=True, check=True)
+                row = run_bench.compare(data, recs)
+                self.assertEqual(row["cost_compared_tight"], len(data["instances"]), model)
+                self.assertLess(row["cost_rel_diff_max_tight"], 1e-6, model)
+                for r in recs:
+                    self.assertEqual(r["check"] + r["tight_check"], [], model)
+
+
 class RunnerTest(unittest.TestCase):
     def test_flags_read_from_help(self):
         import tempfile
@@ -424,8 +538,12 @@ class RunnerTest(unittest.TestCase):
                          "[--steps N] [--no-tight]'\n")
             os.chmod(tool, 0o755)
             f = run_bench.tool_flags(tool)
-            self.assertEqual((f["config"], f["out"], f["steps"], f["quick"]),
-                             ("--config", "--output", "--steps", None))
+            self.assertEqual((f["config"], f["out"], f["steps"], f["quick"], f["model"]),
+                             ("--config", "--output", "--steps", None, None))
+            with open(tool, "w") as fh:
+                fh.write("#!/bin/sh\necho 'usage: bench_nmpc --config i --out FILE "
+                         "[--model fossen|thesis]'\n")
+            self.assertEqual(run_bench.tool_flags(tool)["model"], "--model")
 
     def test_mpc_yaml_options(self):
         import tempfile
