@@ -1,12 +1,18 @@
 // bench_nmpc: closed-loop episodes of the docking NMPC on its own model (SPEC §8), every solve
 // instance dumped to JSON for the CasADi comparator (bench/casadi_nmpc.py), and our statistics.
 //
-//   bench_nmpc --config NAME --out FILE [--episodes N] [--steps N] [--scenario vertical|static]
-//              [--input-weight X] [--warm-start primal|primal_dual] [--mu-strategy S]
-//              [--mu-init X] [--no-tight] [--mpc FILE] [--vehicle FILE]
+//   bench_nmpc --config NAME --out FILE [--model fossen|thesis] [--episodes N] [--steps N]
+//              [--scenario vertical|static] [--input-weight X] [--warm-start primal|primal_dual]
+//              [--mu-strategy S] [--mu-init X] [--no-tight] [--mpc FILE] [--vehicle FILE]
+//              [--model-samples N]
 //
 // Paths default to config/mpc.yaml and config/bluerov2_heavy.yaml relative to the working
-// directory (the repository root, as bench/run_bench.py runs it).
+// directory (the repository root, as bench/run_bench.py runs it). --model overrides mpc.model
+// (--model thesis also switches mpc.offset_free off: (4.2) has no wrench offset).
+// The dump carries the MPC model (settings.model, damping_smoothing), every vehicle parameter the
+// model uses, each solve's wrench offset τ̂ (instance tau_hat, held over the horizon), and
+// `model_samples`: ẋ = f(x, u) of our MPC model at N seeded random states, inputs and τ̂, so that
+// the comparator checks its model against ours before it compares any solve.
 // Configurations (SPEC §8 and the benchmark issue), all soft FOV constraints, Euler, exact Hessian:
 //   i    ph = 25, ch = 15, dt = 0.02, DS FOV, prediction on
 //   ii   (i) + AUV FOV
@@ -56,11 +62,14 @@ struct Options {
   bool tight = true;
   bool eliminate_held = false;
   std::string ipopt_clock;
+  std::string model;
+  int model_samples = 20;
 };
 
 void usage(FILE* f) {
   std::fprintf(f,
-               "usage: bench_nmpc --config i|ii|iii|iv --out FILE [--episodes N] [--steps N]\n"
+               "usage: bench_nmpc --config i|ii|iii|iv --out FILE [--model fossen|thesis]\n"
+               "                  [--episodes N] [--steps N] [--model-samples N]\n"
                "                  [--scenario vertical|static] [--input-weight X]\n"
                "                  [--warm-start primal|primal_dual] [--mu-strategy monotone|adaptive]\n"
                "                  [--mu-init X] [--eliminate-held] [--no-tight] [--mpc FILE]\n"
@@ -82,6 +91,13 @@ Options parseArgs(int argc, char** argv) {
       o.config = value();
     } else if (a == "--out") {
       o.out = value();
+    } else if (a == "--model") {
+      o.model = value();
+      if (o.model != "fossen" && o.model != "thesis")
+        throw std::runtime_error("--model: fossen or thesis, got " + o.model);
+    } else if (a == "--model-samples") {
+      o.model_samples = std::stoi(value());
+      if (o.model_samples < 0) throw std::runtime_error("--model-samples: must be >= 0");
     } else if (a == "--episodes") {
       o.episodes = std::stoi(value());
     } else if (a == "--steps") {
@@ -137,6 +153,11 @@ MpcSettings configSettings(const Options& o) {
   } else {
     throw std::runtime_error("--config: unknown configuration '" + o.config +
                              "' (expected i, ii, iii, iv)");
+  }
+  if (!o.model.empty()) {
+    s.model.kind = o.model == "fossen" ? ModelKind::kFossen : ModelKind::kThesis;
+    // The thesis model (4.2) has no wrench offset: its runs have no offset-free estimate.
+    if (s.model.kind == ModelKind::kThesis) s.offset_free.enabled = false;
   }
   if (o.input_weight >= 0.0) s.input_weight = o.input_weight;
   if (!o.ipopt_clock.empty()) s.ipopt_clock = o.ipopt_clock;
@@ -224,7 +245,7 @@ class TightSolver {
     t.acceptable_tol = 1e-8;
     t.max_iter = 500;
     t.time_budget_ms = 0.0;
-    MpcModel model(auv.params, s.model);
+    MpcModel model(auv.params, t.model);
     nlp_ = new DockingNlp(t, model, auv.camera);
     app_ = IpoptApplicationFactory();
     // The loop's options (mpc_settings.h ipoptOptions) with the tight tolerances, primal start.
@@ -242,6 +263,7 @@ class TightSolver {
       nlp_->setDsPyramid(i, fovPyramid(poseOf(xd), ds_camera_));
       nlp_->setDsPosition(i, xd.segment<3>(idx::kPos));
     }
+    nlp_->setWrenchOffset(r.wrench_estimate);
     nlp_->setPrimalGuess(r.guess_u, r.guess_x);
     nlp_->clearDualGuess();
     nlp_->setDeadline({}, false);
@@ -296,6 +318,9 @@ int main(int argc, char** argv) {
   j.key("ch"); j.num(ch); j.s += ",";
   j.key("dt"); j.num(s.dt); j.s += ",";
   j.key("integrator"); j.str(integratorName(s.integrator)); j.s += ",";
+  j.key("model"); j.str(toString(s.model.kind)); j.s += ",";
+  j.key("damping_smoothing"); j.num(s.model.damping_smoothing); j.s += ",";
+  j.key("offset_free"); j.s += s.offset_free.enabled ? "true" : "false"; j.s += ",";
   j.key("ds_fov"); j.s += s.ds_fov ? "true" : "false"; j.s += ",";
   j.key("auv_fov"); j.s += s.auv_fov ? "true" : "false"; j.s += ",";
   j.key("soft"); j.s += s.soft ? "true" : "false"; j.s += ",";
@@ -359,7 +384,11 @@ int main(int argc, char** argv) {
   j.key("vehicle");
   j.s += "{";
   j.key("mass_diag"); j.vec(veh.params.totalMassDiagonal()); j.s += ",";
+  j.key("mass"); j.num(veh.params.mass); j.s += ",";
+  j.key("inertia"); j.vec(veh.params.inertia); j.s += ",";
+  j.key("added_mass"); j.vec(veh.params.added_mass); j.s += ",";
   j.key("linear_damping"); j.vec(veh.params.linear_damping); j.s += ",";
+  j.key("quadratic_damping"); j.vec(veh.params.quadratic_damping); j.s += ",";
   j.key("tcm");
   j.s += "[";
   for (int r = 0; r < 6; ++r) {
@@ -380,6 +409,33 @@ int main(int argc, char** argv) {
     j.vec(pyr_body.normals[k]);
   }
   j.s += "]},";
+  {
+    // ẋ = f(x, u) of our MPC model with a τ̂ at seeded random points: the comparator's model must
+    // give the same (bench/casadi_nmpc.py check_model_samples).
+    j.key("model_samples");
+    j.s += "[";
+    std::mt19937 rng(4242);
+    std::uniform_real_distribution<double> unif(-1.0, 1.0);
+    for (int k = 0; k < opt.model_samples; ++k) {
+      Vec12 x;
+      Vec8 u;
+      Vec6 tau;
+      for (int q = 0; q < 12; ++q) x(q) = (q >= 3 && q < 6 ? 0.6 : 1.0) * unif(rng);
+      for (int q = 0; q < 8; ++q) u(q) = veh.params.thrust_max * unif(rng);
+      for (int q = 0; q < 6; ++q) tau(q) = (q < 3 ? 3.0 : 0.3) * unif(rng);
+      if (s.model.kind == ModelKind::kThesis) tau.setZero();
+      MpcModel model(veh.params, s.model);
+      model.setWrenchOffset(tau);
+      if (k) j.s += ",";
+      j.s += "{";
+      j.key("x"); j.vec(x); j.s += ",";
+      j.key("u"); j.vec(u); j.s += ",";
+      j.key("tau_hat"); j.vec(tau); j.s += ",";
+      j.key("xdot"); j.vec(model.f(x, u));
+      j.s += "}";
+    }
+    j.s += "],";
+  }
   j.key("instances");
   j.s += "[";
 
@@ -409,7 +465,8 @@ int main(int argc, char** argv) {
     ds_set.type = opt.scenario == "vertical" ? DisturbanceType::kVerticalOscillation
                                              : DisturbanceType::kNone;
     DisturbanceProfile dist(ds_set);
-    ModelPlant plant(veh, veh, x_auv0, x_ds0, 0.002);
+    // The plant is the MPC's own model (the same kind and smoothing).
+    ModelPlant plant(veh, veh, x_auv0, x_ds0, 0.002, s.model);
     MpcController mpc(s, veh, veh);
     bool docked = false;
     for (int k = 0; k < steps; ++k) {
@@ -472,6 +529,7 @@ int main(int argc, char** argv) {
           j.s += "]";
         }
         j.s += "],";
+        j.key("tau_hat"); j.vec(r.wrench_estimate); j.s += ",";
         j.key("guess_u");
         j.s += "[";
         for (int c = 0; c < ch; ++c) {
