@@ -605,12 +605,13 @@ int main(int argc, char** argv) {
     sum_lin += lin_ms[k];
   }
   std::printf(
-      "config %s (%s, ph=%d ch=%d dt=%g, ds_fov=%d auv_fov=%d soft=%d, eps=%g): %zu solves, "
+      "config %s (%s, model %s, ph=%d ch=%d dt=%g, ds_fov=%d auv_fov=%d soft=%d, eps=%g): "
+      "%zu solves, "
       "median %.3f ms, p90 %.3f, p99 %.3f, max %.3f ms (CPU median %.3f, p99 %.3f ms), "
       "median iters %.0f, failures %d "
       "(fallbacks %d); time in evals %.0f%%, in MUMPS %.0f%%; docked %d/%d episodes "
       "(first at %.2f s)\n",
-      opt.config.c_str(), opt.scenario.c_str(), ph, ch, s.dt, s.ds_fov, s.auv_fov, s.soft,
+      opt.config.c_str(), opt.scenario.c_str(), toString(s.model.kind), ph, ch, s.dt, s.ds_fov, s.auv_fov, s.soft,
       s.input_weight, ms.size(), percentile(ms, 0.5), percentile(ms, 0.9), percentile(ms, 0.99),
       percentile(ms, 1.0), percentile(cpu_ms, 0.5), percentile(cpu_ms, 0.99),
       percentile(iters, 0.5), failures, fallbacks,
