@@ -97,7 +97,7 @@ class ModelTest(unittest.TestCase):
 
     def test_fossen_sees_the_munk_moment(self):
         # Surge u and heave w at zero rates: the pitch moment of C_A is (A11 - A33) u w (6.54),
-        # the destabilising moment the thesis model cannot see (SPEC §3's reason for fossen).
+        # the destabilising moment the thesis model cannot see.
         veh = vehicle()
         u_, w_ = 0.4, -0.2
         x = np.zeros(12)
