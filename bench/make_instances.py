@@ -44,7 +44,7 @@ DEFAULT_SETTINGS = dict(
     q_diag=[1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0],
     qt_diag=[0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4],
     # config/mpc.yaml's S (the thesis's is I8).
-    s_diag=[0.01] * 8, input_weight=1e-4, thrust_min=-40.0, thrust_max=40.0,
+    s_diag=[1.0] * 8, input_weight=1e-6, thrust_min=-40.0, thrust_max=40.0,
     tol=1e-6, acceptable_tol=1e-4, acceptable_iter=3, max_iter=50,
     mu_strategy="monotone", mu_init=1e-3,
     # Optional keys (mpc_settings.h defaults); the comparator passes them to Ipopt when present.
