@@ -27,6 +27,7 @@
 
 #include <IpIpoptApplication.hpp>
 
+#include "auv_docking/config/command_line.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/docking.h"
@@ -58,64 +59,31 @@ struct Options {
   std::string ipopt_clock;
 };
 
-void usage(FILE* f) {
-  std::fprintf(f,
-               "usage: bench_nmpc --config i|ii|iii|iv --out FILE [--episodes N] [--steps N]\n"
-               "                  [--scenario vertical|static] [--input-weight X]\n"
-               "                  [--warm-start primal|primal_dual] [--mu-strategy monotone|adaptive]\n"
-               "                  [--mu-init X] [--eliminate-held] [--no-tight] [--mpc FILE]\n"
-               "                  [--vehicle FILE] [--ipopt-clock wall|process]\n");
-}
-
 Options parseArgs(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::runtime_error(a + ": missing value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      usage(stdout);
-      std::exit(0);
-    } else if (a == "--config") {
-      o.config = value();
-    } else if (a == "--out") {
-      o.out = value();
-    } else if (a == "--episodes") {
-      o.episodes = std::stoi(value());
-    } else if (a == "--steps") {
-      o.steps = std::stoi(value());
-    } else if (a == "--scenario") {
-      o.scenario = value();
-    } else if (a == "--input-weight") {
-      o.input_weight = std::stod(value());
-    } else if (a == "--warm-start") {
-      o.warm_start = value();
-    } else if (a == "--mu-strategy") {
-      o.mu_strategy = value();
-    } else if (a == "--mu-init") {
-      o.mu_init = std::stod(value());
-    } else if (a == "--eliminate-held") {
-      o.eliminate_held = true;
-    } else if (a == "--no-tight") {
-      o.tight = false;
-    } else if (a == "--mpc") {
-      o.mpc_file = value();
-    } else if (a == "--vehicle") {
-      o.vehicle_file = value();
-    } else if (a == "--ipopt-clock") {
-      o.ipopt_clock = value();
-      if (o.ipopt_clock != "wall" && o.ipopt_clock != "process")
-        throw std::runtime_error("--ipopt-clock: wall or process, got " + o.ipopt_clock);
-    } else {
-      throw std::runtime_error("unknown argument " + a);
-    }
-  }
-  if (o.config.empty()) throw std::runtime_error("--config is required");
-  if (o.episodes < 1) throw std::runtime_error("--episodes: must be >= 1");
-  if (o.scenario != "vertical" && o.scenario != "static")
-    throw std::runtime_error("--scenario: must be vertical or static, got " + o.scenario);
+  bool no_tight = false;
+  CommandLine cl("bench_nmpc", "--config i|ii|iii|iv --out FILE [options]",
+                 "Closed-loop episodes of the NMPC on its own model; every solve instance is "
+                 "dumped to FILE for bench/casadi_nmpc.py.");
+  cl.text("--config", &o.config, "NAME", "benchmark configuration", {"i", "ii", "iii", "iv"})
+      .text("--out", &o.out, "FILE", "JSON dump of every solve instance")
+      .integer("--episodes", &o.episodes, "N", "closed-loop episodes (default 1)", 1)
+      .integer("--steps", &o.steps, "N", "solves per episode (default: 4 s of control periods)", 1)
+      .text("--scenario", &o.scenario, "NAME", "DS motion (default vertical)", {"vertical", "static"})
+      .number("--input-weight", &o.input_weight, "X", "input-increment weight (default: mpc.yaml's)", 0.0)
+      .text("--warm-start", &o.warm_start, "MODE", "warm start (default: mpc.yaml's)",
+            {"primal", "primal_dual"})
+      .text("--mu-strategy", &o.mu_strategy, "S", "Ipopt mu_strategy", {"monotone", "adaptive"})
+      .number("--mu-init", &o.mu_init, "X", "Ipopt mu_init", 0.0, true)
+      .flag("--eliminate-held", &o.eliminate_held, "eliminate the held-input copies")
+      .flag("--no-tight", &no_tight, "skip our re-solve at tol 1e-8")
+      .text("--mpc", &o.mpc_file, "FILE", "MPC config (default config/mpc.yaml)")
+      .text("--vehicle", &o.vehicle_file, "FILE", "vehicle config (default config/bluerov2_heavy.yaml)")
+      .text("--ipopt-clock", &o.ipopt_clock, "CLOCK", "Ipopt's timing clock", {"wall", "process"})
+      .required("--config")
+      .required("--out");
+  cl.parseOrExit(argc, argv);
+  o.tight = !no_tight;
   return o;
 }
 
@@ -275,7 +243,6 @@ int main(int argc, char** argv) {
     veh = loadVehicleConfig(opt.vehicle_file);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_nmpc: %s\n", e.what());
-    usage(stderr);
     return 2;
   }
   const int steps = opt.steps > 0 ? opt.steps : static_cast<int>(std::lround(4.0 / s.dt));

@@ -28,6 +28,7 @@
 
 #include <unistd.h>
 
+#include "auv_docking/config/command_line.h"
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
@@ -173,56 +174,24 @@ void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, c
   }
 }
 
-void usage(std::FILE* f) {
-  std::fprintf(f,
-               "usage: evaluate [--root DIR] [--out DIR] [--only SUBSTRING] [--settle S] "
-               "[--timeout S] [--soft true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]\n");
-}
-
 Options parseArgs(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "evaluate: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    auto number = [&](const std::string& v) {
-      char* end = nullptr;
-      const double x = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !std::isfinite(x) || x < 0) {
-        std::fprintf(stderr, "evaluate: %s: expected a number >= 0, got '%s'\n", a.c_str(), v.c_str());
-        std::exit(2);
-      }
-      return x;
-    };
-    if (a == "--root") o.root = next();
-    else if (a == "--out") o.out = next();
-    else if (a == "--only") o.only = next();
-    else if (a == "--settle") o.settle = number(next());
-    else if (a == "--timeout") o.timeout = number(next());
-    else if (a == "--budget-ms") o.budget_ms = number(next());
-    else if (a == "--soft") {
-      const std::string v = next();
-      if (v != "true" && v != "false") {
-        std::fprintf(stderr, "evaluate: --soft: expected true or false, got '%s'\n", v.c_str());
-        std::exit(2);
-      }
-      o.soft = v == "true";
-    } else if (a == "--no-write") o.write = false;
-    else if (a == "--trajectories") o.trajectories = next();
-    else if (a == "-h" || a == "--help") {
-      usage(stdout);
-      std::exit(0);
-    } else {
-      std::fprintf(stderr, "evaluate: unknown argument '%s'\n", a.c_str());
-      usage(stderr);
-      std::exit(2);
-    }
-  }
+  bool soft = true, no_write = false;
+  CommandLine cl("evaluate", "[options]",
+                 "The chapter-6 grid in-process and in lockstep; writes OUT/evaluation.md and "
+                 "OUT/evaluation.json.");
+  cl.text("--root", &o.root, "DIR", "package root holding config/ (default: found)")
+      .text("--out", &o.out, "DIR", "where evaluation.md and evaluation.json go (default ROOT/results)")
+      .text("--only", &o.only, "SUBSTRING", "only the rows whose name contains SUBSTRING")
+      .number("--settle", &o.settle, "S", "settle window after docking (default 2)", 0.0)
+      .number("--timeout", &o.timeout, "S", "simulated timeout (default: the scenario's)", 0.0)
+      .boolean("--soft", &soft, "soft FOV constraints (default: config/mpc.yaml's)")
+      .number("--budget-ms", &o.budget_ms, "MS", "wall-clock budget per solve (default 0: none)", 0.0)
+      .text("--trajectories", &o.trajectories, "DIR", "write per-row CSVs to DIR")
+      .flag("--no-write", &no_write, "print the table only");
+  cl.parseOrExit(argc, argv);
+  if (cl.given("--soft")) o.soft = soft ? 1 : 0;
+  o.write = !no_write;
   if (o.out.empty()) o.out = o.root + "/results";
   return o;
 }

@@ -16,6 +16,7 @@
 #include <iostream>
 #include <string>
 
+#include "auv_docking/config/command_line.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/mpc_model.h"
 
@@ -33,67 +34,20 @@ std::string defaultConfig() {
   return relative;
 }
 
-void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: model_demo [--config FILE] [--duration S] [--surge-force N] [--dt S] "
-               "[--print-every S]\n"
-               "  --config FILE     vehicle config (default config/bluerov2_heavy.yaml)\n"
-               "  --duration S      simulated time [s] (default 10)\n"
-               "  --surge-force N   commanded surge force tau_x [N] (default 20)\n"
-               "  --dt S            RK4 step [s] (default 0.001)\n"
-               "  --print-every S   table period [s] (default 0.5)\n");
-}
-
-/** A strictly positive finite number from argv, or exit 2. */
-double positiveArg(const std::string& flag, const char* text) {
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
-  if (end == text || *end != '\0' || !std::isfinite(v) || v <= 0.0) {
-    std::fprintf(stderr, "model_demo: %s: expected a positive number, got '%s'\n", flag.c_str(),
-                 text);
-    std::exit(2);
-  }
-  return v;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string config_file = defaultConfig();
   double duration = 10.0, surge_force = 20.0, dt = 1e-3, print_every = 0.5;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "-h" || arg == "--help") {
-      usage(stdout);
-      return 0;
-    }
-    if (i + 1 >= argc) {
-      std::fprintf(stderr, "model_demo: %s needs a value\n", arg.c_str());
-      usage(stderr);
-      return 2;
-    }
-    const char* value = argv[++i];
-    if (arg == "--config") {
-      config_file = value;
-    } else if (arg == "--duration") {
-      duration = positiveArg(arg, value);
-    } else if (arg == "--surge-force") {
-      char* end = nullptr;
-      surge_force = std::strtod(value, &end);
-      if (end == value || *end != '\0' || !std::isfinite(surge_force)) {
-        std::fprintf(stderr, "model_demo: --surge-force: expected a number, got '%s'\n", value);
-        return 2;
-      }
-    } else if (arg == "--dt") {
-      dt = positiveArg(arg, value);
-    } else if (arg == "--print-every") {
-      print_every = positiveArg(arg, value);
-    } else {
-      std::fprintf(stderr, "model_demo: unknown option %s\n", arg.c_str());
-      usage(stderr);
-      return 2;
-    }
-  }
+  CommandLine cl("model_demo", "[options]",
+                 "An open-loop surge step on the MPC model (4.2) against the analytic first-order "
+                 "response.");
+  cl.text("--config", &config_file, "FILE", "vehicle config (default config/bluerov2_heavy.yaml)")
+      .number("--duration", &duration, "S", "simulated time (default 10)", 0.0, true)
+      .number("--surge-force", &surge_force, "N", "surge force (default 20)")
+      .number("--dt", &dt, "S", "RK4 step (default 0.001)", 0.0, true)
+      .number("--print-every", &print_every, "S", "print interval (default 0.5)", 0.0, true);
+  cl.parseOrExit(argc, argv);
 
   VehicleConfig config;
   try {

@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "auv_docking/config/command_line.h"
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
@@ -241,82 +242,54 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   return s.str();
 }
 
-void usage(std::FILE* f) {
-  std::fprintf(f,
-               "usage: montecarlo --profile static|vertical|lateral|current "
-               "(--seeds FIRST:LAST[:STRIDE] --jsonl FILE | --seed S --replay [--csv FILE])\n"
-               "                  [--root DIR] [--timeout S] [--settle S]\n");
-}
-
-long parseLong(const std::string& flag, const std::string& v) {
-  char* end = nullptr;
-  const long x = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || x < 0) {
-    std::fprintf(stderr, "montecarlo: %s: expected a non-negative integer, got '%s'\n", flag.c_str(),
-                 v.c_str());
-    std::exit(2);
-  }
-  return x;
-}
-
 Options parseArgs(int argc, char** argv) {
   Options o;
-  bool have_seeds = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "montecarlo: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    auto number = [&](const std::string& v) {
-      char* end = nullptr;
-      const double x = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !std::isfinite(x) || x <= 0) {
-        std::fprintf(stderr, "montecarlo: %s: expected a number > 0, got '%s'\n", a.c_str(), v.c_str());
-        std::exit(2);
-      }
-      return x;
-    };
-    if (a == "--root") o.root = next();
-    else if (a == "--profile") o.profile = next();
-    else if (a == "--seed") {
-      o.first = o.last = parseLong(a, next());
-      have_seeds = true;
-    } else if (a == "--seeds") {
-      const std::string v = next();
-      std::vector<std::string> parts;
-      std::stringstream ss(v);
-      std::string part;
-      while (std::getline(ss, part, ':')) parts.push_back(part);
-      if (parts.size() < 2 || parts.size() > 3) {
-        std::fprintf(stderr, "montecarlo: --seeds: expected FIRST:LAST[:STRIDE], got '%s'\n", v.c_str());
-        std::exit(2);
-      }
-      o.first = parseLong(a, parts[0]);
-      o.last = parseLong(a, parts[1]);
-      if (parts.size() == 3) o.stride = std::max(1L, parseLong(a, parts[2]));
-      have_seeds = true;
-    } else if (a == "--replay") o.replay = true;
-    else if (a == "--jsonl") o.jsonl = next();
-    else if (a == "--csv") o.csv = next();
-    else if (a == "--timeout") o.timeout = number(next());
-    else if (a == "--settle") o.settle = number(next());
-    else if (a == "-h" || a == "--help") {
-      usage(stdout);
-      std::exit(0);
-    } else {
-      std::fprintf(stderr, "montecarlo: unknown argument '%s'\n", a.c_str());
-      usage(stderr);
-      std::exit(2);
-    }
-  }
-  if (o.profile.empty() || !have_seeds || (!o.replay && o.jsonl.empty())) {
-    usage(stderr);
+  long seed = -1;
+  CommandLine cl("montecarlo",
+                 "--profile NAME (--seeds FIRST:LAST[:STRIDE] --jsonl FILE | --seed S --replay "
+                 "[--csv FILE]) [options]",
+                 "One worker of the seeded campaign; scripts/montecarlo runs and aggregates these.");
+  cl.text("--profile", &o.profile, "NAME", "disturbance profile",
+          {"static", "vertical", "lateral", "current"})
+      .custom("--seeds", "FIRST:LAST[:STRIDE]", "the seeds to run, one JSON line each",
+              [&o](const std::string& v) {
+                std::vector<long> parts;
+                std::stringstream ss(v);
+                std::string part;
+                while (std::getline(ss, part, ':')) {
+                  char* end = nullptr;
+                  const long x = std::strtol(part.c_str(), &end, 10);
+                  if (part.empty() || *end != '\0' || x < 0) {
+                    throw CommandLineError("expected FIRST:LAST[:STRIDE] of whole numbers >= 0");
+                  }
+                  parts.push_back(x);
+                }
+                if (parts.size() < 2 || parts.size() > 3) {
+                  throw CommandLineError("expected FIRST:LAST[:STRIDE]");
+                }
+                if (parts.size() == 3 && parts[2] < 1) throw CommandLineError("STRIDE must be >= 1");
+                o.first = parts[0];
+                o.last = parts[1];
+                o.stride = parts.size() == 3 ? parts[2] : 1;
+              })
+      .integer("--seed", &seed, "S", "one seed (with --replay)", 0)
+      .flag("--replay", &o.replay, "run the one seed and print it in detail")
+      .text("--jsonl", &o.jsonl, "FILE", "append one JSON line per run to FILE")
+      .text("--csv", &o.csv, "FILE", "with --replay: write the trajectory to FILE")
+      .text("--root", &o.root, "DIR", "package root holding config/ (default: found)")
+      .number("--timeout", &o.timeout, "S", "simulated timeout per run (default 20)", 0.0, true)
+      .number("--settle", &o.settle, "S", "settle window after docking (default 1)", 0.0, true)
+      .required("--profile");
+  cl.parseOrExit(argc, argv);
+  auto fail = [&](const std::string& why) {
+    std::fprintf(stderr, "montecarlo: %s\n(montecarlo --help lists the options)\n", why.c_str());
     std::exit(2);
-  }
+  };
+  if (cl.given("--seed") && cl.given("--seeds")) fail("--seed and --seeds exclude each other");
+  if (cl.given("--seed")) o.first = o.last = seed;
+  if (!cl.given("--seed") && !cl.given("--seeds")) fail("--seeds FIRST:LAST or --seed S is required");
+  if (!o.replay && o.jsonl.empty()) fail("--jsonl FILE is required (or --replay)");
+  if (o.replay && !cl.given("--seed")) fail("--replay runs one seed: give --seed S");
   return o;
 }
 
