@@ -82,8 +82,8 @@ mpc:
     warm_start: primal_dual
     # true: the warm start's states are re-simulated from the measured x_0 under the shifted
     # inputs (the MPC model), so the guess meets every dynamics row despite model mismatch; false:
-    # the previous plan's states, shifted. Measured on the ODE plant (in-process, ph 25, both FOVs):
-    # 90th-percentile solve 5.3 -> 3.9 ms (static), 4.4 -> 3.1 ms (vertical), same docking times.
+    # the previous plan's states, shifted. On the ODE plant it shortens the slow solves of the
+    # approach phase at the same docking times (results/bench.md, "Iterations").
     warm_start_rollout: true
     # bound_push / bound_frac (and the warm-start versions): how far the initial point is moved
     # into the interior of the bounds. Ipopt's 1e-2 would move saturated thrusts by 0.4 N every
@@ -94,57 +94,52 @@ mpc:
     # Sparse symmetric indefinite solver of the KKT systems. ldl: ours (docs/kkt_solver.md), an
     # LDLᵀ with 2×2 primal-dual pivots, a minimum-degree (Riccati-like) ordering analysed once,
     # and exact inertia, installed as Ipopt's MA27 through Ipopt's HSL loader; mumps: the solver
-    # built into Debian's Ipopt, which spent 91 % of a solve in per-front overhead and a symbolic
-    # analysis redone every solve. Measured at ph = 25 with both FOVs: CPU per solve 6.0 ms
-    # (mumps) -> 1.8 ms (ldl) median, the same iterations and commands (results/bench.md).
+    # built into Debian's Ipopt, whose solves are dominated by per-front overhead and a symbolic
+    # analysis redone every solve. Both give the same iterations and commands; the speeds are in
+    # results/bench.md (tables 2 and 3).
     # The mumps_* options below apply only to mumps (and to the CasADi comparator, which has
     # MUMPS).
     linear_solver: ldl
     # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 2 = AMF. On this OCP's
-    # block-banded KKT matrix the automatic choice (7) measured 14.6 ms against 8.4 ms CPU per
-    # solve for AMD (0) at ph = 25 with both FOVs; AMF is AMD's equal there (-0.3 % callgrind
-    # instructions) and 14 % fewer instructions at ph = 50 / ch = 25. 0, 2, 4, 5, 6 or 7.
+    # block-banded KKT matrix the automatic choice (7) is slower than AMD (0) and AMF; AMF is
+    # AMD's equal at ph = 25 and better at ph = 50 (the sweep: results/bench.md at commit
+    # aef0c28). 0, 2, 4, 5, 6 or 7.
     mumps_pivot_order: 2
     # MUMPS scaling (ICNTL(8)): 0 = none. The OCP is already well scaled (metres, radians,
     # newtons) and the automatic scaling (77) is recomputed at every factorisation.
     mumps_scaling: 0
-    # MUMPS workspace over its own estimate (ICNTL(14)) [%]. Ipopt's default 1000 allocates 11x
-    # the estimate at every factorisation; 10 measured the same (callgrind instructions within
-    # 0.1 %, CPU time within noise) with a tenth of the memory. >= 0.
-    # Other MUMPS/Ipopt options measured at ph = 25 with both FOVs (callgrind, instructions per
-    # closed-loop step, 77 M with AMD): mumps_pivot_order 2 (AMF) / 5 (METIS) -0.3 %,
-    # 6 (QAMD) +0.5 %, 4 (PORD) +20 %; mumps_permuting_scaling 0 +8 %; mumps_pivtol 1e-8,
-    # linear_system_scaling none, print_timing_statistics no: no change. ~700 tiny fronts: MUMPS's
-    # per-front overhead (not flops, not options) dominates the factorisation and back-solves.
+    # MUMPS workspace over its own estimate (ICNTL(14)) [%]. Ipopt's default 1000 allocates many
+    # times the estimate at every factorisation; 10 is as fast with a fraction of the memory.
+    # >= 0. No other MUMPS/Ipopt option changed its speed much: MUMPS's per-front overhead on
+    # this OCP's many tiny fronts, not flops or options, dominates (the option sweep:
+    # results/bench.md at commit aef0c28).
     mumps_mem_percent: 10
     # Relative relaxation of the variable bounds inside Ipopt (its default 1e-8). 0: the thrust
     # bounds and slacks >= 0 are exact, so a returned slack is never below 0 (the same iterations
     # and instruction count as 1e-8 here). The comparator gets the same value.
     bound_relax_factor: 0.0
     # Ipopt fast_step_computation: true = no residual computation / iterative refinement after
-    # each KKT solve. Measured at ph = 25 with both FOVs: -14 % callgrind instructions per step
-    # (77 M -> 66 M; -14 % at ph = 50 too), the same iteration counts, and costs equal to the
-    # comparator's (which gets the same option) to ~1e-14 at tol 1e-8 (results/bench.md).
+    # each KKT solve: fewer instructions per step at the same iteration counts, and costs equal
+    # to the comparator's (which gets the same option) at tol 1e-8 (results/bench.md, dJ columns).
     fast_step_computation: true
-    # Clock of Ipopt 3.11's timing statistics, which it keeps for ~100 sections of every
+    # Clock of Ipopt 3.11's timing statistics, which it keeps for many sections of every
     # iteration whether printed or not (Ipopt 3.14, the comparator's, made them optional and off
     # by default). wall: the monotonic clock (no system call); Ipopt's CPU-time statistics and
-    # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (~790 system
-    # calls per solve here). Measured at ph = 25 with both FOVs: median solve 1.75 -> 1.49 ms
-    # (results/bench.md). Process-wide (include/auv_docking/mpc/ipopt_clock.h).
+    # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (hundreds of
+    # system calls per solve). The difference in speed: results/bench.md, table 4.
+    # Process-wide (include/auv_docking/mpc/ipopt_clock.h).
     ipopt_clock: wall
     # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
     # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).
     # The same problem; the copies keep the KKT matrix banded, where an eliminated u_{ch-1} couples
-    # every later step (at ch = 1 eliminated was 12x slower).
+    # every later step (much slower at small ch).
     held_input_copies: true
     # Ipopt's console output: 0 = silent (libraries do not print).
     print_level: 0
     # Wall-clock budget of one solve [ms]: Ipopt does not start an iteration that, as long as the
     # last one, would end after it (it used to stop only after the iteration that crossed it), and
-    # the solve reports budget_hit. 0 = no budget. 12 ms leaves 8 ms of the 20 ms control period
-    # for a slower last iteration, the prediction, publishing and transport: through ROS at
-    # real time, a budget-hit solve with 15 ms took 20.2 ms (a deadline miss). The chapter-6 grid
-    # with 12 ms: all 16 cases dock, at the same times as without a budget; 0-3 solves of a case
-    # hit it, 13 in one (1 fallback) (results/evaluation_budget12.md).
+    # the solve reports budget_hit. 0 = no budget. 12 ms leaves the rest of the 20 ms control
+    # period for a slower last iteration, the prediction, publishing and transport through ROS
+    # (a 15 ms budget left too little: a deadline miss). How often the budget is hit, and the
+    # docking times with it: results/evaluation_budget12.md and results/realtime.md.
     time_budget_ms: 12.0

@@ -189,9 +189,9 @@ void SparseLdl::analyse(const std::vector<double>& ev) {
   }
   // Minimum fill on the group graph: eliminate next the group whose elimination adds the fewest
   // new entries (scalar, i.e. weighted by the groups' widths) to the factor, ties broken by the
-  // smaller degree and then the lower index. On the docking OCP (n = 1480) it needs 18 % fewer
-  // multiply-adds than exact minimum degree (461 k against 560 k) and 5 % fewer entries in L;
-  // this analysis is done once per pattern. The neighbours at elimination are the pattern of the
+  // smaller degree and then the lower index. On the docking OCP it needs fewer multiply-adds
+  // and fewer entries in L than exact minimum degree (docs/kkt_solver.md); this analysis is done
+  // once per pattern. The neighbours at elimination are the pattern of the
   // group's block column of L.
   std::vector<char> done(ng, 0);
   std::vector<int> order;

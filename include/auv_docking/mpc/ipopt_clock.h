@@ -6,8 +6,8 @@
  * Why: Debian's Ipopt 3.11 times ~100 sections of every iteration (each NLP evaluation, each
  * KKT factorisation and solve, the line search, ...) unconditionally, and each start and stop
  * calls Ipopt::CpuTime() and Ipopt::SysTime(), two getrusage(RUSAGE_SELF) system calls. On the
- * docking OCP that is ~790 system calls per solve (strace), 10-15 % of a 1.8 ms solve on this
- * VM (getrusage takes a run-queue lock, which is slow under a hypervisor). Ipopt 3.14 (the
+ * docking OCP that is hundreds of system calls per solve, a noticeable share of a solve under a
+ * hypervisor (getrusage takes a run-queue lock; results/bench.md, table 4). Ipopt 3.14 (the
  * CasADi comparator's) made this timing optional (option timing_statistics, default no).
  *
  * How: libipopt calls CpuTime() and SysTime() through its PLT, so this library's definitions of

@@ -66,7 +66,7 @@ class MpcController {
   void reset();
 
   /** One solve on the given states, then reset(): Ipopt's set-up, the KKT solver's analysis of
-   *  the problem's structure (~5 ms at ph 25) and the first touch of its memory happen here, not
+   *  the problem's structure and the first touch of its memory happen here, not
    *  in the first control period, which then starts cold as after reset(). Returns that solve's
    *  wall time [ms]. */
   double prepare(const Vec12& x_auv, const Vec12& x_ds);

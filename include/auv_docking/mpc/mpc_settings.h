@@ -34,8 +34,8 @@ struct MpcSettings {
   /** How the held inputs u_i = u_{ch−1}, i ≥ ch (4.5), enter the NLP: false = eliminated (steps
    *  i ≥ ch use the variable u_{ch−1} directly); true = one copy per held step tied by the linear
    *  equalities u_i − u_{i−1} = 0. Same problem and solution; the copies keep the KKT matrix
-   *  banded (eliminated, u_{ch−1} couples every later step and MUMPS's fronts grow), which
-   *  measured 1.8× faster at ph = 25, ch = 15. */
+   *  banded (eliminated, u_{ch−1} couples every later step and MUMPS's fronts grow), which is
+   *  faster at ph = 25, ch = 15. */
   bool held_input_copies = true;
 
   /** Q of (4.3) B: stage state weights [1/m², 1/rad², s²/m², s²/rad²]; SPEC §6 decision. */

@@ -4,8 +4,9 @@
  * @brief Sparse LDLᵀ of symmetric indefinite (KKT) matrices with 1×1 and 2×2 pivots, and their
  * inertia. ROS-free; used as Ipopt's KKT solver (ipopt_ldl.h).
  *
- * Why: on the docking OCP, 91 % of a solve was spent in MUMPS, mostly per-front overhead on ~700
- * tiny fronts plus a symbolic analysis that Ipopt 3.11 redoes every solve. This factorisation
+ * Why: on the docking OCP most of a solve was spent in MUMPS, mostly per-front overhead on
+ * hundreds of tiny fronts plus a symbolic analysis that Ipopt 3.11 redoes every solve
+ * (results/bench.md, docs/kkt_solver.md). This factorisation
  * does the analysis once per sparsity pattern, then each numerical factorisation is a fixed
  * sequence of small dense updates with precomputed indices.
  *

@@ -29,9 +29,9 @@ MpcSettings loadMpcSettingsFromParams(const ros::NodeHandle& pnh);
 
 /** Real-time memory: unless ~lock_memory is false, lock the process's pages in RAM
  *  (mlockall(MCL_CURRENT | MCL_FUTURE)), so that a control period never waits for a page to be
- *  brought back (this machine's kernel runs DAMON with a "pageout" scheme, which evicts the code
- *  pages of an idle-looking process: a 180 ms stall of mpc_node was measured). A failure (no
- *  CAP_IPC_LOCK, RLIMIT_MEMLOCK) is a warning, not an error. Returns whether memory is locked. */
+ *  brought back (a kernel running DAMON with a "pageout" scheme evicts the code pages of an
+ *  idle-looking process, and a solve then stalls on page faults; results/README.md). A failure
+ *  (no CAP_IPC_LOCK, RLIMIT_MEMLOCK) is a warning, not an error. Returns whether memory is locked. */
 bool lockMemoryForRealTime(const ros::NodeHandle& pnh, const char* node);
 
 /** Real-time scheduling: SCHED_FIFO at ~realtime_priority (integer 0-99, default

@@ -19,7 +19,7 @@ namespace auv_docking {
 
 enum class SimIntegrator {
   /** ODE's own semi-implicit Euler: the wrench gives the full step ν̇(x_n); first order
-   *  (about 9 mm / 0.3° off RK4 after the 10 s test schedule at 1 ms). */
+   *  (test/sim/test_simulator.cpp checks its order against RK4). */
   kSemiImplicitEuler,
   /** Second order (Heun / kick-drift-kick): the ODE step gets the wrench of half the step ν̇(x_n),
    *  so ODE's drift uses the mid-step velocity; after dWorldStep the closing half kick
