@@ -122,6 +122,17 @@ if(CATKIN_ENABLE_TESTING)
   foreach(ros_test ${ROS_TESTS})
     add_rostest(${ros_test} DEPENDENCIES ${ROS_NODE_TARGETS})
   endforeach()
+  # Tests of the result scripts (test/results/test_*.py: render_results --check on the committed
+  # tables, montecarlo --shard/--merge against the unsharded campaign). No ROS graph: rosunit
+  # writes the JUnit XML that run_tests collects.
+  file(GLOB SCRIPT_TESTS CONFIGURE_DEPENDS test/results/test_*.py)
+  foreach(script_test ${SCRIPT_TESTS})
+    get_filename_component(script_test_name ${script_test} NAME_WE)
+    catkin_run_tests_target(python_unit ${script_test_name} python_unit-${script_test_name}.xml
+      COMMAND ${PYTHON_EXECUTABLE} ${script_test} --tool=$<TARGET_FILE:montecarlo>
+        --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/python_unit-${script_test_name}.xml
+      DEPENDENCIES montecarlo)
+  endforeach()
 endif()
 
 # ---------------------------------------------------------------------------

@@ -23,12 +23,13 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 import casadi_nmpc  # noqa: E402
 import make_instances  # noqa: E402
+import bench_table  # noqa: E402
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
+import provenance  # noqa: E402
+from bench_table import COST_FLOOR  # noqa: E402
 
 CONFIG_NAMES = ["i", "ii", "iii", "iv"]
 QUICK_STEPS = {"i": 60, "ii": 60, "iii": 40, "iv": 20}
-# Relative cost differences use max(|J_ours|, |J_casadi|, COST_FLOOR) as denominator: near the
-# docked pose J -> 0 and a pure ratio would measure the barrier's O(n mu) residue, not the problem.
-COST_FLOOR = 1.0
 
 
 def find_bench_nmpc(explicit=None):
@@ -166,47 +167,16 @@ def compare(data, recs):
     return out
 
 
-def fmt(v, spec="%.2f"):
-    if v is None or (isinstance(v, float) and not np.isfinite(v)):
-        return "-"
-    return spec % v
-
-
 def print_table(rows):
-    head = ("cfg", "ph/ch/dt", "constraints", "n",
-            "ours med", "p90", "p99", "max", "it", "fail",
-            "casadi med", "p90", "p99", "max", "it", "fail",
-            "speedup", "dJ loop", "dJ 1e-8",
-            "ours cpu med", "p99", "casadi cpu med", "p99", "cpu speedup")
-    lines = []
-    for r in rows:
-        o = r["ours"] or {}
-        c = r["casadi"]
-        lines.append((r["config"], "%d/%d/%g" % (r["ph"], r["ch"], r["dt"]), r["constraints"],
-                      str(c["solves"]),
-                      fmt(o.get("median_ms")), fmt(o.get("p90_ms")), fmt(o.get("p99_ms")),
-                      fmt(o.get("max_ms")), fmt(o.get("iters_median"), "%g"),
-                      fmt(o.get("failures"), "%d"),
-                      fmt(c["median_ms"]), fmt(c["p90_ms"]), fmt(c["p99_ms"]), fmt(c["max_ms"]),
-                      fmt(c["iters_median"], "%g"), fmt(c["failures"], "%d"),
-                      fmt(r["speedup_median"], "%.2fx"), fmt(r["cost_rel_diff_max"], "%.1e"),
-                      fmt(r["cost_rel_diff_max_tight"], "%.1e"),
-                      fmt(o.get("cpu_median_ms")), fmt(o.get("cpu_p99_ms")),
-                      fmt(c.get("cpu_median_ms")), fmt(c.get("cpu_p99_ms")),
-                      fmt(r.get("speedup_median_cpu"), "%.2fx")))
-    widths = [max(len(h), *(len(l[k]) for l in lines)) for k, h in enumerate(head)]
-    print("  ".join(h.rjust(w) for h, w in zip(head, widths)))
-    for l in lines:
-        print("  ".join(v.rjust(w) for v, w in zip(l, widths)))
-    print("times in ms (wall clock around the solver call; cpu = process/thread CPU time of the "
-          "solve, robust to machine load); it = median Ipopt iterations; "
-          "dJ = max |J_ours - J_casadi| / max(|J|, %g) at the loop tol and at tol 1e-8"
-          % COST_FLOOR)
+    for line in bench_table.table_lines(rows):
+        print(line)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--json", metavar="FILE", help="also write the summary as a JSON list")
+    ap.add_argument("--json", metavar="FILE", help="also write the summary as JSON (rows, notes, commit)")
+    ap.add_argument("--allow-dirty", action="store_true",
+                    help="with --json: run on a tree with uncommitted changes (the JSON says so)")
     ap.add_argument("--quick", action="store_true", help="fewer closed-loop steps per config")
     ap.add_argument("--steps", type=int, help="closed-loop steps per configuration")
     ap.add_argument("--configs", default=",".join(CONFIG_NAMES),
@@ -233,6 +203,7 @@ def main(argv=None):
     ap.add_argument("--tool-arg", action="append", default=[],
                     help="extra argument passed to bench_nmpc (repeatable)")
     args = ap.parse_args(argv)
+    commit = provenance.require_clean(ROOT, args.allow_dirty or not args.json, "bench")
     configs = [c for c in args.configs.split(",") if c]
     for c in configs:
         if c not in CONFIG_NAMES:
@@ -340,16 +311,17 @@ def main(argv=None):
         rows.append(row)
     print()
     print_table(rows)
-    for r in rows:
-        rc = r.get("rounds_cpu_median_ms")
-        if rc and len(rc["ours"]) > 1:
-            print("%s: CPU median per round, ours / CasADi [ms]: %s; fastest round of each side: "
-                  "%.2f / %.2f ms = %.2fx"
-                  % (r["config"], ", ".join("%.2f / %.2f" % oc for oc in zip(rc["ours"], rc["casadi"])),
-                     min(rc["ours"]), min(rc["casadi"]), r["speedup_best_rounds_cpu"]))
+    for line in bench_table.round_lines(rows):
+        print(line)
+    notes = []
+
+    def note(line):
+        notes.append(line)
+        print(line)
+
     if not args.generated and not args.from_instances:
         casadi_duals = args.ours_warm_start == "primal_dual"
-        print("ours: warm start %s (CasADi: %s); "
+        note("ours: warm start %s (CasADi: %s); "
               "both sides with the dump's Ipopt options%s"
               % (args.ours_warm_start,
                  "the same primal guess and the same shifted multipliers (warm_start_init_point yes)"
@@ -359,18 +331,18 @@ def main(argv=None):
                  if yaml_opts else ""))
         dumped = rows and first_paths and casadi_nmpc.load_instances(first_paths[0])["settings"]
         if dumped and "ipopt_options" in dumped:
-            print("Ipopt options of both sides (from the dump): %s; bound_push family %g, "
+            note("Ipopt options of both sides (from the dump): %s; bound_push family %g, "
                   "warm_start_mult_bound_push %g; held_input_copies %s"
                   % (", ".join("%s=%s" % kv for kv in sorted(dumped["ipopt_options"].items())),
                      dumped.get("bound_push", float("nan")),
                      dumped.get("mult_bound_push", float("nan")),
                      dumped.get("held_input_copies")))
             if dumped.get("linear_solver_ours", "mumps") != "mumps":
-                print("KKT solver: ours %s (SparseLdl, our sparse LDL^T installed as Ipopt's MA27, "
+                note("KKT solver: ours %s (SparseLdl, our sparse LDL^T installed as Ipopt's MA27, "
                       "include/auv_docking/mpc/sparse_ldl.h); CasADi MUMPS with the options above"
                       % dumped["linear_solver_ours"])
             if "ipopt_clock_ours" in dumped:
-                print("Ipopt timing clock: ours %s (Ipopt 3.11 times its sections always; wall = "
+                note("Ipopt timing clock: ours %s (Ipopt 3.11 times its sections always; wall = "
                       "monotonic clock, process = its getrusage calls; interposed: %s); CasADi's "
                       "Ipopt 3.14 default timing_statistics=no"
                       % (dumped["ipopt_clock_ours"], dumped.get("ipopt_clock_interposed")))
@@ -380,8 +352,11 @@ def main(argv=None):
         print("WARNING: cost difference at tol 1e-8 >= 1e-6 for %s: the two sides do not solve the "
               "same problem" % ", ".join(tight_bad))
     if args.json:
+        doc = provenance.stamp({"command": " ".join(["scripts/bench"] + (argv if argv is not None else sys.argv[1:])),
+                                "rows": rows, "notes": notes}, commit)
         with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+            json.dump(doc, fh, indent=1)
+            fh.write("\n")
         print("[bench] wrote %s" % args.json)
     return 1 if tight_bad else 0
 

@@ -1,0 +1,139 @@
+#!/usr/bin/python3
+"""scripts/render_results: the committed tables are up to date with their JSON; --check fails,
+naming the file and the table, after a hand edit of a rendered table or a change of its JSON;
+rendering replaces only the generated blocks, derives the failure text from the data and shows
+a dirty tree.
+
+  test_render_results.py [--gtest_output=xml:FILE]      (rosunit: JUnit XML for catkin run_tests)
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.realpath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+RENDER = os.path.join(ROOT, "scripts", "render_results")
+
+
+def run(*args):
+    return subprocess.run(["/usr/bin/python3", RENDER] + list(args), stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, text=True)
+
+
+class RenderResults(unittest.TestCase):
+    def setUp(self):
+        # A copy of README.md and results/ (the scripts stay in the checkout).
+        self.tmp = tempfile.mkdtemp(prefix="render_results_test_")
+        shutil.copy(os.path.join(ROOT, "README.md"), self.tmp)
+        shutil.copytree(os.path.join(ROOT, "results"), os.path.join(self.tmp, "results"),
+                        ignore=shutil.ignore_patterns(".*", "tmp"))
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def path(self, rel):
+        return os.path.join(self.tmp, rel)
+
+    def read(self, rel):
+        with open(self.path(rel)) as fh:
+            return fh.read()
+
+    def write(self, rel, text):
+        with open(self.path(rel), "w") as fh:
+            fh.write(text)
+
+    def test_committed_tables_are_up_to_date(self):
+        r = run("--check")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("every table is up to date", r.stdout)
+
+    def test_hand_edit_of_a_rendered_table_fails_the_check(self):
+        md = self.read("results/montecarlo.md")
+        row = next(l for l in md.split("\n") if l.startswith("| static | 200 |"))
+        self.assertIn("4.65 / 3.33", row)
+        self.write("results/montecarlo.md", md.replace(row, row.replace("4.65 / 3.33", "4.15 / 3.33")))
+        r = run("--check", "--root", self.tmp)
+        self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+        self.assertIn("results/montecarlo.md: table montecarlo is out of date", r.stderr)
+        # Only that table: the other blocks of the file (same JSON) still match.
+        self.assertNotIn("montecarlo_failures", r.stderr)
+        # Rendering restores the table, and the check passes again.
+        self.assertEqual(run("--root", self.tmp).returncode, 0)
+        self.assertEqual(self.read("results/montecarlo.md"), md)
+        self.assertEqual(run("--check", "--root", self.tmp).returncode, 0)
+
+    def test_changed_json_fails_the_check_and_renders_the_failures(self):
+        doc = json.loads(self.read("results/montecarlo.json"))
+        static = doc["profiles"]["static"]
+        static["successes"] -= 1
+        static["success_rate"] = static["successes"] / static["runs"]
+        static["failures"] = [{"seed": 17, "reason": "not docked within the timeout (timeout)",
+                               "start_distance_m": 4.2, "start_yaw_offset_deg": -12.5,
+                               "replay": "scripts/montecarlo --profile static --seed 17 --replay"}]
+        self.write("results/montecarlo.json", json.dumps(doc))
+        r = run("--check", "--root", self.tmp)
+        self.assertEqual(r.returncode, 1)
+        for table in ("results/montecarlo.md: table montecarlo is", "results/montecarlo.md: table montecarlo_failures is",
+                      "results/README.md: table montecarlo_summary is", "README.md: table headline is"):
+            self.assertIn(table, r.stderr)
+        self.assertEqual(run("--root", self.tmp).returncode, 0)
+        md = self.read("results/montecarlo.md")
+        self.assertNotIn("No failed run", md)
+        self.assertIn("1 of 800 runs failed the success criterion", md)
+        self.assertIn("| static | 17 | not docked within the timeout (timeout) | 4.20 m | -12.5° |", md)
+        self.assertIn("| static | 200 | **99.5 %** |", md)
+        self.assertIn("static 99.5 %", self.read("README.md"))
+
+    def test_solver_failures_are_not_called_no_failures(self):
+        md = self.read("results/montecarlo.md")
+        doc = json.loads(self.read("results/montecarlo.json"))
+        n = sum(p["solver_failures"] for p in doc["profiles"].values())
+        f = sum(p["fallbacks"] for p in doc["profiles"].values())
+        self.assertNotIn("No failures.", md)
+        if n or f:
+            self.assertIn("%d of " % n, md)
+            self.assertIn("and %d used the fallback command" % f, md)
+
+    def test_prose_outside_the_markers_is_kept(self):
+        md = self.read("results/montecarlo.md").replace("- **Starts**:", "- **Starts** (edited by hand):")
+        self.write("results/montecarlo.md", md)
+        self.assertEqual(run("--check", "--root", self.tmp).returncode, 0)
+        self.assertEqual(run("--root", self.tmp).returncode, 0)
+        self.assertIn("- **Starts** (edited by hand):", self.read("results/montecarlo.md"))
+
+    def test_every_result_shows_its_commit_and_a_dirty_tree(self):
+        doc = json.loads(self.read("results/realtime.json"))
+        self.assertIn("commit", doc)
+        doc["commit"], doc["dirty"] = "0123abc", True
+        self.write("results/realtime.json", json.dumps(doc))
+        self.assertEqual(run("--root", self.tmp).returncode, 0)
+        md = self.read("results/realtime.md")
+        self.assertIn("commit `0123abc` **with uncommitted changes", md)
+
+    def test_missing_source_is_kept_and_reported(self):
+        os.remove(self.path("results/realtime_campaign.json"))
+        md = self.read("results/realtime_campaign.md")
+        r = run("--check", "--root", self.tmp, self.path("results/realtime_campaign.md"))
+        self.assertEqual(r.returncode, 0)
+        self.assertIn("no results/realtime_campaign.json: kept as written", r.stderr)
+        r = run("--check", "--strict", "--root", self.tmp, self.path("results/realtime_campaign.md"))
+        self.assertEqual(r.returncode, 1)
+        self.assertEqual(self.read("results/realtime_campaign.md"), md)
+
+    def test_malformed_markers_are_errors(self):
+        for bad, why in (("<!-- table:montecarlo -->\nno end\n", "without <!-- /table -->"),
+                         ("<!-- table:nosuchtable -->\n<!-- /table -->\n", "unknown table kind 'nosuchtable'")):
+            self.write("results/bad.md", "# x\n\n" + bad)
+            r = run("--check", "--root", self.tmp)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("results/bad.md", r.stderr)
+            self.assertIn(why, r.stderr)
+
+
+if __name__ == "__main__":
+    import rosunit
+    rosunit.unitrun("auv_docking", "render_results", RenderResults)
