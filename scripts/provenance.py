@@ -10,16 +10,17 @@ import sys
 
 
 def _git(root, *args):
+    """git's output (not stripped: porcelain lines start with a status column), None on failure."""
     r = subprocess.run(["git", "-C", root] + list(args), stdout=subprocess.PIPE,
                        stderr=subprocess.DEVNULL, text=True)
-    return r.stdout.strip() if r.returncode == 0 else None
+    return r.stdout if r.returncode == 0 else None
 
 
 def commit_info(root):
     """{"commit": short hash or "unknown", "dirty": bool, "dirty_files": [...]}.
 
     Changes under results/ do not count: results are outputs, not inputs."""
-    commit = _git(root, "rev-parse", "--short=7", "HEAD") or "unknown"
+    commit = (_git(root, "rev-parse", "--short=7", "HEAD") or "").strip() or "unknown"
     status = _git(root, "status", "--porcelain", "--untracked-files=no")
     files = []
     for line in (status or "").splitlines():

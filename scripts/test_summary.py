@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
 """Summarise catkin's JUnit XML results: one line per suite, then 'N passed, N failed'."""
+import argparse
 import os
 import sys
 import xml.etree.ElementTree as ET
@@ -44,4 +45,10 @@ def main(root):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "build/test_results"))
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("results", nargs="?", default="build/test_results",
+                    help="directory of the JUnit XML files (default build/test_results)")
+    a = ap.parse_args()
+    if not os.path.isdir(a.results):
+        ap.error("no such directory: '%s'" % a.results)
+    sys.exit(main(a.results))

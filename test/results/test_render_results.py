@@ -134,6 +134,56 @@ class RenderResults(unittest.TestCase):
             self.assertIn(why, r.stderr)
 
 
+class Provenance(unittest.TestCase):
+    """scripts/provenance.py: what counts as a dirty tree, and the refusal."""
+
+    def setUp(self):
+        sys.path.insert(0, os.path.join(ROOT, "scripts"))
+        import provenance
+        self.p = provenance
+        self.repo = tempfile.mkdtemp(prefix="provenance_test_")
+        os.makedirs(os.path.join(self.repo, "results"))
+        for f in ("code.txt", "results/r.json"):
+            with open(os.path.join(self.repo, f), "w") as fh:
+                fh.write("v1\n")
+        git = ["git", "-C", self.repo, "-c", "user.name=t", "-c", "user.email=t@t"]
+        subprocess.run(["git", "init", "-q", self.repo], check=True)
+        subprocess.run(git + ["add", "."], check=True)
+        subprocess.run(git + ["commit", "-q", "-m", "c"], check=True)
+
+    def tearDown(self):
+        shutil.rmtree(self.repo, ignore_errors=True)
+
+    def edit(self, f):
+        with open(os.path.join(self.repo, f), "a") as fh:
+            fh.write("v2\n")
+
+    def test_clean_tree_and_result_edits_are_clean(self):
+        info = self.p.commit_info(self.repo)
+        self.assertEqual(len(info["commit"]), 7)
+        self.assertFalse(info["dirty"])
+        self.edit("results/r.json")  # outputs do not make the tree dirty
+        with open(os.path.join(self.repo, "untracked.txt"), "w") as fh:
+            fh.write("x")
+        self.assertFalse(self.p.commit_info(self.repo)["dirty"])
+
+    def test_edited_code_is_dirty_and_refused_without_allow_dirty(self):
+        self.edit("code.txt")
+        info = self.p.commit_info(self.repo)
+        self.assertTrue(info["dirty"])
+        self.assertEqual(info["dirty_files"], ["code.txt"])
+        self.assertEqual(self.p.require_clean(self.repo, True, "tool")["dirty"], True)
+        with self.assertRaises(SystemExit) as e:
+            self.p.require_clean(self.repo, False, "tool")
+        self.assertEqual(e.exception.code, 2)
+        doc = self.p.stamp({}, info)
+        self.assertEqual((doc["commit"], doc["dirty"], doc["dirty_files"]), (info["commit"], True, ["code.txt"]))
+
+
+def suite():
+    return unittest.TestSuite([unittest.TestLoader().loadTestsFromTestCase(c) for c in (RenderResults, Provenance)])
+
+
 if __name__ == "__main__":
     import rosunit
-    rosunit.unitrun("auv_docking", "render_results", RenderResults)
+    rosunit.unitrun("auv_docking", "render_results", "__main__.suite")
