@@ -358,6 +358,7 @@ def main(argv=None):
             json.dump(doc, fh, indent=1)
             fh.write("\n")
         print("[bench] wrote %s" % args.json)
+        provenance.render_committed(os.path.dirname(os.path.abspath(args.json)))
     return 1 if tight_bad else 0
 
 

@@ -66,6 +66,15 @@ def load_renderer():
     return module
 
 
+def render_committed(out_dir):
+    """If out_dir is this checkout's results/, re-render every table of README.md and
+    results/*.md (the ones built from several results, like README's headline, included)."""
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    if os.path.abspath(out_dir) == os.path.join(root, "results"):
+        load_renderer().main([])
+
+
 if __name__ == "__main__":
     # For shell scripts: `provenance.py TOOL [--allow-dirty]` exits 2 on a dirty tree (with the
     # message) unless --allow-dirty, else prints the commit.
