@@ -14,7 +14,9 @@ def fmt(v, spec="%.2f"):
 
 
 def table_lines(rows):
-    head = ("cfg", "ph/ch/dt", "constraints", "n",
+    """The summary table; a model column when the rows name their MPC model."""
+    with_model = any("model" in r for r in rows)
+    head = ("cfg",) + (("model",) if with_model else ()) + ("ph/ch/dt", "constraints", "n",
             "ours med", "p90", "p99", "max", "it", "fail",
             "casadi med", "p90", "p99", "max", "it", "fail",
             "speedup", "dJ loop", "dJ 1e-8",
@@ -23,7 +25,8 @@ def table_lines(rows):
     for r in rows:
         o = r["ours"] or {}
         c = r["casadi"]
-        lines.append((r["config"], "%d/%d/%g" % (r["ph"], r["ch"], r["dt"]), r["constraints"],
+        lines.append((r["config"],) + ((str(r.get("model")),) if with_model else ()) +
+                     ("%d/%d/%g" % (r["ph"], r["ch"], r["dt"]), r["constraints"],
                       str(c["solves"]),
                       fmt(o.get("median_ms")), fmt(o.get("p90_ms")), fmt(o.get("p99_ms")),
                       fmt(o.get("max_ms")), fmt(o.get("iters_median"), "%g"),
@@ -49,8 +52,8 @@ def round_lines(rows):
     for r in rows:
         rc = r.get("rounds_cpu_median_ms")
         if rc and len(rc["ours"]) > 1:
-            out.append("%s: CPU median per round, ours / CasADi [ms]: %s; fastest round of each side: "
+            out.append("%s%s: CPU median per round, ours / CasADi [ms]: %s; fastest round of each side: "
                        "%.2f / %.2f ms = %.2fx"
-                       % (r["config"], ", ".join("%.2f / %.2f" % oc for oc in zip(rc["ours"], rc["casadi"])),
+                       % (r["config"], " (%s)" % r["model"] if "model" in r else "", ", ".join("%.2f / %.2f" % oc for oc in zip(rc["ours"], rc["casadi"])),
                           min(rc["ours"]), min(rc["casadi"]), r["speedup_best_rounds_cpu"]))
     return out
