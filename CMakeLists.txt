@@ -136,8 +136,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(script_test ${SCRIPT_TESTS})
     get_filename_component(script_test_name ${script_test} NAME_WE)
     catkin_run_tests_target(python_unit ${script_test_name} python_unit-${script_test_name}.xml
-      COMMAND ${PYTHON_EXECUTABLE} ${script_test} --tool=$<TARGET_FILE:montecarlo>
-        --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/python_unit-${script_test_name}.xml
+      COMMAND "${PYTHON_EXECUTABLE} ${script_test} --tool=$<TARGET_FILE:montecarlo> --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/python_unit-${script_test_name}.xml"
       DEPENDENCIES montecarlo)
   endforeach()
 endif()
