@@ -28,6 +28,7 @@
   <depend>ipopt</depend>
   <depend>libode-dev</depend>
   <depend>yaml-cpp</depend>
+  <build_depend>nlohmann-json-dev</build_depend>
 
   <test_depend>gtest</test_depend>
   <test_depend>rostest</test_depend>

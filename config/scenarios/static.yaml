@@ -20,6 +20,13 @@ scenario:
   disturbance:
     # No disturbance: the DS stays at rest (thesis §6.2).
     type: none
+  # Plant mismatch (optional map, each key optional, default 1 = the nominal plant): factors on
+  # the simulated vehicles' added mass, damping (linear and quadratic) and moments of inertia,
+  # both AUV and DS. Only the simulator uses them; the MPC keeps config/bluerov2_heavy.yaml.
+  plant:
+    added_mass_factor: 1.0
+    damping_factor: 1.0
+    inertia_factor: 1.0
   # Overrides of config/mpc.yaml for this scenario (any of horizon, control_horizon, dt, predict,
   # ds_fov, auv_fov, soft, predictor, time_budget_ms; absent keys keep the mpc.yaml value). The
   # launch file's predict:= / auv_fov:= override these in turn. Default: every constraint on,

@@ -1,5 +1,6 @@
 #include "auv_docking/model/fov.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -107,6 +108,14 @@ bool insideFov(const FovPyramid& pyramid, const Vec3& p) {
 
 double fovMargin(const FovPyramid& pyramid, const Vec3& p) {
   return -fovPlaneValues(pyramid, p).maxCoeff();
+}
+
+double fovExcessAngle(const FovPyramid& pyramid, const Vec3& p) {
+  const double range = (p - pyramid.apex).norm();
+  if (!(range > 0.0)) return 0.0;
+  // n_k·d = |d| sin(angle between d and plane k), the plane through the apex (normals unit).
+  const double s = fovPlaneValues(pyramid, p).maxCoeff() / range;
+  return s > 0.0 ? std::asin(std::min(s, 1.0)) : 0.0;
 }
 
 void fovConstraintOnObserver(const Vec3& p, const Vec3& rpy, const Vec3& q,

@@ -81,6 +81,22 @@ DisturbanceSettings parseDisturbanceSettings(YamlMap map) {
   return d;
 }
 
+PlantMismatch parsePlantMismatch(YamlMap map) {
+  PlantMismatch m;
+  auto factor = [&map](const std::string& key) {
+    const double f = map.getDoubleOr(key, 1.0, -kInf, kInf);
+    if (!(std::isfinite(f) && f > 0.0)) {
+      map.fail(key, "must be a finite factor > 0 (1 = nominal plant), got " + formatNumber(f));
+    }
+    return f;
+  };
+  m.added_mass = factor("added_mass_factor");
+  m.damping = factor("damping_factor");
+  m.inertia = factor("inertia_factor");
+  map.finish();
+  return m;
+}
+
 MpcOverrides parseMpcOverrides(YamlMap map) {
   MpcOverrides o;
   if (map.has("horizon")) o.horizon = map.getInt("horizon", 1, 1000);
@@ -120,6 +136,8 @@ ScenarioConfig parseScenario(YamlMap map) {
   c.disturbance = parseDisturbanceSettings(map.getMap("disturbance"));
   c.mpc = parseMpcOverrides(map.getMap("mpc"));
   c.run = parseRunSettings(map.getMap("run"));
+  // Optional: without it the plant is the nominal vehicle.
+  if (map.has("plant")) c.plant = parsePlantMismatch(map.getMap("plant"));
   map.finish();
   return c;
 }

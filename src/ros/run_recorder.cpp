@@ -7,59 +7,40 @@
 #include <limits>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "auv_docking/model/docking.h"
-#include "auv_docking/model/fov.h"
 #include "auv_docking/model/kinematics.h"
 
 namespace auv_docking {
 
 namespace {
 
+using Json = nlohmann::ordered_json;
+
 /** A JSON number; non-finite values become null (JSON has no NaN). */
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(10) << v;
-  return os.str();
+Json num(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+Json vec(const Vec3& v) { return Json::array({num(v(0)), num(v(1)), num(v(2))}); }
+
+Json numbers(const std::vector<double>& v) {
+  Json a = Json::array();
+  for (double x : v) a.push_back(num(x));
+  return a;
 }
 
-std::string vec(const Vec3& v) { return "[" + num(v(0)) + ", " + num(v(1)) + ", " + num(v(2)) + "]"; }
+constexpr double kDeg = 180.0 / M_PI;
 
 }  // namespace
 
-Vec3 bodyPointVelocityInWorld(const Vec12& x, const Vec3& point_in_body) {
-  const Vec3 v = x.segment<3>(idx::kLin);
-  const Vec3 w = x.segment<3>(idx::kAng);
-  return rotation(x.segment<3>(idx::kAtt)) * (v + w.cross(point_in_body));
-}
-
-DockingMetrics dockingMetrics(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& g) {
-  DockingMetrics m;
-  m.connector_error = connectorError(x_auv, x_ds, g);
-  m.docked = isDocked(x_auv, x_ds, g);
-  const Vec3 p_ac = bodyPointInWorld(x_auv, g.auv_connector_in_auv.p);
-  const Vec3 p_dc = bodyPointInWorld(x_ds, g.ds_connector_in_ds.p);
-  m.connector_distance = (p_ac - p_dc).norm();
-  // Attitude error against the docked pose: R_dp = R_ds R_dp^ds (SPEC §4).
-  const Mat3 R_world_dp = rotation(x_ds.segment<3>(idx::kAtt)) * g.dockedPoseInDs().R();
-  m.attitude_error = rotationAngleBetween(rotation(x_auv.segment<3>(idx::kAtt)), R_world_dp);
-  m.relative_speed = (bodyPointVelocityInWorld(x_auv, g.auv_connector_in_auv.p) -
-                      bodyPointVelocityInWorld(x_ds, g.ds_connector_in_ds.p))
-                         .norm();
-  return m;
-}
-
-double quantile(std::vector<double> values, double q) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(values.begin(), values.end());
-  const double pos = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
-
-RunRecorder::RunRecorder(const VehicleConfig& auv, const std::string& scenario, bool predict)
-    : auv_(auv), dp_in_ds_(auv.docking.dockedPoseInDs()), scenario_(scenario), predict_(predict) {}
+RunRecorder::RunRecorder(const VehicleConfig& auv, const VehicleConfig& ds,
+                         const std::string& scenario, bool predict, double settle_window)
+    : auv_(auv),
+      ds_(ds),
+      dp_in_ds_(auv.docking.dockedPoseInDs()),
+      tracker_(auv.docking, auv.camera, ds.camera, settle_window),
+      scenario_(scenario),
+      predict_(predict) {}
 
 const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec12& x_ds,
                                         const Vec8& command, const Vec8& applied) {
@@ -70,22 +51,8 @@ const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec1
   s.x_dp = dockedPoseState(x_ds, dp_in_ds_);
   s.command = command;
   s.applied = applied;
-  s.docking = dockingMetrics(x_auv, x_ds, auv_.docking);
-  if (s.docking.docked && !docked_) {
-    docked_ = true;
-    docking_time_ = t;
-    at_docking_ = s.docking;
-  }
-  // Co-visibility on the true states (SPEC §5): the DS centre in the AUV pyramid, the AUV centre
-  // in the DS pyramid.
-  const double auv_margin = fovMargin(fovPyramid(poseOf(x_auv), auv_.camera), x_ds.head<3>());
-  const double ds_margin = fovMargin(fovPyramid(poseOf(x_ds), auv_.camera), x_auv.head<3>());
-  const bool auv_sees_ds = auv_margin >= 0.0;
-  const bool ds_sees_auv = ds_margin >= 0.0;
-  max_fov_violation_ = std::max(max_fov_violation_, -std::min(auv_margin, ds_margin));
-  if (!auv_sees_ds) ++auv_fov_violations_;
-  if (!ds_sees_auv) ++ds_fov_violations_;
-  if (!auv_sees_ds || !ds_sees_auv) ++fov_violations_;
+  s.docking = tracker_.add(t, x_auv, x_ds);
+  s.fov = coVisibility(x_auv, x_ds, auv_.camera, ds_.camera);
   samples_.push_back(s);
   return samples_.back();
 }
@@ -112,53 +79,36 @@ void RunRecorder::addCommand(const Vec8& command) {
 std::string RunRecorder::resultJson(const std::string& end_reason, double real_time_factor,
                                     double wall_time_s) const {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const bool have = docked_;
-  std::ostringstream os;
-  os << "{\n";
-  os << "  \"scenario\": \"" << scenario_ << "\",\n";
-  os << "  \"predict\": " << (predict_ ? "true" : "false") << ",\n";
-  os << "  \"docked\": " << (docked_ ? "true" : "false") << ",\n";
-  os << "  \"docking_time_s\": " << num(have ? docking_time_ : nan) << ",\n";
-  os << "  \"connector_error_m\": " << num(have ? at_docking_.connector_distance : nan) << ",\n";
-  os << "  \"connector_error_xyz_m\": "
-     << (have ? vec(at_docking_.connector_error) : std::string("null")) << ",\n";
-  os << "  \"attitude_error_rad\": " << num(have ? at_docking_.attitude_error : nan) << ",\n";
-  os << "  \"relative_speed_mps\": " << num(have ? at_docking_.relative_speed : nan) << ",\n";
-  double mean = nan;
-  if (!solve_ms_.empty()) {
-    mean = 0.0;
-    for (double v : solve_ms_) mean += v;
-    mean /= static_cast<double>(solve_ms_.size());
-  }
-  os << "  \"solve_ms\": {\"median\": " << num(quantile(solve_ms_, 0.5))
-     << ", \"p90\": " << num(quantile(solve_ms_, 0.9)) << ", \"p99\": " << num(quantile(solve_ms_, 0.99))
-     << ", \"max\": " << num(quantile(solve_ms_, 1.0)) << ", \"mean\": " << num(mean)
-     << ", \"count\": " << solve_ms_.size() << "},\n";
+  const RunMetrics& m = tracker_.metrics();
+  const bool have = m.docked;
+  Json j;
+  j["scenario"] = scenario_;
+  j["predict"] = predict_;
+  j["docked"] = m.docked;
+  j["docking_time_s"] = num(have ? m.docking_time : nan);
+  j["connector_error_m"] = num(have ? m.at_docking.connector_distance : nan);
+  j["connector_error_xyz_m"] = have ? vec(m.at_docking.connector_error) : Json(nullptr);
+  j["attitude_error_rad"] = num(have ? m.at_docking.attitude_error : nan);
+  j["relative_speed_mps"] = num(have ? m.at_docking.relative_speed : nan);
+  j["solve_ms"] = {{"median", num(quantile(solve_ms_, 0.5))},
+                   {"p90", num(quantile(solve_ms_, 0.9))},
+                   {"p99", num(quantile(solve_ms_, 0.99))},
+                   {"max", num(maxOf(solve_ms_))},
+                   {"mean", num(meanOf(solve_ms_))},
+                   {"count", solve_ms_.size()}};
   // Every solve's wall time in period order [ms], for finding where the slow ones are.
-  os << "  \"solve_ms_each\": [";
-  for (std::size_t k = 0; k < solve_ms_.size(); ++k) os << (k ? ", " : "") << num(solve_ms_[k]);
-  os << "],\n";
-  os << "  \"solve_status\": {";
-  for (auto it = statuses_.begin(); it != statuses_.end(); ++it) {
-    os << (it == statuses_.begin() ? "" : ", ") << "\"" << it->first << "\": " << it->second;
-  }
-  os << "},\n";
-  os << "  \"fallback_commands\": " << fallbacks_ << ",\n";
-  os << "  \"deadline_misses\": " << deadline_misses_ << ",\n";
-  // The simulated start times of the periods whose answer came too late [s].
+  j["solve_ms_each"] = numbers(solve_ms_);
+  Json statuses = Json::object();
+  for (const auto& st : statuses_) statuses[st.first] = st.second;
+  j["solve_status"] = statuses;
+  j["fallback_commands"] = fallbacks_;
+  j["deadline_misses"] = deadline_misses_;
   // Real time only: the simulator's own stalls (its clock slipped instead of catching up).
-  os << "  \"clock_slips\": " << clock_slip_times_.size() << ",\n";
-  os << "  \"clock_slip_s\": " << num(clock_slip_total_) << ",\n";
-  os << "  \"clock_slip_times_s\": [";
-  for (std::size_t k = 0; k < clock_slip_times_.size(); ++k) {
-    os << (k ? ", " : "") << num(clock_slip_times_[k]);
-  }
-  os << "],\n";
-  os << "  \"deadline_miss_times_s\": [";
-  for (std::size_t k = 0; k < missed_period_times_.size(); ++k) {
-    os << (k ? ", " : "") << num(missed_period_times_[k]);
-  }
-  os << "],\n";
+  j["clock_slips"] = clock_slip_times_.size();
+  j["clock_slip_s"] = num(clock_slip_total_);
+  j["clock_slip_times_s"] = numbers(clock_slip_times_);
+  // The simulated start times of the periods whose answer came too late [s].
+  j["deadline_miss_times_s"] = numbers(missed_period_times_);
   // Where each period's answer time went (wall ms; see AnswerTiming); every missed period and
   // every late answer with its timing, the clock slips inside it and the steal around it.
   {
@@ -170,14 +120,15 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
       from_node.push_back(a.from_node_ms);
     }
     auto stats = [&](const std::vector<double>& v) {
-      std::ostringstream o;
-      o << "{\"median\": " << num(quantile(v, 0.5)) << ", \"p99\": " << num(quantile(v, 0.99))
-        << ", \"max\": " << num(quantile(v, 1.0)) << "}";
-      return o.str();
+      return Json{{"median", num(quantile(v, 0.5))},
+                  {"p99", num(quantile(v, 0.99))},
+                  {"max", num(maxOf(v))}};
     };
-    os << "  \"answer_ms\": {\"total\": " << stats(answer) << ", \"to_node\": " << stats(to_node)
-       << ", \"node\": " << stats(node) << ", \"from_node\": " << stats(from_node)
-       << ", \"count\": " << answers_.size() << "},\n";
+    j["answer_ms"] = {{"total", stats(answer)},
+                      {"to_node", stats(to_node)},
+                      {"node", stats(node)},
+                      {"from_node", stats(from_node)},
+                      {"count", answers_.size()}};
     const double period = control_period_ > 0.0 ? control_period_
                           : samples_.size() > 1 ? samples_[1].t - samples_[0].t
                                                 : 0.0;
@@ -190,13 +141,11 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
       }
       return v;
     };
-    os << "  \"cpu_steal_ms\": "
-       << (steal_.empty() ? std::string("null")
-                          : num(1e3 * (steal_.back().second - steal_.front().second)))
-       << ",\n";
+    j["cpu_steal_ms"] =
+        steal_.empty() ? Json(nullptr) : num(1e3 * (steal_.back().second - steal_.front().second));
     auto isMissed = [&](double t) {
-      for (double m : missed_period_times_) {
-        if (std::abs(m - t) < 1e-9) return true;
+      for (double missed : missed_period_times_) {
+        if (std::abs(missed - t) < 1e-9) return true;
       }
       return false;
     };
@@ -204,84 +153,84 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
     // the simulator could not match to its odometry), the clock slips inside it, and the steal
     // from the start of the period before to the end of the one after (tick resolution).
     auto detail = [&](double t, const AnswerTiming* a) {
-      std::ostringstream o;
-      o << "{\"t\": " << num(t);
+      Json o;
+      o["t"] = num(t);
       if (a) {
-        o << ", \"answer_ms\": " << num(a->answer_ms) << ", \"to_node_ms\": " << num(a->to_node_ms)
-          << ", \"node_ms\": " << num(a->node_ms) << ", \"solve_ms\": " << num(a->solve_ms)
-          << ", \"from_node_ms\": " << num(a->from_node_ms);
+        o["answer_ms"] = num(a->answer_ms);
+        o["to_node_ms"] = num(a->to_node_ms);
+        o["node_ms"] = num(a->node_ms);
+        o["solve_ms"] = num(a->solve_ms);
+        o["from_node_ms"] = num(a->from_node_ms);
       } else {
-        o << ", \"answer_ms\": null";
+        o["answer_ms"] = nullptr;
       }
       double slip = 0.0;
-      for (std::size_t j = 0; j < clock_slip_times_.size(); ++j) {
-        if (clock_slip_times_[j] >= t - 1e-9 && clock_slip_times_[j] < t + period - 1e-9) {
-          slip += clock_slip_lags_[j];
+      for (std::size_t k = 0; k < clock_slip_times_.size(); ++k) {
+        if (clock_slip_times_[k] >= t - 1e-9 && clock_slip_times_[k] < t + period - 1e-9) {
+          slip += clock_slip_lags_[k];
         }
       }
-      o << ", \"clock_slip_ms\": " << num(1e3 * slip);
-      o << ", \"steal_ms_around\": "
-        << (steal_.empty() ? std::string("null")
-                           : num(1e3 * (stealAt(t + 2.0 * period) - stealAt(t - period))))
-        << ", \"missed\": " << (isMissed(t) ? "true" : "false") << "}";
-      return o.str();
+      o["clock_slip_ms"] = num(1e3 * slip);
+      o["steal_ms_around"] = steal_.empty()
+                                 ? Json(nullptr)
+                                 : num(1e3 * (stealAt(t + 2.0 * period) - stealAt(t - period)));
+      o["missed"] = isMissed(t);
+      return o;
     };
-    os << "  \"deadline_miss_detail\": [";
-    for (std::size_t k = 0; k < missed_period_times_.size(); ++k) {
-      const double t = missed_period_times_[k];
+    Json miss_detail = Json::array();
+    for (double t : missed_period_times_) {
       const AnswerTiming* found = nullptr;
       for (const AnswerTiming& a : answers_) {
         if (std::abs(a.t - t) < 1e-9) found = &a;
       }
-      os << (k ? ", " : "") << detail(t, found);
+      miss_detail.push_back(detail(t, found));
     }
-    os << "],\n";
-    int late = 0;
-    std::ostringstream late_detail;
+    j["deadline_miss_detail"] = miss_detail;
+    Json late_detail = Json::array();
     for (const AnswerTiming& a : answers_) {
       if (!(answer_deadline_ms_ > 0.0) || !(a.answer_ms > answer_deadline_ms_)) continue;
-      late_detail << (late ? ", " : "") << detail(a.t, &a);
-      ++late;
+      late_detail.push_back(detail(a.t, &a));
     }
-    os << "  \"answer_deadline_ms\": " << num(answer_deadline_ms_ > 0.0 ? answer_deadline_ms_ : nan)
-       << ",\n";
-    os << "  \"late_answers\": " << late << ",\n";
-    os << "  \"late_answer_detail\": [" << late_detail.str() << "],\n";
+    j["answer_deadline_ms"] = num(answer_deadline_ms_ > 0.0 ? answer_deadline_ms_ : nan);
+    j["late_answers"] = late_detail.size();
+    j["late_answer_detail"] = late_detail;
   }
-  os << "  \"thrust_bound_violations\": " << thrust_bound_violations_ << ",\n";
-  os << "  \"nan_commands\": " << nan_commands_ << ",\n";
-  os << "  \"malformed_commands\": " << malformed_commands_ << ",\n";
-  os << "  \"commands\": " << commands_ << ",\n";
-  os << "  \"fov_violations\": " << fov_violations_ << ",\n";
-  os << "  \"fov_violations_detail\": {\"ds_fov\": " << ds_fov_violations_
-     << ", \"auv_fov\": " << auv_fov_violations_ << ", \"periods\": " << samples_.size()
-     << ", \"max_violation_m\": " << num(samples_.empty() ? nan : std::max(0.0, max_fov_violation_))
-     << "},\n";
-  // After the first docking (no latch, thesis §6.1): how well the AUV holds the docked pose.
-  double sq = 0.0, worst = 0.0;
-  int n_after = 0, n_docked = 0;
-  for (const RunSample& s : samples_) {
-    if (!docked_ || s.t < docking_time_) continue;
-    ++n_after;
-    sq += s.docking.connector_distance * s.docking.connector_distance;
-    worst = std::max(worst, s.docking.connector_distance);
-    if (s.docking.docked) ++n_docked;
-  }
-  os << "  \"after_docking\": {\"rms_connector_error_m\": "
-     << num(n_after ? std::sqrt(sq / n_after) : nan) << ", \"max_connector_error_m\": "
-     << num(n_after ? worst : nan) << ", \"docked_fraction\": "
-     << num(n_after ? static_cast<double>(n_docked) / n_after : nan) << ", \"periods\": " << n_after
-     << "},\n";
+  j["thrust_bound_violations"] = thrust_bound_violations_;
+  j["nan_commands"] = nan_commands_;
+  j["malformed_commands"] = malformed_commands_;
+  j["commands"] = commands_;
+  // Ground truth before the first docking (model/docking_metrics.h): co-visibility per camera
+  // and the AUV's peak attitude.
+  j["fov_violations"] = m.fov_exit_samples_either;
+  j["fov_samples_before_docking"] = m.pre_docking_samples;
+  j["fov_exit_samples_auv_camera"] = m.fov_exit_samples_auv_camera;
+  j["fov_exit_share_auv_camera"] = num(m.fov_exit_share_auv_camera);
+  j["fov_exit_samples_ds_camera"] = m.fov_exit_samples_ds_camera;
+  j["fov_exit_share_ds_camera"] = num(m.fov_exit_share_ds_camera);
+  j["fov_worst_excess_deg_auv_camera"] = num(kDeg * m.fov_worst_excess_auv_camera);
+  j["fov_worst_excess_deg_ds_camera"] = num(kDeg * m.fov_worst_excess_ds_camera);
+  j["fov_worst_distance_outside_m"] = num(m.fov_worst_distance_outside);
+  j["peak_roll_deg"] = num(kDeg * m.peak_roll);
+  j["peak_pitch_deg"] = num(kDeg * m.peak_pitch);
+  j["plant_mismatch"] = {{"added_mass", num(plant_mismatch_.added_mass)},
+                         {"damping", num(plant_mismatch_.damping)},
+                         {"inertia", num(plant_mismatch_.inertia)}};
+  // After the first docking (no latch, thesis §6.1): how well the AUV holds the docked pose over
+  // the settle window.
+  j["after_docking"] = {{"settle_window_s", num(m.settle_window)},
+                        {"rms_connector_error_m", num(m.settle_position_rms)},
+                        {"rms_attitude_error_rad", num(m.settle_attitude_rms)},
+                        {"max_connector_error_m", num(m.settle_max_connector_distance)},
+                        {"docked_fraction", num(m.settle_docked_fraction)},
+                        {"periods", m.settle_samples}};
   const DockingMetrics end = samples_.empty() ? DockingMetrics() : samples_.back().docking;
-  os << "  \"docked_at_end\": " << (end.docked ? "true" : "false") << ",\n";
-  os << "  \"connector_error_at_end_m\": " << num(samples_.empty() ? nan : end.connector_distance)
-     << ",\n";
-  os << "  \"sim_time_s\": " << num(samples_.empty() ? 0.0 : samples_.back().t) << ",\n";
-  os << "  \"wall_time_s\": " << num(wall_time_s) << ",\n";
-  os << "  \"real_time_factor\": " << num(real_time_factor) << ",\n";
-  os << "  \"end_reason\": \"" << end_reason << "\"\n";
-  os << "}\n";
-  return os.str();
+  j["docked_at_end"] = end.docked;
+  j["connector_error_at_end_m"] = num(samples_.empty() ? nan : end.connector_distance);
+  j["sim_time_s"] = num(samples_.empty() ? 0.0 : samples_.back().t);
+  j["wall_time_s"] = num(wall_time_s);
+  j["real_time_factor"] = num(real_time_factor);
+  j["end_reason"] = end_reason;
+  return j.dump(2) + "\n";
 }
 
 std::string RunRecorder::csvPathFor(const std::string& result_file) {
@@ -317,7 +266,8 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
   }
   for (int i = 1; i <= kNu; ++i) out << ",cmd_" << i;
   for (int i = 1; i <= kNu; ++i) out << ",thrust_" << i;
-  out << ",connector_dx,connector_dy,connector_dz,docked\n";
+  out << ",connector_dx,connector_dy,connector_dz,docked,fov_excess_deg_auv_camera,"
+         "fov_excess_deg_ds_camera\n";
   out << std::setprecision(9);
   for (const RunSample& s : samples_) {
     out << s.t;
@@ -327,7 +277,8 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
     for (int i = 0; i < kNu; ++i) out << "," << s.command(i);
     for (int i = 0; i < kNu; ++i) out << "," << s.applied(i);
     out << "," << s.docking.connector_error(0) << "," << s.docking.connector_error(1) << ","
-        << s.docking.connector_error(2) << "," << (s.docking.docked ? 1 : 0) << "\n";
+        << s.docking.connector_error(2) << "," << (s.docking.docked ? 1 : 0) << ","
+        << kDeg * s.fov.excess_auv_camera << "," << kDeg * s.fov.excess_ds_camera << "\n";
   }
   return true;
 }

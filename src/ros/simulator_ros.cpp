@@ -63,9 +63,14 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
 
   SimSettings sim_settings;
   sim_settings.step = doubleParam(pnh_, "sim_step", sim_settings.step, 1e-5, 0.1);
+  // The scenario's plant mismatch acts on the simulated vehicles only; the MPC node loads the
+  // same vehicle config and keeps the nominal model.
+  sim_settings.plant_mismatch = scenario_.plant;
   sim_ = std::make_unique<UnderwaterSimulator>(sim_settings, vehicle_, vehicle_, scenario_.x_auv0,
                                                scenario_.x_ds0);
-  recorder_ = std::make_unique<RunRecorder>(vehicle_, scenario_.name, mpc_.predict);
+  recorder_ = std::make_unique<RunRecorder>(vehicle_, vehicle_, scenario_.name, mpc_.predict,
+                                            scenario_.run.settle_time);
+  recorder_->setPlantMismatch(scenario_.plant);
   recorder_->setTiming(period_, 1e3 * period_ / (real_time_factor_ > 0.0 ? real_time_factor_ : 1.0));
 
   clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
@@ -245,7 +250,7 @@ bool SimulatorNode::waitForAnswer(const ros::Time& stamp, double timeout_s) {
 
 bool SimulatorNode::finished() {
   const double t = stampOf(period_index_).toSec();
-  if (recorder_->docked() && t >= recorder_->dockingTime() + scenario_.run.settle_time - 1e-9) {
+  if (recorder_->settled()) {
     end_reason_ = "settled";
     return true;
   }

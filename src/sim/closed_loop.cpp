@@ -52,12 +52,6 @@ int wholeMultiple(const std::string& key, double total, double part, const std::
   return static_cast<int>(n);
 }
 
-/** World velocity of a body-fixed point r of a vehicle at x: R (v + ω × r). */
-Vec3 pointVelocityInWorld(const Vec12& x, const Vec3& r_in_body) {
-  const Vec3 v = x.segment<3>(idx::kLin), w = x.segment<3>(idx::kAng);
-  return rotation(x.segment<3>(idx::kAtt)) * (v + w.cross(r_in_body));
-}
-
 /** One noisy odometry sample of a vehicle: every component plus N(0, σ²), Euler angles wrapped. */
 Vec12 noisy(const Vec12& x, const OdometryNoiseSettings& n, std::mt19937& rng) {
   std::normal_distribution<double> gauss(0.0, 1.0);
@@ -77,12 +71,6 @@ struct Measurement {
 };
 
 }  // namespace
-
-double dockedAttitudeError(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry) {
-  const Pose dp_in_ds = geometry.dockedPoseInDs();
-  const Mat3 R_world_dp = rotation(x_ds.segment<3>(idx::kAtt)) * dp_in_ds.R();
-  return rotationAngleBetween(rotation(x_auv.segment<3>(idx::kAtt)), R_world_dp);
-}
 
 EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, const VehicleConfig& ds,
                          const Vec12& x_auv0, const Vec12& x_ds0,
@@ -108,8 +96,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
   UnderwaterSimulator sim(s.sim, auv, ds, x_auv0, x_ds0);
   DisturbanceProfile profile(disturbance);
   std::mt19937 rng(s.noise.seed);
-  const DockingGeometry& geometry = auv.docking;
-  const Vec3 r_ac = geometry.auv_connector_in_auv.p, r_dc = geometry.ds_connector_in_ds.p;
+  DockingMetricsTracker metrics(auv.docking, auv.camera, ds.camera, s.settle_window);
   const double f_min = auv.params.thrust_min, f_max = auv.params.thrust_max;
   const long odometry_steps_total =
       static_cast<long>(std::ceil(s.timeout / s.odometry_period - 1e-9));
@@ -118,40 +105,15 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
   std::deque<Measurement> fifo;  // odometry samples, oldest first; the newest delay_samples+1 kept
   Vec8 command = Vec8::Zero();
   Vec12 last_measured_auv = x_auv0;
-  double sq_pos = 0.0, sq_att = 0.0;
-  int settle_samples = 0, settle_docked = 0;
   long odometry_index = 0;
 
-  // Ground truth of one odometry instant: docking, settle statistics, FOV; then the noisy sample.
-  // Returns false when the state is no longer finite.
+  // Ground truth of one odometry instant: docking, settle and co-visibility figures; then the
+  // noisy sample. Returns false when the state is no longer finite.
   auto sampleNow = [&]() -> bool {
     const double t = static_cast<double>(odometry_index) * s.odometry_period;
     const Vec12 xa = sim.auvState(), xd = sim.dsState();
     if (!xa.allFinite() || !xd.allFinite()) return false;
-    const Vec3 err = connectorError(xa, xd, geometry);
-    const bool docked_now = (err.array() < geometry.dock_tolerance).all();
-    if (docked_now && !res.docked) {
-      res.docked = true;
-      res.docking_time = t;
-      res.connector_error_at_docking = err;
-      res.attitude_error_at_docking = dockedAttitudeError(xa, xd, geometry);
-      const Vec3 rel = pointVelocityInWorld(xa, r_ac) - pointVelocityInWorld(xd, r_dc);
-      res.relative_speed_at_docking = rel.norm();
-    }
-    if (res.docked) {
-      const double att = dockedAttitudeError(xa, xd, geometry);
-      sq_pos += err.squaredNorm();
-      sq_att += att * att;
-      ++settle_samples;
-      if (docked_now) ++settle_docked;
-    } else {
-      const FovPyramid ds_pyr = fovPyramid(poseOf(xd), ds.camera);
-      const FovPyramid auv_pyr = fovPyramid(poseOf(xa), auv.camera);
-      if (!insideFov(ds_pyr, xa.segment<3>(idx::kPos)) ||
-          !insideFov(auv_pyr, xd.segment<3>(idx::kPos))) {
-        ++res.fov_violation_samples;
-      }
-    }
+    metrics.add(t, xa, xd);
     fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng)});
     while (static_cast<int>(fifo.size()) > delay_samples + 1) fifo.pop_front();
     if (s.record_trajectory) res.trajectory.push_back({t, xa, xd, last_measured_auv, command});
@@ -159,12 +121,11 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     return true;
   };
 
-  auto settled = [&]() {
-    return res.docked && res.end_time >= res.docking_time + s.settle_window - 1e-9;
-  };
+  auto settled = [&]() { return metrics.settled(); };
 
   if (!sampleNow()) {
     res.end_reason = "non_finite_state";
+    res.metrics = metrics.metrics();
     return res;
   }
   while (true) {
@@ -172,7 +133,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
       res.end_reason = "settled";
       break;
     }
-    if (!res.docked && odometry_index >= odometry_steps_total) {
+    if (!metrics.metrics().docked && odometry_index >= odometry_steps_total) {
       res.end_reason = "timeout";
       break;
     }
@@ -228,14 +189,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
       break;
     }
   }
-  if (res.docked && settle_samples > 0) {
-    res.settle_position_rms = std::sqrt(sq_pos / settle_samples);
-    res.settle_attitude_rms = std::sqrt(sq_att / settle_samples);
-    res.settle_docked_fraction = static_cast<double>(settle_docked) / settle_samples;
-  } else {
-    res.settle_position_rms = std::numeric_limits<double>::quiet_NaN();
-    res.settle_attitude_rms = std::numeric_limits<double>::quiet_NaN();
-  }
+  res.metrics = metrics.metrics();
   return res;
 }
 

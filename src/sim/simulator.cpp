@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/model/fossen_model.h"
@@ -38,6 +39,15 @@ std::string num(double v) {
 void validate(const SimSettings& s) {
   if (!(s.step > 0.0) || !std::isfinite(s.step))
     throw ConfigError("sim.step: must be a positive finite time step [s], got " + num(s.step));
+  const std::pair<const char*, double> factors[] = {
+      {"added_mass", s.plant_mismatch.added_mass},
+      {"damping", s.plant_mismatch.damping},
+      {"inertia", s.plant_mismatch.inertia}};
+  for (const auto& f : factors) {
+    if (!(std::isfinite(f.second) && f.second > 0.0))
+      throw ConfigError(std::string("sim.plant_mismatch.") + f.first +
+                        ": must be a finite factor > 0, got " + num(f.second));
+  }
 }
 
 void validate(const std::string& who, const VehicleParams& p) {
@@ -266,11 +276,15 @@ UnderwaterSimulator::UnderwaterSimulator(const SimSettings& settings, const Vehi
                                          const VehicleConfig& ds, const Vec12& x_auv0,
                                          const Vec12& x_ds0) {
   validate(settings);
-  validate("auv", auv.params);
-  validate("ds", ds.params);
+  // The plant: both vehicles with the mismatch factors applied (validated like any config).
+  VehicleConfig auv_plant = auv, ds_plant = ds;
+  auv_plant.params = withMismatch(auv.params, settings.plant_mismatch);
+  ds_plant.params = withMismatch(ds.params, settings.plant_mismatch);
+  validate("auv", auv_plant.params);
+  validate("ds", ds_plant.params);
   requireFinite("x_auv0", x_auv0);
   requireFinite("x_ds0", x_ds0);
-  impl_ = std::make_unique<Impl>(settings, auv, ds);
+  impl_ = std::make_unique<Impl>(settings, auv_plant, ds_plant);
   reset(x_auv0, x_ds0);
 }
 

@@ -26,11 +26,13 @@
 #include <vector>
 
 #include <IpIpoptApplication.hpp>
+#include <nlohmann/json.hpp>
 
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
+#include "auv_docking/model/statistics.h"
 #include "auv_docking/mpc/docking_nlp.h"
 #include "auv_docking/mpc/model_plant.h"
 #include "auv_docking/mpc/mpc_controller.h"
@@ -155,49 +157,24 @@ MpcSettings configSettings(const Options& o) {
   return s;
 }
 
-// ---- JSON output ----
-struct Json {
-  std::string s;
-  void num(double v) {
-    if (!std::isfinite(v)) {
-      s += "null";
-      return;
-    }
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    s += buf;
-  }
-  template <typename V>
-  void vec(const V& v) {
-    s += "[";
-    for (int k = 0; k < v.size(); ++k) {
-      if (k) s += ",";
-      num(v(k));
-    }
-    s += "]";
-  }
-  void key(const char* k) {
-    s += "\"";
-    s += k;
-    s += "\":";
-  }
-  void str(const std::string& v) { s += "\"" + v + "\""; }
-};
+// ---- JSON output (nlohmann) ----
+using Json = nlohmann::ordered_json;
+
+/** A JSON number; null when not finite (JSON has no NaN). */
+Json num(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+template <typename V>
+Json vec(const V& v) {
+  Json a = Json::array();
+  for (int k = 0; k < v.size(); ++k) a.push_back(num(v(k)));
+  return a;
+}
 
 /** CPU time of this thread [ms]: robust to other processes on a loaded machine. */
 double threadCpuMs() {
   timespec ts;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  const double pos = p * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
 
 void setOption(const Ipopt::SmartPtr<Ipopt::OptionsList>& o, const IpoptOption& opt) {
@@ -282,50 +259,41 @@ int main(int argc, char** argv) {
   const int ph = s.horizon, ch = s.control_horizon;
 
   Json j;
-  j.s.reserve(1 << 24);
-  j.s += "{";
-  j.key("name");
-  j.str(opt.config);
-  j.s += ",";
-  j.key("scenario");
-  j.str(opt.scenario);
-  j.s += ",";
-  j.key("settings");
-  j.s += "{";
-  j.key("ph"); j.num(ph); j.s += ",";
-  j.key("ch"); j.num(ch); j.s += ",";
-  j.key("dt"); j.num(s.dt); j.s += ",";
-  j.key("integrator"); j.str(integratorName(s.integrator)); j.s += ",";
-  j.key("ds_fov"); j.s += s.ds_fov ? "true" : "false"; j.s += ",";
-  j.key("auv_fov"); j.s += s.auv_fov ? "true" : "false"; j.s += ",";
-  j.key("soft"); j.s += s.soft ? "true" : "false"; j.s += ",";
-  j.key("soft_penalty"); j.num(s.soft_penalty); j.s += ",";
-  j.key("q_diag"); j.vec(s.q_diag); j.s += ",";
-  j.key("qt_diag"); j.vec(s.qt_diag); j.s += ",";
-  j.key("s_diag"); j.vec(s.s_diag); j.s += ",";
-  j.key("input_weight"); j.num(s.input_weight); j.s += ",";
-  j.key("thrust_min"); j.num(veh.params.thrust_min); j.s += ",";
-  j.key("thrust_max"); j.num(veh.params.thrust_max); j.s += ",";
-  j.key("tol"); j.num(s.tol); j.s += ",";
-  j.key("acceptable_tol"); j.num(s.acceptable_tol); j.s += ",";
-  j.key("acceptable_iter"); j.num(s.acceptable_iter); j.s += ",";
-  j.key("max_iter"); j.num(s.max_iter); j.s += ",";
-  j.key("mu_strategy"); j.str(s.mu_strategy); j.s += ",";
-  j.key("mu_init"); j.num(s.mu_init); j.s += ",";
-  j.key("linear_solver_ours"); j.str(s.linear_solver); j.s += ",";
+  j["name"] = opt.config;
+  j["scenario"] = opt.scenario;
+  Json& sj = j["settings"];
+  sj["ph"] = ph;
+  sj["ch"] = ch;
+  sj["dt"] = num(s.dt);
+  sj["integrator"] = integratorName(s.integrator);
+  sj["ds_fov"] = s.ds_fov;
+  sj["auv_fov"] = s.auv_fov;
+  sj["soft"] = s.soft;
+  sj["soft_penalty"] = num(s.soft_penalty);
+  sj["q_diag"] = vec(s.q_diag);
+  sj["qt_diag"] = vec(s.qt_diag);
+  sj["s_diag"] = vec(s.s_diag);
+  sj["input_weight"] = num(s.input_weight);
+  sj["thrust_min"] = num(veh.params.thrust_min);
+  sj["thrust_max"] = num(veh.params.thrust_max);
+  sj["tol"] = num(s.tol);
+  sj["acceptable_tol"] = num(s.acceptable_tol);
+  sj["acceptable_iter"] = s.acceptable_iter;
+  sj["max_iter"] = s.max_iter;
+  sj["mu_strategy"] = s.mu_strategy;
+  sj["mu_init"] = num(s.mu_init);
+  sj["linear_solver_ours"] = s.linear_solver;
   // Not an Ipopt option (ipopt_clock.h): ours with Ipopt 3.11's timing on the monotonic clock
   // or on getrusage; the comparator's Ipopt 3.14 has its timing statistics off by default.
-  j.key("ipopt_clock_ours"); j.str(s.ipopt_clock); j.s += ",";
-  j.key("ipopt_clock_interposed"); j.s += ipoptClockInterposed() ? "true" : "false"; j.s += ",";
-  j.key("warm_start"); j.str(s.warm_start == WarmStart::kPrimalDual ? "primal_dual" : "primal");
-  j.s += ",";
-  j.key("held_input_copies"); j.s += s.held_input_copies ? "true" : "false"; j.s += ",";
-  j.key("bound_push"); j.num(s.bound_push); j.s += ",";
-  j.key("mult_bound_push"); j.num(s.mult_bound_push); j.s += ",";
+  sj["ipopt_clock_ours"] = s.ipopt_clock;
+  sj["ipopt_clock_interposed"] = ipoptClockInterposed();
+  sj["warm_start"] = s.warm_start == WarmStart::kPrimalDual ? "primal_dual" : "primal";
+  sj["held_input_copies"] = s.held_input_copies;
+  sj["bound_push"] = num(s.bound_push);
+  sj["mult_bound_push"] = num(s.mult_bound_push);
   // Every other Ipopt option of the loop, verbatim, so that the comparator runs Ipopt with
-  // exactly our options (the keys above it sets itself; the tight solve changes tol).
-  j.key("ipopt_options");
-  j.s += "{";
+  // exactly our options (the keys above it sets itself; the tight solve changes tol). A numeric
+  // option is a JSON float (it keeps a decimal point: a Python float), an integer one is not.
   {
     const std::vector<std::string> own = {"tol", "acceptable_tol", "acceptable_iter", "max_iter",
                                           "mu_strategy", "mu_init", "print_level", "sb",
@@ -334,58 +302,42 @@ int main(int argc, char** argv) {
                                           "warm_start_slack_bound_push",
                                           "warm_start_slack_bound_frac",
                                           "warm_start_mult_bound_push"};
-    bool first = true;
-    for (const IpoptOption& opt : ipoptOptions(s)) {
-      if (std::find(own.begin(), own.end(), opt.name) != own.end()) continue;
-      if (!first) j.s += ",";
-      first = false;
-      j.key(opt.name.c_str());
-      if (opt.name == "linear_solver" && opt.text == "ma27") {
+    Json options = Json::object();
+    for (const IpoptOption& o : ipoptOptions(s)) {
+      if (std::find(own.begin(), own.end(), o.name) != own.end()) continue;
+      if (o.name == "linear_solver" && o.text == "ma27") {
         // Ours is SparseLdl installed as Ipopt's MA27 (ipopt_ldl.h); the comparator's Ipopt has
         // no such hook and runs MUMPS with the same MUMPS options.
-        j.str("mumps");
-      } else if (opt.type == IpoptOption::Type::kString) {
-        j.str(opt.text);
+        options[o.name] = "mumps";
+      } else if (o.type == IpoptOption::Type::kString) {
+        options[o.name] = o.text;
+      } else if (o.type == IpoptOption::Type::kInteger) {
+        options[o.name] = static_cast<int>(o.number);
       } else {
-        j.num(opt.number);
-        // A numeric option keeps a decimal point (Python float), an integer one does not.
-        if (opt.type == IpoptOption::Type::kNumber && j.s.find_last_of(".eE") < j.s.rfind(':'))
-          j.s += ".0";
+        options[o.name] = o.number;
       }
     }
+    sj["ipopt_options"] = options;
   }
-  j.s += "}";
-  j.s += "},";
-  j.key("vehicle");
-  j.s += "{";
-  j.key("mass_diag"); j.vec(veh.params.totalMassDiagonal()); j.s += ",";
-  j.key("linear_damping"); j.vec(veh.params.linear_damping); j.s += ",";
-  j.key("tcm");
-  j.s += "[";
-  for (int r = 0; r < 6; ++r) {
-    if (r) j.s += ",";
-    j.vec(Vec8(veh.params.tcm.row(r).transpose()));
-  }
-  j.s += "],";
-  j.key("weight"); j.num(veh.params.weight); j.s += ",";
-  j.key("buoyancy"); j.num(veh.params.buoyancy); j.s += ",";
-  j.key("r_g"); j.vec(veh.params.r_g); j.s += ",";
-  j.key("r_b"); j.vec(veh.params.r_b); j.s += ",";
-  j.key("camera_position"); j.vec(veh.camera.position_in_body); j.s += ",";
+  Json& vj = j["vehicle"];
+  vj["mass_diag"] = vec(veh.params.totalMassDiagonal());
+  vj["linear_damping"] = vec(veh.params.linear_damping);
+  vj["tcm"] = Json::array();
+  for (int r = 0; r < 6; ++r) vj["tcm"].push_back(vec(Vec8(veh.params.tcm.row(r).transpose())));
+  vj["weight"] = num(veh.params.weight);
+  vj["buoyancy"] = num(veh.params.buoyancy);
+  vj["r_g"] = vec(veh.params.r_g);
+  vj["r_b"] = vec(veh.params.r_b);
+  vj["camera_position"] = vec(veh.camera.position_in_body);
   const FovPyramidBody pyr_body = fovPyramidInBody(veh.camera);
-  j.key("camera_normals_body");
-  j.s += "[";
-  for (int k = 0; k < 4; ++k) {
-    if (k) j.s += ",";
-    j.vec(pyr_body.normals[k]);
-  }
-  j.s += "]},";
-  j.key("instances");
-  j.s += "[";
+  vj["camera_normals_body"] = Json::array();
+  for (int k = 0; k < 4; ++k) vj["camera_normals_body"].push_back(vec(pyr_body.normals[k]));
+  Json& instances = j["instances"];
+  instances = Json::array();
 
   std::vector<double> ms, cpu_ms, eval_ms, lin_ms;
   std::vector<double> iters;
-  int failures = 0, fallbacks = 0, n_inst = 0, docked_episodes = 0;
+  int failures = 0, fallbacks = 0, docked_episodes = 0;
   std::vector<double> dock_times;
   std::unique_ptr<TightSolver> tight;
   if (opt.tight) tight = std::make_unique<TightSolver>(s, veh, veh);
@@ -432,112 +384,71 @@ int main(int argc, char** argv) {
       }
 
       if (!opt.out.empty()) {
-        if (n_inst) j.s += ",";
-        j.s += "{";
-        j.key("episode"); j.num(e); j.s += ",";
-        j.key("step"); j.num(k); j.s += ",";
-        j.key("x0"); j.vec(x_auv); j.s += ",";
-        j.key("refs");
-        j.s += "[";
+        Json in;
+        in["episode"] = e;
+        in["step"] = k;
+        in["x0"] = vec(x_auv);
+        Json refs = Json::array(), ds_poses = Json::array();
         for (int i = 0; i < ph; ++i) {
-          if (i) j.s += ",";
-          j.vec(Vec12(r.reference.col(i)));
+          refs.push_back(vec(Vec12(r.reference.col(i))));
+          ds_poses.push_back(vec(Vec6(r.predicted_ds.col(i).head<6>())));
         }
-        j.s += "],";
-        j.key("ds_poses");
-        j.s += "[";
+        in["refs"] = std::move(refs);
+        in["ds_poses"] = std::move(ds_poses);
+        Json apex = Json::array(), normals = Json::array();
         for (int i = 0; i < ph; ++i) {
-          if (i) j.s += ",";
-          j.vec(Vec6(r.predicted_ds.col(i).head<6>()));
+          const FovPyramid pyr = fovPyramid(poseOf(r.predicted_ds.col(i)), veh.camera);
+          apex.push_back(vec(pyr.apex));
+          Json n = Json::array();
+          for (int q = 0; q < 4; ++q) n.push_back(vec(pyr.normals[q]));
+          normals.push_back(std::move(n));
         }
-        j.s += "],";
-        std::vector<FovPyramid> pyrs;
-        for (int i = 0; i < ph; ++i) pyrs.push_back(fovPyramid(poseOf(r.predicted_ds.col(i)), veh.camera));
-        j.key("ds_apex");
-        j.s += "[";
-        for (int i = 0; i < ph; ++i) {
-          if (i) j.s += ",";
-          j.vec(pyrs[i].apex);
-        }
-        j.s += "],";
-        j.key("ds_normals");
-        j.s += "[";
-        for (int i = 0; i < ph; ++i) {
-          if (i) j.s += ",";
-          j.s += "[";
-          for (int q = 0; q < 4; ++q) {
-            if (q) j.s += ",";
-            j.vec(pyrs[i].normals[q]);
-          }
-          j.s += "]";
-        }
-        j.s += "],";
-        j.key("guess_u");
-        j.s += "[";
-        for (int c = 0; c < ch; ++c) {
-          if (c) j.s += ",";
-          j.vec(Vec8(r.guess_u.col(c)));
-        }
-        j.s += "],";
-        j.key("guess_x");
-        j.s += "[";
-        for (int i = 0; i < ph; ++i) {
-          if (i) j.s += ",";
-          j.vec(Vec12(r.guess_x.col(i)));
-        }
-        j.s += "],";
+        in["ds_apex"] = std::move(apex);
+        in["ds_normals"] = std::move(normals);
+        Json guess_u = Json::array(), guess_x = Json::array();
+        for (int c = 0; c < ch; ++c) guess_u.push_back(vec(Vec8(r.guess_u.col(c))));
+        for (int i = 0; i < ph; ++i) guess_x.push_back(vec(Vec12(r.guess_x.col(i))));
+        in["guess_u"] = std::move(guess_u);
+        in["guess_x"] = std::move(guess_x);
         if (!r.guess_lambda.empty()) {
           // The shifted multipliers our solve started from, in the same layout as the CasADi
           // comparator's w and g (docking_nlp.h), so that it can start from them too.
-          auto dvec = [&j](const char* key, const std::vector<double>& v) {
-            j.key(key);
-            j.s += "[";
-            for (std::size_t q = 0; q < v.size(); ++q) {
-              if (q) j.s += ",";
-              j.num(v[q]);
-            }
-            j.s += "],";
+          auto dvec = [](const std::vector<double>& v) {
+            Json a = Json::array();
+            for (double x : v) a.push_back(num(x));
+            return a;
           };
-          dvec("guess_lambda", r.guess_lambda);
-          dvec("guess_z_l", r.guess_z_l);
-          dvec("guess_z_u", r.guess_z_u);
+          in["guess_lambda"] = dvec(r.guess_lambda);
+          in["guess_z_l"] = dvec(r.guess_z_l);
+          in["guess_z_u"] = dvec(r.guess_z_u);
         }
-        j.key("ours");
-        j.s += "{";
-        j.key("ms"); j.num(r.solve_ms); j.s += ",";
-        j.key("cpu_ms"); j.num(cpu_ms.back()); j.s += ",";
-        j.key("iters"); j.num(r.iterations); j.s += ",";
-        j.key("cost"); j.num(r.cost); j.s += ",";
-        j.key("status"); j.str(toString(r.status)); j.s += ",";
-        j.key("eval_ms"); j.num(r.eval_ms); j.s += ",";
-        j.key("linsolve_ms"); j.num(r.linsolve_ms);
-        j.s += "}";
+        in["ours"] = {{"ms", num(r.solve_ms)},
+                      {"cpu_ms", num(cpu_ms.back())},
+                      {"iters", r.iterations},
+                      {"cost", num(r.cost)},
+                      {"status", toString(r.status)},
+                      {"eval_ms", num(r.eval_ms)},
+                      {"linsolve_ms", num(r.linsolve_ms)}};
         if (tight) {
           double c = 0.0;
-          std::string st;
-          tight->solve(x_auv, r, &c, &st);
-          j.s += ",";
-          j.key("ours_tight");
-          j.s += "{";
-          j.key("cost"); j.num(c); j.s += ",";
-          j.key("status"); j.str(st);
-          j.s += "}";
+          std::string status;
+          tight->solve(x_auv, r, &c, &status);
+          in["ours_tight"] = {{"cost", num(c)}, {"status", status}};
         }
-        j.s += "}";
-        ++n_inst;
+        instances.push_back(std::move(in));
       }
       plant.advance(s.dt, r.command, dist.wrench());
     }
     if (docked) ++docked_episodes;
   }
-  j.s += "]}";
   if (!opt.out.empty()) {
     FILE* f = std::fopen(opt.out.c_str(), "w");
     if (!f) {
       std::fprintf(stderr, "bench_nmpc: cannot write %s\n", opt.out.c_str());
       return 1;
     }
-    std::fwrite(j.s.data(), 1, j.s.size(), f);
+    const std::string text = j.dump();
+    std::fwrite(text.data(), 1, text.size(), f);
     std::fclose(f);
   }
   double sum_ms = 0, sum_eval = 0, sum_lin = 0;
@@ -553,9 +464,9 @@ int main(int argc, char** argv) {
       "(fallbacks %d); time in evals %.0f%%, in MUMPS %.0f%%; docked %d/%d episodes "
       "(first at %.2f s)\n",
       opt.config.c_str(), opt.scenario.c_str(), ph, ch, s.dt, s.ds_fov, s.auv_fov, s.soft,
-      s.input_weight, ms.size(), percentile(ms, 0.5), percentile(ms, 0.9), percentile(ms, 0.99),
-      percentile(ms, 1.0), percentile(cpu_ms, 0.5), percentile(cpu_ms, 0.99),
-      percentile(iters, 0.5), failures, fallbacks,
+      s.input_weight, ms.size(), quantile(ms, 0.5), quantile(ms, 0.9), quantile(ms, 0.99),
+      quantile(ms, 1.0), quantile(cpu_ms, 0.5), quantile(cpu_ms, 0.99),
+      quantile(iters, 0.5), failures, fallbacks,
       100.0 * sum_eval / std::max(sum_ms, 1e-12), 100.0 * sum_lin / std::max(sum_ms, 1e-12),
       docked_episodes, opt.episodes, dock_times.empty() ? std::nan("") : dock_times.front());
   return 0;

@@ -4,7 +4,7 @@
 // settings) to OUT/evaluation.md and the raw numbers to OUT/evaluation.json.
 //
 //   evaluate [--root DIR] [--out DIR] [--only NAME_SUBSTRING] [--settle S] [--timeout S]
-//            [--soft true|false] [--no-write]
+//            [--soft true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]
 //
 // Rows: static (ph = ch = 5, dt = 0.1, both FOVs, the thesis's settings); vertical at ph = 5
 // (every constraint); vertical and lateral at ph = 25, ch = 15, dt = 0.02 with the DS FOV only
@@ -12,7 +12,8 @@
 // disturbance-aware predictor), and the same with every constraint (which the thesis could not
 // run); static at ph = 25 with every constraint. Everything else comes from config/mpc.yaml
 // (soft FOV constraints, tolerances, the wall-clock solve budget) and config/scenarios/*.yaml (initial
-// states, disturbance). Exit code 0 when it ran (whatever the results), 1 on a ConfigError, 2 on
+// states, disturbance, plant mismatch, settle time). Docking, settle and ground-truth co-visibility
+// figures are those of model/docking_metrics.h, as in every other runner. Exit code 0 when it ran (whatever the results), 1 on a ConfigError, 2 on
 // bad arguments.
 #include <algorithm>
 #include <chrono>
@@ -30,7 +31,11 @@
 
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
+#include <nlohmann/json.hpp>
+
 #include "auv_docking/model/docking.h"
+#include "auv_docking/model/docking_metrics.h"
+#include "auv_docking/model/statistics.h"
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
@@ -42,14 +47,14 @@ using namespace auv_docking;
 namespace {
 
 using tools::defaultRoot;
-using tools::maxOf;
-using tools::quantileOf;
+using Json = nlohmann::ordered_json;
+constexpr double kDeg = 180.0 / M_PI;
 
 struct Options {
   std::string root = defaultRoot();
   std::string out;  // default ROOT/results
   std::string only;
-  double settle = 2.0;
+  double settle = -1.0;   // scenario's run.settle_time
   double timeout = -1.0;  // scenario's
   int soft = -1;          // -1: mpc.yaml's
   double budget_ms = 0.0;  // lockstep: no wall-clock budget (results independent of load)
@@ -75,18 +80,13 @@ struct Row {
   Case c;
   MpcSettings mpc;
   EpisodeResult r;
+  /** The plant mismatch the row ran with (the scenario's). */
+  PlantMismatch plant;
   double wall_s = 0.0;
   int status_counts[5] = {0, 0, 0, 0, 0};
 };
 
-double mean(const std::vector<double>& v) {
-  if (v.empty()) return std::nan("");
-  return std::accumulate(v.begin(), v.end(), 0.0) / v.size();
-}
-double meanInt(const std::vector<int>& v) {
-  if (v.empty()) return std::nan("");
-  return std::accumulate(v.begin(), v.end(), 0.0) / v.size();
-}
+double meanInt(const std::vector<int>& v) { return meanOf(std::vector<double>(v.begin(), v.end())); }
 
 std::string fmt(double v, int prec = 2) {
   if (!std::isfinite(v)) return "–";
@@ -94,7 +94,8 @@ std::string fmt(double v, int prec = 2) {
   std::snprintf(b, sizeof b, "%.*f", prec, v);
   return b;
 }
-std::string jnum(double v) { return tools::jnum(v, 10); }
+/** A JSON number; null when not finite (JSON has no NaN). */
+Json jnum(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 std::string loadText() {
   std::ifstream f("/proc/loadavg");
@@ -154,14 +155,17 @@ std::vector<Case> grid() {
 void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, const VehicleConfig& v) {
   std::ofstream f(dir + "/case_" + std::to_string(k) + ".csv");
   f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
-       "conn_err_x,conn_err_y,conn_err_z,att_err,f1,f2,f3,f4,f5,f6,f7,f8\n";
+       "conn_err_x,conn_err_y,conn_err_z,att_err,fov_excess_deg_auv_camera,"
+       "fov_excess_deg_ds_camera,f1,f2,f3,f4,f5,f6,f7,f8\n";
   for (const EpisodeSample& smp : r.trajectory) {
-    const Vec3 e = connectorError(smp.x_auv, smp.x_ds, v.docking);
+    const DockingMetrics d = dockingMetrics(smp.x_auv, smp.x_ds, v.docking);
+    const CoVisibility c = coVisibility(smp.x_auv, smp.x_ds, v.camera, v.camera);
     f << smp.t;
     for (int i = 0; i < 6; ++i) f << "," << smp.x_auv(i);
     for (int i = 0; i < 6; ++i) f << "," << smp.x_ds(i);
-    for (int i = 0; i < 3; ++i) f << "," << e(i);
-    f << "," << dockedAttitudeError(smp.x_auv, smp.x_ds, v.docking);
+    for (int i = 0; i < 3; ++i) f << "," << d.connector_error(i);
+    f << "," << d.attitude_error << "," << kDeg * c.excess_auv_camera << ","
+      << kDeg * c.excess_ds_camera;
     for (int i = 0; i < 8; ++i) f << "," << smp.command(i);
     f << "\n";
   }
@@ -230,8 +234,9 @@ Options parseArgs(int argc, char** argv) {
 std::string reductionText(const Row& row, const std::vector<Row>& rows, const std::vector<int>& index) {
   if (row.c.baseline < 0 || index[row.c.baseline] < 0) return "";
   const Row& b = rows[index[row.c.baseline]];
-  if (!b.r.docked || !row.r.docked) return "";
-  const double red = 100.0 * (row.r.docking_time - b.r.docking_time) / b.r.docking_time;
+  if (!b.r.metrics.docked || !row.r.metrics.docked) return "";
+  const double red = 100.0 * (row.r.metrics.docking_time - b.r.metrics.docking_time) /
+                     b.r.metrics.docking_time;
   char buf[32];
   std::snprintf(buf, sizeof buf, "%+.1f %%", red);
   return buf;
@@ -283,7 +288,9 @@ int main(int argc, char** argv) {
       es.control_period = c.dt;
       es.odometry_period = 0.01;
       es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
-      es.settle_window = opt.settle;
+      es.settle_window = opt.settle >= 0 ? opt.settle : sc.run.settle_time;
+      es.sim.plant_mismatch = sc.plant;
+      row.plant = sc.plant;
       es.record_trajectory = !opt.trajectories.empty();
       MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
       const auto w0 = std::chrono::steady_clock::now();
@@ -291,8 +298,9 @@ int main(int argc, char** argv) {
       row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       std::copy_n(ctrl.statusCounts(), 5, row.status_counts);
       std::fprintf(stderr, "[evaluate] %-46s %s %6.2f s  solve mean %.2f max %.2f ms  (%.1f s wall)\n",
-                   c.name.c_str(), row.r.docked ? "docked" : "NOT docked",
-                   row.r.docked ? row.r.docking_time : row.r.end_time, mean(row.r.solve_ms),
+                   c.name.c_str(), row.r.metrics.docked ? "docked" : "NOT docked",
+                   row.r.metrics.docked ? row.r.metrics.docking_time : row.r.end_time,
+                   meanOf(row.r.solve_ms),
                    maxOf(row.r.solve_ms), row.wall_s);
       std::fprintf(stderr, "[evaluate]   status: solved %d acceptable %d budget %d infeasible %d failed %d; mean iters %.1f\n",
                    row.status_counts[0], row.status_counts[1], row.status_counts[2],
@@ -317,10 +325,11 @@ int main(int argc, char** argv) {
        << ") and `config/scenarios/*.yaml`; plant step "
        << SimSettings{}.step * 1e3
        << " ms (Heun); docking checked every 10 ms on ground truth (every connector-error axis < 4 "
-          "cm). *Pose RMS* is over the "
-       << opt.settle
-       << " s after the first docking: connector distance and attitude error w.r.t. the docked "
-          "pose. *Deadline misses* are controller calls whose wall time (or CPU time of the thread) "
+          "cm). *Pose RMS* is over the settle window ("
+       << (opt.settle >= 0 ? fmt(opt.settle, 1) + " s, --settle"
+                           : std::string("the scenario's run.settle_time"))
+       << ") after the first docking: connector distance and attitude error w.r.t. the docked "
+          "pose (model/docking_metrics.h). *Deadline misses* are controller calls whose wall time (or CPU time of the thread) "
           "exceeded the control period (100 ms at ph 5, 20 ms at ph 25); the wall time includes "
           "the time other processes took the cores (load average when this ran: " << loadText() << "). *Failures* are solves that did not converge (budget "
           "hit, infeasible, failed) / periods that used the fallback command. *Pred (free drift)* "
@@ -332,15 +341,16 @@ int main(int argc, char** argv) {
           "CPU | thesis mean solve |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Row& row : rows) {
+      const RunMetrics& m = row.r.metrics;
       md << "| " << row.c.name << " | " << thesisText(row.c, g) << " | "
-         << (row.r.docked ? fmt(row.r.docking_time) + " s" : "**not docked** (" + row.r.end_reason + ")")
+         << (m.docked ? fmt(m.docking_time) + " s" : "**not docked** (" + row.r.end_reason + ")")
          << " | " << reductionText(row, rows, index) << " | "
-         << (row.r.docked ? fmt(1e3 * row.r.settle_position_rms, 1) + " mm / " +
-                                fmt(row.r.settle_attitude_rms * 180.0 / M_PI, 2) + "°"
-                          : "–")
-         << " | " << fmt(mean(row.r.solve_ms), 2) << " / " << fmt(quantileOf(row.r.solve_ms, 0.99), 2)
+         << (m.docked ? fmt(1e3 * m.settle_position_rms, 1) + " mm / " +
+                            fmt(m.settle_attitude_rms * kDeg, 2) + "°"
+                      : "–")
+         << " | " << fmt(meanOf(row.r.solve_ms), 2) << " / " << fmt(quantile(row.r.solve_ms, 0.99), 2)
          << " / " << fmt(maxOf(row.r.solve_ms), 2) << " ms"
-         << " | " << fmt(quantileOf(row.r.call_cpu_ms, 0.99), 2) << " / "
+         << " | " << fmt(quantile(row.r.call_cpu_ms, 0.99), 2) << " / "
          << fmt(maxOf(row.r.call_cpu_ms), 2) << " ms"
          << " | " << fmt(meanInt(row.r.iterations), 1)
          << " | " << row.r.solver_failures << " / " << row.r.fallbacks << " | "
@@ -355,69 +365,109 @@ int main(int argc, char** argv) {
        << "| case | connector error x / y / z | attitude error | relative speed | docked share "
           "of window | p90 solve | wall time |\n|---|---|---|---|---|---|---|\n";
     for (const Row& row : rows) {
-      const Vec3& e = row.r.connector_error_at_docking;
+      const RunMetrics& m = row.r.metrics;
+      const Vec3& e = m.at_docking.connector_error;
       md << "| " << row.c.name << " | "
-         << (row.r.docked ? fmt(e(0) * 1e3, 1) + " / " + fmt(e(1) * 1e3, 1) + " / " +
-                                fmt(e(2) * 1e3, 1) + " mm"
-                          : "–")
-         << " | "
-         << (row.r.docked ? fmt(row.r.attitude_error_at_docking * 180.0 / M_PI, 2) + "°" : "–")
-         << " | " << (row.r.docked ? fmt(row.r.relative_speed_at_docking, 3) + " m/s" : "–") << " | "
-         << (row.r.docked ? fmt(100.0 * row.r.settle_docked_fraction, 0) + " %" : "–") << " | "
-         << fmt(quantileOf(row.r.solve_ms, 0.9)) << " ms | " << fmt(row.wall_s, 1) << " s |\n";
+         << (m.docked ? fmt(e(0) * 1e3, 1) + " / " + fmt(e(1) * 1e3, 1) + " / " +
+                            fmt(e(2) * 1e3, 1) + " mm"
+                      : "–")
+         << " | " << (m.docked ? fmt(m.at_docking.attitude_error * kDeg, 2) + "°" : "–")
+         << " | " << (m.docked ? fmt(m.at_docking.relative_speed, 3) + " m/s" : "–") << " | "
+         << (m.docked ? fmt(100.0 * m.settle_docked_fraction, 0) + " %" : "–") << " | "
+         << fmt(quantile(row.r.solve_ms, 0.9)) << " ms | " << fmt(row.wall_s, 1) << " s |\n";
+    }
+    md << "\nCo-visibility and attitude on the ground truth (the simulator's true states, every 10 "
+          "ms up to the first docking; model/docking_metrics.h): *FOV exits* are the samples with "
+          "the DS centre outside the AUV camera pyramid (AUV camera) or the AUV centre outside "
+          "the DS camera pyramid (DS camera), with their share of the samples; the *worst excess* "
+          "is the largest angle between the line of sight and a lateral plane of the pyramid it "
+          "is outside of (0 when always inside).\n\n"
+       << "| case | FOV exits AUV camera | FOV exits DS camera | worst excess AUV / DS camera | "
+          "peak abs. roll / pitch |\n|---|---|---|---|---|\n";
+    for (const Row& row : rows) {
+      const RunMetrics& m = row.r.metrics;
+      md << "| " << row.c.name << " | " << m.fov_exit_samples_auv_camera << " ("
+         << fmt(100.0 * m.fov_exit_share_auv_camera, 1) << " %) | " << m.fov_exit_samples_ds_camera
+         << " (" << fmt(100.0 * m.fov_exit_share_ds_camera, 1) << " %) | "
+         << fmt(kDeg * m.fov_worst_excess_auv_camera, 2) << "° / "
+         << fmt(kDeg * m.fov_worst_excess_ds_camera, 2) << "° | " << fmt(kDeg * m.peak_roll, 2)
+         << "° / " << fmt(kDeg * m.peak_pitch, 2) << "° |\n";
     }
     const std::string table = md.str();
     std::cout << table;
 
     // ---- json ----
-    std::ostringstream js;
-    js << "{\n  \"tool\": \"evaluate (in-process C++, lockstep)\",\n  \"settle_window_s\": "
-       << jnum(opt.settle) << ",\n  \"time_budget_ms\": " << jnum(opt.budget_ms)
-       << ",\n  \"load\": \"" << loadText() << "\",\n  \"cases\": [\n";
-    for (size_t i = 0; i < rows.size(); ++i) {
-      const Row& row = rows[i];
+    Json doc;
+    doc["tool"] = "evaluate (in-process C++, lockstep)";
+    doc["settle_window_s"] = opt.settle >= 0 ? Json(opt.settle) : Json("scenario");
+    doc["time_budget_ms"] = jnum(opt.budget_ms);
+    doc["load"] = loadText();
+    Json cases = Json::array();
+    for (const Row& row : rows) {
       const EpisodeResult& r = row.r;
-      js << "    {\"name\": \"" << row.c.name << "\", \"scenario\": \"" << row.c.scenario
-         << "\", \"horizon\": " << row.c.ph << ", \"control_horizon\": " << row.c.ch
-         << ", \"dt\": " << jnum(row.c.dt) << ", \"ds_fov\": " << (row.c.ds_fov ? "true" : "false")
-         << ", \"auv_fov\": " << (row.c.auv_fov ? "true" : "false")
-         << ", \"soft\": " << (row.mpc.soft ? "true" : "false")
-         << ", \"predict\": " << (row.c.predict ? "true" : "false") << ", \"predictor\": \""
-         << toString(row.mpc.predictor.type) << "\", \"docked\": " << (r.docked ? "true" : "false")
-         << ", \"docking_time_s\": " << jnum(r.docked ? r.docking_time : std::nan(""))
-         << ", \"thesis_docking_time_s\": " << jnum(row.c.thesis_time)
-         << ", \"end_reason\": \"" << r.end_reason << "\""
-         << ", \"settle_position_rms_m\": " << jnum(r.settle_position_rms)
-         << ", \"settle_attitude_rms_rad\": " << jnum(r.settle_attitude_rms)
-         << ", \"settle_docked_fraction\": " << jnum(r.settle_docked_fraction)
-         << ", \"connector_error_at_docking_m\": [" << jnum(r.connector_error_at_docking(0)) << ", "
-         << jnum(r.connector_error_at_docking(1)) << ", " << jnum(r.connector_error_at_docking(2))
-         << "], \"attitude_error_at_docking_rad\": " << jnum(r.attitude_error_at_docking)
-         << ", \"relative_speed_at_docking_mps\": " << jnum(r.relative_speed_at_docking)
-         << ", \"solve_ms\": {\"mean\": " << jnum(mean(r.solve_ms))
-         << ", \"median\": " << jnum(quantileOf(r.solve_ms, 0.5))
-         << ", \"p90\": " << jnum(quantileOf(r.solve_ms, 0.9))
-         << ", \"p99\": " << jnum(quantileOf(r.solve_ms, 0.99)) << ", \"max\": " << jnum(maxOf(r.solve_ms))
-         << "}, \"call_ms_max\": " << jnum(maxOf(r.call_ms))
-         << ", \"call_cpu_ms\": {\"median\": " << jnum(quantileOf(r.call_cpu_ms, 0.5))
-         << ", \"p99\": " << jnum(quantileOf(r.call_cpu_ms, 0.99))
-         << ", \"max\": " << jnum(maxOf(r.call_cpu_ms)) << "}"
-         << ", \"cpu_deadline_misses\": " << r.cpu_deadline_misses
-         << ", \"mean_iterations\": " << jnum(meanInt(r.iterations)) << ", \"periods\": " << r.periods
-         << ", \"deadline_misses\": " << r.deadline_misses
-         << ", \"solver_failures\": " << r.solver_failures << ", \"fallbacks\": " << r.fallbacks
-         << ", \"status_counts\": {";
-      for (int s = 0; s < 5; ++s) {
-        js << (s ? ", " : "") << "\"" << toString(static_cast<SolveStatus>(s))
-           << "\": " << row.status_counts[s];
-      }
-      js << "}, \"thrust_bound_violations\": " << r.thrust_bound_violations
-         << ", \"nan_commands\": " << r.nan_commands
-         << ", \"fov_violation_samples\": " << r.fov_violation_samples
-         << ", \"wall_time_s\": " << jnum(row.wall_s) << "}" << (i + 1 < rows.size() ? "," : "")
-         << "\n";
+      const RunMetrics& m = r.metrics;
+      Json c;
+      c["name"] = row.c.name;
+      c["scenario"] = row.c.scenario;
+      c["horizon"] = row.c.ph;
+      c["control_horizon"] = row.c.ch;
+      c["dt"] = jnum(row.c.dt);
+      c["ds_fov"] = row.c.ds_fov;
+      c["auv_fov"] = row.c.auv_fov;
+      c["soft"] = row.mpc.soft;
+      c["predict"] = row.c.predict;
+      c["predictor"] = toString(row.mpc.predictor.type);
+      c["docked"] = m.docked;
+      c["docking_time_s"] = jnum(m.docked ? m.docking_time : std::nan(""));
+      c["thesis_docking_time_s"] = jnum(row.c.thesis_time);
+      c["end_reason"] = r.end_reason;
+      c["settle_window_s"] = jnum(m.settle_window);
+      c["settle_position_rms_m"] = jnum(m.settle_position_rms);
+      c["settle_attitude_rms_rad"] = jnum(m.settle_attitude_rms);
+      c["settle_docked_fraction"] = jnum(m.settle_docked_fraction);
+      c["connector_error_at_docking_m"] =
+          m.docked ? Json::array({m.at_docking.connector_error(0), m.at_docking.connector_error(1),
+                                  m.at_docking.connector_error(2)})
+                   : Json(nullptr);
+      c["attitude_error_at_docking_rad"] = jnum(m.docked ? m.at_docking.attitude_error : std::nan(""));
+      c["relative_speed_at_docking_mps"] = jnum(m.docked ? m.at_docking.relative_speed : std::nan(""));
+      c["solve_ms"] = {{"mean", jnum(meanOf(r.solve_ms))},
+                       {"median", jnum(quantile(r.solve_ms, 0.5))},
+                       {"p90", jnum(quantile(r.solve_ms, 0.9))},
+                       {"p99", jnum(quantile(r.solve_ms, 0.99))},
+                       {"max", jnum(maxOf(r.solve_ms))}};
+      c["call_ms_max"] = jnum(maxOf(r.call_ms));
+      c["call_cpu_ms"] = {{"median", jnum(quantile(r.call_cpu_ms, 0.5))},
+                          {"p99", jnum(quantile(r.call_cpu_ms, 0.99))},
+                          {"max", jnum(maxOf(r.call_cpu_ms))}};
+      c["cpu_deadline_misses"] = r.cpu_deadline_misses;
+      c["mean_iterations"] = jnum(meanInt(r.iterations));
+      c["periods"] = r.periods;
+      c["deadline_misses"] = r.deadline_misses;
+      c["solver_failures"] = r.solver_failures;
+      c["fallbacks"] = r.fallbacks;
+      Json counts;
+      for (int k = 0; k < 5; ++k) counts[toString(static_cast<SolveStatus>(k))] = row.status_counts[k];
+      c["status_counts"] = counts;
+      c["thrust_bound_violations"] = r.thrust_bound_violations;
+      c["nan_commands"] = r.nan_commands;
+      c["fov_violation_samples"] = m.fov_exit_samples_either;
+      c["fov_samples_before_docking"] = m.pre_docking_samples;
+      c["fov_exit_samples_auv_camera"] = m.fov_exit_samples_auv_camera;
+      c["fov_exit_share_auv_camera"] = jnum(m.fov_exit_share_auv_camera);
+      c["fov_exit_samples_ds_camera"] = m.fov_exit_samples_ds_camera;
+      c["fov_exit_share_ds_camera"] = jnum(m.fov_exit_share_ds_camera);
+      c["fov_worst_excess_deg_auv_camera"] = jnum(kDeg * m.fov_worst_excess_auv_camera);
+      c["fov_worst_excess_deg_ds_camera"] = jnum(kDeg * m.fov_worst_excess_ds_camera);
+      c["peak_roll_deg"] = jnum(kDeg * m.peak_roll);
+      c["peak_pitch_deg"] = jnum(kDeg * m.peak_pitch);
+      c["plant_mismatch"] = {{"added_mass", row.plant.added_mass},
+                             {"damping", row.plant.damping},
+                             {"inertia", row.plant.inertia}};
+      c["wall_time_s"] = jnum(row.wall_s);
+      cases.push_back(c);
     }
-    js << "  ]\n}\n";
+    doc["cases"] = cases;
 
     if (opt.write) {
       std::ofstream mdf(opt.out + "/evaluation.md"), jsf(opt.out + "/evaluation.json");
@@ -426,7 +476,7 @@ int main(int argc, char** argv) {
         return 1;
       }
       mdf << table;
-      jsf << js.str();
+      jsf << doc.dump(2) << "\n";
       std::fprintf(stderr, "[evaluate] wrote %s/evaluation.md and evaluation.json\n", opt.out.c_str());
     }
   } catch (const ConfigError& e) {

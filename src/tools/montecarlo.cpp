@@ -4,10 +4,12 @@
 // process per core, each with its own MpcController / Ipopt / MUMPS) and aggregates their output.
 //
 //   montecarlo --profile static|vertical|lateral|current --seeds FIRST:LAST[:STRIDE] --jsonl FILE
-//   montecarlo --profile NAME --seed S --replay [--csv FILE]     one run, printed in detail
+//              [--mismatch F]
+//   montecarlo --profile NAME --seed S --replay [--csv FILE] [--mismatch F]   one run, in detail
 //
-// A run with seed S is fully determined by (profile, S): the random start, the odometry noise and
-// the current's direction and Gauss–Markov sequence all derive from it, and the MPC has no
+// A run with seed S is fully determined by (profile, S, F): the random start, the odometry noise,
+// the current's direction and Gauss–Markov sequence and the plant mismatch factors all derive
+// from it, and the MPC has no
 // wall-clock budget (its iteration limit bounds it), so a replay reproduces a campaign run
 // exactly. Starts: the DS at the scenario file's state; the AUV at rest, 1–5 m from the docked
 // pose in a uniformly random direction, yaw π ± 30° (uniform), roll = pitch = 0, rejected until
@@ -17,7 +19,11 @@
 // ph = 25, ch = 15, dt = 0.02, both FOV constraints, soft, prediction on (disturbance-aware).
 // Profiles: static (none), vertical and lateral (config/scenarios), current (the static scenario
 // with a 0.2 m/s mean current in a random horizontal direction plus a Gauss–Markov part, σ 5 cm/s,
-// τ 20 s, on both vehicles). Exit code 0 when it ran, 1 on a ConfigError, 2 on bad arguments.
+// τ 20 s, on both vehicles). Plant mismatch (--mismatch F, 0 < F < 1; off by default): the
+// simulator's added mass, damping (linear and quadratic) and moments of inertia of both vehicles
+// are scaled by factors drawn per run, independently, uniform in [1 − F, 1 + F]; the MPC keeps
+// the nominal model. Without it the plant is the scenario file's (nominal in config/scenarios).
+// Every run's line records the factors it ran with. Exit code 0 when it ran, 1 on a ConfigError, 2 on bad arguments.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -33,8 +39,12 @@
 
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
+#include <nlohmann/json.hpp>
+
 #include "auv_docking/model/docking.h"
+#include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/fov.h"
+#include "auv_docking/model/statistics.h"
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
@@ -46,8 +56,8 @@ using namespace auv_docking;
 namespace {
 
 using tools::defaultRoot;
-using tools::maxOf;
-using tools::quantileOf;
+using Json = nlohmann::ordered_json;
+constexpr double kDeg = 180.0 / M_PI;
 
 struct Options {
   std::string root = defaultRoot();
@@ -62,6 +72,8 @@ struct Options {
   double max_yaw_offset_deg = 30.0;
   double fov_margin = 0.05;
   double current_speed = 0.2;
+  /** Half-width F of the plant-mismatch factors' uniform range [1 − F, 1 + F]; 0 = off. */
+  double mismatch = 0.0;
 };
 
 /** The campaign's fixed odometry imperfections (SPEC §7 "beyond the thesis"). */
@@ -123,6 +135,8 @@ struct Profile {
   std::string scenario_file;
   DisturbanceSettings disturbance;
   Vec12 x_ds0;
+  /** The scenario file's plant mismatch. */
+  PlantMismatch plant;
 };
 
 Profile profileFor(const Options& o, const std::string& name, unsigned seed) {
@@ -136,6 +150,7 @@ Profile profileFor(const Options& o, const std::string& name, unsigned seed) {
   const ScenarioConfig sc = loadScenario(p.scenario_file);
   p.disturbance = sc.disturbance;
   p.x_ds0 = sc.x_ds0;
+  p.plant = sc.plant;
   if (name == "current") {
     std::mt19937 rng = rngFor(name, seed, 3);
     std::uniform_real_distribution<double> angle(-M_PI, M_PI);
@@ -165,7 +180,21 @@ MpcSettings campaignMpc(const Options& o) {
   return m;
 }
 
-std::string jnum(double v) { return tools::jnum(v, 8); }
+/** The run's plant: factors drawn uniform in [1 − F, 1 + F], each from its own draw of the
+ *  (profile, seed) stream 4, or the scenario's plant when F = 0. */
+PlantMismatch plantFor(const Options& o, const Profile& p, unsigned seed) {
+  if (!(o.mismatch > 0.0)) return p.plant;
+  std::mt19937 rng = rngFor(o.profile, seed, 4);
+  std::uniform_real_distribution<double> factor(1.0 - o.mismatch, 1.0 + o.mismatch);
+  PlantMismatch m;
+  m.added_mass = factor(rng);
+  m.damping = factor(rng);
+  m.inertia = factor(rng);
+  return m;
+}
+
+/** A JSON number; null when not finite (JSON has no NaN). */
+Json jnum(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 /** Why a run counts as failed ("" for a success). */
 std::string failureReason(const EpisodeResult& r) {
@@ -175,7 +204,7 @@ std::string failureReason(const EpisodeResult& r) {
   if (r.thrust_bound_violations > 0) {
     return "thrust-bound violation (" + std::to_string(r.thrust_bound_violations) + ")";
   }
-  if (!r.docked) return "not docked within the timeout (" + r.end_reason + ")";
+  if (!r.metrics.docked) return "not docked within the timeout (" + r.end_reason + ")";
   return "";
 }
 
@@ -183,6 +212,7 @@ struct RunOutput {
   unsigned seed;
   Start start;
   Profile profile;
+  PlantMismatch plant;
   EpisodeResult r;
   double wall_s;
 };
@@ -199,6 +229,8 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   es.timeout = o.timeout;
   es.settle_window = o.settle;
   es.noise = campaignNoise(seed);
+  out.plant = plantFor(o, out.profile, seed);
+  es.sim.plant_mismatch = out.plant;
   es.record_trajectory = record;
   MpcEpisodeController ctrl(mpc, v, v);
   const auto w0 = std::chrono::steady_clock::now();
@@ -209,43 +241,61 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
 
 std::string jsonLine(const Options& o, const RunOutput& x) {
   const EpisodeResult& r = x.r;
+  const RunMetrics& m = r.metrics;
   const std::string reason = failureReason(r);
-  std::ostringstream s;
   const Vec3 p = x.start.x_auv0.segment<3>(idx::kPos);
-  s << "{\"profile\": \"" << o.profile << "\", \"seed\": " << x.seed
-    << ", \"success\": " << (reason.empty() ? "true" : "false") << ", \"reason\": \"" << reason
-    << "\", \"docked\": " << (r.docked ? "true" : "false")
-    << ", \"docking_time_s\": " << jnum(r.docked ? r.docking_time : std::nan(""))
-    << ", \"end_reason\": \"" << r.end_reason << "\", \"start_position\": [" << jnum(p(0)) << ", "
-    << jnum(p(1)) << ", " << jnum(p(2)) << "], \"start_distance_m\": " << jnum(x.start.distance)
-    << ", \"start_yaw_offset_rad\": " << jnum(x.start.yaw_offset)
-    << ", \"current_mean\": [" << jnum(x.profile.disturbance.current_mean(0)) << ", "
-    << jnum(x.profile.disturbance.current_mean(1)) << "]"
-    << ", \"settle_position_rms_m\": " << jnum(r.settle_position_rms)
-    << ", \"settle_attitude_rms_rad\": " << jnum(r.settle_attitude_rms)
-    << ", \"settle_docked_fraction\": " << jnum(r.settle_docked_fraction)
-    << ", \"relative_speed_at_docking_mps\": " << jnum(r.relative_speed_at_docking)
-    << ", \"periods\": " << r.periods << ", \"solver_failures\": " << r.solver_failures
-    << ", \"fallbacks\": " << r.fallbacks
-    << ", \"thrust_bound_violations\": " << r.thrust_bound_violations
-    << ", \"nan_commands\": " << r.nan_commands << ", \"max_abs_command_n\": " << jnum(r.max_abs_command)
-    << ", \"deadline_misses_wall\": " << r.deadline_misses
-    << ", \"deadline_misses_cpu\": " << r.cpu_deadline_misses
-    << ", \"solve_ms_median\": " << jnum(quantileOf(r.solve_ms, 0.5))
-    << ", \"solve_ms_max\": " << jnum(maxOf(r.solve_ms))
-    << ", \"cpu_ms_median\": " << jnum(quantileOf(r.call_cpu_ms, 0.5))
-    << ", \"cpu_ms_p99\": " << jnum(quantileOf(r.call_cpu_ms, 0.99))
-    << ", \"cpu_ms_max\": " << jnum(maxOf(r.call_cpu_ms))
-    << ", \"fov_violation_samples\": " << r.fov_violation_samples
-    << ", \"wall_time_s\": " << jnum(x.wall_s) << "}";
-  return s.str();
+  Json j;
+  j["profile"] = o.profile;
+  j["seed"] = x.seed;
+  j["success"] = reason.empty();
+  j["reason"] = reason;
+  j["docked"] = m.docked;
+  j["docking_time_s"] = jnum(m.docked ? m.docking_time : std::nan(""));
+  j["end_reason"] = r.end_reason;
+  j["start_position"] = {p(0), p(1), p(2)};
+  j["start_distance_m"] = x.start.distance;
+  j["start_yaw_offset_rad"] = x.start.yaw_offset;
+  j["current_mean"] = {x.profile.disturbance.current_mean(0), x.profile.disturbance.current_mean(1)};
+  j["plant_mismatch"] = {{"added_mass", x.plant.added_mass},
+                         {"damping", x.plant.damping},
+                         {"inertia", x.plant.inertia}};
+  j["settle_position_rms_m"] = jnum(m.settle_position_rms);
+  j["settle_attitude_rms_rad"] = jnum(m.settle_attitude_rms);
+  j["settle_docked_fraction"] = jnum(m.settle_docked_fraction);
+  j["relative_speed_at_docking_mps"] = jnum(m.docked ? m.at_docking.relative_speed : std::nan(""));
+  j["periods"] = r.periods;
+  j["solver_failures"] = r.solver_failures;
+  j["fallbacks"] = r.fallbacks;
+  j["thrust_bound_violations"] = r.thrust_bound_violations;
+  j["nan_commands"] = r.nan_commands;
+  j["max_abs_command_n"] = jnum(r.max_abs_command);
+  j["deadline_misses_wall"] = r.deadline_misses;
+  j["deadline_misses_cpu"] = r.cpu_deadline_misses;
+  j["solve_ms_median"] = jnum(quantile(r.solve_ms, 0.5));
+  j["solve_ms_max"] = jnum(maxOf(r.solve_ms));
+  j["cpu_ms_median"] = jnum(quantile(r.call_cpu_ms, 0.5));
+  j["cpu_ms_p99"] = jnum(quantile(r.call_cpu_ms, 0.99));
+  j["cpu_ms_max"] = jnum(maxOf(r.call_cpu_ms));
+  // Ground truth before the first docking (model/docking_metrics.h).
+  j["fov_violation_samples"] = m.fov_exit_samples_either;
+  j["fov_samples_before_docking"] = m.pre_docking_samples;
+  j["fov_exit_samples_auv_camera"] = m.fov_exit_samples_auv_camera;
+  j["fov_exit_share_auv_camera"] = jnum(m.fov_exit_share_auv_camera);
+  j["fov_exit_samples_ds_camera"] = m.fov_exit_samples_ds_camera;
+  j["fov_exit_share_ds_camera"] = jnum(m.fov_exit_share_ds_camera);
+  j["fov_worst_excess_deg_auv_camera"] = jnum(kDeg * m.fov_worst_excess_auv_camera);
+  j["fov_worst_excess_deg_ds_camera"] = jnum(kDeg * m.fov_worst_excess_ds_camera);
+  j["peak_roll_deg"] = jnum(kDeg * m.peak_roll);
+  j["peak_pitch_deg"] = jnum(kDeg * m.peak_pitch);
+  j["wall_time_s"] = jnum(x.wall_s);
+  return j.dump();
 }
 
 void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: montecarlo --profile static|vertical|lateral|current "
                "(--seeds FIRST:LAST[:STRIDE] --jsonl FILE | --seed S --replay [--csv FILE])\n"
-               "                  [--root DIR] [--timeout S] [--settle S]\n");
+               "                  [--root DIR] [--timeout S] [--settle S] [--mismatch F]\n");
 }
 
 long parseLong(const std::string& flag, const std::string& v) {
@@ -304,6 +354,19 @@ Options parseArgs(int argc, char** argv) {
     else if (a == "--csv") o.csv = next();
     else if (a == "--timeout") o.timeout = number(next());
     else if (a == "--settle") o.settle = number(next());
+    else if (a == "--mismatch") {
+      const std::string v = next();
+      char* end = nullptr;
+      const double f = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(f) || f < 0.0 || f >= 1.0) {
+        std::fprintf(stderr,
+                     "montecarlo: --mismatch: expected a factor half-width F in [0, 1) (0.2 = "
+                     "+-20 %%; 0 = off), got '%s'\n",
+                     v.c_str());
+        std::exit(2);
+      }
+      o.mismatch = f;
+    }
     else if (a == "-h" || a == "--help") {
       usage(stdout);
       std::exit(0);
@@ -336,18 +399,28 @@ void printReplay(const Options& o, const RunOutput& x) {
   }
   const std::string reason = failureReason(r);
   std::printf("  result: %s%s\n", reason.empty() ? "success" : "FAILURE: ", reason.c_str());
-  if (r.docked) {
+  std::printf("  plant mismatch: added mass x%.4f, damping x%.4f, inertia x%.4f\n",
+              x.plant.added_mass, x.plant.damping, x.plant.inertia);
+  const RunMetrics& m = r.metrics;
+  if (m.docked) {
     std::printf("  docked at %.2f s; settle RMS %.1f mm / %.2f deg; docked share of window %.0f %%\n",
-                r.docking_time, 1e3 * r.settle_position_rms, r.settle_attitude_rms * 180 / M_PI,
-                100 * r.settle_docked_fraction);
+                m.docking_time, 1e3 * m.settle_position_rms, m.settle_attitude_rms * kDeg,
+                100 * m.settle_docked_fraction);
   }
+  std::printf("  ground truth before docking (%d samples): FOV exits AUV camera %d (%.1f %%, worst "
+              "%.2f deg), DS camera %d (%.1f %%, worst %.2f deg); peak |roll| %.2f deg, |pitch| "
+              "%.2f deg\n",
+              m.pre_docking_samples, m.fov_exit_samples_auv_camera,
+              100 * m.fov_exit_share_auv_camera, kDeg * m.fov_worst_excess_auv_camera,
+              m.fov_exit_samples_ds_camera, 100 * m.fov_exit_share_ds_camera,
+              kDeg * m.fov_worst_excess_ds_camera, kDeg * m.peak_roll, kDeg * m.peak_pitch);
   std::printf("  %d periods, solver failures %d, fallbacks %d, thrust-bound violations %d, NaN "
               "commands %d, max |f| %.2f N\n",
               r.periods, r.solver_failures, r.fallbacks, r.thrust_bound_violations, r.nan_commands,
               r.max_abs_command);
   std::printf("  solve median %.2f ms max %.2f ms; CPU per call p99 %.2f ms max %.2f ms; deadline "
               "misses wall %d CPU %d; wall %.1f s\n",
-              quantileOf(r.solve_ms, 0.5), maxOf(r.solve_ms), quantileOf(r.call_cpu_ms, 0.99),
+              quantile(r.solve_ms, 0.5), maxOf(r.solve_ms), quantile(r.call_cpu_ms, 0.99),
               maxOf(r.call_cpu_ms), r.deadline_misses, r.cpu_deadline_misses, x.wall_s);
   if (!o.csv.empty()) {
     std::ofstream f(o.csv);
@@ -390,7 +463,7 @@ int main(int argc, char** argv) {
       const std::string reason = failureReason(x.r);
       std::fprintf(stderr, "[montecarlo] %s seed %ld: %s%s (%.1f s wall)\n", o.profile.c_str(), seed,
                    reason.empty() ? "docked at " : "FAILED: ",
-                   reason.empty() ? (std::to_string(x.r.docking_time).substr(0, 5) + " s").c_str()
+                   reason.empty() ? (std::to_string(x.r.metrics.docking_time).substr(0, 5) + " s").c_str()
                                   : reason.c_str(),
                    x.wall_s);
     }

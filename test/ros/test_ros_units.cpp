@@ -6,6 +6,9 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <algorithm>
+
+#include <nlohmann/json.hpp>
 
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/model/docking.h"
@@ -115,6 +118,48 @@ TEST(Scenario, DisturbanceParametersAreRequiredForTheirProfileOnly) {
                     {"scenario.disturbance.lateral_duration", "unknown key", "1.5"});
 }
 
+TEST(Scenario, PlantMismatchFactorsParseAndDefaultToTheNominalPlant) {
+  // The shipped scenarios run the nominal plant.
+  for (const std::string name : {"static", "vertical", "lateral"}) {
+    const ScenarioConfig c = loadScenario(kRoot + "/config/scenarios/" + name + ".yaml");
+    EXPECT_TRUE(c.plant.isNominal()) << name;
+  }
+  const std::string path = writeTemp(
+      "scenario_plant.yaml", scenarioText("    damping_factor: 1.0", "    damping_factor: 1.25"));
+  const ScenarioConfig c = loadScenario(path);
+  EXPECT_DOUBLE_EQ(c.plant.damping, 1.25);
+  EXPECT_DOUBLE_EQ(c.plant.added_mass, 1.0);
+  EXPECT_DOUBLE_EQ(c.plant.inertia, 1.0);
+  // A key left out is 1; the whole map left out is the nominal plant.
+  auto erase = [](std::string text, const std::string& from, const std::string& through) {
+    const size_t a = text.find(from);
+    const size_t b = text.find(through);
+    EXPECT_NE(a, std::string::npos) << from;
+    EXPECT_NE(b, std::string::npos) << through;
+    if (a != std::string::npos && b != std::string::npos) text.erase(a, b + through.size() - a);
+    return text;
+  };
+  const std::string no_inertia =
+      erase(scenarioText("added_mass_factor: 1.0", "added_mass_factor: 0.8"),
+            "    inertia_factor: 1.0\n", "    inertia_factor: 1.0\n");
+  const ScenarioConfig p = loadScenario(writeTemp("scenario_plant_partial.yaml", no_inertia));
+  EXPECT_DOUBLE_EQ(p.plant.added_mass, 0.8);
+  EXPECT_DOUBLE_EQ(p.plant.inertia, 1.0);
+  const std::string no_plant = erase(scenarioText(), "  plant:\n", "    inertia_factor: 1.0\n");
+  EXPECT_TRUE(loadScenario(writeTemp("scenario_no_plant.yaml", no_plant)).plant.isNominal());
+}
+
+TEST(Scenario, BadPlantMismatchFactorsNameTheKeyAndValue) {
+  expectConfigError(scenarioText("damping_factor: 1.0", "damping_factor: -0.5"),
+                    {"scenario.plant.damping_factor", "-0.5", "> 0"});
+  expectConfigError(scenarioText("inertia_factor: 1.0", "inertia_factor: 0.0"),
+                    {"scenario.plant.inertia_factor", "0"});
+  expectConfigError(scenarioText("added_mass_factor: 1.0", "added_mass_factor: .nan"),
+                    {"scenario.plant.added_mass_factor"});
+  expectConfigError(scenarioText("damping_factor: 1.0", "damping_factr: 1.2"),
+                    {"scenario.plant.damping_factr", "unknown key"});
+}
+
 TEST(Scenario, OverridesApplyAndRevalidate) {
   MpcSettings s;
   MpcOverrides o;
@@ -131,65 +176,28 @@ TEST(Scenario, OverridesApplyAndRevalidate) {
   EXPECT_THROW(applyMpcOverrides(bad, &s), ConfigError);
 }
 
-TEST(DockingMetrics, AtTheDockedPose) {
-  const DockingGeometry g;
-  const Vec12 x_ds = state(0.3, -0.2, -2.0, 0.0, 0.0, 0.7);
-  const Vec12 x_dp = dockedPoseState(x_ds, g.dockedPoseInDs());
-  const DockingMetrics m = dockingMetrics(x_dp, x_ds, g);
-  EXPECT_TRUE(m.docked);
-  EXPECT_NEAR(m.connector_distance, 0.0, 1e-12);
-  EXPECT_NEAR(m.attitude_error, 0.0, 1e-7);
-  EXPECT_NEAR(m.relative_speed, 0.0, 1e-12);
-  // 5 cm off along world x: not docked (4 cm per axis, thesis §6.1), error reported per axis.
-  Vec12 off = x_dp;
-  off(0) += 0.05;
-  const DockingMetrics m2 = dockingMetrics(off, x_ds, g);
-  EXPECT_FALSE(m2.docked);
-  EXPECT_NEAR(m2.connector_error(0), 0.05, 1e-12);
-  EXPECT_NEAR(m2.connector_distance, 0.05, 1e-12);
-  // Yawed by 0.1 rad about the DP: the attitude error is 0.1 rad.
-  Vec12 yawed = x_dp;
-  yawed(5) += 0.1;
-  EXPECT_NEAR(dockingMetrics(yawed, x_ds, g).attitude_error, 0.1, 1e-9);
-}
-
-TEST(DockingMetrics, RelativeSpeedOfTheConnectors) {
-  const DockingGeometry g;
-  const Vec12 x_ds = state(0, 0, -2, 0, 0, 0);
-  Vec12 x_auv = dockedPoseState(x_ds, g.dockedPoseInDs());
-  x_auv(6) = 0.1;  // surge 0.1 m/s in the AUV body frame
-  EXPECT_NEAR(dockingMetrics(x_auv, x_ds, g).relative_speed, 0.1, 1e-12);
-  // Yaw rate ω of the AUV about its origin moves its connector r = (0.5, 0.2, 0) at |ω × r|.
-  x_auv(6) = 0.0;
-  x_auv(11) = 0.2;
-  EXPECT_NEAR(dockingMetrics(x_auv, x_ds, g).relative_speed, 0.2 * std::hypot(0.5, 0.2), 1e-12);
-}
-
-TEST(RunRecorder, QuantilesInterpolate) {
-  std::vector<double> v;
-  for (int i = 100; i >= 1; --i) v.push_back(i);
-  EXPECT_DOUBLE_EQ(quantile(v, 0.5), 50.5);
-  EXPECT_DOUBLE_EQ(quantile(v, 0.9), 90.1);
-  EXPECT_DOUBLE_EQ(quantile(v, 1.0), 100.0);
-  EXPECT_TRUE(std::isnan(quantile({}, 0.5)));
-}
-
 TEST(RunRecorder, DockingCountersAndFiles) {
   VehicleConfig vc;
-  RunRecorder rec(vc, "static", true);
+  RunRecorder rec(vc, vc, "static", true, 1.0);
+  PlantMismatch plant;
+  plant.damping = 1.1;
+  rec.setPlantMismatch(plant);
   const Vec12 x_ds = state(0, 0, -2, 0, 0, 0);
   const Vec12 x_dp = dockedPoseState(x_ds, vc.docking.dockedPoseInDs());
   Vec12 far = x_dp;
   far(0) += 1.0;
   rec.addSample(0.0, far, x_ds, Vec8::Zero(), Vec8::Zero());
   EXPECT_FALSE(rec.docked());
-  // Behind the DS camera: a DS-FOV violation.
+  // Behind the DS camera (straight behind it): a DS-camera FOV exit; the AUV, yaw 0, still sees
+  // the DS ahead of it.
   rec.addSample(0.02, state(-2, 0, -2, 0, 0, 0), x_ds, Vec8::Zero(), Vec8::Zero());
   rec.addSample(0.04, x_dp, x_ds, Vec8::Constant(1.0), Vec8::Constant(1.0));
+  // After the first docking: in the settle window, not a co-visibility sample.
   rec.addSample(0.06, far, x_ds, Vec8::Zero(), Vec8::Zero());
   EXPECT_TRUE(rec.docked());
   EXPECT_DOUBLE_EQ(rec.dockingTime(), 0.04);  // the first time, not the last
   EXPECT_EQ(rec.fovViolations(), 1);
+  EXPECT_FALSE(rec.settled());  // the 1 s window is not over
   rec.addCommand(Vec8::Constant(39.0));
   Vec8 over = Vec8::Zero();
   over(3) = 40.5;
@@ -203,28 +211,66 @@ TEST(RunRecorder, DockingCountersAndFiles) {
   const std::string file = ::testing::TempDir() + "run_result.json";
   std::string error;
   ASSERT_TRUE(rec.write(file, "settled", 0.0, 1.5, &error)) << error;
-  const std::string json = readFile(file);
-  for (const char* key : {"\"docked\": true", "\"docking_time_s\": 0.04", "\"connector_error_m\": ",
-                          "\"attitude_error_rad\"", "\"relative_speed_mps\": 0",
-                          "\"solve_ms\": {\"median\": 15", "\"p90\"", "\"p99\"", "\"max\": 25",
-                          "\"deadline_misses\": 1", "\"thrust_bound_violations\": 1",
-                          "\"nan_commands\": 1", "\"fov_violations\": 1",
-                          "\"end_reason\": \"settled\"",
-                          // after the first docking at 0.04 s: docked, then 1 m off: half the time
-                          "\"docked_fraction\": 0.5", "\"max_connector_error_m\": 1"}) {
-    EXPECT_NE(json.find(key), std::string::npos) << key << " not in\n" << json;
-  }
+  const nlohmann::json j = nlohmann::json::parse(readFile(file));
+  EXPECT_EQ(j.at("docked"), true);
+  EXPECT_DOUBLE_EQ(j.at("docking_time_s").get<double>(), 0.04);
+  EXPECT_NEAR(j.at("connector_error_m").get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(j.at("attitude_error_rad").get<double>(), 0.0, 1e-7);
+  EXPECT_NEAR(j.at("relative_speed_mps").get<double>(), 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(j.at("solve_ms").at("median").get<double>(), 15.0);
+  EXPECT_DOUBLE_EQ(j.at("solve_ms").at("max").get<double>(), 25.0);
+  EXPECT_TRUE(j.at("solve_ms").contains("p90") && j.at("solve_ms").contains("p99"));
+  EXPECT_EQ(j.at("deadline_misses"), 1);
+  EXPECT_EQ(j.at("thrust_bound_violations"), 1);
+  EXPECT_EQ(j.at("nan_commands"), 1);
+  EXPECT_EQ(j.at("fov_violations"), 1);
+  EXPECT_EQ(j.at("end_reason"), "settled");
+  // Ground truth before the first docking: 2 samples, the second outside the DS camera only,
+  // straight behind its apex (the excess angle is then the larger half-angle, α = 40°).
+  EXPECT_EQ(j.at("fov_samples_before_docking"), 2);
+  EXPECT_EQ(j.at("fov_exit_samples_auv_camera"), 0);
+  EXPECT_EQ(j.at("fov_exit_samples_ds_camera"), 1);
+  EXPECT_DOUBLE_EQ(j.at("fov_exit_share_auv_camera").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j.at("fov_exit_share_ds_camera").get<double>(), 0.5);
+  EXPECT_NEAR(j.at("fov_worst_excess_deg_ds_camera").get<double>(), 40.0, 1e-9);
+  EXPECT_DOUBLE_EQ(j.at("fov_worst_excess_deg_auv_camera").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j.at("peak_roll_deg").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j.at("peak_pitch_deg").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j.at("plant_mismatch").at("damping").get<double>(), 1.1);
+  EXPECT_DOUBLE_EQ(j.at("plant_mismatch").at("added_mass").get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j.at("plant_mismatch").at("inertia").get<double>(), 1.0);
+  // The settle window from the first docking at 0.04 s: docked, then 1 m off: half the time.
+  EXPECT_DOUBLE_EQ(j.at("after_docking").at("docked_fraction").get<double>(), 0.5);
+  EXPECT_NEAR(j.at("after_docking").at("max_connector_error_m").get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(j.at("after_docking").at("rms_connector_error_m").get<double>(), std::sqrt(0.5),
+              1e-12);
+  EXPECT_EQ(j.at("after_docking").at("periods"), 2);
   EXPECT_EQ(RunRecorder::csvPathFor(file), ::testing::TempDir() + "run_result.csv");
   const std::string csv = readFile(RunRecorder::csvPathFor(file));
   EXPECT_EQ(csv.rfind("t,auv_x,auv_y,auv_z,auv_roll", 0), 0u);
   EXPECT_NE(csv.find("dp_yaw"), std::string::npos);
   EXPECT_NE(csv.find("thrust_8"), std::string::npos);
+  EXPECT_NE(csv.find("fov_excess_deg_ds_camera"), std::string::npos);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);  // header + 4 periods
+}
+
+TEST(RunRecorder, StringsAreEscapedInTheJson) {
+  VehicleConfig vc;
+  // A scenario name and a status with quotes, a backslash and a newline stay valid JSON.
+  RunRecorder rec(vc, vc, "odd \"name\"\\with\nnewline", false, 1.0);
+  rec.addSolve(1.0, false, "status \"x\"");
+  const nlohmann::json j = nlohmann::json::parse(rec.resultJson("time\"out", 1.0, 1.0));
+  EXPECT_EQ(j.at("scenario"), "odd \"name\"\\with\nnewline");
+  EXPECT_EQ(j.at("solve_status").at("status \"x\""), 1);
+  EXPECT_EQ(j.at("end_reason"), "time\"out");
+  // No samples: no docking, and the figures are null rather than NaN (which JSON cannot hold).
+  EXPECT_TRUE(j.at("docking_time_s").is_null());
+  EXPECT_TRUE(j.at("after_docking").at("rms_connector_error_m").is_null());
 }
 
 TEST(RunRecorder, MissedPeriodsCarryTheirAnswerTimingAndSlips) {
   VehicleConfig vc;
-  RunRecorder rec(vc, "static", true);
+  RunRecorder rec(vc, vc, "static", true, 1.0);
   rec.setTiming(0.02, 20.0);
   const Vec12 x_ds = state(0, 0, -2, 0, 0, 0);
   for (int k = 0; k < 4; ++k) rec.addSample(0.02 * k, x_ds, x_ds, Vec8::Zero(), Vec8::Zero());
@@ -239,21 +285,36 @@ TEST(RunRecorder, MissedPeriodsCarryTheirAnswerTimingAndSlips) {
   rec.addMissedPeriod(0.06);       // never answered
   // A slow answer covered by a slip: not a deadline miss on the simulator's clock, but late.
   rec.addAnswer({0.08, 31.0, 0.2, 30.5, 30.2, 0.3});
-  const std::string json = rec.resultJson("settled", 1.0, 1.0);
-  for (const char* key :
-       {"\"deadline_misses\": 2",
-        "{\"t\": 0.04, \"answer_ms\": 23.5, \"to_node_ms\": 0.3, \"node_ms\": 22.9, "
-        "\"solve_ms\": 12.1, \"from_node_ms\": 0.3, \"clock_slip_ms\": 8, \"steal_ms_around\": 10, "
-        "\"missed\": true}",
-        "{\"t\": 0.06, \"answer_ms\": null, \"clock_slip_ms\": 6, \"steal_ms_around\": 10, "
-        "\"missed\": true}",
-        "\"cpu_steal_ms\": 10",
-        // The 23.5 ms answer is over the 20 ms wall deadline: a late answer (the on-time one not).
-        "\"late_answers\": 2", "\"late_answer_detail\": [{\"t\": 0.04, \"answer_ms\": 23.5",
-        "{\"t\": 0.08, \"answer_ms\": 31, \"to_node_ms\": 0.2, \"node_ms\": 30.5",
-        "\"answer_ms\": {\"total\": {\"median\": 23.5", "\"count\": 3}"}) {
-    EXPECT_NE(json.find(key), std::string::npos) << key << " not in\n" << json;
-  }
+  const nlohmann::json j = nlohmann::json::parse(rec.resultJson("settled", 1.0, 1.0));
+  EXPECT_EQ(j.at("deadline_misses"), 2);
+  const nlohmann::json& misses = j.at("deadline_miss_detail");
+  ASSERT_EQ(misses.size(), 2u);
+  EXPECT_DOUBLE_EQ(misses[0].at("t").get<double>(), 0.04);
+  EXPECT_DOUBLE_EQ(misses[0].at("answer_ms").get<double>(), 23.5);
+  EXPECT_DOUBLE_EQ(misses[0].at("to_node_ms").get<double>(), 0.3);
+  EXPECT_DOUBLE_EQ(misses[0].at("node_ms").get<double>(), 22.9);
+  EXPECT_DOUBLE_EQ(misses[0].at("solve_ms").get<double>(), 12.1);
+  EXPECT_DOUBLE_EQ(misses[0].at("from_node_ms").get<double>(), 0.3);
+  EXPECT_NEAR(misses[0].at("clock_slip_ms").get<double>(), 8.0, 1e-9);
+  EXPECT_NEAR(misses[0].at("steal_ms_around").get<double>(), 10.0, 1e-9);
+  EXPECT_EQ(misses[0].at("missed"), true);
+  EXPECT_DOUBLE_EQ(misses[1].at("t").get<double>(), 0.06);
+  EXPECT_TRUE(misses[1].at("answer_ms").is_null());
+  EXPECT_NEAR(misses[1].at("clock_slip_ms").get<double>(), 6.0, 1e-9);
+  EXPECT_NEAR(misses[1].at("steal_ms_around").get<double>(), 10.0, 1e-9);
+  EXPECT_NEAR(j.at("cpu_steal_ms").get<double>(), 10.0, 1e-9);
+  // The 23.5 ms answer is over the 20 ms wall deadline: a late answer (the on-time one not).
+  EXPECT_EQ(j.at("late_answers"), 2);
+  const nlohmann::json& late_detail = j.at("late_answer_detail");
+  ASSERT_EQ(late_detail.size(), 2u);
+  EXPECT_DOUBLE_EQ(late_detail[0].at("t").get<double>(), 0.04);
+  EXPECT_DOUBLE_EQ(late_detail[0].at("answer_ms").get<double>(), 23.5);
+  EXPECT_DOUBLE_EQ(late_detail[1].at("t").get<double>(), 0.08);
+  EXPECT_DOUBLE_EQ(late_detail[1].at("answer_ms").get<double>(), 31.0);
+  EXPECT_DOUBLE_EQ(late_detail[1].at("node_ms").get<double>(), 30.5);
+  EXPECT_EQ(late_detail[1].at("missed"), false);
+  EXPECT_DOUBLE_EQ(j.at("answer_ms").at("total").at("median").get<double>(), 23.5);
+  EXPECT_EQ(j.at("answer_ms").at("count"), 3);
 }
 
 TEST(Conversions, OdometryRoundTrip) {

@@ -5,6 +5,7 @@
 // the noise statistics, the safety counters, the disturbance applied to the DS, bad settings.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -12,6 +13,7 @@
 
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/model/docking.h"
+#include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/kinematics.h"
 #include "auv_docking/sim/closed_loop.h"
 
@@ -97,11 +99,11 @@ TEST(ClosedLoop, PdControllerDocksAndTheDockingTimeIsTheFirstSampleWithinToleran
   s.record_trajectory = true;
   PdController pd(v);
   const EpisodeResult r = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, pd);
-  ASSERT_TRUE(r.docked) << r.end_reason;
+  ASSERT_TRUE(r.metrics.docked) << r.end_reason;
   EXPECT_EQ(r.end_reason, "settled");
   // 2.6 m to go with a ~1 rad/s PD: docked within 3-15 s.
-  EXPECT_GT(r.docking_time, 2.0);
-  EXPECT_LT(r.docking_time, 15.0);
+  EXPECT_GT(r.metrics.docking_time, 2.0);
+  EXPECT_LT(r.metrics.docking_time, 15.0);
   // The first trajectory sample that meets the 4 cm criterion is the docking time.
   double first = -1.0;
   for (const EpisodeSample& smp : r.trajectory) {
@@ -110,39 +112,100 @@ TEST(ClosedLoop, PdControllerDocksAndTheDockingTimeIsTheFirstSampleWithinToleran
       break;
     }
   }
-  EXPECT_NEAR(first, r.docking_time, 1e-9);
-  EXPECT_TRUE((r.connector_error_at_docking.array() < 0.04).all());
-  EXPECT_GT(r.connector_error_at_docking.maxCoeff(), 0.02);  // it was just crossing in
+  EXPECT_NEAR(first, r.metrics.docking_time, 1e-9);
+  EXPECT_TRUE((r.metrics.at_docking.connector_error.array() < 0.04).all());
+  EXPECT_GT(r.metrics.at_docking.connector_error.maxCoeff(), 0.02);  // it was just crossing in
   // The episode ends one settle window after docking.
-  EXPECT_NEAR(r.end_time, r.docking_time + s.settle_window, 1e-9);
+  EXPECT_NEAR(r.end_time, r.metrics.docking_time + s.settle_window, 1e-9);
   // Settle RMS recomputed from the trajectory.
   double sq_p = 0.0, sq_a = 0.0;
   int n = 0;
   for (const EpisodeSample& smp : r.trajectory) {
-    if (smp.t < r.docking_time - 1e-9) continue;
+    if (smp.t < r.metrics.docking_time - 1e-9) continue;
     sq_p += connectorError(smp.x_auv, smp.x_ds, v.docking).squaredNorm();
-    const double a = dockedAttitudeError(smp.x_auv, smp.x_ds, v.docking);
+    const double a = dockingMetrics(smp.x_auv, smp.x_ds, v.docking).attitude_error;
     sq_a += a * a;
     ++n;
   }
   EXPECT_EQ(n, 101);  // 1 s at 10 ms, both ends included
-  EXPECT_NEAR(r.settle_position_rms, std::sqrt(sq_p / n), 1e-12);
-  EXPECT_NEAR(r.settle_attitude_rms, std::sqrt(sq_a / n), 1e-12);
-  EXPECT_LT(r.settle_position_rms, 0.04);
-  EXPECT_GT(r.settle_docked_fraction, 0.9);  // the PD keeps converging
+  EXPECT_NEAR(r.metrics.settle_position_rms, std::sqrt(sq_p / n), 1e-12);
+  EXPECT_NEAR(r.metrics.settle_attitude_rms, std::sqrt(sq_a / n), 1e-12);
+  EXPECT_LT(r.metrics.settle_position_rms, 0.04);
+  EXPECT_GT(r.metrics.settle_docked_fraction, 0.9);  // the PD keeps converging
   EXPECT_EQ(r.thrust_bound_violations, 0);
   EXPECT_EQ(r.nan_commands, 0);
   EXPECT_EQ(r.periods, static_cast<int>(r.solve_ms.size()));
   EXPECT_EQ(r.periods, static_cast<int>(r.call_cpu_ms.size()));
 }
 
-TEST(ClosedLoop, DockedAttitudeErrorIsZeroAtTheDockedPoseAndTheYawOffsetOtherwise) {
+TEST(ClosedLoop, FiguresAreTheTrackersOverTheOdometrySamples) {
+  // The episode's docking, settle and co-visibility figures are DockingMetricsTracker's over the
+  // ground truth at every odometry sample: replaying the recorded trajectory through a fresh
+  // tracker gives the same figures (one definition for every runner).
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.record_trajectory = true;
+  // Start turned 50° away from the DS (outside the AUV camera) and offset sideways: the PD
+  // turns back, so there are AUV-camera exits, attitude motion, and then a docking.
+  Vec12 x0 = state(Vec3(3.0, 1.2, -2.0), M_PI - 50.0 * M_PI / 180.0);
+  PdController pd(v);
+  const EpisodeResult r = runEpisode(s, v, v, x0, kDs0, DisturbanceSettings{}, pd);
+  ASSERT_TRUE(r.metrics.docked) << r.end_reason;
+  DockingMetricsTracker replay(v.docking, v.camera, v.camera, s.settle_window);
+  for (const EpisodeSample& smp : r.trajectory) replay.add(smp.t, smp.x_auv, smp.x_ds);
+  const RunMetrics& m = replay.metrics();
+  EXPECT_TRUE(replay.settled());
+  EXPECT_DOUBLE_EQ(r.metrics.docking_time, m.docking_time);
+  EXPECT_EQ(r.metrics.pre_docking_samples, m.pre_docking_samples);
+  EXPECT_EQ(r.metrics.pre_docking_samples, std::lround(m.docking_time / s.odometry_period));
+  EXPECT_GT(r.metrics.fov_exit_samples_auv_camera, 0);
+  EXPECT_EQ(r.metrics.fov_exit_samples_auv_camera, m.fov_exit_samples_auv_camera);
+  EXPECT_EQ(r.metrics.fov_exit_samples_ds_camera, m.fov_exit_samples_ds_camera);
+  EXPECT_DOUBLE_EQ(r.metrics.fov_exit_share_auv_camera, m.fov_exit_share_auv_camera);
+  EXPECT_DOUBLE_EQ(r.metrics.fov_worst_excess_auv_camera, m.fov_worst_excess_auv_camera);
+  EXPECT_GT(r.metrics.fov_worst_excess_auv_camera, 0.0);
+  EXPECT_DOUBLE_EQ(r.metrics.peak_roll, m.peak_roll);
+  EXPECT_DOUBLE_EQ(r.metrics.peak_pitch, m.peak_pitch);
+  EXPECT_DOUBLE_EQ(r.metrics.settle_position_rms, m.settle_position_rms);
+  EXPECT_DOUBLE_EQ(r.metrics.settle_docked_fraction, m.settle_docked_fraction);
+}
+
+TEST(ClosedLoop, PlantMismatchChangesThePlantOnlyAndFactorOneIsTheNominalRun) {
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.record_trajectory = true;
+  PdController pd_nominal(v), pd_unit(v), pd_damped(v);
+  const EpisodeResult nominal = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, pd_nominal);
+  EpisodeSettings unit = s;
+  unit.sim.plant_mismatch = PlantMismatch{1.0, 1.0, 1.0};
+  const EpisodeResult same = runEpisode(unit, v, v, kAuv0, kDs0, DisturbanceSettings{}, pd_unit);
+  ASSERT_EQ(nominal.trajectory.size(), same.trajectory.size());
+  for (std::size_t k = 0; k < nominal.trajectory.size(); ++k) {
+    ASSERT_EQ(nominal.trajectory[k].x_auv, same.trajectory[k].x_auv) << k;  // bit for bit
+  }
+  EXPECT_EQ(nominal.metrics.docking_time, same.metrics.docking_time);
+  // Twice the damping (the controller keeps the nominal model): the same PD law approaches
+  // more slowly, and the AUV docks later.
+  EpisodeSettings damped = s;
+  damped.sim.plant_mismatch.damping = 2.0;
+  const EpisodeResult slow = runEpisode(damped, v, v, kAuv0, kDs0, DisturbanceSettings{}, pd_damped);
+  ASSERT_TRUE(nominal.metrics.docked && slow.metrics.docked);
+  EXPECT_GT(slow.metrics.docking_time, nominal.metrics.docking_time + 0.05);
+  double peak_speed_nominal = 0.0, peak_speed_damped = 0.0;
+  for (const EpisodeSample& smp : nominal.trajectory)
+    peak_speed_nominal = std::max(peak_speed_nominal, smp.x_auv.segment<3>(idx::kLin).norm());
+  for (const EpisodeSample& smp : slow.trajectory)
+    peak_speed_damped = std::max(peak_speed_damped, smp.x_auv.segment<3>(idx::kLin).norm());
+  EXPECT_LT(peak_speed_damped, peak_speed_nominal);
+}
+
+TEST(DockingMetrics, AttitudeErrorIsZeroAtTheDockedPoseAndTheYawOffsetOtherwise) {
   const VehicleConfig v;
   const Vec12 ds = state(Vec3(0.3, -0.2, -2.0), 0.4);
   Vec12 auv = dockedPoseState(ds, v.docking.dockedPoseInDs());
-  EXPECT_NEAR(dockedAttitudeError(auv, ds, v.docking), 0.0, 1e-9);
+  EXPECT_NEAR(dockingMetrics(auv, ds, v.docking).attitude_error, 0.0, 1e-9);
   auv(idx::kAtt + 2) = wrapAngle(auv(idx::kAtt + 2) + 0.3);
-  EXPECT_NEAR(dockedAttitudeError(auv, ds, v.docking), 0.3, 1e-9);
+  EXPECT_NEAR(dockingMetrics(auv, ds, v.docking).attitude_error, 0.3, 1e-9);
 }
 
 TEST(ClosedLoop, ZeroThrustTimesOutUndockedAfterTheTimeout) {
@@ -151,14 +214,14 @@ TEST(ClosedLoop, ZeroThrustTimesOutUndockedAfterTheTimeout) {
   s.timeout = 2.0;
   FnController zero(zeroThrust);
   const EpisodeResult r = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, zero);
-  EXPECT_FALSE(r.docked);
+  EXPECT_FALSE(r.metrics.docked);
   EXPECT_EQ(r.end_reason, "timeout");
   EXPECT_NEAR(r.end_time, 2.0, 1e-9);
   EXPECT_EQ(r.periods, 100);
-  EXPECT_LT(r.docking_time, 0.0);
-  EXPECT_TRUE(std::isnan(r.settle_position_rms));
+  EXPECT_LT(r.metrics.docking_time, 0.0);
+  EXPECT_TRUE(std::isnan(r.metrics.settle_position_rms));
   // Both at rest and neutrally buoyant: nothing moves, the AUV stays in both FOVs.
-  EXPECT_EQ(r.fov_violation_samples, 0);
+  EXPECT_EQ(r.metrics.fov_exit_samples_either, 0);
 }
 
 TEST(ClosedLoop, DelayedOdometryIsTheTrueStateOneDelayEarlier) {

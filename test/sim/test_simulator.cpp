@@ -555,5 +555,110 @@ TEST(UnderwaterSimulator, ReportsSpeed) {
   EXPECT_NEAR(sim.time(), 10.0, 1e-9);
 }
 
+// Plant mismatch: the factors scale the simulated vehicles (both of them) and nothing else.
+TEST(UnderwaterSimulatorPlantMismatch, FactorOneReproducesTheNominalPlantExactly) {
+  const VehicleConfig cfg = defaultConfig();
+  const Vec12 x0 = stateAt(Vec3(3.5, 0.4, -2.3), Vec3(0.05, -0.03, M_PI - 0.1), Vec3(0.1, 0.0, 0.0));
+  const Vec12 x_ds0 = stateAt(Vec3(0, 0, -2), Vec3::Zero());
+  SimSettings ones;
+  ones.plant_mismatch.added_mass = 1.0;
+  ones.plant_mismatch.damping = 1.0;
+  ones.plant_mismatch.inertia = 1.0;
+  UnderwaterSimulator nominal(SimSettings{}, cfg, cfg, x0, x_ds0), unit(ones, cfg, cfg, x0, x_ds0);
+  for (int k = 0; k < 500; ++k) {
+    for (UnderwaterSimulator* sim : {&nominal, &unit}) {
+      sim->setThrustCommand(thrustSchedule(0.01 * k));
+      sim->setDsDisturbance(dsWrenchSchedule(0.01 * k));
+      sim->advance(0.01);
+    }
+  }
+  EXPECT_EQ(nominal.auvState(), unit.auvState());  // bit for bit
+  EXPECT_EQ(nominal.dsState(), unit.dsState());
+}
+
+TEST(UnderwaterSimulatorPlantMismatch, MoreDampingGivesTheSlowerTerminalVelocityOfTheScaledModel) {
+  // Both vehicles 5 N heavy: each sinks at the w solving (k D_L) w + (k D_Q) w² = 5 N.
+  VehicleConfig cfg;
+  cfg.params.buoyancy = cfg.params.weight - 5.0;
+  const VehicleParams& p = cfg.params;
+  auto terminal = [&](double k) {
+    const double dl = k * p.linear_damping(2), dq = k * p.quadratic_damping(2);
+    return (-dl + std::sqrt(dl * dl + 4.0 * dq * 5.0)) / (2.0 * dq);
+  };
+  const Vec12 x0 = stateAt(Vec3(0, 0, -2), Vec3::Zero());
+  const Vec12 x_ds0 = stateAt(Vec3(5, 0, -2), Vec3::Zero());
+  for (double k : {0.8, 1.0, 1.2}) {
+    SimSettings s;
+    s.plant_mismatch.damping = k;
+    UnderwaterSimulator sim(s, cfg, cfg, x0, x_ds0);
+    sim.advance(20.0);
+    EXPECT_NEAR(sim.auvState()(8), -terminal(k), 1e-6) << k;
+    EXPECT_NEAR(sim.dsState()(8), -terminal(k), 1e-6) << k;  // the DS's plant too
+  }
+  EXPECT_LT(terminal(1.2), terminal(1.0));
+  EXPECT_GT(terminal(0.8), terminal(1.0));
+}
+
+TEST(UnderwaterSimulatorPlantMismatch, AddedMassAndInertiaScaleTheInitialAccelerations) {
+  // From rest, with no speed yet for the damping, the first 5 ms under a heave force and a yaw
+  // moment accelerate at F / (m + k_a M_A,heave) and N / (k_i Izz + k_a M_A,yaw).
+  const VehicleConfig cfg = defaultConfig();
+  const VehicleParams& p = cfg.params;
+  Vec8 f = Vec8::Zero();
+  f << -8.0, 8.0, -8.0, 8.0, 5.0, 5.0, 5.0, 5.0;  // yaw moment (rows 0, 1 cancel) and heave
+  const Vec6 tau = p.tcm * f;
+  const Vec12 x0 = stateAt(Vec3(0, 0, -2), Vec3::Zero());
+  const double dt = 0.005;
+  auto accelerations = [&](const PlantMismatch& m) {
+    SimSettings s;
+    s.plant_mismatch = m;
+    UnderwaterSimulator sim(s, cfg, cfg, x0, stateAt(Vec3(5, 0, -2), Vec3::Zero()));
+    sim.setThrustCommand(f);
+    sim.advance(dt);
+    return Vec3(sim.auvState()(8) / dt, sim.auvState()(11) / dt, 0.0);
+  };
+  for (const PlantMismatch m : {PlantMismatch{}, PlantMismatch{1.2, 1.0, 1.0}, PlantMismatch{1.0, 1.0, 0.8},
+                                PlantMismatch{0.8, 1.3, 1.2}}) {
+    const Vec3 a = accelerations(m);
+    const double heave = tau(2) / (p.mass + m.added_mass * p.added_mass(2));
+    const double yaw = tau(5) / (m.inertia * p.inertia(2) + m.added_mass * p.added_mass(5));
+    // 2 % covers the damping's and the coupling terms' share over the first 5 ms.
+    EXPECT_NEAR(a(0), heave, 0.02 * std::abs(heave)) << m.added_mass << " " << m.inertia;
+    EXPECT_NEAR(a(1), yaw, 0.02 * std::abs(yaw)) << m.added_mass << " " << m.inertia;
+  }
+  // The plant reports the vehicles it simulates: the scaled ones.
+  SimSettings s;
+  s.plant_mismatch = PlantMismatch{1.2, 0.9, 1.1};
+  UnderwaterSimulator sim(s, cfg, cfg, x0, x0);
+  EXPECT_TRUE(sim.auvConfig().params.added_mass.isApprox(1.2 * p.added_mass));
+  EXPECT_TRUE(sim.dsConfig().params.linear_damping.isApprox(0.9 * p.linear_damping));
+  EXPECT_TRUE(sim.dsConfig().params.quadratic_damping.isApprox(0.9 * p.quadratic_damping));
+  EXPECT_TRUE(sim.auvConfig().params.inertia.isApprox(1.1 * p.inertia));
+  EXPECT_DOUBLE_EQ(sim.auvConfig().params.mass, p.mass);
+}
+
+TEST(UnderwaterSimulatorPlantMismatch, BadFactorsNameTheFieldAndTheValue) {
+  const VehicleConfig cfg = defaultConfig();
+  const Vec12 x0 = stateAt(Vec3(0, 0, -2), Vec3::Zero());
+  struct Case {
+    PlantMismatch m;
+    const char* field;
+    const char* value;
+  };
+  for (const Case& c : {Case{{-0.5, 1.0, 1.0}, "sim.plant_mismatch.added_mass", "-0.5"},
+                        Case{{1.0, 0.0, 1.0}, "sim.plant_mismatch.damping", "0"},
+                        Case{{1.0, 1.0, std::nan("")}, "sim.plant_mismatch.inertia", "nan"}}) {
+    SimSettings s;
+    s.plant_mismatch = c.m;
+    try {
+      UnderwaterSimulator sim(s, cfg, cfg, x0, x0);
+      FAIL() << "no error for " << c.field;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.field), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(c.value), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace auv_docking

@@ -39,6 +39,13 @@ Eigen::Vector4d fovPlaneValues(const FovPyramid& pyramid, const Vec3& p);
 bool insideFov(const FovPyramid& pyramid, const Vec3& p);
 /** Signed margin: min_k −n_k·(p − v0) [m]; > 0 strictly inside, < 0 outside. */
 double fovMargin(const FovPyramid& pyramid, const Vec3& p);
+/** How far outside the pyramid p lies, as an angle [rad]: the largest angle between the line of
+ *  sight d = p − v0 and a lateral plane it is outside of, max_k asin(n_k·d / |d|) (n_k unit,
+ *  outward), and 0 when p is inside (or at the apex). Beside the pyramid, outside one plane only,
+ *  it is the angle the line of sight must turn to re-enter the FOV (e.g. the azimuth beyond α);
+ *  outside two planes (past a corner) it is a lower bound of that angle. It never exceeds 90°,
+ *  which it reaches for a point straight behind a lateral plane. */
+double fovExcessAngle(const FovPyramid& pyramid, const Vec3& p);
 
 /** The AUV-FOV constraint as a function of the observing vehicle's (p, Θ), with the observed point
  *  q fixed: h_k = n_kᵇ · (R(Θ)ᵀ (q − p) − c), c the camera position in the body frame. Fills the

@@ -54,4 +54,27 @@ struct VehicleParams {
   }
 };
 
+/** Plant mismatch (beyond the thesis): factors on a plant's parameters, so that the simulator's
+ *  vehicles differ from the model the MPC predicts with. 1 everywhere is the nominal plant. */
+struct PlantMismatch {
+  /** Factor on every added-mass entry (M_A, surge … yaw). */
+  double added_mass = 1.0;
+  /** Factor on every linear and quadratic damping coefficient (D_L and D_Q, surge … yaw). */
+  double damping = 1.0;
+  /** Factor on the rigid-body moments of inertia (Ixx, Iyy, Izz); the mass, and so weight and
+   *  buoyancy, are unchanged. */
+  double inertia = 1.0;
+
+  bool isNominal() const { return added_mass == 1.0 && damping == 1.0 && inertia == 1.0; }
+};
+
+/** `p` with the factors of `m` applied (the factors are not validated here). */
+inline VehicleParams withMismatch(VehicleParams p, const PlantMismatch& m) {
+  p.added_mass *= m.added_mass;
+  p.linear_damping *= m.damping;
+  p.quadratic_damping *= m.damping;
+  p.inertia *= m.inertia;
+  return p;
+}
+
 }  // namespace auv_docking

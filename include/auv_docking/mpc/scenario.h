@@ -8,6 +8,7 @@
 #include "auv_docking/config/yaml_reader.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/types.h"
+#include "auv_docking/model/vehicle_params.h"
 #include "auv_docking/mpc/mpc_settings.h"
 
 namespace auv_docking {
@@ -55,6 +56,10 @@ struct ScenarioConfig {
   MpcOverrides mpc;
   /** End conditions. */
   RunSettings run;
+  /** Plant mismatch of the simulated vehicles (both AUV and DS); the MPC keeps the nominal
+   *  model. Optional `plant:` map with added_mass_factor, damping_factor and inertia_factor, each
+   *  optional with default 1 and, when given, a finite number > 0. */
+  PlantMismatch plant;
 };
 
 /** Parse the map below a scenario file's top-level `scenario:` key. Throws ConfigError. */
@@ -65,6 +70,10 @@ ScenarioConfig loadScenario(const std::string& file);
 /** Parse a `disturbance:` map: `type` (none | vertical | lateral | current | wave) is required,
  *  every other key is optional with the DisturbanceSettings default (thesis chapter 6 values). */
 DisturbanceSettings parseDisturbanceSettings(YamlMap map);
+
+/** Parse a `plant:` map (keys added_mass_factor, damping_factor, inertia_factor; absent ones are
+ *  1, unknown ones and values that are not finite and > 0 throw, naming the key and value). */
+PlantMismatch parsePlantMismatch(YamlMap map);
 
 /** Parse an `mpc:` override map (keys of MpcOverrides; unknown keys throw). */
 MpcOverrides parseMpcOverrides(YamlMap map);

@@ -1,7 +1,8 @@
 #pragma once
-// Ground-truth monitor of one docking run (SPEC §7, §8): docking metrics at the first docking,
-// solve-time statistics, safety counters, and the result JSON + per-period CSV. ROS-free, so the
-// in-process campaigns can use it too.
+// Ground-truth monitor of one docking run (SPEC §7, §8): the docking, settle and co-visibility
+// figures (DockingMetricsTracker, model/docking_metrics.h: the same code and definitions as the
+// in-process closed loop), solve-time statistics, safety counters, and the result JSON +
+// per-period CSV. ROS-free, so the in-process campaigns can use it too.
 #include <limits>
 #include <map>
 #include <string>
@@ -9,31 +10,11 @@
 #include <vector>
 
 #include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/docking_metrics.h"
+#include "auv_docking/model/statistics.h"
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {
-
-/** Docking state of an AUV/DS pair (SPEC §4, §7). */
-struct DockingMetrics {
-  /** Every component of connector_error below the tolerance (thesis §6.1). */
-  bool docked = false;
-  /** Per-axis |Δ| between the AUV and DS connectors, world frame [m]. */
-  Vec3 connector_error = Vec3::Zero();
-  /** Euclidean connector distance [m]. */
-  double connector_distance = 0.0;
-  /** Angle between the AUV attitude and the docked-pose attitude [rad], in [0, π]. */
-  double attitude_error = 0.0;
-  /** Speed of the AUV connector relative to the DS connector, world frame [m/s]. */
-  double relative_speed = 0.0;
-};
-DockingMetrics dockingMetrics(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry);
-
-/** World velocity of a body-fixed point r of a vehicle at state x: R (v + ω × r) [m/s]. */
-Vec3 bodyPointVelocityInWorld(const Vec12& x, const Vec3& point_in_body);
-
-/** Quantile q ∈ [0, 1] of `values` with linear interpolation between order statistics; NaN if
- *  empty. */
-double quantile(std::vector<double> values, double q);
 
 /** One control period of the run, for the CSV. */
 struct RunSample {
@@ -47,14 +28,22 @@ struct RunSample {
   /** Thrust applied by the simulator (after saturation and lag) [N]. */
   Vec8 applied = Vec8::Zero();
   DockingMetrics docking;
+  /** Co-visibility of the true states (DS centre in the AUV camera pyramid and vice versa). */
+  CoVisibility fov;
 };
 
 class RunRecorder {
  public:
-  RunRecorder(const VehicleConfig& auv, const std::string& scenario, bool predict);
+  /** `settle_window` [s]: the window after the first docking of the settle figures (the
+   *  scenario's run.settle_time). Throws std::invalid_argument for a negative one. */
+  RunRecorder(const VehicleConfig& auv, const VehicleConfig& ds, const std::string& scenario,
+              bool predict, double settle_window);
+
+  /** The simulator's plant mismatch factors, reported in the result. */
+  void setPlantMismatch(const PlantMismatch& m) { plant_mismatch_ = m; }
 
   /** Record one control period: ground-truth states, the command in effect and the applied
-   *  thrust. Updates docking (first docking time and metrics) and the FOV-violation count. */
+   *  thrust. Updates the docking, settle and co-visibility figures. */
   const RunSample& addSample(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8& command,
                              const Vec8& applied);
   /** One MPC solve: its wall time [ms], whether it missed the control period, its status name
@@ -111,20 +100,28 @@ class RunRecorder {
   /** A rejected command of the wrong size. */
   void addMalformedCommand() { ++malformed_commands_; }
 
-  bool docked() const { return docked_; }
-  double dockingTime() const { return docking_time_; }
+  bool docked() const { return tracker_.metrics().docked; }
+  double dockingTime() const { return tracker_.metrics().docking_time; }
+  /** Docked and the settle window complete (the run may end). */
+  bool settled() const { return tracker_.settled(); }
+  /** The docking, settle and co-visibility figures so far. */
+  const RunMetrics& metrics() const { return tracker_.metrics(); }
   /** Solve times recorded so far [ms]. */
   const std::vector<double>& solveTimes() const { return solve_ms_; }
   int deadlineMisses() const { return deadline_misses_; }
   int thrustBoundViolations() const { return thrust_bound_violations_; }
   int nanCommands() const { return nan_commands_; }
-  int fovViolations() const { return fov_violations_; }
+  /** Samples before the first docking with either centre outside the other's pyramid. */
+  int fovViolations() const { return tracker_.metrics().fov_exit_samples_either; }
   const std::vector<RunSample>& samples() const { return samples_; }
 
-  /** The result JSON (keys of the SIL issue: docked, docking_time_s, connector_error_m,
-   *  attitude_error_rad, relative_speed_mps, solve_ms {median, p90, p99, max}, deadline_misses,
-   *  thrust_bound_violations, nan_commands, fov_violations, plus details). `end_reason` is
-   *  "settled" or "timeout". */
+  /** The result JSON: docked, docking_time_s, connector_error_m, attitude_error_rad,
+   *  relative_speed_mps, solve_ms {median, p90, p99, max}, deadline_misses,
+   *  thrust_bound_violations, nan_commands, fov_violations, the ground-truth co-visibility and
+   *  attitude figures (fov_exit_samples_auv_camera, fov_exit_share_auv_camera, the same for the
+   *  ds_camera, fov_worst_excess_deg_auv_camera / _ds_camera, peak_roll_deg, peak_pitch_deg),
+   *  plant_mismatch {added_mass, damping, inertia}, plus details. `end_reason` is "settled" or
+   *  "timeout". */
   std::string resultJson(const std::string& end_reason, double real_time_factor,
                          double wall_time_s) const;
   /** Write the JSON to `file` and the CSV to the same path with extension .csv. Returns false
@@ -136,14 +133,14 @@ class RunRecorder {
 
  private:
   VehicleConfig auv_;
+  VehicleConfig ds_;
   Pose dp_in_ds_;
+  DockingMetricsTracker tracker_;
+  PlantMismatch plant_mismatch_;
   std::string scenario_;
   bool predict_;
   std::vector<RunSample> samples_;
   std::vector<double> solve_ms_;
-  bool docked_ = false;
-  double docking_time_ = -1.0;
-  DockingMetrics at_docking_;
   int deadline_misses_ = 0;
   std::vector<double> missed_period_times_;
   std::vector<double> clock_slip_times_;
@@ -156,11 +153,6 @@ class RunRecorder {
   int thrust_bound_violations_ = 0;
   int nan_commands_ = 0;
   int malformed_commands_ = 0;
-  int fov_violations_ = 0;
-  int ds_fov_violations_ = 0;
-  int auv_fov_violations_ = 0;
-  /** Largest distance of a vehicle centre outside the other's pyramid so far [m] (≤ 0: none). */
-  double max_fov_violation_ = -std::numeric_limits<double>::infinity();
   int commands_ = 0;
   int fallbacks_ = 0;
   std::map<std::string, int> statuses_;

@@ -2,9 +2,11 @@
 // In-process closed-loop docking episode (SPEC §7, §8): the UnderwaterSimulator (full Fossen
 // model) as the plant, a DisturbanceProfile pushing the DS, noisy and delayed odometry of both
 // vehicles, and any controller called once per control period, all in lockstep in one thread with
-// no ROS. Ground-truth docking (thesis §6.1), the settle-window pose error after docking, solve
-// times and the safety counters (thrust bounds, NaN, deadline misses) are measured here, so that
-// the evaluation grid and the Monte Carlo campaign measure every run the same way.
+// no ROS. The ground-truth docking, settle and co-visibility figures come from
+// DockingMetricsTracker (model/docking_metrics.h, the same code as the ROS run recorder), sampled
+// every odometry period; solve times and the safety counters (thrust bounds, NaN, deadline
+// misses) are measured here, so that the evaluation grid and the Monte Carlo campaign measure
+// every run the same way.
 //
 // The runner does not depend on the MPC library: closed_loop_mpc.h adapts MpcController to
 // EpisodeController (header-only, for the tools that link auv_docking_mpc).
@@ -13,6 +15,7 @@
 
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/disturbance.h"
+#include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/sim/simulator.h"
 
@@ -68,12 +71,12 @@ struct EpisodeSettings {
   double odometry_period = 0.01;
   /** Simulated time after which the episode ends undocked [s]. */
   double timeout = 20.0;
-  /** Window after the first docking over which the pose-error RMS is taken; the episode ends
-   *  at its end [s]. */
-  double settle_window = 2.0;
+  /** Settle window after the first docking (model/docking_metrics.h); the episode ends at its
+   *  end [s]. */
+  double settle_window = 1.0;
   /** Odometry noise and delay. */
   OdometryNoiseSettings noise;
-  /** The plant's integration settings. */
+  /** The plant's integration settings and its mismatch factors (sim.plant_mismatch). */
   SimSettings sim;
   /** Keep the per-odometry-period trajectory in the result (for plots and tests). */
   bool record_trajectory = false;
@@ -96,21 +99,8 @@ struct EpisodeResult {
   std::string end_reason;
   /** Message of a controller exception (empty otherwise). */
   std::string error;
-  bool docked = false;
-  /** Time of the first docking (every connector-error component < tolerance) [s]; −1 if none. */
-  double docking_time = -1.0;
-  /** Per-axis connector error at the first docking [m]. */
-  Vec3 connector_error_at_docking = Vec3::Zero();
-  /** Attitude error w.r.t. the docked pose at the first docking [rad]. */
-  double attitude_error_at_docking = 0.0;
-  /** Speed of the AUV connector relative to the DS connector at the first docking [m/s]. */
-  double relative_speed_at_docking = 0.0;
-  /** RMS of the Euclidean connector distance over the settle window [m] (NaN if not docked). */
-  double settle_position_rms = 0.0;
-  /** RMS of the attitude error (angle of R_auvᵀ R_dp) over the settle window [rad]. */
-  double settle_attitude_rms = 0.0;
-  /** Fraction of the settle-window samples that still satisfy the docking criterion. */
-  double settle_docked_fraction = 0.0;
+  /** Docking, settle-window and ground-truth co-visibility figures (model/docking_metrics.h). */
+  RunMetrics metrics;
   /** Simulated time at the end [s]. */
   double end_time = 0.0;
 
@@ -139,9 +129,6 @@ struct EpisodeResult {
   int nan_commands = 0;
   /** Largest |command entry| seen [N]. */
   double max_abs_command = 0.0;
-  /** Odometry periods (ground truth) with the AUV centre outside the DS FOV or the DS centre
-   *  outside the AUV FOV, before the first docking. */
-  int fov_violation_samples = 0;
   /** Ground-truth trajectory (only with record_trajectory). */
   std::vector<EpisodeSample> trajectory;
 };
@@ -152,8 +139,5 @@ struct EpisodeResult {
 EpisodeResult runEpisode(const EpisodeSettings& settings, const VehicleConfig& auv,
                          const VehicleConfig& ds, const Vec12& x_auv0, const Vec12& x_ds0,
                          const DisturbanceSettings& disturbance, EpisodeController& controller);
-
-/** Attitude error between an AUV state and the docked pose of the DS state [rad], in [0, π]. */
-double dockedAttitudeError(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry);
 
 }  // namespace auv_docking

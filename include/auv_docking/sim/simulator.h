@@ -33,6 +33,10 @@ struct SimSettings {
   double step = 0.001;
   /** Step scheme (see SimIntegrator). */
   SimIntegrator integrator = SimIntegrator::kHeun;
+  /** Factors on both vehicles' added mass, damping and inertia (each finite and > 0; 1 = the
+   *  vehicle configs as given). Only the plant changes: a controller built from the same
+   *  configs keeps the nominal model. */
+  PlantMismatch plant_mismatch;
 };
 
 class UnderwaterSimulator {
@@ -77,6 +81,7 @@ class UnderwaterSimulator {
   /** World poses of the body, connector and camera frames of each vehicle. */
   VehicleFrames auvFrames() const;
   VehicleFrames dsFrames() const;
+  /** The plant's vehicle configs: the given ones with settings().plant_mismatch applied. */
   const VehicleConfig& auvConfig() const;
   const VehicleConfig& dsConfig() const;
   const SimSettings& settings() const;
