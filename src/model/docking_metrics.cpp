@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
-#include <string>
 
 namespace auv_docking {
 
@@ -49,8 +49,9 @@ DockingMetricsTracker::DockingMetricsTracker(const DockingGeometry& geometry,
                                              const CameraParams& ds_camera, double settle_window)
     : geometry_(geometry), auv_camera_(auv_camera), ds_camera_(ds_camera) {
   if (!(std::isfinite(settle_window) && settle_window >= 0.0)) {
-    throw std::invalid_argument("settle_window: must be a finite time >= 0 [s], got " +
-                                std::to_string(settle_window));
+    std::ostringstream os;
+    os << "settle_window: must be a finite time >= 0 [s], got " << settle_window;
+    throw std::invalid_argument(os.str());
   }
   fovPyramidInBody(auv_camera);  // throws for a bad camera, naming the field
   fovPyramidInBody(ds_camera);

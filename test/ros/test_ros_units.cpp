@@ -13,8 +13,10 @@
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
+#include "auv_docking/model/kinematics.h"
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/run_recorder.h"
+#include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/mpc/scenario.h"
 
 namespace auv_docking {
@@ -252,6 +254,66 @@ TEST(RunRecorder, DockingCountersAndFiles) {
   EXPECT_NE(csv.find("thrust_8"), std::string::npos);
   EXPECT_NE(csv.find("fov_excess_deg_ds_camera"), std::string::npos);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);  // header + 4 periods
+}
+
+TEST(RunRecorder, ReportsTheSameFiguresAsTheInProcessLoopOnTheSameSamples) {
+  // One definition for both runners: the SIL recorder fed the in-process episode's ground-truth
+  // samples reports exactly the episode's docking, settle and co-visibility figures.
+  const VehicleConfig v;
+  const Eigen::Matrix<double, 8, 6> pinv = v.params.tcm.completeOrthogonalDecomposition().pseudoInverse();
+  struct Pd : EpisodeController {
+    const VehicleConfig& v;
+    const Eigen::Matrix<double, 8, 6>& pinv;
+    Pd(const VehicleConfig& vc, const Eigen::Matrix<double, 8, 6>& p) : v(vc), pinv(p) {}
+    ControlOutput control(double, const Vec12& x, const Vec12& x_ds) override {
+      const Vec12 dp = dockedPoseState(x_ds, v.docking.dockedPoseInDs());
+      Vec6 e;
+      e.head<3>() = rotation(x.segment<3>(3)).transpose() * (dp.head<3>() - x.head<3>());
+      for (int a = 0; a < 3; ++a) e(3 + a) = wrapAngle(dp(3 + a) - x(3 + a));
+      const Vec6 kp = (Vec6() << 20, 20, 20, 2, 2, 2).finished();
+      const Vec6 kd = (Vec6() << 30, 30, 30, 1.5, 1.5, 1.5).finished();
+      ControlOutput out;
+      out.command = (pinv * (kp.cwiseProduct(e) - kd.cwiseProduct(x.segment<6>(6))))
+                        .cwiseMax(v.params.thrust_min)
+                        .cwiseMin(v.params.thrust_max);
+      return out;
+    }
+  } pd(v, pinv);
+  EpisodeSettings s;
+  s.settle_window = 1.0;
+  s.sim.step = 0.002;
+  s.record_trajectory = true;
+  // Turned 50° away from the DS: AUV-camera exits before the PD turns back and docks.
+  const Vec12 x_auv0 = state(3.0, 1.2, -2.0, 0.0, 0.0, M_PI - 50.0 * M_PI / 180.0);
+  const Vec12 x_ds0 = state(0, 0, -2, 0, 0, 0);
+  const EpisodeResult r = runEpisode(s, v, v, x_auv0, x_ds0, DisturbanceSettings{}, pd);
+  ASSERT_TRUE(r.metrics.docked) << r.end_reason;
+  ASSERT_GT(r.metrics.fov_exit_samples_auv_camera, 0);
+  RunRecorder rec(v, v, "static", false, s.settle_window);
+  for (const EpisodeSample& smp : r.trajectory) {
+    rec.addSample(smp.t, smp.x_auv, smp.x_ds, smp.command, smp.command);
+  }
+  EXPECT_TRUE(rec.settled());
+  const nlohmann::json j = nlohmann::json::parse(rec.resultJson("settled", 0.0, 0.0));
+  const RunMetrics& m = r.metrics;
+  constexpr double kDeg = 180.0 / M_PI;
+  EXPECT_DOUBLE_EQ(j.at("docking_time_s").get<double>(), m.docking_time);
+  EXPECT_DOUBLE_EQ(j.at("connector_error_m").get<double>(), m.at_docking.connector_distance);
+  EXPECT_EQ(j.at("fov_exit_samples_auv_camera"), m.fov_exit_samples_auv_camera);
+  EXPECT_EQ(j.at("fov_exit_samples_ds_camera"), m.fov_exit_samples_ds_camera);
+  EXPECT_DOUBLE_EQ(j.at("fov_exit_share_auv_camera").get<double>(), m.fov_exit_share_auv_camera);
+  EXPECT_DOUBLE_EQ(j.at("fov_exit_share_ds_camera").get<double>(), m.fov_exit_share_ds_camera);
+  EXPECT_DOUBLE_EQ(j.at("fov_worst_excess_deg_auv_camera").get<double>(),
+                   kDeg * m.fov_worst_excess_auv_camera);
+  EXPECT_DOUBLE_EQ(j.at("peak_roll_deg").get<double>(), kDeg * m.peak_roll);
+  EXPECT_DOUBLE_EQ(j.at("peak_pitch_deg").get<double>(), kDeg * m.peak_pitch);
+  EXPECT_DOUBLE_EQ(j.at("after_docking").at("rms_connector_error_m").get<double>(),
+                   m.settle_position_rms);
+  EXPECT_DOUBLE_EQ(j.at("after_docking").at("rms_attitude_error_rad").get<double>(),
+                   m.settle_attitude_rms);
+  EXPECT_DOUBLE_EQ(j.at("after_docking").at("docked_fraction").get<double>(),
+                   m.settle_docked_fraction);
+  EXPECT_EQ(j.at("after_docking").at("periods"), m.settle_samples);
 }
 
 TEST(RunRecorder, StringsAreEscapedInTheJson) {
