@@ -43,7 +43,7 @@ DEFAULT_SETTINGS = dict(
     integrator="euler", soft=True, soft_penalty=1000.0,
     q_diag=[1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0],
     qt_diag=[0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4],
-    # config/mpc.yaml's S (the thesis's is I8).
+    # config/mpc.yaml's S (the thesis's I8) and input weight.
     s_diag=[1.0] * 8, input_weight=1e-6, thrust_min=-40.0, thrust_max=40.0,
     tol=1e-6, acceptable_tol=1e-4, acceptable_iter=3, max_iter=50,
     mu_strategy="monotone", mu_init=1e-3,
