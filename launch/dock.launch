@@ -23,6 +23,12 @@
   <!-- Overrides of the scenario's run.timeout / run.settle_time [s of simulated time]; "" keeps them. -->
   <arg name="timeout" default=""/>
   <arg name="settle_time" default=""/>
+  <!-- The simulator's command watchdog: zero thrust on every thruster while the newest thrust
+       command is older than this [s of simulated time, at least one control period]; "" = 5
+       control periods. -->
+  <arg name="command_timeout" default=""/>
+  <!-- false: the run goes on when mpc_node dies (the command watchdog then zeroes the thrust). -->
+  <arg name="mpc_required" default="true"/>
   <arg name="rviz" default="false"/>
   <arg name="mpc_config" default="$(find auv_docking)/config/mpc.yaml"/>
   <arg name="vehicle_config" default="$(find auv_docking)/config/bluerov2_heavy.yaml"/>
@@ -43,13 +49,14 @@
     <param name="result_file" value="$(arg result_file)"/>
     <param name="timeout" value="$(arg timeout)"/>
     <param name="settle_time" value="$(arg settle_time)"/>
+    <param name="command_timeout" value="$(arg command_timeout)"/>
   </node>
 
   <node pkg="auv_docking" type="disturbance_node" name="disturbance" output="$(arg output)" required="true">
     <param name="scenario_file" value="$(arg scenario_file)"/>
   </node>
 
-  <node pkg="auv_docking" type="mpc_node" name="mpc" output="$(arg output)" required="true">
+  <node pkg="auv_docking" type="mpc_node" name="mpc" output="$(arg output)" required="$(arg mpc_required)">
     <param name="scenario_file" value="$(arg scenario_file)"/>
     <param name="mpc_config" value="$(arg mpc_config)"/>
     <param name="vehicle_config" value="$(arg vehicle_config)"/>

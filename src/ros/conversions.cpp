@@ -95,29 +95,19 @@ bool odometryToState(const nav_msgs::Odometry& odom, Vec12* x, std::string* why)
   return true;
 }
 
-std_msgs::Float64MultiArray thrustToMsg(const Vec8& f) {
-  std_msgs::Float64MultiArray m;
-  m.layout.dim.resize(1);
-  m.layout.dim[0].label = "thrusters";
-  m.layout.dim[0].size = kNu;
-  m.layout.dim[0].stride = kNu;
-  m.layout.data_offset = 0;
-  m.data.assign(f.data(), f.data() + kNu);
+static_assert(kNu == 8, "msg/ThrusterCommand.msg carries float64[8] forces");
+
+ThrusterCommand thrustToMsg(const Vec8& f, const ros::Time& stamp) {
+  ThrusterCommand m;
+  m.header.stamp = stamp;
+  for (int i = 0; i < kNu; ++i) m.forces[i] = f(i);
   return m;
 }
 
-bool msgToThrust(const std_msgs::Float64MultiArray& msg, Vec8* f, std::string* why) {
-  const size_t offset = msg.layout.data_offset;
-  if (msg.data.size() != kNu + offset) {
-    if (why) {
-      *why = "expected " + std::to_string(kNu) + " thruster forces, got " +
-             std::to_string(msg.data.size() - std::min(offset, msg.data.size()));
-    }
-    return false;
-  }
+bool msgToThrust(const ThrusterCommand& msg, Vec8* f, std::string* why) {
   Vec8 out;
   for (int i = 0; i < kNu; ++i) {
-    out(i) = msg.data[offset + i];
+    out(i) = msg.forces[i];
     if (!finite(out(i))) {
       if (why) {
         std::ostringstream os;

@@ -42,7 +42,7 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
              "libipopt linked before libauv_docking_mpc?): Ipopt keeps its getrusage timing");
   }
 
-  thrust_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("auv/thrust_cmd", 10);
+  thrust_pub_ = nh_.advertise<ThrusterCommand>("auv/thrust_cmd", 10);
   diag_pub_ = nh_.advertise<SolverDiagnostics>("mpc/diagnostics", 10);
   auv_path_pub_ = nh_.advertise<nav_msgs::Path>("mpc/predicted_auv_path", 2);
   dp_path_pub_ = nh_.advertise<nav_msgs::Path>("mpc/predicted_dp_path", 2);
@@ -118,7 +118,7 @@ void MpcNode::step(const ros::Time& stamp) {
     f.setZero();
   }
   f = f.cwiseMax(vehicle_.params.thrust_min).cwiseMin(vehicle_.params.thrust_max);
-  last_thrust_msg_ = thrustToMsg(f);
+  last_thrust_msg_ = thrustToMsg(f, stamp);
   thrust_pub_.publish(last_thrust_msg_);
   const double latency_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -152,7 +152,7 @@ void MpcNode::step(const ros::Time& stamp) {
 }
 
 void MpcNode::publishZero(const ros::Time& stamp, const std::string& status) {
-  thrust_pub_.publish(thrustToMsg(Vec8::Zero()));
+  thrust_pub_.publish(thrustToMsg(Vec8::Zero(), stamp));
   SolverDiagnostics d;
   d.header.stamp = stamp;
   d.header.frame_id = world_frame_;

@@ -251,6 +251,7 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   os << "  \"thrust_bound_violations\": " << thrust_bound_violations_ << ",\n";
   os << "  \"nan_commands\": " << nan_commands_ << ",\n";
   os << "  \"malformed_commands\": " << malformed_commands_ << ",\n";
+  os << "  \"stale_command_periods\": " << stale_command_periods_ << ",\n";
   os << "  \"commands\": " << commands_ << ",\n";
   os << "  \"fov_violations\": " << fov_violations_ << ",\n";
   os << "  \"fov_violations_detail\": {\"ds_fov\": " << ds_fov_violations_

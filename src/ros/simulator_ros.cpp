@@ -51,6 +51,9 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   clock_step_ = doubleParam(pnh_, "clock_step", 0.002, 1e-4, 1.0);
   clock_slip_threshold_ = doubleParam(pnh_, "clock_slip_threshold", 0.005, 1e-4, 10.0);
   lockstep_timeout_ = doubleParam(pnh_, "lockstep_timeout", 2.0, 0.01, 600.0);
+  // Simulated time; at least one control period (a command is a period old when the next one is
+  // due). Default: 5 control periods.
+  command_timeout_ = doubleParam(pnh_, "command_timeout", 5.0 * period_, period_, 3600.0);
   startup_timeout_ = doubleParam(pnh_, "startup_timeout", 60.0, 0.1, 3600.0);
   scenario_.run.timeout = doubleParam(pnh_, "timeout", scenario_.run.timeout, 0.1, 3600.0);
   scenario_.run.settle_time =
@@ -66,12 +69,14 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   sim_ = std::make_unique<UnderwaterSimulator>(sim_settings, vehicle_, vehicle_, scenario_.x_auv0,
                                                scenario_.x_ds0);
   recorder_ = std::make_unique<RunRecorder>(vehicle_, scenario_.name, mpc_.predict);
+  watchdog_ = std::make_unique<CommandWatchdog>(command_timeout_);
   recorder_->setTiming(period_, 1e3 * period_ / (real_time_factor_ > 0.0 ? real_time_factor_ : 1.0));
 
   clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
   auv_odom_pub_ = nh_.advertise<nav_msgs::Odometry>("auv/odom", 10);
   ds_odom_pub_ = nh_.advertise<nav_msgs::Odometry>("ds/odom", 10);
   status_pub_ = nh_.advertise<DockingStatus>("sim/docking_status", 10);
+  applied_pub_ = nh_.advertise<ThrusterCommand>("auv/applied_thrust", 10);
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   thrust_sub_ = nh_.subscribe("auv/thrust_cmd", 10, &SimulatorNode::thrustCallback, this, hints);
   disturbance_sub_ =
@@ -93,23 +98,42 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
 
 ros::Time SimulatorNode::stampOf(long k) const { return ros::Time(static_cast<double>(k) * period_); }
 
-void SimulatorNode::thrustCallback(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+void SimulatorNode::thrustCallback(const ThrusterCommand::ConstPtr& msg) {
   // Any command is the controller's answer for lockstep, even one that is then rejected.
   ++thrust_msgs_since_odom_;
   Vec8 f;
   std::string why;
   if (!msgToThrust(*msg, &f, &why)) {
-    if (msg->data.size() == static_cast<size_t>(kNu) + msg->layout.data_offset) {
-      recorder_->addNanCommand();
-    } else {
-      recorder_->addMalformedCommand();
-    }
+    recorder_->addNanCommand();
     ROS_ERROR_STREAM_THROTTLE(1.0, thrust_sub_.getTopic() << ": " << why << "; command ignored");
     return;
   }
+  if (!watchdog_->accept(f, msg->header.stamp.toSec(), sim_->time(), &why)) {
+    recorder_->addMalformedCommand();
+    ROS_ERROR_STREAM_THROTTLE(1.0, thrust_sub_.getTopic() << ": command " << why << "; ignored");
+    return;
+  }
   recorder_->addCommand(f);
-  command_ = f;
-  sim_->setThrustCommand(f);  // saturated to the bounds by the simulator
+}
+
+void SimulatorNode::applyCommand() {
+  const double now = sim_->time();
+  const CommandWatchdog::Output out = watchdog_->update(now);
+  if (out.state == CommandWatchdog::State::kNoCommand) {
+    ROS_WARN_THROTTLE(1.0, "simulator: no valid thrust command on %s yet at t = %.3f s; zero "
+                      "thrust on every thruster", thrust_sub_.getTopic().c_str(), now);
+  } else if (out.state == CommandWatchdog::State::kTooOld) {
+    ROS_WARN_THROTTLE(1.0, "simulator: the newest thrust command on %s is %.3f s old (stamp "
+                      "%.3f s, t = %.3f s), over ~command_timeout %.3f s; zero thrust on every "
+                      "thruster", thrust_sub_.getTopic().c_str(), out.age, watchdog_->newestStamp(),
+                      now, command_timeout_);
+  }  // kExpired: run() warns of the missed lockstep answer.
+  command_ = out.thrust;
+  sim_->setThrustCommand(out.thrust);  // saturated to the bounds by the simulator
+}
+
+void SimulatorNode::endPeriod() {
+  if (watchdog_->endPeriod()) recorder_->addStaleCommandPeriod();
 }
 
 void SimulatorNode::disturbanceCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg) {
@@ -191,6 +215,7 @@ void SimulatorNode::publishState(bool record) {
   }
   last_odom_stamp_ = stamp;
   thrust_msgs_since_odom_ = 0;
+  applied_pub_.publish(thrustToMsg(sim_->appliedThrust(), stamp));
   ds_odom_pub_.publish(stateToOdometry(x_ds, stamp, world_frame_, ds_frame_));
   auv_odom_pub_.publish(stateToOdometry(x_auv, stamp, world_frame_, auv_frame_));
   tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{
@@ -268,6 +293,10 @@ void SimulatorNode::writeResult() {
     ROS_WARN("simulator: %s run ended (%s) without docking", scenario_.name.c_str(),
              end_reason_.c_str());
   }
+  if (recorder_->staleCommandPeriods() > 0) {
+    ROS_WARN("simulator: zero thrust for a stale or missing command in %d control periods "
+             "(~command_timeout %.3f s)", recorder_->staleCommandPeriods(), command_timeout_);
+  }
   if (result_file_.empty()) return;
   std::string error;
   if (!recorder_->write(result_file_, end_reason_, real_time_factor_, wall, &error)) {
@@ -322,10 +351,14 @@ int SimulatorNode::run() {
     if (lockstep) {
       if (period_index_ > 0 && !waitForAnswer(stamp, lockstep_timeout_)) {
         if (!ros::ok()) break;
+        const bool no_command = thrust_msgs_since_odom_ == 0;
         ROS_WARN_THROTTLE(5.0, "simulator: no MPC answer for t = %.3f s within %.1f s (lockstep); "
-                          "advancing with the last command", stamp.toSec(), lockstep_timeout_);
+                          "advancing with %s", stamp.toSec(), lockstep_timeout_,
+                          no_command ? "zero thrust on every thruster" : "its thrust command");
         recorder_->addMissedPeriod(stamp.toSec());
+        if (no_command) watchdog_->expire();
       }
+      applyCommand();
       sim_->advance(period_);
     } else {
       for (int c = 0; c < chunks && ros::ok(); ++c) {
@@ -341,12 +374,14 @@ int SimulatorNode::run() {
           recordSlips();
         }
         queue->callAvailable();
+        applyCommand();
         sim_->advance(chunk);
         if (c + 1 < chunks) publishClock();
       }
       // Real time: the answer for this period must have arrived before the next one starts.
       if (!(have_diag_ && last_diag_stamp_ >= stamp)) recorder_->addMissedPeriod(stamp.toSec());
     }
+    endPeriod();
     ++period_index_;
     publishState(true);
     if (finished()) break;

@@ -9,7 +9,9 @@ thrust command.
                     then valid odometry resumes: no thrust command may ever be non-finite, and the
                     node must still be answering afterwards.
   ~fault = stop     the odometry stops: within ~odom_timeout (+ one control period and a margin
-                    for message delivery) the thrust must go to zero and stay zero.
+                    for message delivery) the thrust must go to zero and stay zero, and those
+                    zero commands keep the stamp of the last odometry (their age is that of the
+                    state, msg/ThrusterCommand.msg).
 """
 import math
 import sys
@@ -20,9 +22,7 @@ import unittest
 import rospy
 import rostest
 from nav_msgs.msg import Odometry
-from std_msgs.msg import Float64MultiArray
-
-from auv_docking.msg import SolverDiagnostics
+from auv_docking.msg import SolverDiagnostics, ThrusterCommand
 
 PKG = "auv_docking"
 RATE = 50.0  # Hz, the control period of config/mpc.yaml
@@ -42,11 +42,13 @@ def odometry(stamp, frame, x, y, z, yaw):
 class OdometryFaultTest(unittest.TestCase):
     def setUp(self):
         self.lock = threading.Lock()
-        self.commands = []  # (receipt wall time, data)
+        self.commands = []  # (receipt wall time, forces)
+        self.stamps = []  # (receipt wall time, header.stamp [s])
+        self.last_odom_stamp = None
         self.statuses = []
         self.auv_pub = rospy.Publisher("/auv/odom", Odometry, queue_size=10)
         self.ds_pub = rospy.Publisher("/ds/odom", Odometry, queue_size=10)
-        rospy.Subscriber("/auv/thrust_cmd", Float64MultiArray, self.on_thrust)
+        rospy.Subscriber("/auv/thrust_cmd", ThrusterCommand, self.on_thrust)
         rospy.Subscriber("/mpc/diagnostics", SolverDiagnostics, self.on_diag)
         deadline = time.time() + 30.0
         while (self.auv_pub.get_num_connections() == 0 or self.ds_pub.get_num_connections() == 0) \
@@ -56,7 +58,8 @@ class OdometryFaultTest(unittest.TestCase):
 
     def on_thrust(self, msg):
         with self.lock:
-            self.commands.append((time.time(), list(msg.data)))
+            self.commands.append((time.time(), list(msg.forces)))
+            self.stamps.append((time.time(), msg.header.stamp.to_sec()))
 
     def on_diag(self, msg):
         with self.lock:
@@ -74,6 +77,7 @@ class OdometryFaultTest(unittest.TestCase):
                 ds.twist.twist.linear.z = float("inf")
             self.ds_pub.publish(ds)
             self.auv_pub.publish(auv)
+            self.last_odom_stamp = stamp.to_sec()
             time.sleep(period)
 
     def commands_since(self, t0):
@@ -115,6 +119,13 @@ class OdometryFaultTest(unittest.TestCase):
                     self.assertTrue(all(f == 0.0 for f in d), "thrust %s after going to zero" % d)
             with self.lock:
                 self.assertIn("stale_odometry", self.statuses)
+                stamps_after = [(t, s) for t, s in self.stamps if t > zeros[0]]
+            # Stamped with the stale odometry: older than the timeout when they arrive, so a
+            # command watchdog downstream zeroes the thrust too.
+            self.assertTrue(stamps_after)
+            for t, s in stamps_after:
+                self.assertLessEqual(s, self.last_odom_stamp + 1e-9)
+                self.assertGreater(t - s, timeout, "zero command stamped %.3f s" % s)
         else:
             self.fail("unknown ~fault '%s'" % fault)
 

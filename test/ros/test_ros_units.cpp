@@ -196,6 +196,9 @@ TEST(RunRecorder, DockingCountersAndFiles) {
   rec.addCommand(over);
   EXPECT_EQ(rec.thrustBoundViolations(), 1);
   rec.addNanCommand();
+  rec.addStaleCommandPeriod();
+  rec.addStaleCommandPeriod();
+  EXPECT_EQ(rec.staleCommandPeriods(), 2);
   rec.addSolve(5.0, false);
   rec.addSolve(25.0, true);
   EXPECT_EQ(rec.deadlineMisses(), 1);
@@ -209,6 +212,7 @@ TEST(RunRecorder, DockingCountersAndFiles) {
                           "\"solve_ms\": {\"median\": 15", "\"p90\"", "\"p99\"", "\"max\": 25",
                           "\"deadline_misses\": 1", "\"thrust_bound_violations\": 1",
                           "\"nan_commands\": 1", "\"fov_violations\": 1",
+                          "\"stale_command_periods\": 2",
                           "\"end_reason\": \"settled\"",
                           // after the first docking at 0.04 s: docked, then 1 m off: half the time
                           "\"docked_fraction\": 0.5", "\"max_connector_error_m\": 1"}) {
@@ -289,16 +293,20 @@ TEST(Conversions, ThrustMessages) {
   f << 1, -2, 3, -4, 5, -6, 7, -40;
   Vec8 back;
   std::string why;
-  ASSERT_TRUE(msgToThrust(thrustToMsg(f), &back, &why));
+  const ThrusterCommand m0 = thrustToMsg(f, ros::Time(12.34));
+  EXPECT_EQ(m0.header.stamp, ros::Time(12.34));
+  ASSERT_TRUE(msgToThrust(m0, &back, &why));
   EXPECT_TRUE(back == f);
-  std_msgs::Float64MultiArray m = thrustToMsg(f);
-  m.data.pop_back();
-  EXPECT_FALSE(msgToThrust(m, &back, &why));
-  EXPECT_NE(why.find("expected 8"), std::string::npos) << why;
-  m = thrustToMsg(f);
-  m.data[2] = std::nan("");
+  ThrusterCommand m = m0;
+  m.forces[2] = std::nan("");
+  back.setConstant(7.0);
   EXPECT_FALSE(msgToThrust(m, &back, &why));
   EXPECT_NE(why.find("thruster 3"), std::string::npos) << why;
+  EXPECT_TRUE(back.isApprox(Vec8::Constant(7.0)));  // untouched
+  m = m0;
+  m.forces[7] = -std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(msgToThrust(m, &back, &why));
+  EXPECT_NE(why.find("thruster 8"), std::string::npos) << why;
 }
 
 TEST(Conversions, PyramidMessage) {

@@ -6,10 +6,10 @@
 #include <geometry_msgs/Transform.h>
 #include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
-#include <std_msgs/Float64MultiArray.h>
 
 #include <string>
 
+#include "auv_docking/ThrusterCommand.h"
 #include "auv_docking/VehicleFovPyramid.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/kinematics.h"
@@ -29,11 +29,11 @@ bool odometryToState(const nav_msgs::Odometry& odom, Vec12* x, std::string* why)
 geometry_msgs::Pose poseToMsg(const Pose& pose);
 geometry_msgs::Transform poseToTransform(const Pose& pose);
 
-/** Thrust command message: 8 forces with one labelled dimension ("thrusters"). */
-std_msgs::Float64MultiArray thrustToMsg(const Vec8& f);
-/** 8 forces from a command message. Returns false and sets `why` for a wrong size or a
- *  non-finite entry. */
-bool msgToThrust(const std_msgs::Float64MultiArray& msg, Vec8* f, std::string* why);
+/** Thrust message: the 8 forces, stamped (msg/ThrusterCommand.msg says which time). */
+ThrusterCommand thrustToMsg(const Vec8& f, const ros::Time& stamp);
+/** 8 forces from a thrust message. Returns false and sets `why` (naming the thruster) for a
+ *  non-finite entry; f is untouched then. */
+bool msgToThrust(const ThrusterCommand& msg, Vec8* f, std::string* why);
 
 /** A path through the positions/attitudes of the columns of `states` (12 × N), stamped
  *  stamp + i·dt starting at `first_offset` steps. */

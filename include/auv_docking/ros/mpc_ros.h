@@ -1,17 +1,18 @@
 #pragma once
 // mpc_node: a thin wrapper of MpcController (SPEC §6 pipeline). It pairs the AUV and DS odometries
 // of one stamp, runs one MPC step per control period (dt of the settings), and publishes the thrust
-// command (for the stamp it used), the predicted AUV and DP paths, the FOV pyramids, the docking
-// status and the solver diagnostics. Non-finite odometry is rejected (throttled error naming the
-// topic); odometry older than ~odom_timeout makes it command zero thrust (and warn).
+// command (a ThrusterCommand stamped with the odometry it used), the predicted AUV and DP paths,
+// the FOV pyramids, the docking status and the solver diagnostics. Non-finite odometry is rejected
+// (throttled error naming the topic); odometry older than ~odom_timeout makes it command zero
+// thrust (and warn).
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
-#include <std_msgs/Float64MultiArray.h>
 
 #include <memory>
 #include <string>
 
 #include "auv_docking/SolverDiagnostics.h"
+#include "auv_docking/ThrusterCommand.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/mpc/mpc_controller.h"
 #include "auv_docking/mpc/mpc_settings.h"
@@ -60,7 +61,7 @@ class MpcNode {
   Odom auv_, ds_;
   bool solved_once_ = false;
   ros::Time last_solve_stamp_;
-  std_msgs::Float64MultiArray last_thrust_msg_;
+  ThrusterCommand last_thrust_msg_;
   SolverDiagnostics last_diag_msg_;
   bool zero_commanded_ = false;
   bool have_start_ = false;

@@ -108,8 +108,11 @@ class RunRecorder {
   void addCommand(const Vec8& command);
   /** A rejected command with a non-finite entry. */
   void addNanCommand() { ++nan_commands_; }
-  /** A rejected command of the wrong size. */
+  /** A rejected command stamped ahead of the simulated time (a stamp of another clock). */
   void addMalformedCommand() { ++malformed_commands_; }
+  /** A control period in which the command watchdog zeroed the thrust (the newest command was
+   *  older than the command timeout, or none came). */
+  void addStaleCommandPeriod() { ++stale_command_periods_; }
 
   bool docked() const { return docked_; }
   double dockingTime() const { return docking_time_; }
@@ -118,6 +121,7 @@ class RunRecorder {
   int deadlineMisses() const { return deadline_misses_; }
   int thrustBoundViolations() const { return thrust_bound_violations_; }
   int nanCommands() const { return nan_commands_; }
+  int staleCommandPeriods() const { return stale_command_periods_; }
   int fovViolations() const { return fov_violations_; }
   const std::vector<RunSample>& samples() const { return samples_; }
 
@@ -156,6 +160,7 @@ class RunRecorder {
   int thrust_bound_violations_ = 0;
   int nan_commands_ = 0;
   int malformed_commands_ = 0;
+  int stale_command_periods_ = 0;
   int fov_violations_ = 0;
   int ds_fov_violations_ = 0;
   int auv_fov_violations_ = 0;

@@ -5,7 +5,7 @@
 //
 // Pacing (~real_time_factor):
 //   > 0  the simulated clock runs at that multiple of wall time, in chunks of ~clock_step; odometry
-//        is published every control period and a command is applied as soon as it arrives. A
+//        is published every control period and a command is applied from the next chunk on. A
 //        period whose command (SolverDiagnostics stamped with that period's odometry) has not
 //        arrived by the next period counts as a missed deadline.
 //   = 0  lockstep: after publishing the odometry of period k the simulator waits (up to
@@ -13,10 +13,19 @@
 //        and its SolverDiagnostics — and for the disturbance wrench and current of that stamp
 //        (unless ~wait_for_disturbance is false), then advances one
 //        period. The solve's wall time is recorded against the period.
+//
+// Command watchdog (auv_docking/sim/command_watchdog.h): before every chunk (every period in
+// lockstep) the thrust applied is the newest valid command while its age — simulated time minus
+// its stamp, the stamp of the odometry it answers (msg/ThrusterCommand.msg) — is at most
+// ~command_timeout [s of simulated time, default 5 control periods]; otherwise, and in lockstep
+// for a period whose wait ran out without a thrust command, zero on every thruster (throttled
+// warning naming the age). Such periods are counted in the result's stale_command_periods. A
+// command with a non-finite force (nan_commands) or stamped ahead of the simulated time
+// (malformed_commands) is rejected and does not refresh the watchdog. The thrust applied is
+// published on auv/applied_thrust every control period.
 #include <geometry_msgs/Vector3Stamped.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <ros/ros.h>
-#include <std_msgs/Float64MultiArray.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 
@@ -26,9 +35,11 @@
 #include <string>
 
 #include "auv_docking/SolverDiagnostics.h"
+#include "auv_docking/ThrusterCommand.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/ros/run_recorder.h"
 #include "auv_docking/mpc/scenario.h"
+#include "auv_docking/sim/command_watchdog.h"
 #include "auv_docking/sim/simulator.h"
 
 namespace auv_docking {
@@ -42,7 +53,7 @@ class SimulatorNode {
   int run();
 
  private:
-  void thrustCallback(const std_msgs::Float64MultiArray::ConstPtr& msg);
+  void thrustCallback(const ThrusterCommand::ConstPtr& msg);
   void disturbanceCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg);
   void currentCallback(const geometry_msgs::Vector3Stamped::ConstPtr& msg);
   void diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg);
@@ -51,6 +62,11 @@ class SimulatorNode {
    *  and record the period (recorder sample). */
   void publishState(bool record);
   void publishClock();
+  /** Set the plant's thrust to the command watchdog's output for the present simulated time (the
+   *  newest command, or zero when stale); warns (throttled) when it zeroes. */
+  void applyCommand();
+  /** End of a simulated control period: count it if the watchdog zeroed the thrust in it. */
+  void endPeriod();
   /** Lockstep / start-up wait for the answers to the odometry of `stamp`. Re-publishes the
    *  odometry every ~republish_period (late subscribers). Returns false on timeout. */
   bool waitForAnswer(const ros::Time& stamp, double timeout_s);
@@ -66,11 +82,14 @@ class SimulatorNode {
   MpcSettings mpc_;
   std::unique_ptr<UnderwaterSimulator> sim_;
   std::unique_ptr<RunRecorder> recorder_;
+  std::unique_ptr<CommandWatchdog> watchdog_;
 
   double period_ = 0.02;
   double real_time_factor_ = 1.0;
   double clock_step_ = 0.002;
   double lockstep_timeout_ = 2.0;
+  /** ~command_timeout [s of simulated time]. */
+  double command_timeout_ = 0.1;
   double startup_timeout_ = 60.0;
   double republish_period_ = 0.25;
   bool wait_for_disturbance_ = true;
@@ -79,7 +98,7 @@ class SimulatorNode {
   std::string auv_frame_ = "auv/base_link";
   std::string ds_frame_ = "ds/base_link";
 
-  ros::Publisher clock_pub_, auv_odom_pub_, ds_odom_pub_, status_pub_;
+  ros::Publisher clock_pub_, auv_odom_pub_, ds_odom_pub_, status_pub_, applied_pub_;
   ros::Subscriber thrust_sub_, disturbance_sub_, current_sub_, diag_sub_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
@@ -89,6 +108,7 @@ class SimulatorNode {
   /** Wall time of the first publication of the odometry of the last few periods [s since the
    *  epoch], by stamp (answer timing; a late answer is matched to its own period). */
   std::deque<std::pair<ros::Time, double>> odom_wall_;
+  /** Thrust command in effect (the watchdog's output at the last chunk) [N]. */
   Vec8 command_ = Vec8::Zero();
   /** Receipt counters of the current wait. */
   int thrust_msgs_since_odom_ = 0;
