@@ -105,12 +105,16 @@ void SimulatorNode::thrustCallback(const ThrusterCommand::ConstPtr& msg) {
   std::string why;
   if (!msgToThrust(*msg, &f, &why)) {
     recorder_->addNanCommand();
-    ROS_ERROR_STREAM_THROTTLE(1.0, thrust_sub_.getTopic() << ": " << why << "; command ignored");
+    if (command_error_.due()) {
+      ROS_ERROR_STREAM(thrust_sub_.getTopic() << ": " << why << "; command ignored");
+    }
     return;
   }
   if (!watchdog_->accept(f, msg->header.stamp.toSec(), sim_->time(), &why)) {
     recorder_->addMalformedCommand();
-    ROS_ERROR_STREAM_THROTTLE(1.0, thrust_sub_.getTopic() << ": command " << why << "; ignored");
+    if (command_error_.due()) {
+      ROS_ERROR_STREAM(thrust_sub_.getTopic() << ": command " << why << "; ignored");
+    }
     return;
   }
   recorder_->addCommand(f);
@@ -119,14 +123,14 @@ void SimulatorNode::thrustCallback(const ThrusterCommand::ConstPtr& msg) {
 void SimulatorNode::applyCommand() {
   const double now = sim_->time();
   const CommandWatchdog::Output out = watchdog_->update(now);
-  if (out.state == CommandWatchdog::State::kNoCommand) {
-    ROS_WARN_THROTTLE(1.0, "simulator: no valid thrust command on %s yet at t = %.3f s; zero "
-                      "thrust on every thruster", thrust_sub_.getTopic().c_str(), now);
-  } else if (out.state == CommandWatchdog::State::kTooOld) {
-    ROS_WARN_THROTTLE(1.0, "simulator: the newest thrust command on %s is %.3f s old (stamp "
-                      "%.3f s, t = %.3f s), over ~command_timeout %.3f s; zero thrust on every "
-                      "thruster", thrust_sub_.getTopic().c_str(), out.age, watchdog_->newestStamp(),
-                      now, command_timeout_);
+  if (out.state == CommandWatchdog::State::kNoCommand && stale_warning_.due()) {
+    ROS_WARN("simulator: no valid thrust command on %s yet at t = %.3f s; zero thrust on every "
+             "thruster", thrust_sub_.getTopic().c_str(), now);
+  } else if (out.state == CommandWatchdog::State::kTooOld && stale_warning_.due()) {
+    ROS_WARN("simulator: the newest thrust command on %s is %.3f s old (stamp %.3f s, t = %.3f s), "
+             "over ~command_timeout %.3f s; zero thrust on every thruster",
+             thrust_sub_.getTopic().c_str(), out.age, watchdog_->newestStamp(), now,
+             command_timeout_);
   }  // kExpired: run() warns of the missed lockstep answer.
   command_ = out.thrust;
   sim_->setThrustCommand(out.thrust);  // saturated to the bounds by the simulator
@@ -138,14 +142,17 @@ void SimulatorNode::endPeriod() {
 
 void SimulatorNode::disturbanceCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg) {
   if (!allFinite(msg->wrench.force) || !allFinite(msg->wrench.torque)) {
-    ROS_ERROR_STREAM_THROTTLE(1.0, disturbance_sub_.getTopic()
-                                       << ": non-finite wrench; disturbance ignored");
+    if (disturbance_error_.due()) {
+      ROS_ERROR_STREAM(disturbance_sub_.getTopic() << ": non-finite wrench; disturbance ignored");
+    }
     return;
   }
   if (!msg->header.frame_id.empty() && msg->header.frame_id != world_frame_) {
-    ROS_ERROR_STREAM_THROTTLE(1.0, disturbance_sub_.getTopic()
-                                       << ": wrench in frame '" << msg->header.frame_id
-                                       << "', expected '" << world_frame_ << "'; ignored");
+    if (disturbance_error_.due()) {
+      ROS_ERROR_STREAM(disturbance_sub_.getTopic() << ": wrench in frame '" << msg->header.frame_id
+                                                   << "', expected '" << world_frame_
+                                                   << "'; ignored");
+    }
     return;
   }
   Vec6 w;
@@ -158,7 +165,9 @@ void SimulatorNode::disturbanceCallback(const geometry_msgs::WrenchStamped::Cons
 
 void SimulatorNode::currentCallback(const geometry_msgs::Vector3Stamped::ConstPtr& msg) {
   if (!allFinite(msg->vector)) {
-    ROS_ERROR_STREAM_THROTTLE(1.0, current_sub_.getTopic() << ": non-finite current; ignored");
+    if (current_error_.due()) {
+      ROS_ERROR_STREAM(current_sub_.getTopic() << ": non-finite current; ignored");
+    }
     return;
   }
   sim_->setCurrent(Vec3(msg->vector.x, msg->vector.y, msg->vector.z));
@@ -352,9 +361,11 @@ int SimulatorNode::run() {
       if (period_index_ > 0 && !waitForAnswer(stamp, lockstep_timeout_)) {
         if (!ros::ok()) break;
         const bool no_command = thrust_msgs_since_odom_ == 0;
-        ROS_WARN_THROTTLE(5.0, "simulator: no MPC answer for t = %.3f s within %.1f s (lockstep); "
-                          "advancing with %s", stamp.toSec(), lockstep_timeout_,
-                          no_command ? "zero thrust on every thruster" : "its thrust command");
+        if (lockstep_warning_.due()) {
+          ROS_WARN("simulator: no MPC answer for t = %.3f s within %.1f s (lockstep); advancing "
+                   "with %s", stamp.toSec(), lockstep_timeout_,
+                   no_command ? "zero thrust on every thruster" : "its thrust command");
+        }
         recorder_->addMissedPeriod(stamp.toSec());
         if (no_command) watchdog_->expire();
       }

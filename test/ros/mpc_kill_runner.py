@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """rostest node: the controller dies mid-run and the simulator's command watchdog stops the thrust.
 
-simulator_node, disturbance_node and mpc_node (not required) run a docking scenario. When the
-simulated time reaches ~kill_at, this node sends SIGKILL to mpc_node (its pid from the node's own
-XML-RPC getPid). Then:
+simulator_node and disturbance_node run a docking scenario with mpc_node, which this node starts
+itself (as /mpc, with the private parameters the .test file sets under /mpc) once it listens to
+the topics: the simulator waits for the controller's first answer, so nothing of the run is
+missed. When the simulated time reaches ~kill_at, this node sends SIGKILL to mpc_node. Then:
 
   - the thrust the simulator applies (auv/applied_thrust, and the run's CSV) is zero on every
     thruster from (stamp of the last command + ~command_timeout + 2 control periods) on, to the end
@@ -28,10 +29,10 @@ import signal
 import sys
 import threading
 import time
+import subprocess
 import unittest
-import xmlrpc.client
 
-import rosgraph
+import roslib.packages
 import rospy
 import rostest
 from nav_msgs.msg import Odometry
@@ -65,6 +66,20 @@ class MpcKillTest(unittest.TestCase):
         rospy.Subscriber("/auv/thrust_cmd", ThrusterCommand, self.on_command, queue_size=200)
         rospy.Subscriber("/auv/applied_thrust", ThrusterCommand, self.on_applied, queue_size=200)
         rospy.Subscriber("/auv/odom", Odometry, self.on_odom, queue_size=50)
+        # The simulator re-sends its first odometry until the controller answers: once it is
+        # here, this node's subscriptions are connected.
+        deadline = time.time() + 30.0
+        while self.odom_t < 0.0 and time.time() < deadline and not rospy.is_shutdown():
+            time.sleep(0.01)
+        self.assertGreaterEqual(self.odom_t, 0.0, "no odometry from the simulator")
+        found = roslib.packages.find_node(PKG, "mpc_node")
+        self.assertTrue(found, "test setup: executable mpc_node of %s not found" % PKG)
+        self.mpc = subprocess.Popen([found[0], "__name:=mpc"])
+
+    def tearDown(self):
+        if self.mpc.poll() is None:
+            self.mpc.kill()
+        self.mpc.wait()
 
     def on_command(self, msg):
         with self.lock:
@@ -79,13 +94,6 @@ class MpcKillTest(unittest.TestCase):
         with self.lock:
             self.odom_t = max(self.odom_t, msg.header.stamp.to_sec())
             self.odom_finite &= finite([p.x, p.y, p.z, v.x, v.y, v.z, msg.pose.pose.orientation.w])
-
-    def mpc_pid(self):
-        caller = rospy.get_name()
-        uri = rosgraph.Master(caller).lookupNode("/mpc")
-        code, status, pid = xmlrpc.client.ServerProxy(uri).getPid(caller)
-        self.assertEqual(code, 1, "getPid of /mpc: %s" % status)
-        return int(pid)
 
     def test_kill(self):
         # Wait for the run to reach kill_at, then kill the controller.
@@ -102,9 +110,9 @@ class MpcKillTest(unittest.TestCase):
         self.assertIsNotNone(first_t, "no odometry from the simulator")
         self.assertLess(first_t, self.kill_at, "test setup: joined after kill_at")
         self.assertGreaterEqual(t, self.kill_at, "the run never reached kill_at = %s s" % self.kill_at)
-        pid = self.mpc_pid()
-        os.kill(pid, signal.SIGKILL)
-        rospy.loginfo("killed mpc_node (pid %d) at t = %.3f s", pid, t)
+        self.assertIsNone(self.mpc.poll(), "mpc_node exited by itself (code %s)" % self.mpc.poll())
+        os.kill(self.mpc.pid, signal.SIGKILL)
+        rospy.loginfo("killed mpc_node (pid %d) at t = %.3f s", self.mpc.pid, t)
         time.sleep(1.0)
         with self.lock:
             commands = list(self.commands)

@@ -120,6 +120,22 @@ class SimulatorNode {
   bool have_current_ = false;
   std::string end_reason_;
   ros::WallTime wall_start_;
+  /** Throttle of a log message on the wall clock. roscpp's *_THROTTLE macros use ros::Time: under
+   *  use_sim_time they drop every message before simulated time `period`, and in lockstep the
+   *  simulated time runs at any pace. */
+  struct WallThrottle {
+    double period;
+    double last = -1.0;
+    /** Whether a message may be printed now (and then it counts as printed). */
+    bool due() {
+      const double now = ros::WallTime::now().toSec();
+      if (last >= 0.0 && now - last < period) return false;
+      last = now;
+      return true;
+    }
+  };
+  WallThrottle command_error_{1.0}, stale_warning_{1.0}, lockstep_warning_{5.0},
+      disturbance_error_{1.0}, current_error_{1.0};
   /** Real time: a lag of the simulator behind wall-clock pacing above this [s] slips the clock
    *  (~clock_slip_threshold, default 5 ms) rather than being caught up. */
   double clock_slip_threshold_ = 0.005;
