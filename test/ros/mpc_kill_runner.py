@@ -109,7 +109,8 @@ class MpcKillTest(unittest.TestCase):
             time.sleep(0.002)
         self.assertIsNotNone(first_t, "no odometry from the simulator")
         self.assertLess(first_t, self.kill_at, "test setup: joined after kill_at")
-        self.assertGreaterEqual(t, self.kill_at, "the run never reached kill_at = %s s" % self.kill_at)
+        self.assertGreaterEqual(t, self.kill_at,
+                                "the run never reached kill_at = %s s" % self.kill_at)
         self.assertIsNone(self.mpc.poll(), "mpc_node exited by itself (code %s)" % self.mpc.poll())
         os.kill(self.mpc.pid, signal.SIGKILL)
         rospy.loginfo("killed mpc_node (pid %d) at t = %.3f s", self.mpc.pid, t)
@@ -124,11 +125,13 @@ class MpcKillTest(unittest.TestCase):
                         "no non-zero command in the last 0.5 s before the kill")
         self.assertGreater(t_last, self.kill_at - 1.0)
         zero_from = t_last + self.command_timeout + 2.0 * self.period
-        self.assertLess(zero_from, self.run_timeout - 0.5, "test setup: too little run after the kill")
+        self.assertLess(zero_from, self.run_timeout - 0.5,
+                        "test setup: too little run after the kill")
 
         # The run ends by itself.
         deadline = time.time() + 240.0
-        while not os.path.exists(self.result) and time.time() < deadline and not rospy.is_shutdown():
+        while (not os.path.exists(self.result) and time.time() < deadline
+               and not rospy.is_shutdown()):
             time.sleep(0.1)
         time.sleep(0.5)  # the CSV is written right after the JSON
         self.assertTrue(os.path.exists(self.result), "simulator wrote no result file")
@@ -154,8 +157,9 @@ class MpcKillTest(unittest.TestCase):
         for row in rows:
             if float(row["t"]) >= zero_from - 1e-6:
                 for i in range(1, 9):
-                    self.assertEqual(float(row["thrust_%d" % i]), 0.0,
-                                     "thrust_%d = %s at t = %s" % (i, row["thrust_%d" % i], row["t"]))
+                    thrust = row["thrust_%d" % i]
+                    self.assertEqual(float(thrust), 0.0,
+                                     "thrust_%d = %s at t = %s" % (i, thrust, row["t"]))
                     self.assertEqual(float(row["cmd_%d" % i]), 0.0)
                 checked += 1
         self.assertGreaterEqual(checked, n_after)
