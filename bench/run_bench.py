@@ -2,10 +2,11 @@
 """Side-by-side benchmark: our C++ Ipopt NMPC (bench_nmpc) against CasADi + Ipopt on the same
 solve instances. Entry point: scripts/bench (which makes sure CasADi is installed).
 
-For each configuration (i)-(iv) it runs `bench_nmpc --config NAME` (closed-loop episodes, every
-solve instance dumped to JSON with our timing, iterations, cost and status, plus our cost at
-tol = 1e-8), then solves every instance with CasADi from the same initial guess, timed at the
-loop's tolerance and re-solved untimed at tol = 1e-8, and prints one table.
+For each configuration (i)-(iv) and MPC model (fossen, thesis) it runs
+`bench_nmpc --config NAME --model MODEL` (closed-loop episodes, every solve instance dumped to JSON
+with our timing, iterations, cost and status, plus our cost at tol = 1e-8), then solves every
+instance with CasADi from the same initial guess, timed at the loop's tolerance and re-solved
+untimed at tol = 1e-8, and prints one table per model and, for both models, the two side by side.
 """
 import argparse
 import glob
@@ -23,12 +24,14 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 import casadi_nmpc  # noqa: E402
 import make_instances  # noqa: E402
+import bench_table  # noqa: E402
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
+import provenance  # noqa: E402
+from bench_table import COST_FLOOR, fmt  # noqa: E402
 
 CONFIG_NAMES = ["i", "ii", "iii", "iv"]
+MODEL_NAMES = ["fossen", "thesis"]
 QUICK_STEPS = {"i": 60, "ii": 60, "iii": 40, "iv": 20}
-# Relative cost differences use max(|J_ours|, |J_casadi|, COST_FLOOR) as denominator: near the
-# docked pose J -> 0 and a pure ratio would measure the barrier's O(n mu) residue, not the problem.
-COST_FLOOR = 1.0
 
 
 def find_bench_nmpc(explicit=None):
@@ -67,6 +70,7 @@ def tool_flags(tool):
         "out": pick(["--out", "--output", "--json", "--dump"], "--out"),
         "steps": pick(["--steps", "--n-steps", "--num-steps", "--max-steps"], None),
         "quick": pick(["--quick"], None),
+        "model": pick(["--model"], None),
         "help": text,
     }
 
@@ -86,9 +90,12 @@ def mpc_yaml_solver_options(path=os.path.join(ROOT, "config", "mpc.yaml")):
     return found
 
 
-def run_ours(tool, flags, config, out_path, steps, quick, extra):
-    """One bench_nmpc run: closed-loop episodes of `config`, instances dumped to out_path."""
+def run_ours(tool, flags, config, out_path, steps, quick, extra, model=None):
+    """One bench_nmpc run: closed-loop episodes of `config` with the MPC model `model` (None:
+    config/mpc.yaml's), instances dumped to out_path."""
     cmd = [tool, flags["config"], config, flags["out"], out_path]
+    if model is not None:
+        cmd += [flags["model"], model]
     if steps is not None:
         cmd += [flags["steps"], str(steps)]
     elif quick and flags["quick"]:
@@ -132,6 +139,7 @@ def compare(data, recs):
     cas["cpu_p99_ms"] = float(np.percentile([r["cpu_ms"] for r in recs], 99))
     out = {
         "name": data.get("name"),
+        "model": s.get("model"),
         "ph": int(s["ph"]), "ch": int(s["ch"]), "dt": float(s["dt"]),
         "constraints": "+".join(k for k in ("ds_fov", "auv_fov") if s[k]) or "bounds",
         "soft": bool(s["soft"]), "integrator": s["integrator"], "tol": float(s["tol"]),
@@ -166,51 +174,60 @@ def compare(data, recs):
     return out
 
 
-def fmt(v, spec="%.2f"):
-    if v is None or (isinstance(v, float) and not np.isfinite(v)):
-        return "-"
-    return spec % v
-
-
 def print_table(rows):
-    head = ("cfg", "ph/ch/dt", "constraints", "n",
-            "ours med", "p90", "p99", "max", "it", "fail",
-            "casadi med", "p90", "p99", "max", "it", "fail",
-            "speedup", "dJ loop", "dJ 1e-8",
-            "ours cpu med", "p99", "casadi cpu med", "p99", "cpu speedup")
-    lines = []
+    for line in bench_table.table_lines(rows):
+        print(line)
+
+
+def print_side_by_side(rows, models):
+    """Ours and CasADi per configuration, the models' columns side by side."""
+    stats_cols = (("med", "median_ms", "%.2f"), ("p90", "p90_ms", "%.2f"), ("p99", "p99_ms", "%.2f"),
+                  ("max", "max_ms", "%.2f"), ("it", "iters_median", "%g"), ("fail", "failures", "%d"),
+                  ("cpu med", "cpu_median_ms", "%.2f"))
+    by = {(r["config"], r.get("model")): r for r in rows}
+    configs = []
     for r in rows:
-        o = r["ours"] or {}
-        c = r["casadi"]
-        lines.append((r["config"], "%d/%d/%g" % (r["ph"], r["ch"], r["dt"]), r["constraints"],
-                      str(c["solves"]),
-                      fmt(o.get("median_ms")), fmt(o.get("p90_ms")), fmt(o.get("p99_ms")),
-                      fmt(o.get("max_ms")), fmt(o.get("iters_median"), "%g"),
-                      fmt(o.get("failures"), "%d"),
-                      fmt(c["median_ms"]), fmt(c["p90_ms"]), fmt(c["p99_ms"]), fmt(c["max_ms"]),
-                      fmt(c["iters_median"], "%g"), fmt(c["failures"], "%d"),
-                      fmt(r["speedup_median"], "%.2fx"), fmt(r["cost_rel_diff_max"], "%.1e"),
-                      fmt(r["cost_rel_diff_max_tight"], "%.1e"),
-                      fmt(o.get("cpu_median_ms")), fmt(o.get("cpu_p99_ms")),
-                      fmt(c.get("cpu_median_ms")), fmt(c.get("cpu_p99_ms")),
-                      fmt(r.get("speedup_median_cpu"), "%.2fx")))
+        if r["config"] not in configs:
+            configs.append(r["config"])
+    head = ["cfg", "side"]
+    for m in models:
+        head += ["%s %s" % (m, stats_cols[0][0])] + [c[0] for c in stats_cols[1:]]
+    lines = []
+    for c in configs:
+        for side in ("ours", "casadi", "casadi/ours"):
+            line = [c, side]
+            for m in models:
+                r = by.get((c, m))
+                for _, key, spec in stats_cols:
+                    if r is None:
+                        line.append("-")
+                    elif side == "casadi/ours":
+                        o, k = (r["ours"] or {}).get(key), r["casadi"].get(key)
+                        ok = key.endswith("_ms") and bool(o) and k is not None
+                        line.append(fmt(k / o if ok else None, "%.2fx"))
+                    else:
+                        line.append(fmt((r[side] or {}).get(key), spec))
+            lines.append(line)
     widths = [max(len(h), *(len(l[k]) for l in lines)) for k, h in enumerate(head)]
     print("  ".join(h.rjust(w) for h, w in zip(head, widths)))
     for l in lines:
         print("  ".join(v.rjust(w) for v, w in zip(l, widths)))
-    print("times in ms (wall clock around the solver call; cpu = process/thread CPU time of the "
-          "solve, robust to machine load); it = median Ipopt iterations; "
-          "dJ = max |J_ours - J_casadi| / max(|J|, %g) at the loop tol and at tol 1e-8"
-          % COST_FLOOR)
+    print("wall ms per solve (cpu med: CPU time of the solve); it = median Ipopt iterations; "
+          "fail = solves not solved/acceptable; casadi/ours = ratio of the times (the speed-up)")
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--json", metavar="FILE", help="also write the summary as a JSON list")
+    ap.add_argument("--json", metavar="FILE", help="also write the summary as JSON (rows, notes, commit)")
+    ap.add_argument("--allow-dirty", action="store_true",
+                    help="with --json: run on a tree with uncommitted changes (the JSON says so)")
     ap.add_argument("--quick", action="store_true", help="fewer closed-loop steps per config")
     ap.add_argument("--steps", type=int, help="closed-loop steps per configuration")
     ap.add_argument("--configs", default=",".join(CONFIG_NAMES),
                     help="comma-separated subset of i,ii,iii,iv")
+    ap.add_argument("--model", default="both", choices=MODEL_NAMES + ["both"],
+                    help="MPC model of both sides: fossen, thesis or both (default: both, one "
+                         "table each and the two side by side)")
     ap.add_argument("--bench-nmpc", help="path of the bench_nmpc executable")
     ap.add_argument("--instances-dir", help="keep the instance files here (default: a temp dir)")
     ap.add_argument("--from-instances", nargs="+", metavar="FILE",
@@ -233,6 +250,7 @@ def main(argv=None):
     ap.add_argument("--tool-arg", action="append", default=[],
                     help="extra argument passed to bench_nmpc (repeatable)")
     args = ap.parse_args(argv)
+    commit = provenance.require_clean(ROOT, args.allow_dirty or not args.json, "bench")
     configs = [c for c in args.configs.split(",") if c]
     for c in configs:
         if c not in CONFIG_NAMES:
@@ -241,22 +259,25 @@ def main(argv=None):
         ap.error("--repeat: must be >= 1, got %d" % args.repeat)
     if args.steps is not None and args.steps < 1:
         ap.error("--steps: must be >= 1, got %d" % args.steps)
+    models = MODEL_NAMES if args.model == "both" else [args.model]
     work = args.instances_dir or os.path.join("/tmp", "auv_docking_bench_%d" % os.getpid())
     os.makedirs(work, exist_ok=True)
 
-    files = []  # (config label, instance file)
+    files = []  # (config label, instance file or a function of the round giving one)
     if args.from_instances:
+        # Each file says its own model (settings.model); --model is not applied to them.
         files = [(os.path.splitext(os.path.basename(f))[0], f) for f in args.from_instances]
     elif args.generated:
         for c in configs:
-            steps = args.steps or (QUICK_STEPS[c] if args.quick else 4 * QUICK_STEPS[c])
-            path = os.path.join(work, "gen_%s.json" % c)
-            print("[bench] generating %d instances of config %s (%s, CasADi closed loop)"
-                  % (steps, c, args.scenario), flush=True)
-            data = make_instances.generate(c, steps, args.scenario)
-            with open(path, "w") as fh:
-                json.dump(data, fh)
-            files.append((c, path))
+            for m in models:
+                steps = args.steps or (QUICK_STEPS[c] if args.quick else 4 * QUICK_STEPS[c])
+                path = os.path.join(work, "gen_%s_%s.json" % (c, m))
+                print("[bench] generating %d instances of config %s, model %s (%s, CasADi closed "
+                      "loop)" % (steps, c, m, args.scenario), flush=True)
+                data = make_instances.generate(c, steps, args.scenario, overrides=dict(model=m))
+                with open(path, "w") as fh:
+                    json.dump(data, fh)
+                files.append((c, path))
     else:
         tool = find_bench_nmpc(args.bench_nmpc)
         if tool is None:
@@ -268,17 +289,23 @@ def main(argv=None):
             sys.stderr.write("[bench] %s --help shows no step-count flag; cannot pass --steps\n"
                              % tool)
             return 2
+        if not flags["model"]:
+            sys.stderr.write("[bench] %s --help shows no --model flag (an older build?): cannot "
+                             "run the %s model(s); rebuild it (scripts/setup)\n"
+                             % (tool, ", ".join(models)))
+            return 2
         extra = list(args.tool_arg)
         if args.ours_warm_start != "config":
             extra += ["--warm-start", args.ours_warm_start]
         for c in configs:
-            # Run lazily, round by round, so that our runs and CasADi's alternate in time
-            # (--repeat): slow phases of a shared machine then hit both sides alike.
-            def produce(r, c=c):
-                path = os.path.join(work, "ours_%s_%d.json" % (c, r))
-                run_ours(tool, flags, c, path, args.steps, args.quick, extra)
-                return path
-            files.append((c, produce))
+            for m in models:
+                # Run lazily, round by round, so that our runs and CasADi's alternate in time
+                # (--repeat): slow phases of a shared machine then hit both sides alike.
+                def produce(r, c=c, m=m):
+                    path = os.path.join(work, "ours_%s_%s_%d.json" % (c, m, r))
+                    run_ours(tool, flags, c, path, args.steps, args.quick, extra, m)
+                    return path
+                files.append((c, produce))
 
     yaml_opts = {} if args.generated else mpc_yaml_solver_options()
     rows = []
@@ -293,6 +320,12 @@ def main(argv=None):
                 first_paths.append(path)
             data = casadi_nmpc.load_instances(path)
             n = len(data["instances"])
+            model = data["settings"].get("model")
+            if r == 0:
+                n_smp, f_diff = casadi_nmpc.check_model_samples(data)
+                if n_smp:
+                    print("[bench] %s, model %s: f(x, u) of ours and CasADi at %d points: largest "
+                          "difference %.1e" % (label, model, n_smp, f_diff), flush=True)
             filled = {k: v for k, v in yaml_opts.items() if k not in data["settings"]}
             if filled:
                 data["settings"].update(filled)
@@ -300,8 +333,8 @@ def main(argv=None):
                     print("[bench] %s: from config/mpc.yaml (not in the dump): %s"
                           % (label, ", ".join("%s=%g" % kv for kv in sorted(filled.items()))))
             # The tol = 1e-8 cost check needs one round only.
-            print("[bench] CasADi on %s: %d instances (timed at tol %g%s)%s"
-                  % (label, n, float(data["settings"]["tol"]),
+            print("[bench] CasADi on %s, model %s: %d instances (timed at tol %g%s)%s"
+                  % (label, model, n, float(data["settings"]["tol"]),
                      ", re-solved at 1e-8" if r == 0 else "",
                      " round %d of %d" % (r + 1, args.repeat) if args.repeat > 1 else ""),
                   flush=True)
@@ -317,6 +350,7 @@ def main(argv=None):
         data = merged
         row = compare(data, recs)
         row["rounds"] = args.repeat
+        row["model_f_diff_max"] = f_diff if n_smp else None
         if round_cpu:
             # A shared machine's noise only slows a side down: the fastest round of each side is
             # the estimate of its own speed least disturbed by the others.
@@ -332,24 +366,42 @@ def main(argv=None):
         if args.check:
             bad = sum(bool(r.get("check") or r.get("tight_check")) for r in recs)
             row["self_check_failures"] = bad
-            print("[bench] self-check %s: %d of %d instances with problems" % (label, bad, n))
+            print("[bench] self-check %s (%s): %d of %d instances with problems"
+                  % (label, row["model"], bad, n))
             for k, r in enumerate(recs):
                 if r.get("check") or r.get("tight_check"):
                     print("   %d: %s" % (k, "; ".join(r.get("check", []) + r.get("tight_check", []))))
                     break
         rows.append(row)
-    print()
-    print_table(rows)
+    notes = []
+
+    def note(line):
+        notes.append(line)
+        print(line)
+
+    row_models = []
     for r in rows:
-        rc = r.get("rounds_cpu_median_ms")
-        if rc and len(rc["ours"]) > 1:
-            print("%s: CPU median per round, ours / CasADi [ms]: %s; fastest round of each side: "
-                  "%.2f / %.2f ms = %.2fx"
-                  % (r["config"], ", ".join("%.2f / %.2f" % oc for oc in zip(rc["ours"], rc["casadi"])),
-                     min(rc["ours"]), min(rc["casadi"]), r["speedup_best_rounds_cpu"]))
+        if r.get("model") not in row_models:
+            row_models.append(r.get("model"))
+    for m in row_models:
+        print()
+        print("MPC model: %s" % m)
+        print_table([r for r in rows if r.get("model") == m])
+    if len(row_models) > 1:
+        print()
+        print("Both models side by side")
+        print_side_by_side(rows, row_models)
+    checked = [r for r in rows if r.get("model_f_diff_max") is not None]
+    if checked:
+        note("model check, f(x, u) of ours vs CasADi at bench_nmpc's sample points, largest "
+              "|difference| / max(1, |f|): %s"
+             % ", ".join("%s (%s) %.1e" % (r["config"], r.get("model"), r["model_f_diff_max"])
+                         for r in checked))
+    for line in bench_table.round_lines(rows):
+        print(line)
     if not args.generated and not args.from_instances:
         casadi_duals = args.ours_warm_start == "primal_dual"
-        print("ours: warm start %s (CasADi: %s); "
+        note("ours: warm start %s (CasADi: %s); "
               "both sides with the dump's Ipopt options%s"
               % (args.ours_warm_start,
                  "the same primal guess and the same shifted multipliers (warm_start_init_point yes)"
@@ -359,31 +411,41 @@ def main(argv=None):
                  if yaml_opts else ""))
         dumped = rows and first_paths and casadi_nmpc.load_instances(first_paths[0])["settings"]
         if dumped and "ipopt_options" in dumped:
-            print("Ipopt options of both sides (from the dump): %s; bound_push family %g, "
+            note("Ipopt options of both sides (from the dump): %s; bound_push family %g, "
                   "warm_start_mult_bound_push %g; held_input_copies %s"
                   % (", ".join("%s=%s" % kv for kv in sorted(dumped["ipopt_options"].items())),
                      dumped.get("bound_push", float("nan")),
                      dumped.get("mult_bound_push", float("nan")),
                      dumped.get("held_input_copies")))
             if dumped.get("linear_solver_ours", "mumps") != "mumps":
-                print("KKT solver: ours %s (SparseLdl, our sparse LDL^T installed as Ipopt's MA27, "
+                note("KKT solver: ours %s (SparseLdl, our sparse LDL^T installed as Ipopt's MA27, "
                       "include/auv_docking/mpc/sparse_ldl.h); CasADi MUMPS with the options above"
                       % dumped["linear_solver_ours"])
             if "ipopt_clock_ours" in dumped:
-                print("Ipopt timing clock: ours %s (Ipopt 3.11 times its sections always; wall = "
+                note("Ipopt timing clock: ours %s (Ipopt 3.11 times its sections always; wall = "
                       "monotonic clock, process = its getrusage calls; interposed: %s); CasADi's "
                       "Ipopt 3.14 default timing_statistics=no"
                       % (dumped["ipopt_clock_ours"], dumped.get("ipopt_clock_interposed")))
-    tight_bad = [r["config"] for r in rows
+    tight_bad = ["%s (%s)" % (r["config"], r.get("model")) for r in rows
                  if r["cost_rel_diff_max_tight"] is not None and r["cost_rel_diff_max_tight"] >= 1e-6]
     if tight_bad:
         print("WARNING: cost difference at tol 1e-8 >= 1e-6 for %s: the two sides do not solve the "
               "same problem" % ", ".join(tight_bad))
+    f_bad = ["%s (%s)" % (r["config"], r.get("model")) for r in rows
+             if r["model_f_diff_max"] is not None
+             and r["model_f_diff_max"] > casadi_nmpc.MODEL_SAMPLE_TOL]
+    if f_bad:
+        print("WARNING: f(x, u) of ours and CasADi differ by more than %g for %s: not the same model"
+              % (casadi_nmpc.MODEL_SAMPLE_TOL, ", ".join(f_bad)))
     if args.json:
+        doc = provenance.stamp({"command": " ".join(["scripts/bench"] + (argv if argv is not None else sys.argv[1:])),
+                                "rows": rows, "notes": notes}, commit)
         with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+            json.dump(doc, fh, indent=1)
+            fh.write("\n")
         print("[bench] wrote %s" % args.json)
-    return 1 if tight_bad else 0
+        provenance.render_committed(os.path.dirname(os.path.abspath(args.json)))
+    return 1 if tight_bad or f_bad else 0
 
 
 if __name__ == "__main__":
