@@ -198,6 +198,7 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   j["thrust_bound_violations"] = thrust_bound_violations_;
   j["nan_commands"] = nan_commands_;
   j["malformed_commands"] = malformed_commands_;
+  j["stale_command_periods"] = stale_command_periods_;
   j["commands"] = commands_;
   // Ground truth before the first docking (model/docking_metrics.h): co-visibility per camera
   // and the AUV's peak attitude.

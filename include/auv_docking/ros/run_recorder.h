@@ -97,8 +97,11 @@ class RunRecorder {
   void addCommand(const Vec8& command);
   /** A rejected command with a non-finite entry. */
   void addNanCommand() { ++nan_commands_; }
-  /** A rejected command of the wrong size. */
+  /** A rejected command stamped ahead of the simulated time (a stamp of another clock). */
   void addMalformedCommand() { ++malformed_commands_; }
+  /** A control period in which the command watchdog zeroed the thrust (the newest command was
+   *  older than the command timeout, or none came). */
+  void addStaleCommandPeriod() { ++stale_command_periods_; }
 
   bool docked() const { return tracker_.metrics().docked; }
   double dockingTime() const { return tracker_.metrics().docking_time; }
@@ -111,6 +114,7 @@ class RunRecorder {
   int deadlineMisses() const { return deadline_misses_; }
   int thrustBoundViolations() const { return thrust_bound_violations_; }
   int nanCommands() const { return nan_commands_; }
+  int staleCommandPeriods() const { return stale_command_periods_; }
   /** Samples before the first docking with either centre outside the other's pyramid. */
   int fovViolations() const { return tracker_.metrics().fov_exit_samples_either; }
   const std::vector<RunSample>& samples() const { return samples_; }
@@ -153,6 +157,7 @@ class RunRecorder {
   int thrust_bound_violations_ = 0;
   int nan_commands_ = 0;
   int malformed_commands_ = 0;
+  int stale_command_periods_ = 0;
   int commands_ = 0;
   int fallbacks_ = 0;
   std::map<std::string, int> statuses_;
