@@ -28,3 +28,6 @@ bool used_fallback
 float64 max_fov_violation
 # Prediction mode used: "fixed" or the predictor name.
 string predictor
+# τ̂, the AUV body wrench the offset-free MPC held over this horizon (Fx, Fy, Fz [N], Mx, My, Mz
+# [N·m], AUV body frame); zeros when offset_free is off or before the estimate has history.
+float64[6] wrench_estimate

@@ -25,6 +25,7 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   pair_tolerance_ = doubleParam(pnh_, "pair_tolerance", 0.25 * settings_.dt, 0.0, 10.0);
   fov_depth_ = doubleParam(pnh_, "fov_depth", 2.0, 0.01, 100.0);
   pnh_.param<std::string>("world_frame", world_frame_, "world");
+  pnh_.param<std::string>("auv_frame", auv_body_frame_, "auv/base_link");
   // The DS is the same vehicle with no thrusters (SPEC §3).
   controller_ = std::make_unique<MpcController>(settings_, vehicle_, vehicle_);
   {
@@ -44,6 +45,7 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
 
   thrust_pub_ = nh_.advertise<ThrusterCommand>("auv/thrust_cmd", 10);
   diag_pub_ = nh_.advertise<SolverDiagnostics>("mpc/diagnostics", 10);
+  wrench_pub_ = nh_.advertise<geometry_msgs::WrenchStamped>("mpc/wrench_estimate", 10);
   auv_path_pub_ = nh_.advertise<nav_msgs::Path>("mpc/predicted_auv_path", 2);
   dp_path_pub_ = nh_.advertise<nav_msgs::Path>("mpc/predicted_dp_path", 2);
   ds_path_pub_ = nh_.advertise<nav_msgs::Path>("mpc/predicted_ds_path", 2);
@@ -139,7 +141,20 @@ void MpcNode::step(const ros::Time& stamp) {
   d.used_fallback = result.used_fallback || !sane;
   d.max_fov_violation = result.max_fov_violation;
   d.predictor = settings_.predict ? toString(settings_.predictor.type) : "fixed";
+  for (int i = 0; i < 6; ++i) d.wrench_estimate[i] = result.wrench_estimate(i);
   last_diag_msg_ = d;
+  {
+    geometry_msgs::WrenchStamped w;
+    w.header.stamp = stamp;
+    w.header.frame_id = auv_body_frame_;
+    w.wrench.force.x = result.wrench_estimate(0);
+    w.wrench.force.y = result.wrench_estimate(1);
+    w.wrench.force.z = result.wrench_estimate(2);
+    w.wrench.torque.x = result.wrench_estimate(3);
+    w.wrench.torque.y = result.wrench_estimate(4);
+    w.wrench.torque.z = result.wrench_estimate(5);
+    wrench_pub_.publish(w);
+  }
   diag_pub_.publish(d);
   solved_once_ = true;
   last_solve_stamp_ = stamp;

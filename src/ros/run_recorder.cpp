@@ -51,6 +51,7 @@ const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec1
   s.x_dp = dockedPoseState(x_ds, dp_in_ds_);
   s.command = command;
   s.applied = applied;
+  s.wrench_estimate = wrench_estimate_;
   s.docking = tracker_.add(t, x_auv, x_ds);
   s.fov = coVisibility(x_auv, x_ds, auv_.camera, ds_.camera);
   samples_.push_back(s);
@@ -268,7 +269,8 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
   for (int i = 1; i <= kNu; ++i) out << ",cmd_" << i;
   for (int i = 1; i <= kNu; ++i) out << ",thrust_" << i;
   out << ",connector_dx,connector_dy,connector_dz,docked,fov_excess_deg_auv_camera,"
-         "fov_excess_deg_ds_camera\n";
+         "fov_excess_deg_ds_camera,tau_hat_fx,tau_hat_fy,tau_hat_fz,tau_hat_mx,tau_hat_my,"
+         "tau_hat_mz\n";
   out << std::setprecision(9);
   for (const RunSample& s : samples_) {
     out << s.t;
@@ -279,7 +281,9 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
     for (int i = 0; i < kNu; ++i) out << "," << s.applied(i);
     out << "," << s.docking.connector_error(0) << "," << s.docking.connector_error(1) << ","
         << s.docking.connector_error(2) << "," << (s.docking.docked ? 1 : 0) << ","
-        << kDeg * s.fov.excess_auv_camera << "," << kDeg * s.fov.excess_ds_camera << "\n";
+        << kDeg * s.fov.excess_auv_camera << "," << kDeg * s.fov.excess_ds_camera;
+    for (int i = 0; i < 6; ++i) out << "," << s.wrench_estimate(i);
+    out << "\n";
   }
   return true;
 }

@@ -188,6 +188,9 @@ void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) 
   have_diag_ = true;
   last_diag_stamp_ = msg->header.stamp;
   if (msg->status == "stale_odometry" || msg->status == "invalid_odometry") return;
+  Vec6 tau_hat;
+  for (int i = 0; i < 6; ++i) tau_hat(i) = msg->wrench_estimate[i];
+  if (tau_hat.allFinite()) recorder_->setWrenchEstimate(tau_hat);
   // Lockstep: the solve's wall time (odometry pairing to command) against the control period. In
   // real time, run() counts the periods whose answer came too late instead.
   const bool missed = real_time_factor_ <= 0.0 && msg->latency_ms > 1e3 * period_;

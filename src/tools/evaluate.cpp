@@ -75,6 +75,10 @@ struct Case {
   double thesis_time, thesis_mean_solve_s;
   /** Row whose docking time this row's reduction is relative to (index into the grid, −1 none). */
   int baseline;
+  /** The MPC's prediction model (the thesis model runs without the offset-free τ̂). */
+  ModelKind model = ModelKind::kFossen;
+  /** ε of the input regulariser; < 0: config/mpc.yaml's. */
+  double input_weight = -1.0;
 };
 
 struct Row {
@@ -149,6 +153,26 @@ std::vector<Case> grid() {
                true, da, n, n, 12});
   // 15: static at the default settings (ph 25, every constraint).
   g.push_back({"static, ph25, both FOVs", "static", 25, 15, 0.02, true, true, true, da, n, n, -1});
+  // 16..31: the same grid on the thesis's model (4.2), the reproduction rows.
+  const int base = static_cast<int>(g.size());
+  for (int k = 0; k < base; ++k) {
+    Case c = g[k];
+    c.name += ", thesis model";
+    c.model = ModelKind::kThesis;
+    if (c.baseline >= 0) c.baseline += base;
+    g.push_back(c);
+  }
+  // The input regulariser at the former default ε = 1e-4 (full model): the steady offsets it
+  // leaves wherever a force must be held.
+  for (const int k : {8, 14, 15}) {
+    Case c = g[k];
+    c.name += ", input weight 1e-4";
+    c.input_weight = 1e-4;
+    c.baseline = -1;
+    c.thesis_time = n;
+    c.thesis_mean_solve_s = n;
+    g.push_back(c);
+  }
   return g;
 }
 
@@ -250,6 +274,9 @@ int main(int argc, char** argv) {
       row.mpc.auv_fov = c.auv_fov;
       row.mpc.predict = c.predict;
       row.mpc.predictor.type = c.predict ? c.predictor : PredictorType::kFixed;
+      row.mpc.model.kind = c.model;
+      if (c.model == ModelKind::kThesis) row.mpc.offset_free.enabled = false;
+      if (c.input_weight >= 0.0) row.mpc.input_weight = c.input_weight;
       if (opt.soft >= 0) row.mpc.soft = opt.soft == 1;
       row.mpc.time_budget_ms = opt.budget_ms;
       validateMpcSettings(row.mpc);
@@ -386,6 +413,9 @@ int main(int argc, char** argv) {
       c["soft"] = row.mpc.soft;
       c["predict"] = row.c.predict;
       c["predictor"] = toString(row.mpc.predictor.type);
+      c["model"] = toString(row.mpc.model.kind);
+      c["offset_free"] = row.mpc.offset_free.enabled;
+      c["input_weight"] = jnum(row.mpc.input_weight);
       c["docked"] = m.docked;
       c["docking_time_s"] = jnum(m.docked ? m.docking_time : std::nan(""));
       c["thesis_docking_time_s"] = jnum(row.c.thesis_time);

@@ -20,7 +20,8 @@ def header():
         cols += ["%s_%s" % (who, s) for s in STATES]
     cols += ["cmd_%d" % i for i in range(1, NU + 1)]
     cols += ["thrust_%d" % i for i in range(1, NU + 1)]
-    return cols + ["connector_dx", "connector_dy", "connector_dz", "docked"]
+    return cols + ["connector_dx", "connector_dy", "connector_dz", "docked",
+                   "tau_hat_fx", "tau_hat_fy", "tau_hat_fz", "tau_hat_mx", "tau_hat_my", "tau_hat_mz"]
 
 
 def rows(tau, duration=6.0, dt=0.02):
@@ -42,7 +43,9 @@ def rows(tau, duration=6.0, dt=0.02):
         # Connectors coincide exactly at the docked pose; their offset is the AUV's position error.
         err = [abs(auv[i] - dp[i]) for i in range(3)]
         docked = 1 if all(x < 0.04 for x in err) else 0
-        out.append([t] + auv + body + ds_state + dp_state + cmd + applied + err + [docked])
+        # The offset-free estimate of a 4 N heavy AUV, settling over the estimation window.
+        tau_hat = [0.0, 0.0, -4.0 * (1.0 - math.exp(-t / 0.25)), 0.0, 0.0, 0.0]
+        out.append([t] + auv + body + ds_state + dp_state + cmd + applied + err + [docked] + tau_hat)
     return out
 
 

@@ -89,6 +89,8 @@ class PlotRunTest(unittest.TestCase):
             self.assertEqual(shape[:2], size, name)
             if name != "compare":
                 self.assertGreater(n, 500, name)
+        # τ̂ of the offset-free MPC is drawn when the CSV has it.
+        self.assertTrue(os.path.isfile(os.path.join(self.dir, "vertical_wrench.png")))
 
     def test_missing_column_is_named(self):
         bad = os.path.join(self.dir, "bad.csv")

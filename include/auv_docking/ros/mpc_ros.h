@@ -5,6 +5,7 @@
 // the FOV pyramids, the docking status and the solver diagnostics. Non-finite odometry is rejected
 // (throttled error naming the topic); odometry older than ~odom_timeout makes it command zero
 // thrust (and warn).
+#include <geometry_msgs/WrenchStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 
@@ -52,8 +53,11 @@ class MpcNode {
   double pair_tolerance_ = 0.01;
   double fov_depth_ = 2.0;
   std::string world_frame_ = "world";
+  /** Frame of the published τ̂ (the AUV body frame of simulator_node's TF). */
+  std::string auv_body_frame_ = "auv/base_link";
 
   ros::Subscriber auv_sub_, ds_sub_;
+  ros::Publisher wrench_pub_;
   ros::Publisher thrust_pub_, diag_pub_, auv_path_pub_, dp_path_pub_, ds_path_pub_, fov_pub_,
       status_pub_;
   ros::Timer watchdog_timer_;

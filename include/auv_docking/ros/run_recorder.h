@@ -27,6 +27,8 @@ struct RunSample {
   Vec8 command = Vec8::Zero();
   /** Thrust applied by the simulator (after saturation and lag) [N]. */
   Vec8 applied = Vec8::Zero();
+  /** The newest offset-free wrench estimate τ̂ of the MPC (AUV body frame) [N, N·m]. */
+  Vec6 wrench_estimate = Vec6::Zero();
   DockingMetrics docking;
   /** Co-visibility of the true states (DS centre in the AUV camera pyramid and vice versa). */
   CoVisibility fov;
@@ -46,6 +48,8 @@ class RunRecorder {
    *  thrust. Updates the docking, settle and co-visibility figures. */
   const RunSample& addSample(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8& command,
                              const Vec8& applied);
+  /** The MPC's newest offset-free wrench estimate τ̂ (body frame), recorded with the next samples. */
+  void setWrenchEstimate(const Vec6& tau_hat) { wrench_estimate_ = tau_hat; }
   /** One MPC solve: its wall time [ms], whether it missed the control period, its status name
    *  and whether the command was the fallback. */
   void addSolve(double solve_ms, bool deadline_missed, const std::string& status = "solved",
@@ -145,6 +149,7 @@ class RunRecorder {
   bool predict_;
   std::vector<RunSample> samples_;
   std::vector<double> solve_ms_;
+  Vec6 wrench_estimate_ = Vec6::Zero();
   int deadline_misses_ = 0;
   std::vector<double> missed_period_times_;
   std::vector<double> clock_slip_times_;
