@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 #include <IpIpoptApplication.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <fstream>
 #include <sstream>
@@ -17,10 +20,24 @@
 namespace auv_docking {
 namespace test {
 
+/** A fresh directory of its own under $TMPDIR (else /tmp), for files of one test. */
+inline std::string freshTempDir() {
+  const char* base = std::getenv("TMPDIR");
+  std::string tmpl = std::string(base && *base ? base : "/tmp") + "/auv_docking_test_XXXXXX";
+  if (!mkdtemp(&tmpl[0])) {
+    ADD_FAILURE() << "mkdtemp(" << tmpl << ") failed";
+    return "";
+  }
+  return tmpl;
+}
+
 /** Ipopt's derivative checker (second order; from the variable first_index on if >= 0, else all)
- *  at the NLP's starting point; returns its journal. */
+ *  at the NLP's starting point; returns its journal (written as `name` in a fresh temporary
+ *  directory, removed afterwards). */
 inline std::string runDerivativeChecker(const Ipopt::SmartPtr<DockingNlp>& nlp,
-                                        const std::string& file, int first_index = -1) {
+                                        const std::string& name, int first_index = -1) {
+  const std::string dir = freshTempDir();
+  const std::string file = dir + "/" + name;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetStringValue("derivative_test",
                                  first_index < 0 ? "second-order" : "only-second-order");
@@ -37,9 +54,11 @@ inline std::string runDerivativeChecker(const Ipopt::SmartPtr<DockingNlp>& nlp,
   app->OptimizeTNLP(nlp);
   app = nullptr;  // closes the journal
   std::ifstream in(file);
+  EXPECT_TRUE(in.good()) << "Ipopt wrote no journal " << file;
   std::stringstream ss;
   ss << in.rdbuf();
   std::remove(file.c_str());
+  rmdir(dir.c_str());
   return ss.str();
 }
 

@@ -229,7 +229,7 @@ TEST_P(DockingNlpDerivatives, IpoptSecondOrderDerivativeCheckerFindsNoError) {
     Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(smallSettings(v), model, CameraParams());
     fillScene(*nlp, model, sceneStart(scene), 80 + scene);
     const std::string out =
-        test::runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_" + variantName(v) + ".txt");
+        test::runDerivativeChecker(nlp, "derivcheck_" + variantName(v) + ".txt");
     // The checker prints a summary line, and one line starting with '*' per mismatch.
     ASSERT_NE(out.find("Starting derivative checker for second derivatives"), std::string::npos)
         << out.substr(0, 2000);
@@ -456,7 +456,7 @@ TEST(DockingNlpDerivativeChecker, FlagsAWrongHessianEntry) {
   const MpcModel model{VehicleParams()};
   Ipopt::SmartPtr<BrokenHessianNlp> nlp = new BrokenHessianNlp(smallSettings(v), model, CameraParams());
   fillScene(*nlp, model, sceneStart(0), 99);
-  const std::string out = test::runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_broken.txt");
+  const std::string out = test::runDerivativeChecker(nlp, "derivcheck_broken.txt");
   EXPECT_EQ(out.find("No errors detected by derivative checker."), std::string::npos);
   int flagged = 0;
   std::istringstream lines(out);

@@ -45,21 +45,43 @@ TEST(IpoptClock, LibipoptCallsReachOurTimer) {
 }
 
 TEST(IpoptClock, WallCountsElapsedTimeProcessCountsCpuTime) {
+  // Behaviour, not speed: each clock is compared with an independent measurement of the same
+  // interval, so a slow or loaded machine changes the numbers but not the outcome.
   using namespace std::chrono_literals;
+  using Steady = std::chrono::steady_clock;
+  auto seconds = [](Steady::duration d) { return std::chrono::duration<double>(d).count(); };
+
+  // Wall: CLOCK_MONOTONIC, the clock of steady_clock. It counts a sleep, and its interval lies
+  // within the steady_clock interval around it.
   setIpoptClock(IpoptClock::kWall);
+  Steady::time_point s0 = Steady::now();
   double t0 = Ipopt::CpuTime();
   std::this_thread::sleep_for(30ms);
   const double wall = Ipopt::CpuTime() - t0;
-  EXPECT_GT(wall, 0.029);
-  EXPECT_LT(wall, 1.0);
+  const double wall_around = seconds(Steady::now() - s0);
+  EXPECT_GE(wall, 0.030 - 1e-6);
+  EXPECT_LE(wall, wall_around + 1e-6);
   EXPECT_EQ(Ipopt::SysTime(), 0.0);
+
+  // Process: CPU time. Asleep, it advances by much less than the time slept ...
   setIpoptClock(IpoptClock::kProcess);
+  s0 = Steady::now();
   t0 = Ipopt::CpuTime();
-  std::this_thread::sleep_for(30ms);  // asleep: no CPU time
-  const double cpu = Ipopt::CpuTime() - t0;
-  EXPECT_GE(cpu, 0.0);
-  EXPECT_LT(cpu, 0.015);
+  std::this_thread::sleep_for(30ms);
+  const double asleep = Ipopt::CpuTime() - t0;
+  const double slept = seconds(Steady::now() - s0);
+  EXPECT_GE(asleep, 0.0);
+  EXPECT_LT(asleep, 0.5 * slept);
   EXPECT_GE(Ipopt::SysTime(), 0.0);
+  // ... and computing, it advances: a busy loop reaches 20 ms of CPU time (however long that
+  // takes in wall time; the 60 s guard only keeps a broken clock from hanging the test).
+  t0 = Ipopt::CpuTime();
+  s0 = Steady::now();
+  volatile double sink = 0.0;
+  while (Ipopt::CpuTime() - t0 < 0.020 && Steady::now() - s0 < 60s) {
+    for (int i = 0; i < 1000; ++i) sink = sink + 1e-9 * i;
+  }
+  EXPECT_GE(Ipopt::CpuTime() - t0, 0.020);
   setIpoptClock(IpoptClock::kWall);
 }
 

@@ -77,6 +77,17 @@ void expectFiniteWithinBounds(const Vec8& u, const VehicleParams& p, const std::
 // ---------------------------------------------------------------------------------------------
 // 1. Time budget.
 
+/** Each step of the plan follows the MPC model from the step before within tol (the dynamics
+ *  rows that an interrupted iterate must meet to be used). */
+void expectPlanFollowsTheModel(const MpcResult& r, const MpcSettings& s, const VehicleConfig& veh,
+                               double tol, const std::string& what) {
+  DiscreteModel dm(MpcModel(veh.params), s.dt, s.integrator);
+  for (int i = 0; i < s.horizon; ++i) {
+    const Vec12 x = dm.step(r.predicted_auv.col(i), r.planned_u.col(std::min(i, s.control_horizon - 1)));
+    EXPECT_LT((x - r.predicted_auv.col(i + 1)).cwiseAbs().maxCoeff(), tol) << what << " step " << i;
+  }
+}
+
 TEST(MpcStatus, TinyTimeBudgetReportsBudgetHitWithABoundedFiniteCommand) {
   const VehicleConfig veh = statusVehicle();
   MpcSettings s = statusSettings(true);
@@ -93,20 +104,47 @@ TEST(MpcStatus, TinyTimeBudgetReportsBudgetHitWithABoundedFiniteCommand) {
     EXPECT_STREQ(toString(r.status), "budget_hit");
     EXPECT_LE(r.iterations, 1) << what;
     expectFiniteWithinBounds(r.command, veh.params, what);
-    if (!r.used_fallback) {
-      // An interrupted iterate is used only when dynamically consistent: its u_0 is the command,
-      // and its predicted path follows the model from x_0 under the plan.
-      EXPECT_LT((r.command - r.planned_u.col(0)).cwiseAbs().maxCoeff(), 1e-9) << what;
-      DiscreteModel dm(MpcModel(veh.params), s.dt, s.integrator);
-      Vec12 x = x_auv;
-      for (int i = 0; i < s.horizon; ++i) {
-        x = dm.step(x, r.planned_u.col(std::min(i, s.control_horizon - 1)));
-        EXPECT_LT((x - r.predicted_auv.col(i + 1)).cwiseAbs().maxCoeff(), 2e-3) << what << " step " << i;
-      }
-      EXPECT_TRUE(std::isfinite(r.cost)) << what;
+    // The guess is dynamically consistent by construction (the zero-thrust rollout, then the
+    // shifted plan re-simulated from x_0: warm_start_rollout), so the interrupted iterate is
+    // used: its u_0 is the command, and its predicted path follows the model from x_0.
+    ASSERT_FALSE(r.used_fallback) << what;
+    EXPECT_LT((r.command - r.planned_u.col(0)).cwiseAbs().maxCoeff(), 1e-9) << what;
+    DiscreteModel dm(MpcModel(veh.params), s.dt, s.integrator);
+    Vec12 x = x_auv;
+    for (int i = 0; i < s.horizon; ++i) {
+      x = dm.step(x, r.planned_u.col(std::min(i, s.control_horizon - 1)));
+      EXPECT_LT((x - r.predicted_auv.col(i + 1)).cwiseAbs().maxCoeff(), 2e-3) << what << " step " << i;
     }
+    EXPECT_TRUE(std::isfinite(r.cost)) << what;
     EXPECT_TRUE(r.predicted_auv.allFinite()) << what;
   }
+}
+
+TEST(MpcStatus, TinyTimeBudgetWithAGuessOffTheDynamicsGivesTheShiftedPlan) {
+  // Without the re-simulation of the guess (warm_start_rollout false), a measurement 0.3 m off
+  // the last prediction leaves the shifted guess 0.3 m off the dynamics row of step 1. Stopped
+  // before its first iteration, the iterate is that guess: not usable, so the command is the
+  // fallback, the last plan's next input, and the plan reported is the last one shifted.
+  const VehicleConfig veh = statusVehicle();
+  MpcSettings s = statusSettings(true);
+  s.time_budget_ms = 0.01;
+  s.warm_start_rollout = false;
+  MpcController mpc(s, veh, veh);
+  Vec12 x_auv, x_ds;
+  statusStaticStart(&x_auv, &x_ds);
+  const MpcResult first = mpc.step(0.0, x_auv, x_ds);
+  ASSERT_FALSE(first.used_fallback) << toString(first.status);
+  Vec12 moved = first.predicted_auv.col(1);
+  moved(0) += 0.3;
+  const MpcResult r = mpc.step(s.dt, moved, x_ds);
+  EXPECT_EQ(r.status, SolveStatus::kBudgetHit) << toString(r.status);
+  EXPECT_TRUE(r.used_fallback);
+  EXPECT_EQ(r.command, first.planned_u.col(1));
+  expectFiniteWithinBounds(r.command, veh.params, "fallback");
+  for (int i = 1; i < s.horizon; ++i) {
+    EXPECT_EQ(r.predicted_auv.col(i), first.predicted_auv.col(i + 1)) << "step " << i;
+  }
+  EXPECT_EQ(r.predicted_auv.col(0), moved);
 }
 
 TEST(MpcStatus, IterationLimitAlsoReportsBudgetHit) {
@@ -122,9 +160,13 @@ TEST(MpcStatus, IterationLimitAlsoReportsBudgetHit) {
   EXPECT_EQ(r.status, SolveStatus::kBudgetHit) << toString(r.status);
   EXPECT_EQ(r.iterations, 1);
   expectFiniteWithinBounds(r.command, veh.params, "max_iter 1");
-  if (r.used_fallback) {
-    EXPECT_EQ(r.command, Vec8::Zero());  // no previous plan
-  }
+  // From the consistent zero-thrust rollout, one Newton step on the nearly linear dynamics at
+  // rest stays within the 1e-3 the controller asks of an interrupted iterate: it is used, and
+  // it has moved from the zero-thrust guess.
+  ASSERT_FALSE(r.used_fallback);
+  EXPECT_LT((r.command - r.planned_u.col(0)).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT(r.command.cwiseAbs().maxCoeff(), 0.0);
+  expectPlanFollowsTheModel(r, s, veh, 1e-3, "max_iter 1");
 }
 
 TEST(MpcStatus, InterruptedHardIterateOutsideTheFovIsNotUsed) {
@@ -405,7 +447,7 @@ TEST(MpcStatus, IpoptSecondOrderCheckerPh25NonNeutralBuoyancyBothFovsSoftAndHard
     const int first = nlp->rowIndex(s.horizon);
     ASSERT_EQ(nlp->numConstraints() - first, kNx + 8);
     const std::string out =
-        test::runDerivativeChecker(nlp, "/tmp/test_mpc_status_derivcheck_" + name + ".txt", first);
+        test::runDerivativeChecker(nlp, "derivcheck_" + name + ".txt", first);
     ASSERT_NE(out.find("Starting derivative checker for second derivatives"), std::string::npos)
         << name << "\n" << out.substr(0, 2000);
     EXPECT_NE(out.find("No errors detected by derivative checker."), std::string::npos)
@@ -523,7 +565,7 @@ TEST(MpcStatus, CheckerAssertionFlagsAWrongHessianEntryAtPh25) {
   x0 << 2.0, -0.3, -1.8, 0.1, -0.15, -3.0, 0.3, -0.1, 0.2, 0.05, -0.1, 0.2;
   fillDriftingStatusScene(*nlp, s, model, x0, 13u);
   const std::string out =
-      test::runDerivativeChecker(nlp, "/tmp/test_mpc_status_derivcheck_broken.txt", first);
+      test::runDerivativeChecker(nlp, "derivcheck_broken.txt", first);
   EXPECT_EQ(out.find("No errors detected by derivative checker."), std::string::npos);
   EXPECT_GE(countFlaggedLines(out), 1);
 }

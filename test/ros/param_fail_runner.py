@@ -12,6 +12,7 @@ Private parameters:
   ~expect    substrings the error output must contain, separated by "|"
 """
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -42,8 +43,9 @@ class ParamFailTest(unittest.TestCase):
                 text = f.read()
             find, replace = rospy.get_param("~find"), rospy.get_param("~replace")
             self.assertIn(find, text, "test setup: '%s' not in %s" % (find, files[corrupt]))
-            bad = os.path.join(tempfile.mkdtemp(prefix="auv_docking_param_fail_"),
-                               os.path.basename(files[corrupt]))
+            tmp = tempfile.mkdtemp(prefix="auv_docking_param_fail_")
+            self.addCleanup(shutil.rmtree, tmp, True)
+            bad = os.path.join(tmp, os.path.basename(files[corrupt]))
             with open(bad, "w") as f:
                 f.write(text.replace(find, replace, 1))
             files[corrupt] = bad

@@ -16,10 +16,14 @@ import csv
 import json
 import math
 import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 import unittest
 
+import roslib.packages
 import rospy
 import rostest
 from nav_msgs.msg import Odometry
@@ -33,17 +37,31 @@ SURGE = [10.0, 10.0, -10.0, -10.0, 0.0, 0.0, 0.0, 0.0]
 
 class SimulatorCommandsTest(unittest.TestCase):
     def setUp(self):
-        self.result = rospy.get_param("~result_file")
-        # A result of an earlier run must not be taken for this one's. (The simulator cannot finish
-        # before this node answers its first odometry.)
-        for stale in (self.result, self.result[:-5] + ".csv"):
-            if os.path.exists(stale):
-                os.remove(stale)
+        # The result in a fresh directory of this run's own: no result of another run can be
+        # taken for this one's.
+        self.dir = tempfile.mkdtemp(prefix="auv_docking_simulator_commands_")
+        self.addCleanup(shutil.rmtree, self.dir, True)
+        self.result = os.path.join(self.dir, "result.json")
         self.sent = {"nan": 0, "short": 0, "over": 0}
         self.odom = []  # (t, x, u, finite)
         self.thrust_pub = rospy.Publisher("/auv/thrust_cmd", Float64MultiArray, queue_size=10)
         self.diag_pub = rospy.Publisher("/mpc/diagnostics", SolverDiagnostics, queue_size=10)
         rospy.Subscriber("/auv/odom", Odometry, self.on_odom, queue_size=10)
+        # simulator_node as /simulator (its other parameters are set by simulator_commands.test).
+        # It cannot finish before this node answers its first odometry.
+        found = roslib.packages.find_node(PKG, "simulator_node")
+        self.assertTrue(found, "test setup: simulator_node of %s not found" % PKG)
+        self.sim = subprocess.Popen([found[0], "__name:=simulator", "_result_file:=" + self.result])
+        self.addCleanup(self.stop_simulator)
+
+    def stop_simulator(self):
+        if self.sim.poll() is None:
+            self.sim.terminate()
+            try:
+                self.sim.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.sim.kill()
+                self.sim.wait()
 
     def command_for(self, t):
         if t < 1.0 - 1e-9:

@@ -66,6 +66,8 @@ def start_rviz(display, config, log_path):
 
 def screenshot(display, png_path):
     """The whole screen of `display` as a PNG (xwd -root | convert xwd:- png)."""
+    if os.path.exists(png_path):
+        os.remove(png_path)  # an earlier screenshot must never be read as this one
     xwd = subprocess.run(["xwd", "-root", "-silent", "-display", display], check=True,
                          stdout=subprocess.PIPE, timeout=30).stdout
     subprocess.run(["convert", "xwd:-", "png:" + png_path], input=xwd, check=True, timeout=30)

@@ -11,6 +11,7 @@ three phases and the pixels of the display's colours are counted. Asserts that
 The PNGs stay in ~output_dir (the build folder when run by catkin) for a person to look at."""
 import os
 import sys
+import tempfile
 import unittest
 
 import rospy
@@ -42,8 +43,10 @@ class RvizScreenshotTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("test_rviz_screenshot")
-        cls.out = rospy.get_param("~output_dir", "/tmp/auv_docking_rviz_screenshots")
+        # The screenshots are kept: in output_dir if given, else in a fresh temporary directory.
+        cls.out = rospy.get_param("~output_dir", "") or tempfile.mkdtemp(prefix="auv_docking_rviz_")
         os.makedirs(cls.out, exist_ok=True)
+        rospy.loginfo("screenshots in %s", cls.out)
         # Class cleanups run even when setUpClass fails half-way (unlike tearDownClass).
         cls.xvfb = rviz_xvfb.Xvfb()
         cls.addClassCleanup(cls.xvfb.close)
