@@ -165,3 +165,44 @@ if(CATKIN_ENABLE_TESTING AND MSG_FILES)
     add_rostest(test/rviz/plot_run.test)
   endif()
 endif()
+
+# ---------------------------------------------------------------------------
+# Install space: nodes, libraries, headers, launch files, config (with the scenarios), the RViz
+# config and the plugin description; catkin installs the messages and package.xml. The launch
+# files find the config through $(find auv_docking), i.e. share/auv_docking once installed.
+# The tools of src/tools read the source tree (config/, results/) and are not installed.
+# ---------------------------------------------------------------------------
+set(AUV_DOCKING_INSTALL_LIBS "")
+foreach(lib auv_docking_model auv_docking_config auv_docking_mpc auv_docking_sim auv_docking_ros
+    auv_docking_rviz_plugin)
+  if(TARGET ${lib})
+    list(APPEND AUV_DOCKING_INSTALL_LIBS ${lib})
+  endif()
+endforeach()
+install(TARGETS ${AUV_DOCKING_INSTALL_LIBS}
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+set(AUV_DOCKING_INSTALL_NODES "")
+foreach(node_src ${ROS_NODE_SRC})
+  get_filename_component(node ${node_src} NAME_WE)
+  list(APPEND AUV_DOCKING_INSTALL_NODES ${node})
+endforeach()
+install(TARGETS ${AUV_DOCKING_INSTALL_NODES} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES plugin_description.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------------------
+# Tests of the package as delivered (test/install, Python, no ROS master of their own):
+# scripts/setup's Debian packages against what the code needs, and a docking run from a fresh
+# install space.
+# ---------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  foreach(install_test debian_packages install_space)
+    set(result ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/${install_test}.xml)
+    catkin_run_tests_target(install ${install_test} ${install_test}.xml
+      COMMAND "${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/install/test_${install_test}.py --build-dir ${CMAKE_BINARY_DIR} --gtest_output=xml:${result}"
+      DEPENDENCIES ${AUV_DOCKING_INSTALL_LIBS} ${AUV_DOCKING_INSTALL_NODES})
+  endforeach()
+endif()
