@@ -179,22 +179,23 @@ endif()
 # files find the config through $(find auv_docking), i.e. share/auv_docking once installed.
 # The tools of src/tools read the source tree (config/, results/) and are not installed.
 # ---------------------------------------------------------------------------
+# Every library and node target of this file (auv_docking_* libraries, *_node executables), so a
+# library added above is installed without a list to keep here.
+get_property(AUV_DOCKING_TARGETS DIRECTORY PROPERTY BUILDSYSTEM_TARGETS)
 set(AUV_DOCKING_INSTALL_LIBS "")
-foreach(lib auv_docking_model auv_docking_config auv_docking_mpc auv_docking_sim auv_docking_ros
-    auv_docking_rviz_plugin)
-  if(TARGET ${lib})
-    list(APPEND AUV_DOCKING_INSTALL_LIBS ${lib})
+set(AUV_DOCKING_INSTALL_NODES "")
+foreach(target ${AUV_DOCKING_TARGETS})
+  get_target_property(type ${target} TYPE)
+  if(type MATCHES "^(SHARED|STATIC|MODULE)_LIBRARY$" AND target MATCHES "^${PROJECT_NAME}_")
+    list(APPEND AUV_DOCKING_INSTALL_LIBS ${target})
+  elseif(type STREQUAL "EXECUTABLE" AND target MATCHES "_node$")
+    list(APPEND AUV_DOCKING_INSTALL_NODES ${target})
   endif()
 endforeach()
 install(TARGETS ${AUV_DOCKING_INSTALL_LIBS}
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-set(AUV_DOCKING_INSTALL_NODES "")
-foreach(node_src ${ROS_NODE_SRC})
-  get_filename_component(node ${node_src} NAME_WE)
-  list(APPEND AUV_DOCKING_INSTALL_NODES ${node})
-endforeach()
 install(TARGETS ${AUV_DOCKING_INSTALL_NODES} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -116,12 +116,16 @@ class InstallSpaceTest(unittest.TestCase):
     def test_1_install_rules_cover_the_package(self):
         share = os.path.join(self.install, "share", PKG)
         expected = ["setup.bash", "share/%s/package.xml" % PKG,
-                    "share/%s/plugin_description.xml" % PKG, "lib/libauv_docking_rviz_plugin.so"]
+                    "share/%s/plugin_description.xml" % PKG]
+        # What the build made: every library of the package and every node.
+        devel = self.cache["CATKIN_DEVEL_PREFIX"]
+        built = sorted(glob.glob(os.path.join(devel, "lib", "lib%s_*.so" % PKG)) +
+                       glob.glob(os.path.join(devel, "lib", PKG, "*_node")))
+        self.assertTrue(any(b.endswith("_node") for b in built), "no nodes in %s" % devel)
+        self.assertIn(os.path.join(devel, "lib", "libauv_docking_rviz_plugin.so"), built)
+        expected += [os.path.relpath(b, devel) for b in built]
         for node in sorted(glob.glob(os.path.join(ROOT, "src", "ros", "*_node.cpp"))):
             expected.append("lib/%s/%s" % (PKG, os.path.basename(node)[:-4]))
-        for lib in ("model", "config", "mpc", "sim", "ros"):
-            if glob.glob(os.path.join(ROOT, "src", lib, "*.cpp")):
-                expected.append("lib/libauv_docking_%s.so" % lib)
         for d in ("launch", "config", "rviz"):
             for dirpath, _, names in os.walk(os.path.join(ROOT, d)):
                 for n in names:
