@@ -40,6 +40,7 @@ ROSDEP_KEYS = {
     "yaml-cpp": "libyaml-cpp-dev",
     "libode-dev": "libode-dev",
     "gtest": "libgtest-dev",
+    "nlohmann-json-dev": "nlohmann-json3-dev",
 }
 DEBIAN_BIN = "/usr/bin:/usr/sbin:/bin:/sbin"
 # Find modules shipped with CMake (cmake-data): the package to list is cmake.
