@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""CasADi + Ipopt comparator: exactly the docking OCP of docs/ocp.md (SPEC §5-6), with either
-MPC model of the instance's settings.model: fossen (the full model (2.5) with the smoothed
-quadratic damping and the per-solve wrench offset tau_hat of the instance) or thesis ((4.2)).
+"""CasADi + Ipopt comparator: exactly the docking OCP of docs/ocp.md (co-visibility:
+docs/model.md#co-visibility), with either MPC model of the instance's settings.model: fossen (the
+full model (2.5) with the smoothed quadratic damping and the per-solve wrench offset tau_hat of the
+instance) or thesis ((4.2)).
 
 Decision variables w = [input blocks (8 each), x_1..x_ph (12 each), slacks (soft mode)]; x_0 is
 fixed; the held inputs u_i = u_{ch-1} (i >= ch) (4.5) are ph - ch tied copies when the instance's
@@ -65,7 +66,7 @@ def is_success(status):
 # ----------------------------------------------------------------------------- model (SX)
 
 def _rotation(rpy):
-    """Body->world R = Rz(psi) Ry(theta) Rx(phi) (SPEC §2)."""
+    """Body->world R = Rz(psi) Ry(theta) Rx(phi) (docs/model.md#conventions)."""
     cf, sf = ca.cos(rpy[0]), ca.sin(rpy[0])
     ct, st = ca.cos(rpy[1]), ca.sin(rpy[1])
     cp, sp = ca.cos(rpy[2]), ca.sin(rpy[2])

@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Generate valid OCP instance files (the bench_nmpc JSON format) without the C++ tool.
 
-A closed loop on the MPC's own model (SPEC §8): the plant is the MPC model (settings.model: the
-full model (2.5) with the smoothed damping, or the thesis's (4.2)) integrated with RK4 over each
-control period dt; the controller is the CasADi NMPC of casadi_nmpc.py; every solve
-instance (x0, DP references, DS data, shifted warm-start guess) is written. The first guess is
-u = 0 and x_i = x0 (SPEC §6 pipeline step 1), then the solution shifted one step.
+A closed loop on the MPC's own model (docs/scenarios.md#targets): the plant is the MPC model
+(settings.model: the full model (2.5) with the smoothed damping, or the thesis's (4.2)) integrated
+with RK4 over each control period dt; the controller is the CasADi NMPC of casadi_nmpc.py; every
+solve instance (x0, DP references, DS data, shifted warm-start guess) is written. The first guess is
+u = 0 and x_i = x0 (docs/ocp.md#pipeline step 1), then the solution shifted one step.
 
-Scenarios (SPEC §7): static (DS at rest at (0,0,-2), yaw 0; AUV at rest at (3.5,0.4,-2.3), yaw pi),
-lateral (world wrench Fx=-1 N, Fy=4 N, Mz=1 N m on the DS for the first 1.5 s) and vertical
+Scenarios (docs/scenarios.md): static (DS at rest at (0,0,-2), yaw 0; AUV at rest at (3.5,0.4,-2.3),
+yaw pi), lateral (world wrench Fx=-1 N, Fy=4 N, Mz=1 N m on the DS for the first 1.5 s) and vertical
 (5 N down until the DS has descended 2 m, then 5 N up until it has risen 2 m, repeated). With
 prediction on, the DS is predicted with its own model and zero input (free drift, (3.3)).
 --auv-wrench puts a constant body wrench on the AUV, which a fossen MPC gets as its tau_hat.
@@ -28,7 +28,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import ocp_numpy  # noqa: E402
 
-# The four benchmark configurations of the brief (scripts/bench); "prediction on" everywhere.
+# The four benchmark configurations (scripts/bench); "prediction on" everywhere.
 CONFIGS = {
     "i": dict(ph=25, ch=15, dt=0.02, ds_fov=True, auv_fov=False),
     "ii": dict(ph=25, ch=15, dt=0.02, ds_fov=True, auv_fov=True),
@@ -53,7 +53,7 @@ DEFAULT_SETTINGS = dict(
 
 
 def default_vehicle():
-    """SPEC §3 / Table 5.1 BlueROV2 Heavy; camera of SPEC §5."""
+    """docs/model.md / Table 5.1 BlueROV2 Heavy; camera of docs/model.md#co-visibility."""
     m_rb = np.array([11.5, 11.5, 11.5, 0.16, 0.16, 0.16])
     m_a = np.array([5.5, 12.7, 14.6, 0.12, 0.12, 0.12])
     normals = ocp_numpy.fov_normals_body(math.radians(40.0), math.radians(32.0))
@@ -136,7 +136,8 @@ def generate(config, steps, scenario="static", prediction=True, overrides=None, 
         raise ValueError("auv_wrench: the thesis model has no wrench offset (settings.model thesis)")
     vehicle = default_vehicle()
     veh = ocp_numpy.Vehicle(vehicle)
-    # The DS is the same vehicle with no thrusters (SPEC §3); its model is used for prediction.
+    # The DS is the same vehicle with no thrusters (docs/model.md); its model is used for
+    # prediction.
     ph, ch, dt = settings["ph"], settings["ch"], settings["dt"]
     nmpc = casadi_nmpc.CasadiNmpc(settings, veh)
 
@@ -172,7 +173,7 @@ def generate(config, steps, scenario="static", prediction=True, overrides=None, 
             x_auv = ocp_numpy.step(veh, x_auv, u[0], h, "rk4", aw, model, delta)
             x_ds = ocp_numpy.step(veh, x_ds, np.zeros(8), h, "rk4", body_wrench(x_ds, w_ds),
                                   model, delta)
-        # Warm start: the solution shifted one step (SPEC §6 pipeline step 6).
+        # Warm start: the solution shifted one step (docs/ocp.md#pipeline step 6).
         guess_u = np.vstack([u[1:], u[-1:]])
         x_last = ocp_numpy.step(veh, x[-1], u[-1], dt, settings["integrator"], aw, model, delta)
         guess_x = np.vstack([x[1:], x_last[None, :]])

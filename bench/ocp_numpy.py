@@ -1,15 +1,15 @@
-"""Plain NumPy version of the docking OCP of docs/ocp.md (SPEC §2-6).
+"""Plain NumPy version of the docking OCP of docs/ocp.md and docs/model.md.
 
 Used by the instance generator (plant, DS prediction, FOV pyramids, DP references) and by the
 self-check of the CasADi comparator (an independent evaluation of the dynamics residual, the
-constraints and the cost of a solution). Everything here is written from the SPEC, not from the
-CasADi code, so that the two implementations check each other.
+constraints and the cost of a solution). Everything here is written from docs/ocp.md and
+docs/model.md, not from the CasADi code, so that the two implementations check each other.
 """
 import math
 
 import numpy as np
 
-# SPEC §3: the BlueROV2 Heavy thruster configuration matrix, tau = T f (5.1).
+# docs/model.md: the BlueROV2 Heavy thruster configuration matrix, tau = T f (5.1).
 DEFAULT_TCM = [
     [0.866, 0.866, -0.866, -0.866, 0.0, 0.0, 0.0, 0.0],
     [-0.500, 0.500, 0.499, -0.499, 0.0, 0.0, 0.0, 0.0],
@@ -21,7 +21,7 @@ DEFAULT_TCM = [
 
 
 def rotation(rpy):
-    """Body->world R = Rz(psi) Ry(theta) Rx(phi) (SPEC §2)."""
+    """Body->world R = Rz(psi) Ry(theta) Rx(phi) (docs/model.md#conventions)."""
     phi, theta, psi = rpy
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
@@ -57,7 +57,7 @@ def compose(a, b):
 
 
 def unwrap_near(a, ref):
-    """The angle a + 2 pi k nearest to ref (SPEC §4)."""
+    """The angle a + 2 pi k nearest to ref (docs/model.md#docked-pose)."""
     return a + 2.0 * math.pi * round((ref - a) / (2.0 * math.pi))
 
 
@@ -191,7 +191,7 @@ def coriolis_added_mass(veh, nu):
 
 def restoring_wrench(veh, rpy):
     """g(Theta) (2.7) in the z-up world: g = -[f_g + f_b; r_g x f_g + r_b x f_b],
-    f_g = R^T (0,0,-W), f_b = R^T (0,0,B) (SPEC §3, mpc_model.h)."""
+    f_g = R^T (0,0,-W), f_b = R^T (0,0,B) (docs/model.md, mpc_model.h)."""
     Rt = rotation(rpy).T
     f_g = Rt @ np.array([0.0, 0.0, -veh.weight])
     f_b = Rt @ np.array([0.0, 0.0, veh.buoyancy])
@@ -265,12 +265,12 @@ def fov_world(pose, camera_position, normals_body):
     return apex, (R @ normals_body.T).T
 
 
-DP_IN_DS = np.array([1.0, 0.0, 0.0, 0.0, 0.0, math.pi])  # SPEC §4, eta_dp^ds
+DP_IN_DS = np.array([1.0, 0.0, 0.0, 0.0, 0.0, math.pi])  # docs/model.md#docked-pose, eta_dp^ds
 
 
 def dp_state(x_ds):
-    """DP state from the DS state (SPEC §4): pose = DS pose (x) eta_dp^ds, velocities
-    v_dp = R^T (v_ds + w_ds x p), w_dp = R^T w_ds with R = R_dp^ds."""
+    """DP state from the DS state (docs/model.md#docked-pose): pose = DS pose (x) eta_dp^ds,
+    velocities v_dp = R^T (v_ds + w_ds x p), w_dp = R^T w_ds with R = R_dp^ds."""
     x_ds = np.asarray(x_ds, float)
     pose = compose(x_ds[:6], DP_IN_DS)
     Rt = rotation(DP_IN_DS[3:]).T

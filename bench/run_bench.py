@@ -9,7 +9,6 @@ instance with CasADi from the same initial guess, timed at the loop's tolerance 
 untimed at tol = 1e-8, and prints one table per model and, for both models, the two side by side.
 """
 import argparse
-import glob
 import json
 import os
 import re
@@ -35,15 +34,13 @@ QUICK_STEPS = {"i": 60, "ii": 60, "iii": 40, "iv": 20}
 
 
 def find_bench_nmpc(explicit=None):
-    """bench_nmpc: --bench-nmpc, $BENCH_NMPC, the catkin workspace, then private build dirs."""
+    """bench_nmpc: --bench-nmpc, $BENCH_NMPC, then the catkin workspace."""
     cands = []
     if explicit:
         cands.append(explicit)
     if os.environ.get("BENCH_NMPC"):
         cands.append(os.environ["BENCH_NMPC"])
     cands.append(os.path.join(ROOT, ".ws", "devel", "lib", "auv_docking", "bench_nmpc"))
-    private = glob.glob("/tmp/build_*/devel/lib/auv_docking/bench_nmpc")
-    cands += sorted(private, key=os.path.getmtime, reverse=True)
     for c in cands:
         if os.path.isfile(c) and os.access(c, os.X_OK):
             return c

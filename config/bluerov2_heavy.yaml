@@ -1,32 +1,34 @@
 # BlueROV2 Heavy (8 thrusters): the AUV, and the docking station (DS), which is the same vehicle
-# with no thrusters (SPEC §3). Loaded by auv_docking::loadVehicleConfig().
+# with no thrusters (docs/model.md). Loaded by auv_docking::loadVehicleConfig().
 #
 # Every key is required: a missing, misspelt, mistyped, wrong-sized, non-finite or out-of-range
 # value is an error naming the key and the value. There are no silent defaults.
 # Units are SI, angles in radians unless the key ends in _deg. Vectors over the six degrees of
 # freedom are ordered surge, sway, heave, roll, pitch, yaw. Body frame: x forward, y left, z up.
 vehicle:
-  # Rigid-body mass m [kg]. Table 5.1 (M_RB), SPEC §3. Must be > 0.
+  # Rigid-body mass m [kg]. Table 5.1 (M_RB), docs/model.md. Must be > 0.
   mass: 11.5
   # Principal moments of inertia about the COG (Ixx, Iyy, Izz) [kg·m²]. Table 5.1 (M_RB). > 0.
   inertia: [0.16, 0.16, 0.16]
   # Diagonal added mass M_A [kg, kg, kg, kg·m², kg·m², kg·m²]. Table 5.1 (from Wu 2018). >= 0.
   added_mass: [5.5, 12.7, 14.6, 0.12, 0.12, 0.12]
   # Diagonal linear damping D_L [N·s/m ×3, N·m·s/rad ×3]. Table 5.1 prints these negative (the
-  # UUV Simulator convention); SPEC §3 decides on positive D. Must be >= 0.
+  # UUV Simulator convention); docs/decisions.md#vehicle-model decides on positive D. Must be >= 0.
   linear_damping: [4.03, 6.22, 5.18, 0.07, 0.07, 0.07]
   # Diagonal quadratic damping D_Q [N·s²/m² ×3, N·m·s²/rad² ×3], simulator only (the MPC model
-  # (4.2) has none). SPEC §3, from Wu 2018, the thesis's parameter source. Must be >= 0.
+  # (4.2) has none). docs/model.md, from Wu 2018, the thesis's parameter source. Must be >= 0.
   quadratic_damping: [18.18, 21.66, 36.99, 1.55, 1.55, 1.55]
-  # Weight W = m·g with g = 9.81 m/s² [N]. Neutral buoyancy, W = B (thesis §5.1, SPEC §3). >= 0.
+  # Weight W = m·g with g = 9.81 m/s² [N]. Neutral buoyancy, W = B (thesis §5.2,
+  # docs/model.md). >= 0.
   weight: 112.815
-  # Buoyancy B [N]. Equal to the weight (neutral buoyancy, thesis §5.1, SPEC §3). >= 0.
+  # Buoyancy B [N]. Equal to the weight (neutral buoyancy, thesis §5.2, docs/model.md). >= 0.
   buoyancy: 112.815
-  # Centre of gravity r_g in the body frame [m]. The body origin is the COG (SPEC §3).
+  # Centre of gravity r_g in the body frame [m]. The body origin is the COG (docs/model.md).
   r_g: [0.0, 0.0, 0.0]
-  # Centre of buoyancy r_b in the body frame [m]. At the COG, so g(Θ) = 0 (thesis §5.1, SPEC §3).
+  # Centre of buoyancy r_b in the body frame [m]. At the COG, so g(Θ) = 0 (thesis §5.2,
+  # docs/model.md).
   r_b: [0.0, 0.0, 0.0]
-  # Thruster configuration matrix T, τ = T f (5.1), SPEC §3: 6 rows (surge [N], sway [N],
+  # Thruster configuration matrix T, τ = T f (5.1), docs/model.md: 6 rows (surge [N], sway [N],
   # heave [N], roll [N·m], pitch [N·m], yaw [N·m]) of 8 columns (thrusters 1–8; per newton of
   # thrust, so [1] and [m]). Thrusters 1–4 horizontal at ±30° from x, 5–8 vertical.
   tcm:
@@ -36,26 +38,27 @@ vehicle:
     - [-0.0145,  0.0145,  0.0145, -0.0145, -0.213,  0.223,  -0.213,  0.223]
     - [-0.025,  -0.025,   0.025,   0.025,  -0.124, -0.124,   0.116,  0.116]
     - [-0.162,   0.153,  -0.157,   0.166,   0.000,  0.000,   0.000,  0.000]
-  # Lower thrust bound of every thruster [N]. T200 at 16 V, thesis §5.2 (4.10), SPEC §3.
+  # Lower thrust bound of every thruster [N]. T200 at 16 V, thesis §6.1 (4.10), docs/model.md.
   # Must be <= 0 (the MPC's first guess, zero thrust, must be feasible) and < thrust_max.
   thrust_min: -40.0
-  # Upper thrust bound of every thruster [N]. T200 at 16 V, thesis §5.2 (4.10), SPEC §3. >= 0.
+  # Upper thrust bound of every thruster [N]. T200 at 16 V, thesis §6.1 (4.10), docs/model.md. >= 0.
   thrust_max: 40.0
-  # First-order thruster lag time constant [s], simulator only; 0 = no lag (SPEC §3). In [0, 10].
+  # First-order thruster lag time constant [s], simulator only; 0 = no lag (docs/model.md).
+  # In [0, 10].
   thruster_time_constant: 0.0
 
-  # Camera (FOV pyramid apex) of each vehicle, looking along body +x: Sony IMX322, thesis §5.2,
-  # SPEC §5, (4.6)–(4.9).
+  # Camera (FOV pyramid apex) of each vehicle, looking along body +x: Sony IMX322, thesis §6.1,
+  # docs/model.md#co-visibility, (4.6)–(4.9).
   camera:
-    # Camera position in the body frame [m]. Thesis §5.2: p_c = (0.25, 0, 0).
+    # Camera position in the body frame [m]. Thesis §6.1: p_c = (0.25, 0, 0).
     position: [0.25, 0.0, 0.0]
     # Horizontal half aperture α [deg]: 80° full horizontal FOV. In (0, 90).
     half_angle_horizontal_deg: 40.0
     # Vertical half aperture β [deg]: 64° full vertical FOV. In (0, 90).
     half_angle_vertical_deg: 32.0
 
-  # Connectors and the docked pose (thesis (3.1), §6.1, SPEC §4). Poses are 6-lists
-  # (x, y, z [m], roll, pitch, yaw [rad]); angles in [-2π, 2π].
+  # Connectors and the docked pose (thesis (3.1), §6.1, docs/model.md#docked-pose). Poses are
+  # 6-lists (x, y, z [m], roll, pitch, yaw [rad]); angles in [-2π, 2π].
   docking:
     # AUV connector in the AUV body frame, η_ac^auv.
     auv_connector_in_auv: [0.5, 0.2, 0.0, 0.0, 0.0, 3.141592653589793]

@@ -1,9 +1,10 @@
-# Docking NMPC (SPEC §5, §6, §8; the OCP is docs/ocp.md). Loaded by auv_docking::loadMpcSettings().
-# Every key is required; a missing, misspelt, mistyped or out-of-range value is an error naming the
-# key and the value. bench/casadi_nmpc.py (the CasADi comparator) reads the same values from the
-# bench_nmpc dump, so both sides solve the same problem with the same tolerances.
+# Docking NMPC (the OCP is docs/ocp.md; the targets docs/scenarios.md#targets). Loaded by
+# auv_docking::loadMpcSettings(). Every key is required; a missing, misspelt, mistyped or
+# out-of-range value is an error naming the key and the value. bench/casadi_nmpc.py (the CasADi
+# comparator) reads the same values from the bench_nmpc dump, so both sides solve the same problem
+# with the same tolerances.
 mpc:
-  # Prediction horizon ph [steps]. Thesis §6.3: 25 steps of 0.02 s = 0.5 s of look-ahead.
+  # Prediction horizon ph [steps]. Thesis §6.4: 25 steps of 0.02 s = 0.5 s of look-ahead.
   horizon: 25
   # Control horizon ch [steps], 1 <= ch <= ph; inputs beyond it are held, u_i = u_{ch-1} (4.5).
   control_horizon: 15
@@ -31,8 +32,8 @@ mpc:
 
   # Cost (4.3), docs/ocp.md. No factor 1/2 anywhere.
   weights:
-    # Q: stage weights of (x_i - r_i), i = 1..ph [1/m², 1/rad², s²/m², s²/rad²]. SPEC §6 decision:
-    # the pose at every step, pitch most.
+    # Q: stage weights of (x_i - r_i), i = 1..ph [1/m², 1/rad², s²/m², s²/rad²].
+    # docs/decisions.md#optimal-control-problem: the pose at every step, pitch most.
     q_diag: [1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0]
     # Q_t: terminal weights of (x_ph - r_ph): the velocities at the end (same units).
     qt_diag: [0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4]
@@ -45,7 +46,7 @@ mpc:
     # AUV, following a sinking DS): see the "input weight" rows of results/evaluation.md.
     input_weight: 1.0e-6
 
-  # Co-visibility (4.6)-(4.9), SPEC §5.
+  # Co-visibility (4.6)-(4.9), docs/model.md#co-visibility.
   constraints:
     # The AUV centre inside the DS camera pyramid at every step (linear in the AUV position).
     ds_fov: true
@@ -58,7 +59,7 @@ mpc:
     # 1000 is two orders above those seen in the docking scenarios. > 0.
     soft_penalty: 1000.0
 
-  # DS motion prediction (3.2)-(3.3), SPEC §6 pipeline step 3.
+  # DS motion prediction (3.2)-(3.3), docs/ocp.md#pipeline step 3.
   prediction:
     # true: dynamic goal (the DS predicted over the horizon); false: fixed goal (3.2).
     predict: true

@@ -1,5 +1,6 @@
 <?xml version="1.0"?>
-<!-- Software in the loop (SPEC §3, §7): the ODE simulator, the DS disturbance and the docking NMPC.
+<!-- Software in the loop (docs/model.md, docs/scenarios.md): the ODE simulator, the DS disturbance
+     and the docking NMPC.
      roslaunch auv_docking dock.launch scenario:=vertical predict:=false real_time_factor:=0
      The run ends by itself after docking + settle time or at the timeout (the simulator is
      required="true"), having written result_file (JSON) and the CSV beside it. -->

@@ -1,5 +1,6 @@
-# Docking state of the AUV relative to the docking station (SPEC §4, §7), ground truth or as seen
-# by the MPC from odometry. header.frame_id is "world", header.stamp the odometry time used.
+# Docking state of the AUV relative to the docking station (docs/model.md#docked-pose,
+# docs/scenarios.md), ground truth or as seen by the MPC from odometry. header.frame_id is "world",
+# header.stamp the odometry time used.
 Header header
 
 # True while the two connectors are closer than the tolerance on each of x, y and z (thesis §6.1).

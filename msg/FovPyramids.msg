@@ -1,5 +1,5 @@
-# The two co-visibility pyramids (SPEC §5): the AUV camera must see the DS centre, the DS camera
-# must see the AUV centre. Everything is in header.frame_id ("world").
+# The two co-visibility pyramids (docs/model.md#co-visibility): the AUV camera must see the DS
+# centre, the DS camera must see the AUV centre. Everything is in header.frame_id ("world").
 Header header
 
 # AUV camera pyramid; observed point: the DS centre (the AUV FOV constraint).

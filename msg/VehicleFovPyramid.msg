@@ -1,7 +1,8 @@
 # One camera field-of-view pyramid (named VehicleFovPyramid so as not to clash with the core type
-# auv_docking::FovPyramid) in the world frame (SPEC §5, thesis (4.6)-(4.9)). Self-contained
-# for drawing: the apex, four base vertices at `depth` along the optical axis, and the four unit
-# outward normals of the lateral planes (a point p is inside when n_k · (p − apex) ≤ 0 for all k).
+# auv_docking::FovPyramid) in the world frame (docs/model.md#co-visibility, thesis (4.6)-(4.9)).
+# Self-contained for drawing: the apex, four base vertices at `depth` along the optical axis, and
+# the four unit outward normals of the lateral planes (a point p is inside when n_k · (p − apex) ≤ 0
+# for all k).
 
 # Name of the observing vehicle: "auv" or "ds".
 string vehicle

@@ -1,25 +1,25 @@
-# Scenario "lateral" (SPEC §7). Lateral push with rotation (thesis §6.4): a short world wrench on the DS.
-# Loaded by auv_docking::loadScenario() (simulator_node, disturbance_node, mpc_node). Every key of
-# auv/ds/run is required; unknown keys are errors. Units SI, angles in radians, body frame x
-# forward, y left, z up; world z up.
+# Scenario "lateral" (docs/scenarios.md). Lateral push with rotation (thesis §6.5): a short world
+# wrench on the DS. Loaded by auv_docking::loadScenario() (simulator_node, disturbance_node,
+# mpc_node). Every key of auv/ds/run is required; unknown keys are errors. Units SI, angles in
+# radians, body frame x forward, y left, z up; world z up.
 scenario:
   name: lateral
-  # SPEC §7 decision: the DS starts at rest at (0, 0, -2), yaw 0.
+  # Default start (docs/decisions.md#scenarios): the DS starts at rest at (0, 0, -2), yaw 0.
   ds:
     position: [0.0, 0.0, -2.0]
     rpy: [0.0, 0.0, 0.0]
     linear_velocity: [0.0, 0.0, 0.0]
     angular_velocity: [0.0, 0.0, 0.0]
-  # SPEC §7 decision: the AUV starts at rest at (3.5, 0.4, -2.3), yaw π, facing the DS, inside
-  # both FOVs (the docked pose is (1, 0, -2), yaw π: 2.5 m ahead of it).
+  # Default start (docs/decisions.md#scenarios): the AUV starts at rest at (3.5, 0.4, -2.3), yaw π,
+  # facing the DS, inside both FOVs (the docked pose is (1, 0, -2), yaw π: 2.5 m ahead of it).
   auv:
     position: [3.5, 0.4, -2.3]
     rpy: [0.0, 0.0, 3.141592653589793]
     linear_velocity: [0.0, 0.0, 0.0]
     angular_velocity: [0.0, 0.0, 0.0]
   disturbance:
-    # For the first 1.5 s: Fx = -1 N, Fy = 4 N, Mz = 1 N·m in the world frame (thesis §6.4,
-    # SPEC §7).
+    # For the first 1.5 s: Fx = -1 N, Fy = 4 N, Mz = 1 N·m in the world frame (thesis §6.5,
+    # docs/scenarios.md).
     type: lateral
     # World wrench (Fx, Fy, Fz [N], Mx, My, Mz [N·m]).
     lateral_wrench: [-1.0, 4.0, 0.0, 0.0, 0.0, 1.0]
@@ -35,7 +35,7 @@ scenario:
   # Overrides of config/mpc.yaml for this scenario (any of horizon, control_horizon, dt, predict,
   # ds_fov, auv_fov, soft, predictor, time_budget_ms; absent keys keep the mpc.yaml value). The
   # launch file's predict:= / auv_fov:= override these in turn. Default: every constraint on,
-  # ph = 25, ch = 15, dt = 0.02 s (thesis §6.3-6.4), prediction on.
+  # ph = 25, ch = 15, dt = 0.02 s (thesis §6.4-6.5), prediction on.
   mpc:
     horizon: 25
     control_horizon: 15

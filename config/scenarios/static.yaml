@@ -1,24 +1,24 @@
-# Scenario "static" (SPEC §7). Static DS (thesis §6.2): no disturbance.
+# Scenario "static" (docs/scenarios.md). Static DS (thesis §6.3): no disturbance.
 # Loaded by auv_docking::loadScenario() (simulator_node, disturbance_node, mpc_node). Every key of
 # auv/ds/run is required; unknown keys are errors. Units SI, angles in radians, body frame x
 # forward, y left, z up; world z up.
 scenario:
   name: static
-  # SPEC §7 decision: the DS starts at rest at (0, 0, -2), yaw 0.
+  # Default start (docs/decisions.md#scenarios): the DS starts at rest at (0, 0, -2), yaw 0.
   ds:
     position: [0.0, 0.0, -2.0]
     rpy: [0.0, 0.0, 0.0]
     linear_velocity: [0.0, 0.0, 0.0]
     angular_velocity: [0.0, 0.0, 0.0]
-  # SPEC §7 decision: the AUV starts at rest at (3.5, 0.4, -2.3), yaw π, facing the DS, inside
-  # both FOVs (the docked pose is (1, 0, -2), yaw π: 2.5 m ahead of it).
+  # Default start (docs/decisions.md#scenarios): the AUV starts at rest at (3.5, 0.4, -2.3), yaw π,
+  # facing the DS, inside both FOVs (the docked pose is (1, 0, -2), yaw π: 2.5 m ahead of it).
   auv:
     position: [3.5, 0.4, -2.3]
     rpy: [0.0, 0.0, 3.141592653589793]
     linear_velocity: [0.0, 0.0, 0.0]
     angular_velocity: [0.0, 0.0, 0.0]
   disturbance:
-    # No disturbance: the DS stays at rest (thesis §6.2).
+    # No disturbance: the DS stays at rest (thesis §6.3).
     type: none
   # Plant mismatch (optional map, each key optional, default 1 = the nominal plant): factors on
   # the simulated vehicles' added mass, damping (linear and quadratic) and moments of inertia,
@@ -30,7 +30,7 @@ scenario:
   # Overrides of config/mpc.yaml for this scenario (any of horizon, control_horizon, dt, predict,
   # ds_fov, auv_fov, soft, predictor, time_budget_ms; absent keys keep the mpc.yaml value). The
   # launch file's predict:= / auv_fov:= override these in turn. Default: every constraint on,
-  # ph = 25, ch = 15, dt = 0.02 s (thesis §6.3-6.4), prediction on.
+  # ph = 25, ch = 15, dt = 0.02 s (thesis §6.4-6.5), prediction on.
   mpc:
     horizon: 25
     control_horizon: 15

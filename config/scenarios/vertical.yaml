@@ -1,17 +1,17 @@
-# Scenario "vertical" (SPEC §7). Vertical oscillation (thesis §6.3): the DS is pushed down, then up, repeatedly.
-# Loaded by auv_docking::loadScenario() (simulator_node, disturbance_node, mpc_node). Every key of
-# auv/ds/run is required; unknown keys are errors. Units SI, angles in radians, body frame x
-# forward, y left, z up; world z up.
+# Scenario "vertical" (docs/scenarios.md). Vertical oscillation (thesis §6.4): the DS is pushed
+# down, then up, repeatedly. Loaded by auv_docking::loadScenario() (simulator_node,
+# disturbance_node, mpc_node). Every key of auv/ds/run is required; unknown keys are errors. Units
+# SI, angles in radians, body frame x forward, y left, z up; world z up.
 scenario:
   name: vertical
-  # SPEC §7 decision: the DS starts at rest at (0, 0, -2), yaw 0.
+  # Default start (docs/decisions.md#scenarios): the DS starts at rest at (0, 0, -2), yaw 0.
   ds:
     position: [0.0, 0.0, -2.0]
     rpy: [0.0, 0.0, 0.0]
     linear_velocity: [0.0, 0.0, 0.0]
     angular_velocity: [0.0, 0.0, 0.0]
-  # SPEC §7 decision: the AUV starts at rest at (3.5, 0.4, -2.3), yaw π, facing the DS, inside
-  # both FOVs (the docked pose is (1, 0, -2), yaw π: 2.5 m ahead of it).
+  # Default start (docs/decisions.md#scenarios): the AUV starts at rest at (3.5, 0.4, -2.3), yaw π,
+  # facing the DS, inside both FOVs (the docked pose is (1, 0, -2), yaw π: 2.5 m ahead of it).
   auv:
     position: [3.5, 0.4, -2.3]
     rpy: [0.0, 0.0, 3.141592653589793]
@@ -19,7 +19,7 @@ scenario:
     angular_velocity: [0.0, 0.0, 0.0]
   disturbance:
     # 5 N down until the DS has descended 2 m, then 5 N up until it has risen 2 m, repeated
-    # (thesis §6.3, SPEC §7).
+    # (thesis §6.4, docs/scenarios.md).
     type: vertical
     # Force magnitude [N].
     vertical_force: 5.0
@@ -35,7 +35,7 @@ scenario:
   # Overrides of config/mpc.yaml for this scenario (any of horizon, control_horizon, dt, predict,
   # ds_fov, auv_fov, soft, predictor, time_budget_ms; absent keys keep the mpc.yaml value). The
   # launch file's predict:= / auv_fov:= override these in turn. Default: every constraint on,
-  # ph = 25, ch = 15, dt = 0.02 s (thesis §6.3-6.4), prediction on.
+  # ph = 25, ch = 15, dt = 0.02 s (thesis §6.4-6.5), prediction on.
   mpc:
     horizon: 25
     control_horizon: 15

@@ -29,15 +29,15 @@ Eigen::VectorXd positiveVector(YamlMap& map, const std::string& key, int size) {
   return v;
 }
 
-/** Damping coefficients: the SPEC §3 decision is positive D, so a negative entry is most likely the
- *  UUV Simulator sign convention copied from Table 5.1. */
+/** Damping coefficients: the decision in docs/decisions.md#vehicle-model is positive D, so a
+ *  negative entry is most likely the UUV Simulator sign convention copied from Table 5.1. */
 Vec6 dampingVector(YamlMap& map, const std::string& key) {
   const Eigen::VectorXd v = map.getVector(key, 6, -kInf, kInf);
   for (int i = 0; i < 6; ++i) {
     if (v(i) < 0.0)
       map.fail(key + "[" + std::to_string(i) + "]",
                "must be >= 0, got " + formatNumber(v(i)) +
-                   " (damping is positive here, SPEC §3; Table 5.1 prints the UUV Simulator's "
+                   " (damping is positive, docs/model.md; Table 5.1 prints the UUV Simulator's "
                         "negative convention)");
   }
   return v;
@@ -85,7 +85,7 @@ DockingGeometry parseDocking(YamlMap map) {
 VehicleConfig parseVehicleConfig(YamlMap map) {
   VehicleConfig config;
   VehicleParams& p = config.params;
-  // Table 5.1 (SPEC §3).
+  // Table 5.1 (docs/model.md).
   p.mass = positive(map, "mass");
   p.inertia = positiveVector(map, "inertia", 3);
   p.added_mass = map.getVector("added_mass", 6, 0.0, kInf);
@@ -103,7 +103,7 @@ VehicleConfig parseVehicleConfig(YamlMap map) {
   if (!(p.thrust_min < p.thrust_max))
     map.fail("thrust_max", "must be greater than thrust_min (" + formatNumber(p.thrust_min) +
                                "), got " + formatNumber(p.thrust_max));
-  // The MPC's first guess is zero thrust (SPEC §6 pipeline), so zero must be within the bounds.
+  // The MPC's first guess is zero thrust (docs/ocp.md#pipeline), so zero must be within the bounds.
   if (p.thrust_min > 0.0)
     map.fail("thrust_min", "must be <= 0 (zero thrust must be feasible), got " +
                                formatNumber(p.thrust_min));

@@ -1,4 +1,4 @@
-// Disturbance profiles acting on the DS (SPEC §7, thesis chapter 6).
+// Disturbance profiles acting on the DS (docs/scenarios.md, thesis chapter 6).
 #include "auv_docking/model/disturbance.h"
 
 #include <algorithm>
@@ -66,7 +66,7 @@ DisturbanceProfile::DisturbanceProfile(const DisturbanceSettings& settings)
 }
 
 void DisturbanceProfile::update(double t, const Vec12& x_ds) {
-  const double z_ds = x_ds(idx::kPos + 2);  // world z, up (SPEC §2)
+  const double z_ds = x_ds(idx::kPos + 2);  // world z, up (docs/model.md#conventions)
   if (!started_) {
     started_ = true;
     t0_ = t;

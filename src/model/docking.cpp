@@ -7,8 +7,8 @@
 namespace auv_docking {
 
 Pose DockingGeometry::dockedPoseInDs() const {
-  // η_dp^ds = η_dc^ds ⊗ η_ac^dc ⊗ (η_ac^auv)⁻¹ (thesis §3.1 / §6.1, SPEC §4): the AUV body frame
-  // expressed in the DS frame when the two connectors coincide.
+  // η_dp^ds = η_dc^ds ⊗ η_ac^dc ⊗ (η_ac^auv)⁻¹ (thesis (3.1) / (6.1), docs/model.md#docked-pose):
+  // the AUV body frame expressed in the DS frame when the two connectors coincide.
   const Pose auv_connector_in_ds = compose(ds_connector_in_ds, auv_connector_in_ds_connector);
   return compose(auv_connector_in_ds, inverse(auv_connector_in_auv));
 }
@@ -28,9 +28,10 @@ Vec12 dockedPoseState(const Vec12& x_ds, const Pose& dp_in_ds) {
   // (3.1), position and attitude: p_dp = p_ds + R_ds p_dp^ds, R_dp = R_ds R_dp^ds.
   x_dp.segment<3>(idx::kPos) = x_ds.segment<3>(idx::kPos) + R_world_ds * p_dp_in_ds;
   x_dp.segment<3>(idx::kAtt) = eulerFromRotation(R_world_ds * R_ds_dp);
-  // (3.1), velocities as corrected by the SPEC §4 decision, both in the DP frame: the DP is a
-  // point rigidly attached to the DS, so its velocity is v_ds + ω_ds × p_dp^ds (DS frame), rotated
-  // into the DP frame; the angular velocity is the DS's, rotated into the DP frame.
+  // (3.1), velocities as corrected by the decision in docs/decisions.md#docked-pose, both in the DP
+  // frame: the DP is a point rigidly attached to the DS, so its velocity is v_ds + ω_ds × p_dp^ds
+  // (DS frame), rotated into the DP frame; the angular velocity is the DS's, rotated into the DP
+  // frame.
   x_dp.segment<3>(idx::kLin) = R_ds_dp.transpose() * (v_ds + w_ds.cross(p_dp_in_ds));
   x_dp.segment<3>(idx::kAng) = R_ds_dp.transpose() * w_ds;
   return x_dp;
@@ -58,7 +59,8 @@ void unwrapReferenceAngles(const Vec3& rpy_now, Eigen::Ref<Eigen::MatrixXd> refe
                                 std::to_string(kNx) + " rows (one 12-state per column), got " +
                                 std::to_string(references.rows()));
   }
-  // SPEC §4 decision / docs/ocp.md: r_1's angles nearest x0's, each r_{i+1}'s nearest r_i's.
+  // docs/decisions.md#docked-pose / docs/ocp.md: r_1's angles nearest x0's, each r_{i+1}'s nearest
+  // r_i's.
   Vec3 previous = rpy_now;
   for (Eigen::Index i = 0; i < references.cols(); ++i) {
     for (int a = 0; a < 3; ++a) {

@@ -146,7 +146,7 @@ Mat6 FossenModel::coriolisAddedMass(const Vec6& nu) const {
   return C;
 }
 
-// (D_L + D_Q |ν|) ν, both diagonal and positive (SPEC §3 decision).
+// (D_L + D_Q |ν|) ν, both diagonal and positive (docs/decisions.md#vehicle-model).
 Vec6 FossenModel::dampingWrench(const Vec6& nu) const {
   return (params_.linear_damping + params_.quadratic_damping.cwiseProduct(nu.cwiseAbs()))
       .cwiseProduct(nu);

@@ -13,7 +13,7 @@ namespace {
 
 // g(Θ) of (2.7) with the rotation (or one of its derivatives) passed in, so that the same code
 // gives g, ∂g/∂Θ_a (pass ∂R/∂Θ_a) and ∂²g/∂Θ_a∂Θ_b (pass ∂²R/∂Θ_a∂Θ_b): g is linear in R.
-//   f_g = Rᵀ (0, 0, −W), f_b = Rᵀ (0, 0, B)   (z-up world, SPEC §2),
+//   f_g = Rᵀ (0, 0, −W), f_b = Rᵀ (0, 0, B)   (z-up world, docs/model.md#conventions),
 //   g = −[f_g + f_b; r_g × f_g + r_b × f_b].
 Vec6 restoringFromRotation(const VehicleParams& params, const Mat3& R_world_body) {
   const Vec3 f_g_body = R_world_body.transpose() * Vec3(0.0, 0.0, -params.weight);

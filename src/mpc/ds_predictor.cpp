@@ -1,5 +1,5 @@
-// Docking-station motion predictors (SPEC §6 pipeline step 3, thesis (3.2)-(3.3), and the
-// disturbance-aware predictor of SPEC §6 "Beyond the thesis").
+// Docking-station motion predictors (docs/ocp.md#pipeline step 3, thesis (3.2)-(3.3), and the
+// disturbance-aware predictor of docs/ocp.md#ds-prediction).
 #include "auv_docking/mpc/ds_predictor.h"
 
 #include <algorithm>

@@ -241,13 +241,15 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   }
   res.wrench_estimate = nlp->wrenchOffset();
 
-  // Pipeline (SPEC §6, Fig. 4.1) step 2-3: record the DS state, predict it over the horizon.
+  // Pipeline (docs/ocp.md#pipeline, Fig. 4.1) step 2-3: record the DS state, predict it over the
+  // horizon.
   predictor->observe(t, x_ds);
   res.predicted_ds = predictor->predict(x_ds, ph, settings.dt);
   if (!res.predicted_ds.allFinite()) {
     for (int i = 0; i < ph; ++i) res.predicted_ds.col(i) = x_ds;  // fixed goal (3.2) fallback
   }
-  // Step 4: DP reference per predicted DS state (3.1), angles unwrapped (SPEC §4 decision).
+  // Step 4: DP reference per predicted DS state (3.1), angles unwrapped
+  // (docs/decisions.md#docked-pose).
   for (int i = 0; i < ph; ++i) res.reference.col(i) = dockedPoseState(res.predicted_ds.col(i), dp_in_ds);
   unwrapReferenceAngles(x_auv.segment<3>(idx::kAtt), res.reference);
 
@@ -270,7 +272,8 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
     return xr;
   };
   if (!has_guess) {
-    // First guess (SPEC §6 step 1): zero thrust, the states rolled out from x0 under it.
+    // First guess (docs/ocp.md#pipeline step 1): zero thrust, the states rolled out from x0 under
+    // it.
     guess_u.setZero();
     guess_x = rollout(guess_u);
     has_dual = false;

@@ -110,7 +110,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     o.finish();
   }
 
-  {  // (4.3) weights, SPEC §6
+  {  // (4.3) weights, docs/ocp.md
     YamlMap w = map.getMap("weights");
     s.q_diag = w.getVector("q_diag", kNx, 0.0, 1e9);
     s.qt_diag = w.getVector("qt_diag", kNx, 0.0, 1e9);
@@ -118,7 +118,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.input_weight = w.getDouble("input_weight", 0.0, 1e9);
     w.finish();
   }
-  {  // (4.6)-(4.9), SPEC §5
+  {  // (4.6)-(4.9), docs/model.md#co-visibility
     YamlMap c = map.getMap("constraints");
     s.ds_fov = c.getBool("ds_fov");
     s.auv_fov = c.getBool("auv_fov");
@@ -126,7 +126,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.soft_penalty = c.getDouble("soft_penalty", 1e-9, 1e12);
     c.finish();
   }
-  {  // (3.2)-(3.3), SPEC §6 pipeline step 3
+  {  // (3.2)-(3.3), docs/ocp.md#pipeline step 3
     YamlMap p = map.getMap("prediction");
     s.predict = p.getBool("predict");
     const std::string type =

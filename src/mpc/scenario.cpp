@@ -12,8 +12,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /** A vehicle's initial state: `position` (world) [m], `rpy` [rad], `linear_velocity` and
- *  `angular_velocity` (body) [m/s, rad/s]. All four keys are required (SPEC §7: every value is a
- *  parameter of the scenario file). */
+ *  `angular_velocity` (body) [m/s, rad/s]. All four keys are required (docs/scenarios.md: every
+ *  value is a parameter of the scenario file). */
 Vec12 parseVehicleState(YamlMap map) {
   const Vec3 p = map.getVector("position", 3, -1e4, 1e4);
   const Vec3 rpy = map.getVector("rpy", 3, -2.0 * M_PI, 2.0 * M_PI);

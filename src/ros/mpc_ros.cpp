@@ -26,11 +26,12 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   fov_depth_ = doubleParam(pnh_, "fov_depth", 2.0, 0.01, 100.0);
   pnh_.param<std::string>("world_frame", world_frame_, "world");
   pnh_.param<std::string>("auv_frame", auv_body_frame_, "auv/base_link");
-  // The DS is the same vehicle with no thrusters (SPEC §3).
+  // The DS is the same vehicle with no thrusters (docs/model.md).
   controller_ = std::make_unique<MpcController>(settings_, vehicle_, vehicle_);
   {
-    // Set the solver up before the first period (SPEC §7 static start as the sample states):
-    // the first real solve then has no one-time analysis in it.
+    // Set the solver up before the first period (the default static start of
+    // docs/scenarios.md#start-states as the sample states): the first real solve then has no
+    // one-time analysis in it.
     Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
     x_ds(2) = -2.0;
     x_auv.head<3>() = Vec3(3.5, 0.4, -2.3);

@@ -89,7 +89,8 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   current_sub_ = nh_.subscribe("ocean_current", 10, &SimulatorNode::currentCallback, this, hints);
   diag_sub_ = nh_.subscribe("mpc/diagnostics", 50, &SimulatorNode::diagnosticsCallback, this, hints);
 
-  // Camera and connector frames are fixed in the body frames (SPEC §4, §5).
+  // Camera and connector frames are fixed in the body frames (docs/model.md#docked-pose,
+  // docs/model.md#co-visibility).
   const std::string auv_prefix = prefixOf(auv_frame_), ds_prefix = prefixOf(ds_frame_);
   const Pose camera_in_body(vehicle_.camera.position_in_body, Vec3::Zero());
   static_tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{

@@ -41,7 +41,7 @@ const char* const kPathName[3] = {"AUV Path", "DP Path", "DS Path"};
 DockingDisplay::DockingDisplay() {
   fov_topic_ = new rviz::RosTopicProperty(
       "FOV Topic", "/mpc/fov_pyramids", QString::fromStdString(ros::message_traits::datatype<FovPyramids>()),
-      "auv_docking/FovPyramids: both co-visibility pyramids (SPEC §5).", this, SLOT(updateTopics()));
+      "auv_docking/FovPyramids: both co-visibility pyramids (docs/model.md#co-visibility).", this, SLOT(updateTopics()));
   status_topic_ = new rviz::RosTopicProperty(
       "Status Topic", "/mpc/docking_status",
       QString::fromStdString(ros::message_traits::datatype<DockingStatus>()),

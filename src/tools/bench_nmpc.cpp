@@ -1,5 +1,6 @@
-// bench_nmpc: closed-loop episodes of the docking NMPC on its own model (SPEC §8), every solve
-// instance dumped to JSON for the CasADi comparator (bench/casadi_nmpc.py), and our statistics.
+// bench_nmpc: closed-loop episodes of the docking NMPC on its own model
+// (docs/scenarios.md#targets), every solve instance dumped to JSON for the CasADi comparator
+// (bench/casadi_nmpc.py), and our statistics.
 //
 //   bench_nmpc --config NAME --out FILE [--model fossen|thesis] [--episodes N] [--steps N]
 //              [--scenario vertical|static] [--input-weight X] [--warm-start primal|primal_dual]
@@ -13,14 +14,14 @@
 // model uses, each solve's wrench offset τ̂ (instance tau_hat, held over the horizon), and
 // `model_samples`: ẋ = f(x, u) of our MPC model at N seeded random states, inputs and τ̂, so that
 // the comparator checks its model against ours before it compares any solve.
-// Configurations (SPEC §8 and the benchmark issue), all soft FOV constraints, Euler, exact Hessian:
+// Configurations (docs/scenarios.md#targets), all soft FOV constraints, Euler, exact Hessian:
 //   i    ph = 25, ch = 15, dt = 0.02, DS FOV, prediction on
 //   ii   (i) + AUV FOV
 //   iii  ph = 50, ch = 25, dt = 0.02, every constraint
 //   iv   ph = 5,  ch = 5,  dt = 0.1,  every constraint
-// Scenario: the vertical oscillation of SPEC §7 by default (the DS keeps moving, so every solve
-// of the episode tracks a moving goal, unlike the static case where solves become trivial once
-// docked). Episode e > 0 perturbs the AUV start by a seeded offset (±0.2 m, ±0.1 rad in yaw).
+// Scenario: the vertical oscillation of docs/scenarios.md by default (the DS keeps moving, so every
+// solve of the episode tracks a moving goal, unlike the static case where solves become trivial
+// once docked). Episode e > 0 perturbs the AUV start by a seeded offset (±0.2 m, ±0.1 rad in yaw).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -354,8 +355,8 @@ int main(int argc, char** argv) {
   if (opt.tight) tight = std::make_unique<TightSolver>(s, veh, veh);
 
   for (int e = 0; e < opt.episodes; ++e) {
-    // SPEC §7 default starts: DS at rest at (0, 0, −2), yaw 0; AUV at rest at (3.5, 0.4, −2.3),
-    // yaw π, facing the DS and inside both FOVs.
+    // Default starts (docs/scenarios.md#start-states): DS at rest at (0, 0, −2), yaw 0; AUV at rest
+    // at (3.5, 0.4, −2.3), yaw π, facing the DS and inside both FOVs.
     Vec12 x_ds0 = Vec12::Zero(), x_auv0 = Vec12::Zero();
     x_ds0.segment<3>(0) = Vec3(0.0, 0.0, -2.0);
     x_auv0.segment<3>(0) = Vec3(3.5, 0.4, -2.3);

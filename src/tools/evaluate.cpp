@@ -1,7 +1,7 @@
-// evaluate: the thesis's chapter-6 grid (SPEC §7) run in-process, headless and in lockstep: the
-// UnderwaterSimulator (full Fossen model) as the plant, MpcController (Ipopt) as the controller,
-// one thread, no ROS. Prints a markdown table beside the thesis's numbers and writes it (with the
-// settings) to OUT/evaluation.md and the raw numbers to OUT/evaluation.json.
+// evaluate: the thesis's chapter-6 grid (docs/scenarios.md) run in-process, headless and in
+// lockstep: the UnderwaterSimulator (full Fossen model) as the plant, MpcController (Ipopt) as the
+// controller, one thread, no ROS. Prints a markdown table beside the thesis's numbers and writes it
+// (with the settings) to OUT/evaluation.md and the raw numbers to OUT/evaluation.json.
 //
 //   evaluate [--root DIR] [--out DIR] [--only NAME_SUBSTRING] [--settle S] [--timeout S]
 //            [--soft true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]
@@ -308,7 +308,7 @@ int main(int argc, char** argv) {
 
     // ---- markdown ----
     std::ostringstream md;
-    md << "# Evaluation: the thesis's chapter-6 grid (SPEC §7)\n\n"
+    md << "# Evaluation: the thesis's chapter-6 grid (docs/scenarios.md)\n\n"
        << "Regenerate: `scripts/evaluate` (this file and `results/evaluation.json`).\n\n"
        << "In-process C++ closed loop (`src/tools/evaluate.cpp`, `src/sim/closed_loop.cpp`): the "
           "ODE UnderwaterSimulator with the full Fossen model as the plant, MpcController (Ipopt "

@@ -1,6 +1,6 @@
-// montecarlo: one worker of the seeded robustness campaign (SPEC §8), in-process: the
-// UnderwaterSimulator (full Fossen model) as the plant, MpcController as the controller, noisy and
-// delayed odometry, one thread, no ROS. scripts/montecarlo runs two of these in parallel (one
+// montecarlo: one worker of the seeded robustness campaign (docs/scenarios.md#targets), in-process:
+// the UnderwaterSimulator (full Fossen model) as the plant, MpcController as the controller, noisy
+// and delayed odometry, one thread, no ROS. scripts/montecarlo runs two of these in parallel (one
 // process per core, each with its own MpcController / Ipopt / MUMPS) and aggregates their output.
 //
 //   montecarlo --profile static|vertical|lateral|current --seeds FIRST:LAST[:STRIDE] --jsonl FILE
@@ -77,7 +77,7 @@ struct Options {
   double mismatch = 0.0;
 };
 
-/** The campaign's fixed odometry imperfections (SPEC §7 "beyond the thesis"). */
+/** The campaign's fixed odometry imperfections (docs/scenarios.md, beyond the thesis). */
 OdometryNoiseSettings campaignNoise(unsigned seed) {
   OdometryNoiseSettings n;
   n.position_sigma = 0.01;

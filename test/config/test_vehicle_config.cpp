@@ -1,6 +1,6 @@
-// config/bluerov2_heavy.yaml: the shipped file equals SPEC §3–5, and each kind of bad vehicle file
-// is rejected with a message naming the key path and the value. Bad files are the shipped file with
-// one edit (so they follow it when it changes), or small fixtures in test/config/data/.
+// config/bluerov2_heavy.yaml: the shipped file equals docs/model.md, and each kind of bad vehicle
+// file is rejected with a message naming the key path and the value. Bad files are the shipped file
+// with one edit (so they follow it when it changes), or small fixtures in test/config/data/.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -67,10 +67,10 @@ TEST(VehicleConfig, ShippedFileEqualsSpecTable51) {
   EXPECT_DOUBLE_EQ(p.mass, 11.5);
   EXPECT_EQ(p.inertia, Vec3(0.16, 0.16, 0.16));
   EXPECT_EQ(p.added_mass, (Vec6() << 5.5, 12.7, 14.6, 0.12, 0.12, 0.12).finished());
-  // Positive damping (SPEC §3 decision).
+  // Positive damping (docs/decisions.md#vehicle-model).
   EXPECT_EQ(p.linear_damping, (Vec6() << 4.03, 6.22, 5.18, 0.07, 0.07, 0.07).finished());
   EXPECT_EQ(p.quadratic_damping, (Vec6() << 18.18, 21.66, 36.99, 1.55, 1.55, 1.55).finished());
-  // Neutral buoyancy W = B = m g, COB at COG: g(Θ) = 0 (SPEC §3).
+  // Neutral buoyancy W = B = m g, COB at COG: g(Θ) = 0 (docs/model.md).
   EXPECT_NEAR(p.weight, 11.5 * 9.81, 1e-9);
   EXPECT_DOUBLE_EQ(p.buoyancy, p.weight);
   EXPECT_EQ(p.r_g, Vec3::Zero());
@@ -93,7 +93,7 @@ TEST(VehicleConfig, ShippedTcmEqualsSpec51) {
       -0.162, 0.153, -0.157, 0.166, 0.0, 0.0, 0.0, 0.0;
   EXPECT_EQ(T, expected);
   // Physical facts: each thruster pushes along a unit direction (horizontal ones at ±30° from x),
-  // and the eight of them span all six DOF, leaving the 2-D null space of SPEC §6.
+  // and the eight of them span all six DOF, leaving the 2-D null space of docs/ocp.md.
   for (int j = 0; j < 8; ++j) EXPECT_NEAR(T.col(j).head<3>().norm(), 1.0, 2e-3) << "thruster " << j;
   for (int j = 0; j < 4; ++j)
     EXPECT_NEAR(std::abs(std::atan2(T(1, j), T(0, j))), j < 2 ? M_PI / 6 : 5 * M_PI / 6, 2e-3);
@@ -114,15 +114,16 @@ TEST(VehicleConfig, ShippedCameraAndDockingEqualSpec) {
   expectPose(d.ds_connector_in_ds, (Vec6() << 0.5, -0.2, 0, 0, 0, M_PI).finished());
   expectPose(d.auv_connector_in_ds_connector, (Vec6() << 0, 0, 0, 0, 0, M_PI).finished());
   EXPECT_DOUBLE_EQ(d.dock_tolerance, 0.04);
-  // SPEC §4: the loaded connectors put the docked pose at (1, 0, 0, 0, 0, π) in the DS frame.
+  // docs/model.md#docked-pose: the loaded connectors put the docked pose at (1, 0, 0, 0, 0, π) in
+  // the DS frame.
   const Pose dp = d.dockedPoseInDs();
   EXPECT_NEAR((dp.p - Vec3(1.0, 0.0, 0.0)).norm(), 0.0, 1e-12);
   EXPECT_NEAR(rotationAngleBetween(dp.R(), rotation(Vec3(0.0, 0.0, M_PI))), 0.0, 1e-9);
 }
 
 TEST(VehicleConfig, ShippedFileEqualsTheStructDefaults) {
-  // The in-class defaults of VehicleParams, CameraParams and DockingGeometry are the same SPEC
-  // values, so code that default-constructs them agrees with the file.
+  // The in-class defaults of VehicleParams, CameraParams and DockingGeometry are the same
+  // documented values, so code that default-constructs them agrees with the file.
   const VehicleConfig c = loadVehicleConfig(kShipped);
   const VehicleParams p;
   EXPECT_EQ(c.params.added_mass, p.added_mass);
@@ -178,7 +179,7 @@ TEST(VehicleConfigErrors, OutOfRangeNegativeDampingAsPrintedInTable51) {
   const std::string file = kData + "uuv_simulator_damping.yaml";
   const std::string msg = loadError(file);
   EXPECT_TRUE(contains(msg, "vehicle.linear_damping[0]: must be >= 0, got -4.03")) << msg;
-  EXPECT_TRUE(contains(msg, "SPEC §3")) << msg;
+  EXPECT_TRUE(contains(msg, "docs/model.md")) << msg;
   EXPECT_TRUE(contains(msg, file + ":7")) << msg;
 }
 
@@ -281,7 +282,7 @@ TEST(VehicleConfigErrors, MessagesNameTheFileAndLine) {
 }
 
 TEST(VehicleConfig, NonzeroRestoringParametersLoad) {
-  // (2.7) must be usable with W ≠ B and r_g, r_b ≠ 0 (SPEC §3): the loader accepts them.
+  // (2.7) must be usable with W ≠ B and r_g, r_b ≠ 0 (docs/model.md): the loader accepts them.
   const std::string file = editedShipped("  r_g: [0.0, 0.0, 0.0]", "  r_g: [0.0, 0.0, -0.02]",
                                          "nonzero_rg");
   const VehicleConfig c = loadVehicleConfig(file);

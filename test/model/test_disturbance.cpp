@@ -1,5 +1,5 @@
-// Disturbance profiles (SPEC §7): physical behaviour of the DS under each profile, integrated with
-// the full Fossen model (2.5).
+// Disturbance profiles (docs/scenarios.md): physical behaviour of the DS under each profile,
+// integrated with the full Fossen model (2.5).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +13,7 @@
 namespace auv_docking {
 namespace {
 
-/** The DS of SPEC §7 at rest at (0, 0, −2), yaw 0. */
+/** The DS of the default start (docs/scenarios.md#start-states) at rest at (0, 0, −2), yaw 0. */
 Vec12 dsAtRest() {
   Vec12 x = Vec12::Zero();
   x(idx::kPos + 2) = -2.0;

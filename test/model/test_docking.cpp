@@ -1,4 +1,5 @@
-// Docked pose, DP state, docking criterion and reference-angle unwrapping (SPEC §4, thesis (3.1), §6.1).
+// Docked pose, DP state, docking criterion and reference-angle unwrapping
+// (docs/model.md#docked-pose, thesis (3.1), §6.1).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -72,7 +73,8 @@ TEST(DockedPose, PoseOfAndBodyPoint) {
 TEST(DockedPoseState, StaticDsPoseAndZeroVelocity) {
   const DockingGeometry geometry;
   const Pose dp_in_ds = geometry.dockedPoseInDs();
-  // DS at rest at (0, 0, −2), yaw 0 (SPEC §7 default): the DP is 1 m ahead, turned by π.
+  // DS at rest at (0, 0, −2), yaw 0 (default start, docs/scenarios.md#start-states): the DP is 1 m
+  // ahead, turned by π.
   const Vec12 x_ds = stateOf(Vec3(0, 0, -2), Vec3::Zero(), Vec3::Zero(), Vec3::Zero());
   const Vec12 x_dp = dockedPoseState(x_ds, dp_in_ds);
   EXPECT_LT((x_dp.head<3>() - Vec3(1, 0, -2)).norm(), 1e-12);

@@ -205,7 +205,7 @@ TEST(FossenModel, RejectsInvalidParameters) {
   p.mass = 0.0;
   EXPECT_THROW(FossenModel{p}, std::invalid_argument);
   p = VehicleParams();
-  p.linear_damping(3) = -0.07;  // the UUV Simulator sign convention, SPEC §3 forbids it
+  p.linear_damping(3) = -0.07;  // the UUV Simulator sign convention, docs/model.md forbids it
   EXPECT_THROW(FossenModel{p}, std::invalid_argument);
   p = VehicleParams();
   p.quadratic_damping(0) = std::nan("");

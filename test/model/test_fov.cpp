@@ -1,4 +1,5 @@
-// FOV pyramids and the co-visibility constraints (SPEC §5, thesis (4.6)-(4.9), Fig. 6.1).
+// FOV pyramids and the co-visibility constraints (docs/model.md#co-visibility, thesis (4.6)-(4.9),
+// Fig. 6.1).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -168,7 +169,8 @@ TEST(FovPyramid, MarginIsMinusTheDistanceBeyondAPlane) {
 }
 
 TEST(FovPyramid, DefaultScenarioStartIsCoVisible) {
-  // SPEC §7: DS at (0, 0, −2), yaw 0; AUV at (3.5, 0.4, −2.3), yaw π, inside both FOVs.
+  // Default start (docs/scenarios.md#start-states): DS at (0, 0, −2), yaw 0; AUV at (3.5, 0.4,
+  // −2.3), yaw π, inside both FOVs.
   const Pose ds(Vec3(0, 0, -2), Vec3::Zero());
   const Pose auv(Vec3(3.5, 0.4, -2.3), Vec3(0, 0, M_PI));
   EXPECT_TRUE(insideFov(fovPyramid(ds, kCamera), auv.p));   // DS FOV

@@ -1,4 +1,5 @@
-// Rotations, Euler-rate kinematics and pose composition (SPEC §2, thesis (2.3), (2.4), (2.11)).
+// Rotations, Euler-rate kinematics and pose composition (docs/model.md#conventions, thesis (2.3),
+// (2.4), (2.11)).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -179,7 +179,7 @@ TEST(Physics, NeutralBuoyancyWithCobAtCogHasNoRestoringWrench) {
     const Vec3 rpy(uniform(-M_PI, M_PI), uniform(-M_PI / 2, M_PI / 2), uniform(-M_PI, M_PI));
     EXPECT_LT(restoringWrench(p, rpy).cwiseAbs().maxCoeff(), 1e-12);
   }
-  // The defaults (Table 5.1 / SPEC §3): g(Θ) = 0.
+  // The defaults (Table 5.1 / docs/model.md): g(Θ) = 0.
   EXPECT_LT(restoringWrench(VehicleParams(), Vec3(0.7, -1.1, 2.0)).norm(), 1e-12);
 }
 

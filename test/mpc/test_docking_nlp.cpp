@@ -55,8 +55,9 @@ MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
   return s;
 }
 
-/** Fill the NLP with the data of the SPEC §7 scene (DS near (0,0,−2) yaw 0, drifting), the AUV at
- *  x0, and a guess near the zero-input rollout, perturbed by `seed`. */
+/** Fill the NLP with the data of the default scene (docs/scenarios.md#start-states: DS near
+ *  (0,0,−2) yaw 0, drifting), the AUV at x0, and a guess near the zero-input rollout, perturbed by
+ *  `seed`. */
 void fillScene(DockingNlp& nlp, const MpcModel& model, const Vec12& x0, unsigned seed,
                Eigen::MatrixXd* u_guess = nullptr, Eigen::MatrixXd* x_guess = nullptr) {
   const CameraParams cam;
@@ -85,7 +86,7 @@ void fillScene(DockingNlp& nlp, const MpcModel& model, const Vec12& x0, unsigned
 Vec12 sceneStart(int which) {
   Vec12 x0 = Vec12::Zero();
   if (which == 0) {
-    x0 << 3.5, 0.4, -2.3, 0.0, 0.0, M_PI, 0, 0, 0, 0, 0, 0;  // SPEC §7 start
+    x0 << 3.5, 0.4, -2.3, 0.0, 0.0, M_PI, 0, 0, 0, 0, 0, 0;  // Default start (docs/scenarios.md)
   } else if (which == 1) {
     x0 << 2.0, -0.3, -1.8, 0.1, -0.15, -3.0, 0.3, -0.1, 0.2, 0.05, -0.1, 0.2;  // moving, yaw near −π
   } else {

@@ -1,6 +1,6 @@
-// DS motion predictors (SPEC §6 step 3 and "Beyond the thesis"). The DS is simulated with the FULL
-// Fossen model (2.5) under the scenario disturbances (SPEC §7), so that the predictors' MPC model
-// (4.2) is imperfect, as it is against a real DS.
+// DS motion predictors (docs/ocp.md#ds-prediction). The DS is simulated with the FULL
+// Fossen model (2.5) under the scenario disturbances (docs/scenarios.md), so that the predictors'
+// MPC model (4.2) is imperfect, as it is against a real DS.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -354,8 +354,8 @@ TEST(DsPredictor, DisturbanceAwareBeatsFreeDriftOnTheLateralPush) {
 }
 
 TEST(DsPredictor, DisturbanceAwareBeatsFreeDriftInACurrentAndInWaves) {
-  // Beyond the thesis (SPEC §7): a Gauss–Markov current carries the DS along (free drift predicts
-  // it stops within M/D_L ≈ 4 s), and a sinusoidal wave force pushes it around.
+  // Beyond the thesis (docs/scenarios.md): a Gauss–Markov current carries the DS along (free drift
+  // predicts it stops within M/D_L ≈ 4 s), and a sinusoidal wave force pushes it around.
   for (DisturbanceType type : {DisturbanceType::kCurrent, DisturbanceType::kWave}) {
     DisturbanceSettings ds;
     ds.type = type;

@@ -1,5 +1,5 @@
 // MpcController in closed loop with its own model as the plant (ModelPlant: RK4 at 2 ms), the
-// static scenario of SPEC §7, every constraint on; and its fallback behaviour.
+// static scenario of docs/scenarios.md, every constraint on; and its fallback behaviour.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -34,7 +34,8 @@ MpcSettings loopSettings(int ph, int ch, double dt, bool soft) {
   return s;
 }
 
-/** SPEC §7 default start: DS at rest at (0, 0, −2), yaw 0; AUV at rest at (3.5, 0.4, −2.3), yaw π. */
+/** Default start (docs/scenarios.md#start-states): DS at rest at (0, 0, −2), yaw 0; AUV at rest at
+ *  (3.5, 0.4, −2.3), yaw π. */
 void staticStart(Vec12* x_auv, Vec12* x_ds) {
   x_ds->setZero();
   (*x_ds)(2) = -2.0;
@@ -88,7 +89,7 @@ LoopOutcome runStatic(const MpcSettings& s, double t_max) {
 
 }  // namespace
 
-// Time limits: on this formulation (S = I₈ on the thrust increments in N, SPEC §6) the loop on its
+// Time limits: on this formulation (S = I₈ on the thrust increments in N) the loop on its
 // own model docks the static scenario in 6.2 s at ph = 25, dt = 0.02 and in 14.5 s at ph = ch = 5,
 // dt = 0.1 (measured with this test's plant). The limits leave ~30 % margin; the thesis's 2.29 s
 // was in Gazebo with its own plant and is not comparable to a test on the MPC's own model.

@@ -1,5 +1,5 @@
-// MpcSettings: config/mpc.yaml holds the SPEC defaults; bad values are ConfigErrors naming key and
-// value.
+// MpcSettings: config/mpc.yaml holds the documented defaults (docs/ocp.md); bad values are
+// ConfigErrors naming key and value.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -41,7 +41,8 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_EQ(file.control_horizon, 15);
   EXPECT_DOUBLE_EQ(file.dt, 0.02);
   EXPECT_EQ(file.integrator, Integrator::kEuler);
-  // SPEC §6 decision: Q weighs the pose (pitch most), Q_t the final velocity, S = I₈, ε = 1e-4.
+  // docs/decisions.md#optimal-control-problem: Q weighs the pose (pitch most), Q_t the final
+  // velocity, S = I₈, ε = 1e-4.
   Vec12 q, qt;
   q << 1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0;
   qt << 0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4;

@@ -1,4 +1,4 @@
-// MpcController and DockingNlp status paths a reviewer found untested: the per-solve time budget
+// MpcController and DockingNlp status paths: the per-solve time budget
 // (kBudgetHit), infeasible hard FOV constraints (and the same geometry with soft constraints),
 // Ipopt's second-order derivative checker on the real ph = 25 problem with non-neutral buoyancy
 // (g(Θ)'s Hessian terms nonzero), the L-BFGS Hessian in closed loop, and non-finite inputs in
@@ -44,7 +44,8 @@ MpcSettings statusSettings(bool soft) {
   return s;
 }
 
-/** SPEC §7 static start: DS at rest at (0, 0, −2), yaw 0; AUV at rest at (3.5, 0.4, −2.3), yaw π. */
+/** Default static start (docs/scenarios.md#start-states): DS at rest at (0, 0, −2), yaw 0; AUV at
+ *  rest at (3.5, 0.4, −2.3), yaw π. */
 void statusStaticStart(Vec12* x_auv, Vec12* x_ds) {
   x_ds->setZero();
   (*x_ds)(2) = -2.0;
@@ -583,8 +584,8 @@ struct StatusLoop {
   int solves = 0, fallbacks = 0, not_converged = 0, iterations = 0;
 };
 
-/** The SPEC §7 static scenario on the MPC's own model (ModelPlant, RK4 at 2 ms) until docked or
- *  t_max [s]. */
+/** The static scenario (docs/scenarios.md) on the MPC's own model (ModelPlant, RK4 at 2 ms) until
+ *  docked or t_max [s]. */
 StatusLoop runStatusStatic(const MpcSettings& s, double t_max) {
   const VehicleConfig veh = statusVehicle();
   Vec12 x_auv0, x_ds0;

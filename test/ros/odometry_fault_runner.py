@@ -1,9 +1,9 @@
 #!/usr/bin/python3
 """rostest node: mpc_node under bad odometry (wall-clock time, no simulator).
 
-It publishes AUV and DS odometry of the SPEC §7 start (AUV 2.5 m from the docked pose, so the MPC
-commands non-zero thrust) at the control rate, stamped with the current time, and records every
-thrust command.
+It publishes AUV and DS odometry of the default start (docs/scenarios.md#start-states: AUV 2.5 m
+from the docked pose, so the MPC commands non-zero thrust) at the control rate, stamped with the
+current time, and records every thrust command.
 
   ~fault = nan      for a while every odometry carries NaN/inf (AUV position NaN, DS twist inf),
                     then valid odometry resumes: no thrust command may ever be non-finite, and the

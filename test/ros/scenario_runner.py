@@ -80,7 +80,7 @@ def rms_connector_distance(result, t_end):
 
 class ScenarioTest(unittest.TestCase):
     def check_safe(self, r, label):
-        # SPEC §8: never NaN thrust, never a command outside the thrust bounds.
+        # docs/scenarios.md#targets: never NaN thrust, never a command outside the thrust bounds.
         self.assertEqual(r["nan_commands"], 0, label + ": NaN commands")
         self.assertEqual(r["malformed_commands"], 0, label + ": malformed commands")
         self.assertEqual(r["thrust_bound_violations"], 0, label + ": thrust-bound violations")
@@ -108,8 +108,8 @@ class ScenarioTest(unittest.TestCase):
             return
         off = run_scenario(scenario, False, timeout, workdir)
         self.check_safe(off, scenario + " prediction off")
-        # The thesis's headline (SPEC §1, §8): predicting the DS docks faster than a fixed goal.
-        # A fixed goal that never docks counts as slower.
+        # The thesis's headline (docs/model.md#the-job, docs/scenarios.md#targets): predicting the
+        # DS docks faster than a fixed goal. A fixed goal that never docks counts as slower.
         if off["docked"]:
             self.assertLess(on["docking_time_s"], off["docking_time_s"],
                             "%s: prediction docked at %.2f s, fixed goal at %.2f s"

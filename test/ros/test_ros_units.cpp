@@ -47,7 +47,8 @@ TEST(Scenario, FilesCarrySpecDefaults) {
   for (const std::string name : {"static", "vertical", "lateral"}) {
     const ScenarioConfig c = loadScenario(kRoot + "/config/scenarios/" + name + ".yaml");
     EXPECT_EQ(c.name, name);
-    // SPEC §7: DS at rest at (0, 0, −2), yaw 0; AUV at rest at (3.5, 0.4, −2.3), yaw π.
+    // Default start (docs/scenarios.md#start-states): DS at rest at (0, 0, −2), yaw 0; AUV at rest
+    // at (3.5, 0.4, −2.3), yaw π.
     EXPECT_TRUE(c.x_ds0.isApprox(state(0, 0, -2, 0, 0, 0))) << name;
     EXPECT_TRUE(c.x_auv0.isApprox(state(3.5, 0.4, -2.3, 0, 0, M_PI))) << name;
     // Every constraint on, ph = 25, ch = 15, dt = 0.02, prediction on.
@@ -69,7 +70,7 @@ TEST(Scenario, FilesCarrySpecDefaults) {
 }
 
 TEST(Scenario, StartsInsideBothFovs) {
-  // SPEC §7: the AUV starts facing the DS, inside both FOVs.
+  // docs/scenarios.md#start-states: the AUV starts facing the DS, inside both FOVs.
   const ScenarioConfig c = loadScenario(kRoot + "/config/scenarios/static.yaml");
   const CameraParams camera;
   EXPECT_GT(fovMargin(fovPyramid(poseOf(c.x_ds0), camera), c.x_auv0.head<3>()), 0.0);

@@ -1,25 +1,26 @@
 """A docking scene for the RViz display, published without the MPC: both vehicles at the scenario
-start (SPEC §7), their FOV pyramids built as the core does ((4.6)-(4.8), src/model/fov.cpp),
-predicted paths, TF frames and a docking status. Used by the Xvfb screenshot test and by
-`scripts/screenshot --scene`."""
+start (docs/scenarios.md), their FOV pyramids built as the core does ((4.6)-(4.8),
+src/model/fov.cpp), predicted paths, TF frames and a docking status. Used by the Xvfb screenshot
+test and by `scripts/screenshot --scene`."""
 import math
 
 import numpy as np
 
-# SPEC §5: camera at (0.25, 0, 0) in the body frame, looking along +x, IMX322 half angles.
+# docs/model.md#co-visibility: camera at (0.25, 0, 0) in the body frame, looking along +x, IMX322
+# half angles.
 CAMERA_IN_BODY = np.array([0.25, 0.0, 0.0])
 HALF_ANGLE_H = math.radians(40.0)
 HALF_ANGLE_V = math.radians(32.0)
-# SPEC §4: connectors (x, y, z, yaw) in the body frames.
+# docs/model.md#docked-pose: connectors (x, y, z, yaw) in the body frames.
 AUV_CONNECTOR = (0.5, 0.2, 0.0, math.pi)
 DS_CONNECTOR = (0.5, -0.2, 0.0, math.pi)
-# SPEC §7: start poses (position, roll/pitch/yaw).
+# docs/scenarios.md#start-states: start poses (position, roll/pitch/yaw).
 DS_START = (np.array([0.0, 0.0, -2.0]), np.array([0.0, 0.0, 0.0]))
 AUV_START = (np.array([3.5, 0.4, -2.3]), np.array([0.0, 0.0, math.pi]))
 
 
 def rotation(rpy):
-    """R = Rz(ψ) Ry(θ) Rx(φ), body to world (SPEC §2)."""
+    """R = Rz(ψ) Ry(θ) Rx(φ), body to world (docs/model.md#conventions)."""
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])

@@ -7,8 +7,8 @@ import math
 
 STATES = ["x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r"]
 NU = 8
-# SPEC §4: the docked pose in the DS frame is (1, 0, 0, 0, 0, π); the AUV starts at
-# (3.5, 0.4, −2.3), yaw π, the DS at (0, 0, −2) (SPEC §7).
+# docs/model.md#docked-pose: the docked pose in the DS frame is (1, 0, 0, 0, 0, π); the AUV starts
+# at (3.5, 0.4, −2.3), yaw π, the DS at (0, 0, −2) (docs/scenarios.md).
 AUV0 = [3.5, 0.4, -2.3, 0.0, 0.0, -math.pi]  # yaw −π: the goal's +π must not make a 2π jump
 DS0 = [0.0, 0.0, -2.0, 0.0, 0.0, 0.0]
 DS_SINK = -0.1  # m/s

@@ -302,7 +302,7 @@ TEST(FovGeometry, ColourSelection) {
 
 TEST(FovGeometry, ViolationFlagMatchesTheObservedCentre) {
   // The display colours by `violated`; check the rule it visualises on the scenario start: the DS
-  // centre is inside the AUV pyramid and the AUV centre inside the DS pyramid (SPEC §7).
+  // centre is inside the AUV pyramid and the AUV centre inside the DS pyramid (docs/scenarios.md).
   const FovPyramid auv = fovPyramid(kAuvPose, CameraParams());
   const FovPyramid ds = fovPyramid(kDsPose, CameraParams());
   EXPECT_GT(fovMargin(auv, kDsPose.p), 0.0);

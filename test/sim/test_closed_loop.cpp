@@ -28,7 +28,8 @@ Vec12 state(const Vec3& p, double yaw) {
   return x;
 }
 
-/** SPEC §7 default start: DS at rest at (0, 0, −2), yaw 0; AUV at (3.5, 0.4, −2.3), yaw π. */
+/** Default start (docs/scenarios.md#start-states): DS at rest at (0, 0, −2), yaw 0; AUV at
+ *  (3.5, 0.4, −2.3), yaw π. */
 const Vec12 kDs0 = state(Vec3(0.0, 0.0, -2.0), 0.0);
 const Vec12 kAuv0 = state(Vec3(3.5, 0.4, -2.3), M_PI);
 

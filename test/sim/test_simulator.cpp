@@ -1,5 +1,5 @@
-// UnderwaterSimulator (SPEC §3) against a high-accuracy RK4 integration of the same full Fossen
-// model, plus the physical facts: added-mass stability, saturation, lag, energy, buoyancy.
+// UnderwaterSimulator (docs/model.md) against a high-accuracy RK4 integration of the same full
+// Fossen model, plus the physical facts: added-mass stability, saturation, lag, energy, buoyancy.
 #include <gtest/gtest.h>
 
 #include <chrono>

@@ -1,6 +1,7 @@
 #pragma once
-// Disturbance profiles acting on the DS (SPEC §7): the scenario wrenches of the thesis's chapter 6
-// and currents/waves beyond it. Shared by disturbance_node and the in-process campaigns. ROS-free.
+// Disturbance profiles acting on the DS (docs/scenarios.md): the scenario wrenches of the thesis's
+// chapter 6 and currents/waves beyond it. Shared by disturbance_node and the in-process campaigns.
+// ROS-free.
 #include <random>
 #include <string>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Docked pose (DP) geometry (SPEC §4, thesis (3.1), §6.1).
+// Docked pose (DP) geometry (docs/model.md#docked-pose, thesis (3.1), §6.1).
 #include "auv_docking/model/kinematics.h"
 
 namespace auv_docking {
@@ -21,9 +21,10 @@ struct DockingGeometry {
 /** A vehicle's world pose from its 12-state. */
 Pose poseOf(const Vec12& x);
 
-/** DP state (pose in world, velocities in the DP frame) from the DS 12-state (SPEC §4 decision):
- *  p_dp = p_ds + R_ds p_dp^ds, R_dp = R_ds R_dp^ds, ω_dp = (R_dp^ds)ᵀ ω_ds,
- *  v_dp = (R_dp^ds)ᵀ (v_ds + ω_ds × p_dp^ds). Euler angles of the result are in (−π, π]. */
+/** DP state (pose in world, velocities in the DP frame) from the DS 12-state
+ *  (docs/decisions.md#docked-pose): p_dp = p_ds + R_ds p_dp^ds, R_dp = R_ds R_dp^ds,
+ *  ω_dp = (R_dp^ds)ᵀ ω_ds, v_dp = (R_dp^ds)ᵀ (v_ds + ω_ds × p_dp^ds). Euler angles of the result
+ *  are in (−π, π]. */
 Vec12 dockedPoseState(const Vec12& x_ds, const Pose& dp_in_ds);
 
 /** World position of a connector (or any body-fixed point) of a vehicle at state x. */
@@ -36,8 +37,9 @@ Vec3 connectorError(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry
 bool isDocked(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry);
 
 /** Shift every Euler angle of each reference by 2πk to be nearest the previous one, starting from
- *  the AUV's current attitude, so that an attitude error never shows a 2π jump (SPEC §4). The
- *  references are columns (12 × N) of states; only rows 3..5 change. */
+ *  the AUV's current attitude, so that an attitude error never shows a 2π jump
+ *  (docs/model.md#docked-pose). The references are columns (12 × N) of states; only rows 3..5
+ *  change. */
 void unwrapReferenceAngles(const Vec3& rpy_now, Eigen::Ref<Eigen::MatrixXd> references);
 
 }  // namespace auv_docking

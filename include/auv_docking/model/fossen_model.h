@@ -1,5 +1,6 @@
 #pragma once
-// The full 6-DOF Fossen model used by the simulator (SPEC §3, thesis (2.5); Fossen 2011 ch. 6-8):
+// The full 6-DOF Fossen model used by the simulator (docs/model.md, thesis (2.5); Fossen 2011
+// ch. 6-8):
 //   M ν̇_r + C_RB(ν_r) ν_r + C_A(ν_r) ν_r + D_L ν_r + D_Q|ν_r| ν_r + g(Θ) = τ + τ_dist,
 //   ν_r = ν − ν_c,  M = M_RB + M_A,
 // with a current that is constant and irrotational in the world frame, v_c^body = Rᵀ v_c^world,

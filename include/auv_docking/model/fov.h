@@ -1,5 +1,6 @@
 #pragma once
-// Camera field-of-view pyramids and the co-visibility constraints (SPEC §5, thesis (4.6)-(4.9)).
+// Camera field-of-view pyramids and the co-visibility constraints (docs/model.md#co-visibility,
+// thesis (4.6)-(4.9)).
 #include <array>
 
 #include "auv_docking/model/kinematics.h"

@@ -1,11 +1,12 @@
 #pragma once
-// Rotations, Euler-rate kinematics and pose composition (SPEC §2, thesis (2.3), (2.4), (2.11)).
+// Rotations, Euler-rate kinematics and pose composition (docs/model.md#conventions, thesis (2.3),
+// (2.4), (2.11)).
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {
 
 /** Body→world rotation R = Rz(ψ)·Ry(θ)·Rx(φ) for Θ = (φ, θ, ψ). (The thesis's printed (2.3) is
- *  its transpose; SPEC §2 decides.) */
+ *  its transpose; docs/decisions.md#conventions decides.) */
 Mat3 rotation(const Vec3& rpy);
 
 /** Partial derivatives ∂R/∂φ, ∂R/∂θ, ∂R/∂ψ. */
@@ -25,7 +26,7 @@ Mat3 eulerRateMatrix(const Vec3& rpy);
 double wrapAngle(double a);
 
 /** The angle a + 2πk nearest to `ref` (used to unwrap reference yaws next to the AUV's yaw so that
- *  an error never shows a 2π jump, SPEC §4). */
+ *  an error never shows a 2π jump, docs/model.md#docked-pose). */
 double unwrapNear(double a, double ref);
 
 /** A pose η = (p, Θ): position of a frame's origin and its ZYX Euler angles in a parent frame. */

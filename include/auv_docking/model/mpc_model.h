@@ -30,8 +30,9 @@ struct MpcModelOptions {
   double damping_smoothing = 0.01;
 };
 
-/** Restoring wrench g(Θ) of (2.7), written for this package's z-up world (SPEC §2):
- *  g = −[f_g + f_b; r_g × f_g + r_b × f_b] with f_g = Rᵀ(0,0,−W), f_b = Rᵀ(0,0,B) in the body frame. */
+/** Restoring wrench g(Θ) of (2.7), written for this package's z-up world
+ *  (docs/model.md#conventions): g = −[f_g + f_b; r_g × f_g + r_b × f_b] with f_g = Rᵀ(0,0,−W),
+ *  f_b = Rᵀ(0,0,B) in the body frame. */
 Vec6 restoringWrench(const VehicleParams& params, const Vec3& rpy);
 
 /** The thesis's model (4.2). */
@@ -86,7 +87,7 @@ class MpcModel {
   Vec6 tau_hat_ = Vec6::Zero();
 };
 
-/** Explicit discretisation of the MPC model over one step dt (SPEC §6, (4.4)). */
+/** Explicit discretisation of the MPC model over one step dt (docs/ocp.md, (4.4)). */
 enum class Integrator { kEuler, kRk4 };
 
 class DiscreteModel {

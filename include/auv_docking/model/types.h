@@ -1,5 +1,5 @@
 #pragma once
-// Basic Eigen types and the state layout shared by the whole core (SPEC §2).
+// Basic Eigen types and the state layout shared by the whole core (docs/model.md#conventions).
 #include <Eigen/Dense>
 
 namespace auv_docking {

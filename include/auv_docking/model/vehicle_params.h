@@ -1,5 +1,5 @@
 #pragma once
-// Vehicle parameters (SPEC §3, thesis Table 5.1). Filled from config/bluerov2_heavy.yaml.
+// Vehicle parameters (docs/model.md, thesis Table 5.1). Filled from config/bluerov2_heavy.yaml.
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {
@@ -11,7 +11,7 @@ struct VehicleParams {
   Vec3 inertia = Vec3(0.16, 0.16, 0.16);
   /** Diagonal added mass (surge, sway, heave [kg], roll, pitch, yaw [kg·m²]). */
   Vec6 added_mass = (Vec6() << 5.5, 12.7, 14.6, 0.12, 0.12, 0.12).finished();
-  /** Diagonal linear damping D_L, positive (SPEC §3 decision) [N·s/m, N·m·s/rad]. */
+  /** Diagonal linear damping D_L, positive (docs/decisions.md#vehicle-model) [N·s/m, N·m·s/rad]. */
   Vec6 linear_damping = (Vec6() << 4.03, 6.22, 5.18, 0.07, 0.07, 0.07).finished();
   /** Diagonal quadratic damping D_Q, positive; simulator only [N·s²/m², N·m·s²/rad²]. */
   Vec6 quadratic_damping = (Vec6() << 18.18, 21.66, 36.99, 1.55, 1.55, 1.55).finished();
@@ -41,7 +41,7 @@ struct VehicleParams {
   /** Diagonal of M = M_RB + M_A. */
   Vec6 totalMassDiagonal() const { return rigidBodyDiagonal() + added_mass; }
 
-  /** The BlueROV2 Heavy TCM of SPEC §3. */
+  /** The BlueROV2 Heavy TCM of docs/model.md. */
   static Mat6x8 defaultTcm() {
     Mat6x8 t;
     t << 0.866, 0.866, -0.866, -0.866, 0.0, 0.0, 0.0, 0.0,        //

@@ -1,10 +1,10 @@
 #pragma once
-// The docking OCP of docs/ocp.md as an Ipopt TNLP (SPEC §5, §6): multiple shooting with x_0 fixed,
-// held inputs eliminated, DS-FOV and AUV-FOV rows (hard or soft with L1 slacks), exact Hessian.
-// The TNLP only maps the OCP to Ipopt's arrays; the model and FOV derivatives live in model/.
-// Dimensions and sparsity depend only on the settings and are built once in the constructor; the
-// per-solve data (x0, references, DS pyramids, guess) is set between solves, so one object is
-// reused with IpoptApplication::ReOptimizeTNLP.
+// The docking OCP of docs/ocp.md as an Ipopt TNLP (co-visibility: docs/model.md#co-visibility):
+// multiple shooting with x_0 fixed, held inputs eliminated, DS-FOV and AUV-FOV rows (hard or soft
+// with L1 slacks), exact Hessian. The TNLP only maps the OCP to Ipopt's arrays; the model and FOV
+// derivatives live in model/. Dimensions and sparsity depend only on the settings and are built
+// once in the constructor; the per-solve data (x0, references, DS pyramids, guess) is set between
+// solves, so one object is reused with IpoptApplication::ReOptimizeTNLP.
 #include <IpTNLP.hpp>
 
 #include <array>

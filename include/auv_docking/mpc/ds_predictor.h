@@ -1,5 +1,5 @@
 #pragma once
-// Docking-station motion predictors (SPEC §6 pipeline step 3, thesis (3.2)-(3.3)). ROS-free.
+// Docking-station motion predictors (docs/ocp.md#pipeline step 3, thesis (3.2)-(3.3)). ROS-free.
 #include <deque>
 #include <memory>
 #include <string>
@@ -50,7 +50,8 @@ struct PredictorSettings {
   double max_sample_gap = 0.2;
 };
 
-/** The DS is the same vehicle as the AUV with no thrusters (SPEC §3): `ds_model` is its MPC model. */
+/** The DS is the same vehicle as the AUV with no thrusters (docs/model.md): `ds_model` is its MPC
+ *  model. */
 std::unique_ptr<DsPredictor> makePredictor(const PredictorSettings& settings, const MpcModel& ds_model);
 
 }  // namespace auv_docking

@@ -1,8 +1,9 @@
 #pragma once
-// In-process closed-loop plant on the MPC's own model (SPEC §8 "a closed loop on the MPC's own
-// model"): the AUV is the MPC model (4.2) integrated with RK4 at a small step under the commanded
-// thrust, the DS the same vehicle with no thrusters, pushed by a world-frame disturbance wrench.
-// Used by the closed-loop tests and bench_nmpc; the ODE simulator (sim/) is the richer plant.
+// In-process closed-loop plant on the MPC's own model (docs/scenarios.md#targets: "a closed loop on
+// the MPC's own model"): the AUV is the MPC model (4.2) integrated with RK4 at a small step under
+// the commanded thrust, the DS the same vehicle with no thrusters, pushed by a world-frame
+// disturbance wrench. Used by the closed-loop tests and bench_nmpc; the ODE simulator (sim/) is the
+// richer plant.
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/mpc_model.h"

@@ -1,7 +1,7 @@
 #pragma once
-// The docking NMPC loop (SPEC §6 pipeline, Fig. 4.1): predict the DS, build DP references, solve the
-// OCP of docs/ocp.md with Ipopt, return u_0 and keep the shifted solution as the next guess.
-// ROS-free. (API contract; mpc_settings.h holds MpcSettings and its loader.)
+// The docking NMPC loop (docs/ocp.md#pipeline, Fig. 4.1): predict the DS, build DP references,
+// solve the OCP of docs/ocp.md with Ipopt, return u_0 and keep the shifted solution as the next
+// guess. ROS-free. (mpc_settings.h holds MpcSettings and its loader.)
 #include <memory>
 #include <string>
 #include <vector>
@@ -76,7 +76,7 @@ class MpcController {
 
   const MpcSettings& settings() const;
 
-  /** The DP of the AUV body frame in the DS frame, η_dp^ds (SPEC §4). */
+  /** The DP of the AUV body frame in the DS frame, η_dp^ds (docs/model.md#docked-pose). */
   const Pose& dockedPoseInDs() const;
 
  private:

@@ -1,5 +1,6 @@
 #pragma once
-// Settings of the docking NMPC (SPEC §5, §6, §8) and their strict loader (config/mpc.yaml).
+// Settings of the docking NMPC (docs/model.md#co-visibility, docs/ocp.md,
+// docs/scenarios.md#targets) and their strict loader (config/mpc.yaml).
 #include <string>
 #include <vector>
 
@@ -52,13 +53,15 @@ struct MpcSettings {
    *  faster at ph = 25, ch = 15. */
   bool held_input_copies = true;
 
-  /** Q of (4.3) B: stage state weights [1/m², 1/rad², s²/m², s²/rad²]; SPEC §6 decision. */
+  /** Q of (4.3) B: stage state weights [1/m², 1/rad², s²/m², s²/rad²];
+   *  docs/decisions.md#optimal-control-problem. */
   Vec12 q_diag = (Vec12() << 1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0).finished();
   /** Q_t of (4.3) A: terminal state weights (same units as q_diag). */
   Vec12 qt_diag = (Vec12() << 0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4).finished();
   /** S of (4.3) C: weights of the input increments u_{i+1} − u_i [1/N²]. */
   Vec8 s_diag = Vec8::Ones();
-  /** ε of the regulariser ε Σ u_iᵀu_i over all ph steps (SPEC §6 decision) [1/N²]. */
+  /** ε of the regulariser ε Σ u_iᵀu_i over all ph steps (docs/decisions.md#optimal-control-problem)
+   *  [1/N²]. */
   double input_weight = 1e-6;
 
   /** DS-FOV constraint: the AUV centre inside the DS camera pyramid at every step (4.9). */

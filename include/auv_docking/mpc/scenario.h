@@ -1,7 +1,7 @@
 #pragma once
-// Scenario files (config/scenarios/*.yaml, SPEC §7): initial states, the DS disturbance profile, the
-// scenario's MPC overrides of config/mpc.yaml and the run's end conditions. Shared by the simulator,
-// disturbance and MPC nodes so that all three read one file the same way. ROS-free.
+// Scenario files (config/scenarios/*.yaml, docs/scenarios.md): initial states, the DS disturbance
+// profile, the scenario's MPC overrides of config/mpc.yaml and the run's end conditions. Shared by
+// the simulator, disturbance and MPC nodes so that all three read one file the same way. ROS-free.
 #include <optional>
 #include <string>
 

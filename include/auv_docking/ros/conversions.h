@@ -41,7 +41,7 @@ nav_msgs::Path statesToPath(const Eigen::MatrixXd& states, const ros::Time& stam
                             int first_offset, const std::string& frame);
 
 /** A world FOV pyramid as a message: base vertices moved from unit depth to `depth`, margin and
- *  violated flag of the observed point (SPEC §5, (4.6)–(4.9)). */
+ *  violated flag of the observed point (docs/model.md#co-visibility, (4.6)–(4.9)). */
 VehicleFovPyramid pyramidToMsg(const FovPyramid& pyramid, double depth,
                         const std::string& vehicle, const std::string& observed,
                         const Vec3& observed_point);

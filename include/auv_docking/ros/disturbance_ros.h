@@ -1,7 +1,8 @@
 #pragma once
-// disturbance_node: the scenario's DS disturbance profile (SPEC §7). On every DS odometry it updates
-// the DisturbanceProfile and publishes the world wrench on ds/disturbance and the current on
-// ocean_current, stamped with the odometry's stamp (the lockstep simulator waits for that stamp).
+// disturbance_node: the scenario's DS disturbance profile (docs/scenarios.md). On every DS odometry
+// it updates the DisturbanceProfile and publishes the world wrench on ds/disturbance and the
+// current on ocean_current, stamped with the odometry's stamp (the lockstep simulator waits for
+// that stamp).
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 

@@ -1,10 +1,10 @@
 #pragma once
-// mpc_node: a thin wrapper of MpcController (SPEC §6 pipeline). It pairs the AUV and DS odometries
-// of one stamp, runs one MPC step per control period (dt of the settings), and publishes the thrust
-// command (a ThrusterCommand stamped with the odometry it used), the predicted AUV and DP paths,
-// the FOV pyramids, the docking status and the solver diagnostics. Non-finite odometry is rejected
-// (throttled error naming the topic); odometry older than ~odom_timeout makes it command zero
-// thrust (and warn).
+// mpc_node: a thin wrapper of MpcController (docs/ocp.md#pipeline). It pairs the AUV and DS
+// odometries of one stamp, runs one MPC step per control period (dt of the settings), and publishes
+// the thrust command (a ThrusterCommand stamped with the odometry it used), the predicted AUV and
+// DP paths, the FOV pyramids, the docking status and the solver diagnostics. Non-finite odometry is
+// rejected (throttled error naming the topic); odometry older than ~odom_timeout makes it command
+// zero thrust (and warn).
 #include <geometry_msgs/WrenchStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>

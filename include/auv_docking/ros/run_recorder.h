@@ -1,8 +1,8 @@
 #pragma once
-// Ground-truth monitor of one docking run (SPEC §7, §8): the docking, settle and co-visibility
-// figures (DockingMetricsTracker, model/docking_metrics.h: the same code and definitions as the
-// in-process closed loop), solve-time statistics, safety counters, and the result JSON +
-// per-period CSV. ROS-free, so the in-process campaigns can use it too.
+// Ground-truth monitor of one docking run (docs/scenarios.md): the docking, settle and
+// co-visibility figures (DockingMetricsTracker, model/docking_metrics.h: the same code and
+// definitions as the in-process closed loop), solve-time statistics, safety counters, and the
+// result JSON + per-period CSV. ROS-free, so the in-process campaigns can use it too.
 #include <limits>
 #include <map>
 #include <string>
@@ -21,7 +21,7 @@ struct RunSample {
   double t = 0.0;
   Vec12 x_auv = Vec12::Zero();
   Vec12 x_ds = Vec12::Zero();
-  /** Docked-pose reference (DP state of the true DS, SPEC §4). */
+  /** Docked-pose reference (DP state of the true DS, docs/model.md#docked-pose). */
   Vec12 x_dp = Vec12::Zero();
   /** Thrust command in effect [N]. */
   Vec8 command = Vec8::Zero();

@@ -1,7 +1,7 @@
 #pragma once
 // simulator_node: owns the UnderwaterSimulator, publishes /clock, odometry and TF of both vehicles,
 // applies /auv/thrust_cmd, /ds/disturbance and /ocean_current, and monitors the run (ground-truth
-// docking, solve times, safety counters) into the result JSON + CSV (SIL issue, SPEC §7, §8).
+// docking, solve times, safety counters) into the result JSON + CSV (docs/scenarios.md#metrics).
 //
 // Pacing (~real_time_factor):
 //   > 0  the simulated clock runs at that multiple of wall time, in chunks of ~clock_step; odometry

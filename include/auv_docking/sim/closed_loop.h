@@ -1,5 +1,5 @@
 #pragma once
-// In-process closed-loop docking episode (SPEC §7, §8): the UnderwaterSimulator (full Fossen
+// In-process closed-loop docking episode (docs/scenarios.md): the UnderwaterSimulator (full Fossen
 // model) as the plant, a DisturbanceProfile pushing the DS, noisy and delayed odometry of both
 // vehicles, and any controller called once per control period, all in lockstep in one thread with
 // no ROS. The ground-truth docking, settle and co-visibility figures come from
@@ -45,8 +45,8 @@ class EpisodeController {
                                 const Vec12& x_ds_measured) = 0;
 };
 
-/** Odometry imperfections (beyond the thesis, SPEC §7): white Gaussian noise on every state
- *  component of each odometry sample, and a constant transport delay (a FIFO of samples). */
+/** Odometry imperfections (beyond the thesis, docs/scenarios.md): white Gaussian noise on every
+ *  state component of each odometry sample, and a constant transport delay (a FIFO of samples). */
 struct OdometryNoiseSettings {
   /** σ of the position noise, per axis [m]. */
   double position_sigma = 0.0;
@@ -133,7 +133,7 @@ struct EpisodeResult {
   std::vector<EpisodeSample> trajectory;
 };
 
-/** Run one episode from the given initial states (SPEC §7, §8). Throws ConfigError for bad
+/** Run one episode from the given initial states (docs/scenarios.md). Throws ConfigError for bad
  *  settings (naming the field and the value); a controller exception ends the episode with
  *  end_reason "controller_exception" instead of propagating. */
 EpisodeResult runEpisode(const EpisodeSettings& settings, const VehicleConfig& auv,

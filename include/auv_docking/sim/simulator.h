@@ -1,6 +1,6 @@
 #pragma once
-// Underwater rigid-body simulator on ODE (SPEC §3): the AUV and the DS as ODE bodies, the full
-// Fossen hydrodynamics applied as body wrenches every internal step. ROS-free. (API contract.)
+// Underwater rigid-body simulator on ODE (docs/model.md): the AUV and the DS as ODE bodies, the
+// full Fossen hydrodynamics applied as body wrenches every internal step. ROS-free.
 //
 // Scheme (no one-step-late added mass): the full model (2.5),
 //   (M_RB + M_A) ν̇ + C_RB(ν_r) ν_r + C_A(ν_r) ν_r + D_L ν_r + D_Q|ν_r| ν_r + g(Θ) = τ,
@@ -68,7 +68,7 @@ class UnderwaterSimulator {
   /** Thrust actually applied (after saturation and lag) [N]. */
   Vec8 appliedThrust() const;
 
-  // --- additions beyond the contract -------------------------------------------------------
+  // --- extras beyond the core API -------------------------------------------------------
   /** Extra world-frame wrench on the AUV (at its body origin) [N, N·m]; zero by default. */
   void setAuvDisturbance(const Vec6& wrench_world);
   /** The commanded thrust after saturation (what the lag tracks) [N]. */

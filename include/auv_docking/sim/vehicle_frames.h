@@ -12,7 +12,7 @@ struct VehicleFrames {
   /** Docking connector frame in the world (η_ac or η_dc composed with the body pose, (2.4)). */
   Pose connector;
   /** Camera frame in the world: at the camera position, axes parallel to the body (looks along
-   *  its +x, SPEC §5). */
+   *  its +x, docs/model.md#co-visibility). */
   Pose camera;
 };
 

@@ -1,5 +1,5 @@
 #pragma once
-// Wall-clock pacing of a simulation run at a real-time factor (simulator_node, SIL issue), ROS-free
+// Wall-clock pacing of a simulation run at a real-time factor (simulator_node), ROS-free
 // so that its stall handling is unit-tested with a scripted clock.
 //
 // The simulated clock advances in chunks; chunk k ends at wall time origin + Σ dt_wall. When the
