@@ -66,3 +66,57 @@ vehicle:
     # Docked when the connectors are closer than this on each of x, y and z [m]. Thesis §6.1:
     # 4 cm. In (0, 1].
     dock_tolerance: 0.04
+
+  # Physical docking (beyond the thesis; docs/physical_docking.md): the collision shapes, the
+  # contact model and the latch, used by the simulator when a scenario sets
+  # physical_docking: true. The AUV uses its hull and probe; the DS its hull, receptacle, contact
+  # and latch settings.
+  collision:
+    # Hull box edge lengths along body x, y, z [m]: BlueROV2 Heavy, about 0.46 × 0.58 × 0.25 m.
+    hull_size: [0.46, 0.58, 0.25]
+    # Centre of the hull box in the body frame [m].
+    hull_center: [0.0, 0.0, 0.0]
+    # Radius of the probe [m]: a capsule along body x from the hull face to the AUV connector
+    # (docking.auv_connector_in_auv), its rounded tip at the connector. Smaller than
+    # receptacle.throat_radius.
+    probe_radius: 0.015
+    # The funnel at the DS connector (docking.ds_connector_in_ds, the throat); its axis is body x
+    # through the connector and it opens away from the hull, toward the approaching AUV.
+    receptacle:
+      # Inner radius at the mouth [m]. In (throat_radius, 1].
+      mouth_radius: 0.12
+      # Inner radius at the throat [m]: the probe's clearance is throat_radius − probe_radius.
+      throat_radius: 0.025
+      # Axial length from the throat to the mouth [m]. In (0, 2].
+      length: 0.15
+      # Wall thickness [m]. In (0, 0.2].
+      wall_thickness: 0.01
+      # Number of flat staves that make up the cone. Integer in [6, 64].
+      segments: 16
+      # Edge of the square seat from the hull face to the throat; its face at the DS connector
+      # stops the probe [m]. Wider than the throat.
+      seat_width: 0.06
+    # Contact between the vehicles (ODE contact joints, both bodies pushed).
+    contact:
+      # Coulomb friction coefficient μ (ODE mu). In [0, 10].
+      friction: 0.3
+      # Coefficient of restitution (ODE bounce). In [0, 1].
+      restitution: 0.3
+      # Normal approach speed below which a contact does not bounce (ODE bounce_vel) [m/s].
+      restitution_min_speed: 0.01
+      # Contact stiffness per metre of penetration [N/m]; with the damping it sets ODE's
+      # per-step ERP and CFM (a compliant contact, stable at any step). In (0, 1e9].
+      stiffness: 100000.0
+      # Contact damping [N·s/m]. In [0, 1e9].
+      damping: 200.0
+    # The latch at the throat: a fixed joint locks the vehicles when the probe tip (the AUV
+    # connector) enters the latch sphere around the DS connector slowly enough and aligned.
+    latch:
+      # Radius of the latch sphere [m]. In (0, 1].
+      radius: 0.015
+      # Largest relative speed of the connectors at which the latch catches [m/s]; a faster
+      # entry trips past it (no latch until the tip has left the sphere). In (0, 10].
+      speed: 0.3
+      # Largest attitude error w.r.t. the docked attitude (yaw, pitch and roll together) [deg].
+      # In (0, 180].
+      angle_deg: 10.0

@@ -36,6 +36,11 @@ scenario:
     predict: true
     ds_fov: true
     auv_fov: true
+  # Physical docking (docs/physical_docking.md): the hulls, the AUV's probe and the DS's funnel
+  # collide (ODE contacts; the DS is pushed when hit) and a latch locks the probe in the throat.
+  # The result reports the latch beside the thesis's 4 cm criterion. false: the contact-free
+  # simulation, where the vehicles pass through each other.
+  physical_docking: true
   run:
     # Simulated time after which the run ends undocked [s] (the thesis docked within 7.5 s).
     timeout: 20.0

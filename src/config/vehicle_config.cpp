@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace auv_docking {
 
@@ -80,6 +81,79 @@ DockingGeometry parseDocking(YamlMap map) {
   return docking;
 }
 
+ReceptacleGeometry parseReceptacle(YamlMap map) {
+  ReceptacleGeometry r;
+  r.mouth_radius = positive(map, "mouth_radius", 1.0);
+  r.throat_radius = positive(map, "throat_radius", 1.0);
+  if (!(r.throat_radius < r.mouth_radius))
+    map.fail("throat_radius", "must be smaller than mouth_radius (" + formatNumber(r.mouth_radius) +
+                                  "), got " + formatNumber(r.throat_radius));
+  r.length = positive(map, "length", 2.0);
+  r.wall_thickness = positive(map, "wall_thickness", 0.2);
+  r.segments = map.getInt("segments", 6, 64);
+  r.seat_width = positive(map, "seat_width", 1.0);
+  if (!(r.seat_width > 2.0 * r.throat_radius))
+    map.fail("seat_width", "must exceed the throat diameter (" + formatNumber(2.0 * r.throat_radius) +
+                               ") so that the seat closes the throat, got " + formatNumber(r.seat_width));
+  map.finish();
+  return r;
+}
+
+ContactSettings parseContact(YamlMap map) {
+  ContactSettings c;
+  c.friction = map.getDouble("friction", 0.0, 10.0);
+  c.restitution = map.getDouble("restitution", 0.0, 1.0);
+  c.restitution_min_speed = map.getDouble("restitution_min_speed", 0.0, 10.0);
+  c.stiffness = positive(map, "stiffness", 1e9);
+  c.damping = map.getDouble("damping", 0.0, 1e9);
+  map.finish();
+  return c;
+}
+
+LatchSettings parseLatch(YamlMap map) {
+  LatchSettings l;
+  l.radius = positive(map, "radius", 1.0);
+  l.speed = positive(map, "speed", 10.0);
+  const double deg = map.getDouble("angle_deg");
+  if (!(deg > 0.0 && deg <= 180.0))
+    map.fail("angle_deg", "must be in (0, 180] degrees, got " + formatNumber(deg));
+  l.angle = deg * kDegToRad;
+  map.finish();
+  return l;
+}
+
+/** The collision map, checked against the connectors: the probe must stand out of the hull up to
+ *  the AUV connector and fit into the throat, and the funnel must sit beyond a hull face. */
+CollisionConfig parseCollision(YamlMap map, const DockingGeometry& docking) {
+  CollisionConfig c;
+  CollisionGeometry& g = c.geometry;
+  g.hull_size = positiveVector(map, "hull_size", 3);
+  g.hull_center = map.getVector("hull_center", 3, -10.0, 10.0);
+  g.probe_radius = positive(map, "probe_radius", 0.5);
+  g.receptacle = parseReceptacle(map.getMap("receptacle"));
+  if (!(g.probe_radius < g.receptacle.throat_radius))
+    map.fail("probe_radius", "must be smaller than receptacle.throat_radius (" +
+                                 formatNumber(g.receptacle.throat_radius) +
+                                 ": the probe must fit into the throat), got " +
+                                 formatNumber(g.probe_radius));
+  try {
+    probeCapsule(g, docking.auv_connector_in_auv.p);
+  } catch (const std::invalid_argument& e) {
+    map.fail("hull_size", std::string("the probe cannot be built to docking.auv_connector_in_auv: ") +
+                                 e.what());
+  }
+  try {
+    funnelAxis(g, docking.ds_connector_in_ds.p);
+  } catch (const std::invalid_argument& e) {
+    map.fail("hull_size", std::string("the funnel cannot be built at docking.ds_connector_in_ds: ") +
+                               e.what());
+  }
+  c.contact = parseContact(map.getMap("contact"));
+  c.latch = parseLatch(map.getMap("latch"));
+  map.finish();
+  return c;
+}
+
 }  // namespace
 
 VehicleConfig parseVehicleConfig(YamlMap map) {
@@ -114,6 +188,7 @@ VehicleConfig parseVehicleConfig(YamlMap map) {
 
   config.camera = parseCamera(map.getMap("camera"));
   config.docking = parseDocking(map.getMap("docking"));
+  config.collision = parseCollision(map.getMap("collision"), config.docking);
   map.finish();
   return config;
 }

@@ -120,6 +120,7 @@ ScenarioConfig parseScenario(YamlMap map) {
   c.disturbance = parseDisturbanceSettings(map.getMap("disturbance"));
   c.mpc = parseMpcOverrides(map.getMap("mpc"));
   c.run = parseRunSettings(map.getMap("run"));
+  c.physical_docking = map.getBool("physical_docking");
   map.finish();
   return c;
 }

@@ -171,4 +171,57 @@ VehicleFovPyramid pyramidToMsg(const FovPyramid& pyramid, double depth, const st
   return m;
 }
 
+PhysicalDocking physicalDockingToMsg(const VehicleConfig& auv, const VehicleConfig& ds,
+                                     const Vec12& x_auv, const Vec12& x_ds,
+                                     const ContactReport& report,
+                                     const std::vector<ContactPoint>& contacts,
+                                     const ros::Time& stamp, const std::string& frame) {
+  PhysicalDocking m;
+  m.header.stamp = stamp;
+  m.header.frame_id = frame;
+  m.latched = report.latched;
+  m.latch_time = report.latch_time;
+  m.contact_episodes = report.contact_episodes;
+  m.impact_speed = report.impact_speed;
+  m.peak_contact_force = report.peak_contact_force;
+  auto point = [](const Vec3& p) {
+    geometry_msgs::Point q;
+    q.x = p(0);
+    q.y = p(1);
+    q.z = p(2);
+    return q;
+  };
+  for (const ContactPoint& c : contacts) {
+    m.contact_points.push_back(point(c.position));
+    geometry_msgs::Vector3 n;
+    n.x = c.normal(0);
+    n.y = c.normal(1);
+    n.z = c.normal(2);
+    m.contact_normals.push_back(n);
+    m.contact_forces.push_back(c.normal_force);
+  }
+  const Pose ds_pose = poseOf(x_ds), auv_pose = poseOf(x_auv);
+  for (const BoxShape& b : receptacleBoxes(ds.collision.geometry, ds.docking.ds_connector_in_ds.p)) {
+    Eigen::Quaterniond q(Mat3(ds_pose.R() * b.R));
+    q.normalize();
+    geometry_msgs::Pose pose;
+    pose.position = point(ds_pose.p + ds_pose.R() * b.center);
+    pose.orientation.w = q.w();
+    pose.orientation.x = q.x();
+    pose.orientation.y = q.y();
+    pose.orientation.z = q.z();
+    m.receptacle_boxes.push_back(pose);
+    geometry_msgs::Vector3 size;
+    size.x = b.size(0);
+    size.y = b.size(1);
+    size.z = b.size(2);
+    m.receptacle_box_sizes.push_back(size);
+  }
+  const CapsuleShape probe = probeCapsule(auv.collision.geometry, auv.docking.auv_connector_in_auv.p);
+  m.probe_start = point(auv_pose.p + auv_pose.R() * probe.a);
+  m.probe_end = point(auv_pose.p + auv_pose.R() * probe.b);
+  m.probe_radius = probe.radius;
+  return m;
+}
+
 }  // namespace auv_docking

@@ -10,6 +10,7 @@
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/kinematics.h"
+#include "auv_docking/sim/closed_loop.h"
 
 namespace auv_docking {
 
@@ -71,6 +72,8 @@ const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec1
   s.command = command;
   s.applied = applied;
   s.docking = dockingMetrics(x_auv, x_ds, auv_.docking);
+  s.in_contact = contact_.in_contact;
+  s.latched = contact_.latched;
   if (s.docking.docked && !docked_) {
     docked_ = true;
     docking_time_ = t;
@@ -124,6 +127,9 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
      << (have ? vec(at_docking_.connector_error) : std::string("null")) << ",\n";
   os << "  \"attitude_error_rad\": " << num(have ? at_docking_.attitude_error : nan) << ",\n";
   os << "  \"relative_speed_mps\": " << num(have ? at_docking_.relative_speed : nan) << ",\n";
+  // The physical criterion beside the thesis's (null when the run had no contacts simulated).
+  os << "  \"physical_docking\": " << (physical_ ? contactReportJson(contact_) : std::string("null"))
+     << ",\n";
   double mean = nan;
   if (!solve_ms_.empty()) {
     mean = 0.0;
@@ -317,7 +323,7 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
   }
   for (int i = 1; i <= kNu; ++i) out << ",cmd_" << i;
   for (int i = 1; i <= kNu; ++i) out << ",thrust_" << i;
-  out << ",connector_dx,connector_dy,connector_dz,docked\n";
+  out << ",connector_dx,connector_dy,connector_dz,docked,contact,latched\n";
   out << std::setprecision(9);
   for (const RunSample& s : samples_) {
     out << s.t;
@@ -327,7 +333,8 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
     for (int i = 0; i < kNu; ++i) out << "," << s.command(i);
     for (int i = 0; i < kNu; ++i) out << "," << s.applied(i);
     out << "," << s.docking.connector_error(0) << "," << s.docking.connector_error(1) << ","
-        << s.docking.connector_error(2) << "," << (s.docking.docked ? 1 : 0) << "\n";
+        << s.docking.connector_error(2) << "," << (s.docking.docked ? 1 : 0) << ","
+        << (s.in_contact ? 1 : 0) << "," << (s.latched ? 1 : 0) << "\n";
   }
   return true;
 }

@@ -63,6 +63,7 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
 
   SimSettings sim_settings;
   sim_settings.step = doubleParam(pnh_, "sim_step", sim_settings.step, 1e-5, 0.1);
+  sim_settings.physical_docking = scenario_.physical_docking;
   sim_ = std::make_unique<UnderwaterSimulator>(sim_settings, vehicle_, vehicle_, scenario_.x_auv0,
                                                scenario_.x_ds0);
   recorder_ = std::make_unique<RunRecorder>(vehicle_, scenario_.name, mpc_.predict);
@@ -72,6 +73,7 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   auv_odom_pub_ = nh_.advertise<nav_msgs::Odometry>("auv/odom", 10);
   ds_odom_pub_ = nh_.advertise<nav_msgs::Odometry>("ds/odom", 10);
   status_pub_ = nh_.advertise<DockingStatus>("sim/docking_status", 10);
+  if (scenario_.physical_docking) physical_pub_ = nh_.advertise<PhysicalDocking>("sim/physical_docking", 10);
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   thrust_sub_ = nh_.subscribe("auv/thrust_cmd", 10, &SimulatorNode::thrustCallback, this, hints);
   disturbance_sub_ =
@@ -198,6 +200,11 @@ void SimulatorNode::publishState(bool record) {
       transformMsg(poseOf(x_ds), stamp, world_frame_, ds_frame_)});
   if (!record) return;
   recorder_->addSteal(stamp.toSec(), cpuStealSeconds());
+  if (scenario_.physical_docking) {
+    recorder_->setContactReport(sim_->contactReport());
+    physical_pub_.publish(physicalDockingToMsg(vehicle_, vehicle_, x_auv, x_ds, sim_->contactReport(),
+                                               sim_->contactPoints(), stamp, world_frame_));
+  }
   const RunSample& s = recorder_->addSample(stamp.toSec(), x_auv, x_ds, command_, sim_->appliedThrust());
   DockingStatus st;
   st.header.stamp = stamp;

@@ -47,6 +47,12 @@ DockingDisplay::DockingDisplay() {
       QString::fromStdString(ros::message_traits::datatype<DockingStatus>()),
       "auv_docking/DockingStatus: switches everything to the docked colour.", this,
       SLOT(updateTopics()));
+  physical_topic_ = new rviz::RosTopicProperty(
+      "Physical Docking Topic", "/sim/physical_docking",
+      QString::fromStdString(ros::message_traits::datatype<PhysicalDocking>()),
+      "auv_docking/PhysicalDocking: the DS's funnel, the AUV's probe, the contact points and the "
+      "latch (published by the simulator when the scenario has physical_docking: true).",
+      this, SLOT(updateTopics()));
   const char* path_defaults[kNumPaths] = {"/mpc/predicted_auv_path", "/mpc/predicted_dp_path",
                                           "/mpc/predicted_ds_path"};
   const char* path_help[kNumPaths] = {"The AUV trajectory predicted by the MPC.",
@@ -125,6 +131,19 @@ DockingDisplay::DockingDisplay() {
                                            this, SLOT(updateAppearance()));
   vehicle_alpha_->setMin(0.0f);
   vehicle_alpha_->setMax(1.0f);
+  show_physical_ = new rviz::BoolProperty(
+      "Show Physical Docking", true,
+      "The funnel and probe in the vehicle colours, amber while they touch, in the docked colour "
+      "once latched; the contact points as spheres.",
+      this, SLOT(updateGeometry()));
+  contact_colour_ = new rviz::ColorProperty("Contact Colour", QColor(255, 170, 0),
+                                            "Funnel and probe while the vehicles touch, and the "
+                                            "contact points.",
+                                            show_physical_, SLOT(updateAppearance()), this);
+  contact_size_ = new rviz::FloatProperty("Contact Point Size", 0.03f,
+                                          "Diameter of the contact-point spheres [m].",
+                                          show_physical_, SLOT(updateGeometry()), this);
+  contact_size_->setMin(0.001f);
   const char* body_defaults[2] = {"auv/base_link", "ds/base_link"};
   const char* connector_defaults[2] = {"auv/connector", "ds/connector"};
   for (int v = 0; v < 2; ++v) {
@@ -154,6 +173,8 @@ void DockingDisplay::onInitialize() {
   for (int i = 0; i < kNumPaths; ++i) {
     paths_[i] = std::make_unique<PathVisual>(scene_manager_, scene_node_);
   }
+  physical_ = std::make_unique<PhysicalDockingVisual>(scene_manager_, scene_node_);
+  physical_->setVisible(false);
   updateAppearance();
 }
 
@@ -171,6 +192,7 @@ void DockingDisplay::reset() {
   rviz::Display::reset();
   last_fov_.reset();
   last_status_.reset();
+  last_physical_.reset();
   for (auto& p : last_path_) p.reset();
   fov_count_ = 0;
   updateGeometry();
@@ -207,6 +229,9 @@ void DockingDisplay::subscribe() {
   status_sub_ = sub(status_topic_, "Status Topic", [this](const std::string& t) {
     return update_nh_.subscribe(t, 2, &DockingDisplay::statusCallback, this);
   });
+  physical_sub_ = sub(physical_topic_, "Physical Docking Topic", [this](const std::string& t) {
+    return update_nh_.subscribe(t, 2, &DockingDisplay::physicalCallback, this);
+  });
   for (int i = 0; i < kNumPaths; ++i) {
     path_subs_[i] = sub(path_topics_[i], QString(kPathName[i]), [this, i](const std::string& t) {
       return update_nh_.subscribe<nav_msgs::Path>(
@@ -218,6 +243,7 @@ void DockingDisplay::subscribe() {
 void DockingDisplay::unsubscribe() {
   fov_sub_.shutdown();
   status_sub_.shutdown();
+  physical_sub_.shutdown();
   for (auto& s : path_subs_) s.shutdown();
 }
 
@@ -242,6 +268,23 @@ void DockingDisplay::statusCallback(const DockingStatus::ConstPtr& msg) {
             QString(msg->docked ? "docked" : (msg->docked_once ? "docked before" : "not docked")) +
                 QString(", connector distance %1 m").arg(msg->connector_distance, 0, 'f', 3));
   updateAppearance();
+}
+
+void DockingDisplay::physicalCallback(const PhysicalDocking::ConstPtr& msg) {
+  const std::string error = physicalDockingError(*msg);
+  if (!error.empty()) {
+    setStatus(StatusProperty::Error, "Physical Docking Topic",
+              QString::fromStdString("Invalid physical docking message: " + error));
+    last_physical_.reset();
+  } else {
+    setStatus(StatusProperty::Ok, "Physical Docking Topic",
+              msg->latched ? QString("latched at %1 s").arg(msg->latch_time, 0, 'f', 2)
+                           : QString("not latched, %1 contact points, %2 contact episodes")
+                                 .arg(static_cast<int>(msg->contact_points.size()))
+                                 .arg(msg->contact_episodes));
+    last_physical_ = msg;
+  }
+  updateGeometry();
 }
 
 void DockingDisplay::pathCallback(int index, const nav_msgs::Path::ConstPtr& msg) {
@@ -288,6 +331,9 @@ void DockingDisplay::updateGeometry() {
     paths_[i]->setVisible(show);
     if (show) paths_[i]->setPoints(pathPoints(*last_path_[i]), path_width_->getFloat());
   }
+  const bool show_physical = static_cast<bool>(last_physical_) && show_physical_->getBool();
+  physical_->setVisible(show_physical);
+  if (show_physical) physical_->setGeometry(*last_physical_, contact_size_->getFloat());
   updateAppearance();
 }
 
@@ -311,6 +357,14 @@ void DockingDisplay::updateAppearance() {
   for (int v = 0; v < 2; ++v) {
     vehicles_[v]->setHullColour(connectorColour(c, kVehicleId[v], false, vehicle_alpha));
     vehicles_[v]->setConnectorColour(connectorColour(c, kVehicleId[v], docked, vehicle_alpha));
+  }
+  if (last_physical_) {
+    const Rgba contact = toRgba(contact_colour_->getColor(), 1.0f);
+    const bool latched = last_physical_->latched;
+    const bool touching = !last_physical_->contact_points.empty();
+    physical_->setColours(receptacleColour(c, contact, latched, touching, false, vehicle_alpha),
+                          receptacleColour(c, contact, latched, touching, true, vehicle_alpha),
+                          contact);
   }
 }
 
@@ -363,6 +417,9 @@ void DockingDisplay::update(float /*wall_dt*/, float /*ros_dt*/) {
       paths_[i]->setFramePose(p, q);
     }
   }
+  if (last_physical_ && frameToFixed(last_physical_->header.frame_id, "Physical Docking Frame", &p, &q)) {
+    physical_->setFramePose(p, q);
+  }
   updateVehicles();
 }
 
@@ -370,6 +427,7 @@ void DockingDisplay::clearVisuals() {
   for (auto& p : pyramids_) p.reset();
   for (auto& p : paths_) p.reset();
   for (auto& v : vehicles_) v.reset();
+  physical_.reset();
 }
 
 }  // namespace rviz_plugin

@@ -220,5 +220,75 @@ void VehicleVisual::setHullVisible(bool visible) { hull_node_->setVisible(visibl
 
 void VehicleVisual::setConnectorVisible(bool visible) { connector_node_->setVisible(visible); }
 
+PhysicalDockingVisual::PhysicalDockingVisual(Ogre::SceneManager* scene_manager,
+                                             Ogre::SceneNode* parent_node)
+    : scene_manager_(scene_manager), node_(parent_node->createChildSceneNode()) {
+  probe_.push_back(std::make_unique<rviz::Shape>(rviz::Shape::Cylinder, scene_manager_, node_));
+  probe_.push_back(std::make_unique<rviz::Shape>(rviz::Shape::Sphere, scene_manager_, node_));
+  probe_.push_back(std::make_unique<rviz::Shape>(rviz::Shape::Sphere, scene_manager_, node_));
+}
+
+PhysicalDockingVisual::~PhysicalDockingVisual() {
+  boxes_.clear();
+  probe_.clear();
+  contacts_.clear();
+  scene_manager_->destroySceneNode(node_);
+}
+
+void PhysicalDockingVisual::setGeometry(const PhysicalDocking& m, double contact_size) {
+  auto vec = [](double x, double y, double z) { return Vec3(x, y, z); };
+  boxes_.resize(m.receptacle_boxes.size());
+  for (std::size_t i = 0; i < boxes_.size(); ++i) {
+    if (!boxes_[i]) boxes_[i] = std::make_unique<rviz::Shape>(rviz::Shape::Cube, scene_manager_, node_);
+    const geometry_msgs::Pose& b = m.receptacle_boxes[i];
+    const geometry_msgs::Vector3& size = m.receptacle_box_sizes[i];
+    boxes_[i]->setPosition(ogre(vec(b.position.x, b.position.y, b.position.z)));
+    boxes_[i]->setOrientation(Ogre::Quaternion(static_cast<float>(b.orientation.w),
+                                               static_cast<float>(b.orientation.x),
+                                               static_cast<float>(b.orientation.y),
+                                               static_cast<float>(b.orientation.z)));
+    boxes_[i]->setScale(ogre(vec(size.x, size.y, size.z)));
+  }
+  const Vec3 a = vec(m.probe_start.x, m.probe_start.y, m.probe_start.z);
+  const Vec3 b = vec(m.probe_end.x, m.probe_end.y, m.probe_end.z);
+  // rviz's cylinder lies along its own y axis, scale (diameter, length, diameter).
+  const SegmentPose seg = segmentPose(a, b, Vec3::UnitY());
+  const float d = static_cast<float>(2.0 * m.probe_radius);
+  probe_[0]->setPosition(ogre(seg.center));
+  probe_[0]->setOrientation(Ogre::Quaternion(static_cast<float>(seg.orientation.w()),
+                                             static_cast<float>(seg.orientation.x()),
+                                             static_cast<float>(seg.orientation.y()),
+                                             static_cast<float>(seg.orientation.z())));
+  probe_[0]->setScale(Ogre::Vector3(d, static_cast<float>(seg.length), d));
+  probe_[1]->setPosition(ogre(a));
+  probe_[2]->setPosition(ogre(b));
+  for (int k = 1; k < 3; ++k) probe_[k]->setScale(Ogre::Vector3(d, d, d));
+  contacts_.resize(m.contact_points.size());
+  for (std::size_t i = 0; i < contacts_.size(); ++i) {
+    if (!contacts_[i]) contacts_[i] = std::make_unique<rviz::Shape>(rviz::Shape::Sphere, scene_manager_, node_);
+    const geometry_msgs::Point& p = m.contact_points[i];
+    contacts_[i]->setPosition(ogre(vec(p.x, p.y, p.z)));
+    const float c = static_cast<float>(contact_size);
+    contacts_[i]->setScale(Ogre::Vector3(c, c, c));
+  }
+  setColours(receptacle_colour_, probe_colour_, contact_colour_);
+}
+
+void PhysicalDockingVisual::setColours(const Rgba& receptacle, const Rgba& probe, const Rgba& contacts) {
+  receptacle_colour_ = receptacle;
+  probe_colour_ = probe;
+  contact_colour_ = contacts;
+  for (auto& b : boxes_) b->setColor(receptacle.r, receptacle.g, receptacle.b, receptacle.a);
+  for (auto& p : probe_) p->setColor(probe.r, probe.g, probe.b, probe.a);
+  for (auto& c : contacts_) c->setColor(contacts.r, contacts.g, contacts.b, contacts.a);
+}
+
+void PhysicalDockingVisual::setFramePose(const Ogre::Vector3& position,
+                                         const Ogre::Quaternion& orientation) {
+  setNodePose(node_, position, orientation);
+}
+
+void PhysicalDockingVisual::setVisible(bool visible) { node_->setVisible(visible); }
+
 }  // namespace rviz_plugin
 }  // namespace auv_docking

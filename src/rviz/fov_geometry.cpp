@@ -225,4 +225,60 @@ Rgba connectorColour(const DockingColours& colours, const std::string& vehicle, 
 
 bool showDocked(bool docked, bool docked_once, bool latch) { return docked || (latch && docked_once); }
 
+std::string physicalDockingError(const PhysicalDocking& m) {
+  if (m.header.frame_id.empty()) return "header.frame_id is empty";
+  if (m.contact_points.size() != m.contact_normals.size() ||
+      m.contact_points.size() != m.contact_forces.size())
+    return "contact_points, contact_normals and contact_forces differ in length (" +
+           std::to_string(m.contact_points.size()) + ", " + std::to_string(m.contact_normals.size()) +
+           ", " + std::to_string(m.contact_forces.size()) + ")";
+  if (m.receptacle_boxes.size() != m.receptacle_box_sizes.size())
+    return "receptacle_boxes and receptacle_box_sizes differ in length (" +
+           std::to_string(m.receptacle_boxes.size()) + ", " +
+           std::to_string(m.receptacle_box_sizes.size()) + ")";
+  auto finite3 = [](double x, double y, double z) {
+    return std::isfinite(x) && std::isfinite(y) && std::isfinite(z);
+  };
+  for (std::size_t i = 0; i < m.contact_points.size(); ++i) {
+    const auto& p = m.contact_points[i];
+    const auto& n = m.contact_normals[i];
+    if (!finite3(p.x, p.y, p.z) || !finite3(n.x, n.y, n.z) || !std::isfinite(m.contact_forces[i]))
+      return "contact " + std::to_string(i) + " has a non-finite value";
+  }
+  for (std::size_t i = 0; i < m.receptacle_boxes.size(); ++i) {
+    const auto& b = m.receptacle_boxes[i];
+    const auto& q = b.orientation;
+    const auto& s = m.receptacle_box_sizes[i];
+    if (!finite3(b.position.x, b.position.y, b.position.z) || !finite3(q.x, q.y, q.z) ||
+        !std::isfinite(q.w) || !finite3(s.x, s.y, s.z))
+      return "receptacle box " + std::to_string(i) + " has a non-finite value";
+    if (!(s.x > 0.0 && s.y > 0.0 && s.z > 0.0))
+      return "receptacle box " + std::to_string(i) + " has a size not > 0";
+    if (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w < 1e-6)
+      return "receptacle box " + std::to_string(i) + " has a zero quaternion";
+  }
+  const auto& a = m.probe_start;
+  const auto& b = m.probe_end;
+  if (!finite3(a.x, a.y, a.z) || !finite3(b.x, b.y, b.z) || !std::isfinite(m.probe_radius))
+    return "the probe has a non-finite value";
+  if (!(m.probe_radius > 0.0)) return "probe_radius must be > 0";
+  if (Vec3(b.x - a.x, b.y - a.y, b.z - a.z).norm() < 1e-9) return "the probe has zero length";
+  return "";
+}
+
+SegmentPose segmentPose(const Vec3& a, const Vec3& b, const Vec3& axis) {
+  SegmentPose s;
+  s.center = 0.5 * (a + b);
+  s.length = (b - a).norm();
+  if (s.length > 0.0) s.orientation = Eigen::Quaterniond::FromTwoVectors(axis, (b - a) / s.length);
+  return s;
+}
+
+Rgba receptacleColour(const DockingColours& colours, const Rgba& contact, bool latched,
+                      bool in_contact, bool probe, float alpha) {
+  Rgba c = latched ? colours.docked : in_contact ? contact : probe ? colours.auv : colours.ds;
+  c.a = alpha;
+  return c;
+}
+
 }  // namespace auv_docking

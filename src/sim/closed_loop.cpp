@@ -78,6 +78,19 @@ struct Measurement {
 
 }  // namespace
 
+std::string contactReportJson(const ContactReport& r) {
+  auto time = [](double t) { return t >= 0.0 ? formatNumber(t) : std::string("null"); };
+  auto number = [](double v) { return std::isfinite(v) ? formatNumber(v) : std::string("null"); };
+  return std::string("{\"latched\": ") + (r.latched ? "true" : "false") +
+         ", \"latch_time_s\": " + time(r.latch_time) +
+         ", \"latch_speed_mps\": " + (r.latched ? number(r.latch_speed) : std::string("null")) +
+         ", \"impact_speed_mps\": " + number(r.impact_speed) +
+         ", \"peak_contact_force_n\": " + number(r.peak_contact_force) +
+         ", \"contact_episodes\": " + std::to_string(r.contact_episodes) +
+         ", \"latch_trips\": " + std::to_string(r.latch_trips) +
+         ", \"first_contact_time_s\": " + time(r.first_contact_time) + "}";
+}
+
 double dockedAttitudeError(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry) {
   const Pose dp_in_ds = geometry.dockedPoseInDs();
   const Mat3 R_world_dp = rotation(x_ds.segment<3>(idx::kAtt)) * dp_in_ds.R();
@@ -154,7 +167,10 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     }
     fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng)});
     while (static_cast<int>(fifo.size()) > delay_samples + 1) fifo.pop_front();
-    if (s.record_trajectory) res.trajectory.push_back({t, xa, xd, last_measured_auv, command});
+    if (s.record_trajectory) {
+      res.trajectory.push_back({t, xa, xd, last_measured_auv, command, sim.contactReport().in_contact,
+                                sim.contactReport().latched});
+    }
     res.end_time = t;
     return true;
   };
@@ -228,6 +244,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
       break;
     }
   }
+  res.contact = sim.contactReport();
   if (res.docked && settle_samples > 0) {
     res.settle_position_rms = std::sqrt(sq_pos / settle_samples);
     res.settle_attitude_rms = std::sqrt(sq_att / settle_samples);

@@ -77,6 +77,8 @@ struct Row {
   EpisodeResult r;
   double wall_s = 0.0;
   int status_counts[5] = {0, 0, 0, 0, 0};
+  /** The scenario's physical_docking (contacts and latch in the plant). */
+  bool physical = false;
 };
 
 double mean(const std::vector<double>& v) {
@@ -285,8 +287,10 @@ int main(int argc, char** argv) {
       es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
       es.settle_window = opt.settle;
       es.record_trajectory = !opt.trajectories.empty();
+      es.sim.physical_docking = sc.physical_docking;
       MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
       const auto w0 = std::chrono::steady_clock::now();
+      row.physical = es.sim.physical_docking;
       row.r = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, ctrl);
       row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       std::copy_n(ctrl.statusCounts(), 5, row.status_counts);
@@ -294,6 +298,12 @@ int main(int argc, char** argv) {
                    c.name.c_str(), row.r.docked ? "docked" : "NOT docked",
                    row.r.docked ? row.r.docking_time : row.r.end_time, mean(row.r.solve_ms),
                    maxOf(row.r.solve_ms), row.wall_s);
+      if (es.sim.physical_docking) {
+        const ContactReport& k = row.r.contact;
+        std::fprintf(stderr, "[evaluate]   physical: %s, impact %.3f m/s, peak force %.1f N, %d contact episodes, %d latch trips\n",
+                     k.latched ? ("latched at " + fmt(k.latch_time) + " s").c_str() : "NOT latched",
+                     k.impact_speed, k.peak_contact_force, k.contact_episodes, k.latch_trips);
+      }
       std::fprintf(stderr, "[evaluate]   status: solved %d acceptable %d budget %d infeasible %d failed %d; mean iters %.1f\n",
                    row.status_counts[0], row.status_counts[1], row.status_counts[2],
                    row.status_counts[3], row.status_counts[4], meanInt(row.r.iterations));
@@ -366,6 +376,28 @@ int main(int argc, char** argv) {
          << (row.r.docked ? fmt(100.0 * row.r.settle_docked_fraction, 0) + " %" : "–") << " | "
          << fmt(quantileOf(row.r.solve_ms, 0.9)) << " ms | " << fmt(row.wall_s, 1) << " s |\n";
     }
+    // Physical docking (docs/physical_docking.md): the latch beside the 4 cm criterion.
+    md << "\nPhysical docking (scenario key `physical_docking`; contacts between the hulls, the "
+          "probe and the DS's funnel, and the latch; docs/physical_docking.md): *latched* is the "
+          "physical criterion (the probe tip within the latch radius of the throat, slow and "
+          "aligned enough), beside *docked*, the thesis's 4 cm one. Impact speed: the largest "
+          "normal approach speed at a contact point; peak force: the largest total contact force "
+          "in one plant step; both before the latch. Latch trips: entries into the latch sphere "
+          "too fast to latch.\n\n"
+       << "| case | physical | docked (4 cm) | latched at | latch speed | impact speed | peak contact "
+          "force | contact episodes | latch trips |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (const Row& row : rows) {
+      const ContactReport& k = row.r.contact;
+      const bool on = row.physical;
+      md << "| " << row.c.name << " | " << (on ? "on" : "off") << " | "
+         << (row.r.docked ? fmt(row.r.docking_time) + " s" : "not docked") << " | "
+         << (!on ? "–" : k.latched ? fmt(k.latch_time) + " s" : "**not latched**") << " | "
+         << (on && k.latched ? fmt(k.latch_speed, 3) + " m/s" : "–") << " | "
+         << (on ? fmt(k.impact_speed, 3) + " m/s" : "–") << " | "
+         << (on ? fmt(k.peak_contact_force, 1) + " N" : "–") << " | "
+         << (on ? std::to_string(k.contact_episodes) : "–") << " | "
+         << (on ? std::to_string(k.latch_trips) : "–") << " |\n";
+    }
     const std::string table = md.str();
     std::cout << table;
 
@@ -394,6 +426,7 @@ int main(int argc, char** argv) {
          << jnum(r.connector_error_at_docking(1)) << ", " << jnum(r.connector_error_at_docking(2))
          << "], \"attitude_error_at_docking_rad\": " << jnum(r.attitude_error_at_docking)
          << ", \"relative_speed_at_docking_mps\": " << jnum(r.relative_speed_at_docking)
+         << ", \"physical_docking\": " << (row.physical ? contactReportJson(r.contact) : std::string("null"))
          << ", \"solve_ms\": {\"mean\": " << jnum(mean(r.solve_ms))
          << ", \"median\": " << jnum(quantileOf(r.solve_ms, 0.5))
          << ", \"p90\": " << jnum(quantileOf(r.solve_ms, 0.9))

@@ -121,6 +121,8 @@ Start sampleStart(const Options& o, const std::string& profile, unsigned seed, c
 
 struct Profile {
   std::string scenario_file;
+  /** The scenario's physical_docking (contacts and latch in the plant). */
+  bool physical_docking = false;
   DisturbanceSettings disturbance;
   Vec12 x_ds0;
 };
@@ -136,6 +138,7 @@ Profile profileFor(const Options& o, const std::string& name, unsigned seed) {
   const ScenarioConfig sc = loadScenario(p.scenario_file);
   p.disturbance = sc.disturbance;
   p.x_ds0 = sc.x_ds0;
+  p.physical_docking = sc.physical_docking;
   if (name == "current") {
     std::mt19937 rng = rngFor(name, seed, 3);
     std::uniform_real_distribution<double> angle(-M_PI, M_PI);
@@ -200,6 +203,7 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   es.settle_window = o.settle;
   es.noise = campaignNoise(seed);
   es.record_trajectory = record;
+  es.sim.physical_docking = out.profile.physical_docking;
   MpcEpisodeController ctrl(mpc, v, v);
   const auto w0 = std::chrono::steady_clock::now();
   out.r = runEpisode(es, v, v, out.start.x_auv0, out.profile.x_ds0, out.profile.disturbance, ctrl);
@@ -225,6 +229,8 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
     << ", \"settle_attitude_rms_rad\": " << jnum(r.settle_attitude_rms)
     << ", \"settle_docked_fraction\": " << jnum(r.settle_docked_fraction)
     << ", \"relative_speed_at_docking_mps\": " << jnum(r.relative_speed_at_docking)
+    << ", \"physical_docking\": "
+    << (x.profile.physical_docking ? contactReportJson(r.contact) : std::string("null"))
     << ", \"periods\": " << r.periods << ", \"solver_failures\": " << r.solver_failures
     << ", \"fallbacks\": " << r.fallbacks
     << ", \"thrust_bound_violations\": " << r.thrust_bound_violations
@@ -341,6 +347,16 @@ void printReplay(const Options& o, const RunOutput& x) {
                 r.docking_time, 1e3 * r.settle_position_rms, r.settle_attitude_rms * 180 / M_PI,
                 100 * r.settle_docked_fraction);
   }
+  if (x.profile.physical_docking) {
+    const ContactReport& k = r.contact;
+    if (k.latched) {
+      std::printf("  latched at %.2f s (%.3f m/s)", k.latch_time, k.latch_speed);
+    } else {
+      std::printf("  NOT latched");
+    }
+    std::printf("; impact %.3f m/s, peak contact force %.1f N, %d contact episodes, %d latch trips\n",
+                k.impact_speed, k.peak_contact_force, k.contact_episodes, k.latch_trips);
+  }
   std::printf("  %d periods, solver failures %d, fallbacks %d, thrust-bound violations %d, NaN "
               "commands %d, max |f| %.2f N\n",
               r.periods, r.solver_failures, r.fallbacks, r.thrust_bound_violations, r.nan_commands,
@@ -352,7 +368,7 @@ void printReplay(const Options& o, const RunOutput& x) {
   if (!o.csv.empty()) {
     std::ofstream f(o.csv);
     f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
-         "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8\n";
+         "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched\n";
     for (const EpisodeSample& smp : r.trajectory) {
       const Vec3 e = connectorError(smp.x_auv, smp.x_ds, VehicleConfig{}.docking);
       f << smp.t;
@@ -360,7 +376,7 @@ void printReplay(const Options& o, const RunOutput& x) {
       for (int k = 0; k < 6; ++k) f << "," << smp.x_ds(k);
       for (int k = 0; k < 3; ++k) f << "," << e(k);
       for (int k = 0; k < 8; ++k) f << "," << smp.command(k);
-      f << "\n";
+      f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "\n";
     }
     std::printf("  trajectory written to %s\n", o.csv.c_str());
   }

@@ -133,6 +133,65 @@ TEST(VehicleConfig, ShippedFileEqualsTheStructDefaults) {
   EXPECT_NEAR(c.camera.half_angle_vertical, CameraParams().half_angle_vertical, 1e-15);
 }
 
+// --- physical docking: collision shapes, contact, latch --------------------------------------
+
+TEST(VehicleConfig, ShippedCollisionEqualsTheStructDefaults) {
+  const CollisionConfig c = loadVehicleConfig(kShipped).collision;
+  const CollisionConfig d;
+  EXPECT_EQ(c.geometry.hull_size, Vec3(0.46, 0.58, 0.25));  // BlueROV2 Heavy
+  EXPECT_EQ(c.geometry.hull_size, d.geometry.hull_size);
+  EXPECT_EQ(c.geometry.hull_center, d.geometry.hull_center);
+  EXPECT_DOUBLE_EQ(c.geometry.probe_radius, d.geometry.probe_radius);
+  EXPECT_DOUBLE_EQ(c.geometry.receptacle.mouth_radius, d.geometry.receptacle.mouth_radius);
+  EXPECT_DOUBLE_EQ(c.geometry.receptacle.throat_radius, d.geometry.receptacle.throat_radius);
+  EXPECT_DOUBLE_EQ(c.geometry.receptacle.length, d.geometry.receptacle.length);
+  EXPECT_DOUBLE_EQ(c.geometry.receptacle.wall_thickness, d.geometry.receptacle.wall_thickness);
+  EXPECT_EQ(c.geometry.receptacle.segments, d.geometry.receptacle.segments);
+  EXPECT_DOUBLE_EQ(c.geometry.receptacle.seat_width, d.geometry.receptacle.seat_width);
+  EXPECT_DOUBLE_EQ(c.contact.friction, d.contact.friction);
+  EXPECT_DOUBLE_EQ(c.contact.restitution, d.contact.restitution);
+  EXPECT_DOUBLE_EQ(c.contact.restitution_min_speed, d.contact.restitution_min_speed);
+  EXPECT_DOUBLE_EQ(c.contact.stiffness, d.contact.stiffness);
+  EXPECT_DOUBLE_EQ(c.contact.damping, d.contact.damping);
+  EXPECT_DOUBLE_EQ(c.latch.radius, 0.015);
+  EXPECT_DOUBLE_EQ(c.latch.speed, d.latch.speed);
+  EXPECT_NEAR(c.latch.angle, d.latch.angle, 1e-15);
+}
+
+TEST(VehicleConfigErrors, CollisionValuesAreCheckedAndNamed) {
+  std::string msg = editError("    probe_radius: 0.015\n", "    probe_radius: 0.03\n", "fat_probe");
+  EXPECT_TRUE(contains(msg, "vehicle.collision.probe_radius")) << msg;
+  EXPECT_TRUE(contains(msg, "0.03")) << msg;
+  EXPECT_TRUE(contains(msg, "throat")) << msg;
+
+  msg = editError("      throat_radius: 0.025\n", "      throat_radius: 0.2\n", "wide_throat");
+  EXPECT_TRUE(contains(msg, "vehicle.collision.receptacle.throat_radius")) << msg;
+  EXPECT_TRUE(contains(msg, "0.2")) << msg;
+
+  msg = editError("      segments: 16\n", "      segments: 3\n", "few_staves");
+  EXPECT_TRUE(contains(msg, "vehicle.collision.receptacle.segments")) << msg;
+  EXPECT_TRUE(contains(msg, "3")) << msg;
+
+  msg = editError("      restitution: 0.3\n", "      restitution: 1.2\n", "superelastic");
+  EXPECT_TRUE(contains(msg, "vehicle.collision.contact.restitution")) << msg;
+  EXPECT_TRUE(contains(msg, "1.2")) << msg;
+
+  msg = editError("      angle_deg: 10.0\n", "      angle_deg: -5\n", "latch_angle");
+  EXPECT_TRUE(contains(msg, "vehicle.collision.latch.angle_deg")) << msg;
+  EXPECT_TRUE(contains(msg, "-5")) << msg;
+
+  msg = editError("      speed: 0.3\n", "      speed: 0.3\n      sped: 0.3\n", "latch_typo");
+  EXPECT_TRUE(contains(msg, "vehicle.collision.latch.sped")) << msg;
+}
+
+TEST(VehicleConfigErrors, ConnectorInsideTheHullIsNamed) {
+  // The hull grows to enclose the AUV connector: the probe cannot stand out of it.
+  const std::string msg =
+      editError("    hull_size: [0.46, 0.58, 0.25]\n", "    hull_size: [1.2, 0.58, 0.25]\n", "long_hull");
+  EXPECT_TRUE(contains(msg, "vehicle.collision")) << msg;
+  EXPECT_TRUE(contains(msg, "auv_connector_in_auv")) << msg;
+}
+
 // --- one test per kind of error ------------------------------------------------------------
 
 TEST(VehicleConfigErrors, MissingKey) {

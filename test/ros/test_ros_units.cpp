@@ -50,6 +50,7 @@ TEST(Scenario, FilesCarrySpecDefaults) {
     EXPECT_EQ(*c.mpc.control_horizon, 15);
     EXPECT_DOUBLE_EQ(*c.mpc.dt, 0.02);
     EXPECT_TRUE(*c.mpc.predict && *c.mpc.ds_fov && *c.mpc.auv_fov);
+    EXPECT_TRUE(c.physical_docking) << name;  // contacts and the latch on
   }
   const ScenarioConfig v = loadScenario(kRoot + "/config/scenarios/vertical.yaml");
   EXPECT_EQ(v.disturbance.type, DisturbanceType::kVerticalOscillation);
@@ -99,6 +100,10 @@ TEST(Scenario, BadValuesNameTheKey) {
   expectConfigError(scenarioText("horizon: 25", "horizon: -3"), {"scenario.mpc.horizon", "-3"});
   expectConfigError(scenarioText("predict: true", "predikt: true"), {"scenario.mpc.predikt", "unknown key"});
   expectConfigError(scenarioText("timeout: 20.0", "timeout: .nan"), {"scenario.run.timeout"});
+  expectConfigError(scenarioText("physical_docking: true", "physical_docking: maybe"),
+                    {"scenario.physical_docking", "maybe"});
+  expectConfigError(scenarioText("  physical_docking: true\n", ""),
+                    {"scenario.physical_docking", "missing"});
   expectConfigError(scenarioText("vertical_force: 5.0", "vertical_force: -5.0"),
                     {"scenario.disturbance.vertical_force", "-5"});
   expectConfigError(scenarioText("rpy: [0.0, 0.0, 3.14", "rpy: [0.0, 1.5707, 3.14"),
@@ -220,6 +225,83 @@ TEST(RunRecorder, DockingCountersAndFiles) {
   EXPECT_NE(csv.find("dp_yaw"), std::string::npos);
   EXPECT_NE(csv.find("thrust_8"), std::string::npos);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);  // header + 4 periods
+}
+
+TEST(RunRecorder, PhysicalDockingFieldsAndColumns) {
+  VehicleConfig vc;
+  RunRecorder rec(vc, "static", true);
+  const Vec12 x_ds = state(0, 0, -2, 0, 0, 0);
+  const Vec12 x_dp = dockedPoseState(x_ds, vc.docking.dockedPoseInDs());
+  ContactReport k;
+  rec.setContactReport(k);
+  rec.addSample(0.0, x_dp, x_ds, Vec8::Zero(), Vec8::Zero());
+  k.in_contact = true;
+  k.contact_episodes = 2;
+  k.impact_speed = 0.25;
+  k.peak_contact_force = 120.0;
+  k.first_contact_time = 0.01;
+  rec.setContactReport(k);
+  rec.addSample(0.02, x_dp, x_ds, Vec8::Zero(), Vec8::Zero());
+  k.in_contact = false;
+  k.latched = true;
+  k.latch_time = 0.03;
+  k.latch_speed = 0.1;
+  rec.setContactReport(k);
+  rec.addSample(0.04, x_dp, x_ds, Vec8::Zero(), Vec8::Zero());
+  const std::string file = ::testing::TempDir() + "run_physical.json";
+  std::string error;
+  ASSERT_TRUE(rec.write(file, "settled", 0.0, 1.0, &error)) << error;
+  const std::string json = readFile(file);
+  for (const char* key : {"\"physical_docking\": {\"latched\": true", "\"latch_time_s\": 0.03",
+                          "\"latch_speed_mps\": 0.1", "\"impact_speed_mps\": 0.25",
+                          "\"peak_contact_force_n\": 120", "\"contact_episodes\": 2",
+                          "\"latch_trips\": 0", "\"first_contact_time_s\": 0.01",
+                          "\"docked\": true"}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " not in\n" << json;
+  }
+  const std::string csv = readFile(RunRecorder::csvPathFor(file));
+  EXPECT_NE(csv.find(",docked,contact,latched\n"), std::string::npos);
+  // The three periods end in docked, contact, latched: 1,0,0 / 1,1,0 / 1,0,1.
+  EXPECT_NE(csv.find(",1,0,0\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",1,1,0\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",1,0,1\n"), std::string::npos) << csv;
+
+  // Without physical docking the field is null.
+  RunRecorder off(vc, "static", true);
+  off.addSample(0.0, x_dp, x_ds, Vec8::Zero(), Vec8::Zero());
+  EXPECT_NE(off.resultJson("settled", 0.0, 1.0).find("\"physical_docking\": null"), std::string::npos);
+}
+
+TEST(Conversions, PhysicalDockingMessageFollowsTheVehicles) {
+  const VehicleConfig vc;
+  const Vec12 x_ds = state(1.0, 2.0, -2.0, 0, 0, 0.3);
+  const Vec12 x_auv = dockedPoseState(x_ds, vc.docking.dockedPoseInDs());
+  ContactReport k;
+  k.latched = true;
+  k.latch_time = 2.5;
+  std::vector<ContactPoint> pts(1);
+  pts[0].position = Vec3(1.0, 2.0, -2.0);
+  pts[0].normal_force = 7.0;
+  const PhysicalDocking m = physicalDockingToMsg(vc, vc, x_auv, x_ds, k, pts, ros::Time(1.0), "world");
+  EXPECT_EQ(m.header.frame_id, "world");
+  EXPECT_TRUE(m.latched);
+  EXPECT_DOUBLE_EQ(m.latch_time, 2.5);
+  ASSERT_EQ(m.contact_points.size(), 1u);
+  EXPECT_DOUBLE_EQ(m.contact_forces[0], 7.0);
+  const int staves = vc.collision.geometry.receptacle.segments;
+  ASSERT_EQ(static_cast<int>(m.receptacle_boxes.size()), staves + 1);
+  ASSERT_EQ(m.receptacle_box_sizes.size(), m.receptacle_boxes.size());
+  // Docked: the probe's tip (end centre + radius toward the DS) is the DS connector in the world.
+  const Vec3 p_dc = bodyPointInWorld(x_ds, vc.docking.ds_connector_in_ds.p);
+  const Vec3 end(m.probe_end.x, m.probe_end.y, m.probe_end.z);
+  const Vec3 start(m.probe_start.x, m.probe_start.y, m.probe_start.z);
+  EXPECT_NEAR((end + m.probe_radius * (end - start).normalized() - p_dc).norm(), 0.0, 1e-9);
+  // The seat (last box) ends at the DS connector: its centre is half its length behind it along
+  // the DS's x axis.
+  const geometry_msgs::Pose& seat = m.receptacle_boxes.back();
+  const Vec3 seat_c(seat.position.x, seat.position.y, seat.position.z);
+  const Vec3 x_axis = rotation(x_ds.segment<3>(3)).col(0);
+  EXPECT_NEAR((seat_c + 0.5 * m.receptacle_box_sizes.back().x * x_axis - p_dc).norm(), 0.0, 1e-9);
 }
 
 TEST(RunRecorder, MissedPeriodsCarryTheirAnswerTimingAndSlips) {

@@ -311,5 +311,84 @@ TEST(FovGeometry, ViolationFlagMatchesTheObservedCentre) {
   EXPECT_LT(fovMargin(ds, Vec3(-1.0, 0.0, -2.0)), 0.0);
 }
 
+// --- physical docking ---------------------------------------------------------------------
+
+PhysicalDocking validPhysical() {
+  PhysicalDocking m;
+  m.header.frame_id = "world";
+  geometry_msgs::Point p;
+  p.x = 0.5;
+  p.y = -0.2;
+  geometry_msgs::Vector3 n;
+  n.x = 1.0;
+  m.contact_points.push_back(p);
+  m.contact_normals.push_back(n);
+  m.contact_forces.push_back(12.0);
+  geometry_msgs::Pose b;
+  b.orientation.w = 1.0;
+  geometry_msgs::Vector3 size;
+  size.x = 0.1;
+  size.y = 0.05;
+  size.z = 0.01;
+  m.receptacle_boxes.push_back(b);
+  m.receptacle_box_sizes.push_back(size);
+  m.probe_start.x = 0.77;
+  m.probe_end.x = 0.515;
+  m.probe_radius = 0.015;
+  return m;
+}
+
+TEST(PhysicalDockingGeometry, BadMessagesAreNamed) {
+  EXPECT_EQ(physicalDockingError(validPhysical()), "");
+  PhysicalDocking m = validPhysical();
+  m.header.frame_id = "";
+  EXPECT_NE(physicalDockingError(m).find("frame_id"), std::string::npos);
+  m = validPhysical();
+  m.contact_forces.push_back(1.0);
+  EXPECT_NE(physicalDockingError(m).find("differ in length"), std::string::npos);
+  m = validPhysical();
+  m.contact_points[0].z = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(physicalDockingError(m).find("contact 0"), std::string::npos);
+  m = validPhysical();
+  m.receptacle_box_sizes[0].y = 0.0;
+  EXPECT_NE(physicalDockingError(m).find("size not > 0"), std::string::npos);
+  m = validPhysical();
+  m.receptacle_boxes[0].orientation.w = 0.0;
+  EXPECT_NE(physicalDockingError(m).find("zero quaternion"), std::string::npos);
+  m = validPhysical();
+  m.probe_radius = -1.0;
+  EXPECT_NE(physicalDockingError(m).find("probe_radius"), std::string::npos);
+  m = validPhysical();
+  m.probe_end = m.probe_start;
+  EXPECT_NE(physicalDockingError(m).find("zero length"), std::string::npos);
+}
+
+TEST(PhysicalDockingGeometry, SegmentPoseTurnsTheShapeAxisOntoTheSegment) {
+  const Vec3 a(0.77, -0.2, 0.1), b(0.515, -0.18, 0.0);
+  const SegmentPose s = segmentPose(a, b, Vec3::UnitY());
+  EXPECT_NEAR((s.center - 0.5 * (a + b)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(s.length, (b - a).norm(), 1e-12);
+  // The shape's y axis, rotated, points from a to b; its ends land on a and b.
+  EXPECT_NEAR((s.orientation * Vec3::UnitY() - (b - a).normalized()).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((s.center + s.orientation * Vec3(0, 0.5 * s.length, 0) - b).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(s.orientation.norm(), 1.0, 1e-12);
+  // Along −y (antiparallel) is handled too.
+  const SegmentPose down = segmentPose(Vec3::Zero(), Vec3(0, -1, 0), Vec3::UnitY());
+  EXPECT_NEAR((down.orientation * Vec3::UnitY() - Vec3(0, -1, 0)).norm(), 0.0, 1e-9);
+}
+
+TEST(PhysicalDockingGeometry, LatchedColourWinsOverContact) {
+  const DockingColours c;
+  const Rgba amber{1.0f, 0.67f, 0.0f, 1.0f};
+  auto same = [](const Rgba& x, const Rgba& y) {
+    return x.r == y.r && x.g == y.g && x.b == y.b && x.a == y.a;
+  };
+  EXPECT_TRUE(same(receptacleColour(c, amber, false, false, false, 0.5f), Rgba{c.ds.r, c.ds.g, c.ds.b, 0.5f}));
+  EXPECT_TRUE(same(receptacleColour(c, amber, false, false, true, 0.5f), Rgba{c.auv.r, c.auv.g, c.auv.b, 0.5f}));
+  EXPECT_TRUE(same(receptacleColour(c, amber, false, true, true, 0.5f), Rgba{amber.r, amber.g, amber.b, 0.5f}));
+  EXPECT_TRUE(same(receptacleColour(c, amber, true, true, false, 0.5f),
+                   Rgba{c.docked.r, c.docked.g, c.docked.b, 0.5f}));
+}
+
 }  // namespace
 }  // namespace auv_docking

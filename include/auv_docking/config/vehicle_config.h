@@ -2,6 +2,7 @@
 #include <string>
 
 #include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/model/collision_geometry.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/vehicle_params.h"
@@ -13,6 +14,8 @@ struct VehicleConfig {
   VehicleParams params;
   CameraParams camera;
   DockingGeometry docking;
+  /** Collision shapes, contact and latch of physical docking. */
+  CollisionConfig collision;
 };
 
 /** Parse a vehicle map (keys as in config/bluerov2_heavy.yaml) under the message prefix `path`. */

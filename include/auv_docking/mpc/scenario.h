@@ -55,6 +55,9 @@ struct ScenarioConfig {
   MpcOverrides mpc;
   /** End conditions. */
   RunSettings run;
+  /** Contacts between the hulls, probe and funnel, and the latch (SimSettings::physical_docking);
+   *  false keeps the contact-free simulation. */
+  bool physical_docking = true;
 };
 
 /** Parse the map below a scenario file's top-level `scenario:` key. Throws ConfigError. */

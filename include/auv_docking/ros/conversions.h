@@ -10,10 +10,13 @@
 
 #include <string>
 
+#include "auv_docking/PhysicalDocking.h"
 #include "auv_docking/VehicleFovPyramid.h"
+#include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/kinematics.h"
 #include "auv_docking/model/types.h"
+#include "auv_docking/sim/simulator.h"
 
 namespace auv_docking {
 
@@ -45,5 +48,14 @@ nav_msgs::Path statesToPath(const Eigen::MatrixXd& states, const ros::Time& stam
 VehicleFovPyramid pyramidToMsg(const FovPyramid& pyramid, double depth,
                         const std::string& vehicle, const std::string& observed,
                         const Vec3& observed_point);
+
+/** The physical-docking message at the vehicles' states: the receptacle's boxes and the probe in
+ *  the world frame (from each vehicle's collision geometry and connector), the contact points and
+ *  the latch figures. */
+PhysicalDocking physicalDockingToMsg(const VehicleConfig& auv, const VehicleConfig& ds,
+                                     const Vec12& x_auv, const Vec12& x_ds,
+                                     const ContactReport& report,
+                                     const std::vector<ContactPoint>& contacts,
+                                     const ros::Time& stamp, const std::string& frame);
 
 }  // namespace auv_docking

@@ -10,6 +10,7 @@
 
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/types.h"
+#include "auv_docking/sim/simulator.h"
 
 namespace auv_docking {
 
@@ -47,6 +48,9 @@ struct RunSample {
   /** Thrust applied by the simulator (after saturation and lag) [N]. */
   Vec8 applied = Vec8::Zero();
   DockingMetrics docking;
+  /** Physical docking: the vehicles touched in the simulator's last step / are latched. */
+  bool in_contact = false;
+  bool latched = false;
 };
 
 class RunRecorder {
@@ -103,6 +107,12 @@ class RunRecorder {
    *  simulated time t; NaN values are ignored. */
   void addSteal(double t, double steal_s) {
     if (steal_s == steal_s) steal_.emplace_back(t, steal_s);
+  }
+  /** Physical docking: the simulator's contact and latch figures so far (call before each
+   *  addSample). Without a call the result's "physical_docking" is null. */
+  void setContactReport(const ContactReport& report) {
+    contact_ = report;
+    physical_ = true;
   }
   /** A received command: counts a thrust-bound violation if any entry is outside the bounds. */
   void addCommand(const Vec8& command);
@@ -164,6 +174,8 @@ class RunRecorder {
   int commands_ = 0;
   int fallbacks_ = 0;
   std::map<std::string, int> statuses_;
+  bool physical_ = false;
+  ContactReport contact_;
 };
 
 }  // namespace auv_docking

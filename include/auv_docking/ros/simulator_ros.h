@@ -79,7 +79,7 @@ class SimulatorNode {
   std::string auv_frame_ = "auv/base_link";
   std::string ds_frame_ = "ds/base_link";
 
-  ros::Publisher clock_pub_, auv_odom_pub_, ds_odom_pub_, status_pub_;
+  ros::Publisher clock_pub_, auv_odom_pub_, ds_odom_pub_, status_pub_, physical_pub_;
   ros::Subscriber thrust_sub_, disturbance_sub_, current_sub_, diag_sub_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;

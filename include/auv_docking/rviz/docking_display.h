@@ -14,6 +14,7 @@
 
 #include "auv_docking/DockingStatus.h"
 #include "auv_docking/FovPyramids.h"
+#include "auv_docking/PhysicalDocking.h"
 #include "auv_docking/rviz/docking_visuals.h"
 #include "auv_docking/rviz/fov_geometry.h"
 #endif
@@ -57,6 +58,7 @@ class DockingDisplay : public rviz::Display {
   void unsubscribe();
   void fovCallback(const FovPyramids::ConstPtr& msg);
   void statusCallback(const DockingStatus::ConstPtr& msg);
+  void physicalCallback(const PhysicalDocking::ConstPtr& msg);
   void pathCallback(int index, const nav_msgs::Path::ConstPtr& msg);
   DockingColours colours() const;
   bool dockedShown() const;
@@ -69,6 +71,7 @@ class DockingDisplay : public rviz::Display {
   // Topics.
   rviz::RosTopicProperty* fov_topic_;
   rviz::RosTopicProperty* status_topic_;
+  rviz::RosTopicProperty* physical_topic_;
   std::array<rviz::RosTopicProperty*, kNumPaths> path_topics_;
   // Pyramids.
   rviz::BoolProperty* show_pyramids_;
@@ -94,19 +97,26 @@ class DockingDisplay : public rviz::Display {
   std::array<rviz::TfFrameProperty*, 2> body_frame_;       // auv, ds
   std::array<rviz::TfFrameProperty*, 2> connector_frame_;  // auv, ds
   rviz::FloatProperty* vehicle_alpha_;
+  // Physical docking: funnel, probe, contact points.
+  rviz::BoolProperty* show_physical_;
+  rviz::ColorProperty* contact_colour_;
+  rviz::FloatProperty* contact_size_;
 
   ros::Subscriber fov_sub_;
   ros::Subscriber status_sub_;
+  ros::Subscriber physical_sub_;
   std::array<ros::Subscriber, kNumPaths> path_subs_;
 
   FovPyramids::ConstPtr last_fov_;
   DockingStatus::ConstPtr last_status_;
+  PhysicalDocking::ConstPtr last_physical_;
   std::array<nav_msgs::Path::ConstPtr, kNumPaths> last_path_;
   unsigned fov_count_ = 0;
 
   std::array<std::unique_ptr<FovPyramidVisual>, 2> pyramids_;  // auv, ds
   std::array<std::unique_ptr<PathVisual>, kNumPaths> paths_;
   std::array<std::unique_ptr<VehicleVisual>, 2> vehicles_;  // auv, ds
+  std::unique_ptr<PhysicalDockingVisual> physical_;
 };
 
 }  // namespace rviz_plugin

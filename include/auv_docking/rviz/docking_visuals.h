@@ -114,5 +114,31 @@ class VehicleVisual {
   std::unique_ptr<rviz::Shape> connector_;
 };
 
+/** Physical docking (auv_docking/PhysicalDocking): the DS's funnel staves and seat as boxes, the
+ *  AUV's probe as a cylinder with rounded ends, and the contact points as small spheres, all given
+ *  in the message's frame (the visual's node is posed at that frame). */
+class PhysicalDockingVisual {
+ public:
+  PhysicalDockingVisual(Ogre::SceneManager* scene_manager, Ogre::SceneNode* parent_node);
+  ~PhysicalDockingVisual();
+  PhysicalDockingVisual(const PhysicalDockingVisual&) = delete;
+  PhysicalDockingVisual& operator=(const PhysicalDockingVisual&) = delete;
+
+  /** New shapes from a valid message (physicalDockingError(msg) == ""); contact spheres of
+   *  diameter `contact_size` [m]. */
+  void setGeometry(const PhysicalDocking& msg, double contact_size);
+  void setColours(const Rgba& receptacle, const Rgba& probe, const Rgba& contacts);
+  void setFramePose(const Ogre::Vector3& position, const Ogre::Quaternion& orientation);
+  void setVisible(bool visible);
+
+ private:
+  Ogre::SceneManager* scene_manager_;
+  Ogre::SceneNode* node_;
+  std::vector<std::unique_ptr<rviz::Shape>> boxes_;
+  std::vector<std::unique_ptr<rviz::Shape>> probe_;  // cylinder, then the two end spheres
+  std::vector<std::unique_ptr<rviz::Shape>> contacts_;
+  Rgba receptacle_colour_, probe_colour_, contact_colour_;
+};
+
 }  // namespace rviz_plugin
 }  // namespace auv_docking

@@ -9,7 +9,10 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "auv_docking/FovPyramids.h"
+#include "auv_docking/PhysicalDocking.h"
 #include "auv_docking/VehicleFovPyramid.h"
 #include "auv_docking/model/types.h"
 
@@ -133,5 +136,27 @@ Rgba connectorColour(const DockingColours& colours, const std::string& vehicle, 
 /** Whether the display should show the docked colour: the current `docked` flag, or, when
  *  `latch` is set, `docked_once` (docking was reached at least once in this run). */
 bool showDocked(bool docked, bool docked_once, bool latch);
+
+// --- physical docking (auv_docking/PhysicalDocking) -----------------------------------------
+
+/** Why a physical-docking message cannot be drawn, or "": header.frame_id unset, arrays of
+ *  different lengths (contact points / normals / forces, boxes / sizes), a non-finite number, a
+ *  box size or the probe radius not > 0, a quaternion of (near) zero norm, or a probe of zero
+ *  length. */
+std::string physicalDockingError(const PhysicalDocking& msg);
+
+/** Pose of a cylinder or box whose local `axis` (a unit vector of its own frame, e.g. y for
+ *  rviz's cylinder) must lie along the segment a → b: the centre, the rotation and the length. */
+struct SegmentPose {
+  Vec3 center = Vec3::Zero();
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+  double length = 0.0;
+};
+SegmentPose segmentPose(const Vec3& a, const Vec3& b, const Vec3& axis);
+
+/** Colour of the receptacle and probe: the latched colour once latched, else the contact colour
+ *  while the vehicles touch, else the DS (receptacle) or AUV (probe) colour; alpha `alpha`. */
+Rgba receptacleColour(const DockingColours& colours, const Rgba& contact, bool latched,
+                      bool in_contact, bool probe, float alpha);
 
 }  // namespace auv_docking

@@ -88,6 +88,9 @@ struct EpisodeSample {
   Vec12 x_auv_measured = Vec12::Zero();
   /** The command in effect [N]. */
   Vec8 command = Vec8::Zero();
+  /** Physical docking: the vehicles touch in the simulator's last step / are latched. */
+  bool in_contact = false;
+  bool latched = false;
 };
 
 struct EpisodeResult {
@@ -111,6 +114,9 @@ struct EpisodeResult {
   double settle_attitude_rms = 0.0;
   /** Fraction of the settle-window samples that still satisfy the docking criterion. */
   double settle_docked_fraction = 0.0;
+  /** Physical docking (settings.sim.physical_docking): latch, impacts and contact episodes up to
+   *  the end of the episode (all zero without it). */
+  ContactReport contact;
   /** Simulated time at the end [s]. */
   double end_time = 0.0;
 
@@ -152,6 +158,11 @@ struct EpisodeResult {
 EpisodeResult runEpisode(const EpisodeSettings& settings, const VehicleConfig& auv,
                          const VehicleConfig& ds, const Vec12& x_auv0, const Vec12& x_ds0,
                          const DisturbanceSettings& disturbance, EpisodeController& controller);
+
+/** The contact and latch figures as one JSON object (the result files' "physical_docking"
+ *  field): latched, latch_time_s, latch_speed_mps, impact_speed_mps, peak_contact_force_n,
+ *  contact_episodes, latch_trips, first_contact_time_s (times null when they did not happen). */
+std::string contactReportJson(const ContactReport& report);
 
 /** Attitude error between an AUV state and the docked pose of the DS state [rad], in [0, π]. */
 double dockedAttitudeError(const Vec12& x_auv, const Vec12& x_ds, const DockingGeometry& geometry);

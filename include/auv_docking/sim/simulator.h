@@ -9,7 +9,17 @@
 // its own Newton–Euler step produce exactly that ν̇ (F = M_RB ν̇ + the rigid-body Coriolis terms
 // in ODE's world frame). ODE integrates the body (velocity update, then the pose with exact
 // finite rotations). See SimIntegrator for the two step schemes.
+//
+// Physical docking (SimSettings::physical_docking, docs/physical_docking.md): the hulls, the
+// AUV's probe and the DS's funnel become ODE geoms; every step, ODE's collision detection
+// (dSpaceCollide, dCollide) makes contact joints between the vehicles (friction, restitution and
+// a compliant contact from the DS's collision.contact settings), both bodies take the contact
+// forces, and a fixed joint latches them when the probe tip reaches the throat slowly and
+// aligned (collision.latch). ODE solves the contacts on the rigid bodies (M_RB); after the step
+// each vehicle's contact impulse is re-applied with its full inertia M_RB + M_A, as in water.
+// Between contacts the motion is unchanged.
 #include <memory>
+#include <vector>
 
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/types.h"
@@ -33,6 +43,46 @@ struct SimSettings {
   double step = 0.001;
   /** Step scheme (see SimIntegrator). */
   SimIntegrator integrator = SimIntegrator::kHeun;
+  /** Contacts between the vehicles and the latch (see the file comment); false: the vehicles
+   *  pass through each other and "docked" is only the connectors' distance. */
+  bool physical_docking = false;
+};
+
+/** One contact point between the vehicles in the last internal step. */
+struct ContactPoint {
+  /** Contact position, world frame [m]. */
+  Vec3 position = Vec3::Zero();
+  /** Contact normal, world frame, pointing from the DS into the AUV. */
+  Vec3 normal = Vec3::UnitX();
+  /** Penetration depth [m]. */
+  double depth = 0.0;
+  /** Normal force on the AUV at this point [N] (from the joint feedback). */
+  double normal_force = 0.0;
+};
+
+/** Contact and latch figures since the last reset (physical docking). */
+struct ContactReport {
+  /** A fixed joint locks the AUV to the DS. */
+  bool latched = false;
+  /** Simulated time of the latch [s]; −1 if none. */
+  double latch_time = -1.0;
+  /** Speed of the AUV connector relative to the DS connector when the latch caught [m/s]. */
+  double latch_speed = 0.0;
+  /** Time of the first contact between the vehicles [s]; −1 if none. */
+  double first_contact_time = -1.0;
+  /** Largest impact speed before the latch: the normal approach speed of the vehicles at the
+   *  contact points of a pair of shapes (hull, probe, stave, seat) that starts touching, taken
+   *  before the contact impulse [m/s]. */
+  double impact_speed = 0.0;
+  /** Largest total contact force between the vehicles in one step, before the latch [N]. */
+  double peak_contact_force = 0.0;
+  /** Contact episodes (runs of steps with contact) before the latch. */
+  int contact_episodes = 0;
+  /** Entries of the probe tip into the latch sphere too fast to latch (each one trips past the
+   *  catch until the tip leaves the sphere). */
+  int latch_trips = 0;
+  /** There is contact between the vehicles in the last step. */
+  bool in_contact = false;
 };
 
 class UnderwaterSimulator {
@@ -80,6 +130,10 @@ class UnderwaterSimulator {
   const VehicleConfig& auvConfig() const;
   const VehicleConfig& dsConfig() const;
   const SimSettings& settings() const;
+  /** Contact and latch figures since the last reset (all zero without physical docking). */
+  const ContactReport& contactReport() const;
+  /** Contact points of the last internal step (empty without physical docking). */
+  const std::vector<ContactPoint>& contactPoints() const;
 
  private:
   struct Impl;
