@@ -46,12 +46,24 @@ def rows(tau, duration=6.0, dt=0.02):
     return out
 
 
-def write(path, tau=0.8, duration=6.0):
+# Physical docking columns of write(physical=True): contact in [1.0, 1.1) s and from 2.5 s until
+# the latch at 2.6 s, latched from 2.6 s on.
+CONTACTS = [(1.0, 1.1), (2.5, 2.6)]
+LATCH_TIME = 2.6
+
+
+def physical_columns(t):
+    contact = 1 if any(a - 1e-9 <= t < b - 1e-9 for a, b in CONTACTS) else 0
+    return [contact, 1 if t >= LATCH_TIME - 1e-9 else 0]
+
+
+def write(path, tau=0.8, duration=6.0, physical=False):
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(header())
+        w.writerow(header() + (["contact", "latched"] if physical else []))
         for r in rows(tau, duration):
-            w.writerow(["%.9g" % v for v in r])
+            extra = physical_columns(r[0]) if physical else []
+            w.writerow(["%.9g" % v for v in r + extra])
     return path
 
 

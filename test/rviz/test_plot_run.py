@@ -90,6 +90,36 @@ class PlotRunTest(unittest.TestCase):
             if name != "compare":
                 self.assertGreater(n, 500, name)
 
+    def test_contacts_and_latch_are_read_and_marked(self):
+        path = synthetic_run.write(os.path.join(self.dir, "physical.csv"), tau=0.5, physical=True)
+        run = plot_run.Run(path)
+        intervals = run.contact_intervals()
+        self.assertEqual(len(intervals), 2)
+        for (a, b), (ea, eb) in zip(intervals, synthetic_run.CONTACTS):
+            self.assertAlmostEqual(a, ea, places=6)
+            self.assertAlmostEqual(b, eb, places=6)
+        self.assertAlmostEqual(run.latch_time(), synthetic_run.LATCH_TIME, places=6)
+        # The JSON's latch time wins over the column.
+        with open(os.path.join(self.dir, "physical.json"), "w") as f:
+            f.write('{"scenario": "static", "physical_docking": {"latched": true, "latch_time_s": 2.65}}')
+        self.assertAlmostEqual(plot_run.Run(path).latch_time(), 2.65, places=9)
+        code, out, err = self.run_main([path, "--out-dir", self.dir, "--prefix", "physical"])
+        self.assertEqual(code, 0, err)
+        # The latch line (matplotlib C2, green) and the contact shading (C3 at 15 % on white) appear
+        # in the states figure, and not in the same run's figure without the columns.
+        code, _, err = self.run_main([self.on, "--out-dir", self.dir, "--prefix", "plain"])
+        self.assertEqual(code, 0, err)
+        green, shade = (44, 160, 44), (249, 222, 222)
+        n_green, _ = pixels_near(os.path.join(self.dir, "physical_states.png"), green, tol=30)
+        n_green_plain, _ = pixels_near(os.path.join(self.dir, "plain_states.png"), green, tol=30)
+        self.assertGreater(n_green, n_green_plain + 60)
+        n_shade, _ = pixels_near(os.path.join(self.dir, "physical_states.png"), shade, tol=6)
+        n_shade_plain, _ = pixels_near(os.path.join(self.dir, "plain_states.png"), shade, tol=6)
+        self.assertGreater(n_shade, n_shade_plain + 500)
+        # Without the columns nothing is marked.
+        self.assertEqual(plot_run.Run(self.on).contact_intervals(), [])
+        self.assertIsNone(plot_run.Run(self.on).latch_time())
+
     def test_missing_column_is_named(self):
         bad = os.path.join(self.dir, "bad.csv")
         with open(self.on) as f, open(bad, "w") as g:

@@ -333,3 +333,42 @@ TEST(ClosedLoop, BadSettingsThrowConfigErrorNamingTheField) {
   s.odometry_period = 0.04;
   expectError(s, "episode.control_period");
 }
+
+// Physical docking in the closed loop: the PD law, started 1.5 m out on the funnel's axis (it is
+// too slow in heave to enter the funnel from the SPEC §7 start), drives the probe into the throat;
+// the episode reports the latch beside the 4 cm docking and the samples carry the latch state.
+TEST(ClosedLoop, PhysicalDockingReportsTheLatchBesideTheFourCentimetreCriterion) {
+  const VehicleConfig v;
+  const Vec12 kAuv0 = state(Vec3(2.5, 0.03, -2.02), M_PI);
+  EpisodeSettings s = quickSettings();
+  s.record_trajectory = true;
+  s.settle_window = 3.0;
+  s.sim.physical_docking = true;
+  PdController pd(v);
+  const EpisodeResult r = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, pd);
+  ASSERT_TRUE(r.docked) << r.end_reason;
+  ASSERT_TRUE(r.contact.latched) << "impact " << r.contact.impact_speed << " trips " << r.contact.latch_trips;
+  // The latch needs the tip within 1.5 cm of the throat, inside the 4 cm box: not before docking.
+  EXPECT_GE(r.contact.latch_time, r.docking_time - 1e-9);
+  EXPECT_LE(r.contact.latch_speed, v.collision.latch.speed);
+  bool seen_latched = false;
+  for (const EpisodeSample& smp : r.trajectory) {
+    if (smp.t < r.contact.latch_time - 1e-9) {
+      EXPECT_FALSE(smp.latched) << smp.t;
+    } else if (smp.t > r.contact.latch_time + 0.01) {
+      EXPECT_TRUE(smp.latched) << smp.t;
+      seen_latched = true;
+      // Locked: the connectors stay together (the latch radius plus the joint's compliance).
+      EXPECT_LT(connectorError(smp.x_auv, smp.x_ds, v.docking).norm(), v.collision.latch.radius + 2e-3);
+    }
+  }
+  EXPECT_TRUE(seen_latched);
+  // Without physical docking the report stays empty.
+  s.sim.physical_docking = false;
+  PdController pd_off(v);
+  const EpisodeResult off = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, pd_off);
+  EXPECT_TRUE(off.docked);
+  EXPECT_FALSE(off.contact.latched);
+  EXPECT_EQ(off.contact.contact_episodes, 0);
+  EXPECT_EQ(contactReportJson(off.contact).rfind("{\"latched\": false, \"latch_time_s\": null", 0), 0u);
+}
