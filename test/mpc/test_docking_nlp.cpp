@@ -27,11 +27,17 @@ struct Variant {
   bool ds_fov;
   bool auv_fov;
   bool copies = true;  ///< held inputs as tied copies (true) or eliminated (false)
+  ModelKind model = ModelKind::kFossen;  ///< the prediction model
 };
+
+MpcModelOptions optionsOf(const Variant& v) {
+  return v.model == ModelKind::kThesis ? thesisModel() : fossenModel(0.05);
+}
 
 std::string variantName(const Variant& v) {
   return std::string(v.integrator == Integrator::kRk4 ? "rk4" : "euler") + (v.soft ? "_soft" : "_hard") +
-         (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "") + (v.copies ? "" : "_eliminated");
+         (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "") + (v.copies ? "" : "_eliminated") +
+         "_" + toString(v.model);
 }
 
 MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
@@ -131,7 +137,7 @@ class DockingNlpDerivatives : public ::testing::TestWithParam<Variant> {};
 
 TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), optionsOf(v)};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   for (int scene = 0; scene < 3; ++scene) {
     fillScene(nlp, model, sceneStart(scene), 10 + scene);
@@ -159,7 +165,7 @@ TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), optionsOf(v)};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   for (int scene = 0; scene < 3; ++scene) {
     fillScene(nlp, model, sceneStart(scene), 30 + scene);
@@ -180,7 +186,7 @@ TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), optionsOf(v)};
   DockingNlp nlp(smallSettings(v), model, CameraParams());
   const int n = nlp.numVariables(), m = nlp.numConstraints(), nnz = nlp.numHessianNonzeros();
   std::vector<Ipopt::Index> r(nnz), c(nnz);
@@ -224,7 +230,7 @@ TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
 
 TEST_P(DockingNlpDerivatives, IpoptSecondOrderDerivativeCheckerFindsNoError) {
   const Variant v = GetParam();
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), optionsOf(v)};
   for (int scene = 0; scene < 3; ++scene) {
     Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(smallSettings(v), model, CameraParams());
     fillScene(*nlp, model, sceneStart(scene), 80 + scene);
@@ -254,12 +260,14 @@ INSTANTIATE_TEST_SUITE_P(
                       Variant{Integrator::kRk4, false, true, false},
                       Variant{Integrator::kEuler, false, false, false},
                       Variant{Integrator::kEuler, true, true, true, false},
-                      Variant{Integrator::kRk4, false, true, true, false}),
+                      Variant{Integrator::kRk4, false, true, true, false},
+                      Variant{Integrator::kEuler, true, true, true, true, ModelKind::kThesis},
+                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kThesis}),
     [](const ::testing::TestParamInfo<Variant>& info) { return variantName(info.param); });
 
 TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
   MpcSettings s;  // ph 25, ch 15, both FOVs, soft
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   DockingNlp nlp(s, model, CameraParams());
   // Held copies: u_0..u_24 (u_15..u_24 tied to u_14 by 8 equalities each), x_1..x_25, 8 slacks/step.
   EXPECT_EQ(nlp.numVariables(), 8 * 25 + 12 * 25 + 8 * 25);
@@ -293,7 +301,7 @@ Ipopt::ApplicationReturnStatus solveOnce(const Ipopt::SmartPtr<DockingNlp>& nlp)
 TEST(DockingNlpSolution, HeldInputsAreHeldAndTheStatesFollowTheModel) {
   const Variant v{Integrator::kRk4, true, true, true};
   MpcSettings s = smallSettings(v, 10, 4);
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
   fillScene(*nlp, model, sceneStart(0), 5);
   ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded);
@@ -326,7 +334,7 @@ TEST(DockingNlpBudget, AnIterateAtTolIsNotStoppedByAPassedDeadline) {
   // stops it.
   const Variant v{Integrator::kEuler, true, true, true};
   MpcSettings s = smallSettings(v, 10, 4);
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
   fillScene(*nlp, model, sceneStart(0), 5);
   ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded);  // to 1e-9
@@ -366,7 +374,7 @@ TEST(DockingNlpSolution, ThrustBoundsHoldAndBindWhenTheGoalIsFar) {
   MpcSettings s = smallSettings(v, 10, 5);
   s.s_diag = Vec8::Constant(1e-6);  // cheap increments: the optimum saturates thrusters
   const VehicleParams params;
-  const MpcModel model{params};
+  const MpcModel model{params, thesisModel()};
   Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
   Vec12 x0 = sceneStart(0);
   x0(0) = 12.0;  // far behind the DP
@@ -386,7 +394,7 @@ TEST(DockingNlpSolution, CostAtTheSolutionIsDocsOcpJ) {
   for (const Variant& v : {Variant{Integrator::kEuler, true, true, true},
                            Variant{Integrator::kRk4, false, true, true}}) {
     MpcSettings s = smallSettings(v, 8, 5);
-    const MpcModel model{VehicleParams()};
+    const MpcModel model{VehicleParams(), thesisModel()};
     Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
     const Vec12 x0 = sceneStart(1);
     fillScene(*nlp, model, x0, 7);
@@ -453,7 +461,7 @@ class BrokenHessianNlp : public DockingNlp {
 
 TEST(DockingNlpDerivativeChecker, FlagsAWrongHessianEntry) {
   const Variant v{Integrator::kEuler, true, true, true};
-  const MpcModel model{VehicleParams()};
+  const MpcModel model{VehicleParams(), thesisModel()};
   Ipopt::SmartPtr<BrokenHessianNlp> nlp = new BrokenHessianNlp(smallSettings(v), model, CameraParams());
   fillScene(*nlp, model, sceneStart(0), 99);
   const std::string out = test::runDerivativeChecker(nlp, "/tmp/test_mpc_derivcheck_broken.txt");
