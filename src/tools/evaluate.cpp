@@ -4,7 +4,10 @@
 // settings) to OUT/evaluation.md and the raw numbers to OUT/evaluation.json.
 //
 //   evaluate [--root DIR] [--out DIR] [--only NAME_SUBSTRING] [--settle S] [--timeout S]
-//            [--soft true|false] [--no-write]
+//            [--soft true|false] [--physical true|false] [--no-write]
+//
+// --physical overrides the scenario files' physical_docking (contacts, funnel and latch in the
+// plant; docs/physical_docking.md).
 //
 // Rows: static (ph = ch = 5, dt = 0.1, both FOVs, the thesis's settings); vertical at ph = 5
 // (every constraint); vertical and lateral at ph = 25, ch = 15, dt = 0.02 with the DS FOV only
@@ -52,6 +55,7 @@ struct Options {
   double settle = 2.0;
   double timeout = -1.0;  // scenario's
   int soft = -1;          // -1: mpc.yaml's
+  int physical = -1;      // -1: the scenario file's physical_docking
   double budget_ms = 0.0;  // lockstep: no wall-clock budget (results independent of load)
   bool write = true;
   std::string trajectories;  // directory for per-row CSVs (empty: none)
@@ -156,7 +160,7 @@ std::vector<Case> grid() {
 void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, const VehicleConfig& v) {
   std::ofstream f(dir + "/case_" + std::to_string(k) + ".csv");
   f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
-       "conn_err_x,conn_err_y,conn_err_z,att_err,f1,f2,f3,f4,f5,f6,f7,f8\n";
+       "conn_err_x,conn_err_y,conn_err_z,att_err,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched\n";
   for (const EpisodeSample& smp : r.trajectory) {
     const Vec3 e = connectorError(smp.x_auv, smp.x_ds, v.docking);
     f << smp.t;
@@ -165,7 +169,7 @@ void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, c
     for (int i = 0; i < 3; ++i) f << "," << e(i);
     f << "," << dockedAttitudeError(smp.x_auv, smp.x_ds, v.docking);
     for (int i = 0; i < 8; ++i) f << "," << smp.command(i);
-    f << "\n";
+    f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "\n";
   }
   // Per control period: the solve's wall time and Ipopt iterations (where the slow solves are).
   std::ofstream g(dir + "/case_" + std::to_string(k) + "_solves.csv");
@@ -178,7 +182,7 @@ void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, c
 void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: evaluate [--root DIR] [--out DIR] [--only SUBSTRING] [--settle S] "
-               "[--timeout S] [--soft true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]\n");
+               "[--timeout S] [--soft true|false] [--physical true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]\n");
 }
 
 Options parseArgs(int argc, char** argv) {
@@ -214,6 +218,13 @@ Options parseArgs(int argc, char** argv) {
         std::exit(2);
       }
       o.soft = v == "true";
+    } else if (a == "--physical") {
+      const std::string v = next();
+      if (v != "true" && v != "false") {
+        std::fprintf(stderr, "evaluate: --physical: expected true or false, got '%s'\n", v.c_str());
+        std::exit(2);
+      }
+      o.physical = v == "true";
     } else if (a == "--no-write") o.write = false;
     else if (a == "--trajectories") o.trajectories = next();
     else if (a == "-h" || a == "--help") {
@@ -287,7 +298,7 @@ int main(int argc, char** argv) {
       es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
       es.settle_window = opt.settle;
       es.record_trajectory = !opt.trajectories.empty();
-      es.sim.physical_docking = sc.physical_docking;
+      es.sim.physical_docking = opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking;
       MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
       const auto w0 = std::chrono::steady_clock::now();
       row.physical = es.sim.physical_docking;

@@ -58,6 +58,8 @@ struct Options {
   std::string csv;
   double timeout = 20.0;
   double settle = 1.0;
+  /** --physical: -1 the scenario file's physical_docking, else 0 / 1. */
+  int physical = -1;
   double min_distance = 1.0, max_distance = 5.0;
   double max_yaw_offset_deg = 30.0;
   double fov_margin = 0.05;
@@ -138,7 +140,7 @@ Profile profileFor(const Options& o, const std::string& name, unsigned seed) {
   const ScenarioConfig sc = loadScenario(p.scenario_file);
   p.disturbance = sc.disturbance;
   p.x_ds0 = sc.x_ds0;
-  p.physical_docking = sc.physical_docking;
+  p.physical_docking = o.physical >= 0 ? o.physical == 1 : sc.physical_docking;
   if (name == "current") {
     std::mt19937 rng = rngFor(name, seed, 3);
     std::uniform_real_distribution<double> angle(-M_PI, M_PI);
@@ -251,7 +253,7 @@ void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: montecarlo --profile static|vertical|lateral|current "
                "(--seeds FIRST:LAST[:STRIDE] --jsonl FILE | --seed S --replay [--csv FILE])\n"
-               "                  [--root DIR] [--timeout S] [--settle S]\n");
+               "                  [--root DIR] [--timeout S] [--settle S] [--physical true|false]\n");
 }
 
 long parseLong(const std::string& flag, const std::string& v) {

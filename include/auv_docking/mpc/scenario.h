@@ -56,8 +56,8 @@ struct ScenarioConfig {
   /** End conditions. */
   RunSettings run;
   /** Contacts between the hulls, probe and funnel, and the latch (SimSettings::physical_docking);
-   *  false keeps the contact-free simulation. */
-  bool physical_docking = true;
+   *  false keeps the contact-free simulation. Required in a scenario file. */
+  bool physical_docking = false;
 };
 
 /** Parse the map below a scenario file's top-level `scenario:` key. Throws ConfigError. */
