@@ -15,6 +15,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 find_package(yaml-cpp REQUIRED)
+# JSON output of the run recorder and the tools (Debian nlohmann-json3-dev, header-only).
+find_package(nlohmann_json 3 REQUIRED)
 
 # ROS messages of the MPC node (docking status, solver diagnostics, FOV geometry).
 file(GLOB MSG_FILES RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/msg CONFIGURE_DEPENDS msg/*.msg)
@@ -66,7 +68,7 @@ file(GLOB TOOL_SRC CONFIGURE_DEPENDS src/tools/*.cpp)
 foreach(tool_src ${TOOL_SRC})
   get_filename_component(tool ${tool_src} NAME_WE)
   add_executable(${tool} ${tool_src})
-  target_link_libraries(${tool} auv_docking_config auv_docking_model)
+  target_link_libraries(${tool} auv_docking_config auv_docking_model nlohmann_json::nlohmann_json)
   if(TARGET auv_docking_mpc)
     target_link_libraries(${tool} auv_docking_mpc)
   endif()
@@ -84,7 +86,8 @@ file(GLOB ROS_NODE_SRC CONFIGURE_DEPENDS src/ros/*_node.cpp)
 if(ROS_LIB_SRC)
   add_library(auv_docking_ros ${ROS_LIB_SRC})
   target_include_directories(auv_docking_ros PUBLIC include ${catkin_INCLUDE_DIRS})
-  target_link_libraries(auv_docking_ros PUBLIC auv_docking_config auv_docking_model ${catkin_LIBRARIES})
+  target_link_libraries(auv_docking_ros PUBLIC auv_docking_config auv_docking_model
+    nlohmann_json::nlohmann_json ${catkin_LIBRARIES})
   if(TARGET auv_docking_mpc)
     target_link_libraries(auv_docking_ros PUBLIC auv_docking_mpc)
   endif()
@@ -181,4 +184,46 @@ if(CATKIN_ENABLE_TESTING AND MSG_FILES)
   if(rostest_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/rviz/plot_run.test)
     add_rostest(test/rviz/plot_run.test)
   endif()
+endif()
+
+# ---------------------------------------------------------------------------
+# Install space: nodes, libraries, headers, launch files, config (with the scenarios), the RViz
+# config and the plugin description; catkin installs the messages and package.xml. The launch
+# files find the config through $(find auv_docking), i.e. share/auv_docking once installed.
+# The tools of src/tools read the source tree (config/, results/) and are not installed.
+# ---------------------------------------------------------------------------
+# Every library and node target of this file (auv_docking_* libraries, *_node executables), so a
+# library added above is installed without a list to keep here.
+get_property(AUV_DOCKING_TARGETS DIRECTORY PROPERTY BUILDSYSTEM_TARGETS)
+set(AUV_DOCKING_INSTALL_LIBS "")
+set(AUV_DOCKING_INSTALL_NODES "")
+foreach(target ${AUV_DOCKING_TARGETS})
+  get_target_property(type ${target} TYPE)
+  if(type MATCHES "^(SHARED|STATIC|MODULE)_LIBRARY$" AND target MATCHES "^${PROJECT_NAME}_")
+    list(APPEND AUV_DOCKING_INSTALL_LIBS ${target})
+  elseif(type STREQUAL "EXECUTABLE" AND target MATCHES "_node$")
+    list(APPEND AUV_DOCKING_INSTALL_NODES ${target})
+  endif()
+endforeach()
+install(TARGETS ${AUV_DOCKING_INSTALL_LIBS}
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS ${AUV_DOCKING_INSTALL_NODES} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES plugin_description.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------------------
+# Tests of the package as delivered (test/install, Python, no ROS master of their own):
+# scripts/setup's Debian packages against what the code needs, and a docking run from a fresh
+# install space.
+# ---------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  foreach(install_test debian_packages install_space)
+    set(result ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/${install_test}.xml)
+    catkin_run_tests_target(install ${install_test} ${install_test}.xml
+      COMMAND "${PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test/install/test_${install_test}.py --build-dir ${CMAKE_BINARY_DIR} --gtest_output=xml:${result}"
+      DEPENDENCIES ${AUV_DOCKING_INSTALL_LIBS} ${AUV_DOCKING_INSTALL_NODES})
+  endforeach()
 endif()

@@ -51,6 +51,9 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   clock_step_ = doubleParam(pnh_, "clock_step", 0.002, 1e-4, 1.0);
   clock_slip_threshold_ = doubleParam(pnh_, "clock_slip_threshold", 0.005, 1e-4, 10.0);
   lockstep_timeout_ = doubleParam(pnh_, "lockstep_timeout", 2.0, 0.01, 600.0);
+  // Simulated time; at least one control period (a command is a period old when the next one is
+  // due). Default: 5 control periods.
+  command_timeout_ = doubleParam(pnh_, "command_timeout", 5.0 * period_, period_, 3600.0);
   startup_timeout_ = doubleParam(pnh_, "startup_timeout", 60.0, 0.1, 3600.0);
   scenario_.run.timeout = doubleParam(pnh_, "timeout", scenario_.run.timeout, 0.1, 3600.0);
   scenario_.run.settle_time =
@@ -64,9 +67,15 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   SimSettings sim_settings;
   sim_settings.step = doubleParam(pnh_, "sim_step", sim_settings.step, 1e-5, 0.1);
   sim_settings.physical_docking = scenario_.physical_docking;
+  // The scenario's plant mismatch acts on the simulated vehicles only; the MPC node loads the
+  // same vehicle config and keeps the nominal model.
+  sim_settings.plant_mismatch = scenario_.plant;
   sim_ = std::make_unique<UnderwaterSimulator>(sim_settings, vehicle_, vehicle_, scenario_.x_auv0,
                                                scenario_.x_ds0);
-  recorder_ = std::make_unique<RunRecorder>(vehicle_, scenario_.name, mpc_.predict);
+  recorder_ = std::make_unique<RunRecorder>(vehicle_, vehicle_, scenario_.name, mpc_.predict,
+                                            scenario_.run.settle_time);
+  recorder_->setPlantMismatch(scenario_.plant);
+  watchdog_ = std::make_unique<CommandWatchdog>(command_timeout_);
   recorder_->setTiming(period_, 1e3 * period_ / (real_time_factor_ > 0.0 ? real_time_factor_ : 1.0));
 
   clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
@@ -74,6 +83,7 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   ds_odom_pub_ = nh_.advertise<nav_msgs::Odometry>("ds/odom", 10);
   status_pub_ = nh_.advertise<DockingStatus>("sim/docking_status", 10);
   if (scenario_.physical_docking) physical_pub_ = nh_.advertise<PhysicalDocking>("sim/physical_docking", 10);
+  applied_pub_ = nh_.advertise<ThrusterCommand>("auv/applied_thrust", 10);
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   thrust_sub_ = nh_.subscribe("auv/thrust_cmd", 10, &SimulatorNode::thrustCallback, this, hints);
   disturbance_sub_ =
@@ -95,35 +105,61 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
 
 ros::Time SimulatorNode::stampOf(long k) const { return ros::Time(static_cast<double>(k) * period_); }
 
-void SimulatorNode::thrustCallback(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+void SimulatorNode::thrustCallback(const ThrusterCommand::ConstPtr& msg) {
   // Any command is the controller's answer for lockstep, even one that is then rejected.
   ++thrust_msgs_since_odom_;
   Vec8 f;
   std::string why;
   if (!msgToThrust(*msg, &f, &why)) {
-    if (msg->data.size() == static_cast<size_t>(kNu) + msg->layout.data_offset) {
-      recorder_->addNanCommand();
-    } else {
-      recorder_->addMalformedCommand();
+    recorder_->addNanCommand();
+    if (command_error_.due()) {
+      ROS_ERROR_STREAM(thrust_sub_.getTopic() << ": " << why << "; command ignored");
     }
-    ROS_ERROR_STREAM_THROTTLE(1.0, thrust_sub_.getTopic() << ": " << why << "; command ignored");
+    return;
+  }
+  if (!watchdog_->accept(f, msg->header.stamp.toSec(), sim_->time(), &why)) {
+    recorder_->addMalformedCommand();
+    if (command_error_.due()) {
+      ROS_ERROR_STREAM(thrust_sub_.getTopic() << ": command " << why << "; ignored");
+    }
     return;
   }
   recorder_->addCommand(f);
-  command_ = f;
-  sim_->setThrustCommand(f);  // saturated to the bounds by the simulator
+}
+
+void SimulatorNode::applyCommand() {
+  const double now = sim_->time();
+  const CommandWatchdog::Output out = watchdog_->update(now);
+  if (out.state == CommandWatchdog::State::kNoCommand && stale_warning_.due()) {
+    ROS_WARN("simulator: no valid thrust command on %s yet at t = %.3f s; zero thrust on every "
+             "thruster", thrust_sub_.getTopic().c_str(), now);
+  } else if (out.state == CommandWatchdog::State::kTooOld && stale_warning_.due()) {
+    ROS_WARN("simulator: the newest thrust command on %s is %.3f s old (stamp %.3f s, t = %.3f s), "
+             "over ~command_timeout %.3f s; zero thrust on every thruster",
+             thrust_sub_.getTopic().c_str(), out.age, watchdog_->newestStamp(), now,
+             command_timeout_);
+  }  // kExpired: run() warns of the missed lockstep answer.
+  command_ = out.thrust;
+  sim_->setThrustCommand(out.thrust);  // saturated to the bounds by the simulator
+}
+
+void SimulatorNode::endPeriod() {
+  if (watchdog_->endPeriod()) recorder_->addStaleCommandPeriod();
 }
 
 void SimulatorNode::disturbanceCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg) {
   if (!allFinite(msg->wrench.force) || !allFinite(msg->wrench.torque)) {
-    ROS_ERROR_STREAM_THROTTLE(1.0, disturbance_sub_.getTopic()
-                                       << ": non-finite wrench; disturbance ignored");
+    if (disturbance_error_.due()) {
+      ROS_ERROR_STREAM(disturbance_sub_.getTopic() << ": non-finite wrench; disturbance ignored");
+    }
     return;
   }
   if (!msg->header.frame_id.empty() && msg->header.frame_id != world_frame_) {
-    ROS_ERROR_STREAM_THROTTLE(1.0, disturbance_sub_.getTopic()
-                                       << ": wrench in frame '" << msg->header.frame_id
-                                       << "', expected '" << world_frame_ << "'; ignored");
+    if (disturbance_error_.due()) {
+      ROS_ERROR_STREAM(disturbance_sub_.getTopic() << ": wrench in frame '" << msg->header.frame_id
+                                                   << "', expected '" << world_frame_
+                                                   << "'; ignored");
+    }
     return;
   }
   Vec6 w;
@@ -136,7 +172,9 @@ void SimulatorNode::disturbanceCallback(const geometry_msgs::WrenchStamped::Cons
 
 void SimulatorNode::currentCallback(const geometry_msgs::Vector3Stamped::ConstPtr& msg) {
   if (!allFinite(msg->vector)) {
-    ROS_ERROR_STREAM_THROTTLE(1.0, current_sub_.getTopic() << ": non-finite current; ignored");
+    if (current_error_.due()) {
+      ROS_ERROR_STREAM(current_sub_.getTopic() << ": non-finite current; ignored");
+    }
     return;
   }
   sim_->setCurrent(Vec3(msg->vector.x, msg->vector.y, msg->vector.z));
@@ -152,6 +190,9 @@ void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) 
   have_diag_ = true;
   last_diag_stamp_ = msg->header.stamp;
   if (msg->status == "stale_odometry" || msg->status == "invalid_odometry") return;
+  Vec6 tau_hat;
+  for (int i = 0; i < 6; ++i) tau_hat(i) = msg->wrench_estimate[i];
+  if (tau_hat.allFinite()) recorder_->setWrenchEstimate(tau_hat);
   // Lockstep: the solve's wall time (odometry pairing to command) against the control period. In
   // real time, run() counts the periods whose answer came too late instead.
   const bool missed = real_time_factor_ <= 0.0 && msg->latency_ms > 1e3 * period_;
@@ -193,6 +234,7 @@ void SimulatorNode::publishState(bool record) {
   }
   last_odom_stamp_ = stamp;
   thrust_msgs_since_odom_ = 0;
+  applied_pub_.publish(thrustToMsg(sim_->appliedThrust(), stamp));
   ds_odom_pub_.publish(stateToOdometry(x_ds, stamp, world_frame_, ds_frame_));
   auv_odom_pub_.publish(stateToOdometry(x_auv, stamp, world_frame_, auv_frame_));
   tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{
@@ -252,7 +294,7 @@ bool SimulatorNode::waitForAnswer(const ros::Time& stamp, double timeout_s) {
 
 bool SimulatorNode::finished() {
   const double t = stampOf(period_index_).toSec();
-  if (recorder_->docked() && t >= recorder_->dockingTime() + scenario_.run.settle_time - 1e-9) {
+  if (recorder_->settled()) {
     end_reason_ = "settled";
     return true;
   }
@@ -274,6 +316,10 @@ void SimulatorNode::writeResult() {
   } else {
     ROS_WARN("simulator: %s run ended (%s) without docking", scenario_.name.c_str(),
              end_reason_.c_str());
+  }
+  if (recorder_->staleCommandPeriods() > 0) {
+    ROS_WARN("simulator: zero thrust for a stale or missing command in %d control periods "
+             "(~command_timeout %.3f s)", recorder_->staleCommandPeriods(), command_timeout_);
   }
   if (result_file_.empty()) return;
   std::string error;
@@ -329,10 +375,16 @@ int SimulatorNode::run() {
     if (lockstep) {
       if (period_index_ > 0 && !waitForAnswer(stamp, lockstep_timeout_)) {
         if (!ros::ok()) break;
-        ROS_WARN_THROTTLE(5.0, "simulator: no MPC answer for t = %.3f s within %.1f s (lockstep); "
-                          "advancing with the last command", stamp.toSec(), lockstep_timeout_);
+        const bool no_command = thrust_msgs_since_odom_ == 0;
+        if (lockstep_warning_.due()) {
+          ROS_WARN("simulator: no MPC answer for t = %.3f s within %.1f s (lockstep); advancing "
+                   "with %s", stamp.toSec(), lockstep_timeout_,
+                   no_command ? "zero thrust on every thruster" : "its thrust command");
+        }
         recorder_->addMissedPeriod(stamp.toSec());
+        if (no_command) watchdog_->expire();
       }
+      applyCommand();
       sim_->advance(period_);
     } else {
       for (int c = 0; c < chunks && ros::ok(); ++c) {
@@ -348,12 +400,14 @@ int SimulatorNode::run() {
           recordSlips();
         }
         queue->callAvailable();
+        applyCommand();
         sim_->advance(chunk);
         if (c + 1 < chunks) publishClock();
       }
       // Real time: the answer for this period must have arrived before the next one starts.
       if (!(have_diag_ && last_diag_stamp_ >= stamp)) recorder_->addMissedPeriod(stamp.toSec());
     }
+    endPeriod();
     ++period_index_;
     publishState(true);
     if (finished()) break;

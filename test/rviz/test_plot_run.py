@@ -89,6 +89,8 @@ class PlotRunTest(unittest.TestCase):
             self.assertEqual(shape[:2], size, name)
             if name != "compare":
                 self.assertGreater(n, 500, name)
+        # τ̂ of the offset-free MPC is drawn when the CSV has it.
+        self.assertTrue(os.path.isfile(os.path.join(self.dir, "vertical_wrench.png")))
 
     def test_contacts_and_latch_are_read_and_marked(self):
         path = synthetic_run.write(os.path.join(self.dir, "physical.csv"), tau=0.5, physical=True)

@@ -46,6 +46,10 @@ struct SimSettings {
   /** Contacts between the vehicles and the latch (see the file comment); false: the vehicles
    *  pass through each other and "docked" is only the connectors' distance. */
   bool physical_docking = false;
+  /** Factors on both vehicles' added mass, damping and inertia (each finite and > 0; 1 = the
+   *  vehicle configs as given). Only the plant changes: a controller built from the same
+   *  configs keeps the nominal model. */
+  PlantMismatch plant_mismatch;
 };
 
 /** One contact point between the vehicles in the last internal step. */
@@ -127,6 +131,7 @@ class UnderwaterSimulator {
   /** World poses of the body, connector and camera frames of each vehicle. */
   VehicleFrames auvFrames() const;
   VehicleFrames dsFrames() const;
+  /** The plant's vehicle configs: the given ones with settings().plant_mismatch applied. */
   const VehicleConfig& auvConfig() const;
   const VehicleConfig& dsConfig() const;
   const SimSettings& settings() const;
