@@ -351,6 +351,8 @@ TEST(Conversions, PhysicalDockingMessageFollowsTheVehicles) {
   const Vec3 seat_c(seat.position.x, seat.position.y, seat.position.z);
   const Vec3 x_axis = rotation(x_ds.segment<3>(3)).col(0);
   EXPECT_NEAR((seat_c + 0.5 * m.receptacle_box_sizes.back().x * x_axis - p_dc).norm(), 0.0, 1e-9);
+}
+
 TEST(RunRecorder, ReportsTheSameFiguresAsTheInProcessLoopOnTheSameSamples) {
   // One definition for both runners: the SIL recorder fed the in-process episode's ground-truth
   // samples reports exactly the episode's docking, settle and co-visibility figures.
