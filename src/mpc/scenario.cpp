@@ -136,6 +136,7 @@ ScenarioConfig parseScenario(YamlMap map) {
   c.disturbance = parseDisturbanceSettings(map.getMap("disturbance"));
   c.mpc = parseMpcOverrides(map.getMap("mpc"));
   c.run = parseRunSettings(map.getMap("run"));
+  c.physical_docking = map.getBool("physical_docking");
   // Optional: without it the plant is the nominal vehicle.
   if (map.has("plant")) c.plant = parsePlantMismatch(map.getMap("plant"));
   map.finish();

@@ -11,6 +11,7 @@
 
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/kinematics.h"
+#include "auv_docking/sim/closed_loop.h"
 
 namespace auv_docking {
 
@@ -54,6 +55,8 @@ const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec1
   s.wrench_estimate = wrench_estimate_;
   s.docking = tracker_.add(t, x_auv, x_ds);
   s.fov = coVisibility(x_auv, x_ds, auv_.camera, ds_.camera);
+  s.in_contact = contact_.in_contact;
+  s.latched = contact_.latched;
   samples_.push_back(s);
   return samples_.back();
 }
@@ -97,6 +100,8 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
                    {"max", num(maxOf(solve_ms_))},
                    {"mean", num(meanOf(solve_ms_))},
                    {"count", solve_ms_.size()}};
+  // The physical criterion beside the thesis's (null when the run had no contacts simulated).
+  j["physical_docking"] = physical_ ? Json::parse(contactReportJson(contact_)) : Json(nullptr);
   // Every solve's wall time in period order [ms], for finding where the slow ones are.
   j["solve_ms_each"] = numbers(solve_ms_);
   Json statuses = Json::object();
@@ -270,7 +275,7 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
   for (int i = 1; i <= kNu; ++i) out << ",thrust_" << i;
   out << ",connector_dx,connector_dy,connector_dz,docked,fov_excess_deg_auv_camera,"
          "fov_excess_deg_ds_camera,tau_hat_fx,tau_hat_fy,tau_hat_fz,tau_hat_mx,tau_hat_my,"
-         "tau_hat_mz\n";
+         "tau_hat_mz,contact,latched\n";
   out << std::setprecision(9);
   for (const RunSample& s : samples_) {
     out << s.t;
@@ -283,7 +288,7 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
         << s.docking.connector_error(2) << "," << (s.docking.docked ? 1 : 0) << ","
         << kDeg * s.fov.excess_auv_camera << "," << kDeg * s.fov.excess_ds_camera;
     for (int i = 0; i < 6; ++i) out << "," << s.wrench_estimate(i);
-    out << "\n";
+    out << "," << (s.in_contact ? 1 : 0) << "," << (s.latched ? 1 : 0) << "\n";
   }
   return true;
 }

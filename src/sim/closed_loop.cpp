@@ -72,6 +72,19 @@ struct Measurement {
 
 }  // namespace
 
+std::string contactReportJson(const ContactReport& r) {
+  auto time = [](double t) { return t >= 0.0 ? formatNumber(t) : std::string("null"); };
+  auto number = [](double v) { return std::isfinite(v) ? formatNumber(v) : std::string("null"); };
+  return std::string("{\"latched\": ") + (r.latched ? "true" : "false") +
+         ", \"latch_time_s\": " + time(r.latch_time) +
+         ", \"latch_speed_mps\": " + (r.latched ? number(r.latch_speed) : std::string("null")) +
+         ", \"impact_speed_mps\": " + number(r.impact_speed) +
+         ", \"peak_contact_force_n\": " + number(r.peak_contact_force) +
+         ", \"contact_episodes\": " + std::to_string(r.contact_episodes) +
+         ", \"latch_trips\": " + std::to_string(r.latch_trips) +
+         ", \"first_contact_time_s\": " + time(r.first_contact_time) + "}";
+}
+
 EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, const VehicleConfig& ds,
                          const Vec12& x_auv0, const Vec12& x_ds0,
                          const DisturbanceSettings& disturbance, EpisodeController& controller) {
@@ -116,7 +129,10 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     metrics.add(t, xa, xd);
     fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng)});
     while (static_cast<int>(fifo.size()) > delay_samples + 1) fifo.pop_front();
-    if (s.record_trajectory) res.trajectory.push_back({t, xa, xd, last_measured_auv, command});
+    if (s.record_trajectory) {
+      res.trajectory.push_back({t, xa, xd, last_measured_auv, command, sim.contactReport().in_contact,
+                                sim.contactReport().latched});
+    }
     res.end_time = t;
     return true;
   };
@@ -189,6 +205,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
       break;
     }
   }
+  res.contact = sim.contactReport();
   res.metrics = metrics.metrics();
   return res;
 }

@@ -4,7 +4,11 @@
 // (with the settings) to OUT/evaluation.md and the raw numbers to OUT/evaluation.json.
 //
 //   evaluate [--root DIR] [--out DIR] [--only NAME_SUBSTRING] [--settle S] [--timeout S]
-//            [--soft true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]
+//            [--soft true|false] [--physical true|false] [--budget-ms MS] [--trajectories DIR]
+//            [--no-write]
+//
+// --physical overrides the scenario files' physical_docking (contacts, funnel and latch in the
+// plant; docs/physical_docking.md).
 //
 // Rows: static (ph = ch = 5, dt = 0.1, both FOVs, the thesis's settings); vertical at ph = 5
 // (every constraint); vertical and lateral at ph = 25, ch = 15, dt = 0.02 with the DS FOV only
@@ -58,6 +62,7 @@ struct Options {
   double settle = -1.0;   // scenario's run.settle_time
   double timeout = -1.0;  // scenario's
   int soft = -1;          // -1: mpc.yaml's
+  int physical = -1;      // -1: the scenario file's physical_docking
   double budget_ms = 0.0;  // lockstep: no wall-clock budget (results independent of load)
   bool write = true;
   std::string trajectories;  // directory for per-row CSVs (empty: none)
@@ -89,6 +94,8 @@ struct Row {
   PlantMismatch plant;
   double wall_s = 0.0;
   int status_counts[5] = {0, 0, 0, 0, 0};
+  /** Contacts and the latch in the plant (the scenario's physical_docking or --physical). */
+  bool physical = false;
 };
 
 double meanInt(const std::vector<int>& v) { return meanOf(std::vector<double>(v.begin(), v.end())); }
@@ -181,7 +188,7 @@ void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, c
   std::ofstream f(dir + "/case_" + std::to_string(k) + ".csv");
   f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
        "conn_err_x,conn_err_y,conn_err_z,att_err,fov_excess_deg_auv_camera,"
-       "fov_excess_deg_ds_camera,f1,f2,f3,f4,f5,f6,f7,f8\n";
+       "fov_excess_deg_ds_camera,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched\n";
   for (const EpisodeSample& smp : r.trajectory) {
     const DockingMetrics d = dockingMetrics(smp.x_auv, smp.x_ds, v.docking);
     const CoVisibility c = coVisibility(smp.x_auv, smp.x_ds, v.camera, v.camera);
@@ -192,7 +199,7 @@ void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, c
     f << "," << d.attitude_error << "," << kDeg * c.excess_auv_camera << ","
       << kDeg * c.excess_ds_camera;
     for (int i = 0; i < 8; ++i) f << "," << smp.command(i);
-    f << "\n";
+    f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "\n";
   }
   // Per control period: the solve's wall time and Ipopt iterations (where the slow solves are).
   std::ofstream g(dir + "/case_" + std::to_string(k) + "_solves.csv");
@@ -204,7 +211,7 @@ void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, c
 
 Options parseArgs(int argc, char** argv) {
   Options o;
-  bool soft = true, no_write = false;
+  bool soft = true, no_write = false, physical = false;
   CommandLine cl("evaluate", "[options]",
                  "The chapter-6 grid in-process and in lockstep; writes OUT/evaluation.md and "
                  "OUT/evaluation.json.");
@@ -214,11 +221,14 @@ Options parseArgs(int argc, char** argv) {
       .number("--settle", &o.settle, "S", "settle window after docking (default 2)", 0.0)
       .number("--timeout", &o.timeout, "S", "simulated timeout (default: the scenario's)", 0.0)
       .boolean("--soft", &soft, "soft FOV constraints (default: config/mpc.yaml's)")
+      .boolean("--physical", &physical,
+               "contacts, funnel and latch in the plant (default: the scenario files' physical_docking)")
       .number("--budget-ms", &o.budget_ms, "MS", "wall-clock budget per solve (default 0: none)", 0.0)
       .text("--trajectories", &o.trajectories, "DIR", "write per-row CSVs to DIR")
       .flag("--no-write", &no_write, "print the table only");
   cl.parseOrExit(argc, argv);
   if (cl.given("--soft")) o.soft = soft ? 1 : 0;
+  if (cl.given("--physical")) o.physical = physical ? 1 : 0;
   o.write = !no_write;
   if (o.out.empty()) o.out = o.root + "/results";
   return o;
@@ -288,6 +298,8 @@ int main(int argc, char** argv) {
       es.sim.plant_mismatch = sc.plant;
       row.plant = sc.plant;
       es.record_trajectory = !opt.trajectories.empty();
+      es.sim.physical_docking = opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking;
+      row.physical = es.sim.physical_docking;
       MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
       const auto w0 = std::chrono::steady_clock::now();
       row.r = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, ctrl);
@@ -298,6 +310,12 @@ int main(int argc, char** argv) {
                    row.r.metrics.docked ? row.r.metrics.docking_time : row.r.end_time,
                    meanOf(row.r.solve_ms),
                    maxOf(row.r.solve_ms), row.wall_s);
+      if (es.sim.physical_docking) {
+        const ContactReport& k = row.r.contact;
+        std::fprintf(stderr, "[evaluate]   physical: %s, impact %.3f m/s, peak force %.1f N, %d contact episodes, %d latch trips\n",
+                     k.latched ? ("latched at " + fmt(k.latch_time) + " s").c_str() : "NOT latched",
+                     k.impact_speed, k.peak_contact_force, k.contact_episodes, k.latch_trips);
+      }
       std::fprintf(stderr, "[evaluate]   status: solved %d acceptable %d budget %d infeasible %d failed %d; mean iters %.1f\n",
                    row.status_counts[0], row.status_counts[1], row.status_counts[2],
                    row.status_counts[3], row.status_counts[4], meanInt(row.r.iterations));
@@ -389,6 +407,28 @@ int main(int argc, char** argv) {
          << fmt(kDeg * m.fov_worst_excess_ds_camera, 2) << "° | " << fmt(kDeg * m.peak_roll, 2)
          << "° / " << fmt(kDeg * m.peak_pitch, 2) << "° |\n";
     }
+    // Physical docking (docs/physical_docking.md): the latch beside the 4 cm criterion.
+    md << "\nPhysical docking (scenario key `physical_docking`; contacts between the hulls, the "
+          "probe and the DS's funnel, and the latch; docs/physical_docking.md): *latched* is the "
+          "physical criterion (the probe tip within the latch radius of the throat, slow and "
+          "aligned enough), beside *docked*, the thesis's 4 cm one. Impact speed: the largest "
+          "normal approach speed at a contact point; peak force: the largest total contact force "
+          "in one plant step; both before the latch. Latch trips: entries into the latch sphere "
+          "too fast to latch.\n\n"
+       << "| case | physical | docked (4 cm) | latched at | latch speed | impact speed | peak contact "
+          "force | contact episodes | latch trips |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (const Row& row : rows) {
+      const ContactReport& k = row.r.contact;
+      const bool on = row.physical;
+      md << "| " << row.c.name << " | " << (on ? "on" : "off") << " | "
+         << (row.r.metrics.docked ? fmt(row.r.metrics.docking_time) + " s" : "not docked") << " | "
+         << (!on ? "–" : k.latched ? fmt(k.latch_time) + " s" : "**not latched**") << " | "
+         << (on && k.latched ? fmt(k.latch_speed, 3) + " m/s" : "–") << " | "
+         << (on ? fmt(k.impact_speed, 3) + " m/s" : "–") << " | "
+         << (on ? fmt(k.peak_contact_force, 1) + " N" : "–") << " | "
+         << (on ? std::to_string(k.contact_episodes) : "–") << " | "
+         << (on ? std::to_string(k.latch_trips) : "–") << " |\n";
+    }
     const std::string table = md.str();
     std::cout << table;
 
@@ -463,6 +503,7 @@ int main(int argc, char** argv) {
       c["plant_mismatch"] = {{"added_mass", row.plant.added_mass},
                              {"damping", row.plant.damping},
                              {"inertia", row.plant.inertia}};
+      c["physical_docking"] = row.physical ? Json::parse(contactReportJson(r.contact)) : Json(nullptr);
       c["wall_time_s"] = jnum(row.wall_s);
       cases.push_back(c);
     }

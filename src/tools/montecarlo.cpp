@@ -69,6 +69,8 @@ struct Options {
   std::string csv;
   double timeout = 20.0;
   double settle = 1.0;
+  /** --physical: "" the scenario file's physical_docking, else "true" / "false". */
+  std::string physical;
   double min_distance = 1.0, max_distance = 5.0;
   double max_yaw_offset_deg = 30.0;
   double fov_margin = 0.05;
@@ -134,6 +136,8 @@ Start sampleStart(const Options& o, const std::string& profile, unsigned seed, c
 
 struct Profile {
   std::string scenario_file;
+  /** The scenario's physical_docking (contacts and latch in the plant), or --physical. */
+  bool physical_docking = false;
   DisturbanceSettings disturbance;
   Vec12 x_ds0;
   /** The scenario file's plant mismatch. */
@@ -151,6 +155,7 @@ Profile profileFor(const Options& o, const std::string& name, unsigned seed) {
   const ScenarioConfig sc = loadScenario(p.scenario_file);
   p.disturbance = sc.disturbance;
   p.x_ds0 = sc.x_ds0;
+  p.physical_docking = o.physical.empty() ? sc.physical_docking : o.physical == "true";
   p.plant = sc.plant;
   if (name == "current") {
     std::mt19937 rng = rngFor(name, seed, 3);
@@ -233,6 +238,7 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   out.plant = plantFor(o, out.profile, seed);
   es.sim.plant_mismatch = out.plant;
   es.record_trajectory = record;
+  es.sim.physical_docking = out.profile.physical_docking;
   MpcEpisodeController ctrl(mpc, v, v);
   const auto w0 = std::chrono::steady_clock::now();
   out.r = runEpisode(es, v, v, out.start.x_auv0, out.profile.x_ds0, out.profile.disturbance, ctrl);
@@ -288,6 +294,8 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   j["fov_worst_excess_deg_ds_camera"] = jnum(kDeg * m.fov_worst_excess_ds_camera);
   j["peak_roll_deg"] = jnum(kDeg * m.peak_roll);
   j["peak_pitch_deg"] = jnum(kDeg * m.peak_pitch);
+  j["physical_docking"] =
+      x.profile.physical_docking ? Json::parse(contactReportJson(r.contact)) : Json(nullptr);
   j["wall_time_s"] = jnum(x.wall_s);
   return j.dump();
 }
@@ -333,6 +341,9 @@ Options parseArgs(int argc, char** argv) {
               "plant mismatch: the simulator's added mass, damping and inertia times factors drawn "
               "per run uniform in [1-F, 1+F], F < 1 (default 0: off)",
               0.0)
+      .text("--physical", &o.physical, "true|false",
+            "override the scenario file's physical_docking (contacts, funnel and latch)",
+            {"true", "false"})
       .required("--profile");
   cl.parseOrExit(argc, argv);
   auto fail = [&](const std::string& why) {
@@ -375,6 +386,16 @@ void printReplay(const Options& o, const RunOutput& x) {
                 m.docking_time, 1e3 * m.settle_position_rms, m.settle_attitude_rms * kDeg,
                 100 * m.settle_docked_fraction);
   }
+  if (x.profile.physical_docking) {
+    const ContactReport& k = r.contact;
+    if (k.latched) {
+      std::printf("  latched at %.2f s (%.3f m/s)", k.latch_time, k.latch_speed);
+    } else {
+      std::printf("  NOT latched");
+    }
+    std::printf("; impact %.3f m/s, peak contact force %.1f N, %d contact episodes, %d latch trips\n",
+                k.impact_speed, k.peak_contact_force, k.contact_episodes, k.latch_trips);
+  }
   std::printf("  ground truth before docking (%d samples): FOV exits AUV camera %d (%.1f %%, worst "
               "%.2f deg), DS camera %d (%.1f %%, worst %.2f deg); peak |roll| %.2f deg, |pitch| "
               "%.2f deg\n",
@@ -393,7 +414,7 @@ void printReplay(const Options& o, const RunOutput& x) {
   if (!o.csv.empty()) {
     std::ofstream f(o.csv);
     f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
-         "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8\n";
+         "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched\n";
     for (const EpisodeSample& smp : r.trajectory) {
       const Vec3 e = connectorError(smp.x_auv, smp.x_ds, VehicleConfig{}.docking);
       f << smp.t;
@@ -401,7 +422,7 @@ void printReplay(const Options& o, const RunOutput& x) {
       for (int k = 0; k < 6; ++k) f << "," << smp.x_ds(k);
       for (int k = 0; k < 3; ++k) f << "," << e(k);
       for (int k = 0; k < 8; ++k) f << "," << smp.command(k);
-      f << "\n";
+      f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "\n";
     }
     std::printf("  trajectory written to %s\n", o.csv.c_str());
   }

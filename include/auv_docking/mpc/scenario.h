@@ -56,6 +56,9 @@ struct ScenarioConfig {
   MpcOverrides mpc;
   /** End conditions. */
   RunSettings run;
+  /** Contacts between the hulls, probe and funnel, and the latch (SimSettings::physical_docking);
+   *  false keeps the contact-free simulation. Required in a scenario file. */
+  bool physical_docking = false;
   /** Plant mismatch of the simulated vehicles (both AUV and DS); the MPC keeps the nominal
    *  model. Optional `plant:` map with added_mass_factor, damping_factor and inertia_factor, each
    *  optional with default 1 and, when given, a finite number > 0. */

@@ -91,6 +91,9 @@ struct EpisodeSample {
   Vec12 x_auv_measured = Vec12::Zero();
   /** The command in effect [N]. */
   Vec8 command = Vec8::Zero();
+  /** Physical docking: the vehicles touch in the simulator's last step / are latched. */
+  bool in_contact = false;
+  bool latched = false;
 };
 
 struct EpisodeResult {
@@ -101,6 +104,9 @@ struct EpisodeResult {
   std::string error;
   /** Docking, settle-window and ground-truth co-visibility figures (model/docking_metrics.h). */
   RunMetrics metrics;
+  /** Physical docking (settings.sim.physical_docking): latch, impacts and contact episodes up to
+   *  the end of the episode (all zero without it). */
+  ContactReport contact;
   /** Simulated time at the end [s]. */
   double end_time = 0.0;
 
@@ -139,5 +145,10 @@ struct EpisodeResult {
 EpisodeResult runEpisode(const EpisodeSettings& settings, const VehicleConfig& auv,
                          const VehicleConfig& ds, const Vec12& x_auv0, const Vec12& x_ds0,
                          const DisturbanceSettings& disturbance, EpisodeController& controller);
+
+/** The contact and latch figures as one JSON object (the result files' "physical_docking"
+ *  field): latched, latch_time_s, latch_speed_mps, impact_speed_mps, peak_contact_force_n,
+ *  contact_episodes, latch_trips, first_contact_time_s (times null when they did not happen). */
+std::string contactReportJson(const ContactReport& report);
 
 }  // namespace auv_docking
