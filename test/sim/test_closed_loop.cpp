@@ -399,7 +399,7 @@ TEST(ClosedLoop, BadSettingsThrowConfigErrorNamingTheField) {
 }
 
 // Physical docking in the closed loop: the PD law, started 1.5 m out on the funnel's axis (it is
-// too slow in heave to enter the funnel from the SPEC §7 start), drives the probe into the throat;
+// too slow in heave to enter the funnel from the default start of docs/scenarios.md), drives the probe into the throat;
 // the episode reports the latch beside the 4 cm docking and the samples carry the latch state.
 TEST(ClosedLoop, PhysicalDockingReportsTheLatchBesideTheFourCentimetreCriterion) {
   const VehicleConfig v;
