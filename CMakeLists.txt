@@ -29,6 +29,13 @@ catkin_package(
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs nav_msgs tf2 tf2_ros message_runtime)
 
 # ---------------------------------------------------------------------------
+# Ipopt and the MPC's KKT solver (cmake/ipopt_kkt.cmake, docs/kkt_solver.md): the target
+# auv_docking_ipopt; SparseLdl is built in as Ipopt's MA27 only where Ipopt has the HSL loader
+# (AUV_DOCKING_HAVE_HSL_LOADER). -DIPOPT_INCLUDE_DIR=... selects Ipopt's headers.
+# ---------------------------------------------------------------------------
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/ipopt_kkt.cmake)
+
+# ---------------------------------------------------------------------------
 # ROS-free core. Nothing here includes ros/, tf2_ros/ or rviz/.
 # ---------------------------------------------------------------------------
 file(GLOB MODEL_SRC CONFIGURE_DEPENDS src/model/*.cpp)
@@ -44,7 +51,10 @@ file(GLOB MPC_SRC CONFIGURE_DEPENDS src/mpc/*.cpp)
 if(MPC_SRC)
   add_library(auv_docking_mpc ${MPC_SRC})
   target_include_directories(auv_docking_mpc PUBLIC include ${EIGEN3_INCLUDE_DIR})
-  target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_config PkgConfig::IPOPT)
+  target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_config auv_docking_ipopt)
+  if(AUV_DOCKING_HAVE_HSL_LOADER)
+    target_compile_definitions(auv_docking_mpc PRIVATE AUV_DOCKING_HAVE_HSL_LOADER=1)
+  endif()
 endif()
 
 file(GLOB SIM_SRC CONFIGURE_DEPENDS src/sim/*.cpp)
@@ -122,6 +132,22 @@ if(CATKIN_ENABLE_TESTING)
   foreach(ros_test ${ROS_TESTS})
     add_rostest(${ros_test} DEPENDENCIES ${ROS_NODE_TARGETS})
   endforeach()
+endif()
+
+# ---------------------------------------------------------------------------
+# KKT solver checks (cmake/ipopt_kkt.cmake, docs/kkt_solver.md), run by scripts/test: the core
+# built alone against Ipopt headers without the HSL loader, and the chapter-6 grid with the ldl
+# solver against mumps (src/tools/evaluate.cpp --crosscheck).
+# ---------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  set(KKT_RESULTS ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME})
+  catkin_run_tests_target("kkt" "no_hsl_loader" "kkt-no_hsl_loader.xml"
+    COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/test/build/no_hsl_loader.sh ${KKT_RESULTS}/kkt-no_hsl_loader.xml")
+  if(AUV_DOCKING_HAVE_HSL_LOADER AND TARGET evaluate)
+    catkin_run_tests_target("kkt" "crosscheck" "kkt-crosscheck.xml"
+      COMMAND "$<TARGET_FILE:evaluate> --root ${CMAKE_CURRENT_SOURCE_DIR} --crosscheck --no-write --junit ${KKT_RESULTS}/kkt-crosscheck.xml"
+      DEPENDENCIES evaluate)
+  endif()
 endif()
 
 # ---------------------------------------------------------------------------

@@ -92,14 +92,14 @@ mpc:
     # Lower limit of the initial bound multipliers in a primal-dual warm start.
     mult_bound_push: 1.0e-4
     # Sparse symmetric indefinite solver of the KKT systems. ldl: ours (docs/kkt_solver.md), an
-    # LDLᵀ with 2×2 primal-dual pivots, a minimum-degree (Riccati-like) ordering analysed once,
-    # and exact inertia, installed as Ipopt's MA27 through Ipopt's HSL loader; mumps: the solver
-    # built into Debian's Ipopt, which spent 91 % of a solve in per-front overhead and a symbolic
-    # analysis redone every solve. Measured at ph = 25 with both FOVs: CPU per solve 6.0 ms
-    # (mumps) -> 1.8 ms (ldl) median, the same iterations and commands (results/bench.md).
+    # LDLᵀ with 2×2 primal-dual pivots, a minimum-fill (Riccati-like) ordering analysed once,
+    # and exact inertia, installed as Ipopt's MA27 through Ipopt's HSL loader (Ipopt <= 3.12);
+    # mumps: the solver built into Ipopt, several times slower on this OCP (results/bench.md).
+    # auto: ldl where the package was built with it, else mumps (the build says which). ldl in a
+    # build without it is a configuration error, not a quiet switch.
     # The mumps_* options below apply only to mumps (and to the CasADi comparator, which has
     # MUMPS).
-    linear_solver: ldl
+    linear_solver: auto
     # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 2 = AMF. On this OCP's
     # block-banded KKT matrix the automatic choice (7) measured 14.6 ms against 8.4 ms CPU per
     # solve for AMD (0) at ph = 25 with both FOVs; AMF is AMD's equal there (-0.3 % callgrind

@@ -1,6 +1,5 @@
 #include "auv_docking/mpc/mpc_settings.h"
 
-#include "auv_docking/mpc/ipopt_clock.h"
 #include "auv_docking/mpc/ipopt_ldl.h"
 
 #include <cmath>
@@ -12,12 +11,19 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+/** Why `ldl` cannot be had in this build (cmake/ipopt_kkt.cmake). */
+const char* kNoLdl =
+    "ldl is not built into this package (the Ipopt it was built against has no HSL loader, "
+    "HSLLoader.h / LSL_setMA27: Ipopt >= 3.13); use mumps, or auto for the best one built in";
+
 Integrator integratorFromName(YamlMap& map, const std::string& key) {
   const std::string name = map.getChoice(key, {"euler", "rk4"});
   return name == "rk4" ? Integrator::kRk4 : Integrator::kEuler;
 }
 
 }  // namespace
+
+std::string defaultLinearSolver() { return sparseLdlAvailable() ? "ldl" : "mumps"; }
 
 const char* toString(HessianMode mode) {
   return mode == HessianMode::kExact ? "exact" : "lbfgs";
@@ -60,6 +66,8 @@ void validateMpcSettings(const MpcSettings& s) {
     fail("solver.mu_strategy: must be one of monotone, adaptive, got " + s.mu_strategy);
   if (s.linear_solver != "mumps" && s.linear_solver != "ldl")
     fail("solver.linear_solver: must be ldl or mumps, got " + s.linear_solver);
+  if (s.linear_solver == "ldl" && !sparseLdlAvailable())
+    fail(std::string("solver.linear_solver: ") + kNoLdl + ", got ldl");
   if (s.ipopt_clock != "wall" && s.ipopt_clock != "process")
     fail("solver.ipopt_clock: must be wall or process, got " + s.ipopt_clock);
   if (!(s.tol > 0.0)) fail("solver.tol: must be > 0, got " + formatNumber(s.tol));
@@ -135,7 +143,11 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.warm_start_rollout = o.getBool("warm_start_rollout");
     s.bound_push = o.getDouble("bound_push", 1e-12, 0.5);
     s.mult_bound_push = o.getDouble("mult_bound_push", 1e-12, 1e3);
-    s.linear_solver = o.getChoice("linear_solver", {"ldl", "mumps"});
+    // auto: ldl where it is built in, else mumps. An explicit ldl that is not built in is an
+    // error, not a quiet switch to another solver.
+    s.linear_solver = o.getChoice("linear_solver", {"auto", "ldl", "mumps"});
+    if (s.linear_solver == "auto") s.linear_solver = defaultLinearSolver();
+    if (s.linear_solver == "ldl" && !sparseLdlAvailable()) o.fail("linear_solver", std::string(kNoLdl) + ", got ldl");
     s.mumps_pivot_order = o.getInt("mumps_pivot_order", 0, 7);
     if (s.mumps_pivot_order == 1 || s.mumps_pivot_order == 3) {
       o.fail("mumps_pivot_order", "must be 0, 2, 4, 5, 6 or 7 (1 needs a user ordering, 3 SCOTCH), got " +
@@ -175,15 +187,14 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
   if (s.linear_solver == "ldl") {
     // Our SparseLdl, installed into Ipopt as its MA27 (ipopt_ldl.h). Registering here means that
     // every IpoptApplication configured from these options has it.
-    registerSparseLdlWithIpopt();
+    if (!registerSparseLdlWithIpopt()) {
+      throw ConfigError(std::string("mpc.solver.linear_solver: ") + kNoLdl + ", got ldl");
+    }
     str("linear_solver", "ma27");
     str("linear_system_scaling", "none");  // MC19 (MA27's default scaling) is not available
   } else {
     str("linear_solver", s.linear_solver);
   }
-  // Not an Ipopt option: the clock of Ipopt's internal timing (ipopt_clock.h), process-wide, set
-  // here for the same reason as the KKT solver above.
-  setIpoptClock(s.ipopt_clock == "process" ? IpoptClock::kProcess : IpoptClock::kWall);
   integer("print_level", s.print_level);
   str("sb", "yes");  // no banner
   str("hessian_approximation", s.hessian == HessianMode::kExact ? "exact" : "limited-memory");

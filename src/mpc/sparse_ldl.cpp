@@ -413,7 +413,9 @@ inline Pair loadPair(const double* p) { return *reinterpret_cast<const Pair*>(p)
 inline void storePair(double* p, Pair v) { *reinterpret_cast<Pair*>(p) = v; }
 }  // namespace
 
-SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<int>* bad_rows) {
+SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<int>* bad_rows,
+                                     std::vector<int>* unstable_rows) {
+  const double u = opt_.pivot_threshold;
   const int nb = static_cast<int>(blocks_.size());
   // Work vector of row pairs: pw[2r + a] is row r of the current block's column a, so that the
   // two columns of a 2×2 block are one 16-byte location per row.
@@ -512,6 +514,8 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
         growth_ = std::max(growth_, std::fabs(d));
         const double inv = di[0];
         for (int idx = 0; idx < nr; ++idx) L[idx] = W[idx] * inv;
+        // MA27's threshold test on the reduced column.
+        if (u > 0.0 && std::fabs(d) < u * colmax[0]) unstable_rows->push_back(perm_[c0]);
       }
     } else {
       // Scaled by the block's largest entry, so that the determinant neither overflows nor
@@ -540,6 +544,12 @@ SparseLdl::Status SparseLdl::numeric(const std::vector<double>& ev, std::vector<
           const double v0 = W[2 * idx], v1 = W[2 * idx + 1];
           L[2 * idx] = v0 * i00 + v1 * i01;
           L[2 * idx + 1] = v0 * i01 + v1 * i11;
+        }
+        // MA27's 2×2 threshold test: |D⁻¹| (max|col 0|, max|col 1|)ᵀ <= 1/u.
+        if (u > 0.0 && (u * (std::fabs(i00) * colmax[0] + std::fabs(i01) * colmax[1]) > 1.0 ||
+                        u * (std::fabs(i01) * colmax[0] + std::fabs(i11) * colmax[1]) > 1.0)) {
+          unstable_rows->push_back(perm_[c0]);
+          unstable_rows->push_back(perm_[c0 + 1]);
         }
       }
     }
@@ -584,27 +594,104 @@ SparseLdl::Status SparseLdl::factor(const double* vals) {
   // Element growth (max |W|, |D| over max_i Σ_j |a_ij|) beyond growth_limit, or beyond 100 times
   // what the analysis's own values gave, means the static pivots no longer suit the values.
   const double growth_limit = std::max(opt_.growth_limit, 100.0 * analysed_growth_);
-  std::vector<int> bad;
-  Status st = numeric(entry_vals_, &bad);
-  if (st == Status::kOk && (fresh || growth_ <= growth_limit * row_abs_max_)) {
-    if (fresh) analysed_growth_ = growth_ / row_abs_max_;
+  std::vector<int> bad, unstable;
+  auto attempt = [&]() {
+    bad.clear();
+    unstable.clear();
+    const Status st = numeric(entry_vals_, &bad, &unstable);
+    if (st == Status::kOk && corrupt_count_ > 0) {
+      --corrupt_count_;
+      // Wrong pivots, as a bad update would leave: the sign of D⁻¹ flipped from the middle
+      // block on (the factor then solves a different matrix; refinement cannot mend it).
+      for (std::size_t t = blocks_.size() / 2; t < blocks_.size(); ++t) {
+        for (int q = 0; q < 4; ++q) dinv_[4 * t + q] = -dinv_[4 * t + q];
+      }
+    }
     return st;
+  };
+  // Rows whose pivot failed become weak (paired) in the next analysis; true if any is new.
+  auto markWeak = [this](const std::vector<int>& rows) {
+    bool changed = false;
+    for (int i : rows) {
+      if (!force_weak_[i]) {
+        force_weak_[i] = 1;
+        changed = true;
+      }
+    }
+    return changed;
+  };
+  Status st = attempt();
+  if (st == Status::kOk && (fresh || growth_ <= growth_limit * row_abs_max_)) {
+    // Pivots below the threshold are repaired by pairing them; if they all are paired already
+    // the static order has no other choice, and the factor is kept if its solve is right.
+    const bool repairable = markWeak(unstable);
+    if (!repairable) {
+      if (verify()) {
+        if (fresh) analysed_growth_ = growth_ / row_abs_max_;
+        return st;
+      }
+      ++stats_.verify_failures;
+    } else {
+      ++stats_.threshold_repairs;
+    }
+  } else if (st != Status::kOk) {
+    // A singular pivot: pair its rows. (A fresh analysis that failed with no new row to pair
+    // would fail the same way.)
+    if (!markWeak(bad) && fresh) return st;
   }
-  // Repair once: pair the rows whose pivot failed and analyse again from these values. (A
-  // fresh analysis that failed with no new row to pair would fail the same way.)
-  bool changed = false;
-  for (int i : bad) {
-    if (!force_weak_[i]) {
-      force_weak_[i] = 1;
-      changed = true;
+  // Repair once: analyse again from these values.
+  analyse(entry_vals_);
+  st = attempt();
+  if (st != Status::kOk) return st;
+  // Pivots that still fail the threshold are kept (the static order has no other); a factor
+  // whose solve misses is not.
+  if (!verify()) {
+    ++stats_.verify_failures;
+    return Status::kSingular;
+  }
+  analysed_growth_ = growth_ / row_abs_max_;
+  return st;
+}
+
+bool SparseLdl::verify() {
+  if (!(opt_.verify_tol > 0.0)) return true;
+  const int n = n_;
+  if (static_cast<int>(probe_x_.size()) != n) {
+    // A fixed vector with entries of both signs and varied sizes in [0.25, 1.25].
+    probe_x_.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const double f = static_cast<double>((i * 7919 + 13) % 101) / 100.0;
+      probe_x_[i] = (i % 2 == 0 ? 1.0 : -1.0) * (0.25 + f);
     }
   }
-  if (fresh && !changed) return st;
-  analyse(entry_vals_);
-  bad.clear();
-  st = numeric(entry_vals_, &bad);
-  if (st == Status::kOk) analysed_growth_ = growth_ / row_abs_max_;
-  return st;
+  probe_b_.assign(n, 0.0);
+  for (std::size_t e = 0; e < entry_vals_.size(); ++e) {
+    const int i = ent_i_[e], j = ent_j_[e];
+    const double v = entry_vals_[e];
+    probe_b_[i] += v * probe_x_[j];
+    if (i != j) probe_b_[j] += v * probe_x_[i];
+  }
+  std::vector<double> x = probe_b_;
+  solve(x.data());
+  // Normwise backward error of x for A x = b, as in solve().
+  std::vector<double>& r = work2_;  // zero between calls
+  for (int i = 0; i < n; ++i) r[i] = probe_b_[i];
+  for (std::size_t e = 0; e < entry_vals_.size(); ++e) {
+    const int i = ent_i_[e], j = ent_j_[e];
+    const double v = entry_vals_[e];
+    r[i] -= v * x[j];
+    if (i != j) r[j] -= v * x[i];
+  }
+  double rn = 0.0, xn = 0.0, bn = 0.0;
+  for (int i = 0; i < n; ++i) {
+    rn = std::max(rn, std::fabs(r[i]));
+    xn = std::max(xn, std::fabs(x[i]));
+    bn = std::max(bn, std::fabs(probe_b_[i]));
+    r[i] = 0.0;
+  }
+  const double denom = row_abs_max_ * xn + bn;
+  verify_error_ = denom > 0.0 ? rn / denom : (rn > 0.0 ? INFINITY : 0.0);
+  return verify_error_ <= opt_.verify_tol;  // false for NaN
 }
 
 void SparseLdl::solve(double* b) const {

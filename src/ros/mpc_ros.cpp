@@ -26,6 +26,9 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   fov_depth_ = doubleParam(pnh_, "fov_depth", 2.0, 0.01, 100.0);
   pnh_.param<std::string>("world_frame", world_frame_, "world");
   // The DS is the same vehicle with no thrusters (SPEC §3).
+  // Ipopt's timing clock is opt-in (ipopt_clock.h): this node runs the configured one.
+  setIpoptClock(ipoptClockFromName(settings_.ipopt_clock));
+  const std::int64_t clock_calls_before = ipoptClockCalls();
   controller_ = std::make_unique<MpcController>(settings_, vehicle_, vehicle_);
   {
     // Set the solver up before the first period (SPEC §7 static start as the sample states):
@@ -37,9 +40,12 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
     const double ms = controller_->prepare(x_auv, x_ds);
     ROS_INFO("mpc: solver set up (one solve on sample states, %.1f ms)", ms);
   }
-  if (settings_.ipopt_clock == "wall" && !ipoptClockInterposed()) {
-    ROS_WARN("mpc: solver.ipopt_clock is wall, but Ipopt's own CpuTime() is the one in use (is "
-             "libipopt linked before libauv_docking_mpc?): Ipopt keeps its getrusage timing");
+  // The set-up solve above ran Ipopt: if none of its timing calls reached the interposed clock,
+  // Ipopt runs on its own (e.g. libipopt was linked first).
+  if (settings_.ipopt_clock == "wall" && ipoptClockCalls() == clock_calls_before) {
+    ROS_WARN("mpc: solver.ipopt_clock is wall, but libipopt made no call to the interposed "
+             "clock during the set-up solve (is libipopt linked before libauv_docking_mpc?): "
+             "Ipopt keeps its getrusage timing");
   }
 
   thrust_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("auv/thrust_cmd", 10);

@@ -35,6 +35,7 @@
 #include "auv_docking/mpc/model_plant.h"
 #include "auv_docking/mpc/mpc_controller.h"
 #include "auv_docking/mpc/ipopt_clock.h"
+#include "auv_docking/mpc/ipopt_ldl.h"
 #include "auv_docking/mpc/mpc_settings.h"
 
 using namespace auv_docking;
@@ -273,6 +274,8 @@ int main(int argc, char** argv) {
     opt = parseArgs(argc, argv);
     s = configSettings(opt);
     veh = loadVehicleConfig(opt.vehicle_file);
+    // Ipopt's timing clock is opt-in (ipopt_clock.h): the benchmark runs the configured one.
+    setIpoptClock(ipoptClockFromName(s.ipopt_clock));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_nmpc: %s\n", e.what());
     usage(stderr);
@@ -316,7 +319,6 @@ int main(int argc, char** argv) {
   // Not an Ipopt option (ipopt_clock.h): ours with Ipopt 3.11's timing on the monotonic clock
   // or on getrusage; the comparator's Ipopt 3.14 has its timing statistics off by default.
   j.key("ipopt_clock_ours"); j.str(s.ipopt_clock); j.s += ",";
-  j.key("ipopt_clock_interposed"); j.s += ipoptClockInterposed() ? "true" : "false"; j.s += ",";
   j.key("warm_start"); j.str(s.warm_start == WarmStart::kPrimalDual ? "primal_dual" : "primal");
   j.s += ",";
   j.key("held_input_copies"); j.s += s.held_input_copies ? "true" : "false"; j.s += ",";
@@ -558,5 +560,20 @@ int main(int argc, char** argv) {
       percentile(iters, 0.5), failures, fallbacks,
       100.0 * sum_eval / std::max(sum_ms, 1e-12), 100.0 * sum_lin / std::max(sum_ms, 1e-12),
       docked_episodes, opt.episodes, dock_times.empty() ? std::nan("") : dock_times.front());
+  if (s.linear_solver == "ldl") {
+    const SparseLdlIpoptCounters k = sparseLdlIpoptCounters();
+    std::printf("ldl: %lld factorisations, %lld threshold repairs, %lld verification failures, "
+                "%lld solves without a factorisation\n",
+                static_cast<long long>(k.factorizations), static_cast<long long>(k.threshold_repairs),
+                static_cast<long long>(k.verify_failures), static_cast<long long>(k.missing_handles));
+  }
+  // Whether the clock took effect: the calls libipopt made to the interposed clock.
+  const long long clock_calls = static_cast<long long>(ipoptClockCalls());
+  std::printf("ipopt clock %s: %lld calls from libipopt reached the interposed clock\n",
+              s.ipopt_clock.c_str(), clock_calls);
+  if (clock_calls == 0 && ipoptClock() == IpoptClock::kWall) {
+    std::fprintf(stderr, "bench_nmpc: solver.ipopt_clock is wall, but libipopt never called the "
+                         "interposed clock (libipopt linked before libauv_docking_mpc?)\n");
+  }
   return 0;
 }

@@ -4,7 +4,10 @@
 // settings) to OUT/evaluation.md and the raw numbers to OUT/evaluation.json.
 //
 //   evaluate [--root DIR] [--out DIR] [--only NAME_SUBSTRING] [--settle S] [--timeout S]
-//            [--soft true|false] [--no-write]
+//            [--soft true|false] [--no-write] [--linear-solver ldl|mumps]
+//   evaluate --crosscheck [--junit FILE] [--only ...]   every row with the ldl and the mumps KKT
+//            solver: same docking times within one control period, same commands on the same
+//            states within a tolerance from Ipopt's (OUT/kkt_crosscheck.md; exit 3 if not)
 //
 // Rows: static (ph = ch = 5, dt = 0.1, both FOVs, the thesis's settings); vertical at ph = 5
 // (every constraint); vertical and lateral at ph = 25, ch = 15, dt = 0.02 with the DS FOV only
@@ -31,6 +34,8 @@
 #include "auv_docking/config/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
+#include "auv_docking/mpc/ipopt_clock.h"
+#include "auv_docking/mpc/ipopt_ldl.h"
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
@@ -55,6 +60,9 @@ struct Options {
   double budget_ms = 0.0;  // lockstep: no wall-clock budget (results independent of load)
   bool write = true;
   std::string trajectories;  // directory for per-row CSVs (empty: none)
+  std::string linear_solver;  // --linear-solver: every row's KKT solver (empty: mpc.yaml's)
+  bool crosscheck = false;    // --crosscheck: ldl against mumps (runKktCrosscheck)
+  std::string junit;          // --junit FILE: the cross-check's verdict per row as JUnit XML
 };
 
 /** One row of the grid. */
@@ -176,7 +184,8 @@ void writeTrajectory(const std::string& dir, size_t k, const EpisodeResult& r, c
 void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: evaluate [--root DIR] [--out DIR] [--only SUBSTRING] [--settle S] "
-               "[--timeout S] [--soft true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]\n");
+               "[--timeout S] [--soft true|false] [--budget-ms MS] [--trajectories DIR] [--no-write]\n"
+               "                [--linear-solver ldl|mumps] [--crosscheck [--junit FILE]]\n");
 }
 
 Options parseArgs(int argc, char** argv) {
@@ -214,6 +223,15 @@ Options parseArgs(int argc, char** argv) {
       o.soft = v == "true";
     } else if (a == "--no-write") o.write = false;
     else if (a == "--trajectories") o.trajectories = next();
+    else if (a == "--linear-solver") {
+      o.linear_solver = next();
+      if (o.linear_solver != "ldl" && o.linear_solver != "mumps") {
+        std::fprintf(stderr, "evaluate: --linear-solver: expected ldl or mumps, got '%s'\n",
+                     o.linear_solver.c_str());
+        std::exit(2);
+      }
+    } else if (a == "--crosscheck") o.crosscheck = true;
+    else if (a == "--junit") o.junit = next();
     else if (a == "-h" || a == "--help") {
       usage(stdout);
       std::exit(0);
@@ -251,12 +269,218 @@ std::string thesisText(const Case& c, const std::vector<Case>& g) {
 
 }  // namespace
 
+/** The MPC settings of one row: mpc.yaml's with the row's horizon, constraints and predictor. */
+MpcSettings rowSettings(const Case& c, const MpcSettings& base, const Options& opt) {
+  MpcSettings m = base;
+  m.horizon = c.ph;
+  m.control_horizon = c.ch;
+  m.dt = c.dt;
+  m.ds_fov = c.ds_fov;
+  m.auv_fov = c.auv_fov;
+  m.predict = c.predict;
+  m.predictor.type = c.predict ? c.predictor : PredictorType::kFixed;
+  if (opt.soft >= 0) m.soft = opt.soft == 1;
+  m.time_budget_ms = opt.budget_ms;
+  if (!opt.linear_solver.empty()) m.linear_solver = opt.linear_solver;
+  validateMpcSettings(m);
+  return m;
+}
+
+EpisodeSettings rowEpisode(const Case& c, const ScenarioConfig& sc, const Options& opt) {
+  EpisodeSettings es;
+  es.control_period = c.dt;
+  es.odometry_period = 0.01;
+  es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
+  es.settle_window = opt.settle;
+  return es;
+}
+
+// ---- the KKT solver cross-check (--crosscheck) ----
+
+/** The loop's controller (ldl) with a second controller (mumps) solving every period on the
+ *  same measured states: the per-period difference of the commands, with both solves converged
+ *  (solved or acceptable), is the difference of the two KKT solvers alone (the plant follows
+ *  the first one's commands). */
+class ShadowedController : public EpisodeController {
+ public:
+  ShadowedController(const MpcSettings& primary, const MpcSettings& shadow, const VehicleConfig& v)
+      : primary_(primary, v, v), shadow_(shadow, v, v) {}
+  ControlOutput control(double t, const Vec12& x_auv, const Vec12& x_ds) override {
+    const ControlOutput out = primary_.control(t, x_auv, x_ds);
+    const MpcResult r = shadow_.step(t, x_auv, x_ds);
+    const bool shadow_ok = r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable;
+    if (!out.solver_failed && shadow_ok) {
+      ++compared;
+      max_du = std::max(max_du, (out.command - r.command).cwiseAbs().maxCoeff());
+    } else if (out.solver_failed != !shadow_ok) {
+      ++status_mismatches;  // one converged, the other did not
+    }
+    return out;
+  }
+  int compared = 0, status_mismatches = 0;
+  double max_du = 0.0;
+
+ private:
+  MpcEpisodeController primary_;
+  MpcController shadow_;
+};
+
+std::string xmlEscape(const std::string& in) {
+  std::string o;
+  for (char ch : in) {
+    if (ch == '&') o += "&amp;";
+    else if (ch == '<') o += "&lt;";
+    else if (ch == '>') o += "&gt;";
+    else if (ch == '"') o += "&quot;";
+    else o += ch;
+  }
+  return o;
+}
+
+/** Every row of the grid (or those --only selects) with linear_solver ldl and with mumps:
+ *  the docking times of the two loops must agree within one control period, and the commands
+ *  of the two solvers on the same states within du_tol (below). Writes OUT/kkt_crosscheck.md
+ *  and, with --junit, one test case per row. Returns 0 when every row agrees, 3 otherwise. */
+int runKktCrosscheck(const Options& opt, const VehicleConfig& vehicle, const MpcSettings& base,
+                     const std::vector<Case>& g) {
+  if (!sparseLdlAvailable()) {
+    std::fprintf(stderr, "evaluate --crosscheck: this build has no ldl solver (no HSL loader)\n");
+    return 1;
+  }
+  // Ipopt stops when its scaled KKT error is below tol (or below acceptable_tol for
+  // acceptable_iter iterations). The objective's curvature in the inputs is at least 2·min(S)
+  // ((4.3): S = diag(s_diag) on every input), so a point whose scaled gradient error is e is
+  // within e·s_d / (2·min S) of the optimum in the inputs, where Ipopt's gradient scaling
+  // s_d ≤ 100 (its s_max). Two solves, each within that of the same optimum:
+  //   du_tol = 2 · 100 · acceptable_tol / (2 · min S) = 100 · acceptable_tol / min S.
+  const double min_s = base.s_diag.minCoeff();
+  const double du_tol = 100.0 * std::max(base.tol, base.acceptable_tol) / std::max(min_s, 1e-12);
+  struct Check {
+    std::string name;
+    double dt = 0.0, t_ldl = -1.0, t_mumps = -1.0, max_du = 0.0;
+    int compared = 0, periods = 0, status_mismatches = 0;
+    bool docked_ldl = false, docked_mumps = false;
+    std::string failure;
+  };
+  std::vector<Check> checks;
+  const auto w0 = std::chrono::steady_clock::now();
+  for (const Case& c : g) {
+    if (!opt.only.empty() && c.name.find(opt.only) == std::string::npos) continue;
+    const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
+    Options o = opt;
+    o.linear_solver = "ldl";
+    const MpcSettings ldl = rowSettings(c, base, o);
+    o.linear_solver = "mumps";
+    const MpcSettings mumps = rowSettings(c, base, o);
+    const EpisodeSettings es = rowEpisode(c, sc, opt);
+    Check ch;
+    ch.name = c.name;
+    ch.dt = c.dt;
+    ShadowedController shadowed(ldl, mumps, vehicle);
+    const EpisodeResult a = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, shadowed);
+    MpcEpisodeController alone(mumps, vehicle, vehicle);
+    const EpisodeResult b = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, alone);
+    ch.docked_ldl = a.docked;
+    ch.docked_mumps = b.docked;
+    ch.t_ldl = a.docking_time;
+    ch.t_mumps = b.docking_time;
+    ch.max_du = shadowed.max_du;
+    ch.compared = shadowed.compared;
+    ch.periods = a.periods;
+    ch.status_mismatches = shadowed.status_mismatches;
+    char buf[256];
+    if (a.docked != b.docked) {
+      std::snprintf(buf, sizeof buf, "docked with ldl: %s, with mumps: %s", a.docked ? "yes" : "no",
+                    b.docked ? "yes" : "no");
+      ch.failure = buf;
+    } else if (a.docked && !(std::fabs(a.docking_time - b.docking_time) <= c.dt + 1e-9)) {
+      std::snprintf(buf, sizeof buf, "docking times %.3f s (ldl) and %.3f s (mumps) differ by more "
+                    "than one control period (%.3f s)", a.docking_time, b.docking_time, c.dt);
+      ch.failure = buf;
+    } else if (!(ch.max_du <= du_tol)) {
+      std::snprintf(buf, sizeof buf, "commands on the same states differ by %.3g N > %.3g N",
+                    ch.max_du, du_tol);
+      ch.failure = buf;
+    } else if (ch.compared < a.periods / 2) {
+      std::snprintf(buf, sizeof buf, "only %d of %d periods had both solves converged", ch.compared,
+                    a.periods);
+      ch.failure = buf;
+    }
+    std::fprintf(stderr, "[crosscheck] %-46s docked %s / %s s, max |du| %.2e N over %d periods%s%s\n",
+                 c.name.c_str(), a.docked ? fmt(a.docking_time).c_str() : "no",
+                 b.docked ? fmt(b.docking_time).c_str() : "no", ch.max_du, ch.compared,
+                 ch.failure.empty() ? "" : "  FAILED: ", ch.failure.c_str());
+    checks.push_back(ch);
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  int failed = 0;
+  for (const Check& ch : checks) failed += ch.failure.empty() ? 0 : 1;
+  std::ostringstream md;
+  md << "# KKT solvers cross-checked on the chapter-6 grid\n\n"
+     << "Regenerate: `scripts/evaluate --crosscheck` (run by `scripts/test`).\n\n"
+     << "Every row of `scripts/evaluate`'s grid" << (opt.only.empty() ? "" : " matching `" + opt.only + "`")
+     << " twice: once with `linear_solver: ldl` (SparseLdl, `docs/kkt_solver.md`) and once with "
+        "`mumps`, the lockstep closed loop of `results/evaluation.md` (no solve budget). The docking "
+        "times must agree within one control period. The commands are compared on the same "
+        "states: in the ldl loop a second controller with MUMPS solves every period on the same "
+        "measurements, and periods where both solves converged count. Their tolerance follows "
+        "from Ipopt's termination: the scaled KKT error is at most acceptable_tol = "
+     << base.acceptable_tol << " (tol = " << base.tol
+     << "), the objective's curvature in the inputs at least 2·min(S) = " << 2.0 * min_s
+     << ", and Ipopt's gradient scaling at most 100, so each solve's inputs lie within "
+        "100·acceptable_tol/(2·min S) of the optimum and two solves within "
+     << du_tol << " N of each other (of commands up to " << vehicle.params.thrust_max << " N).\n\n"
+     << "| case | docked at (ldl / mumps) | difference | control period | max \\|Δu\\| same states | periods compared | verdict |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  for (const Check& ch : checks) {
+    char du[32];
+    std::snprintf(du, sizeof du, "%.2e N", ch.max_du);
+    md << "| " << ch.name << " | " << (ch.docked_ldl ? fmt(ch.t_ldl) + " s" : "not docked") << " / "
+       << (ch.docked_mumps ? fmt(ch.t_mumps) + " s" : "not docked") << " | "
+       << (ch.docked_ldl && ch.docked_mumps ? fmt(std::fabs(ch.t_ldl - ch.t_mumps), 3) + " s" : "–")
+       << " | " << fmt(ch.dt, 2) << " s | " << du << " | " << ch.compared << " of " << ch.periods
+       << " | " << (ch.failure.empty() ? "agree" : "**" + ch.failure + "**") << " |\n";
+  }
+  md << "\n" << checks.size() - failed << " of " << checks.size() << " rows agree; " << fmt(wall, 0)
+     << " s wall for both loops and the second controller.\n";
+  std::fputs(md.str().c_str(), stdout);
+  if (opt.write) {
+    const std::string path = opt.out + "/kkt_crosscheck.md";
+    std::ofstream f(path);
+    f << md.str();
+    if (!f) std::fprintf(stderr, "evaluate: cannot write %s\n", path.c_str());
+  }
+  if (!opt.junit.empty()) {
+    std::ofstream x(opt.junit);
+    x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"KktCrosscheck\" tests=\""
+      << checks.size() << "\" failures=\"" << failed << "\" errors=\"0\">\n";
+    for (const Check& ch : checks) {
+      x << "  <testcase classname=\"KktCrosscheck\" name=\"" << xmlEscape(ch.name) << "\">";
+      if (!ch.failure.empty()) x << "<failure message=\"" << xmlEscape(ch.failure) << "\"/>";
+      x << "</testcase>\n";
+    }
+    x << "</testsuite>\n";
+    if (!x) {
+      std::fprintf(stderr, "evaluate: cannot write %s\n", opt.junit.c_str());
+      return 1;
+    }
+  }
+  if (checks.empty()) {
+    std::fprintf(stderr, "evaluate --crosscheck: no row matches --only '%s'\n", opt.only.c_str());
+    return 3;
+  }
+  return failed == 0 ? 0 : 3;
+}
+
 int main(int argc, char** argv) {
   const Options opt = parseArgs(argc, argv);
   try {
     const VehicleConfig vehicle = loadVehicleConfig(opt.root + "/config/bluerov2_heavy.yaml");
     const MpcSettings base = loadMpcSettings(opt.root + "/config/mpc.yaml");
+    // Ipopt's timing clock is opt-in (ipopt_clock.h): the configured one.
+    setIpoptClock(ipoptClockFromName(base.ipopt_clock));
     const std::vector<Case> g = grid();
+    if (opt.crosscheck) return runKktCrosscheck(opt, vehicle, base, g);
     std::vector<Row> rows;
     std::vector<int> index(g.size(), -1);
     std::fprintf(stderr,
@@ -268,22 +492,8 @@ int main(int argc, char** argv) {
       const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
       Row row;
       row.c = c;
-      row.mpc = base;
-      row.mpc.horizon = c.ph;
-      row.mpc.control_horizon = c.ch;
-      row.mpc.dt = c.dt;
-      row.mpc.ds_fov = c.ds_fov;
-      row.mpc.auv_fov = c.auv_fov;
-      row.mpc.predict = c.predict;
-      row.mpc.predictor.type = c.predict ? c.predictor : PredictorType::kFixed;
-      if (opt.soft >= 0) row.mpc.soft = opt.soft == 1;
-      row.mpc.time_budget_ms = opt.budget_ms;
-      validateMpcSettings(row.mpc);
-      EpisodeSettings es;
-      es.control_period = c.dt;
-      es.odometry_period = 0.01;
-      es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
-      es.settle_window = opt.settle;
+      row.mpc = rowSettings(c, base, opt);
+      EpisodeSettings es = rowEpisode(c, sc, opt);
       es.record_trajectory = !opt.trajectories.empty();
       MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
       const auto w0 = std::chrono::steady_clock::now();

@@ -35,6 +35,7 @@
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
+#include "auv_docking/mpc/ipopt_clock.h"
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
@@ -152,6 +153,7 @@ Profile profileFor(const Options& o, const std::string& name, unsigned seed) {
 
 MpcSettings campaignMpc(const Options& o) {
   MpcSettings m = loadMpcSettings(o.root + "/config/mpc.yaml");
+  setIpoptClock(ipoptClockFromName(m.ipopt_clock));  // opt-in (ipopt_clock.h): the configured one
   m.horizon = 25;
   m.control_horizon = 15;
   m.dt = 0.02;

@@ -1,10 +1,16 @@
-// Ipopt 3.11's timing clock (ipopt_clock.h): libipopt's calls reach our definitions, the two
-// clocks mean what they say, and the choice changes no result of the controller.
+// Ipopt 3.11's timing clock (ipopt_clock.h): opt-in (linking the library or configuring a
+// controller changes no clock; setIpoptClock() does), libipopt's calls reach the interposed
+// functions (counted during solves), the two clocks mean what they say in Ipopt's own
+// statistics, and the choice changes no result of the controller.
 #include <gtest/gtest.h>
 
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
 #include <IpUtils.hpp>
 
 #include <chrono>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -25,42 +31,136 @@ MpcSettings clockSettings(const std::string& clock) {
   return s;
 }
 
-TEST(IpoptClock, LibipoptCallsReachOurTimer) {
-  ASSERT_TRUE(ipoptClockInterposed())
-      << "Ipopt::CpuTime resolves outside libauv_docking_mpc: is libipopt linked before it?";
+/** min (x - 1)², x in [-10, 10]; every objective evaluation sleeps `sleep_ms` (a stand-in for
+ *  time in which the process uses no CPU). */
+class SleepyNlp : public Ipopt::TNLP {
+ public:
+  explicit SleepyNlp(int sleep_ms) : sleep_ms_(sleep_ms) {}
+  int evaluations = 0;
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
+                    IndexStyleEnum& style) override {
+    n = 1, m = 0, nnz_jac = 0, nnz_h = 1, style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Ipopt::Index, Ipopt::Number* xl, Ipopt::Number* xu, Ipopt::Index,
+                       Ipopt::Number*, Ipopt::Number*) override {
+    xl[0] = -10.0, xu[0] = 10.0;
+    return true;
+  }
+  bool get_starting_point(Ipopt::Index, bool, Ipopt::Number* x, bool, Ipopt::Number*,
+                          Ipopt::Number*, Ipopt::Index, bool, Ipopt::Number*) override {
+    x[0] = 5.0;
+    return true;
+  }
+  bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms_));
+    ++evaluations;
+    f = (x[0] - 1.0) * (x[0] - 1.0);
+    return true;
+  }
+  bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* g) override {
+    g[0] = 2.0 * (x[0] - 1.0);
+    return true;
+  }
+  bool eval_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Number*) override {
+    return true;
+  }
+  bool eval_jac_g(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index,
+                  Ipopt::Index*, Ipopt::Index*, Ipopt::Number*) override {
+    return true;
+  }
+  bool eval_h(Ipopt::Index, const Ipopt::Number*, bool, Ipopt::Number obj_factor, Ipopt::Index,
+              const Ipopt::Number*, bool, Ipopt::Index, Ipopt::Index* r, Ipopt::Index* c,
+              Ipopt::Number* v) override {
+    if (v == nullptr) {
+      r[0] = c[0] = 0;
+    } else {
+      v[0] = 2.0 * obj_factor;
+    }
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn, Ipopt::Index, const Ipopt::Number* x,
+                         const Ipopt::Number*, const Ipopt::Number*, Ipopt::Index,
+                         const Ipopt::Number*, const Ipopt::Number*, Ipopt::Number,
+                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    x_opt = x[0];
+  }
+  double x_opt = 0.0;
+
+ private:
+  int sleep_ms_;
+};
+
+struct SleepySolve {
+  double ipopt_cpu_s = 0.0;  ///< Ipopt's own "CPU time" of the solve (its timing clock)
+  double slept_s = 0.0;      ///< time the evaluations slept
+  std::int64_t clock_calls = 0;  ///< calls that reached the interposed clock during the solve
+  double x = 0.0;
+};
+
+SleepySolve solveSleepy() {
+  Ipopt::SmartPtr<SleepyNlp> nlp = new SleepyNlp(10);
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetStringValue("linear_solver", "mumps");
+  EXPECT_EQ(app->Initialize(), Ipopt::Solve_Succeeded);
+  const std::int64_t before = ipoptClockCalls();
+  EXPECT_EQ(app->OptimizeTNLP(nlp), Ipopt::Solve_Succeeded);
+  SleepySolve r;
+  r.clock_calls = ipoptClockCalls() - before;
+  r.ipopt_cpu_s = app->Statistics()->TotalCpuTime();
+  r.slept_s = 0.010 * nlp->evaluations;
+  r.x = nlp->x_opt;
+  return r;
+}
+
+TEST(IpoptClock, OptInOnly) {
+  // Nothing in this test binary turned the clock on before (tests that do turn it off again).
+  EXPECT_EQ(ipoptClock(), IpoptClock::kIpopt);
+  // Neither configuring a controller nor solving with it chooses a clock, whatever its settings.
   const VehicleConfig veh =
       loadVehicleConfig(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/bluerov2_heavy.yaml");
   Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
   x_ds(2) = -2.0;
   x_auv.head<3>() = Vec3(3.0, 0.3, -2.2);
   x_auv(5) = M_PI;
-  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002);
   MpcController mpc(clockSettings("wall"), veh, veh);
-  EXPECT_EQ(ipoptClock(), IpoptClock::kWall);
   const std::int64_t before = ipoptClockCalls();
-  const MpcResult r = mpc.step(plant.time(), plant.auvState(), plant.dsState());
+  const MpcResult r = mpc.step(0.0, x_auv, x_ds);
   EXPECT_FALSE(r.used_fallback) << toString(r.status);
-  // Ipopt times ~100 sections per iteration, each with CpuTime() and SysTime() at start and end.
+  EXPECT_EQ(ipoptClock(), IpoptClock::kIpopt);
+  // libipopt's timing calls still reach the interposed functions, which forward them to
+  // libipopt's own: Ipopt times ~100 sections per iteration, each with CpuTime() and SysTime()
+  // at start and end.
   EXPECT_GT(ipoptClockCalls() - before, 100);
+  // The names of config/mpc.yaml solver.ipopt_clock.
+  EXPECT_EQ(ipoptClockFromName("wall"), IpoptClock::kWall);
+  EXPECT_EQ(ipoptClockFromName("process"), IpoptClock::kIpopt);
+  EXPECT_THROW(ipoptClockFromName("tsc"), std::invalid_argument);
 }
 
-TEST(IpoptClock, WallCountsElapsedTimeProcessCountsCpuTime) {
-  using namespace std::chrono_literals;
+TEST(IpoptClock, IpoptsStatisticsFollowTheChosenClock) {
+  // Ipopt's own default: CPU time of the process, so the evaluations' sleep is not in it.
+  setIpoptClock(IpoptClock::kIpopt);
+  const SleepySolve own = solveSleepy();
+  EXPECT_NEAR(own.x, 1.0, 1e-6);
+  EXPECT_GT(own.clock_calls, 0) << "libipopt's timing calls do not reach the interposed clock";
+  EXPECT_LT(own.ipopt_cpu_s, 0.5 * own.slept_s)
+      << "Ipopt counted " << own.ipopt_cpu_s << " s of CPU over " << own.slept_s << " s asleep";
+  // Turned on: the same solve's statistics count elapsed time, the sleep included.
   setIpoptClock(IpoptClock::kWall);
-  double t0 = Ipopt::CpuTime();
-  std::this_thread::sleep_for(30ms);
-  const double wall = Ipopt::CpuTime() - t0;
-  EXPECT_GT(wall, 0.029);
-  EXPECT_LT(wall, 1.0);
+  const SleepySolve wall = solveSleepy();
+  setIpoptClock(IpoptClock::kIpopt);
+  EXPECT_NEAR(wall.x, 1.0, 1e-6);
+  EXPECT_GT(wall.clock_calls, 0);
+  EXPECT_GE(wall.ipopt_cpu_s, wall.slept_s)
+      << "Ipopt counted " << wall.ipopt_cpu_s << " s over " << wall.slept_s << " s asleep";
+  // The wall clock's SysTime() is 0; Ipopt's own is the process's system time.
+  setIpoptClock(IpoptClock::kWall);
   EXPECT_EQ(Ipopt::SysTime(), 0.0);
-  setIpoptClock(IpoptClock::kProcess);
-  t0 = Ipopt::CpuTime();
-  std::this_thread::sleep_for(30ms);  // asleep: no CPU time
-  const double cpu = Ipopt::CpuTime() - t0;
-  EXPECT_GE(cpu, 0.0);
-  EXPECT_LT(cpu, 0.015);
+  setIpoptClock(IpoptClock::kIpopt);
   EXPECT_GE(Ipopt::SysTime(), 0.0);
-  setIpoptClock(IpoptClock::kWall);
 }
 
 TEST(IpoptClock, ChoiceChangesNoCommand) {
@@ -71,21 +171,20 @@ TEST(IpoptClock, ChoiceChangesNoCommand) {
   x_auv.head<3>() = Vec3(3.5, -0.4, -2.4);
   x_auv(5) = M_PI - 0.2;
   ModelPlant plant(veh, veh, x_auv, x_ds, 0.002);
-  // The clock is process-wide and set when a controller is configured: each step below runs
-  // under its controller's clock.
+  // The clock is process-wide: each step below runs under its controller's clock.
   MpcController wall(clockSettings("wall"), veh, veh);
-  MpcController process(clockSettings("process"), veh, veh);
+  MpcController own(clockSettings("process"), veh, veh);
   for (int k = 0; k < 15; ++k) {
     setIpoptClock(IpoptClock::kWall);
     const MpcResult a = wall.step(plant.time(), plant.auvState(), plant.dsState());
-    setIpoptClock(IpoptClock::kProcess);
-    const MpcResult b = process.step(plant.time(), plant.auvState(), plant.dsState());
+    setIpoptClock(IpoptClock::kIpopt);
+    const MpcResult b = own.step(plant.time(), plant.auvState(), plant.dsState());
     ASSERT_FALSE(a.used_fallback) << "step " << k << " " << toString(a.status);
     EXPECT_EQ(a.iterations, b.iterations) << "step " << k;
     EXPECT_EQ((a.command - b.command).cwiseAbs().maxCoeff(), 0.0) << "step " << k;
     plant.advance(0.02, a.command, Vec6::Zero());
   }
-  setIpoptClock(IpoptClock::kWall);
+  setIpoptClock(IpoptClock::kIpopt);
 }
 
 }  // namespace

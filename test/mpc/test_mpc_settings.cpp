@@ -51,7 +51,7 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.input_weight, 1e-4);
   EXPECT_TRUE(file.ds_fov && file.auv_fov && file.soft && file.predict);
   EXPECT_EQ(file.hessian, HessianMode::kExact);
-  EXPECT_EQ(file.linear_solver, "ldl");
+  EXPECT_EQ(file.linear_solver, defaultLinearSolver());  // auto: ldl where it is built in
   EXPECT_EQ(file.print_level, 0);
   // The file and the in-class defaults agree.
   EXPECT_EQ(file.q_diag, code.q_diag);
@@ -124,7 +124,7 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"input_weight: 1.0e-4", "input_weight: -1", "mpc.weights.input_weight", "-1"},
       {"ds_fov: true", "ds_fov: maybe", "mpc.constraints.ds_fov", "maybe"},
       {"mu_strategy: adaptive", "mu_strategy: fast", "mpc.solver.mu_strategy", "fast"},
-      {"linear_solver: ldl", "linear_solver: ma27", "mpc.solver.linear_solver", "ma27"},
+      {"linear_solver: auto", "linear_solver: ma27", "mpc.solver.linear_solver", "ma27"},
       {"ipopt_clock: wall", "ipopt_clock: tsc", "mpc.solver.ipopt_clock", "tsc"},
       {"predictor: disturbance_aware", "predictor: psychic", "mpc.prediction.predictor", "psychic"},
       {"tol: 1.0e-6", "tol: 2", "mpc.solver.tol", "2"},

@@ -445,10 +445,10 @@ struct Ma27Like {
     la = std::max(nz, 5 * info[4]);
     a.assign(la, 0.0);
   }
-  int factor(const std::vector<double>& v) {
+  int factor(const std::vector<double>& v, double pivtol = 1e-8) {
     std::copy(v.begin(), v.end(), a.begin());
     std::vector<int> iw1(2 * n);
-    cntl[0] = 1e-8;  // Ipopt's ma27_pivtol
+    cntl[0] = pivtol;  // Ipopt's ma27_pivtol (raised up to ma27_pivtolmax = 1e-4)
     ma27bd_(&n, &nz, irn.data(), icn.data(), a.data(), &la, iw.data(), &liw, ikeep.data(), &nsteps,
             &maxfrt, iw1.data(), icntl, cntl, info);
     return info[0];
@@ -462,6 +462,7 @@ struct Ma27Like {
 };
 
 TEST(SparseLdlInIpopt, Ma27EntryPointsFactorSolveAndRecover) {
+  if (!sparseLdlAvailable()) GTEST_SKIP() << "built without Ipopt's HSL loader";
   registerSparseLdlWithIpopt();
   ASSERT_TRUE(sparseLdlRegistered());
   std::mt19937 rng(21);
@@ -520,6 +521,7 @@ MpcSettings loopSettings(const std::string& solver) {
 }
 
 TEST(SparseLdlInIpopt, ClosedLoopMatchesMumps) {
+  if (!sparseLdlAvailable()) GTEST_SKIP() << "built without Ipopt's HSL loader";
   const VehicleConfig veh =
       loadVehicleConfig(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/bluerov2_heavy.yaml");
   Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
@@ -542,6 +544,221 @@ TEST(SparseLdlInIpopt, ClosedLoopMatchesMumps) {
   }
   EXPECT_LT(worst_du, 1e-4);  // [N], of commands up to 40 N
   EXPECT_LT(worst_dj, 1e-7);
+}
+
+
+/** `blocks` independent 3×3 blocks [[d, a, 0], [a, b, c], [0, c, e]] with random a, b, c, e of
+ *  order 1: with d of order 1 the first row is a good 1×1 pivot (and is eliminated first: no
+ *  fill); with d tiny it is still not singular, but eliminating it alone multiplies the block's
+ *  other entries by ~1/d. */
+Eigen::MatrixXd smallPivotBlocks(int blocks, double d, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(3 * blocks, 3 * blocks);
+  for (int k = 0; k < blocks; ++k) {
+    const int o = 3 * k;
+    const double a = u(rng), b = u(rng), c = u(rng), e = -u(rng);
+    K(o, o) = d * u(rng);
+    K(o + 1, o) = K(o, o + 1) = a;
+    K(o + 1, o + 1) = b;
+    K(o + 2, o + 1) = K(o + 1, o + 2) = c;
+    K(o + 2, o + 2) = e;
+  }
+  return K;
+}
+
+/** Backward error of one unrefined solve (the factor's own accuracy), worst of 5 rhs. */
+double unrefinedResidual(const Eigen::MatrixXd& K, const SparseLdl& ldl) {
+  std::mt19937 rng(3);
+  double worst = 0.0;
+  for (int k = 0; k < 5; ++k) worst = std::max(worst, relativeResidual(K, ldl, &rng));
+  return worst;
+}
+
+TEST(SparseLdl, RaisedPivotThresholdRepairsSmallPivots) {
+  // Analysed on values where every first row is a good pivot, then factorised with d = 1e-7:
+  // not singular, and the element growth (~1e7) is below the limit that forces a re-analysis,
+  // so at Ipopt's default threshold (ma27_pivtol 1e-8) the 1×1 pivots stay.
+  const Eigen::MatrixXd K0 = smallPivotBlocks(20, 1.0, 5), K = smallPivotBlocks(20, 1e-7, 5);
+  const Triplets t0 = lowerTriplets(K0), t = lowerTriplets(K);
+  const int n = static_cast<int>(K.rows()), nz = static_cast<int>(t.r.size());
+  double error_at[2] = {0.0, 0.0};
+  int pairs_at[2] = {0, 0};
+  const double thresholds[2] = {1e-8, 1e-4};  // ma27_pivtol, then raised to ma27_pivtolmax
+  for (int k = 0; k < 2; ++k) {
+    SparseLdl::Options o;
+    o.max_refinement = 0;  // the factor's own accuracy, not the refinement's
+    o.verify_tol = 0.0;    // (whose absence the verification would catch and repair too)
+    SparseLdl ldl(o);
+    ldl.setPattern(n, nz, t0.r.data(), t0.c.data(), 1);
+    ASSERT_EQ(ldl.factor(t0.v.data()), SparseLdl::Status::kOk);
+    EXPECT_EQ(ldl.stats().pivots_2x2, 0);
+    ldl.setPivotThreshold(thresholds[k]);
+    ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk) << "threshold " << thresholds[k];
+    double min_abs = 0.0;
+    EXPECT_EQ(ldl.negativeEigenvalues(), negativeEigenvalues(K, &min_abs));
+    error_at[k] = unrefinedResidual(K, ldl);
+    pairs_at[k] = ldl.stats().pivots_2x2;
+    EXPECT_EQ(ldl.stats().threshold_repairs, k == 0 ? 0 : 1) << "threshold " << thresholds[k];
+  }
+  // 1e-8: the 1×1 pivots d ~ 1e-7 pass, and the solve carries the growth.
+  EXPECT_EQ(pairs_at[0], 0);
+  EXPECT_GT(error_at[0], 1e-13);
+  // 1e-4: they fail the test, are paired with their neighbour (one 2×2 pivot per block), and
+  // the solve is accurate to rounding.
+  EXPECT_EQ(pairs_at[1], 20);
+  EXPECT_LT(error_at[1], 1e-15);
+  EXPECT_LT(error_at[1], 1e-2 * error_at[0]);
+}
+
+TEST(SparseLdl, VerificationCatchesACorruptedFactorization) {
+  std::mt19937 rng(17);
+  const Eigen::MatrixXd K = ocpKkt(8, 0.0, &rng);
+  const Triplets t = lowerTriplets(K);
+  const int n = static_cast<int>(K.rows()), nz = static_cast<int>(t.r.size());
+  double min_abs = 0.0;
+  const int neg = negativeEigenvalues(K, &min_abs);
+  {
+    // Without the verification the corruption goes through: the solve misses by far more than
+    // the verification allows (1e-10), refinement included.
+    SparseLdl::Options o;
+    o.verify_tol = 0.0;
+    SparseLdl ldl(o);
+    ldl.setPattern(n, nz, t.r.data(), t.c.data(), 1);
+    ldl.corruptNextFactorizationsForTesting(1);
+    ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk);
+    EXPECT_GT(relativeResidual(K, ldl, &rng), 1e-9);
+  }
+  // With it (the default): a one-off corruption is caught and repaired by a fresh factorisation.
+  SparseLdl ldl;
+  ldl.setPattern(n, nz, t.r.data(), t.c.data(), 1);
+  ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk);
+  EXPECT_LT(ldl.lastVerifyError(), 1e-14);
+  ldl.corruptNextFactorizationsForTesting(1);
+  ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk);
+  EXPECT_EQ(ldl.stats().verify_failures, 1);
+  EXPECT_EQ(ldl.negativeEigenvalues(), neg);
+  EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-14);
+  // A factorisation that stays wrong is never handed out: the matrix is reported singular.
+  ldl.corruptNextFactorizationsForTesting(2);
+  EXPECT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kSingular);
+  EXPECT_EQ(ldl.stats().verify_failures, 3);
+  // And the next clean one is fine again.
+  ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk);
+  EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-14);
+}
+
+TEST(SparseLdlInIpopt, Ma27HonoursCntlAndReportsEveryFailure) {
+  if (!sparseLdlAvailable()) GTEST_SKIP() << "built without Ipopt's HSL loader";
+  ASSERT_TRUE(registerSparseLdlWithIpopt());
+  const Eigen::MatrixXd K0 = smallPivotBlocks(10, 1.0, 9), K = smallPivotBlocks(10, 1e-7, 9);
+  const Triplets t0 = lowerTriplets(K0), t = lowerTriplets(K);
+  const int n = static_cast<int>(K.rows());
+  Ma27Like solver(n, t0);
+  ASSERT_EQ(solver.factor(t0.v), 0);
+  // CNTL(1) at Ipopt's ma27_pivtol keeps the analysis; raised, the small pivots are repaired.
+  const SparseLdlIpoptCounters c0 = sparseLdlIpoptCounters();
+  ASSERT_EQ(solver.factor(t.v), 0);
+  EXPECT_EQ(sparseLdlIpoptCounters().threshold_repairs, c0.threshold_repairs);
+  ASSERT_EQ(solver.factor(t.v, 1e-4), 0);
+  EXPECT_EQ(sparseLdlIpoptCounters().threshold_repairs, c0.threshold_repairs + 1);
+  double min_abs = 0.0;
+  EXPECT_EQ(solver.info[14], negativeEigenvalues(K, &min_abs));
+  Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, -1.0, 2.0), x = b;
+  solver.solve(x.data());
+  EXPECT_LT((K * x - b).norm() / b.norm(), 1e-14);
+  // A corrupted factorisation is caught (and repaired); one that stays wrong is INFO(1) = -5.
+  injectSparseLdlFaultForTesting(SparseLdlFault::kCorruptFactor, 1);
+  ASSERT_EQ(solver.factor(t.v, 1e-4), 0);
+  EXPECT_EQ(sparseLdlIpoptCounters().verify_failures, c0.verify_failures + 1);
+  x = b;
+  solver.solve(x.data());
+  EXPECT_LT((K * x - b).norm() / b.norm(), 1e-14);
+  injectSparseLdlFaultForTesting(SparseLdlFault::kCorruptFactorAlways, 1);
+  EXPECT_EQ(solver.factor(t.v, 1e-4), -5);
+  injectSparseLdlFaultForTesting(SparseLdlFault::kNone, 0);
+  // After a failed MA27BD there is no factorisation to solve with: MA27CD answers NaN (never a
+  // step) and counts it.
+  x = b;
+  solver.solve(x.data());
+  EXPECT_TRUE(x.array().isNaN().all());
+  EXPECT_EQ(sparseLdlIpoptCounters().missing_handles, c0.missing_handles + 1);
+  // A handle that MA27AD did not make is INFO(1) = -1 (Ipopt's SYMSOLVER_FATAL_ERROR).
+  ASSERT_EQ(solver.factor(t.v), 0);
+  const int saved = solver.ikeep[0];
+  solver.ikeep[0] = 0;
+  EXPECT_EQ(solver.factor(t.v), -1);
+  solver.ikeep[0] = saved;
+  ASSERT_EQ(solver.factor(t.v), 0);
+  x = b;
+  solver.solve(x.data());
+  EXPECT_LT((K * x - b).norm() / b.norm(), 1e-14);
+}
+
+MpcSettings faultSettings() {
+  MpcSettings s = loadMpcSettings(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml");
+  s.linear_solver = "ldl";
+  s.time_budget_ms = 0.0;  // no dependence on the machine's speed
+  s.ds_fov = s.auv_fov = true;
+  return s;
+}
+
+TEST(SparseLdlInIpopt, WrongStepsAreCaughtWithFastStepComputation) {
+  if (!sparseLdlAvailable()) GTEST_SKIP() << "built without Ipopt's HSL loader";
+  const VehicleConfig veh =
+      loadVehicleConfig(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/bluerov2_heavy.yaml");
+  MpcSettings s = faultSettings();
+  ASSERT_TRUE(s.fast_step_computation) << "config/mpc.yaml: the check below is what allows it";
+  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
+  x_ds(2) = -2.0;
+  x_auv.head<3>() = Vec3(3.5, 0.4, -2.3);
+  x_auv(5) = M_PI;
+  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002);
+  // Two controllers on the same states; only the first one's factorisations are corrupted.
+  MpcController faulty(s, veh, veh), clean(s, veh, veh);
+  for (int k = 0; k < 12; ++k) {
+    const SparseLdlIpoptCounters c0 = sparseLdlIpoptCounters();
+    // Every third period: each of its first 3 factorisations comes out wrong once.
+    if (k % 3 == 1) injectSparseLdlFaultForTesting(SparseLdlFault::kCorruptFactor, 3);
+    const MpcResult a = faulty.step(plant.time(), plant.auvState(), plant.dsState());
+    injectSparseLdlFaultForTesting(SparseLdlFault::kNone, 0);
+    const SparseLdlIpoptCounters c1 = sparseLdlIpoptCounters();
+    if (k % 3 == 1) {
+      // Corrupted factorisations were caught (one whose first attempt was repaired for another
+      // reason never reached the verification).
+      EXPECT_GE(c1.verify_failures - c0.verify_failures, 1) << "step " << k;
+    } else {
+      EXPECT_EQ(c1.verify_failures, c0.verify_failures);  // none in clean solves
+    }
+    const MpcResult b = clean.step(plant.time(), plant.auvState(), plant.dsState());
+    ASSERT_FALSE(a.used_fallback) << "step " << k << " " << toString(a.status);
+    ASSERT_FALSE(b.used_fallback) << "step " << k << " " << toString(b.status);
+    // The repaired factorisations give the clean steps (to the rounding of a re-analysis).
+    EXPECT_EQ(a.iterations, b.iterations) << "step " << k;
+    EXPECT_LT((a.command - b.command).cwiseAbs().maxCoeff(), 1e-6) << "step " << k;
+    plant.advance(s.dt, b.command, Vec6::Zero());
+  }
+  // Factorisations that stay wrong: Ipopt sees singular matrices, regularises in vain and the
+  // solve fails; the controller falls back to a finite command within the bounds.
+  injectSparseLdlFaultForTesting(SparseLdlFault::kCorruptFactorAlways, 100000);
+  const MpcResult bad = faulty.step(plant.time(), plant.auvState(), plant.dsState());
+  injectSparseLdlFaultForTesting(SparseLdlFault::kNone, 0);
+  EXPECT_TRUE(bad.used_fallback) << toString(bad.status);
+  EXPECT_FALSE(bad.status == SolveStatus::kSolved || bad.status == SolveStatus::kAcceptable);
+  EXPECT_TRUE(bad.command.allFinite());
+  EXPECT_LE(bad.command.cwiseAbs().maxCoeff(), veh.params.thrust_max);
+  // Solves that find no factorisation (MA27CD answers NaN): the solve fails, never a zero step.
+  const SparseLdlIpoptCounters c1 = sparseLdlIpoptCounters();
+  injectSparseLdlFaultForTesting(SparseLdlFault::kLoseHandle, 100000);
+  const MpcResult lost = faulty.step(plant.time(), plant.auvState(), plant.dsState());
+  injectSparseLdlFaultForTesting(SparseLdlFault::kNone, 0);
+  EXPECT_GT(sparseLdlIpoptCounters().missing_handles, c1.missing_handles);
+  EXPECT_TRUE(lost.used_fallback) << toString(lost.status);
+  EXPECT_FALSE(lost.status == SolveStatus::kSolved || lost.status == SolveStatus::kAcceptable);
+  EXPECT_TRUE(lost.command.allFinite());
+  // The controller recovers on the next period.
+  const MpcResult next = faulty.step(plant.time(), plant.auvState(), plant.dsState());
+  EXPECT_FALSE(next.used_fallback) << toString(next.status);
 }
 
 }  // namespace

@@ -16,6 +16,10 @@ enum class HessianMode {
   kLbfgs,  ///< Ipopt's limited-memory quasi-Newton approximation
 };
 
+/** The KKT solver of settings that do not name one: "ldl" where it is built in
+ *  (sparseLdlAvailable(), ipopt_ldl.h), else "mumps". */
+std::string defaultLinearSolver();
+
 /** What Ipopt's initial point contains when the previous solution is reused. */
 enum class WarmStart {
   kPrimal,      ///< shifted primal solution only; Ipopt initialises the duals itself
@@ -87,9 +91,10 @@ struct MpcSettings {
   double bound_push = 1e-4;
   /** Ipopt warm_start_mult_bound_push: minimum of the initial bound multipliers. */
   double mult_bound_push = 1e-4;
-  /** KKT solver: "ldl" (SparseLdl, sparse_ldl.h, installed as Ipopt's MA27) or "mumps" (the one
-   *  built into Debian's Ipopt). */
-  std::string linear_solver = "ldl";
+  /** KKT solver: "ldl" (SparseLdl, sparse_ldl.h, installed as Ipopt's MA27; only where Ipopt
+   *  has the HSL loader, ipopt_ldl.h) or "mumps" (the one built into Ipopt). The default is
+   *  defaultLinearSolver(); config/mpc.yaml's "auto" means the same. */
+  std::string linear_solver = defaultLinearSolver();
   /** Ipopt mumps_pivot_order (MUMPS ICNTL(7)): fill-reducing ordering of the KKT matrix,
    *  0 = AMD, 2 = AMF, 4 = PORD, 5 = METIS, 6 = QAMD, 7 = automatic. */
   int mumps_pivot_order = 2;
@@ -106,7 +111,8 @@ struct MpcSettings {
    *  refinement of the search direction). */
   bool fast_step_computation = true;
   /** Clock behind Ipopt 3.11's always-on timing statistics (ipopt_clock.h): "wall" (monotonic,
-   *  no system call) or "process" (Ipopt's own: two getrusage calls per timed section). */
+   *  no system call) or "process" (Ipopt's own: two getrusage calls per timed section). Not an
+   *  Ipopt option and process-wide: the programs that honour it call setIpoptClock(). */
   std::string ipopt_clock = "wall";
   /** Ipopt print_level (0 = silent; the library never prints otherwise). */
   int print_level = 0;

@@ -19,9 +19,14 @@
  *    factor's pattern), kept up to date incrementally; on a multiple-shooting OCP this is a
  *    stage-wise (Riccati-like) elimination.
  *  - Numerics. Left-looking block LDLᵀ into dense work vectors; the pivot order is fixed (static
- *    pivoting). A pivot that is singular to working precision triggers one re-analysis with the
- *    current values (the offending rows are then paired); if that fails too the matrix is
- *    reported singular, which Ipopt answers by regularising (δ_w, δ_c).
+ *    pivoting). A pivot that is singular to working precision, or small against its column by
+ *    the threshold test of MA27 (Options::pivot_threshold, MA27's CNTL(1), which Ipopt raises
+ *    to repair a bad step), triggers one re-analysis with the current values (the offending
+ *    rows are then paired); a singular pivot after it means the matrix is reported singular,
+ *    which Ipopt answers by regularising (δ_w, δ_c).
+ *  - Check. Every factorisation is verified with one solve of a known right-hand side; a factor
+ *    whose solve misses it (backward error above Options::verify_tol) is repaired once as above
+ *    and otherwise reported singular, never handed out.
  *  - Inertia. Sylvester's law: the negative eigenvalues of A are those of the block diagonal D.
  */
 
@@ -47,6 +52,17 @@ class SparseLdl {
     int max_refinement = 2;
     /** Refinement stops when max|A x - b| <= this · (max_i Σ_j |a_ij| · max|x| + max|b|). */
     double refinement_tol = 1e-15;
+    /** MA27's pivot threshold u (CNTL(1)): a 1×1 pivot d needs |d| >= u · max|column|, a 2×2
+     *  pivot D needs |D⁻¹| · (max|column 1|, max|column 2|)ᵀ <= 1/u (columns of the reduced
+     *  matrix below the pivot). A pivot that fails is repaired by one re-analysis (it is then
+     *  paired); one that still fails after it is kept (the static order has no other). 0: only
+     *  the singularity test. */
+    double pivot_threshold = 0.0;
+    /** Verification of each factorisation: the normwise backward error of solve() (with its
+     *  refinement) on b = A v for a fixed v must be at most this. The default is the residual
+     *  ratio that Ipopt's own iterative refinement aims at (residual_ratio_max, with
+     *  fast_step_computation no). <= 0: no verification. */
+    double verify_tol = 1e-10;
     /** Tests: recount the fill of every group after each elimination step of the ordering and
      *  throw std::logic_error if the incremental bookkeeping disagrees (O(n³)). */
     bool check_ordering = false;
@@ -58,6 +74,8 @@ class SparseLdl {
     std::int64_t factor_nonzeros = 0;  ///< off-diagonal entries of L
     int analyses = 0;                  ///< orderings computed (first factorisation + repairs)
     int factorizations = 0;
+    int threshold_repairs = 0;  ///< re-analyses because a pivot failed pivot_threshold
+    int verify_failures = 0;    ///< factorisations whose verification solve missed verify_tol
   };
 
   SparseLdl() = default;
@@ -73,6 +91,19 @@ class SparseLdl {
 
   /** Solves A x = b in place (after a successful factor). */
   void solve(double* b) const;
+
+  /** MA27's CNTL(1) for the next factorisations (Options::pivot_threshold). A change from the
+   *  last factorisation's threshold applies from the next factor(). */
+  void setPivotThreshold(double u) { opt_.pivot_threshold = u; }
+  double pivotThreshold() const { return opt_.pivot_threshold; }
+
+  /** Normwise backward error of the last verification solve (0 before any). */
+  double lastVerifyError() const { return verify_error_; }
+
+  /** Tests: the next `count` numerical factorisations are corrupted after they finish (the
+   *  sign of D⁻¹ flipped in the second half of the blocks), as memory corruption or a wrong
+   *  update would; the verification must catch them. */
+  void corruptNextFactorizationsForTesting(int count) { corrupt_count_ = count; }
 
   /** Negative eigenvalues of the last factorised matrix. */
   int negativeEigenvalues() const { return neg_; }
@@ -93,7 +124,9 @@ class SparseLdl {
   };
 
   void analyse(const std::vector<double>& entry_vals);
-  Status numeric(const std::vector<double>& entry_vals, std::vector<int>* bad_rows);
+  Status numeric(const std::vector<double>& entry_vals, std::vector<int>* bad_rows,
+                 std::vector<int>* unstable_rows);
+  bool verify();
   void solveOnce(double* b) const;
 
   Options opt_;
@@ -122,6 +155,9 @@ class SparseLdl {
   double growth_ = 0.0;       ///< max |W| and |D| entry of the last numeric factorisation
   double analysed_growth_ = 0.0;  ///< growth / max row sum of the values the analysis came from
   mutable std::vector<double> corr_;  ///< solve(): the last refinement correction
+  std::vector<double> probe_x_, probe_b_;  ///< verify(): the known solution and its rhs
+  double verify_error_ = 0.0;
+  int corrupt_count_ = 0;
   int neg_ = 0;
   Stats stats_;
 };
