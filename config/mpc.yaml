@@ -121,17 +121,21 @@ mpc:
     # bounds and slacks >= 0 are exact, so a returned slack is never below 0 (the same iterations
     # and instruction count as 1e-8 here). The comparator gets the same value.
     bound_relax_factor: 0.0
-    # Ipopt fast_step_computation: true = no residual computation / iterative refinement after
-    # each KKT solve. Measured at ph = 25 with both FOVs: -14 % callgrind instructions per step
-    # (77 M -> 66 M; -14 % at ph = 50 too), the same iteration counts, and costs equal to the
-    # comparator's (which gets the same option) to ~1e-14 at tol 1e-8 (results/bench.md).
+    # Ipopt fast_step_computation: true = Ipopt computes no residual of the full KKT system and
+    # no iterative refinement on it after each solve. Safe with ldl only because ldl checks
+    # itself: each solve is refined against the factorised matrix and each factorisation is
+    # verified by a solve of a known right-hand side (a wrong one is repaired or reported
+    # singular, never used; docs/kkt_solver.md, tested with corrupted factorisations). With
+    # mumps nothing replaces Ipopt's check, so it applies to ldl only. What it buys and what the
+    # verification costs: results/kkt_solver.md.
     fast_step_computation: true
     # Clock of Ipopt 3.11's timing statistics, which it keeps for ~100 sections of every
     # iteration whether printed or not (Ipopt 3.14, the comparator's, made them optional and off
     # by default). wall: the monotonic clock (no system call); Ipopt's CPU-time statistics and
-    # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (~790 system
-    # calls per solve here). Measured at ph = 25 with both FOVs: median solve 1.75 -> 1.49 ms
-    # (results/bench.md). Process-wide (include/auv_docking/mpc/ipopt_clock.h).
+    # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (two system
+    # calls per timed section). Not an Ipopt option and process-wide: mpc_node and the tools
+    # (bench_nmpc, evaluate, montecarlo) apply it; a program that only links the library keeps
+    # Ipopt's own clock (include/auv_docking/mpc/ipopt_clock.h). Measured: results/bench.md.
     ipopt_clock: wall
     # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
     # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).

@@ -207,7 +207,9 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
   // Ipopt 3.11's default, stated because Ipopt 3.14 (the comparator's) changed it to "no": the
   // returned point is projected into the original bounds (slacks ≥ 0, thrusts within ±40 N).
   str("honor_original_bounds", "yes");
-  str("fast_step_computation", s.fast_step_computation ? "yes" : "no");
+  // Only ldl checks its own factorisations and solves (docs/kkt_solver.md); with MUMPS Ipopt's
+  // residual check stays on whatever the setting.
+  str("fast_step_computation", s.fast_step_computation && s.linear_solver == "ldl" ? "yes" : "no");
   integer("mumps_pivot_order", s.mumps_pivot_order);
   integer("mumps_scaling", s.mumps_scaling);
   integer("mumps_mem_percent", s.mumps_mem_percent);

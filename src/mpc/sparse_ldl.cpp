@@ -671,26 +671,36 @@ bool SparseLdl::verify() {
     probe_b_[i] += v * probe_x_[j];
     if (i != j) probe_b_[j] += v * probe_x_[i];
   }
-  std::vector<double> x = probe_b_;
-  solve(x.data());
-  // Normwise backward error of x for A x = b, as in solve().
-  std::vector<double>& r = work2_;  // zero between calls
-  for (int i = 0; i < n; ++i) r[i] = probe_b_[i];
-  for (std::size_t e = 0; e < entry_vals_.size(); ++e) {
-    const int i = ent_i_[e], j = ent_j_[e];
-    const double v = entry_vals_[e];
-    r[i] -= v * x[j];
-    if (i != j) r[j] -= v * x[i];
-  }
-  double rn = 0.0, xn = 0.0, bn = 0.0;
-  for (int i = 0; i < n; ++i) {
-    rn = std::max(rn, std::fabs(r[i]));
-    xn = std::max(xn, std::fabs(x[i]));
-    bn = std::max(bn, std::fabs(probe_b_[i]));
-    r[i] = 0.0;
-  }
-  const double denom = row_abs_max_ * xn + bn;
-  verify_error_ = denom > 0.0 ? rn / denom : (rn > 0.0 ? INFINITY : 0.0);
+  // One plain solve first (what a sound factor passes); only if it misses, the solve with its
+  // refinement, which is what Ipopt's solves get.
+  std::vector<double>& x = probe_x2_;
+  auto backwardError = [&](bool refined) {
+    x.assign(probe_b_.begin(), probe_b_.end());
+    if (refined) {
+      solve(x.data());
+    } else {
+      solveOnce(x.data());
+    }
+    std::vector<double>& r = work2_;  // zero between calls
+    for (int i = 0; i < n; ++i) r[i] = probe_b_[i];
+    for (std::size_t e = 0; e < entry_vals_.size(); ++e) {
+      const int i = ent_i_[e], j = ent_j_[e];
+      const double v = entry_vals_[e];
+      r[i] -= v * x[j];
+      if (i != j) r[j] -= v * x[i];
+    }
+    double rn = 0.0, xn = 0.0, bn = 0.0;
+    for (int i = 0; i < n; ++i) {
+      rn = std::max(rn, std::fabs(r[i]));
+      xn = std::max(xn, std::fabs(x[i]));
+      bn = std::max(bn, std::fabs(probe_b_[i]));
+      r[i] = 0.0;
+    }
+    const double denom = row_abs_max_ * xn + bn;
+    return denom > 0.0 ? rn / denom : (rn > 0.0 ? INFINITY : 0.0);
+  };
+  verify_error_ = backwardError(false);
+  if (!(verify_error_ <= opt_.verify_tol) && opt_.max_refinement > 0) verify_error_ = backwardError(true);
   return verify_error_ <= opt_.verify_tol;  // false for NaN
 }
 

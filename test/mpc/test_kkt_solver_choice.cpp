@@ -41,12 +41,14 @@ std::string parseWithLinearSolver(const std::string& value, MpcSettings* out) {
   return "";
 }
 
-std::string ipoptLinearSolver(const MpcSettings& s) {
+std::string ipoptStringOption(const MpcSettings& s, const std::string& name) {
   for (const IpoptOption& o : ipoptOptions(s)) {
-    if (o.name == "linear_solver") return o.text;
+    if (o.name == name) return o.text;
   }
   return "";
 }
+
+std::string ipoptLinearSolver(const MpcSettings& s) { return ipoptStringOption(s, "linear_solver"); }
 
 TEST(KktSolverChoice, ConfigurationFollowsTheBuild) {
 #ifdef AUV_DOCKING_EXPECT_NO_HSL_LOADER
@@ -61,10 +63,14 @@ TEST(KktSolverChoice, ConfigurationFollowsTheBuild) {
   EXPECT_EQ(loadMpcSettings(kMpcFile).linear_solver, defaultLinearSolver());
   ASSERT_EQ(parseWithLinearSolver("mumps", &s), "");
   EXPECT_EQ(ipoptLinearSolver(s), "mumps");
+  // MUMPS does not check its own steps: Ipopt's residual check stays on whatever the file says.
+  ASSERT_TRUE(s.fast_step_computation);
+  EXPECT_EQ(ipoptStringOption(s, "fast_step_computation"), "no");
   const std::string err = parseWithLinearSolver("ldl", &s);
   if (sparseLdlAvailable()) {
     EXPECT_EQ(err, "");
     EXPECT_EQ(ipoptLinearSolver(s), "ma27");  // SparseLdl installed as Ipopt's MA27
+    EXPECT_EQ(ipoptStringOption(s, "fast_step_computation"), "yes");  // it verifies itself
     EXPECT_TRUE(sparseLdlRegistered());
   } else {
     // Asked for by name and not there: an error naming the key and the value, not mumps.

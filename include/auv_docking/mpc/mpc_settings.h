@@ -108,7 +108,8 @@ struct MpcSettings {
    *  inside the interior-point method. 0 = the bounds are exact (slacks never below 0). */
   double bound_relax_factor = 0.0;
   /** Ipopt fast_step_computation: trust the KKT solve (no residual check, no iterative
-   *  refinement of the search direction). */
+   *  refinement of the search direction). Applies with linear_solver "ldl" only, which verifies
+   *  its factorisations and refines its solves itself; with "mumps" Ipopt keeps its check. */
   bool fast_step_computation = true;
   /** Clock behind Ipopt 3.11's always-on timing statistics (ipopt_clock.h): "wall" (monotonic,
    *  no system call) or "process" (Ipopt's own: two getrusage calls per timed section). Not an

@@ -155,7 +155,7 @@ class SparseLdl {
   double growth_ = 0.0;       ///< max |W| and |D| entry of the last numeric factorisation
   double analysed_growth_ = 0.0;  ///< growth / max row sum of the values the analysis came from
   mutable std::vector<double> corr_;  ///< solve(): the last refinement correction
-  std::vector<double> probe_x_, probe_b_;  ///< verify(): the known solution and its rhs
+  std::vector<double> probe_x_, probe_b_, probe_x2_;  ///< verify(): known solution, rhs, answer
   double verify_error_ = 0.0;
   int corrupt_count_ = 0;
   int neg_ = 0;
