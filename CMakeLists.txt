@@ -47,11 +47,18 @@ add_library(auv_docking_config ${CONFIG_SRC})
 target_include_directories(auv_docking_config PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(auv_docking_config PUBLIC auv_docking_model yaml-cpp)
 
+# Estimators on the MPC models (the wrench estimator behind the DS predictor and the offset-free
+# MPC's τ̂).
+file(GLOB ESTIMATION_SRC CONFIGURE_DEPENDS src/estimation/*.cpp)
+add_library(auv_docking_estimation ${ESTIMATION_SRC})
+target_include_directories(auv_docking_estimation PUBLIC include ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(auv_docking_estimation PUBLIC auv_docking_model)
+
 file(GLOB MPC_SRC CONFIGURE_DEPENDS src/mpc/*.cpp)
 if(MPC_SRC)
   add_library(auv_docking_mpc ${MPC_SRC})
   target_include_directories(auv_docking_mpc PUBLIC include ${EIGEN3_INCLUDE_DIR})
-  target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_config auv_docking_ipopt)
+  target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_estimation auv_docking_config auv_docking_ipopt)
   if(AUV_DOCKING_HAVE_HSL_LOADER)
     target_compile_definitions(auv_docking_mpc PRIVATE AUV_DOCKING_HAVE_HSL_LOADER=1)
   endif()
@@ -131,6 +138,16 @@ if(CATKIN_ENABLE_TESTING)
   file(GLOB ROS_TESTS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS test/ros/*.test)
   foreach(ros_test ${ROS_TESTS})
     add_rostest(${ros_test} DEPENDENCIES ${ROS_NODE_TARGETS})
+  endforeach()
+  # Tests of the result scripts (test/results/test_*.py: render_results --check on the committed
+  # tables, montecarlo --shard/--merge against the unsharded campaign). No ROS graph: rosunit
+  # writes the JUnit XML that run_tests collects.
+  file(GLOB SCRIPT_TESTS CONFIGURE_DEPENDS test/results/test_*.py)
+  foreach(script_test ${SCRIPT_TESTS})
+    get_filename_component(script_test_name ${script_test} NAME_WE)
+    catkin_run_tests_target(python_unit ${script_test_name} python_unit-${script_test_name}.xml
+      COMMAND "${PYTHON_EXECUTABLE} ${script_test} --tool=$<TARGET_FILE:montecarlo> --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/python_unit-${script_test_name}.xml"
+      DEPENDENCIES montecarlo)
   endforeach()
 endif()
 

@@ -11,6 +11,23 @@ mpc:
   dt: 0.02
   # Discretisation of the MPC model (4.2) over one step (4.4): euler (the thesis's) or rk4.
   integrator: euler
+  # Prediction model (docs/model.md): fossen = the full Fossen model (2.5) (Coriolis and
+  # added-mass coupling, linear and smoothed quadratic damping, restoring wrench, and the
+  # offset-free wrench estimate below); thesis = the thesis's reduced model (4.2) (diagonal mass,
+  # linear damping, no Coriolis), kept for the reproduction rows of the chapter-6 grid.
+  model: fossen
+  # δ of the smoothed quadratic damping ψ(ν)_i = ν_i sqrt(ν_i² + δ²) (fossen), which makes the
+  # Hessian exist at ν_i = 0 [m/s, rad/s]. > 0. The simulator keeps the exact |ν|ν.
+  damping_smoothing: 0.01
+  # Offset-free MPC (fossen only): τ̂, the AUV's unmodelled body wrench (currents, model error),
+  # estimated by windowed least squares from its odometry and the thrust it was commanded (the
+  # same estimator as the DS predictor's) and held constant over the horizon.
+  offset_free:
+    enabled: true
+    # Window of AUV odometry used for the estimate [s]. > 0.
+    estimation_window: 0.5
+    # Tikhonov regularisation of the estimate (relative; pulls it toward 0). >= 0.
+    estimation_regularisation: 1.0e-6
 
   # Cost (4.3), docs/ocp.md. No factor 1/2 anywhere.
   weights:
@@ -21,9 +38,12 @@ mpc:
     qt_diag: [0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4]
     # S: weights of the input increments (u_{i+1} - u_i) [1/N²].
     s_diag: [1, 1, 1, 1, 1, 1, 1, 1]
-    # ε of ε Σ u_iᵀu_i over all ph steps [1/N²] (SPEC §6 decision: the 6×8 TCM has a 2-D null
-    # space, so without it the thrusts are not unique). >= 0.
-    input_weight: 1.0e-4
+    # ε of ε Σ u_iᵀu_i over all ph steps [1/N²]. >= 0. The 6×8 TCM has a 2-D null space, so
+    # without it the thrusts are not unique (docs/decisions.md). It must stay small: over a
+    # 0.5 s horizon a thrust moves the AUV very little, so ε trades position error against thrust
+    # magnitude, and a larger ε leaves a steady offset wherever a force must be held (a heavy
+    # AUV, following a sinking DS): see the "input weight" rows of results/evaluation.md.
+    input_weight: 1.0e-6
 
   # Co-visibility (4.6)-(4.9), SPEC §5.
   constraints:
@@ -82,8 +102,8 @@ mpc:
     warm_start: primal_dual
     # true: the warm start's states are re-simulated from the measured x_0 under the shifted
     # inputs (the MPC model), so the guess meets every dynamics row despite model mismatch; false:
-    # the previous plan's states, shifted. Measured on the ODE plant (in-process, ph 25, both FOVs):
-    # 90th-percentile solve 5.3 -> 3.9 ms (static), 4.4 -> 3.1 ms (vertical), same docking times.
+    # the previous plan's states, shifted. On the ODE plant it shortens the slow solves of the
+    # approach phase at the same docking times (results/bench.md, "Iterations").
     warm_start_rollout: true
     # bound_push / bound_frac (and the warm-start versions): how far the initial point is moved
     # into the interior of the bounds. Ipopt's 1e-2 would move saturated thrusts by 0.4 N every
@@ -94,28 +114,27 @@ mpc:
     # Sparse symmetric indefinite solver of the KKT systems. ldl: ours (docs/kkt_solver.md), an
     # LDLᵀ with 2×2 primal-dual pivots, a minimum-fill (Riccati-like) ordering analysed once,
     # and exact inertia, installed as Ipopt's MA27 through Ipopt's HSL loader (Ipopt <= 3.12);
-    # mumps: the solver built into Ipopt, several times slower on this OCP (results/bench.md).
+    # mumps: the solver built into Ipopt, whose solves are dominated by per-front overhead and a
+    # symbolic analysis redone every solve. Both give the same iterations and commands
+    # (results/kkt_crosscheck.md); the speeds are in results/bench.md (tables 2 and 3).
     # auto: ldl where the package was built with it, else mumps (the build says which). ldl in a
     # build without it is a configuration error, not a quiet switch.
     # The mumps_* options below apply only to mumps (and to the CasADi comparator, which has
     # MUMPS).
     linear_solver: auto
     # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 2 = AMF. On this OCP's
-    # block-banded KKT matrix the automatic choice (7) measured 14.6 ms against 8.4 ms CPU per
-    # solve for AMD (0) at ph = 25 with both FOVs; AMF is AMD's equal there (-0.3 % callgrind
-    # instructions) and 14 % fewer instructions at ph = 50 / ch = 25. 0, 2, 4, 5, 6 or 7.
+    # block-banded KKT matrix the automatic choice (7) is slower than AMD (0) and AMF; AMF is
+    # AMD's equal at ph = 25 and better at ph = 50 (the sweep: results/bench.md at commit
+    # aef0c28). 0, 2, 4, 5, 6 or 7.
     mumps_pivot_order: 2
     # MUMPS scaling (ICNTL(8)): 0 = none. The OCP is already well scaled (metres, radians,
     # newtons) and the automatic scaling (77) is recomputed at every factorisation.
     mumps_scaling: 0
-    # MUMPS workspace over its own estimate (ICNTL(14)) [%]. Ipopt's default 1000 allocates 11x
-    # the estimate at every factorisation; 10 measured the same (callgrind instructions within
-    # 0.1 %, CPU time within noise) with a tenth of the memory. >= 0.
-    # Other MUMPS/Ipopt options measured at ph = 25 with both FOVs (callgrind, instructions per
-    # closed-loop step, 77 M with AMD): mumps_pivot_order 2 (AMF) / 5 (METIS) -0.3 %,
-    # 6 (QAMD) +0.5 %, 4 (PORD) +20 %; mumps_permuting_scaling 0 +8 %; mumps_pivtol 1e-8,
-    # linear_system_scaling none, print_timing_statistics no: no change. ~700 tiny fronts: MUMPS's
-    # per-front overhead (not flops, not options) dominates the factorisation and back-solves.
+    # MUMPS workspace over its own estimate (ICNTL(14)) [%]. Ipopt's default 1000 allocates many
+    # times the estimate at every factorisation; 10 is as fast with a fraction of the memory.
+    # >= 0. No other MUMPS/Ipopt option changed its speed much: MUMPS's per-front overhead on
+    # this OCP's many tiny fronts, not flops or options, dominates (the option sweep:
+    # results/bench.md at commit aef0c28).
     mumps_mem_percent: 10
     # Relative relaxation of the variable bounds inside Ipopt (its default 1e-8). 0: the thrust
     # bounds and slacks >= 0 are exact, so a returned slack is never below 0 (the same iterations
@@ -127,28 +146,29 @@ mpc:
     # verified by a solve of a known right-hand side (a wrong one is repaired or reported
     # singular, never used; docs/kkt_solver.md, tested with corrupted factorisations). With
     # mumps nothing replaces Ipopt's check, so it applies to ldl only. What it buys and what the
-    # verification costs: results/kkt_solver.md.
+    # verification costs: results/kkt_solver.md; costs equal to the comparator's (which
+    # gets the same option) at tol 1e-8: results/bench.md, dJ columns.
     fast_step_computation: true
-    # Clock of Ipopt 3.11's timing statistics, which it keeps for ~100 sections of every
+    # Clock of Ipopt 3.11's timing statistics, which it keeps for many sections of every
     # iteration whether printed or not (Ipopt 3.14, the comparator's, made them optional and off
     # by default). wall: the monotonic clock (no system call); Ipopt's CPU-time statistics and
     # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (two system
     # calls per timed section). Not an Ipopt option and process-wide: mpc_node and the tools
     # (bench_nmpc, evaluate, montecarlo) apply it; a program that only links the library keeps
-    # Ipopt's own clock (include/auv_docking/mpc/ipopt_clock.h). Measured: results/bench.md.
+    # Ipopt's own clock (include/auv_docking/mpc/ipopt_clock.h). The difference in speed:
+    # results/bench.md, table 4.
     ipopt_clock: wall
     # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
     # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).
     # The same problem; the copies keep the KKT matrix banded, where an eliminated u_{ch-1} couples
-    # every later step (at ch = 1 eliminated was 12x slower).
+    # every later step (much slower at small ch).
     held_input_copies: true
     # Ipopt's console output: 0 = silent (libraries do not print).
     print_level: 0
     # Wall-clock budget of one solve [ms]: Ipopt does not start an iteration that, as long as the
     # last one, would end after it (it used to stop only after the iteration that crossed it), and
-    # the solve reports budget_hit. 0 = no budget. 12 ms leaves 8 ms of the 20 ms control period
-    # for a slower last iteration, the prediction, publishing and transport: through ROS at
-    # real time, a budget-hit solve with 15 ms took 20.2 ms (a deadline miss). The chapter-6 grid
-    # with 12 ms: all 16 cases dock, at the same times as without a budget; 0-3 solves of a case
-    # hit it, 13 in one (1 fallback) (results/evaluation_budget12.md).
+    # the solve reports budget_hit. 0 = no budget. 12 ms leaves the rest of the 20 ms control
+    # period for a slower last iteration, the prediction, publishing and transport through ROS
+    # (a 15 ms budget left too little: a deadline miss). How often the budget is hit, and the
+    # docking times with it: results/evaluation_budget12.md and results/realtime.md.
     time_budget_ms: 12.0

@@ -5,9 +5,10 @@
  *
  * Why: Debian's Ipopt 3.11 times ~100 sections of every iteration (each NLP evaluation, each
  * KKT factorisation and solve, the line search, ...) unconditionally, and each start and stop
- * calls Ipopt::CpuTime() and Ipopt::SysTime(), two getrusage(RUSAGE_SELF) system calls, which
- * are slow under a hypervisor (results/bench.md). Ipopt 3.14 made this timing optional
- * (option timing_statistics, default no).
+ * calls Ipopt::CpuTime() and Ipopt::SysTime(), two getrusage(RUSAGE_SELF) system calls. On the
+ * docking OCP that is hundreds of system calls per solve, a noticeable share of a solve under a
+ * hypervisor (getrusage takes a run-queue lock; results/bench.md, table 4). Ipopt 3.14 (the
+ * CasADi comparator's) made this timing optional (option timing_statistics, default no).
  *
  * How: libipopt calls CpuTime() and SysTime() through its PLT, so this library's definitions of
  * the same two functions take their place (ELF symbol interposition: the executables link

@@ -11,13 +11,17 @@ namespace auv_docking {
 
 class ModelPlant {
  public:
-  /** `step` is the internal RK4 step [s]. */
+  /** `step` is the internal RK4 step [s]; `model` the MPC model to integrate. */
   ModelPlant(const VehicleConfig& auv, const VehicleConfig& ds, const Vec12& x_auv0,
-             const Vec12& x_ds0, double step = 0.002);
+             const Vec12& x_ds0, double step = 0.002, const MpcModelOptions& model = {});
 
   /** Advance by `duration` [s] with the AUV thrust `f` [N] (saturated to the bounds) held and the
    *  DS disturbance (world wrench) held. */
   void advance(double duration, const Vec8& f, const Vec6& ds_wrench_world);
+
+  /** A constant body wrench on the AUV that the MPC does not know (e.g. a weight-buoyancy
+   *  mismatch) [N, N·m]; needs the fossen model. */
+  void setAuvWrench(const Vec6& tau_body) { auv_step_.setWrenchOffset(tau_body); }
 
   double time() const { return t_; }
   const Vec12& auvState() const { return x_auv_; }

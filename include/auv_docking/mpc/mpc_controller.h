@@ -35,6 +35,9 @@ struct MpcResult {
   Eigen::MatrixXd predicted_ds;
   /** Largest FOV constraint value over the horizon (> 0 means violated) [m]. */
   double max_fov_violation = 0.0;
+  /** τ̂, the AUV body wrench the offset-free MPC held over this horizon [N, N·m] (zero when
+   *  offset_free is off or the estimate has too little history). */
+  Vec6 wrench_estimate = Vec6::Zero();
 
   // ---- additions (nmpc) ----
   /** The primal initial guess this solve started from: inputs u_0..u_{ch−1} (8 × ch) and states
@@ -66,7 +69,7 @@ class MpcController {
   void reset();
 
   /** One solve on the given states, then reset(): Ipopt's set-up, the KKT solver's analysis of
-   *  the problem's structure (~5 ms at ph 25) and the first touch of its memory happen here, not
+   *  the problem's structure and the first touch of its memory happen here, not
    *  in the first control period, which then starts cold as after reset(). Returns that solve's
    *  wall time [ms]. */
   double prepare(const Vec12& x_auv, const Vec12& x_ds);
