@@ -1,4 +1,4 @@
-# The ROS-free core (model, config, MPC) and one gtest, built alone against the Ipopt headers
+# The ROS-free core (model, config, estimation, MPC) and one gtest, built alone against the Ipopt headers
 # named by -DIPOPT_INCLUDE_DIR (test/build/no_hsl_loader.sh gives a copy without HSLLoader.h).
 # It checks that the package builds and solves without Ipopt's HSL loader (Ipopt >= 3.13).
 cmake_minimum_required(VERSION 3.16)
@@ -23,9 +23,12 @@ target_include_directories(core_model PUBLIC ${PKG}/include ${EIGEN3_INCLUDE_DIR
 file(GLOB CONFIG_SRC ${PKG}/src/config/*.cpp)
 add_library(core_config ${CONFIG_SRC})
 target_link_libraries(core_config PUBLIC core_model yaml-cpp)
+file(GLOB ESTIMATION_SRC ${PKG}/src/estimation/*.cpp)
+add_library(core_estimation ${ESTIMATION_SRC})
+target_link_libraries(core_estimation PUBLIC core_model)
 file(GLOB MPC_SRC ${PKG}/src/mpc/*.cpp)
 add_library(core_mpc ${MPC_SRC})
-target_link_libraries(core_mpc PUBLIC core_config core_model auv_docking_ipopt)
+target_link_libraries(core_mpc PUBLIC core_config core_estimation core_model auv_docking_ipopt)
 if(AUV_DOCKING_HAVE_HSL_LOADER)
   target_compile_definitions(core_mpc PRIVATE AUV_DOCKING_HAVE_HSL_LOADER=1)
 endif()
