@@ -1,4 +1,4 @@
-# The ROS-free core (model, config, estimation, MPC) and one gtest, built alone against the Ipopt headers
+# The ROS-free core (src/ but the ROS, RViz, simulator and tool folders) and one gtest, built alone against the Ipopt headers
 # named by -DIPOPT_INCLUDE_DIR (test/build/no_hsl_loader.sh gives a copy without HSLLoader.h).
 # It checks that the package builds and solves without Ipopt's HSL loader (Ipopt >= 3.13).
 cmake_minimum_required(VERSION 3.16)
@@ -17,18 +17,19 @@ find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 include(${PKG}/cmake/ipopt_kkt.cmake)
 
-file(GLOB MODEL_SRC ${PKG}/src/model/*.cpp)
-add_library(core_model ${MODEL_SRC})
-target_include_directories(core_model PUBLIC ${PKG}/include ${EIGEN3_INCLUDE_DIR})
-file(GLOB CONFIG_SRC ${PKG}/src/config/*.cpp)
-add_library(core_config ${CONFIG_SRC})
-target_link_libraries(core_config PUBLIC core_model yaml-cpp)
-file(GLOB ESTIMATION_SRC ${PKG}/src/estimation/*.cpp)
-add_library(core_estimation ${ESTIMATION_SRC})
-target_link_libraries(core_estimation PUBLIC core_model)
-file(GLOB MPC_SRC ${PKG}/src/mpc/*.cpp)
-add_library(core_mpc ${MPC_SRC})
-target_link_libraries(core_mpc PUBLIC core_config core_estimation core_model auv_docking_ipopt)
+# Every ROS-free library folder of src/ but the simulator (ODE) and the tools, as one library.
+file(GLOB CORE_DIRS LIST_DIRECTORIES true ${PKG}/src/*)
+set(CORE_SRC "")
+foreach(dir ${CORE_DIRS})
+  get_filename_component(part ${dir} NAME)
+  if(IS_DIRECTORY ${dir} AND NOT part MATCHES "^(ros|rviz|sim|tools)$")
+    file(GLOB part_src ${dir}/*.cpp)
+    list(APPEND CORE_SRC ${part_src})
+  endif()
+endforeach()
+add_library(core_mpc ${CORE_SRC})
+target_include_directories(core_mpc PUBLIC ${PKG}/include ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(core_mpc PUBLIC yaml-cpp auv_docking_ipopt)
 if(AUV_DOCKING_HAVE_HSL_LOADER)
   target_compile_definitions(core_mpc PRIVATE AUV_DOCKING_HAVE_HSL_LOADER=1)
 endif()
