@@ -8,7 +8,7 @@
 set -uo pipefail
 PKG="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 RESULT="${1:-}"
-TMP="$(mktemp -d "${TMPDIR:-/tmp}/auv_docking_no_hsl.XXXXXX")"
+TMP="$(mktemp -d -t auv_docking_no_hsl.XXXXXX)"
 trap 'rm -rf "$TMP"' EXIT
 LOG="$TMP/log.txt"
 
