@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <numeric>
@@ -416,6 +417,9 @@ int runKktCrosscheck(const Options& opt, const VehicleConfig& vehicle, const Mpc
     if (!f) std::fprintf(stderr, "evaluate: cannot write %s\n", path.c_str());
   }
   if (!opt.junit.empty()) {
+    std::error_code ec;  // catkin's result folder may not exist yet
+    const std::filesystem::path parent = std::filesystem::path(opt.junit).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
     std::ofstream x(opt.junit);
     x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"KktCrosscheck\" tests=\""
       << checks.size() << "\" failures=\"" << failed << "\" errors=\"0\">\n";
