@@ -1,17 +1,19 @@
 #pragma once
 // mpc_node: a thin wrapper of MpcController (SPEC §6 pipeline). It pairs the AUV and DS odometries
 // of one stamp, runs one MPC step per control period (dt of the settings), and publishes the thrust
-// command (for the stamp it used), the predicted AUV and DP paths, the FOV pyramids, the docking
-// status and the solver diagnostics. Non-finite odometry is rejected (throttled error naming the
-// topic); odometry older than ~odom_timeout makes it command zero thrust (and warn).
+// command (a ThrusterCommand stamped with the odometry it used), the predicted AUV and DP paths,
+// the FOV pyramids, the docking status and the solver diagnostics. Non-finite odometry is rejected
+// (throttled error naming the topic); odometry older than ~odom_timeout makes it command zero
+// thrust (and warn).
+#include <geometry_msgs/WrenchStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
-#include <std_msgs/Float64MultiArray.h>
 
 #include <memory>
 #include <string>
 
 #include "auv_docking/SolverDiagnostics.h"
+#include "auv_docking/ThrusterCommand.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/mpc/mpc_controller.h"
 #include "auv_docking/mpc/mpc_settings.h"
@@ -51,8 +53,11 @@ class MpcNode {
   double pair_tolerance_ = 0.01;
   double fov_depth_ = 2.0;
   std::string world_frame_ = "world";
+  /** Frame of the published τ̂ (the AUV body frame of simulator_node's TF). */
+  std::string auv_body_frame_ = "auv/base_link";
 
   ros::Subscriber auv_sub_, ds_sub_;
+  ros::Publisher wrench_pub_;
   ros::Publisher thrust_pub_, diag_pub_, auv_path_pub_, dp_path_pub_, ds_path_pub_, fov_pub_,
       status_pub_;
   ros::Timer watchdog_timer_;
@@ -60,7 +65,7 @@ class MpcNode {
   Odom auv_, ds_;
   bool solved_once_ = false;
   ros::Time last_solve_stamp_;
-  std_msgs::Float64MultiArray last_thrust_msg_;
+  ThrusterCommand last_thrust_msg_;
   SolverDiagnostics last_diag_msg_;
   bool zero_commanded_ = false;
   bool have_start_ = false;
