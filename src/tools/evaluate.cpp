@@ -380,22 +380,22 @@ int runKktCrosscheck(const Options& opt, const VehicleConfig& vehicle, const Mpc
     const EpisodeResult a = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, shadowed);
     MpcEpisodeController alone(mumps, vehicle, vehicle);
     const EpisodeResult b = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, alone);
-    ch.docked_ldl = a.docked;
-    ch.docked_mumps = b.docked;
-    ch.t_ldl = a.docking_time;
-    ch.t_mumps = b.docking_time;
+    ch.docked_ldl = a.metrics.docked;
+    ch.docked_mumps = b.metrics.docked;
+    ch.t_ldl = a.metrics.docking_time;
+    ch.t_mumps = b.metrics.docking_time;
     ch.max_du = shadowed.max_du;
     ch.compared = shadowed.compared;
     ch.periods = a.periods;
     ch.status_mismatches = shadowed.status_mismatches;
     char buf[256];
-    if (a.docked != b.docked) {
-      std::snprintf(buf, sizeof buf, "docked with ldl: %s, with mumps: %s", a.docked ? "yes" : "no",
-                    b.docked ? "yes" : "no");
+    if (a.metrics.docked != b.metrics.docked) {
+      std::snprintf(buf, sizeof buf, "docked with ldl: %s, with mumps: %s", a.metrics.docked ? "yes" : "no",
+                    b.metrics.docked ? "yes" : "no");
       ch.failure = buf;
-    } else if (a.docked && !(std::fabs(a.docking_time - b.docking_time) <= c.dt + 1e-9)) {
+    } else if (a.metrics.docked && !(std::fabs(a.metrics.docking_time - b.metrics.docking_time) <= c.dt + 1e-9)) {
       std::snprintf(buf, sizeof buf, "docking times %.3f s (ldl) and %.3f s (mumps) differ by more "
-                    "than one control period (%.3f s)", a.docking_time, b.docking_time, c.dt);
+                    "than one control period (%.3f s)", a.metrics.docking_time, b.metrics.docking_time, c.dt);
       ch.failure = buf;
     } else if (!(ch.max_du <= du_tol)) {
       std::snprintf(buf, sizeof buf, "commands on the same states differ by %.3g N > %.3g N",
@@ -407,8 +407,8 @@ int runKktCrosscheck(const Options& opt, const VehicleConfig& vehicle, const Mpc
       ch.failure = buf;
     }
     std::fprintf(stderr, "[crosscheck] %-46s docked %s / %s s, max |du| %.2e N over %d periods%s%s\n",
-                 c.name.c_str(), a.docked ? fmt(a.docking_time).c_str() : "no",
-                 b.docked ? fmt(b.docking_time).c_str() : "no", ch.max_du, ch.compared,
+                 c.name.c_str(), a.metrics.docked ? fmt(a.metrics.docking_time).c_str() : "no",
+                 b.metrics.docked ? fmt(b.metrics.docking_time).c_str() : "no", ch.max_du, ch.compared,
                  ch.failure.empty() ? "" : "  FAILED: ", ch.failure.c_str());
     checks.push_back(ch);
   }
