@@ -113,14 +113,16 @@ mpc:
     # Lower limit of the initial bound multipliers in a primal-dual warm start.
     mult_bound_push: 1.0e-4
     # Sparse symmetric indefinite solver of the KKT systems. ldl: ours (docs/kkt_solver.md), an
-    # LDLᵀ with 2×2 primal-dual pivots, a minimum-degree (Riccati-like) ordering analysed once,
-    # and exact inertia, installed as Ipopt's MA27 through Ipopt's HSL loader; mumps: the solver
-    # built into Debian's Ipopt, whose solves are dominated by per-front overhead and a symbolic
-    # analysis redone every solve. Both give the same iterations and commands; the speeds are in
-    # results/bench.md (tables 2 and 3).
+    # LDLᵀ with 2×2 primal-dual pivots, a minimum-fill (Riccati-like) ordering analysed once,
+    # and exact inertia, installed as Ipopt's MA27 through Ipopt's HSL loader (Ipopt <= 3.12);
+    # mumps: the solver built into Ipopt, whose solves are dominated by per-front overhead and a
+    # symbolic analysis redone every solve. Both give the same iterations and commands
+    # (results/kkt_crosscheck.md); the speeds are in results/bench.md (tables 2 and 3).
+    # auto: ldl where the package was built with it, else mumps (the build says which). ldl in a
+    # build without it is a configuration error, not a quiet switch.
     # The mumps_* options below apply only to mumps (and to the CasADi comparator, which has
     # MUMPS).
-    linear_solver: ldl
+    linear_solver: auto
     # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 2 = AMF. On this OCP's
     # block-banded KKT matrix the automatic choice (7) is slower than AMD (0) and AMF; AMF is
     # AMD's equal at ph = 25 and better at ph = 50 (the sweep: results/bench.md at commit
@@ -139,16 +141,23 @@ mpc:
     # bounds and slacks >= 0 are exact, so a returned slack is never below 0 (the same iterations
     # and instruction count as 1e-8 here). The comparator gets the same value.
     bound_relax_factor: 0.0
-    # Ipopt fast_step_computation: true = no residual computation / iterative refinement after
-    # each KKT solve: fewer instructions per step at the same iteration counts, and costs equal
-    # to the comparator's (which gets the same option) at tol 1e-8 (results/bench.md, dJ columns).
+    # Ipopt fast_step_computation: true = Ipopt computes no residual of the full KKT system and
+    # no iterative refinement on it after each solve. Safe with ldl only because ldl checks
+    # itself: each solve is refined against the factorised matrix and each factorisation is
+    # verified by a solve of a known right-hand side (a wrong one is repaired or reported
+    # singular, never used; docs/kkt_solver.md, tested with corrupted factorisations). With
+    # mumps nothing replaces Ipopt's check, so it applies to ldl only. What it buys and what the
+    # verification costs: results/kkt_solver.md; costs equal to the comparator's (which
+    # gets the same option) at tol 1e-8: results/bench.md, dJ columns.
     fast_step_computation: true
     # Clock of Ipopt 3.11's timing statistics, which it keeps for many sections of every
     # iteration whether printed or not (Ipopt 3.14, the comparator's, made them optional and off
     # by default). wall: the monotonic clock (no system call); Ipopt's CPU-time statistics and
-    # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (hundreds of
-    # system calls per solve). The difference in speed: results/bench.md, table 4.
-    # Process-wide (include/auv_docking/mpc/ipopt_clock.h).
+    # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (two system
+    # calls per timed section). Not an Ipopt option and process-wide: mpc_node and the tools
+    # (bench_nmpc, evaluate, montecarlo) apply it; a program that only links the library keeps
+    # Ipopt's own clock (include/auv_docking/mpc/ipopt_clock.h). The difference in speed:
+    # results/bench.md, table 4.
     ipopt_clock: wall
     # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
     # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).

@@ -5,7 +5,10 @@
 //
 //   evaluate [--root DIR] [--out DIR] [--only NAME_SUBSTRING] [--settle S] [--timeout S]
 //            [--soft true|false] [--physical true|false] [--budget-ms MS] [--trajectories DIR]
-//            [--no-write]
+//            [--no-write] [--linear-solver ldl|mumps]
+//   evaluate --crosscheck [--junit FILE] [--only ...]   every row with the ldl and the mumps KKT
+//            solver: same docking times within one control period, same commands on the same
+//            states within a tolerance from Ipopt's (OUT/kkt_crosscheck.md; exit 3 if not)
 //
 // --physical overrides the scenario files' physical_docking (contacts, funnel and latch in the
 // plant; docs/physical_docking.md).
@@ -24,6 +27,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <numeric>
@@ -39,6 +43,8 @@
 #include <nlohmann/json.hpp>
 
 #include "auv_docking/model/docking.h"
+#include "auv_docking/mpc/ipopt_clock.h"
+#include "auv_docking/mpc/ipopt_ldl.h"
 #include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/statistics.h"
 #include "auv_docking/mpc/mpc_settings.h"
@@ -66,6 +72,9 @@ struct Options {
   double budget_ms = 0.0;  // lockstep: no wall-clock budget (results independent of load)
   bool write = true;
   std::string trajectories;  // directory for per-row CSVs (empty: none)
+  std::string linear_solver;  // --linear-solver: every row's KKT solver (empty: mpc.yaml's)
+  bool crosscheck = false;    // --crosscheck: ldl against mumps (runKktCrosscheck)
+  std::string junit;          // --junit FILE: the cross-check's verdict per row as JUnit XML
 };
 
 /** One row of the grid. */
@@ -225,7 +234,13 @@ Options parseArgs(int argc, char** argv) {
                "contacts, funnel and latch in the plant (default: the scenario files' physical_docking)")
       .number("--budget-ms", &o.budget_ms, "MS", "wall-clock budget per solve (default 0: none)", 0.0)
       .text("--trajectories", &o.trajectories, "DIR", "write per-row CSVs to DIR")
-      .flag("--no-write", &no_write, "print the table only");
+      .flag("--no-write", &no_write, "print the table only")
+      .text("--linear-solver", &o.linear_solver, "NAME",
+            "every row's KKT solver (default: config/mpc.yaml's)", {"ldl", "mumps"})
+      .flag("--crosscheck", &o.crosscheck,
+            "every row with ldl and with mumps: the same docking times within one control "
+            "period and the same commands on the same states (OUT/kkt_crosscheck.md; exit 3 if not)")
+      .text("--junit", &o.junit, "FILE", "with --crosscheck: one JUnit test case per row");
   cl.parseOrExit(argc, argv);
   if (cl.given("--soft")) o.soft = soft ? 1 : 0;
   if (cl.given("--physical")) o.physical = physical ? 1 : 0;
@@ -259,12 +274,225 @@ std::string thesisText(const Case& c, const std::vector<Case>& g) {
 
 }  // namespace
 
+/** The MPC settings of one row: mpc.yaml's with the row's horizon, constraints and predictor. */
+MpcSettings rowSettings(const Case& c, const MpcSettings& base, const Options& opt) {
+  MpcSettings m = base;
+  m.horizon = c.ph;
+  m.control_horizon = c.ch;
+  m.dt = c.dt;
+  m.ds_fov = c.ds_fov;
+  m.auv_fov = c.auv_fov;
+  m.predict = c.predict;
+  m.predictor.type = c.predict ? c.predictor : PredictorType::kFixed;
+  m.model.kind = c.model;
+  if (c.model == ModelKind::kThesis) m.offset_free.enabled = false;
+  if (c.input_weight >= 0.0) m.input_weight = c.input_weight;
+  if (opt.soft >= 0) m.soft = opt.soft == 1;
+  m.time_budget_ms = opt.budget_ms;
+  if (!opt.linear_solver.empty()) m.linear_solver = opt.linear_solver;
+  validateMpcSettings(m);
+  return m;
+}
+
+EpisodeSettings rowEpisode(const Case& c, const ScenarioConfig& sc, const Options& opt) {
+  EpisodeSettings es;
+  es.control_period = c.dt;
+  es.odometry_period = 0.01;
+  es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
+  es.settle_window = opt.settle >= 0 ? opt.settle : sc.run.settle_time;
+  es.sim.plant_mismatch = sc.plant;
+  return es;
+}
+
+// ---- the KKT solver cross-check (--crosscheck) ----
+
+/** The loop's controller (ldl) with a second controller (mumps) solving every period on the
+ *  same measured states: the per-period difference of the commands, with both solves converged
+ *  (solved or acceptable), is the difference of the two KKT solvers alone (the plant follows
+ *  the first one's commands). */
+class ShadowedController : public EpisodeController {
+ public:
+  ShadowedController(const MpcSettings& primary, const MpcSettings& shadow, const VehicleConfig& v)
+      : primary_(primary, v, v), shadow_(shadow, v, v) {}
+  ControlOutput control(double t, const Vec12& x_auv, const Vec12& x_ds) override {
+    const ControlOutput out = primary_.control(t, x_auv, x_ds);
+    const MpcResult r = shadow_.step(t, x_auv, x_ds);
+    const bool shadow_ok = r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable;
+    if (!out.solver_failed && shadow_ok) {
+      ++compared;
+      max_du = std::max(max_du, (out.command - r.command).cwiseAbs().maxCoeff());
+    } else if (out.solver_failed != !shadow_ok) {
+      ++status_mismatches;  // one converged, the other did not
+    }
+    return out;
+  }
+  int compared = 0, status_mismatches = 0;
+  double max_du = 0.0;
+
+ private:
+  MpcEpisodeController primary_;
+  MpcController shadow_;
+};
+
+std::string xmlEscape(const std::string& in) {
+  std::string o;
+  for (char ch : in) {
+    if (ch == '&') o += "&amp;";
+    else if (ch == '<') o += "&lt;";
+    else if (ch == '>') o += "&gt;";
+    else if (ch == '"') o += "&quot;";
+    else o += ch;
+  }
+  return o;
+}
+
+/** Every row of the grid (or those --only selects) with linear_solver ldl and with mumps:
+ *  the docking times of the two loops must agree within one control period, and the commands
+ *  of the two solvers on the same states within du_tol (below). Writes OUT/kkt_crosscheck.md
+ *  and, with --junit, one test case per row. Returns 0 when every row agrees, 3 otherwise. */
+int runKktCrosscheck(const Options& opt, const VehicleConfig& vehicle, const MpcSettings& base,
+                     const std::vector<Case>& g) {
+  if (!sparseLdlAvailable()) {
+    std::fprintf(stderr, "evaluate --crosscheck: this build has no ldl solver (no HSL loader)\n");
+    return 1;
+  }
+  // Ipopt stops when its scaled KKT error is below tol (or below acceptable_tol for
+  // acceptable_iter iterations). The objective's curvature in the inputs is at least 2·min(S)
+  // ((4.3): S = diag(s_diag) on every input), so a point whose scaled gradient error is e is
+  // within e·s_d / (2·min S) of the optimum in the inputs, where Ipopt's gradient scaling
+  // s_d ≤ 100 (its s_max). Two solves, each within that of the same optimum:
+  //   du_tol = 2 · 100 · acceptable_tol / (2 · min S) = 100 · acceptable_tol / min S.
+  const double min_s = base.s_diag.minCoeff();
+  const double du_tol = 100.0 * std::max(base.tol, base.acceptable_tol) / std::max(min_s, 1e-12);
+  struct Check {
+    std::string name;
+    double dt = 0.0, t_ldl = -1.0, t_mumps = -1.0, max_du = 0.0;
+    int compared = 0, periods = 0, status_mismatches = 0;
+    bool docked_ldl = false, docked_mumps = false;
+    std::string failure;
+  };
+  std::vector<Check> checks;
+  const auto w0 = std::chrono::steady_clock::now();
+  for (const Case& c : g) {
+    if (!opt.only.empty() && c.name.find(opt.only) == std::string::npos) continue;
+    const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
+    Options o = opt;
+    o.linear_solver = "ldl";
+    const MpcSettings ldl = rowSettings(c, base, o);
+    o.linear_solver = "mumps";
+    const MpcSettings mumps = rowSettings(c, base, o);
+    const EpisodeSettings es = rowEpisode(c, sc, opt);
+    Check ch;
+    ch.name = c.name;
+    ch.dt = c.dt;
+    ShadowedController shadowed(ldl, mumps, vehicle);
+    const EpisodeResult a = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, shadowed);
+    MpcEpisodeController alone(mumps, vehicle, vehicle);
+    const EpisodeResult b = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, alone);
+    ch.docked_ldl = a.metrics.docked;
+    ch.docked_mumps = b.metrics.docked;
+    ch.t_ldl = a.metrics.docking_time;
+    ch.t_mumps = b.metrics.docking_time;
+    ch.max_du = shadowed.max_du;
+    ch.compared = shadowed.compared;
+    ch.periods = a.periods;
+    ch.status_mismatches = shadowed.status_mismatches;
+    char buf[256];
+    if (a.metrics.docked != b.metrics.docked) {
+      std::snprintf(buf, sizeof buf, "docked with ldl: %s, with mumps: %s", a.metrics.docked ? "yes" : "no",
+                    b.metrics.docked ? "yes" : "no");
+      ch.failure = buf;
+    } else if (a.metrics.docked && !(std::fabs(a.metrics.docking_time - b.metrics.docking_time) <= c.dt + 1e-9)) {
+      std::snprintf(buf, sizeof buf, "docking times %.3f s (ldl) and %.3f s (mumps) differ by more "
+                    "than one control period (%.3f s)", a.metrics.docking_time, b.metrics.docking_time, c.dt);
+      ch.failure = buf;
+    } else if (!(ch.max_du <= du_tol)) {
+      std::snprintf(buf, sizeof buf, "commands on the same states differ by %.3g N > %.3g N",
+                    ch.max_du, du_tol);
+      ch.failure = buf;
+    } else if (ch.compared < a.periods / 2) {
+      std::snprintf(buf, sizeof buf, "only %d of %d periods had both solves converged", ch.compared,
+                    a.periods);
+      ch.failure = buf;
+    }
+    std::fprintf(stderr, "[crosscheck] %-46s docked %s / %s s, max |du| %.2e N over %d periods%s%s\n",
+                 c.name.c_str(), a.metrics.docked ? fmt(a.metrics.docking_time).c_str() : "no",
+                 b.metrics.docked ? fmt(b.metrics.docking_time).c_str() : "no", ch.max_du, ch.compared,
+                 ch.failure.empty() ? "" : "  FAILED: ", ch.failure.c_str());
+    checks.push_back(ch);
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  int failed = 0;
+  for (const Check& ch : checks) failed += ch.failure.empty() ? 0 : 1;
+  std::ostringstream md;
+  md << "# KKT solvers cross-checked on the chapter-6 grid\n\n"
+     << "Regenerate: `scripts/evaluate --crosscheck` (run by `scripts/test`).\n\n"
+     << "Every row of `scripts/evaluate`'s grid" << (opt.only.empty() ? "" : " matching `" + opt.only + "`")
+     << " twice: once with `linear_solver: ldl` (SparseLdl, `docs/kkt_solver.md`) and once with "
+        "`mumps`, the lockstep closed loop of `results/evaluation.md` (no solve budget). The docking "
+        "times must agree within one control period. The commands are compared on the same "
+        "states: in the ldl loop a second controller with MUMPS solves every period on the same "
+        "measurements, and periods where both solves converged count. Their tolerance follows "
+        "from Ipopt's termination: the scaled KKT error is at most acceptable_tol = "
+     << base.acceptable_tol << " (tol = " << base.tol
+     << "), the objective's curvature in the inputs at least 2·min(S) = " << 2.0 * min_s
+     << ", and Ipopt's gradient scaling at most 100, so each solve's inputs lie within "
+        "100·acceptable_tol/(2·min S) of the optimum and two solves within "
+     << du_tol << " N of each other (of commands up to " << vehicle.params.thrust_max << " N).\n\n"
+     << "| case | docked at (ldl / mumps) | difference | control period | max \\|Δu\\| same states | periods compared | verdict |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  for (const Check& ch : checks) {
+    char du[32];
+    std::snprintf(du, sizeof du, "%.2e N", ch.max_du);
+    md << "| " << ch.name << " | " << (ch.docked_ldl ? fmt(ch.t_ldl) + " s" : "not docked") << " / "
+       << (ch.docked_mumps ? fmt(ch.t_mumps) + " s" : "not docked") << " | "
+       << (ch.docked_ldl && ch.docked_mumps ? fmt(std::fabs(ch.t_ldl - ch.t_mumps), 3) + " s" : "–")
+       << " | " << fmt(ch.dt, 2) << " s | " << du << " | " << ch.compared << " of " << ch.periods
+       << " | " << (ch.failure.empty() ? "agree" : "**" + ch.failure + "**") << " |\n";
+  }
+  md << "\n" << checks.size() - failed << " of " << checks.size() << " rows agree; " << fmt(wall, 0)
+     << " s wall for both loops and the second controller.\n";
+  std::fputs(md.str().c_str(), stdout);
+  if (opt.write) {
+    const std::string path = opt.out + "/kkt_crosscheck.md";
+    std::ofstream f(path);
+    f << md.str();
+    if (!f) std::fprintf(stderr, "evaluate: cannot write %s\n", path.c_str());
+  }
+  if (!opt.junit.empty()) {
+    std::error_code ec;  // catkin's result folder may not exist yet
+    const std::filesystem::path parent = std::filesystem::path(opt.junit).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+    std::ofstream x(opt.junit);
+    x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"KktCrosscheck\" tests=\""
+      << checks.size() << "\" failures=\"" << failed << "\" errors=\"0\">\n";
+    for (const Check& ch : checks) {
+      x << "  <testcase classname=\"KktCrosscheck\" name=\"" << xmlEscape(ch.name) << "\">";
+      if (!ch.failure.empty()) x << "<failure message=\"" << xmlEscape(ch.failure) << "\"/>";
+      x << "</testcase>\n";
+    }
+    x << "</testsuite>\n";
+    if (!x) {
+      std::fprintf(stderr, "evaluate: cannot write %s\n", opt.junit.c_str());
+      return 1;
+    }
+  }
+  if (checks.empty()) {
+    std::fprintf(stderr, "evaluate --crosscheck: no row matches --only '%s'\n", opt.only.c_str());
+    return 3;
+  }
+  return failed == 0 ? 0 : 3;
+}
+
 int main(int argc, char** argv) {
   const Options opt = parseArgs(argc, argv);
   try {
     const VehicleConfig vehicle = loadVehicleConfig(opt.root + "/config/bluerov2_heavy.yaml");
     const MpcSettings base = loadMpcSettings(opt.root + "/config/mpc.yaml");
+    // Ipopt's timing clock is opt-in (ipopt_clock.h): the configured one.
+    setIpoptClock(ipoptClockFromName(base.ipopt_clock));
     const std::vector<Case> g = grid();
+    if (opt.crosscheck) return runKktCrosscheck(opt, vehicle, base, g);
     std::vector<Row> rows;
     std::vector<int> index(g.size(), -1);
     std::fprintf(stderr,
@@ -276,26 +504,8 @@ int main(int argc, char** argv) {
       const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
       Row row;
       row.c = c;
-      row.mpc = base;
-      row.mpc.horizon = c.ph;
-      row.mpc.control_horizon = c.ch;
-      row.mpc.dt = c.dt;
-      row.mpc.ds_fov = c.ds_fov;
-      row.mpc.auv_fov = c.auv_fov;
-      row.mpc.predict = c.predict;
-      row.mpc.predictor.type = c.predict ? c.predictor : PredictorType::kFixed;
-      row.mpc.model.kind = c.model;
-      if (c.model == ModelKind::kThesis) row.mpc.offset_free.enabled = false;
-      if (c.input_weight >= 0.0) row.mpc.input_weight = c.input_weight;
-      if (opt.soft >= 0) row.mpc.soft = opt.soft == 1;
-      row.mpc.time_budget_ms = opt.budget_ms;
-      validateMpcSettings(row.mpc);
-      EpisodeSettings es;
-      es.control_period = c.dt;
-      es.odometry_period = 0.01;
-      es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
-      es.settle_window = opt.settle >= 0 ? opt.settle : sc.run.settle_time;
-      es.sim.plant_mismatch = sc.plant;
+      row.mpc = rowSettings(c, base, opt);
+      EpisodeSettings es = rowEpisode(c, sc, opt);
       row.plant = sc.plant;
       es.record_trajectory = !opt.trajectories.empty();
       es.sim.physical_docking = opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking;
