@@ -58,6 +58,11 @@ mpc:
     # ρ, the L1 penalty per metre of violation [1/m]. Exact when larger than the rows' multipliers;
     # 1000 is two orders above those seen in the docking scenarios. > 0.
     soft_penalty: 1000.0
+    # Margin by which the MPC narrows both camera pyramids' half-angles [deg], in [0, 20): the
+    # plan keeps the other vehicle this far inside, so that the true states, which the plan only
+    # approximates, stay inside the real pyramids (measured on the ground truth:
+    # results/evaluation.md).
+    fov_margin_deg: 1.0
 
   # DS motion prediction (3.2)-(3.3), docs/ocp.md#pipeline step 3.
   prediction:

@@ -88,7 +88,7 @@ struct MpcController::Impl {
     }
     ph = settings.horizon;
     ch = settings.control_horizon;
-    nlp = new DockingNlp(settings, auv_model, auv.camera);
+    nlp = new DockingNlp(settings, auv_model, mpcCamera(auv.camera, settings));
     app = IpoptApplicationFactory();
     configureIpopt();
     guess_u = Eigen::MatrixXd::Zero(kNu, ch);
@@ -258,7 +258,7 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   for (int i = 1; i <= ph; ++i) {
     const Vec12 x_ds_i = res.predicted_ds.col(i - 1);
     nlp->setReference(i, res.reference.col(i - 1));
-    nlp->setDsPyramid(i, fovPyramid(poseOf(x_ds_i), ds.camera));  // (4.8) at the predicted pose
+    nlp->setDsPyramid(i, fovPyramid(poseOf(x_ds_i), mpcCamera(ds.camera, settings)));  // (4.8) at the predicted pose
     nlp->setDsPosition(i, x_ds_i.segment<3>(idx::kPos));
   }
   // The states of the MPC model from the measured x_0 under the inputs u (held after ch).
@@ -392,13 +392,13 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   res.planned_u = u_sol;
 
   // Largest FOV row value over the horizon of the plan (enabled constraints only).
-  const FovPyramidBody auv_pyramid = fovPyramidInBody(auv.camera);
+  const FovPyramidBody auv_pyramid = fovPyramidInBody(mpcCamera(auv.camera, settings));
   double viol = -std::numeric_limits<double>::infinity();
   for (int i = 1; i <= ph; ++i) {
     const Vec12 xi = x_sol.col(i - 1);
     const Vec12 x_ds_i = res.predicted_ds.col(i - 1);
     if (settings.ds_fov) {
-      const FovPyramid pyr = fovPyramid(poseOf(x_ds_i), ds.camera);
+      const FovPyramid pyr = fovPyramid(poseOf(x_ds_i), mpcCamera(ds.camera, settings));
       viol = std::max(viol, fovPlaneValues(pyr, xi.segment<3>(idx::kPos)).maxCoeff());
     }
     if (settings.auv_fov) {

@@ -37,6 +37,16 @@ const char* integratorName(Integrator integrator) {
   return integrator == Integrator::kRk4 ? "rk4" : "euler";
 }
 
+CameraParams mpcCamera(const CameraParams& camera, const MpcSettings& settings) {
+  CameraParams c = camera;
+  c.half_angle_horizontal -= settings.fov_margin;
+  c.half_angle_vertical -= settings.fov_margin;
+  if (!(c.half_angle_horizontal > 0.0) || !(c.half_angle_vertical > 0.0))
+    throw ConfigError("mpc.constraints.fov_margin_deg: must be below both camera half-angles, got " +
+                      formatNumber(settings.fov_margin * 180.0 / M_PI));
+  return c;
+}
+
 void validateMpcSettings(const MpcSettings& s) {
   auto fail = [](const std::string& what) { throw ConfigError("mpc." + what); };
   if (s.horizon < 1) fail("horizon: must be a positive integer, got " + std::to_string(s.horizon));
@@ -73,6 +83,9 @@ void validateMpcSettings(const MpcSettings& s) {
   }
   if (!(s.input_weight >= 0.0) || !std::isfinite(s.input_weight))
     fail("weights.input_weight: must be finite and >= 0, got " + formatNumber(s.input_weight));
+  if (!(s.fov_margin >= 0.0) || !std::isfinite(s.fov_margin))
+    fail("constraints.fov_margin_deg: must be finite and >= 0, got " +
+         formatNumber(s.fov_margin * 180.0 / M_PI));
   if (!(s.soft_penalty > 0.0) || !std::isfinite(s.soft_penalty))
     fail("constraints.soft_penalty: must be finite and > 0, got " + formatNumber(s.soft_penalty));
   if (s.mu_strategy != "monotone" && s.mu_strategy != "adaptive")
@@ -132,6 +145,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.auv_fov = c.getBool("auv_fov");
     s.soft = c.getBool("soft");
     s.soft_penalty = c.getDouble("soft_penalty", 1e-9, 1e12);
+    s.fov_margin = c.getDouble("fov_margin_deg", 0.0, 20.0) * M_PI / 180.0;
     c.finish();
   }
   {  // (3.2)-(3.3), docs/ocp.md#pipeline step 3

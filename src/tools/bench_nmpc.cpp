@@ -181,14 +181,14 @@ void setOption(const Ipopt::SmartPtr<Ipopt::OptionsList>& o, const IpoptOption& 
 class TightSolver {
  public:
   TightSolver(const MpcSettings& s, const VehicleConfig& auv, const VehicleConfig& ds)
-      : ds_camera_(ds.camera) {
+      : ds_camera_(mpcCamera(ds.camera, s)) {
     MpcSettings t = s;
     t.tol = 1e-8;
     t.acceptable_tol = 1e-8;
     t.max_iter = 500;
     t.time_budget_ms = 0.0;
     MpcModel model(auv.params, t.model);
-    nlp_ = new DockingNlp(t, model, auv.camera);
+    nlp_ = new DockingNlp(t, model, mpcCamera(auv.camera, s));
     app_ = IpoptApplicationFactory();
     // The loop's options (mpc_settings.h ipoptOptions) with the tight tolerances, primal start.
     t.print_level = 0;
@@ -323,7 +323,7 @@ int main(int argc, char** argv) {
   vj["r_g"] = vec(veh.params.r_g);
   vj["r_b"] = vec(veh.params.r_b);
   vj["camera_position"] = vec(veh.camera.position_in_body);
-  const FovPyramidBody pyr_body = fovPyramidInBody(veh.camera);
+  const FovPyramidBody pyr_body = fovPyramidInBody(mpcCamera(veh.camera, s));
   vj["camera_normals_body"] = Json::array();
   for (int k = 0; k < 4; ++k) vj["camera_normals_body"].push_back(vec(pyr_body.normals[k]));
   {
@@ -412,7 +412,7 @@ int main(int argc, char** argv) {
         in["ds_poses"] = std::move(ds_poses);
         Json apex = Json::array(), normals = Json::array();
         for (int i = 0; i < ph; ++i) {
-          const FovPyramid pyr = fovPyramid(poseOf(r.predicted_ds.col(i)), veh.camera);
+          const FovPyramid pyr = fovPyramid(poseOf(r.predicted_ds.col(i)), mpcCamera(veh.camera, s));
           apex.push_back(vec(pyr.apex));
           Json n = Json::array();
           for (int q = 0; q < 4; ++q) n.push_back(vec(pyr.normals[q]));

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <string>
 
+#include "auv_docking/model/docking.h"
+#include "auv_docking/model/fov.h"
 #include "auv_docking/mpc/mpc_settings.h"
 
 using namespace auv_docking;
@@ -191,4 +193,22 @@ TEST(MpcSettings, OffsetFreeNeedsTheFossenModel) {
   }
   s.offset_free.enabled = false;
   EXPECT_NO_THROW(validateMpcSettings(s));
+}
+
+TEST(MpcSettings, FovMarginNarrowsTheMpcCamerasOnly) {
+  MpcSettings s;
+  s.fov_margin = 2.0 * M_PI / 180.0;
+  const CameraParams real;
+  const CameraParams mpc = mpcCamera(real, s);
+  EXPECT_NEAR(mpc.half_angle_horizontal, real.half_angle_horizontal - s.fov_margin, 1e-15);
+  EXPECT_NEAR(mpc.half_angle_vertical, real.half_angle_vertical - s.fov_margin, 1e-15);
+  EXPECT_EQ(mpc.position_in_body, real.position_in_body);
+  // A point just inside the real pyramid's edge is outside the MPC's.
+  const Pose at_origin = poseOf(Vec12::Zero());
+  const double edge = real.half_angle_horizontal - 0.5 * s.fov_margin;
+  const Vec3 p = real.position_in_body + Vec3(1.0, std::tan(edge), 0.0);
+  EXPECT_LT(fovPlaneValues(fovPyramid(at_origin, real), p).maxCoeff(), 0.0);
+  EXPECT_GT(fovPlaneValues(fovPyramid(at_origin, mpc), p).maxCoeff(), 0.0);
+  s.fov_margin = 40.0 * M_PI / 180.0;  // as wide as a half-angle: nothing left
+  EXPECT_THROW(mpcCamera(real, s), ConfigError);
 }

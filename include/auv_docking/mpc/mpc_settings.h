@@ -1,10 +1,12 @@
 #pragma once
 // Settings of the docking NMPC (docs/model.md#co-visibility, docs/ocp.md,
 // docs/scenarios.md#targets) and their strict loader (config/mpc.yaml).
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/model/fov.h"
 #include "auv_docking/model/mpc_model.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/mpc/ds_predictor.h"
@@ -36,6 +38,12 @@ struct OffsetFreeSettings {
   /** Relative Tikhonov regularisation of the estimate (pulls it toward 0). */
   double estimation_regularisation = 1e-6;
 };
+
+struct MpcSettings;
+
+/** The camera the MPC constrains with: `camera` with both half-angles narrowed by
+ *  settings.fov_margin. */
+CameraParams mpcCamera(const CameraParams& camera, const MpcSettings& settings);
 
 struct MpcSettings {
   /** Prediction horizon ph, in steps. */
@@ -74,6 +82,10 @@ struct MpcSettings {
   bool auv_fov = true;
   /** Soft FOV constraints: one slack ≥ 0 per FOV row, penalised ρ Σ s (exact L1 penalty). */
   bool soft = true;
+  /** Margin by which the MPC narrows both camera pyramids' half-angles [rad], >= 0: the plan
+   *  keeps the other vehicle this far inside, so that the true states, which the plan only
+   *  approximates, stay inside the real pyramids. */
+  double fov_margin = 1.0 * M_PI / 180.0;
   /** ρ, the L1 penalty of the slacks [1/m]; must exceed the rows' multipliers to be exact. */
   double soft_penalty = 1000.0;
 
