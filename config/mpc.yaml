@@ -172,9 +172,9 @@ mpc:
     # Ipopt's console output: 0 = silent (libraries do not print).
     print_level: 0
     # Wall-clock budget of one solve [ms]: Ipopt does not start an iteration that, as long as the
-    # last one, would end after it (it used to stop only after the iteration that crossed it), and
-    # the solve reports budget_hit. 0 = no budget. 12 ms leaves the rest of the 20 ms control
-    # period for a slower last iteration, the prediction, publishing and transport through ROS
-    # (a 15 ms budget left too little: a deadline miss). How often the budget is hit, and the
-    # docking times with it: results/evaluation_budget12.md and results/realtime.md.
-    time_budget_ms: 12.0
+    # last one, would end after it, and the solve reports budget_hit. 0 = no budget. It must leave
+    # room in the 20 ms control period for the last iteration's overrun, the prediction,
+    # publishing and transport through ROS; and it must let the full model's harder solves (the
+    # lateral push) converge, or their unusable iterates chain into fallbacks. How often it is
+    # hit, and the deadline misses through ROS: results/realtime.md and results/sil.md.
+    time_budget_ms: 16.0

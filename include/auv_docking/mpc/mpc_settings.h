@@ -148,7 +148,7 @@ struct MpcSettings {
   int print_level = 0;
   /** Wall-clock budget per solve [ms]; Ipopt does not start an iteration that (as long as the
    *  last one) would end after it, and the solve reports kBudgetHit. 0 disables the budget. */
-  double time_budget_ms = 12.0;
+  double time_budget_ms = 16.0;
 };
 
 /** One Ipopt option (name and value) as MpcController sets it on its IpoptApplication. */
