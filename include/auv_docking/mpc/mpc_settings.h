@@ -32,7 +32,7 @@ enum class WarmStart {
 /** Offset-free MPC: τ̂, the AUV's unmodelled body wrench, estimated from its odometry and the
  *  thrust it was commanded (WrenchEstimator, body frame) and held over the horizon. */
 struct OffsetFreeSettings {
-  bool enabled = true;
+  bool enabled = false;
   /** History window of the estimate [s]. */
   double estimation_window = 0.5;
   /** Relative Tikhonov regularisation of the estimate (pulls it toward 0). */
