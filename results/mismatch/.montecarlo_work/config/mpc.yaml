@@ -1,0 +1,185 @@
+# Docking NMPC (the OCP is docs/ocp.md; the targets docs/scenarios.md#targets). Loaded by
+# auv_docking::loadMpcSettings(). Every key is required; a missing, misspelt, mistyped or
+# out-of-range value is an error naming the key and the value. bench/casadi_nmpc.py (the CasADi
+# comparator) reads the same values from the bench_nmpc dump, so both sides solve the same problem
+# with the same tolerances.
+mpc:
+  # Prediction horizon ph [steps]. Thesis §6.4: 25 steps of 0.02 s = 0.5 s of look-ahead.
+  horizon: 25
+  # Control horizon ch [steps], 1 <= ch <= ph; inputs beyond it are held, u_i = u_{ch-1} (4.5).
+  control_horizon: 15
+  # MPC step [s]; also the control period of the loop (50 Hz).
+  dt: 0.02
+  # Discretisation of the MPC model (4.2) over one step (4.4): euler (the thesis's) or rk4.
+  integrator: euler
+  # Prediction model (docs/model.md): fossen = the full Fossen model (2.5) (Coriolis and
+  # added-mass coupling, linear and smoothed quadratic damping, restoring wrench, and the
+  # offset-free wrench estimate below); thesis = the thesis's reduced model (4.2) (diagonal mass,
+  # linear damping, no Coriolis), kept for the reproduction rows of the chapter-6 grid.
+  model: fossen
+  # δ of the smoothed quadratic damping ψ(ν)_i = ν_i sqrt(ν_i² + δ²) (fossen), which makes the
+  # Hessian exist at ν_i = 0 [m/s, rad/s]. > 0. The simulator keeps the exact |ν|ν.
+  damping_smoothing: 0.01
+  # Offset-free MPC (fossen only): τ̂, the AUV's unmodelled body wrench (currents, model error),
+  # estimated by windowed least squares from its odometry and the thrust it was commanded (the
+  # same estimator as the DS predictor's) and held constant over the horizon. Off by default: the
+  # estimate assumes that the command of the last period was in effect over the last odometry
+  # interval, which holds in lockstep without odometry delay but not through ROS in real time
+  # (the command lands part-way into the period), and there the lateral push's fast thrust
+  # changes turned into a wrong τ̂ (results/sil.md). On, in a well-timed loop, it removes the
+  # steady offset an unknown constant wrench leaves (test/mpc/test_offset_free.cpp).
+  offset_free:
+    enabled: false
+    # Window of AUV odometry used for the estimate [s]. > 0.
+    estimation_window: 0.5
+    # Tikhonov regularisation of the estimate (relative; pulls it toward 0). >= 0.
+    estimation_regularisation: 1.0e-6
+
+  # Cost (4.3), docs/ocp.md. No factor 1/2 anywhere.
+  weights:
+    # Q: stage weights of (x_i - r_i), i = 1..ph [1/m², 1/rad², s²/m², s²/rad²].
+    # docs/decisions.md#optimal-control-problem: the pose at every step, pitch most.
+    q_diag: [1, 1, 1, 3, 8, 4, 0, 0, 0, 0, 0, 0]
+    # Q_t: terminal weights of (x_ph - r_ph): the velocities at the end (same units).
+    qt_diag: [0, 0, 0, 0, 0, 0, 1.4, 1.4, 1.4, 1.4, 1.4, 1.4]
+    # S: weights of the input increments (u_{i+1} - u_i) [1/N²].
+    s_diag: [1, 1, 1, 1, 1, 1, 1, 1]
+    # ε of ε Σ u_iᵀu_i over all ph steps [1/N²]. >= 0. The 6×8 TCM has a 2-D null space, so
+    # without it the thrusts are not unique (docs/decisions.md). It must stay small: over a
+    # 0.5 s horizon a thrust moves the AUV very little, so ε trades position error against thrust
+    # magnitude, and a larger ε leaves a steady offset wherever a force must be held (a heavy
+    # AUV, following a sinking DS): see the "input weight" rows of results/evaluation.md.
+    input_weight: 1.0e-6
+
+  # Co-visibility (4.6)-(4.9), docs/model.md#co-visibility.
+  constraints:
+    # The AUV centre inside the DS camera pyramid at every step (linear in the AUV position).
+    ds_fov: true
+    # The DS centre inside the AUV camera pyramid at every step (nonlinear in the attitude).
+    auv_fov: true
+    # Soft constraints: one slack >= 0 per FOV row with an exact L1 penalty, so that the MPC still
+    # returns a sensible command when a constraint cannot hold (the thesis's future work).
+    soft: true
+    # ρ, the L1 penalty per metre of violation [1/m]. Exact when larger than the rows' multipliers;
+    # 1000 is two orders above those seen in the docking scenarios. > 0.
+    soft_penalty: 1000.0
+    # Margin by which the MPC narrows both camera pyramids' half-angles [deg], in [0, 20): the
+    # plan keeps the other vehicle this far inside, so that the true states, which the plan only
+    # approximates, stay inside the real pyramids (measured on the ground truth:
+    # results/evaluation.md).
+    fov_margin_deg: 1.0
+
+  # DS motion prediction (3.2)-(3.3), docs/ocp.md#pipeline step 3.
+  prediction:
+    # true: dynamic goal (the DS predicted over the horizon); false: fixed goal (3.2).
+    predict: true
+    # Predictor when predict is true: free_drift (the thesis's (3.3), zero input) or
+    # disturbance_aware (the wrench estimated from recent DS odometry); fixed = repeat the state.
+    predictor: disturbance_aware
+    # RK4 sub-steps per MPC step of the DS prediction. >= 1.
+    substeps: 1
+    # Window of DS odometry used to estimate the disturbance wrench [s].
+    estimation_window: 0.5
+    # Tikhonov regularisation of the wrench least squares (pulls the estimate toward 0). >= 0.
+    estimation_regularisation: 1.0e-6
+
+  # Ipopt 3.11 (options set once; the same TNLP object is re-solved every period).
+  solver:
+    # exact: the hand-written Hessian of the Lagrangian (a Newton step per iteration, ~5 iterations
+    # from a warm start); lbfgs: Ipopt's limited-memory approximation (cheaper iterations, many
+    # more of them, and poor after a shift because the memory is lost every solve).
+    hessian: exact
+    # Convergence tolerance of the scaled NLP error. 1e-6 is far below what moves the first input
+    # (the loop re-solves 50 times a second and only u_0 is applied); 1e-8 (Ipopt's default) costs
+    # 1-2 more iterations for no change in the command. > 0.
+    tol: 1.0e-6
+    # "Acceptable" tolerance: a solve that stalls just above tol but is this close is used.
+    acceptable_tol: 1.0e-4
+    # Consecutive acceptable iterations before stopping at the acceptable level.
+    acceptable_iter: 3
+    # Iteration limit per solve: a warm-started solve needs ~5-10; beyond 50 something is wrong and
+    # the fallback command is safer than waiting.
+    max_iter: 50
+    # Barrier update. adaptive (Mehrotra-type oracle: mu from the current complementarity) with
+    # the primal-dual warm start below converges in ~2 iterations, because the shifted solution
+    # is already nearly complementary; monotone (Fiacco-McCormick) from the same start needed 3
+    # with the same accuracy (cost within 1e-8 of a tol = 1e-8 solve either way).
+    mu_strategy: adaptive
+    # Initial barrier parameter. Ipopt's default 0.1 is for cold starts; 1e-3 keeps a warm start
+    # near its (nearly complementary) point on the first iteration. > 0.
+    mu_init: 1.0e-3
+    # primal_dual: also shift the multipliers of the previous solution (warm_start_init_point =
+    # yes); primal: shift only the primal solution.
+    warm_start: primal_dual
+    # true: the warm start's states are re-simulated from the measured x_0 under the shifted
+    # inputs (the MPC model), so the guess meets every dynamics row despite model mismatch; false:
+    # the previous plan's states, shifted. On the ODE plant it shortens the slow solves of the
+    # approach phase at the same docking times (results/bench.md, "Iterations").
+    warm_start_rollout: true
+    # bound_push / bound_frac (and the warm-start versions): how far the initial point is moved
+    # into the interior of the bounds. Ipopt's 1e-2 would move saturated thrusts by 0.4 N every
+    # solve; 1e-4 keeps the warm start where it was. In (0, 0.5].
+    bound_push: 1.0e-4
+    # Lower limit of the initial bound multipliers in a primal-dual warm start.
+    mult_bound_push: 1.0e-4
+    # Sparse symmetric indefinite solver of the KKT systems. ldl: ours (docs/kkt_solver.md), an
+    # LDLᵀ with 2×2 primal-dual pivots, a minimum-fill (Riccati-like) ordering analysed once,
+    # and exact inertia, installed as Ipopt's MA27 through Ipopt's HSL loader (Ipopt <= 3.12);
+    # mumps: the solver built into Ipopt, whose solves are dominated by per-front overhead and a
+    # symbolic analysis redone every solve. Both give the same iterations and commands
+    # (results/kkt_crosscheck.md); the speeds are in results/bench.md (tables 2 and 3).
+    # auto: ldl where the package was built with it, else mumps (the build says which). ldl in a
+    # build without it is a configuration error, not a quiet switch.
+    # The mumps_* options below apply only to mumps (and to the CasADi comparator, which has
+    # MUMPS).
+    linear_solver: auto
+    # Fill-reducing ordering of the KKT matrix in MUMPS (ICNTL(7)): 2 = AMF. On this OCP's
+    # block-banded KKT matrix the automatic choice (7) is slower than AMD (0) and AMF; AMF is
+    # AMD's equal at ph = 25 and better at ph = 50 (the sweep: results/bench.md at commit
+    # aef0c28). 0, 2, 4, 5, 6 or 7.
+    mumps_pivot_order: 2
+    # MUMPS scaling (ICNTL(8)): 0 = none. The OCP is already well scaled (metres, radians,
+    # newtons) and the automatic scaling (77) is recomputed at every factorisation.
+    mumps_scaling: 0
+    # MUMPS workspace over its own estimate (ICNTL(14)) [%]. Ipopt's default 1000 allocates many
+    # times the estimate at every factorisation; 10 is as fast with a fraction of the memory.
+    # >= 0. No other MUMPS/Ipopt option changed its speed much: MUMPS's per-front overhead on
+    # this OCP's many tiny fronts, not flops or options, dominates (the option sweep:
+    # results/bench.md at commit aef0c28).
+    mumps_mem_percent: 10
+    # Relative relaxation of the variable bounds inside Ipopt (its default 1e-8). 0: the thrust
+    # bounds and slacks >= 0 are exact, so a returned slack is never below 0 (the same iterations
+    # and instruction count as 1e-8 here). The comparator gets the same value.
+    bound_relax_factor: 0.0
+    # Ipopt fast_step_computation: true = Ipopt computes no residual of the full KKT system and
+    # no iterative refinement on it after each solve. Safe with ldl only because ldl checks
+    # itself: each solve is refined against the factorised matrix and each factorisation is
+    # verified by a solve of a known right-hand side (a wrong one is repaired or reported
+    # singular, never used; docs/kkt_solver.md, tested with corrupted factorisations). With
+    # mumps nothing replaces Ipopt's check, so it applies to ldl only. What it buys and what the
+    # verification costs: results/kkt_solver.md; costs equal to the comparator's (which
+    # gets the same option) at tol 1e-8: results/bench.md, dJ columns.
+    fast_step_computation: true
+    # Clock of Ipopt 3.11's timing statistics, which it keeps for many sections of every
+    # iteration whether printed or not (Ipopt 3.14, the comparator's, made them optional and off
+    # by default). wall: the monotonic clock (no system call); Ipopt's CPU-time statistics and
+    # max_cpu_time then mean elapsed time. process: Ipopt's own getrusage calls (two system
+    # calls per timed section). Not an Ipopt option and process-wide: mpc_node and the tools
+    # (bench_nmpc, evaluate, montecarlo) apply it; a program that only links the library keeps
+    # Ipopt's own clock (include/auv_docking/mpc/ipopt_clock.h). The difference in speed:
+    # results/bench.md, table 4.
+    ipopt_clock: wall
+    # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
+    # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).
+    # The same problem; the copies keep the KKT matrix banded, where an eliminated u_{ch-1} couples
+    # every later step (much slower at small ch).
+    held_input_copies: true
+    # Ipopt's console output: 0 = silent (libraries do not print).
+    print_level: 0
+    # Wall-clock budget of one solve [ms]: Ipopt does not start an iteration that, as long as the
+    # last one, would end after it, and the solve reports budget_hit. 0 = no budget. It must leave
+    # room in the 20 ms control period for the last iteration's overrun, the prediction,
+    # publishing and transport through ROS; and it must let the full model's harder solves (the
+    # lateral push) converge, or their unusable iterates chain into fallbacks. How often it is
+    # hit, and the deadline misses through ROS: results/realtime.md and results/sil.md.
+    time_budget_ms: 16.0
