@@ -54,8 +54,10 @@ class RenderResults(unittest.TestCase):
     def test_hand_edit_of_a_rendered_table_fails_the_check(self):
         md = self.read("results/montecarlo.md")
         row = next(l for l in md.split("\n") if l.startswith("| static | 200 |"))
-        self.assertIn("4.65 / 3.33", row)
-        self.write("results/montecarlo.md", md.replace(row, row.replace("4.65 / 3.33", "4.15 / 3.33")))
+        # A hand edit of one number: the docking-time cell (whatever the committed value is).
+        cells = row.split("|")
+        cells[4] = " 9" + cells[4].lstrip()
+        self.write("results/montecarlo.md", md.replace(row, "|".join(cells)))
         r = run("--check", "--root", self.tmp)
         self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
         self.assertIn("results/montecarlo.md: table montecarlo is out of date", r.stderr)
