@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 
 namespace auv_docking {
 

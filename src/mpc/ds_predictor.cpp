@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/estimation/wrench_estimator.h"
 #include "auv_docking/model/kinematics.h"
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {

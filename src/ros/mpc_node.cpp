@@ -3,7 +3,7 @@
 
 #include <exception>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/ros/node_params.h"
 #include "auv_docking/ros/mpc_ros.h"
 

@@ -8,7 +8,7 @@
 
 #include "auv_docking/DockingStatus.h"
 #include "auv_docking/FovPyramids.h"
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/mpc/ipopt_clock.h"

@@ -13,7 +13,7 @@
 
 #include <cmath>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/config/yaml_reader.h"
 #include "auv_docking/mpc/scenario.h"
 

@@ -9,7 +9,7 @@
 #include <cmath>
 
 #include "auv_docking/DockingStatus.h"
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/node_params.h"

@@ -8,7 +8,7 @@
 
 #include <time.h>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/config/yaml_reader.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"

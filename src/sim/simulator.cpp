@@ -11,7 +11,7 @@
 #include <string>
 #include <utility>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/collision_geometry.h"
 #include "auv_docking/model/fossen_model.h"
 #include "auv_docking/model/kinematics.h"

@@ -38,7 +38,7 @@
 #include <unistd.h>
 
 #include "auv_docking/config/command_line.h"
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
 #include <nlohmann/json.hpp>
 

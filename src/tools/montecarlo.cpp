@@ -40,7 +40,7 @@
 #include <nlohmann/json.hpp>
 
 #include "auv_docking/config/command_line.h"
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/docking_metrics.h"

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/fossen_model.h"
 #include "auv_docking/model/kinematics.h"

@@ -11,7 +11,7 @@
 #include <map>
 #include <stdexcept>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/kinematics.h"

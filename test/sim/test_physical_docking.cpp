@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/kinematics.h"

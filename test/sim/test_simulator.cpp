@@ -8,7 +8,7 @@
 #include <iostream>
 #include <thread>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/fossen_model.h"
 #include "auv_docking/model/kinematics.h"
 #include "auv_docking/sim/simulator.h"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "auv_docking/config/config_error.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {

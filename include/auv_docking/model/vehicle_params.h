@@ -1,5 +1,6 @@
 #pragma once
-// Vehicle parameters (docs/model.md, thesis Table 5.1). Filled from config/bluerov2_heavy.yaml.
+// Vehicle parameters (docs/model.md, thesis Table 5.1). Read from the vehicle file
+// (bluerov2_heavy.yaml of the package's configuration) by loadVehicleConfig, vehicle_config.h.
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {
