@@ -38,33 +38,58 @@ catkin_package(
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/ipopt_kkt.cmake)
 
 # ---------------------------------------------------------------------------
-# ROS-free core. Nothing here includes ros/, tf2_ros/ or rviz/.
+# ROS-free core. Nothing here includes ros/, tf2_ros/ or rviz/. One library per folder of src/
+# (the layout and the dependencies between them: README.md#source-layout; test/model/
+# test_source_layout.cpp checks the includes against them):
+#   auv_docking_model       src/model        Eigen only
+#   auv_docking_config      src/config       model, yaml-cpp (YAML reader, vehicle file, CLI)
+#   auv_docking_estimation  src/estimation   model
+#   auv_docking_kkt         src/kkt          Ipopt (auv_docking_ipopt)
+#   auv_docking_mpc         src/mpc          model, config, estimation, kkt, Ipopt
+#   auv_docking_loaders     src/config/*_loader.cpp   config, mpc (config/mpc.yaml, scenarios)
+#   auv_docking_sim         src/sim          model, config, ODE
 # ---------------------------------------------------------------------------
 file(GLOB MODEL_SRC CONFIGURE_DEPENDS src/model/*.cpp)
 add_library(auv_docking_model ${MODEL_SRC})
 target_include_directories(auv_docking_model PUBLIC include ${EIGEN3_INCLUDE_DIR})
 
+# src/config: the YAML reader, the vehicle file and the command line (needed by the simulator,
+# which has no Ipopt) in auv_docking_config; the loaders of the MPC's files (*_loader.cpp) in
+# auv_docking_loaders, above the MPC whose settings they fill.
 file(GLOB CONFIG_SRC CONFIGURE_DEPENDS src/config/*.cpp)
+set(LOADERS_SRC ${CONFIG_SRC})
+list(FILTER CONFIG_SRC EXCLUDE REGEX ".*_loader\\.cpp$")
+list(FILTER LOADERS_SRC INCLUDE REGEX ".*_loader\\.cpp$")
 add_library(auv_docking_config ${CONFIG_SRC})
 target_include_directories(auv_docking_config PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(auv_docking_config PUBLIC auv_docking_model yaml-cpp)
 
-# Estimators on the MPC models (the wrench estimator behind the DS predictor and the offset-free
-# MPC's τ̂).
+# Estimators on the MPC models: the wrench estimator behind the DS predictor and the offset-free
+# MPC's τ̂, and the DS predictors.
 file(GLOB ESTIMATION_SRC CONFIGURE_DEPENDS src/estimation/*.cpp)
 add_library(auv_docking_estimation ${ESTIMATION_SRC})
 target_include_directories(auv_docking_estimation PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(auv_docking_estimation PUBLIC auv_docking_model)
 
-file(GLOB MPC_SRC CONFIGURE_DEPENDS src/mpc/*.cpp)
-if(MPC_SRC)
-  add_library(auv_docking_mpc ${MPC_SRC})
-  target_include_directories(auv_docking_mpc PUBLIC include ${EIGEN3_INCLUDE_DIR})
-  target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_estimation auv_docking_config auv_docking_ipopt)
-  if(AUV_DOCKING_HAVE_HSL_LOADER)
-    target_compile_definitions(auv_docking_mpc PRIVATE AUV_DOCKING_HAVE_HSL_LOADER=1)
-  endif()
+# The KKT solver (docs/kkt_solver.md): SparseLdl and its shim as Ipopt's MA27, which alone needs
+# Ipopt's HSL loader.
+file(GLOB KKT_SRC CONFIGURE_DEPENDS src/kkt/*.cpp)
+add_library(auv_docking_kkt ${KKT_SRC})
+target_include_directories(auv_docking_kkt PUBLIC include)
+target_link_libraries(auv_docking_kkt PUBLIC auv_docking_ipopt)
+if(AUV_DOCKING_HAVE_HSL_LOADER)
+  target_compile_definitions(auv_docking_kkt PRIVATE AUV_DOCKING_HAVE_HSL_LOADER=1)
 endif()
+
+file(GLOB MPC_SRC CONFIGURE_DEPENDS src/mpc/*.cpp)
+add_library(auv_docking_mpc ${MPC_SRC})
+target_include_directories(auv_docking_mpc PUBLIC include ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_estimation auv_docking_config
+  auv_docking_kkt auv_docking_ipopt)
+
+add_library(auv_docking_loaders ${LOADERS_SRC})
+target_include_directories(auv_docking_loaders PUBLIC include ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(auv_docking_loaders PUBLIC auv_docking_config auv_docking_mpc)
 
 file(GLOB SIM_SRC CONFIGURE_DEPENDS src/sim/*.cpp)
 if(SIM_SRC)
@@ -80,7 +105,7 @@ foreach(tool_src ${TOOL_SRC})
   add_executable(${tool} ${tool_src})
   target_link_libraries(${tool} auv_docking_config auv_docking_model nlohmann_json::nlohmann_json)
   if(TARGET auv_docking_mpc)
-    target_link_libraries(${tool} auv_docking_mpc)
+    target_link_libraries(${tool} auv_docking_loaders auv_docking_mpc)
   endif()
   if(TARGET auv_docking_sim)
     target_link_libraries(${tool} auv_docking_sim)
@@ -99,7 +124,7 @@ if(ROS_LIB_SRC)
   target_link_libraries(auv_docking_ros PUBLIC auv_docking_config auv_docking_model
     nlohmann_json::nlohmann_json ${catkin_LIBRARIES})
   if(TARGET auv_docking_mpc)
-    target_link_libraries(auv_docking_ros PUBLIC auv_docking_mpc)
+    target_link_libraries(auv_docking_ros PUBLIC auv_docking_loaders auv_docking_mpc)
   endif()
   if(TARGET auv_docking_sim)
     target_link_libraries(auv_docking_ros PUBLIC auv_docking_sim)
@@ -119,7 +144,12 @@ endforeach()
 # Tests: one gtest binary per core folder (test/<part>/*.cpp), rostests in test/ros.
 # ---------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  foreach(part model config mpc sim ros)
+  # What a binary needs beyond its folder's library: the tests of the KKT solver and the MPC run
+  # it on the OCP of config/mpc.yaml, those of the ROS layer read scenario files.
+  set(TEST_LIBS_kkt auv_docking_loaders auv_docking_mpc)
+  set(TEST_LIBS_mpc auv_docking_loaders)
+  set(TEST_LIBS_ros auv_docking_loaders)
+  foreach(part model config estimation kkt mpc sim ros)
     file(GLOB PART_TESTS CONFIGURE_DEPENDS test/${part}/*.cpp)
     # One shared gtest main (test/test_main.cpp) for every binary.
     list(FILTER PART_TESTS EXCLUDE REGEX ".*/(test_)?main\\.cpp$")
@@ -128,7 +158,8 @@ if(CATKIN_ENABLE_TESTING)
         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
       target_compile_definitions(test_${part} PRIVATE
         AUV_DOCKING_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-      target_link_libraries(test_${part} auv_docking_${part} auv_docking_config auv_docking_model)
+      target_link_libraries(test_${part} auv_docking_${part} ${TEST_LIBS_${part}} auv_docking_config
+        auv_docking_model)
     endif()
   endforeach()
   # rostests of the SIL nodes (test/ros/*.test: scenarios, *_param_fail, odometry faults).

@@ -416,7 +416,7 @@ def main(argv=None):
                      dumped.get("held_input_copies")))
             if dumped.get("linear_solver_ours", "mumps") != "mumps":
                 note("KKT solver: ours %s (SparseLdl, our sparse LDL^T installed as Ipopt's MA27, "
-                      "include/auv_docking/mpc/sparse_ldl.h); CasADi MUMPS with the options above"
+                      "include/auv_docking/kkt/sparse_ldl.h); CasADi MUMPS with the options above"
                       % dumped["linear_solver_ours"])
             if "ipopt_clock_ours" in dumped:
                 note("Ipopt timing clock: ours %s (Ipopt 3.11 times its sections always; wall = "

@@ -4,7 +4,7 @@
 # AUV_DOCKING_HAVE_HSL_LOADER (ON/OFF). SparseLdl is installed into Ipopt as its MA27 through
 # Ipopt's HSL loader (HSLLoader.h, LSL_setMA27), which Ipopt 3.11 and 3.12 have and Ipopt 3.14
 # dropped. Without that API the package builds without the custom solver
-# (src/mpc/ipopt_ldl.cpp compiles to "not available"), solver.linear_solver `auto` resolves to
+# (src/kkt/ipopt_ldl.cpp compiles to "not available"), solver.linear_solver `auto` resolves to
 # mumps, and `ldl` is a configuration error.
 #
 # Cache variable: IPOPT_INCLUDE_DIR, the folder holding Ipopt's headers (default: pkg-config's).

@@ -1,27 +1,16 @@
 #include "auv_docking/mpc/mpc_settings.h"
 
-#include "auv_docking/mpc/ipopt_ldl.h"
+#include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/kkt/ipopt_ldl.h"
 
 #include <cmath>
-#include <limits>
 
 namespace auv_docking {
 
-namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-/** Why `ldl` cannot be had in this build (cmake/ipopt_kkt.cmake). */
-const char* kNoLdl =
-    "ldl is not built into this package (the Ipopt it was built against has no HSL loader, "
-    "HSLLoader.h / LSL_setMA27: Ipopt >= 3.13); use mumps, or auto for the best one built in";
-
-Integrator integratorFromName(YamlMap& map, const std::string& key) {
-  const std::string name = map.getChoice(key, {"euler", "rk4"});
-  return name == "rk4" ? Integrator::kRk4 : Integrator::kEuler;
+const char* ldlNotBuiltInReason() {
+  return "ldl is not built into this package (the Ipopt it was built against has no HSL loader, "
+         "HSLLoader.h / LSL_setMA27: Ipopt >= 3.13); use mumps, or auto for the best one built in";
 }
-
-}  // namespace
 
 std::string defaultLinearSolver() { return sparseLdlAvailable() ? "ldl" : "mumps"; }
 
@@ -93,7 +82,7 @@ void validateMpcSettings(const MpcSettings& s) {
   if (s.linear_solver != "mumps" && s.linear_solver != "ldl")
     fail("solver.linear_solver: must be ldl or mumps, got " + s.linear_solver);
   if (s.linear_solver == "ldl" && !sparseLdlAvailable())
-    fail(std::string("solver.linear_solver: ") + kNoLdl + ", got ldl");
+    fail(std::string("solver.linear_solver: ") + ldlNotBuiltInReason() + ", got ldl");
   if (s.ipopt_clock != "wall" && s.ipopt_clock != "process")
     fail("solver.ipopt_clock: must be wall or process, got " + s.ipopt_clock);
   if (!(s.tol > 0.0)) fail("solver.tol: must be > 0, got " + formatNumber(s.tol));
@@ -108,100 +97,6 @@ void validateMpcSettings(const MpcSettings& s) {
     fail("solver.bound_relax_factor: must be in [0, 1], got " + formatNumber(s.bound_relax_factor));
   if (!(s.time_budget_ms >= 0.0) || !std::isfinite(s.time_budget_ms))
     fail("solver.time_budget_ms: must be finite and >= 0, got " + formatNumber(s.time_budget_ms));
-}
-
-MpcSettings parseMpcSettings(YamlMap map) {
-  MpcSettings s;
-  s.horizon = map.getInt("horizon", 1, 1000);
-  s.control_horizon = map.getInt("control_horizon", 1, 1000);
-  if (s.control_horizon > s.horizon) {
-    map.fail("control_horizon", "must be <= horizon (" + std::to_string(s.horizon) + "), got " +
-                                    std::to_string(s.control_horizon));
-  }
-  s.dt = map.getDouble("dt", 1e-4, 10.0);
-  s.integrator = integratorFromName(map, "integrator");
-  s.model.kind = map.getChoice("model", {"fossen", "thesis"}) == "thesis" ? ModelKind::kThesis
-                                                                        : ModelKind::kFossen;
-  s.model.damping_smoothing = map.getDouble("damping_smoothing", 1e-9, 10.0);
-  {  // offset-free MPC: τ̂ from the AUV's odometry and commanded thrust
-    YamlMap o = map.getMap("offset_free");
-    s.offset_free.enabled = o.getBool("enabled");
-    s.offset_free.estimation_window = o.getDouble("estimation_window", 1e-3, 60.0);
-    s.offset_free.estimation_regularisation = o.getDouble("estimation_regularisation", 0.0, 1e6);
-    o.finish();
-  }
-
-  {  // (4.3) weights, docs/ocp.md
-    YamlMap w = map.getMap("weights");
-    s.q_diag = w.getVector("q_diag", kNx, 0.0, 1e9);
-    s.qt_diag = w.getVector("qt_diag", kNx, 0.0, 1e9);
-    s.s_diag = w.getVector("s_diag", kNu, 0.0, 1e9);
-    s.input_weight = w.getDouble("input_weight", 0.0, 1e9);
-    w.finish();
-  }
-  {  // (4.6)-(4.9), docs/model.md#co-visibility
-    YamlMap c = map.getMap("constraints");
-    s.ds_fov = c.getBool("ds_fov");
-    s.auv_fov = c.getBool("auv_fov");
-    s.soft = c.getBool("soft");
-    s.soft_penalty = c.getDouble("soft_penalty", 1e-9, 1e12);
-    s.fov_margin = c.getDouble("fov_margin_deg", 0.0, 20.0) * M_PI / 180.0;
-    c.finish();
-  }
-  {  // (3.2)-(3.3), docs/ocp.md#pipeline step 3
-    YamlMap p = map.getMap("prediction");
-    s.predict = p.getBool("predict");
-    const std::string type =
-        p.getChoice("predictor", {"fixed", "free_drift", "disturbance_aware"});
-    s.predictor.type = predictorFromString(type);
-    s.predictor.substeps = p.getInt("substeps", 1, 1000);
-    s.predictor.estimation_window = p.getDouble("estimation_window", 1e-3, 60.0);
-    s.predictor.estimation_regularisation = p.getDouble("estimation_regularisation", 0.0, 1e6);
-    p.finish();
-  }
-  {  // Ipopt
-    YamlMap o = map.getMap("solver");
-    s.held_input_copies = o.getBool("held_input_copies");
-    s.hessian = o.getChoice("hessian", {"exact", "lbfgs"}) == "lbfgs" ? HessianMode::kLbfgs
-                                                                      : HessianMode::kExact;
-    s.tol = o.getDouble("tol", 1e-14, 1.0);
-    s.acceptable_tol = o.getDouble("acceptable_tol", 1e-14, 1e6);
-    if (s.acceptable_tol < s.tol) {
-      o.fail("acceptable_tol", "must be >= tol (" + formatNumber(s.tol) + "), got " +
-                                   formatNumber(s.acceptable_tol));
-    }
-    s.acceptable_iter = o.getInt("acceptable_iter", 0, 1000);
-    s.max_iter = o.getInt("max_iter", 1, 100000);
-    s.mu_strategy = o.getChoice("mu_strategy", {"monotone", "adaptive"});
-    s.mu_init = o.getDouble("mu_init", 1e-12, 1e3);
-    s.warm_start = o.getChoice("warm_start", {"primal", "primal_dual"}) == "primal"
-                       ? WarmStart::kPrimal
-                       : WarmStart::kPrimalDual;
-    s.warm_start_rollout = o.getBool("warm_start_rollout");
-    s.bound_push = o.getDouble("bound_push", 1e-12, 0.5);
-    s.mult_bound_push = o.getDouble("mult_bound_push", 1e-12, 1e3);
-    // auto: ldl where it is built in, else mumps. An explicit ldl that is not built in is an
-    // error, not a quiet switch to another solver.
-    s.linear_solver = o.getChoice("linear_solver", {"auto", "ldl", "mumps"});
-    if (s.linear_solver == "auto") s.linear_solver = defaultLinearSolver();
-    if (s.linear_solver == "ldl" && !sparseLdlAvailable()) o.fail("linear_solver", std::string(kNoLdl) + ", got ldl");
-    s.mumps_pivot_order = o.getInt("mumps_pivot_order", 0, 7);
-    if (s.mumps_pivot_order == 1 || s.mumps_pivot_order == 3) {
-      o.fail("mumps_pivot_order", "must be 0, 2, 4, 5, 6 or 7 (1 needs a user ordering, 3 SCOTCH), got " +
-                                      std::to_string(s.mumps_pivot_order));
-    }
-    s.mumps_scaling = o.getInt("mumps_scaling", -2, 77);
-    s.mumps_mem_percent = o.getInt("mumps_mem_percent", 0, 100000);
-    s.bound_relax_factor = o.getDouble("bound_relax_factor", 0.0, 1.0);
-    s.fast_step_computation = o.getBool("fast_step_computation");
-    s.ipopt_clock = o.getChoice("ipopt_clock", {"wall", "process"});
-    s.print_level = o.getInt("print_level", 0, 12);
-    s.time_budget_ms = o.getDouble("time_budget_ms", 0.0, 1e6);
-    o.finish();
-  }
-  map.finish();
-  validateMpcSettings(s);
-  return s;
 }
 
 std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
@@ -225,7 +120,7 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
     // Our SparseLdl, installed into Ipopt as its MA27 (ipopt_ldl.h). Registering here means that
     // every IpoptApplication configured from these options has it.
     if (!registerSparseLdlWithIpopt()) {
-      throw ConfigError(std::string("mpc.solver.linear_solver: ") + kNoLdl + ", got ldl");
+      throw ConfigError(std::string("mpc.solver.linear_solver: ") + ldlNotBuiltInReason() + ", got ldl");
     }
     str("linear_solver", "ma27");
     str("linear_system_scaling", "none");  // MC19 (MA27's default scaling) is not available
@@ -251,13 +146,6 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
   integer("mumps_scaling", s.mumps_scaling);
   integer("mumps_mem_percent", s.mumps_mem_percent);
   return o;
-}
-
-MpcSettings loadMpcSettings(const std::string& file) {
-  YamlMap root(loadYamlFile(file), "", file);
-  MpcSettings s = parseMpcSettings(root.getMap("mpc"));
-  root.finish();
-  return s;
 }
 
 }  // namespace auv_docking

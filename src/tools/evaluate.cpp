@@ -38,13 +38,15 @@
 #include <unistd.h>
 
 #include "auv_docking/config/command_line.h"
+#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/config/scenario_loader.h"
 #include "auv_docking/common/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
 #include <nlohmann/json.hpp>
 
 #include "auv_docking/model/docking.h"
 #include "auv_docking/mpc/ipopt_clock.h"
-#include "auv_docking/mpc/ipopt_ldl.h"
+#include "auv_docking/kkt/ipopt_ldl.h"
 #include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/statistics.h"
 #include "auv_docking/mpc/mpc_settings.h"

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "auv_docking/config/mpc_settings_loader.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/mpc/mpc_settings.h"

@@ -1,15 +1,16 @@
 #pragma once
 // Settings of the docking NMPC (docs/model.md#co-visibility, docs/ocp.md,
-// docs/scenarios.md#targets) and their strict loader (config/mpc.yaml).
+// docs/scenarios.md#targets) and their checks. The strict loader of config/mpc.yaml is
+// config/mpc_settings_loader.h.
 #include <cmath>
 #include <string>
 #include <vector>
 
-#include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/mpc_model.h"
 #include "auv_docking/model/types.h"
-#include "auv_docking/mpc/ds_predictor.h"
+#include "auv_docking/estimation/ds_predictor.h"
 
 namespace auv_docking {
 
@@ -22,6 +23,10 @@ enum class HessianMode {
 /** The KKT solver of settings that do not name one: "ldl" where it is built in
  *  (sparseLdlAvailable(), ipopt_ldl.h), else "mumps". */
 std::string defaultLinearSolver();
+
+/** Why solver.linear_solver `ldl` is refused where it is not built in (cmake/ipopt_kkt.cmake):
+ *  the text of the ConfigError of the parser, validateMpcSettings and ipoptOptions. */
+const char* ldlNotBuiltInReason();
 
 /** What Ipopt's initial point contains when the previous solution is reused. */
 enum class WarmStart {
@@ -164,12 +169,6 @@ struct IpoptOption {
  *  that bench_nmpc dumps for the CasADi comparator, so both sides run Ipopt identically).
  *  warm_start_init_point and warm_start_same_structure are switched per solve and not listed. */
 std::vector<IpoptOption> ipoptOptions(const MpcSettings& settings);
-
-/** Parse an mpc map (keys as in config/mpc.yaml, below its top-level `mpc:`). Every key is
- *  required; unknown keys and bad values throw ConfigError naming the key and the value. */
-MpcSettings parseMpcSettings(YamlMap map);
-/** Load config/mpc.yaml (or another file of the same shape, root key `mpc`). Throws ConfigError. */
-MpcSettings loadMpcSettings(const std::string& file);
 
 /** Cross-field checks (ch ≤ ph, mode strings); throws ConfigError. Called by the parsers and by
  *  MpcController's constructor for settings built in code. */

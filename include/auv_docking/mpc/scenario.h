@@ -2,10 +2,10 @@
 // Scenario files (config/scenarios/*.yaml, docs/scenarios.md): initial states, the DS disturbance
 // profile, the scenario's MPC overrides of config/mpc.yaml and the run's end conditions. Shared by
 // the simulator, disturbance and MPC nodes so that all three read one file the same way. ROS-free.
+// The loader of the files is config/scenario_loader.h.
 #include <optional>
 #include <string>
 
-#include "auv_docking/config/yaml_reader.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/model/vehicle_params.h"
@@ -65,26 +65,8 @@ struct ScenarioConfig {
   PlantMismatch plant;
 };
 
-/** Parse the map below a scenario file's top-level `scenario:` key. Throws ConfigError. */
-ScenarioConfig parseScenario(YamlMap map);
-/** Load a scenario file (root key `scenario`). Throws ConfigError naming the file, key and value. */
-ScenarioConfig loadScenario(const std::string& file);
-
-/** Parse a `disturbance:` map: `type` (none | vertical | lateral | current | wave) is required,
- *  every other key is optional with the DisturbanceSettings default (thesis chapter 6 values). */
-DisturbanceSettings parseDisturbanceSettings(YamlMap map);
-
-/** Parse a `plant:` map (keys added_mass_factor, damping_factor, inertia_factor; absent ones are
- *  1, unknown ones and values that are not finite and > 0 throw, naming the key and value). */
-PlantMismatch parsePlantMismatch(YamlMap map);
-
-/** Parse an `mpc:` override map (keys of MpcOverrides; unknown keys throw). */
-MpcOverrides parseMpcOverrides(YamlMap map);
 /** Apply the set overrides to `settings` and re-validate (throws ConfigError naming `what`). */
 void applyMpcOverrides(const MpcOverrides& overrides, MpcSettings* settings);
-
-/** config/mpc.yaml, then the scenario's overrides (if a scenario file is given). */
-MpcSettings loadRunMpcSettings(const std::string& mpc_file, const std::string& scenario_file);
 
 /** A 12-state from its parts. */
 Vec12 makeState(const Vec3& position, const Vec3& rpy, const Vec3& linear_velocity_body,

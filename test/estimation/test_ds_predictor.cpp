@@ -13,7 +13,7 @@
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/fossen_model.h"
 #include "auv_docking/model/kinematics.h"
-#include "auv_docking/mpc/ds_predictor.h"
+#include "auv_docking/estimation/ds_predictor.h"
 
 namespace auv_docking {
 namespace {

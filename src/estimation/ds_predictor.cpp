@@ -1,6 +1,6 @@
 // Docking-station motion predictors (docs/ocp.md#pipeline step 3, thesis (3.2)-(3.3), and the
 // disturbance-aware predictor of docs/ocp.md#ds-prediction).
-#include "auv_docking/mpc/ds_predictor.h"
+#include "auv_docking/estimation/ds_predictor.h"
 
 #include <algorithm>
 #include <cmath>

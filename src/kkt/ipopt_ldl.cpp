@@ -1,4 +1,4 @@
-#include "auv_docking/mpc/ipopt_ldl.h"
+#include "auv_docking/kkt/ipopt_ldl.h"
 
 #include <atomic>
 #include <cmath>
@@ -15,7 +15,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "auv_docking/mpc/sparse_ldl.h"
+#include "auv_docking/kkt/sparse_ldl.h"
 
 namespace auv_docking {
 namespace {

@@ -1,4 +1,4 @@
-#include "auv_docking/mpc/sparse_ldl.h"
+#include "auv_docking/kkt/sparse_ldl.h"
 
 #include <algorithm>
 #include <array>

@@ -1,0 +1,120 @@
+#include "auv_docking/config/mpc_settings_loader.h"
+
+#include <cmath>
+#include <string>
+
+#include "auv_docking/kkt/ipopt_ldl.h"
+
+namespace auv_docking {
+
+namespace {
+
+Integrator integratorFromName(YamlMap& map, const std::string& key) {
+  const std::string name = map.getChoice(key, {"euler", "rk4"});
+  return name == "rk4" ? Integrator::kRk4 : Integrator::kEuler;
+}
+
+}  // namespace
+
+MpcSettings parseMpcSettings(YamlMap map) {
+  MpcSettings s;
+  s.horizon = map.getInt("horizon", 1, 1000);
+  s.control_horizon = map.getInt("control_horizon", 1, 1000);
+  if (s.control_horizon > s.horizon) {
+    map.fail("control_horizon", "must be <= horizon (" + std::to_string(s.horizon) + "), got " +
+                                    std::to_string(s.control_horizon));
+  }
+  s.dt = map.getDouble("dt", 1e-4, 10.0);
+  s.integrator = integratorFromName(map, "integrator");
+  s.model.kind = map.getChoice("model", {"fossen", "thesis"}) == "thesis" ? ModelKind::kThesis
+                                                                        : ModelKind::kFossen;
+  s.model.damping_smoothing = map.getDouble("damping_smoothing", 1e-9, 10.0);
+  {  // offset-free MPC: τ̂ from the AUV's odometry and commanded thrust
+    YamlMap o = map.getMap("offset_free");
+    s.offset_free.enabled = o.getBool("enabled");
+    s.offset_free.estimation_window = o.getDouble("estimation_window", 1e-3, 60.0);
+    s.offset_free.estimation_regularisation = o.getDouble("estimation_regularisation", 0.0, 1e6);
+    o.finish();
+  }
+
+  {  // (4.3) weights, docs/ocp.md
+    YamlMap w = map.getMap("weights");
+    s.q_diag = w.getVector("q_diag", kNx, 0.0, 1e9);
+    s.qt_diag = w.getVector("qt_diag", kNx, 0.0, 1e9);
+    s.s_diag = w.getVector("s_diag", kNu, 0.0, 1e9);
+    s.input_weight = w.getDouble("input_weight", 0.0, 1e9);
+    w.finish();
+  }
+  {  // (4.6)-(4.9), docs/model.md#co-visibility
+    YamlMap c = map.getMap("constraints");
+    s.ds_fov = c.getBool("ds_fov");
+    s.auv_fov = c.getBool("auv_fov");
+    s.soft = c.getBool("soft");
+    s.soft_penalty = c.getDouble("soft_penalty", 1e-9, 1e12);
+    s.fov_margin = c.getDouble("fov_margin_deg", 0.0, 20.0) * M_PI / 180.0;
+    c.finish();
+  }
+  {  // (3.2)-(3.3), docs/ocp.md#pipeline step 3
+    YamlMap p = map.getMap("prediction");
+    s.predict = p.getBool("predict");
+    const std::string type =
+        p.getChoice("predictor", {"fixed", "free_drift", "disturbance_aware"});
+    s.predictor.type = predictorFromString(type);
+    s.predictor.substeps = p.getInt("substeps", 1, 1000);
+    s.predictor.estimation_window = p.getDouble("estimation_window", 1e-3, 60.0);
+    s.predictor.estimation_regularisation = p.getDouble("estimation_regularisation", 0.0, 1e6);
+    p.finish();
+  }
+  {  // Ipopt
+    YamlMap o = map.getMap("solver");
+    s.held_input_copies = o.getBool("held_input_copies");
+    s.hessian = o.getChoice("hessian", {"exact", "lbfgs"}) == "lbfgs" ? HessianMode::kLbfgs
+                                                                      : HessianMode::kExact;
+    s.tol = o.getDouble("tol", 1e-14, 1.0);
+    s.acceptable_tol = o.getDouble("acceptable_tol", 1e-14, 1e6);
+    if (s.acceptable_tol < s.tol) {
+      o.fail("acceptable_tol", "must be >= tol (" + formatNumber(s.tol) + "), got " +
+                                   formatNumber(s.acceptable_tol));
+    }
+    s.acceptable_iter = o.getInt("acceptable_iter", 0, 1000);
+    s.max_iter = o.getInt("max_iter", 1, 100000);
+    s.mu_strategy = o.getChoice("mu_strategy", {"monotone", "adaptive"});
+    s.mu_init = o.getDouble("mu_init", 1e-12, 1e3);
+    s.warm_start = o.getChoice("warm_start", {"primal", "primal_dual"}) == "primal"
+                       ? WarmStart::kPrimal
+                       : WarmStart::kPrimalDual;
+    s.warm_start_rollout = o.getBool("warm_start_rollout");
+    s.bound_push = o.getDouble("bound_push", 1e-12, 0.5);
+    s.mult_bound_push = o.getDouble("mult_bound_push", 1e-12, 1e3);
+    // auto: ldl where it is built in, else mumps. An explicit ldl that is not built in is an
+    // error, not a quiet switch to another solver.
+    s.linear_solver = o.getChoice("linear_solver", {"auto", "ldl", "mumps"});
+    if (s.linear_solver == "auto") s.linear_solver = defaultLinearSolver();
+    if (s.linear_solver == "ldl" && !sparseLdlAvailable()) o.fail("linear_solver", std::string(ldlNotBuiltInReason()) + ", got ldl");
+    s.mumps_pivot_order = o.getInt("mumps_pivot_order", 0, 7);
+    if (s.mumps_pivot_order == 1 || s.mumps_pivot_order == 3) {
+      o.fail("mumps_pivot_order", "must be 0, 2, 4, 5, 6 or 7 (1 needs a user ordering, 3 SCOTCH), got " +
+                                      std::to_string(s.mumps_pivot_order));
+    }
+    s.mumps_scaling = o.getInt("mumps_scaling", -2, 77);
+    s.mumps_mem_percent = o.getInt("mumps_mem_percent", 0, 100000);
+    s.bound_relax_factor = o.getDouble("bound_relax_factor", 0.0, 1.0);
+    s.fast_step_computation = o.getBool("fast_step_computation");
+    s.ipopt_clock = o.getChoice("ipopt_clock", {"wall", "process"});
+    s.print_level = o.getInt("print_level", 0, 12);
+    s.time_budget_ms = o.getDouble("time_budget_ms", 0.0, 1e6);
+    o.finish();
+  }
+  map.finish();
+  validateMpcSettings(s);
+  return s;
+}
+
+MpcSettings loadMpcSettings(const std::string& file) {
+  YamlMap root(loadYamlFile(file), "", file);
+  MpcSettings s = parseMpcSettings(root.getMap("mpc"));
+  root.finish();
+  return s;
+}
+
+}  // namespace auv_docking
