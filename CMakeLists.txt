@@ -15,7 +15,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 find_package(yaml-cpp REQUIRED)
-# JSON output of the run recorder and the tools (Debian nlohmann-json3-dev, header-only).
+# JSON output of the simulator layer, the run recorder and the tools (Debian nlohmann-json3-dev,
+# header-only).
 find_package(nlohmann_json 3 REQUIRED)
 
 # ROS messages of the MPC node (docking status, solver diagnostics, FOV geometry).
@@ -47,7 +48,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/ipopt_kkt.cmake)
 #   auv_docking_kkt         src/kkt          Ipopt (auv_docking_ipopt)
 #   auv_docking_mpc         src/mpc          model, config, estimation, kkt, Ipopt
 #   auv_docking_loaders     src/config/*_loader.cpp   config, mpc (config/mpc.yaml, scenarios)
-#   auv_docking_sim         src/sim          model, config, ODE
+#   auv_docking_sim         src/sim          model, config, ODE, nlohmann-json
 # ---------------------------------------------------------------------------
 file(GLOB MODEL_SRC CONFIGURE_DEPENDS src/model/*.cpp)
 add_library(auv_docking_model ${MODEL_SRC})
@@ -95,7 +96,9 @@ file(GLOB SIM_SRC CONFIGURE_DEPENDS src/sim/*.cpp)
 if(SIM_SRC)
   add_library(auv_docking_sim ${SIM_SRC})
   target_include_directories(auv_docking_sim PUBLIC include ${EIGEN3_INCLUDE_DIR})
-  target_link_libraries(auv_docking_sim PUBLIC auv_docking_model auv_docking_config PkgConfig::ODE)
+  # nlohmann-json (header-only): the run metrics as JSON (metrics_json.h) for the recorder and tools.
+  target_link_libraries(auv_docking_sim PUBLIC auv_docking_model auv_docking_config PkgConfig::ODE
+    nlohmann_json::nlohmann_json)
 endif()
 
 # Command-line tools of the core (demos, benchmarks, in-process campaigns).

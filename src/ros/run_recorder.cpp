@@ -12,6 +12,7 @@
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/kinematics.h"
 #include "auv_docking/sim/closed_loop.h"
+#include "auv_docking/sim/metrics_json.h"
 
 namespace auv_docking {
 
@@ -208,17 +209,10 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   j["commands"] = commands_;
   // Ground truth before the first docking (model/docking_metrics.h): co-visibility per camera
   // and the AUV's peak attitude.
-  j["fov_violations"] = m.fov_exit_samples_either;
-  j["fov_samples_before_docking"] = m.pre_docking_samples;
-  j["fov_exit_samples_auv_camera"] = m.fov_exit_samples_auv_camera;
-  j["fov_exit_share_auv_camera"] = num(m.fov_exit_share_auv_camera);
-  j["fov_exit_samples_ds_camera"] = m.fov_exit_samples_ds_camera;
-  j["fov_exit_share_ds_camera"] = num(m.fov_exit_share_ds_camera);
-  j["fov_worst_excess_deg_auv_camera"] = num(kDeg * m.fov_worst_excess_auv_camera);
-  j["fov_worst_excess_deg_ds_camera"] = num(kDeg * m.fov_worst_excess_ds_camera);
-  j["fov_worst_distance_outside_m"] = num(m.fov_worst_distance_outside);
-  j["peak_roll_deg"] = num(kDeg * m.peak_roll);
-  j["peak_pitch_deg"] = num(kDeg * m.peak_pitch);
+  GroundTruthJsonKeys keys;
+  keys.violations = "fov_violations";
+  keys.worst_distance_outside = true;
+  addGroundTruthJson(j, m, keys);
   j["plant_mismatch"] = {{"added_mass", num(plant_mismatch_.added_mass)},
                          {"damping", num(plant_mismatch_.damping)},
                          {"inertia", num(plant_mismatch_.inertia)}};

@@ -52,6 +52,7 @@
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
+#include "auv_docking/sim/metrics_json.h"
 #include "auv_docking/mpc/scenario.h"
 #include "tool_util.h"
 
@@ -702,16 +703,7 @@ int main(int argc, char** argv) {
       c["status_counts"] = counts;
       c["thrust_bound_violations"] = r.thrust_bound_violations;
       c["nan_commands"] = r.nan_commands;
-      c["fov_violation_samples"] = m.fov_exit_samples_either;
-      c["fov_samples_before_docking"] = m.pre_docking_samples;
-      c["fov_exit_samples_auv_camera"] = m.fov_exit_samples_auv_camera;
-      c["fov_exit_share_auv_camera"] = jnum(m.fov_exit_share_auv_camera);
-      c["fov_exit_samples_ds_camera"] = m.fov_exit_samples_ds_camera;
-      c["fov_exit_share_ds_camera"] = jnum(m.fov_exit_share_ds_camera);
-      c["fov_worst_excess_deg_auv_camera"] = jnum(kDeg * m.fov_worst_excess_auv_camera);
-      c["fov_worst_excess_deg_ds_camera"] = jnum(kDeg * m.fov_worst_excess_ds_camera);
-      c["peak_roll_deg"] = jnum(kDeg * m.peak_roll);
-      c["peak_pitch_deg"] = jnum(kDeg * m.peak_pitch);
+      addGroundTruthJson(c, m);
       c["plant_mismatch"] = {{"added_mass", row.plant.added_mass},
                              {"damping", row.plant.damping},
                              {"inertia", row.plant.inertia}};

@@ -52,6 +52,7 @@
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
+#include "auv_docking/sim/metrics_json.h"
 #include "auv_docking/mpc/scenario.h"
 #include "tool_util.h"
 
@@ -288,16 +289,7 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   j["cpu_ms_p99"] = jnum(quantile(r.call_cpu_ms, 0.99));
   j["cpu_ms_max"] = jnum(maxOf(r.call_cpu_ms));
   // Ground truth before the first docking (model/docking_metrics.h).
-  j["fov_violation_samples"] = m.fov_exit_samples_either;
-  j["fov_samples_before_docking"] = m.pre_docking_samples;
-  j["fov_exit_samples_auv_camera"] = m.fov_exit_samples_auv_camera;
-  j["fov_exit_share_auv_camera"] = jnum(m.fov_exit_share_auv_camera);
-  j["fov_exit_samples_ds_camera"] = m.fov_exit_samples_ds_camera;
-  j["fov_exit_share_ds_camera"] = jnum(m.fov_exit_share_ds_camera);
-  j["fov_worst_excess_deg_auv_camera"] = jnum(kDeg * m.fov_worst_excess_auv_camera);
-  j["fov_worst_excess_deg_ds_camera"] = jnum(kDeg * m.fov_worst_excess_ds_camera);
-  j["peak_roll_deg"] = jnum(kDeg * m.peak_roll);
-  j["peak_pitch_deg"] = jnum(kDeg * m.peak_pitch);
+  addGroundTruthJson(j, m);
   j["physical_docking"] =
       x.profile.physical_docking ? Json::parse(contactReportJson(r.contact)) : Json(nullptr);
   j["wall_time_s"] = jnum(x.wall_s);
