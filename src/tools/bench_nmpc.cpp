@@ -38,15 +38,15 @@
 #include "auv_docking/config/command_line.h"
 #include "auv_docking/config/mpc_settings_loader.h"
 #include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/kkt/ipopt_ldl.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/statistics.h"
 #include "auv_docking/mpc/docking_nlp.h"
+#include "auv_docking/mpc/ipopt_clock.h"
 #include "auv_docking/mpc/model_plant.h"
 #include "auv_docking/mpc/mpc_controller.h"
-#include "auv_docking/mpc/ipopt_clock.h"
-#include "auv_docking/kkt/ipopt_ldl.h"
 #include "auv_docking/mpc/mpc_settings.h"
 
 using namespace auv_docking;

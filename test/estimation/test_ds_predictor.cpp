@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "auv_docking/common/config_error.h"
+#include "auv_docking/estimation/ds_predictor.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/fossen_model.h"
 #include "auv_docking/model/kinematics.h"
-#include "auv_docking/estimation/ds_predictor.h"
 
 namespace auv_docking {
 namespace {

@@ -12,8 +12,8 @@
 
 #include "auv_docking/config/mpc_settings_loader.h"
 #include "auv_docking/config/vehicle_config.h"
-#include "auv_docking/model/docking.h"
 #include "auv_docking/kkt/ipopt_ldl.h"
+#include "auv_docking/model/docking.h"
 #include "auv_docking/mpc/model_plant.h"
 #include "auv_docking/mpc/mpc_controller.h"
 #include "auv_docking/mpc/mpc_settings.h"
