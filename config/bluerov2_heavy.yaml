@@ -89,7 +89,8 @@ vehicle:
       # Inner radius at the mouth [m]. In (throat_radius, 1].
       mouth_radius: 0.12
       # Inner radius at the throat [m]: the probe's clearance is throat_radius − probe_radius.
-      throat_radius: 0.025
+      # With the cone, it sets the probe's play at the seat, which latch.radius must exceed.
+      throat_radius: 0.02
       # Axial length from the throat to the mouth [m]. In (0, 2].
       length: 0.15
       # Wall thickness [m]. In (0, 0.2].
@@ -115,7 +116,8 @@ vehicle:
     # The latch at the throat: a fixed joint locks the vehicles when the probe tip (the AUV
     # connector) enters the latch sphere around the DS connector slowly enough and aligned.
     latch:
-      # Radius of the latch sphere [m]. In (0, 1].
+      # Radius of the latch sphere [m]. In (0, 1], above the probe's play at the seat (how far off
+      # the axis a seated probe tip can rest: docs/physical_docking.md#latch).
       radius: 0.015
       # Largest relative speed of the connectors at which the latch catches [m/s]; a faster
       # entry trips past it (no latch until the tip has left the sphere). In (0, 10].

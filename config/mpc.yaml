@@ -68,6 +68,28 @@ mpc:
     # approximates, stay inside the real pyramids (measured on the ground truth:
     # results/evaluation.md).
     fov_margin_deg: 1.0
+    # Approach corridor (docs/physical_docking.md#approach-corridor): the AUV connector, the
+    # probe's tip, inside a round region on the DS funnel's axis at every step, soft or hard with
+    # the FOV rows, so that the probe reaches the funnel's mouth inside its rim. Its radius is
+    # throat_radius at the throat, (mouth_radius - probe_radius - margin) at the mouth, and grows
+    # with the square of the distance along the axis.
+    approach_corridor:
+      enabled: true
+      # Radius at the throat [m], in [1e-4, 1], below the radius at the mouth. Wider than the
+      # funnel's throat: the funnel's wall guides the last centimetres, and the MPC sees the
+      # connector's offset only as well as the odometry gives it.
+      throat_radius: 0.04
+      # Clearance inside the funnel's rim at the mouth [m], in [0, 1].
+      margin: 0.01
+      # Closing speed of the connector along the funnel axis allowed at the throat [m/s], in
+      # [0.001, 10]; below the latch speed (vehicle collision.latch.speed), so that the probe is
+      # slow enough to latch when it arrives.
+      throat_speed: 0.15
+      # Growth of the allowed closing speed with the distance along the axis [1/s], in [0, 100]:
+      # v_allowed = throat_speed + speed_gain * distance.
+      speed_gain: 1.0
+      # L1 penalty of the corridor rows' slacks in soft mode (per metre and per m/s), > 0.
+      penalty: 1000.0
 
   # DS motion prediction (3.2)-(3.3), docs/ocp.md#pipeline step 3.
   prediction:

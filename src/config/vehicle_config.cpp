@@ -149,7 +149,15 @@ CollisionConfig parseCollision(YamlMap map, const DockingGeometry& docking) {
                                e.what());
   }
   c.contact = parseContact(map.getMap("contact"));
-  c.latch = parseLatch(map.getMap("latch"));
+  {
+    YamlMap latch_map = map.getMap("latch");
+    c.latch = parseLatch(latch_map);
+    const double play = probePlayAtSeat(g);
+    if (!(c.latch.radius > play))
+      latch_map.fail("radius", "must exceed the probe's play at the seat (" + formatNumber(play) +
+                                   " m from receptacle and probe_radius), or a seated probe off the "
+                                   "axis never latches, got " + formatNumber(c.latch.radius));
+  }
   map.finish();
   return c;
 }

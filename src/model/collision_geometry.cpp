@@ -71,6 +71,12 @@ double funnelRadiusAt(const ReceptacleGeometry& r, double s) {
   return r.throat_radius + (r.mouth_radius - r.throat_radius) * s / r.length;
 }
 
+double probePlayAtSeat(const CollisionGeometry& g) {
+  const ReceptacleGeometry& r = g.receptacle;
+  const double half_angle = std::atan2(r.mouth_radius - r.throat_radius, r.length);
+  return funnelRadiusAt(r, g.probe_radius) - g.probe_radius / std::cos(half_angle);
+}
+
 std::vector<BoxShape> receptacleBoxes(const CollisionGeometry& g, const Vec3& p_dc_in_ds) {
   const ReceptacleGeometry& r = g.receptacle;
   const FunnelAxis axis = funnelAxis(g, p_dc_in_ds);
@@ -93,12 +99,15 @@ std::vector<BoxShape> receptacleBoxes(const CollisionGeometry& g, const Vec3& p_
     const Vec3 d = cg * n + sg * e_r;                        // along the generator
     const Vec3 m = -sg * n + cg * e_r;                       // outward normal of the cone wall
     const Vec3 mid = axis.throat + 0.5 * r.length * n + 0.5 * (r.throat_radius + r.mouth_radius) * e_r;
+    // The stave's end faces are normal to the generator: at the mouth, its outer edge would stop
+    // short of the mouth's plane by wall_thickness·tan(half angle), so it runs on by that much.
+    const double run_on = r.wall_thickness * sg / cg;
     BoxShape b;
-    b.center = mid + 0.5 * r.wall_thickness * m;
+    b.center = mid + 0.5 * r.wall_thickness * m + 0.5 * run_on * d;
     b.R.col(0) = d;
     b.R.col(1) = m.cross(d);  // tangential, so that (d, ·, m) is right-handed
     b.R.col(2) = m;
-    b.size = Vec3(slant, width, r.wall_thickness);
+    b.size = Vec3(slant + run_on, width, r.wall_thickness);
     boxes.push_back(b);
   }
   // The seat: from the hull face to the throat, its front face at the DS connector.

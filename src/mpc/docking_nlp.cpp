@@ -7,6 +7,7 @@
 #include <IpIpoptCalculatedQuantities.hpp>
 #include <IpIpoptData.hpp>
 #include <IpTimingStatistics.hpp>
+
 #include <stdexcept>
 #include <string>
 
@@ -57,11 +58,13 @@ std::vector<std::pair<int, int>> maskToList(const Mask<R, C>& mask, bool lower_o
 }  // namespace
 
 DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
-                       const CameraParams& auv_camera)
+                       const CameraParams& auv_camera, const ApproachCorridor& corridor,
+                       const Vec3& corridor_point)
     : ph_(settings.horizon),
       ch_(settings.control_horizon),
       ds_fov_(settings.ds_fov),
       auv_fov_(settings.auv_fov),
+      corridor_(settings.approach_corridor.enabled),
       soft_(settings.soft),
       exact_hessian_(settings.hessian == HessianMode::kExact),
       held_copies_(settings.held_input_copies && settings.control_horizon < settings.horizon),
@@ -73,7 +76,10 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
       u_min_(model.params().thrust_min),
       u_max_(model.params().thrust_max),
       model_(model, settings.dt, settings.integrator),
-      auv_pyramid_body_(fovPyramidInBody(auv_camera)) {
+      auv_pyramid_body_(fovPyramidInBody(auv_camera)),
+      corridor_geometry_(corridor),
+      corridor_point_(corridor_point),
+      rho_corridor_(settings.approach_corridor.penalty) {
   tol_ = settings.tol;
   if (ph_ < 1 || ch_ < 1 || ch_ > ph_) {
     throw std::invalid_argument("DockingNlp: need 1 <= control_horizon <= horizon, got ch = " +
@@ -81,9 +87,9 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
   }
   n_u_ = kNu * (held_copies_ ? ph_ : ch_);
   n_x_ = kNx * ph_;
-  n_s_ = soft_ ? fovRowsPerStep() * ph_ : 0;
+  n_s_ = slacksPerStep() * ph_;
   n_ = n_u_ + n_x_ + n_s_;
-  rows_per_step_ = kNx + fovRowsPerStep();
+  rows_per_step_ = kNx + inequalityRowsPerStep();
   m_ = rows_per_step_ * ph_ + (held_copies_ ? kNu * (ph_ - ch_) : 0);
 
   refs_.assign(ph_, Vec12::Zero());
@@ -91,6 +97,9 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
   ds_normals_.assign(ph_, std::array<Vec3, 4>{Vec3::UnitX(), Vec3::UnitX(), Vec3::UnitX(),
                                               Vec3::UnitX()});
   q_.assign(ph_, Vec3::Zero());
+  corridor_throat_.assign(ph_, Vec3::Zero());
+  corridor_throat_velocity_.assign(ph_, Vec3::Zero());
+  corridor_rotation_.assign(ph_, Mat3::Identity());
   guess_z_.assign(n_, 0.0);
   guess_lambda_.assign(m_, 0.0);
   guess_zl_.assign(n_, 0.0);
@@ -120,6 +129,10 @@ void DockingNlp::buildStructure() {
   Mask<8, 8> m_huu = Mask<8, 8>::Zero();
   Mask<4, 6> m_fj = Mask<4, 6>::Zero();
   Mask<6, 6> m_fh = Mask<6, 6>::Zero();
+  Mask<1, 6> m_cj = Mask<1, 6>::Zero();
+  Mask<1, 12> m_sj = Mask<1, 12>::Zero();
+  Mask<12, 12> m_sh = Mask<12, 12>::Zero();
+  Mask<6, 6> m_ch = Mask<6, 6>::Zero();
   for (int trial = 0; trial < 4; ++trial) {
     Vec12 x, lam;
     Vec8 u;
@@ -153,6 +166,27 @@ void DockingNlp::buildStructure() {
     fovConstraintOnObserver(p, rpy, q, auv_pyramid_body_, nullptr, &dh, &mu, &H);
     markNonzeros(m_fj, dh, false);
     markNonzeros(m_fh, H, true);
+
+    Vec3 throat, ds_rpy;
+    random(throat, 2.0);
+    random(ds_rpy, 0.8);
+    Vec3 point = corridor_point_;
+    if (point.isZero()) random(point, 0.5);  // the structure of a general point
+    Eigen::Matrix<double, 1, 6> dg;
+    const double mu_c = 1.0 + uni(rng);
+    H.setZero();
+    corridorConstraintOnBodyPoint(corridor_geometry_, throat, rotation(ds_rpy), p, rpy, point,
+                                  nullptr, &dg, &mu_c, &H);
+    markNonzeros(m_cj, dg, false);
+    markNonzeros(m_ch, H, true);
+    Vec3 throat_velocity;
+    random(throat_velocity, 0.5);
+    Eigen::Matrix<double, 1, 12> dgs;
+    Mat12 Hs;
+    closingSpeedConstraintOnBodyPoint(corridor_geometry_, throat, throat_velocity, rotation(ds_rpy),
+                                      x, point, nullptr, &dgs, &mu_c, &Hs);
+    markNonzeros(m_sj, dgs, false);
+    markNonzeros(m_sh, Hs, true);
   }
   m_ax.diagonal().setConstant(1);
   pat_ax_ = maskToList(m_ax, false);
@@ -162,6 +196,8 @@ void DockingNlp::buildStructure() {
   pat_huu_ = maskToList(m_huu, true);
   pat_fov_jac_ = maskToList(m_fj, false);
   pat_fov_hess_ = maskToList(m_fh, true);
+  pat_cor_jac_ = maskToList(m_cj, false);
+  pat_spd_jac_ = maskToList(m_sj, false);
 
   // ---- Jacobian of the constraints, step by step (rows of step i, see rowIndex) ----
   jac_rows_.clear();
@@ -169,6 +205,7 @@ void DockingNlp::buildStructure() {
   jac_dyn_off_.assign(ph_, 0);
   jac_ds_off_.assign(ph_, 0);
   jac_auv_off_.assign(ph_, 0);
+  jac_cor_off_.assign(ph_, 0);
   auto push = [&](int r, int c) {
     jac_rows_.push_back(r);
     jac_cols_.push_back(c);
@@ -181,7 +218,7 @@ void DockingNlp::buildStructure() {
       for (const auto& rc : pat_ax_) push(row + rc.first, xIndex(i - 1) + rc.second);  // −∂Φ/∂x
     }
     for (const auto& rc : pat_bu_) push(row + rc.first, uIndex(i - 1) + rc.second);  // −∂Φ/∂u
-    int slack = soft_ ? slackIndex(i) : -1;
+    int slack = slackIndex(i);
     if (ds_fov_) {
       jac_ds_off_[i - 1] = static_cast<int>(jac_rows_.size());
       for (int k = 0; k < 4; ++k) {
@@ -198,6 +235,14 @@ void DockingNlp::buildStructure() {
         }
         if (soft_) push(auvFovRow(i) + k, slack + k);  // −1
       }
+      if (soft_) slack += 4;
+    }
+    if (corridor_) {
+      jac_cor_off_[i - 1] = static_cast<int>(jac_rows_.size());
+      for (const auto& rc : pat_cor_jac_) push(corridorRow(i), xIndex(i) + rc.second);  // ∂g/∂(p,Θ)
+      push(corridorRow(i), slack);  // −1
+      for (const auto& rc : pat_spd_jac_) push(corridorRow(i) + 1, xIndex(i) + rc.second);  // ∂g/∂x
+      push(corridorRow(i) + 1, slack + 1);  // −1
     }
   }
 
@@ -235,11 +280,16 @@ void DockingNlp::buildStructure() {
     }
   }
   for (int i = 1; i <= ph_; ++i) {
-    // x_i: cost diagonal (2Q, 2Q_t) ∪ −λᵀ∂²Φ/∂x² of the step leaving x_i ∪ AUV-FOV on (p, Θ)
+    // x_i: cost diagonal (2Q, 2Q_t) ∪ −λᵀ∂²Φ/∂x² of the step leaving x_i ∪ AUV-FOV and corridor
+    // on (p, Θ)
     Mask<12, 12> m = Mask<12, 12>::Zero();
     m.diagonal().setConstant(1);
     if (i < ph_) m = m.cwiseMax(m_hxx);
     if (auv_fov_) m.topLeftCorner<6, 6>() = m.topLeftCorner<6, 6>().cwiseMax(m_fh);
+    if (corridor_) {
+      m.topLeftCorner<6, 6>() = m.topLeftCorner<6, 6>().cwiseMax(m_ch);
+      m = m.cwiseMax(m_sh);
+    }
     for (const auto& rc : maskToList(m, true)) hpush(hess_x_[i - 1], xIndex(i), xIndex(i), rc.first, rc.second);
     if (i < ph_) {
       // (x_i, u_{k(i)}): −λᵀ∂²Φ/∂x∂u (RK4); x indices exceed u indices, so this is lower
@@ -251,6 +301,13 @@ void DockingNlp::buildStructure() {
 void DockingNlp::setDsPyramid(int i, const FovPyramid& pyramid) {
   ds_apex_[i - 1] = pyramid.apex;
   ds_normals_[i - 1] = pyramid.normals;
+}
+
+void DockingNlp::setCorridor(int i, const Vec3& throat_world, const Vec3& throat_velocity_world,
+                             const Mat3& ds_rotation) {
+  corridor_throat_[i - 1] = throat_world;
+  corridor_throat_velocity_[i - 1] = throat_velocity_world;
+  corridor_rotation_[i - 1] = ds_rotation;
 }
 
 void DockingNlp::setDeadline(std::chrono::steady_clock::time_point deadline, bool enabled) {
@@ -280,10 +337,10 @@ void DockingNlp::setPrimalGuess(const Eigen::MatrixXd& u, const Eigen::MatrixXd&
     // Slacks start at the rows' violation of the primal guess (0 when the guess is inside).
     std::fill(guess_z_.begin() + n_u_ + n_x_, guess_z_.end(), 0.0);
     std::vector<double> g(m_, 0.0);
-    computeFovRowValues(guess_z_.data(), g.data());
+    computeInequalityRowValues(guess_z_.data(), g.data());
     for (int i = 1; i <= ph_; ++i) {
-      for (int j = 0; j < fovRowsPerStep(); ++j) {
-        guess_z_[slackIndex(i) + j] = std::max(0.0, g[dsFovRow(i) + j]);
+      for (int j = 0; j < slacksPerStep(); ++j) {
+        guess_z_[slackIndex(i) + j] = std::max(0.0, g[firstSlackedRow(i) + j]);
       }
     }
   }
@@ -301,9 +358,9 @@ void DockingNlp::setDualGuess(const std::vector<double>& lambda, const std::vect
   dual_guess_valid_ = true;
 }
 
-void DockingNlp::computeFovRowValues(const double* z, double* g) const {
-  // FOV rows without their slacks: DS FOV n_{k,i}·(p_i − a_i) (4.9, linear in p), AUV FOV
-  // n_kᵇ·(R(Θ_i)ᵀ(q_i − p_i) − c) (4.8)-(4.9).
+void DockingNlp::computeInequalityRowValues(const double* z, double* g) const {
+  // Inequality rows without their slacks: DS FOV n_{k,i}·(p_i − a_i) (4.9, linear in p), AUV FOV
+  // n_kᵇ·(R(Θ_i)ᵀ(q_i − p_i) − c) (4.8)-(4.9), the corridor row g of approach_corridor.h.
   for (int i = 1; i <= ph_; ++i) {
     const Eigen::Map<const Vec12> x(z + xIndex(i));
     const Vec3 p = x.segment<3>(idx::kPos);
@@ -317,7 +374,41 @@ void DockingNlp::computeFovRowValues(const double* z, double* g) const {
                               nullptr, nullptr, nullptr);
       for (int k = 0; k < 4; ++k) g[auvFovRow(i) + k] = h(k);
     }
+    if (corridor_) {
+      corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
+                                    corridor_rotation_[i - 1], p, x.segment<3>(idx::kAtt),
+                                    corridor_point_, &g[corridorRow(i)], nullptr, nullptr, nullptr);
+      closingSpeedConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
+                                        corridor_throat_velocity_[i - 1], corridor_rotation_[i - 1],
+                                        x, corridor_point_, &g[corridorRow(i) + 1], nullptr, nullptr,
+                                        nullptr);
+    }
   }
+}
+
+Mat12 DockingNlp::inequalityHessian(const double* z, const double* lambda, int s) const {
+  Mat12 H = Mat12::Zero();
+  const Eigen::Map<const Vec12> xs(z + xIndex(s));
+  Mat6 Hf;
+  if (auv_fov_) {
+    const Eigen::Vector4d mu(lambda + auvFovRow(s));
+    fovConstraintOnObserver(xs.segment<3>(idx::kPos), xs.segment<3>(idx::kAtt), q_[s - 1],
+                            auv_pyramid_body_, nullptr, nullptr, &mu, &Hf);
+    H.topLeftCorner<6, 6>() += Hf;
+  }
+  if (corridor_) {
+    corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[s - 1], corridor_rotation_[s - 1],
+                                  xs.segment<3>(idx::kPos), xs.segment<3>(idx::kAtt), corridor_point_,
+                                  nullptr, nullptr, lambda + corridorRow(s), &Hf);
+    H.topLeftCorner<6, 6>() += Hf;
+    Mat12 Hs;
+    closingSpeedConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[s - 1],
+                                      corridor_throat_velocity_[s - 1], corridor_rotation_[s - 1],
+                                      xs, corridor_point_, nullptr, nullptr,
+                                      lambda + corridorRow(s) + 1, &Hs);
+    H += Hs;
+  }
+  return H;
 }
 
 double DockingNlp::costDirect(const double* z) const {
@@ -336,7 +427,7 @@ double DockingNlp::costDirect(const double* z) const {
     for (int a = 0; a < kNu; ++a) J += s_w_(a) * d(a) * d(a);
   }
   for (int i = 0; i <= ph_ - 1; ++i) J += eps_ * inputOf(z, i).squaredNorm();  // ε Σ uᵀu
-  for (int j = 0; j < n_s_; ++j) J += rho_ * z[n_u_ + n_x_ + j];                // ρ Σ s
+  for (int j = 0; j < n_s_; ++j) J += slackWeight(j) * z[n_u_ + n_x_ + j];     // ρ Σ s
   return J;
 }
 
@@ -374,9 +465,9 @@ bool DockingNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Numb
       g_l[rowIndex(i) + r] = 0.0;
       g_u[rowIndex(i) + r] = 0.0;
     }
-    for (int j = 0; j < fovRowsPerStep(); ++j) {  // FOV rows ≤ 0
-      g_l[dsFovRow(i) + j] = -kInf;
-      g_u[dsFovRow(i) + j] = 0.0;
+    for (int j = 0; j < inequalityRowsPerStep(); ++j) {  // FOV and corridor rows ≤ 0
+      g_l[inequalityRow(i) + j] = -kInf;
+      g_u[inequalityRow(i) + j] = 0.0;
     }
   }
   for (int j = rows_per_step_ * ph_; j < m_; ++j) {  // held copies u_k − u_{k−1} = 0
@@ -395,6 +486,7 @@ bool DockingNlp::get_constraints_linearity(Ipopt::Index m, LinearityType* const_
     if (auv_fov_) {
       for (int k = 0; k < 4; ++k) const_types[auvFovRow(i) + k] = NON_LINEAR;
     }
+    if (corridor_) const_types[corridorRow(i)] = const_types[corridorRow(i) + 1] = NON_LINEAR;
   }
   for (int j = rows_per_step_ * ph_; j < m_; ++j) const_types[j] = LINEAR;
   return true;
@@ -436,7 +528,7 @@ bool DockingNlp::eval_f(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
   for (int b = 0; b < numInputBlocks(); ++b) {  // ε Σ_{i<ph} uᵢᵀuᵢ
     J += eps_ * inputCount(b) * Eigen::Map<const Vec8>(z + kNu * b).squaredNorm();
   }
-  for (int j = n_u_ + n_x_; j < n_; ++j) J += rho_ * z[j];  // ρ Σ s
+  for (int j = 0; j < n_s_; ++j) J += slackWeight(j) * z[n_u_ + n_x_ + j];  // ρ Σ s
   obj_value = J;
   return true;
 }
@@ -460,7 +552,7 @@ bool DockingNlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
     if (i == ph_) g += 2.0 * qt_w_.cwiseProduct(e);
     grad.segment<kNx>(xIndex(i)) = g;
   }
-  for (int j = n_u_ + n_x_; j < n_; ++j) grad_f[j] = rho_;
+  for (int j = 0; j < n_s_; ++j) grad_f[n_u_ + n_x_ + j] = slackWeight(j);
   return true;
 }
 
@@ -474,11 +566,11 @@ bool DockingNlp::eval_g(Ipopt::Index n, const Ipopt::Number* z, bool new_x, Ipop
     Eigen::Map<Vec12>(g + rowIndex(i)) =
         Eigen::Map<const Vec12>(z + xIndex(i)) - model_.step(x_prev, u);
   }
-  if (fovRowsPerStep() > 0) {
-    computeFovRowValues(z, g);
-    if (soft_) {
+  if (inequalityRowsPerStep() > 0) {
+    computeInequalityRowValues(z, g);
+    if (slacksPerStep() > 0) {
       for (int i = 1; i <= ph_; ++i) {
-        for (int j = 0; j < fovRowsPerStep(); ++j) g[dsFovRow(i) + j] -= z[slackIndex(i) + j];
+        for (int j = 0; j < slacksPerStep(); ++j) g[firstSlackedRow(i) + j] -= z[slackIndex(i) + j];
       }
     }
   }
@@ -533,6 +625,23 @@ bool DockingNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* z, bool new_x, 
         if (soft_) values[k++] = -1.0;  // row auvFovRow(i)+r, col slack
       }
     }
+    if (corridor_) {
+      const Eigen::Map<const Vec12> x(z + xIndex(i));
+      Eigen::Matrix<double, 1, 6> dg;
+      corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
+                                    corridor_rotation_[i - 1], x.segment<3>(idx::kPos),
+                                    x.segment<3>(idx::kAtt), corridor_point_, nullptr, &dg,
+                                    nullptr, nullptr);
+      k = jac_cor_off_[i - 1];
+      for (const auto& rc : pat_cor_jac_) values[k++] = dg(0, rc.second);  // row corridorRow(i), col (p,Θ)_i+c
+      values[k++] = -1.0;  // row corridorRow(i), col slack
+      Eigen::Matrix<double, 1, 12> dgs;
+      closingSpeedConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
+                                        corridor_throat_velocity_[i - 1], corridor_rotation_[i - 1],
+                                        x, corridor_point_, nullptr, &dgs, nullptr, nullptr);
+      for (const auto& rc : pat_spd_jac_) values[k++] = dgs(0, rc.second);  // row corridorRow(i)+1, col x_i+c
+      values[k++] = -1.0;  // row corridorRow(i)+1, col slack
+    }
   }
   if (held_copies_) {
     int k = jac_held_off_;
@@ -579,34 +688,20 @@ bool DockingNlp::eval_h(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
     model_.hessianContracted(x_prev, u, lam, &Hxx, &Hxu, &Huu);
     hu_acc_[uIndex(i - 1) / kNu] -= Huu;
     if (i >= 2) {
-      // x_{i−1} block: cost + this step's −Hxx + AUV FOV at step i−1
+      // x_{i−1} block: cost + this step's −Hxx + AUV FOV and corridor at step i−1
       const int s = i - 1;
       HX = -Hxx;
       HX.diagonal() += obj_factor * 2.0 * q_w_;
-      if (auv_fov_) {
-        const Eigen::Map<const Vec12> xs(z + xIndex(s));
-        const Eigen::Vector4d mu(lambda + auvFovRow(s));
-        Mat6 Hf;
-        fovConstraintOnObserver(xs.segment<3>(idx::kPos), xs.segment<3>(idx::kAtt), q_[s - 1],
-                                auv_pyramid_body_, nullptr, nullptr, &mu, &Hf);
-        HX.topLeftCorner<6, 6>() += Hf;
-      }
+      if (auv_fov_ || corridor_) HX += inequalityHessian(z, lambda, s);
       for (const Entry& e : hess_x_[s - 1]) values[e.k] = HX(e.r, e.c);  // row x_s+r, col x_s+c
       for (const Entry& e : hess_xu_[s - 1]) values[e.k] = -Hxu(e.r, e.c);  // row x_s+r, col u+c
     }
   }
   {
-    // x_ph block: cost (stage + terminal) + AUV FOV at step ph
+    // x_ph block: cost (stage + terminal) + AUV FOV and corridor at step ph
     HX.setZero();
     HX.diagonal() = obj_factor * 2.0 * (q_w_ + qt_w_);
-    if (auv_fov_) {
-      const Eigen::Map<const Vec12> xs(z + xIndex(ph_));
-      const Eigen::Vector4d mu(lambda + auvFovRow(ph_));
-      Mat6 Hf;
-      fovConstraintOnObserver(xs.segment<3>(idx::kPos), xs.segment<3>(idx::kAtt), q_[ph_ - 1],
-                              auv_pyramid_body_, nullptr, nullptr, &mu, &Hf);
-      HX.topLeftCorner<6, 6>() += Hf;
-    }
+    if (auv_fov_ || corridor_) HX += inequalityHessian(z, lambda, ph_);
     for (const Entry& e : hess_x_[ph_ - 1]) values[e.k] = HX(e.r, e.c);  // row x_ph+r, col x_ph+c
   }
   for (int k = 0; k < numInputBlocks(); ++k) {

@@ -33,13 +33,13 @@ double maxDynamicsResidual(const DockingNlp& nlp, const std::vector<double>& g) 
   return r;
 }
 
-/** Largest violation of a FOV row (rows ≤ 0; in soft mode they include the slack; infinite if
- *  a row value is not finite). */
-double maxFovRowViolation(const DockingNlp& nlp, const std::vector<double>& g) {
+/** Largest violation of an inequality row (FOV and corridor rows ≤ 0; in soft mode they include
+ *  the slack; infinite if a row value is not finite). */
+double maxInequalityRowViolation(const DockingNlp& nlp, const std::vector<double>& g) {
   double r = 0.0;
   for (int i = 1; i <= nlp.horizon(); ++i) {
-    for (int j = 0; j < nlp.fovRowsPerStep(); ++j) {
-      const double v = g[nlp.dsFovRow(i) + j];
+    for (int j = 0; j < nlp.inequalityRowsPerStep(); ++j) {
+      const double v = g[nlp.inequalityRow(i) + j];
       r = std::isfinite(v) ? std::max(r, v) : std::numeric_limits<double>::infinity();
     }
   }
@@ -88,7 +88,17 @@ struct MpcController::Impl {
     }
     ph = settings.horizon;
     ch = settings.control_horizon;
-    nlp = new DockingNlp(settings, auv_model, mpcCamera(auv.camera, settings));
+    if (settings.approach_corridor.enabled) {
+      try {
+        corridor = makeApproachCorridor(settings.approach_corridor, ds.docking,
+                                        ds.collision.geometry.receptacle,
+                                        auv.collision.geometry.probe_radius);
+      } catch (const std::invalid_argument& e) {
+        throw ConfigError(std::string("mpc.constraints.") + e.what());
+      }
+    }
+    nlp = new DockingNlp(settings, auv_model, mpcCamera(auv.camera, settings), corridor,
+                         auv.docking.auv_connector_in_auv.p);
     app = IpoptApplicationFactory();
     configureIpopt();
     guess_u = Eigen::MatrixXd::Zero(kNu, ch);
@@ -180,8 +190,8 @@ struct MpcController::Impl {
       std::copy_n(sol.z_l.begin() + nlp->uIndex(from), kNu, z_l.begin() + nlp->uIndex(k));
       std::copy_n(sol.z_u.begin() + nlp->uIndex(from), kNu, z_u.begin() + nlp->uIndex(k));
     }
-    if (nlp->soft()) {
-      const int ns = nlp->fovRowsPerStep();
+    if (nlp->slacksPerStep() > 0) {
+      const int ns = nlp->slacksPerStep();
       for (int i = 1; i <= ph; ++i) {
         const int from = std::min(i + 1, ph);
         std::copy_n(sol.z_l.begin() + nlp->slackIndex(from), ns, z_l.begin() + nlp->slackIndex(i));
@@ -200,6 +210,7 @@ struct MpcController::Impl {
   MpcModel auv_model, ds_model;
   DiscreteModel step_model;
   Pose dp_in_ds;
+  ApproachCorridor corridor;  ///< the approach corridor (when enabled)
   std::unique_ptr<DsPredictor> predictor;
   std::unique_ptr<WrenchEstimator> wrench_estimator;  ///< τ̂ (offset-free), null when off
   Vec8 last_command = Vec8::Zero();                   ///< the command returned last period
@@ -260,6 +271,13 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
     nlp->setReference(i, res.reference.col(i - 1));
     nlp->setDsPyramid(i, fovPyramid(poseOf(x_ds_i), mpcCamera(ds.camera, settings)));  // (4.8) at the predicted pose
     nlp->setDsPosition(i, x_ds_i.segment<3>(idx::kPos));
+    if (settings.approach_corridor.enabled) {
+      const Pose ds_i = poseOf(x_ds_i);
+      const Mat3 R_ds = ds_i.R();
+      const Vec3 throat_velocity =
+          R_ds * (x_ds_i.segment<3>(idx::kLin) + x_ds_i.segment<3>(idx::kAng).cross(corridor.throat_in_ds));
+      nlp->setCorridor(i, ds_i.p + R_ds * corridor.throat_in_ds, throat_velocity, R_ds);
+    }
   }
   // The states of the MPC model from the measured x_0 under the inputs u (held after ch).
   auto rollout = [&](const Eigen::MatrixXd& u) {
@@ -372,7 +390,7 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   const bool usable =
       finite && (converged || (res.status == SolveStatus::kBudgetHit &&
                                maxDynamicsResidual(*nlp, sol.g) < 1e-3 &&
-                               maxFovRowViolation(*nlp, sol.g) < 1e-3));
+                               maxInequalityRowViolation(*nlp, sol.g) < 1e-3));
 
   Eigen::MatrixXd u_sol(kNu, ch), x_sol(kNx, ph);
   if (usable) {

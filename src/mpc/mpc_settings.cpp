@@ -86,6 +86,15 @@ void validateMpcSettings(const MpcSettings& s) {
   if (!(s.fov_margin >= 0.0) || !std::isfinite(s.fov_margin))
     fail("constraints.fov_margin_deg: must be finite and >= 0, got " +
          formatNumber(s.fov_margin * 180.0 / M_PI));
+  if (!(s.approach_corridor.throat_radius > 0.0) || !std::isfinite(s.approach_corridor.throat_radius))
+    fail("constraints.approach_corridor.throat_radius: must be finite and > 0, got " +
+         formatNumber(s.approach_corridor.throat_radius));
+  if (!(s.approach_corridor.penalty > 0.0) || !std::isfinite(s.approach_corridor.penalty))
+    fail("constraints.approach_corridor.penalty: must be finite and > 0, got " +
+         formatNumber(s.approach_corridor.penalty));
+  if (!(s.approach_corridor.margin >= 0.0) || !std::isfinite(s.approach_corridor.margin))
+    fail("constraints.approach_corridor.margin: must be finite and >= 0, got " +
+         formatNumber(s.approach_corridor.margin));
   if (!(s.soft_penalty > 0.0) || !std::isfinite(s.soft_penalty))
     fail("constraints.soft_penalty: must be finite and > 0, got " + formatNumber(s.soft_penalty));
   if (s.mu_strategy != "monotone" && s.mu_strategy != "adaptive")
@@ -146,6 +155,16 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.soft = c.getBool("soft");
     s.soft_penalty = c.getDouble("soft_penalty", 1e-9, 1e12);
     s.fov_margin = c.getDouble("fov_margin_deg", 0.0, 20.0) * M_PI / 180.0;
+    {  // docs/physical_docking.md#approach-corridor
+      YamlMap a = c.getMap("approach_corridor");
+      s.approach_corridor.enabled = a.getBool("enabled");
+      s.approach_corridor.throat_radius = a.getDouble("throat_radius", 1e-4, 1.0);
+      s.approach_corridor.margin = a.getDouble("margin", 0.0, 1.0);
+      s.approach_corridor.penalty = a.getDouble("penalty", 1e-9, 1e12);
+      s.approach_corridor.throat_speed = a.getDouble("throat_speed", 1e-3, 10.0);
+      s.approach_corridor.speed_gain = a.getDouble("speed_gain", 0.0, 100.0);
+      a.finish();
+    }
     c.finish();
   }
   {  // (3.2)-(3.3), docs/ocp.md#pipeline step 3

@@ -295,7 +295,9 @@ bool SimulatorNode::waitForAnswer(const ros::Time& stamp, double timeout_s) {
 
 bool SimulatorNode::finished() {
   const double t = stampOf(period_index_).toSec();
-  if (recorder_->settled()) {
+  // With physical docking a run is complete once latched and settled: a probe that bounced off
+  // may come back and latch before the timeout.
+  if (recorder_->settled() && (!scenario_.physical_docking || sim_->contactReport().latched)) {
     end_reason_ = "settled";
     return true;
   }

@@ -137,7 +137,13 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     return true;
   };
 
-  auto settled = [&]() { return metrics.settled(); };
+  // Complete once docked and settled; with physical docking also latched (a probe that bounced
+  // off may come back and latch before the timeout).
+  const bool physical = s.sim.physical_docking;
+  auto settled = [&]() { return metrics.settled() && (!physical || sim.contactReport().latched); };
+  auto complete = [&]() {
+    return metrics.metrics().docked && (!physical || sim.contactReport().latched);
+  };
 
   if (!sampleNow()) {
     res.end_reason = "non_finite_state";
@@ -149,7 +155,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
       res.end_reason = "settled";
       break;
     }
-    if (!metrics.metrics().docked && odometry_index >= odometry_steps_total) {
+    if (!complete() && odometry_index >= odometry_steps_total) {
       res.end_reason = "timeout";
       break;
     }

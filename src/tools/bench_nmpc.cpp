@@ -109,6 +109,9 @@ MpcSettings configSettings(const Options& o) {
   s.soft = true;
   s.predict = true;
   s.ds_fov = true;
+  // The thesis's configurations have the FOV rows only; the CasADi comparator builds the same
+  // OCP, without the approach corridor of physical docking.
+  s.approach_corridor.enabled = false;
   if (o.config == "i") {
     s.horizon = 25, s.control_horizon = 15, s.dt = 0.02, s.auv_fov = false;
   } else if (o.config == "ii") {

@@ -165,9 +165,15 @@ TEST(VehicleConfigErrors, CollisionValuesAreCheckedAndNamed) {
   EXPECT_TRUE(contains(msg, "0.03")) << msg;
   EXPECT_TRUE(contains(msg, "throat")) << msg;
 
-  msg = editError("      throat_radius: 0.025\n", "      throat_radius: 0.2\n", "wide_throat");
+  msg = editError("      throat_radius: 0.02\n", "      throat_radius: 0.2\n", "wide_throat");
   EXPECT_TRUE(contains(msg, "vehicle.collision.receptacle.throat_radius")) << msg;
   EXPECT_TRUE(contains(msg, "0.2")) << msg;
+
+  // A latch sphere smaller than the play of a seated probe could never catch it off the axis.
+  msg = editError("      radius: 0.015\n", "      radius: 0.01\n", "small_latch");
+  EXPECT_TRUE(contains(msg, "vehicle.collision.latch.radius")) << msg;
+  EXPECT_TRUE(contains(msg, "play at the seat")) << msg;
+  EXPECT_TRUE(contains(msg, "0.01")) << msg;
 
   msg = editError("      segments: 16\n", "      segments: 3\n", "few_staves");
   EXPECT_TRUE(contains(msg, "vehicle.collision.receptacle.segments")) << msg;

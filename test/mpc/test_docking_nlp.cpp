@@ -436,7 +436,7 @@ TEST(DockingNlpSolution, CostAtTheSolutionIsDocsOcpJ) {
     // Feasible: dynamics residuals at the solution are tiny, FOV rows ≤ 0 (with slacks).
     for (int i = 1; i <= ph; ++i) {
       for (int k = 0; k < 12; ++k) EXPECT_LT(std::abs(sol.g[nlp->rowIndex(i) + k]), 1e-7);
-      for (int k = 0; k < nlp->fovRowsPerStep(); ++k) EXPECT_LT(sol.g[nlp->dsFovRow(i) + k], 1e-7);
+      for (int k = 0; k < nlp->inequalityRowsPerStep(); ++k) EXPECT_LT(sol.g[nlp->inequalityRow(i) + k], 1e-7);
     }
   }
 }

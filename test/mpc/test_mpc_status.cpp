@@ -335,9 +335,9 @@ TEST(MpcStatus, SoftSlacksAtTheSolutionAreThePositivePartsOfTheFovRows) {
   double max_slack = 0.0;
   for (int i = 1; i <= s.horizon; ++i) {
     // Row value without its slack: g = h − s for soft rows (h ≤ 0 enforced as g ≤ 0).
-    for (int k = 0; k < nlp->fovRowsPerStep(); ++k) {
+    for (int k = 0; k < nlp->inequalityRowsPerStep(); ++k) {
       const double slack = sol.z[nlp->slackIndex(i) + k];
-      const double row = sol.g[nlp->dsFovRow(i) + k] + slack;
+      const double row = sol.g[nlp->inequalityRow(i) + k] + slack;
       EXPECT_GE(slack, -1e-8);
       EXPECT_NEAR(slack, std::max(0.0, row), 1e-5) << "step " << i << " row " << k;
       max_slack = std::max(max_slack, slack);

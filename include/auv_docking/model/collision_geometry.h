@@ -17,7 +17,7 @@ struct ReceptacleGeometry {
   /** Inner radius at the wide end, facing the approaching AUV [m]. */
   double mouth_radius = 0.12;
   /** Inner radius at the throat (the DS connector) [m]; larger than the probe radius. */
-  double throat_radius = 0.025;
+  double throat_radius = 0.02;
   /** Axial length from the throat to the mouth [m]. */
   double length = 0.15;
   /** Thickness of the funnel wall [m]. */
@@ -119,5 +119,12 @@ std::vector<BoxShape> receptacleBoxes(const CollisionGeometry& g, const Vec3& ds
 
 /** Inner radius of the funnel at axial distance s from the throat (0 ≤ s ≤ length) [m]. */
 double funnelRadiusAt(const ReceptacleGeometry& r, double s);
+
+/** The probe's play at the seat: the largest distance of the probe's tip (the AUV connector) from
+ *  the funnel's axis when the tip rests on the seat, its rounded end against the funnel wall. The
+ *  end's centre lies probe_radius ahead of the seat, where the wall's inner radius is
+ *  funnelRadiusAt(probe_radius), and it keeps probe_radius / cos(half-angle) from the wall
+ *  radially [m]. A latch radius below it leaves a seated probe unlatched. */
+double probePlayAtSeat(const CollisionGeometry& g);
 
 }  // namespace auv_docking

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <vector>
 
+#include "auv_docking/model/approach_corridor.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/mpc_model.h"
 #include "auv_docking/model/types.h"
@@ -30,8 +31,12 @@ inline bool anotherIterationFits(std::chrono::steady_clock::time_point now,
 
 class DockingNlp : public Ipopt::TNLP {
  public:
-  /** `auv_camera` gives the AUV's FOV pyramid (in its body frame) for the AUV-FOV rows. */
-  DockingNlp(const MpcSettings& settings, const MpcModel& model, const CameraParams& auv_camera);
+  /** `auv_camera` gives the AUV's FOV pyramid (in its body frame) for the AUV-FOV rows;
+   *  `corridor` the approach corridor and `corridor_point` the point of the AUV body that its
+   *  row keeps inside (the AUV connector), used when settings.approach_corridor.enabled. */
+  DockingNlp(const MpcSettings& settings, const MpcModel& model, const CameraParams& auv_camera,
+             const ApproachCorridor& corridor = ApproachCorridor(),
+             const Vec3& corridor_point = Vec3::Zero());
 
   // ---- layout (fixed at construction) ----
   int horizon() const { return ph_; }
@@ -50,18 +55,34 @@ class DockingNlp : public Ipopt::TNLP {
   bool heldCopies() const { return held_copies_; }
   /** Index of x_i's first component, i = 1..ph. */
   int xIndex(int i) const { return n_u_ + kNx * (i - 1); }
-  /** FOV rows (and slacks) per step: 4 per enabled pyramid. */
-  int fovRowsPerStep() const { return 4 * (ds_fov_ ? 1 : 0) + 4 * (auv_fov_ ? 1 : 0); }
-  /** Index of the first slack of step i = 1..ph (soft mode only). */
-  int slackIndex(int i) const { return n_u_ + n_x_ + fovRowsPerStep() * (i - 1); }
+  /** Inequality rows (and slacks) per step: 4 per enabled FOV pyramid, 2 for the approach
+   *  corridor (its radius and the closing speed). */
+  int inequalityRowsPerStep() const {
+    return 4 * (ds_fov_ ? 1 : 0) + 4 * (auv_fov_ ? 1 : 0) + (corridor_ ? 2 : 0);
+  }
+  /** Rows of the approach corridor per step (0 when it is off). */
+  int corridorRowsPerStep() const { return corridor_ ? 2 : 0; }
+  /** Slacks per step: one per inequality row in soft mode; otherwise the corridor's rows only,
+   *  which always have slacks (a guidance constraint that a vehicle starting outside the corridor,
+   *  or faster than its allowance, cannot meet at once). The slacked rows are the last
+   *  slacksPerStep() inequality rows of the step, from firstSlackedRow(i). */
+  int slacksPerStep() const { return soft_ ? inequalityRowsPerStep() : corridorRowsPerStep(); }
+  int firstSlackedRow(int i) const { return soft_ ? inequalityRow(i) : corridorRow(i); }
+  /** Index of the first slack of step i = 1..ph (when slacksPerStep() > 0). */
+  int slackIndex(int i) const { return n_u_ + n_x_ + slacksPerStep() * (i - 1); }
   /** First constraint row of step i = 1..ph: 12 dynamics rows x_i − Φ(x_{i−1}, u_{i−1}), then 4
-   *  DS-FOV rows and 4 AUV-FOV rows at x_i (each if enabled). */
+   *  DS-FOV rows, 4 AUV-FOV rows and the 2 approach-corridor rows (radius, closing speed) at x_i
+   *  (each if enabled). */
   int rowIndex(int i) const { return rows_per_step_ * (i - 1); }
+  /** First inequality row of step i (all ≤ 0; soft: each minus its slack). */
+  int inequalityRow(int i) const { return rowIndex(i) + kNx; }
   int dsFovRow(int i) const { return rowIndex(i) + kNx; }
   int auvFovRow(int i) const { return rowIndex(i) + kNx + (ds_fov_ ? 4 : 0); }
+  int corridorRow(int i) const { return auvFovRow(i) + (auv_fov_ ? 4 : 0); }
   bool soft() const { return soft_; }
   bool dsFov() const { return ds_fov_; }
   bool auvFov() const { return auv_fov_; }
+  bool corridor() const { return corridor_; }
 
   // ---- per-solve data ----
   void setInitialState(const Vec12& x0) { x0_ = x0; }
@@ -75,6 +96,10 @@ class DockingNlp : public Ipopt::TNLP {
   void setDsPyramid(int i, const FovPyramid& pyramid);
   /** DS position q_i observed by the AUV camera at step i = 1..ph [m, world]. */
   void setDsPosition(int i, const Vec3& q) { q_[i - 1] = q; }
+  /** Approach corridor at step i = 1..ph: the DS connector's world position and velocity and the
+   *  DS's body→world rotation at the predicted state. */
+  void setCorridor(int i, const Vec3& throat_world, const Vec3& throat_velocity_world,
+                   const Mat3& ds_rotation);
   /** Primal initial guess: inputs 8 × ch and states 12 × ph. Slacks are set to max(0, row value)
    *  of the guess. */
   void setPrimalGuess(const Eigen::MatrixXd& u, const Eigen::MatrixXd& x);
@@ -153,13 +178,19 @@ class DockingNlp : public Ipopt::TNLP {
     int r, c, k;
   };
   void buildStructure();
+  /** L1 weight of slack j (0-based among the slacks): ρ, or the corridor's penalty. */
+  double slackWeight(int j) const {
+    return (corridor_ && j % slacksPerStep() >= slacksPerStep() - 2) ? rho_corridor_ : rho_;
+  }
   /** How many steps use input block b in ε Σ uᵢᵀuᵢ: ph − ch + 1 for an eliminated u_{ch−1}. */
   double inputCount(int b) const { return (!held_copies_ && b == ch_ - 1) ? (ph_ - ch_ + 1) : 1.0; }
-  void computeFovRowValues(const double* z, double* g) const;
+  void computeInequalityRowValues(const double* z, double* g) const;
+  /** Σ μ ∇² of the AUV-FOV and corridor rows of step s w.r.t. x_s. */
+  Mat12 inequalityHessian(const double* z, const double* lambda, int s) const;
 
   // settings that fix the structure
   int ph_, ch_;
-  bool ds_fov_, auv_fov_, soft_;
+  bool ds_fov_, auv_fov_, corridor_, soft_;
   bool exact_hessian_;
   bool held_copies_;
   int n_u_, n_x_, n_s_, n_, m_, rows_per_step_;
@@ -169,16 +200,21 @@ class DockingNlp : public Ipopt::TNLP {
   double u_min_, u_max_;
   DiscreteModel model_;
   FovPyramidBody auv_pyramid_body_;
+  ApproachCorridor corridor_geometry_;
+  Vec3 corridor_point_;
+  double rho_corridor_;
 
   // sparsity patterns of the model blocks (probed at construction at random points)
   std::vector<std::pair<int, int>> pat_ax_, pat_bu_;        // ∂Φ/∂x, ∂Φ/∂u
   std::vector<std::pair<int, int>> pat_hxx_, pat_hxu_, pat_huu_;  // lower Hxx, Hxu, lower Huu
   std::vector<std::pair<int, int>> pat_fov_jac_;            // 4×6 ∂h/∂(p,Θ)
   std::vector<std::pair<int, int>> pat_fov_hess_;           // lower 6×6
+  std::vector<std::pair<int, int>> pat_cor_jac_;            // 1×6 corridor ∂g/∂(p,Θ)
+  std::vector<std::pair<int, int>> pat_spd_jac_;            // 1×12 closing speed ∂g/∂x
 
   // Jacobian structure and offsets of each block's values
   std::vector<Ipopt::Index> jac_rows_, jac_cols_;
-  std::vector<int> jac_dyn_off_, jac_ds_off_, jac_auv_off_;  // per step i−1
+  std::vector<int> jac_dyn_off_, jac_ds_off_, jac_auv_off_, jac_cor_off_;  // per step i−1
   int jac_held_off_ = 0;
   // Hessian structure and the entries of each block
   std::vector<Ipopt::Index> hess_rows_, hess_cols_;
@@ -193,6 +229,8 @@ class DockingNlp : public Ipopt::TNLP {
   std::vector<Vec3> ds_apex_;
   std::vector<std::array<Vec3, 4>> ds_normals_;
   std::vector<Vec3> q_;
+  std::vector<Vec3> corridor_throat_, corridor_throat_velocity_;
+  std::vector<Mat3> corridor_rotation_;
   std::vector<double> guess_z_, guess_lambda_, guess_zl_, guess_zu_;
   bool dual_guess_valid_ = false;
   std::chrono::steady_clock::time_point deadline_;

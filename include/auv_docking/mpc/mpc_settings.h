@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/model/approach_corridor.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/mpc_model.h"
 #include "auv_docking/model/types.h"
@@ -88,6 +89,9 @@ struct MpcSettings {
   double fov_margin = 1.0 * M_PI / 180.0;
   /** ρ, the L1 penalty of the slacks [1/m]; must exceed the rows' multipliers to be exact. */
   double soft_penalty = 1000.0;
+  /** Approach corridor: the AUV connector inside a pyramid on the DS's funnel axis at every step
+   *  (approach_corridor.h), soft or hard like the FOV rows. */
+  ApproachCorridorSettings approach_corridor;
 
   /** Dynamic goal (true: the DS is predicted over the horizon) or fixed goal (false: the current
    *  DS state repeated, (3.2)). */
