@@ -40,11 +40,10 @@ scenario:
     auv_fov: true
   # Physical docking (docs/physical_docking.md): true makes the hulls, the AUV's probe and the
   # DS's funnel collide (ODE contacts; the DS is pushed when hit) and a latch lock the probe in the
-  # throat, and the result reports the latch beside the thesis's 4 cm criterion. false: the
-  # contact-free simulation of the thesis comparison, where the vehicles pass through each other.
-  # Off here because the MPC does not yet approach along the funnel's axis: from this start its
-  # probe reaches the mouth's plane off the axis, outside the funnel (docs/physical_docking.md).
-  physical_docking: false
+  # throat; a run then ends once latched and settled (or at the timeout), and its result reports
+  # the latch beside the thesis's 4 cm criterion. false: the contact-free simulation, where the
+  # vehicles pass through each other and a run ends once docked (4 cm) and settled.
+  physical_docking: true
   run:
     # Simulated time after which the run ends undocked [s] (the thesis docked within 7.5 s).
     timeout: 20.0

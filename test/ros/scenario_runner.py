@@ -11,6 +11,8 @@ Private parameters:
   ~compare     also run with prediction off and require prediction to dock faster
   ~compare_error  (with compare) also require a smaller RMS connector distance with prediction
   ~timeout     simulated time after which a run ends undocked [s]
+  ~require_latch  the scenario has physical docking on: prediction on must also latch (the
+               probe caught in the DS's funnel), slower than the latch speed
 """
 import csv
 import json
@@ -94,6 +96,16 @@ class ScenarioTest(unittest.TestCase):
         for axis, e in zip("xyz", r["connector_error_xyz_m"]):
             self.assertLess(e, 0.04, label + ": connector error on %s is %.3f m" % (axis, e))
 
+    def check_latched(self, r, label):
+        phys = r.get("physical_docking")
+        self.assertIsNotNone(phys, label + ": the result has no physical_docking figures "
+                             "(the scenario file's physical_docking is false)")
+        self.assertTrue(phys["latched"], label + ": not latched (impact %s m/s, %s contact "
+                        "episodes, %s latch trips)" % (phys["impact_speed_mps"],
+                                                       phys["contact_episodes"], phys["latch_trips"]))
+        self.assertGreaterEqual(phys["latch_time_s"], r["docking_time_s"] - 1e-9,
+                                label + ": latched before docking within 4 cm")
+
     def test_scenario(self):
         scenario = rospy.get_param("~scenario")
         time_limit = float(rospy.get_param("~time_limit"))
@@ -104,6 +116,8 @@ class ScenarioTest(unittest.TestCase):
         on = run_scenario(scenario, True, timeout, workdir)
         self.check_safe(on, scenario + " prediction on")
         self.check_docked(on, scenario + " prediction on", time_limit)
+        if bool(rospy.get_param("~require_latch", False)):
+            self.check_latched(on, scenario + " prediction on")
         if not compare:
             return
         off = run_scenario(scenario, False, timeout, workdir)
