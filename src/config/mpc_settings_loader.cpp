@@ -52,6 +52,16 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.soft = c.getBool("soft");
     s.soft_penalty = c.getDouble("soft_penalty", 1e-9, 1e12);
     s.fov_margin = c.getDouble("fov_margin_deg", 0.0, 20.0) * M_PI / 180.0;
+    {  // docs/physical_docking.md#approach-corridor
+      YamlMap a = c.getMap("approach_corridor");
+      s.approach_corridor.enabled = a.getBool("enabled");
+      s.approach_corridor.throat_radius = a.getDouble("throat_radius", 1e-4, 1.0);
+      s.approach_corridor.margin = a.getDouble("margin", 0.0, 1.0);
+      s.approach_corridor.penalty = a.getDouble("penalty", 1e-9, 1e12);
+      s.approach_corridor.throat_speed = a.getDouble("throat_speed", 1e-3, 10.0);
+      s.approach_corridor.speed_gain = a.getDouble("speed_gain", 0.0, 100.0);
+      a.finish();
+    }
     c.finish();
   }
   {  // (3.2)-(3.3), docs/ocp.md#pipeline step 3

@@ -75,6 +75,15 @@ void validateMpcSettings(const MpcSettings& s) {
   if (!(s.fov_margin >= 0.0) || !std::isfinite(s.fov_margin))
     fail("constraints.fov_margin_deg: must be finite and >= 0, got " +
          formatNumber(s.fov_margin * 180.0 / M_PI));
+  if (!(s.approach_corridor.throat_radius > 0.0) || !std::isfinite(s.approach_corridor.throat_radius))
+    fail("constraints.approach_corridor.throat_radius: must be finite and > 0, got " +
+         formatNumber(s.approach_corridor.throat_radius));
+  if (!(s.approach_corridor.penalty > 0.0) || !std::isfinite(s.approach_corridor.penalty))
+    fail("constraints.approach_corridor.penalty: must be finite and > 0, got " +
+         formatNumber(s.approach_corridor.penalty));
+  if (!(s.approach_corridor.margin >= 0.0) || !std::isfinite(s.approach_corridor.margin))
+    fail("constraints.approach_corridor.margin: must be finite and >= 0, got " +
+         formatNumber(s.approach_corridor.margin));
   if (!(s.soft_penalty > 0.0) || !std::isfinite(s.soft_penalty))
     fail("constraints.soft_penalty: must be finite and > 0, got " + formatNumber(s.soft_penalty));
   if (s.mu_strategy != "monotone" && s.mu_strategy != "adaptive")
