@@ -57,7 +57,7 @@ TEST(Scenario, FilesCarrySpecDefaults) {
     EXPECT_EQ(*c.mpc.control_horizon, 15);
     EXPECT_DOUBLE_EQ(*c.mpc.dt, 0.02);
     EXPECT_TRUE(*c.mpc.predict && *c.mpc.ds_fov && *c.mpc.auv_fov);
-    EXPECT_FALSE(c.physical_docking) << name;  // contact-free until the MPC approaches on the axis
+    EXPECT_TRUE(c.physical_docking) << name;  // contacts, funnel and latch (docs/physical_docking.md)
   }
   const ScenarioConfig v = loadScenario(kRoot + "/config/scenarios/vertical.yaml");
   EXPECT_EQ(v.disturbance.type, DisturbanceType::kVerticalOscillation);
@@ -107,9 +107,9 @@ TEST(Scenario, BadValuesNameTheKey) {
   expectConfigError(scenarioText("horizon: 25", "horizon: -3"), {"scenario.mpc.horizon", "-3"});
   expectConfigError(scenarioText("predict: true", "predikt: true"), {"scenario.mpc.predikt", "unknown key"});
   expectConfigError(scenarioText("timeout: 20.0", "timeout: .nan"), {"scenario.run.timeout"});
-  expectConfigError(scenarioText("physical_docking: false", "physical_docking: maybe"),
+  expectConfigError(scenarioText("physical_docking: true", "physical_docking: maybe"),
                     {"scenario.physical_docking", "maybe"});
-  expectConfigError(scenarioText("  physical_docking: false\n", ""),
+  expectConfigError(scenarioText("  physical_docking: true\n", ""),
                     {"scenario.physical_docking", "missing"});
   expectConfigError(scenarioText("vertical_force: 5.0", "vertical_force: -5.0"),
                     {"scenario.disturbance.vertical_force", "-5"});
