@@ -12,6 +12,8 @@
 #include <sstream>
 #include <string>
 
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/approach_corridor.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/mpc/docking_nlp.h"
@@ -28,6 +30,7 @@ struct Variant {
   bool auv_fov;
   bool copies = true;  ///< held inputs as tied copies (true) or eliminated (false)
   ModelKind model = ModelKind::kFossen;  ///< the prediction model
+  bool corridor = false;  ///< the approach corridor's two rows (always slacked)
 };
 
 MpcModelOptions optionsOf(const Variant& v) {
@@ -37,8 +40,22 @@ MpcModelOptions optionsOf(const Variant& v) {
 std::string variantName(const Variant& v) {
   return std::string(v.integrator == Integrator::kRk4 ? "rk4" : "euler") + (v.soft ? "_soft" : "_hard") +
          (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "") + (v.copies ? "" : "_eliminated") +
-         "_" + toString(v.model);
+         "_" + toString(v.model) + (v.corridor ? "_corridor" : "");
 }
+
+/** The approach corridor of the default vehicles (docs/physical_docking.md#approach-corridor),
+ *  and the point it holds, the default AUV connector. */
+ApproachCorridor defaultCorridor() {
+  const VehicleConfig veh;
+  ApproachCorridorSettings a;
+  a.enabled = true;
+  return makeApproachCorridor(a, veh.docking, veh.collision.geometry.receptacle,
+                              veh.collision.geometry.probe_radius);
+}
+const Vec3 kCorridorPoint = DockingGeometry().auv_connector_in_auv.p;
+
+/** The corridor slacks' L1 weight in the tests: unlike ρ, so that a mix-up shows. */
+constexpr double kCorridorPenalty = 320.0;
 
 MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
   MpcSettings s;
@@ -52,7 +69,14 @@ MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
   s.soft_penalty = 50.0;
   s.input_weight = 1e-3;
   s.held_input_copies = v.copies;
+  s.approach_corridor.enabled = v.corridor;
+  s.approach_corridor.penalty = kCorridorPenalty;
   return s;
+}
+
+/** The NLP of a variant (with the default corridor when it is on). */
+DockingNlp* newNlp(const Variant& v, const MpcModel& model) {
+  return new DockingNlp(smallSettings(v), model, CameraParams(), defaultCorridor(), kCorridorPoint);
 }
 
 /** Fill the NLP with the data of the default scene (docs/scenarios.md#start-states: DS near
@@ -75,6 +99,12 @@ void fillScene(DockingNlp& nlp, const MpcModel& model, const Vec12& x0, unsigned
     refs.col(i - 1) = dockedPoseState(x_ds, dp_in_ds);
     nlp.setDsPyramid(i, fovPyramid(poseOf(x_ds), cam));
     nlp.setDsPosition(i, x_ds.segment<3>(0));
+    if (nlp.corridor()) {  // as MpcController sets it: the DS connector's position and velocity
+      const Pose ds = poseOf(x_ds);
+      const Vec3 throat_in_ds = geo.ds_connector_in_ds.p;
+      nlp.setCorridor(i, ds.p + ds.R() * throat_in_ds,
+                      ds.R() * (x_ds.segment<3>(6) + x_ds.segment<3>(9).cross(throat_in_ds)), ds.R());
+    }
   }
   unwrapReferenceAngles(x0.segment<3>(3), refs);
   for (int i = 1; i <= ph; ++i) nlp.setReference(i, refs.col(i - 1));
@@ -103,7 +133,7 @@ std::vector<double> randomPoint(DockingNlp& nlp, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
   for (int j = 0; j < n; ++j) z[j] += 0.01 * uni(rng);
-  if (nlp.soft()) {
+  if (nlp.slacksPerStep() > 0) {
     for (int j = nlp.slackIndex(1); j < n; ++j) z[j] = 0.1 + 0.05 * uni(rng);
   }
   return z;
@@ -139,7 +169,8 @@ class DockingNlpDerivatives : public ::testing::TestWithParam<Variant> {};
 TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
   const Variant v = GetParam();
   const MpcModel model{VehicleParams(), optionsOf(v)};
-  DockingNlp nlp(smallSettings(v), model, CameraParams());
+  Ipopt::SmartPtr<DockingNlp> owner = newNlp(v, model);
+  DockingNlp& nlp = *owner;
   for (int scene = 0; scene < 3; ++scene) {
     fillScene(nlp, model, sceneStart(scene), 10 + scene);
     std::vector<double> z = randomPoint(nlp, 20 + scene);
@@ -167,7 +198,8 @@ TEST_P(DockingNlpDerivatives, ObjectiveGradientMatchesFiniteDifferences) {
 TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
   const Variant v = GetParam();
   const MpcModel model{VehicleParams(), optionsOf(v)};
-  DockingNlp nlp(smallSettings(v), model, CameraParams());
+  Ipopt::SmartPtr<DockingNlp> owner = newNlp(v, model);
+  DockingNlp& nlp = *owner;
   for (int scene = 0; scene < 3; ++scene) {
     fillScene(nlp, model, sceneStart(scene), 30 + scene);
     std::vector<double> z = randomPoint(nlp, 40 + scene);
@@ -188,7 +220,8 @@ TEST_P(DockingNlpDerivatives, ConstraintJacobianMatchesFiniteDifferences) {
 TEST_P(DockingNlpDerivatives, LagrangianHessianMatchesFiniteDifferences) {
   const Variant v = GetParam();
   const MpcModel model{VehicleParams(), optionsOf(v)};
-  DockingNlp nlp(smallSettings(v), model, CameraParams());
+  Ipopt::SmartPtr<DockingNlp> owner = newNlp(v, model);
+  DockingNlp& nlp = *owner;
   const int n = nlp.numVariables(), m = nlp.numConstraints(), nnz = nlp.numHessianNonzeros();
   std::vector<Ipopt::Index> r(nnz), c(nnz);
   nlp.eval_h(n, nullptr, true, 1.0, m, nullptr, true, nnz, r.data(), c.data(), nullptr);
@@ -233,7 +266,7 @@ TEST_P(DockingNlpDerivatives, IpoptSecondOrderDerivativeCheckerFindsNoError) {
   const Variant v = GetParam();
   const MpcModel model{VehicleParams(), optionsOf(v)};
   for (int scene = 0; scene < 3; ++scene) {
-    Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(smallSettings(v), model, CameraParams());
+    Ipopt::SmartPtr<DockingNlp> nlp = newNlp(v, model);
     fillScene(*nlp, model, sceneStart(scene), 80 + scene);
     const std::string out =
         test::runDerivativeChecker(nlp, "derivcheck_" + variantName(v) + ".txt");
@@ -263,7 +296,14 @@ INSTANTIATE_TEST_SUITE_P(
                       Variant{Integrator::kEuler, true, true, true, false},
                       Variant{Integrator::kRk4, false, true, true, false},
                       Variant{Integrator::kEuler, true, true, true, true, ModelKind::kThesis},
-                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kThesis}),
+                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kThesis},
+                      // With the approach corridor (its rows slacked in hard mode too).
+                      Variant{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, true},
+                      Variant{Integrator::kEuler, false, true, true, true, ModelKind::kFossen, true},
+                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kFossen, true},
+                      Variant{Integrator::kEuler, false, false, false, true, ModelKind::kFossen, true},
+                      Variant{Integrator::kRk4, true, true, false, false, ModelKind::kFossen, true},
+                      Variant{Integrator::kEuler, false, true, true, true, ModelKind::kThesis, true}),
     [](const ::testing::TestParamInfo<Variant>& info) { return variantName(info.param); });
 
 TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
@@ -282,6 +322,84 @@ TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
   EXPECT_EQ(hard.numConstraints(), (12 + 4) * 25);
   EXPECT_EQ(hard.uIndex(14), hard.uIndex(24));
   EXPECT_EQ(hard.uIndex(13) + 8, hard.uIndex(14));
+}
+
+// The corridor's two rows per step come after the FOV rows and always have slacks: in soft mode
+// with the FOV rows' (the last two of each step's slacks), in hard mode alone. Their slacks are
+// bounded [0, ∞) and weighed by approach_corridor.penalty, the FOV rows' by soft_penalty.
+TEST(DockingNlpLayout, CorridorRowsAreAlwaysSlackedAndWeighedByTheirPenalty) {
+  const MpcModel model{VehicleParams(), fossenModel(0.05)};
+  for (bool soft : {false, true}) {
+    SCOPED_TRACE(soft ? "soft" : "hard");
+    const Variant v{Integrator::kEuler, soft, true, true, true, ModelKind::kFossen, true};
+    const MpcSettings s = smallSettings(v);
+    const int ph = s.horizon, ch = s.control_horizon;
+    Ipopt::SmartPtr<DockingNlp> nlp = newNlp(v, model);
+    fillScene(*nlp, model, sceneStart(0), 3);
+    ASSERT_TRUE(nlp->corridor());
+    EXPECT_EQ(nlp->corridorRowsPerStep(), 2);
+    EXPECT_EQ(nlp->inequalityRowsPerStep(), 8 + 2);
+    EXPECT_EQ(nlp->slacksPerStep(), soft ? 10 : 2);
+    const int n_in = 8 * ph, n_x = 12 * ph;  // held copies: an input block per step
+    EXPECT_EQ(nlp->numVariables(), n_in + n_x + (soft ? 10 : 2) * ph);
+    EXPECT_EQ(nlp->numConstraints(), (12 + 10) * ph + 8 * (ph - ch));
+    for (int i = 1; i <= ph; ++i) {
+      EXPECT_EQ(nlp->corridorRow(i), nlp->rowIndex(i) + 12 + 8);
+      EXPECT_EQ(nlp->firstSlackedRow(i), soft ? nlp->dsFovRow(i) : nlp->corridorRow(i));
+    }
+    const int n = nlp->numVariables(), m = nlp->numConstraints();
+    std::vector<double> x_l(n), x_u(n), g_l(m), g_u(m);
+    ASSERT_TRUE(nlp->get_bounds_info(n, x_l.data(), x_u.data(), m, g_l.data(), g_u.data()));
+    for (int j = nlp->slackIndex(1); j < n; ++j) {
+      EXPECT_EQ(x_l[j], 0.0) << "slack " << j;
+      EXPECT_GE(x_u[j], 1e19) << "slack " << j;  // Ipopt's infinity
+    }
+    for (int i = 1; i <= ph; ++i) {
+      for (int k = 0; k < 2; ++k) {
+        EXPECT_LE(g_l[nlp->corridorRow(i) + k], -1e19);
+        EXPECT_EQ(g_u[nlp->corridorRow(i) + k], 0.0);
+      }
+    }
+    // Weights: the objective's gradient in a slack is its L1 weight, at any point.
+    std::vector<double> z = randomPoint(*nlp, 4);
+    const Eigen::VectorXd grad = gradient(*nlp, z);
+    for (int i = 1; i <= ph; ++i) {
+      const int ns = nlp->slacksPerStep();
+      for (int j = 0; j < ns; ++j) {
+        const double expected = j >= ns - 2 ? kCorridorPenalty : s.soft_penalty;
+        EXPECT_EQ(grad(nlp->slackIndex(i) + j), expected) << "step " << i << " slack " << j;
+      }
+    }
+    // The corridor rows are g − s: one more unit of slack lowers the row by one and raises the
+    // cost by the penalty; the FOV rows and the dynamics do not see the corridor slacks.
+    const Eigen::VectorXd g0 = constraints(*nlp, z);
+    double f0, f1;
+    nlp->eval_f(n, z.data(), true, f0);
+    for (int i = 1; i <= ph; ++i) {
+      for (int k = 0; k < 2; ++k) {
+        std::vector<double> zp = z;
+        const int slack = nlp->slackIndex(i) + nlp->slacksPerStep() - 2 + k;
+        zp[slack] += 0.25;
+        const Eigen::VectorXd g1 = constraints(*nlp, zp);
+        nlp->eval_f(n, zp.data(), true, f1);
+        Eigen::VectorXd expected = g0;
+        expected(nlp->corridorRow(i) + k) -= 0.25;
+        EXPECT_LT((g1 - expected).cwiseAbs().maxCoeff(), 1e-12) << "step " << i << " row " << k;
+        EXPECT_NEAR(f1 - f0, 0.25 * kCorridorPenalty, 1e-9 * kCorridorPenalty);
+      }
+    }
+    // The starting point's corridor slacks are the rows' violations at the guess (hard too).
+    std::vector<double> start(n), zl(n), zu(n), lam(m);
+    nlp->get_starting_point(n, true, start.data(), false, zl.data(), zu.data(), m, false, lam.data());
+    const Eigen::VectorXd g_start = constraints(*nlp, start);
+    for (int i = 1; i <= ph; ++i) {
+      for (int k = 0; k < 2; ++k) {
+        const double slack = start[nlp->slackIndex(i) + nlp->slacksPerStep() - 2 + k];
+        const double row = g_start(nlp->corridorRow(i) + k) + slack;  // without its slack
+        EXPECT_NEAR(slack, std::max(0.0, row), 1e-12);
+      }
+    }
+  }
 }
 
 namespace {
@@ -393,10 +511,13 @@ TEST(DockingNlpSolution, ThrustBoundsHoldAndBindWhenTheGoalIsFar) {
 
 TEST(DockingNlpSolution, CostAtTheSolutionIsDocsOcpJ) {
   for (const Variant& v : {Variant{Integrator::kEuler, true, true, true},
-                           Variant{Integrator::kRk4, false, true, true}}) {
+                           Variant{Integrator::kRk4, false, true, true},
+                           Variant{Integrator::kEuler, true, true, true, true, ModelKind::kThesis, true},
+                           Variant{Integrator::kRk4, false, true, true, true, ModelKind::kThesis, true}}) {
     MpcSettings s = smallSettings(v, 8, 5);
     const MpcModel model{VehicleParams(), thesisModel()};
-    Ipopt::SmartPtr<DockingNlp> nlp = new DockingNlp(s, model, CameraParams());
+    Ipopt::SmartPtr<DockingNlp> nlp =
+        new DockingNlp(s, model, CameraParams(), defaultCorridor(), kCorridorPoint);
     const Vec12 x0 = sceneStart(1);
     fillScene(*nlp, model, x0, 7);
     ASSERT_EQ(solveOnce(nlp), Ipopt::Solve_Succeeded) << variantName(v);
@@ -428,8 +549,12 @@ TEST(DockingNlpSolution, CostAtTheSolutionIsDocsOcpJ) {
       J += (d.array() * d.array() * s.s_diag.array()).sum();
     }
     for (int i = 0; i < ph; ++i) J += s.input_weight * u[i].squaredNorm();
-    if (s.soft) {
-      for (int j = nlp->slackIndex(1); j < nlp->numVariables(); ++j) J += s.soft_penalty * sol.z[j];
+    // ρ Σ s over the FOV slacks (soft mode), the corridor's penalty over its slacks (the last
+    // two of each step's, in either mode).
+    const int ns = nlp->slacksPerStep();
+    for (int j = 0; j < ns * ph; ++j) {
+      const bool corridor_slack = v.corridor && j % ns >= ns - 2;
+      J += (corridor_slack ? s.approach_corridor.penalty : s.soft_penalty) * sol.z[nlp->slackIndex(1) + j];
     }
     EXPECT_NEAR(sol.objective, J, 1e-8 * std::max(1.0, J)) << variantName(v);
     EXPECT_NEAR(nlp->costDirect(sol.z.data()), J, 1e-8 * std::max(1.0, J));

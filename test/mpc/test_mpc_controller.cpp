@@ -261,3 +261,57 @@ TEST(MpcController, YawNearMinusPiDoesNotSpinTheAuv) {
   for (int i = 0; i < r.predicted_auv.cols(); ++i)
     EXPECT_LT(std::abs(r.predicted_auv(5, i) - x_auv(5)), 0.2);
 }
+
+TEST(MpcController, ImpossibleApproachCorridorIsAConfigErrorNamingTheSetting) {
+  // The corridor is built from the DS's funnel and the AUV's probe: at the mouth it may be at most
+  // mouth_radius − probe_radius − margin wide, and must be wider there than at the throat.
+  const VehicleConfig veh = vehicle();
+  auto errorOf = [](const MpcSettings& s, const VehicleConfig& auv, const VehicleConfig& ds) {
+    try {
+      MpcController mpc(s, auv, ds);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const MpcSettings s = loopSettings(10, 6, 0.02, true);
+  ASSERT_TRUE(s.approach_corridor.enabled);  // config/mpc.yaml
+  ASSERT_EQ(errorOf(s, veh, veh), "no error");
+
+  // A DS whose funnel is too narrow for the corridor's throat: r_m = 0.06 − 0.015 − 0.01.
+  VehicleConfig narrow = veh;
+  narrow.collision.geometry.receptacle.mouth_radius = 0.06;
+  std::string e = errorOf(s, veh, narrow);
+  EXPECT_NE(e.find("mpc.constraints.approach_corridor.throat_radius"), std::string::npos) << e;
+  EXPECT_NE(e.find("0.035"), std::string::npos) << e;  // the corridor's radius at the mouth
+  EXPECT_NE(e.find("got 0.04"), std::string::npos) << e;
+  // It is the DS's funnel that counts, not the AUV's.
+  EXPECT_EQ(errorOf(s, narrow, veh), "no error");
+  // A fat probe does the same from the AUV's side: r_m = 0.12 − 0.075 − 0.01.
+  VehicleConfig fat = veh;
+  fat.collision.geometry.probe_radius = 0.075;
+  e = errorOf(s, fat, veh);
+  EXPECT_NE(e.find("mpc.constraints.approach_corridor.throat_radius"), std::string::npos) << e;
+  // The corridor off: the same vehicles are accepted.
+  MpcSettings off = s;
+  off.approach_corridor.enabled = false;
+  EXPECT_EQ(errorOf(off, veh, narrow), "no error");
+
+  // The margin so large that nothing is left inside the rim.
+  MpcSettings wide = s;
+  wide.approach_corridor.margin = 0.2;
+  e = errorOf(wide, veh, veh);
+  EXPECT_NE(e.find("mpc.constraints.approach_corridor.margin"), std::string::npos) << e;
+  EXPECT_NE(e.find("0.2"), std::string::npos) << e;
+  // Closing-speed settings built in code.
+  MpcSettings slow = s;
+  slow.approach_corridor.throat_speed = -0.1;
+  e = errorOf(slow, veh, veh);
+  EXPECT_NE(e.find("mpc.constraints.approach_corridor.throat_speed"), std::string::npos) << e;
+  EXPECT_NE(e.find("-0.1"), std::string::npos) << e;
+  MpcSettings gain = s;
+  gain.approach_corridor.speed_gain = -2.0;
+  e = errorOf(gain, veh, veh);
+  EXPECT_NE(e.find("mpc.constraints.approach_corridor.speed_gain"), std::string::npos) << e;
+  EXPECT_NE(e.find("-2"), std::string::npos) << e;
+}

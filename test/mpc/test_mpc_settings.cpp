@@ -82,6 +82,20 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.bound_relax_factor, code.bound_relax_factor);
   EXPECT_EQ(file.fast_step_computation, code.fast_step_computation);
   EXPECT_EQ(file.ipopt_clock, code.ipopt_clock);
+  // The approach corridor of physical docking: on in the file, off for settings built in code;
+  // its numbers are the in-class defaults.
+  EXPECT_TRUE(file.approach_corridor.enabled);
+  EXPECT_FALSE(code.approach_corridor.enabled);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.throat_radius, 0.04);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.margin, 0.01);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.throat_speed, 0.15);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.speed_gain, 1.0);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.penalty, 1000.0);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.throat_radius, code.approach_corridor.throat_radius);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.margin, code.approach_corridor.margin);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.throat_speed, code.approach_corridor.throat_speed);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.speed_gain, code.approach_corridor.speed_gain);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.penalty, code.approach_corridor.penalty);
 }
 
 TEST(MpcSettings, IpoptOptionListCarriesEverySolverSetting) {
@@ -141,6 +155,21 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"hessian: exact", "hessian: bfgs", "mpc.solver.hessian", "bfgs"},
       {"mumps_mem_percent: 10", "mumps_mem_percent: -5", "mpc.solver.mumps_mem_percent", "-5"},
       {"bound_relax_factor: 0.0", "bound_relax_factor: 2", "mpc.solver.bound_relax_factor", "2"},
+      {"      enabled: true\n      # Radius at the throat", "      enabled: sometimes\n      # Radius at the throat",
+       "mpc.constraints.approach_corridor.enabled", "sometimes"},
+      {"throat_radius: 0.04", "throat_radius: 0.00005", "mpc.constraints.approach_corridor.throat_radius", "0.00005"},
+      {"throat_radius: 0.04", "throat_radius: 1.25", "mpc.constraints.approach_corridor.throat_radius", "1.25"},
+      {"throat_radius: 0.04", "throat_radius: .nan", "mpc.constraints.approach_corridor.throat_radius", "nan"},
+      {"margin: 0.01", "margin: -0.02", "mpc.constraints.approach_corridor.margin", "-0.02"},
+      {"margin: 0.01", "margin: 1.5", "mpc.constraints.approach_corridor.margin", "1.5"},
+      {"throat_speed: 0.15", "throat_speed: 0.0005", "mpc.constraints.approach_corridor.throat_speed", "0.0005"},
+      {"throat_speed: 0.15", "throat_speed: -0.15", "mpc.constraints.approach_corridor.throat_speed", "-0.15"},
+      {"throat_speed: 0.15", "throat_speed: 12", "mpc.constraints.approach_corridor.throat_speed", "12"},
+      {"speed_gain: 1.0", "speed_gain: -0.25", "mpc.constraints.approach_corridor.speed_gain", "-0.25"},
+      {"speed_gain: 1.0", "speed_gain: 250", "mpc.constraints.approach_corridor.speed_gain", "250"},
+      {"speed_gain: 1.0", "speed_gain: fast", "mpc.constraints.approach_corridor.speed_gain", "fast"},
+      {"      penalty: 1000.0", "      penalty: -3", "mpc.constraints.approach_corridor.penalty", "-3"},
+      {"      penalty: 1000.0", "      penalty: 0", "mpc.constraints.approach_corridor.penalty", "got 0"},
   };
   for (const Case& c : cases) {
     const std::string err = errorOfEdited(c.from, c.to);
@@ -162,6 +191,49 @@ TEST(MpcSettings, UnknownAndMissingKeysAreErrors) {
   EXPECT_NE(err.find("mpc.weights.s_diag"), std::string::npos) << err;
   // A missing file.
   EXPECT_THROW(loadMpcSettings("/nonexistent/mpc.yaml"), ConfigError);
+}
+
+TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
+  const char* const lines[] = {"      enabled: true\n", "      throat_radius: 0.04\n",
+                               "      margin: 0.01\n", "      throat_speed: 0.15\n",
+                               "      speed_gain: 1.0\n", "      penalty: 1000.0\n"};
+  for (const char* line : lines) {
+    const std::string text(line);
+    const std::string key = text.substr(6, text.find(':') - 6);
+    // Missing.
+    std::string err = errorOfEdited(text, "");
+    EXPECT_NE(err.find("mpc.constraints.approach_corridor." + key), std::string::npos) << err;
+    EXPECT_NE(err.find("missing"), std::string::npos) << err;
+    // Misspelt: the missing key is named, and the typo pointed at.
+    const std::string typo = key.substr(0, key.size() - 1) + "x" + key.back();
+    err = errorOfEdited(text, "      " + typo + text.substr(6 + key.size()));
+    EXPECT_NE(err.find("mpc.constraints.approach_corridor." + key), std::string::npos) << err;
+    EXPECT_NE(err.find(typo), std::string::npos) << err;
+  }
+  // An extra key next to them.
+  std::string err = errorOfEdited("      margin: 0.01\n", "      margin: 0.01\n      margins: 0.02\n");
+  EXPECT_NE(err.find("mpc.constraints.approach_corridor.margins"), std::string::npos) << err;
+  EXPECT_NE(err.find("0.02"), std::string::npos) << err;
+  // The whole map missing (approach_corridor renamed).
+  err = errorOfEdited("    approach_corridor:\n", "    approach_corridors:\n");
+  EXPECT_NE(err.find("mpc.constraints.approach_corridor"), std::string::npos) << err;
+  EXPECT_NE(err.find("approach_corridors"), std::string::npos) << err;
+  // Settings built in code are checked by validateMpcSettings, naming the key and the value.
+  for (int which = 0; which < 3; ++which) {
+    MpcSettings s;
+    std::string key;
+    if (which == 0) s.approach_corridor.throat_radius = -0.5, key = "throat_radius";
+    if (which == 1) s.approach_corridor.margin = -0.5, key = "margin";
+    if (which == 2) s.approach_corridor.penalty = -0.5, key = "penalty";
+    try {
+      validateMpcSettings(s);
+      ADD_FAILURE() << key << ": no error";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("mpc.constraints.approach_corridor." + key), std::string::npos) << what;
+      EXPECT_NE(what.find("-0.5"), std::string::npos) << what;
+    }
+  }
 }
 
 TEST(MpcSettings, ValidationRejectsInconsistentSettingsBuiltInCode) {
