@@ -123,12 +123,19 @@ if(CATKIN_ENABLE_TESTING)
     file(GLOB PART_TESTS CONFIGURE_DEPENDS test/${part}/*.cpp)
     # One shared gtest main (test/test_main.cpp) for every binary.
     list(FILTER PART_TESTS EXCLUDE REGEX ".*/(test_)?main\\.cpp$")
+    # test/sim/*_mpc.cpp run MpcController on the ODE plant: built where the MPC library is.
+    if(NOT TARGET auv_docking_mpc)
+      list(FILTER PART_TESTS EXCLUDE REGEX ".*_mpc\\.cpp$")
+    endif()
     if(PART_TESTS AND TARGET auv_docking_${part})
       catkin_add_gtest(test_${part} ${PART_TESTS} test/test_main.cpp
         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
       target_compile_definitions(test_${part} PRIVATE
         AUV_DOCKING_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
       target_link_libraries(test_${part} auv_docking_${part} auv_docking_config auv_docking_model)
+      if(part STREQUAL "sim" AND TARGET auv_docking_mpc)
+        target_link_libraries(test_sim auv_docking_mpc)
+      endif()
     endif()
   endforeach()
   # rostests of the SIL nodes (test/ros/*.test: scenarios, *_param_fail, odometry faults).

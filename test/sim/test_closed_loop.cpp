@@ -1,7 +1,7 @@
 // runEpisode (sim/closed_loop.h): the in-process closed-loop episode runner of the evaluation grid
 // and the Monte Carlo campaign. A PD law allocated with the TCM pseudo-inverse stands in for the
-// MPC (this binary does not link the MPC library), so that every test asserts a property of the
-// runner itself: the docking criterion and time, the settle-window RMS, the odometry delay FIFO,
+// MPC (test_physical_docking_mpc.cpp runs the MPC itself), so that every test asserts a property
+// of the runner itself: the docking criterion and time, the settle-window RMS, the odometry delay FIFO,
 // the noise statistics, the safety counters, the disturbance applied to the DS, bad settings.
 #include <gtest/gtest.h>
 

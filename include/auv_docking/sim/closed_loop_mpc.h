@@ -1,7 +1,7 @@
 #pragma once
 // MpcController as an EpisodeController (closed_loop.h). Header-only, so that auv_docking_sim
 // does not depend on auv_docking_mpc: include it only where the MPC library is linked (the
-// evaluate / montecarlo tools).
+// evaluate / montecarlo tools, test/sim/*_mpc.cpp).
 #include "auv_docking/mpc/mpc_controller.h"
 #include "auv_docking/sim/closed_loop.h"
 
