@@ -89,6 +89,17 @@ struct MpcController::Impl {
     ph = settings.horizon;
     ch = settings.control_horizon;
     if (settings.approach_corridor.enabled) {
+      // The corridor's axis is the DS body +x (approach_corridor.h); a funnel opening along −x
+      // (the DS connector behind the hull centre, collision_geometry.h funnelAxis) would get the
+      // closing-speed row's sign wrong.
+      const double dc_x = ds.docking.ds_connector_in_ds.p.x();
+      const double hull_x = ds.collision.geometry.hull_center.x();
+      if (!(dc_x >= hull_x))
+        throw ConfigError("mpc.constraints.approach_corridor.enabled: the corridor runs along the "
+                          "DS body +x axis, but the DS's funnel opens along -x (its "
+                          "docking.ds_connector_in_ds x = " + formatNumber(dc_x) +
+                          " m is behind the hull centre x = " + formatNumber(hull_x) +
+                          " m); turn the corridor off for this DS, got true");
       try {
         corridor = makeApproachCorridor(settings.approach_corridor, ds.docking,
                                         ds.collision.geometry.receptacle,

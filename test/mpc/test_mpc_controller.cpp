@@ -6,6 +6,7 @@
 #include <string>
 
 #include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/collision_geometry.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/mpc_model.h"
@@ -314,4 +315,28 @@ TEST(MpcController, ImpossibleApproachCorridorIsAConfigErrorNamingTheSetting) {
   e = errorOf(gain, veh, veh);
   EXPECT_NE(e.find("mpc.constraints.approach_corridor.speed_gain"), std::string::npos) << e;
   EXPECT_NE(e.find("-2"), std::string::npos) << e;
+}
+
+TEST(MpcController, ApproachCorridorNeedsAFunnelOpeningAlongDsX) {
+  // The corridor's rows measure the approach along the DS body +x axis; a DS whose connector (and
+  // so its funnel, collision_geometry.h funnelAxis) is on the rear face is named, not run with
+  // the closing-speed row's sign reversed.
+  const VehicleConfig veh = vehicle();
+  VehicleConfig rear = veh;
+  rear.docking.ds_connector_in_ds.p = Vec3(-0.5, -0.2, 0.0);
+  ASSERT_LT(funnelAxis(rear.collision.geometry, rear.docking.ds_connector_in_ds.p).direction.x(), 0.0);
+  MpcSettings s = loopSettings(10, 6, 0.02, true);
+  ASSERT_TRUE(s.approach_corridor.enabled);
+  try {
+    MpcController mpc(s, veh, rear);
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("mpc.constraints.approach_corridor.enabled"), std::string::npos) << what;
+    EXPECT_NE(what.find("ds_connector_in_ds x = -0.5"), std::string::npos) << what;
+  }
+  s.approach_corridor.enabled = false;
+  EXPECT_NO_THROW(MpcController(s, veh, rear));
+  // The shipped DS's funnel opens along +x.
+  EXPECT_GT(funnelAxis(veh.collision.geometry, veh.docking.ds_connector_in_ds.p).direction.x(), 0.0);
 }
