@@ -1,5 +1,6 @@
 // DockingNlp (docs/ocp.md as an Ipopt TNLP): derivatives against finite differences and Ipopt's own
-// derivative checker, structure, held inputs, thrust bounds and the cost at the solution.
+// derivative checker (with and without the approach corridor's rows), structure, the corridor's
+// slacks, held inputs, thrust bounds and the cost at the solution.
 #include <gtest/gtest.h>
 
 #include <IpIpoptApplication.hpp>
