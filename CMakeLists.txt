@@ -152,10 +152,16 @@ if(CATKIN_ENABLE_TESTING)
   set(TEST_LIBS_kkt auv_docking_loaders auv_docking_mpc)
   set(TEST_LIBS_mpc auv_docking_loaders)
   set(TEST_LIBS_ros auv_docking_loaders)
+  # test_sim also runs the closed loop with the MPC (test_physical_docking_mpc.cpp).
+  set(TEST_LIBS_sim auv_docking_loaders auv_docking_mpc)
   foreach(part model config estimation kkt mpc sim ros)
     file(GLOB PART_TESTS CONFIGURE_DEPENDS test/${part}/*.cpp)
     # One shared gtest main (test/test_main.cpp) for every binary.
     list(FILTER PART_TESTS EXCLUDE REGEX ".*/(test_)?main\\.cpp$")
+    # test/sim/*_mpc.cpp run MpcController on the ODE plant: built where the MPC library is.
+    if(NOT TARGET auv_docking_mpc)
+      list(FILTER PART_TESTS EXCLUDE REGEX ".*_mpc\\.cpp$")
+    endif()
     if(PART_TESTS AND TARGET auv_docking_${part})
       catkin_add_gtest(test_${part} ${PART_TESTS} test/test_main.cpp
         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
