@@ -81,6 +81,12 @@ void validateMpcSettings(const MpcSettings& s) {
   if (!(s.approach_corridor.penalty > 0.0) || !std::isfinite(s.approach_corridor.penalty))
     fail("constraints.approach_corridor.penalty: must be finite and > 0, got " +
          formatNumber(s.approach_corridor.penalty));
+  if (!(s.approach_corridor.throat_speed > 0.0) || !std::isfinite(s.approach_corridor.throat_speed))
+    fail("constraints.approach_corridor.throat_speed: must be finite and > 0, got " +
+         formatNumber(s.approach_corridor.throat_speed));
+  if (!(s.approach_corridor.speed_gain >= 0.0) || !std::isfinite(s.approach_corridor.speed_gain))
+    fail("constraints.approach_corridor.speed_gain: must be finite and >= 0, got " +
+         formatNumber(s.approach_corridor.speed_gain));
   if (!(s.approach_corridor.margin >= 0.0) || !std::isfinite(s.approach_corridor.margin))
     fail("constraints.approach_corridor.margin: must be finite and >= 0, got " +
          formatNumber(s.approach_corridor.margin));

@@ -220,12 +220,14 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   EXPECT_NE(err.find("mpc.constraints.approach_corridor"), std::string::npos) << err;
   EXPECT_NE(err.find("approach_corridors"), std::string::npos) << err;
   // Settings built in code are checked by validateMpcSettings, naming the key and the value.
-  for (int which = 0; which < 3; ++which) {
+  for (int which = 0; which < 5; ++which) {
     MpcSettings s;
     std::string key;
     if (which == 0) s.approach_corridor.throat_radius = -0.5, key = "throat_radius";
     if (which == 1) s.approach_corridor.margin = -0.5, key = "margin";
     if (which == 2) s.approach_corridor.penalty = -0.5, key = "penalty";
+    if (which == 3) s.approach_corridor.throat_speed = -0.5, key = "throat_speed";
+    if (which == 4) s.approach_corridor.speed_gain = -0.5, key = "speed_gain";
     try {
       validateMpcSettings(s);
       ADD_FAILURE() << key << ": no error";
