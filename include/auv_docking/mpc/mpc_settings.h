@@ -92,7 +92,8 @@ struct MpcSettings {
    *  keeps the other vehicle this far inside, so that the true states, which the plan only
    *  approximates, stay inside the real pyramids. */
   double fov_margin = 1.0 * M_PI / 180.0;
-  /** ρ, the L1 penalty of the slacks [1/m]; must exceed the rows' multipliers to be exact. */
+  /** ρ, the L1 penalty of the FOV rows' slacks [1/m]; must exceed the rows' multipliers to be
+   *  exact (the corridor's slacks have approach_corridor.penalty). */
   double soft_penalty = 1000.0;
   /** Approach corridor: the AUV connector inside a pyramid on the DS's funnel axis at every step
    *  (approach_corridor.h), soft or hard like the FOV rows. */
