@@ -70,7 +70,9 @@ class RenderResults(unittest.TestCase):
 
     def test_changed_json_fails_the_check_and_renders_the_failures(self):
         doc = json.loads(self.read("results/montecarlo.json"))
+        failed_before = sum(len(p["failures"]) for p in doc["profiles"].values())
         static = doc["profiles"]["static"]
+        self.assertEqual(static["successes"], static["runs"], "the test expects a static profile without failures")
         static["successes"] -= 1
         static["success_rate"] = static["successes"] / static["runs"]
         static["failures"] = [{"seed": 17, "reason": "not docked within the timeout (timeout)",
@@ -85,7 +87,7 @@ class RenderResults(unittest.TestCase):
         self.assertEqual(run("--root", self.tmp).returncode, 0)
         md = self.read("results/montecarlo.md")
         self.assertNotIn("No failed run", md)
-        self.assertIn("1 of 800 runs failed the success criterion", md)
+        self.assertIn("%d of 800 runs failed the success criterion" % (failed_before + 1), md)
         self.assertIn("| static | 17 | not docked within the timeout (timeout) | 4.20 m | -12.5° |", md)
         self.assertIn("| static | 200 | **99.5 %** |", md)
         self.assertIn("static 99.5 %", self.read("README.md"))
