@@ -81,6 +81,12 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
       corridor_point_(corridor_point),
       rho_corridor_(settings.approach_corridor.penalty) {
   tol_ = settings.tol;
+  corridor_interval_ = settings.approach_corridor.step_interval;
+  if (corridor_ && (corridor_interval_ < 1 || corridor_interval_ > ph_)) {
+    throw std::invalid_argument(
+        "DockingNlp: need 1 <= approach_corridor.step_interval <= horizon, got " +
+        std::to_string(corridor_interval_) + " with horizon " + std::to_string(ph_));
+  }
   if (ph_ < 1 || ch_ < 1 || ch_ > ph_) {
     throw std::invalid_argument("DockingNlp: need 1 <= control_horizon <= horizon, got ch = " +
                                 std::to_string(ch_) + ", ph = " + std::to_string(ph_));
@@ -374,7 +380,9 @@ void DockingNlp::computeInequalityRowValues(const double* z, double* g) const {
                               nullptr, nullptr, nullptr);
       for (int k = 0; k < 4; ++k) g[auvFovRow(i) + k] = h(k);
     }
-    if (corridor_) {
+    if (corridor_ && !corridorAt(i)) {
+      g[corridorRow(i)] = g[corridorRow(i) + 1] = 0.0;
+    } else if (corridor_) {
       corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
                                     corridor_rotation_[i - 1], p, x.segment<3>(idx::kAtt),
                                     corridor_point_, &g[corridorRow(i)], nullptr, nullptr, nullptr);
@@ -396,7 +404,7 @@ Mat12 DockingNlp::inequalityHessian(const double* z, const double* lambda, int s
                             auv_pyramid_body_, nullptr, nullptr, &mu, &Hf);
     H.topLeftCorner<6, 6>() += Hf;
   }
-  if (corridor_) {
+  if (corridorAt(s)) {
     corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[s - 1], corridor_rotation_[s - 1],
                                   xs.segment<3>(idx::kPos), xs.segment<3>(idx::kAtt), corridor_point_,
                                   nullptr, nullptr, lambda + corridorRow(s), &Hf);
@@ -468,6 +476,10 @@ bool DockingNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Numb
     for (int j = 0; j < inequalityRowsPerStep(); ++j) {  // FOV and corridor rows ≤ 0
       g_l[inequalityRow(i) + j] = -kInf;
       g_u[inequalityRow(i) + j] = 0.0;
+    }
+    if (corridor_ && !corridorAt(i)) {  // free placeholders between the corridor's steps
+      g_u[corridorRow(i)] = kInf;
+      g_u[corridorRow(i) + 1] = kInf;
     }
   }
   for (int j = rows_per_step_ * ph_; j < m_; ++j) {  // held copies u_k − u_{k−1} = 0
@@ -626,19 +638,23 @@ bool DockingNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* z, bool new_x, 
       }
     }
     if (corridor_) {
+      // Between the corridor's steps (corridorAt) the rows are free placeholders: zero gradient.
       const Eigen::Map<const Vec12> x(z + xIndex(i));
-      Eigen::Matrix<double, 1, 6> dg;
-      corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
-                                    corridor_rotation_[i - 1], x.segment<3>(idx::kPos),
-                                    x.segment<3>(idx::kAtt), corridor_point_, nullptr, &dg,
-                                    nullptr, nullptr);
+      Eigen::Matrix<double, 1, 6> dg = Eigen::Matrix<double, 1, 6>::Zero();
+      Eigen::Matrix<double, 1, 12> dgs = Eigen::Matrix<double, 1, 12>::Zero();
+      if (corridorAt(i)) {
+        corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
+                                      corridor_rotation_[i - 1], x.segment<3>(idx::kPos),
+                                      x.segment<3>(idx::kAtt), corridor_point_, nullptr, &dg,
+                                      nullptr, nullptr);
+        closingSpeedConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
+                                          corridor_throat_velocity_[i - 1],
+                                          corridor_rotation_[i - 1], x, corridor_point_, nullptr,
+                                          &dgs, nullptr, nullptr);
+      }
       k = jac_cor_off_[i - 1];
       for (const auto& rc : pat_cor_jac_) values[k++] = dg(0, rc.second);  // row corridorRow(i), col (p,Θ)_i+c
       values[k++] = -1.0;  // row corridorRow(i), col slack
-      Eigen::Matrix<double, 1, 12> dgs;
-      closingSpeedConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
-                                        corridor_throat_velocity_[i - 1], corridor_rotation_[i - 1],
-                                        x, corridor_point_, nullptr, &dgs, nullptr, nullptr);
       for (const auto& rc : pat_spd_jac_) values[k++] = dgs(0, rc.second);  // row corridorRow(i)+1, col x_i+c
       values[k++] = -1.0;  // row corridorRow(i)+1, col slack
     }

@@ -32,6 +32,7 @@ struct Variant {
   bool copies = true;  ///< held inputs as tied copies (true) or eliminated (false)
   ModelKind model = ModelKind::kFossen;  ///< the prediction model
   bool corridor = false;  ///< the approach corridor's two rows (always slacked)
+  int corridor_interval = 1;  ///< approach_corridor.step_interval
 };
 
 MpcModelOptions optionsOf(const Variant& v) {
@@ -41,7 +42,8 @@ MpcModelOptions optionsOf(const Variant& v) {
 std::string variantName(const Variant& v) {
   return std::string(v.integrator == Integrator::kRk4 ? "rk4" : "euler") + (v.soft ? "_soft" : "_hard") +
          (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "") + (v.copies ? "" : "_eliminated") +
-         "_" + toString(v.model) + (v.corridor ? "_corridor" : "");
+         "_" + toString(v.model) + (v.corridor ? "_corridor" : "") +
+         (v.corridor_interval > 1 ? "_every" + std::to_string(v.corridor_interval) : "");
 }
 
 /** The approach corridor of the default vehicles (docs/physical_docking.md#approach-corridor),
@@ -72,6 +74,7 @@ MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
   s.held_input_copies = v.copies;
   s.approach_corridor.enabled = v.corridor;
   s.approach_corridor.penalty = kCorridorPenalty;
+  s.approach_corridor.step_interval = v.corridor_interval;
   return s;
 }
 
@@ -304,7 +307,10 @@ INSTANTIATE_TEST_SUITE_P(
                       Variant{Integrator::kRk4, false, true, true, true, ModelKind::kFossen, true},
                       Variant{Integrator::kEuler, false, false, false, true, ModelKind::kFossen, true},
                       Variant{Integrator::kRk4, true, true, false, false, ModelKind::kFossen, true},
-                      Variant{Integrator::kEuler, false, true, true, true, ModelKind::kThesis, true}),
+                      Variant{Integrator::kEuler, false, true, true, true, ModelKind::kThesis, true},
+                      // The corridor on a subset of the steps (free placeholder rows between).
+                      Variant{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, true, 2},
+                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kFossen, true, 4}),
     [](const ::testing::TestParamInfo<Variant>& info) { return variantName(info.param); });
 
 TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
@@ -400,6 +406,73 @@ TEST(DockingNlpLayout, CorridorRowsAreAlwaysSlackedAndWeighedByTheirPenalty) {
         EXPECT_NEAR(slack, std::max(0.0, row), 1e-12);
       }
     }
+  }
+}
+
+// approach_corridor.step_interval k: the corridor's rows constrain steps ph, ph − k, ph − 2k, ...
+// exactly as with k = 1; at the other steps they are free placeholders (bounds (−∞, ∞), value 0
+// besides the slack, zero gradient), so that every step keeps the same layout.
+TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFromTheLast) {
+  const MpcModel model{VehicleParams(), fossenModel(0.05)};
+  for (bool soft : {false, true}) {
+    SCOPED_TRACE(soft ? "soft" : "hard");
+    const Variant all{Integrator::kEuler, soft, true, true, true, ModelKind::kFossen, true, 1};
+    Variant some = all;
+    some.corridor_interval = 4;  // ph = 6: steps 6 and 2
+    Ipopt::SmartPtr<DockingNlp> full = newNlp(all, model), sub = newNlp(some, model);
+    fillScene(*full, model, sceneStart(1), 5);
+    fillScene(*sub, model, sceneStart(1), 5);
+    const int ph = sub->horizon();
+    ASSERT_EQ(ph, 6);
+    ASSERT_EQ(sub->numVariables(), full->numVariables());
+    ASSERT_EQ(sub->numConstraints(), full->numConstraints());
+    ASSERT_EQ(sub->numJacobianNonzeros(), full->numJacobianNonzeros());
+    for (int i = 1; i <= ph; ++i) {
+      EXPECT_TRUE(full->corridorAt(i)) << i;
+      EXPECT_EQ(sub->corridorAt(i), i == 6 || i == 2) << i;
+    }
+    const int n = sub->numVariables(), m = sub->numConstraints();
+    std::vector<double> x_l(n), x_u(n), g_l(m), g_u(m);
+    ASSERT_TRUE(sub->get_bounds_info(n, x_l.data(), x_u.data(), m, g_l.data(), g_u.data()));
+    const std::vector<double> z = randomPoint(*sub, 8);
+    const Eigen::VectorXd g_full = constraints(*full, z), g_sub = constraints(*sub, z);
+    const Eigen::MatrixXd J_full = denseJacobian(*full, z), J_sub = denseJacobian(*sub, z);
+    const int ns = sub->slacksPerStep();
+    for (int i = 1; i <= ph; ++i) {
+      SCOPED_TRACE("step " + std::to_string(i));
+      for (int k = 0; k < 2; ++k) {
+        const int row = sub->corridorRow(i) + k;
+        const int slack = sub->slackIndex(i) + ns - 2 + k;
+        EXPECT_LE(g_l[row], -1e19);
+        if (sub->corridorAt(i)) {
+          EXPECT_EQ(g_u[row], 0.0);
+          EXPECT_NEAR(g_sub(row), g_full(row), 1e-12);
+          EXPECT_LT((J_sub.row(row) - J_full.row(row)).cwiseAbs().maxCoeff(), 1e-12);
+          EXPECT_GT(J_sub.row(row).leftCols(slack).cwiseAbs().maxCoeff(), 0.0);  // it sees x_i
+        } else {
+          EXPECT_GE(g_u[row], 1e19);  // free
+          EXPECT_NEAR(g_sub(row), -z[slack], 1e-15);  // 0 − s
+          Eigen::RowVectorXd expected = Eigen::RowVectorXd::Zero(n);
+          expected(slack) = -1.0;
+          EXPECT_EQ((J_sub.row(row) - expected).cwiseAbs().maxCoeff(), 0.0);
+        }
+      }
+      // The other rows of the step do not change.
+      for (int r = sub->rowIndex(i); r < sub->corridorRow(i); ++r) EXPECT_EQ(g_sub(r), g_full(r));
+    }
+    // A placeholder's starting slack is 0, as for any row that holds at the guess.
+    std::vector<double> start(n), zl(n), zu(n), lam(m);
+    sub->get_starting_point(n, true, start.data(), false, zl.data(), zu.data(), m, false, lam.data());
+    for (int i = 1; i <= ph; ++i) {
+      if (sub->corridorAt(i)) continue;
+      EXPECT_EQ(start[sub->slackIndex(i) + ns - 2], 0.0);
+      EXPECT_EQ(start[sub->slackIndex(i) + ns - 1], 0.0);
+    }
+  }
+  // An interval outside [1, horizon] is refused by the NLP too (settings not validated).
+  for (const int k : {0, 7}) {
+    Variant v{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, true, k};
+    EXPECT_THROW(newNlp(v, model), std::invalid_argument) << k;
   }
 }
 

@@ -63,6 +63,12 @@ class DockingNlp : public Ipopt::TNLP {
   }
   /** Rows of the approach corridor per step (0 when it is off). */
   int corridorRowsPerStep() const { return corridor_ ? 2 : 0; }
+  /** Whether the corridor's rows constrain step i = 1..ph: every
+   *  approach_corridor.step_interval-th step counted back from the last (ph, ph − k, ...). At the
+   *  other steps the two rows stay in the layout (every step has the same rows, which the
+   *  warm-start shift relies on) but are free: value 0, zero gradient, bounds (−∞, ∞), so that
+   *  their slacks go to 0. */
+  bool corridorAt(int i) const { return corridor_ && (ph_ - i) % corridor_interval_ == 0; }
   /** Slacks per step: one per inequality row in soft mode; otherwise the corridor's rows only,
    *  which always have slacks (a guidance constraint that a vehicle starting outside the corridor,
    *  or faster than its allowance, cannot meet at once). The slacked rows are the last
@@ -203,6 +209,7 @@ class DockingNlp : public Ipopt::TNLP {
   FovPyramidBody auv_pyramid_body_;
   ApproachCorridor corridor_geometry_;
   Vec3 corridor_point_;
+  int corridor_interval_ = 1;  ///< approach_corridor.step_interval
   double rho_corridor_;
 
   // sparsity patterns of the model blocks (probed at construction at random points)
