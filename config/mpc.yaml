@@ -90,11 +90,12 @@ mpc:
       speed_gain: 1.0
       # L1 penalty of the corridor rows' slacks in soft mode (per metre and per m/s), > 0.
       penalty: 1000.0
-      # The rows constrain every step_interval-th step of the horizon, counted back from the last
-      # (ph, ph - k, ph - 2k, ...), in [1, horizon]; 1 = every step. Both rows are smooth in time,
-      # so a subset of the steps shapes the plan like every step, and the solves need fewer Ipopt
-      # iterations (docs/physical_docking.md#approach-corridor).
-      step_interval: 5
+      # Time between the horizon steps the rows constrain [s], in [0, 10]: steps ph, ph - k,
+      # ph - 2k, ... counted back from the last, k = round(step_spacing / dt) within [1, ph]
+      # (0 = every step). Both rows are smooth in time, so a subset of the steps shapes the plan
+      # like every step, and the solves need fewer Ipopt iterations
+      # (docs/physical_docking.md#approach-corridor).
+      step_spacing: 0.1
 
   # DS motion prediction (3.2)-(3.3), docs/ocp.md#pipeline step 3.
   prediction:

@@ -60,7 +60,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
       s.approach_corridor.penalty = a.getDouble("penalty", 1e-9, 1e12);
       s.approach_corridor.throat_speed = a.getDouble("throat_speed", 1e-3, 10.0);
       s.approach_corridor.speed_gain = a.getDouble("speed_gain", 0.0, 100.0);
-      s.approach_corridor.step_interval = a.getInt("step_interval", 1, 1000);
+      s.approach_corridor.step_spacing = a.getDouble("step_spacing", 0.0, 10.0);
       a.finish();
     }
     c.finish();

@@ -81,11 +81,14 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
       corridor_point_(corridor_point),
       rho_corridor_(settings.approach_corridor.penalty) {
   tol_ = settings.tol;
-  corridor_interval_ = settings.approach_corridor.step_interval;
-  if (corridor_ && (corridor_interval_ < 1 || corridor_interval_ > ph_)) {
-    throw std::invalid_argument(
-        "DockingNlp: need 1 <= approach_corridor.step_interval <= horizon, got " +
-        std::to_string(corridor_interval_) + " with horizon " + std::to_string(ph_));
+  {
+    const double spacing = settings.approach_corridor.step_spacing;
+    if (!(spacing >= 0.0) || !std::isfinite(spacing) || !(settings.dt > 0.0)) {
+      throw std::invalid_argument("DockingNlp: need approach_corridor.step_spacing >= 0 and dt > 0, got " +
+                                  std::to_string(spacing) + " and " + std::to_string(settings.dt));
+    }
+    const double k = std::round(spacing / settings.dt);
+    corridor_interval_ = k < 1.0 ? 1 : (k > ph_ ? ph_ : static_cast<int>(k));
   }
   if (ph_ < 1 || ch_ < 1 || ch_ > ph_) {
     throw std::invalid_argument("DockingNlp: need 1 <= control_horizon <= horizon, got ch = " +

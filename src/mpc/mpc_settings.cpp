@@ -87,10 +87,9 @@ void validateMpcSettings(const MpcSettings& s) {
   if (!(s.approach_corridor.speed_gain >= 0.0) || !std::isfinite(s.approach_corridor.speed_gain))
     fail("constraints.approach_corridor.speed_gain: must be finite and >= 0, got " +
          formatNumber(s.approach_corridor.speed_gain));
-  if (s.approach_corridor.enabled &&
-      (s.approach_corridor.step_interval < 1 || s.approach_corridor.step_interval > s.horizon))
-    fail("constraints.approach_corridor.step_interval: must be in [1, horizon = " +
-         std::to_string(s.horizon) + "], got " + std::to_string(s.approach_corridor.step_interval));
+  if (!(s.approach_corridor.step_spacing >= 0.0) || !std::isfinite(s.approach_corridor.step_spacing))
+    fail("constraints.approach_corridor.step_spacing: must be finite and >= 0, got " +
+         formatNumber(s.approach_corridor.step_spacing));
   if (!(s.approach_corridor.margin >= 0.0) || !std::isfinite(s.approach_corridor.margin))
     fail("constraints.approach_corridor.margin: must be finite and >= 0, got " +
          formatNumber(s.approach_corridor.margin));

@@ -32,7 +32,7 @@ struct Variant {
   bool copies = true;  ///< held inputs as tied copies (true) or eliminated (false)
   ModelKind model = ModelKind::kFossen;  ///< the prediction model
   bool corridor = false;  ///< the approach corridor's two rows (always slacked)
-  int corridor_interval = 1;  ///< approach_corridor.step_interval
+  int corridor_interval = 1;  ///< steps between the corridor's (step_spacing = this × dt)
 };
 
 MpcModelOptions optionsOf(const Variant& v) {
@@ -74,7 +74,7 @@ MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
   s.held_input_copies = v.copies;
   s.approach_corridor.enabled = v.corridor;
   s.approach_corridor.penalty = kCorridorPenalty;
-  s.approach_corridor.step_interval = v.corridor_interval;
+  s.approach_corridor.step_spacing = v.corridor_interval * s.dt;
   return s;
 }
 
@@ -409,7 +409,7 @@ TEST(DockingNlpLayout, CorridorRowsAreAlwaysSlackedAndWeighedByTheirPenalty) {
   }
 }
 
-// approach_corridor.step_interval k: the corridor's rows constrain steps ph, ph − k, ph − 2k, ...
+// approach_corridor.step_spacing = k dt: the corridor's rows constrain steps ph, ph − k, ph − 2k, ...
 // exactly as with k = 1; at the other steps they are free placeholders (bounds (−∞, ∞), value 0
 // besides the slack, zero gradient), so that every step keeps the same layout.
 TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFromTheLast) {
@@ -469,11 +469,23 @@ TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFr
       EXPECT_EQ(start[sub->slackIndex(i) + ns - 1], 0.0);
     }
   }
-  // An interval outside [1, horizon] is refused by the NLP too (settings not validated).
-  for (const int k : {0, 7}) {
-    Variant v{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, true, k};
-    EXPECT_THROW(newNlp(v, model), std::invalid_argument) << k;
+  // k = round(step_spacing / dt) within [1, ph]: 0 and anything up to 1.5 dt give every step,
+  // beyond the horizon only the last step; a negative spacing is refused (settings not validated).
+  const Variant v{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, true};
+  MpcSettings s = smallSettings(v);  // dt 0.05, ph 6
+  const std::vector<std::pair<double, int>> spacing_to_k = {
+      {0.0, 1}, {0.07, 1}, {0.08, 2}, {0.12, 2}, {0.15, 3}, {0.3, 6}, {5.0, 6}};
+  for (const auto& sk : spacing_to_k) {
+    s.approach_corridor.step_spacing = sk.first;
+    Ipopt::SmartPtr<DockingNlp> nlp =
+        new DockingNlp(s, model, CameraParams(), defaultCorridor(), kCorridorPoint);
+    EXPECT_EQ(nlp->corridorStepInterval(), sk.second) << sk.first;
+    EXPECT_TRUE(nlp->corridorAt(6));
+    EXPECT_EQ(nlp->corridorAt(1), sk.second == 1 || sk.second == 5) << sk.first;
   }
+  s.approach_corridor.step_spacing = -0.05;
+  EXPECT_THROW(DockingNlp(s, model, CameraParams(), defaultCorridor(), kCorridorPoint),
+               std::invalid_argument);
 }
 
 namespace {

@@ -2,11 +2,14 @@
 // ConfigErrors naming key and value.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 
 #include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/config/yaml_reader.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/mpc/mpc_settings.h"
@@ -97,9 +100,9 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.approach_corridor.throat_speed, code.approach_corridor.throat_speed);
   EXPECT_DOUBLE_EQ(file.approach_corridor.speed_gain, code.approach_corridor.speed_gain);
   EXPECT_DOUBLE_EQ(file.approach_corridor.penalty, code.approach_corridor.penalty);
-  // The file constrains every 5th step of the horizon; settings built in code every step.
-  EXPECT_EQ(file.approach_corridor.step_interval, 5);
-  EXPECT_EQ(code.approach_corridor.step_interval, 1);
+  // The file constrains steps 0.1 s apart; settings built in code every step.
+  EXPECT_DOUBLE_EQ(file.approach_corridor.step_spacing, 0.1);
+  EXPECT_DOUBLE_EQ(code.approach_corridor.step_spacing, 0.0);
 }
 
 TEST(MpcSettings, IpoptOptionListCarriesEverySolverSetting) {
@@ -174,11 +177,10 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"speed_gain: 1.0", "speed_gain: fast", "mpc.constraints.approach_corridor.speed_gain", "fast"},
       {"      penalty: 1000.0", "      penalty: -3", "mpc.constraints.approach_corridor.penalty", "-3"},
       {"      penalty: 1000.0", "      penalty: 0", "mpc.constraints.approach_corridor.penalty", "got 0"},
-      {"step_interval: 5", "step_interval: 0", "mpc.constraints.approach_corridor.step_interval", "0"},
-      {"step_interval: 5", "step_interval: 2.5", "mpc.constraints.approach_corridor.step_interval", "2.5"},
-      {"step_interval: 5", "step_interval: every", "mpc.constraints.approach_corridor.step_interval", "every"},
-      // Beyond the horizon of 25 steps: in the loader's range, rejected by validateMpcSettings.
-      {"step_interval: 5", "step_interval: 26", "mpc.constraints.approach_corridor.step_interval", "got 26"},
+      {"step_spacing: 0.1", "step_spacing: -0.1", "mpc.constraints.approach_corridor.step_spacing", "-0.1"},
+      {"step_spacing: 0.1", "step_spacing: 12", "mpc.constraints.approach_corridor.step_spacing", "12"},
+      {"step_spacing: 0.1", "step_spacing: .nan", "mpc.constraints.approach_corridor.step_spacing", "nan"},
+      {"step_spacing: 0.1", "step_spacing: often", "mpc.constraints.approach_corridor.step_spacing", "often"},
   };
   for (const Case& c : cases) {
     const std::string err = errorOfEdited(c.from, c.to);
@@ -206,7 +208,7 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   const char* const lines[] = {"      enabled: true\n", "      throat_radius: 0.04\n",
                                "      margin: 0.01\n", "      throat_speed: 0.15\n",
                                "      speed_gain: 1.0\n", "      penalty: 1000.0\n",
-                               "      step_interval: 5\n"};
+                               "      step_spacing: 0.1\n"};
   for (const char* line : lines) {
     const std::string text(line);
     const std::string key = text.substr(6, text.find(':') - 6);
@@ -246,30 +248,24 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
       EXPECT_NE(what.find("-0.5"), std::string::npos) << what;
     }
   }
-  // step_interval in [1, horizon] when the corridor is on; off, it does not apply.
-  for (const int k : {0, -2, 26}) {
+  // step_spacing: finite and >= 0 (0 = every step; beyond the horizon = the last step only).
+  for (const double v : {-0.25, std::nan(""), std::numeric_limits<double>::infinity()}) {
     MpcSettings s;
-    s.horizon = 25;
-    s.control_horizon = 15;
-    s.approach_corridor.step_interval = k;
-    EXPECT_NO_THROW(validateMpcSettings(s)) << k;
-    s.approach_corridor.enabled = true;
+    s.approach_corridor.step_spacing = v;
     try {
       validateMpcSettings(s);
-      ADD_FAILURE() << "step_interval " << k << ": no error";
+      ADD_FAILURE() << "step_spacing " << v << ": no error";
     } catch (const ConfigError& e) {
       const std::string what = e.what();
-      EXPECT_NE(what.find("mpc.constraints.approach_corridor.step_interval"), std::string::npos) << what;
-      EXPECT_NE(what.find("got " + std::to_string(k)), std::string::npos) << what;
+      EXPECT_NE(what.find("mpc.constraints.approach_corridor.step_spacing"), std::string::npos) << what;
+      EXPECT_NE(what.find("got " + formatNumber(v)), std::string::npos) << what;
     }
   }
-  MpcSettings s;
-  s.horizon = 25;
-  s.control_horizon = 15;
-  s.approach_corridor.enabled = true;
-  for (const int k : {1, 5, 25}) {
-    s.approach_corridor.step_interval = k;
-    EXPECT_NO_THROW(validateMpcSettings(s)) << k;
+  for (const double v : {0.0, 0.1, 3.0}) {
+    MpcSettings s;
+    s.approach_corridor.enabled = true;
+    s.approach_corridor.step_spacing = v;
+    EXPECT_NO_THROW(validateMpcSettings(s)) << v;
   }
 }
 

@@ -2,8 +2,8 @@
 // The approach corridor of physical docking (docs/physical_docking.md#approach-corridor): a
 // round, trumpet-shaped region on the DS funnel's axis that the AUV connector (the probe's tip)
 // must stay inside, so that the probe reaches the funnel's mouth within its rim and the funnel can
-// guide it to the throat. The MPC constrains the connector with it at every step_interval-th step
-// of its horizon, counted back from the last.
+// guide it to the throat. The MPC constrains the connector with it at steps of its horizon
+// step_spacing apart, counted back from the last.
 //
 // In the DS body frame, with d the AUV connector's offset from the DS connector (the throat),
 // d_x along the funnel's axis (body x, toward the approaching AUV) and ρ = |(d_y, d_z)| its
@@ -42,9 +42,10 @@ struct ApproachCorridorSettings {
   double throat_speed = 0.15;
   /** Growth of the allowed closing speed with the distance along the axis, k [1/s], >= 0. */
   double speed_gain = 1.0;
-  /** The rows constrain every step_interval-th step of the horizon counted back from the last
-   *  (ph, ph − k, ph − 2k, ...), in [1, horizon]; 1 = every step. */
-  int step_interval = 1;
+  /** Time between the horizon steps that the rows constrain [s], >= 0: steps ph, ph − k,
+   *  ph − 2k, ... counted back from the last, k = round(step_spacing / dt) within [1, ph]; 0 (or
+   *  anything up to 1.5 dt) = every step. */
+  double step_spacing = 0.0;
 };
 
 /** The corridor of one DS: everything the row needs besides the DS's pose. */

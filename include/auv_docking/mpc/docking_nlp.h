@@ -63,8 +63,11 @@ class DockingNlp : public Ipopt::TNLP {
   }
   /** Rows of the approach corridor per step (0 when it is off). */
   int corridorRowsPerStep() const { return corridor_ ? 2 : 0; }
-  /** Whether the corridor's rows constrain step i = 1..ph: every
-   *  approach_corridor.step_interval-th step counted back from the last (ph, ph − k, ...). At the
+  /** Steps between the ones the corridor's rows constrain: round(approach_corridor.step_spacing
+   *  / dt) within [1, ph]. */
+  int corridorStepInterval() const { return corridor_interval_; }
+  /** Whether the corridor's rows constrain step i = 1..ph: steps ph, ph − k, ph − 2k, ... with
+   *  k = corridorStepInterval(). At the
    *  other steps the two rows stay in the layout (every step has the same rows, which the
    *  warm-start shift relies on) but are free: value 0, zero gradient, bounds (−∞, ∞), so that
    *  their slacks go to 0. */
@@ -209,7 +212,7 @@ class DockingNlp : public Ipopt::TNLP {
   FovPyramidBody auv_pyramid_body_;
   ApproachCorridor corridor_geometry_;
   Vec3 corridor_point_;
-  int corridor_interval_ = 1;  ///< approach_corridor.step_interval
+  int corridor_interval_ = 1;  ///< corridorStepInterval()
   double rho_corridor_;
 
   // sparsity patterns of the model blocks (probed at construction at random points)
