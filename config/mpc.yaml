@@ -21,15 +21,14 @@ mpc:
   # Hessian exist at ν_i = 0 [m/s, rad/s]. > 0. The simulator keeps the exact |ν|ν.
   damping_smoothing: 0.01
   # Offset-free MPC (fossen only): τ̂, the AUV's unmodelled body wrench (currents, model error),
-  # estimated by windowed least squares from its odometry and the thrust it was commanded (the
-  # same estimator as the DS predictor's) and held constant over the horizon. Off by default: the
-  # estimate assumes that the command of the last period was in effect over the last odometry
-  # interval, which holds in lockstep without odometry delay but not through ROS in real time
-  # (the command lands part-way into the period), and there the lateral push's fast thrust
-  # changes turned into a wrong τ̂ (results/sil.md). On, in a well-timed loop, it removes the
-  # steady offset an unknown constant wrench leaves (test/mpc/test_offset_free.cpp).
+  # estimated by windowed least squares from its odometry and the thrust that acted between
+  # consecutive samples (the same estimator as the DS predictor's) and held constant over the
+  # horizon. That thrust is the plant's thrust feedback where there is one (the in-process loop;
+  # auv/thrust_feedback through ROS, README.md#nodes-and-topics), else the previous command,
+  # which is only right when commands land at the odometry instants. It removes the steady
+  # offset an unknown constant wrench leaves (test/mpc/test_offset_free.cpp).
   offset_free:
-    enabled: false
+    enabled: true
     # Window of AUV odometry used for the estimate [s]. > 0.
     estimation_window: 0.5
     # Tikhonov regularisation of the estimate (relative; pulls it toward 0). >= 0.

@@ -31,3 +31,7 @@ string predictor
 # τ̂, the AUV body wrench the offset-free MPC held over this horizon (Fx, Fy, Fz [N], Mx, My, Mz
 # [N·m], AUV body frame); zeros when offset_free is off or before the estimate has history.
 float64[6] wrench_estimate
+# True when τ̂ paired this odometry interval with the simulator's thrust feedback
+# (auv/thrust_feedback); false when it assumed the previous command (no feedback for the interval,
+# ~thrust_feedback off, or offset_free off).
+bool thrust_feedback_used

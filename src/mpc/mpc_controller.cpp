@@ -214,7 +214,7 @@ struct MpcController::Impl {
     has_dual = finite;
   }
 
-  MpcResult step(double t, const Vec12& x_auv, const Vec12& x_ds);
+  MpcResult step(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8* thrust_since_last);
 
   MpcSettings settings;
   VehicleConfig auv, ds;
@@ -237,7 +237,8 @@ struct MpcController::Impl {
   std::vector<double> lambda, z_l, z_u;
 };
 
-MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
+MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x_ds,
+                                    const Vec8* thrust_since_last) {
   MpcResult res;
   res.predicted_auv = Eigen::MatrixXd::Zero(kNx, ph + 1);
   res.reference = Eigen::MatrixXd::Zero(kNx, ph);
@@ -256,9 +257,11 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   }
 
   // Offset-free MPC: τ̂ from the AUV's odometry and the thrust in effect since the last sample
-  // (this controller's previous command), held over the horizon.
+  // (the thrust feedback when given, else this controller's previous command), held over the
+  // horizon.
   if (wrench_estimator) {
-    wrench_estimator->observe(t, x_auv, last_command);
+    const bool feedback = thrust_since_last != nullptr && thrust_since_last->allFinite();
+    wrench_estimator->observe(t, x_auv, feedback ? *thrust_since_last : last_command);
     setWrenchOffset(wrench_estimator->wrench());
   }
   res.wrench_estimate = nlp->wrenchOffset();
@@ -464,8 +467,18 @@ MpcController::MpcController(const MpcSettings& settings, const VehicleConfig& a
 MpcController::~MpcController() = default;
 
 MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
+  return guardedStep(t, x_auv, x_ds, nullptr);
+}
+
+MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds,
+                              const Vec8& thrust_since_last) {
+  return guardedStep(t, x_auv, x_ds, &thrust_since_last);
+}
+
+MpcResult MpcController::guardedStep(double t, const Vec12& x_auv, const Vec12& x_ds,
+                                     const Vec8* thrust_since_last) {
   try {
-    return impl_->step(t, x_auv, x_ds);
+    return impl_->step(t, x_auv, x_ds, thrust_since_last);
   } catch (const std::exception&) {
     // Never let an exception of a library below (predictor, Ipopt) escape the control loop: the
     // fallback command is always defined, finite and within the bounds.

@@ -24,6 +24,8 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   odom_timeout_ = doubleParam(pnh_, "odom_timeout", 0.25, 1e-3, 60.0);
   pair_tolerance_ = doubleParam(pnh_, "pair_tolerance", 0.25 * settings_.dt, 0.0, 10.0);
   fov_depth_ = doubleParam(pnh_, "fov_depth", 2.0, 0.01, 100.0);
+  thrust_feedback_ = optionalBoolParam(pnh_, "thrust_feedback").value_or(true);
+  thrust_feedback_wait_ = doubleParam(pnh_, "thrust_feedback_wait", 0.002, 0.0, 0.1);
   pnh_.param<std::string>("world_frame", world_frame_, "world");
   pnh_.param<std::string>("auv_frame", auv_body_frame_, "auv/base_link");
   // The DS is the same vehicle with no thrusters (docs/model.md).
@@ -61,6 +63,9 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   auv_sub_ = nh_.subscribe("auv/odom", 1, &MpcNode::auvCallback, this, hints);
   ds_sub_ = nh_.subscribe("ds/odom", 1, &MpcNode::dsCallback, this, hints);
+  if (thrust_feedback_ && settings_.offset_free.enabled) {
+    feedback_sub_ = nh_.subscribe("auv/thrust_feedback", 10, &MpcNode::feedbackCallback, this, hints);
+  }
   watchdog_timer_ = nh_.createTimer(ros::Duration(settings_.dt), &MpcNode::watchdog, this);
   ROS_INFO("mpc: ph %d, ch %d, dt %.3f s, %s goal, DS FOV %s, AUV FOV %s, %s constraints",
            settings_.horizon, settings_.control_horizon, settings_.dt,
@@ -89,6 +94,51 @@ void MpcNode::dsCallback(const nav_msgs::Odometry::ConstPtr& msg) {
   if (store(*msg, ds_sub_, &ds_)) tryStep();
 }
 
+void MpcNode::feedbackCallback(const ThrusterCommand::ConstPtr& msg) {
+  Vec8 f;
+  for (int i = 0; i < 8; ++i) f(i) = msg->forces[i];
+  if (!f.allFinite()) {
+    ROS_ERROR_THROTTLE(1.0, "%s: rejected a non-finite thrust feedback (t = %.3f s)",
+                       feedback_sub_.getTopic().c_str(), msg->header.stamp.toSec());
+    return;
+  }
+  if (!feedback_.empty() && msg->header.stamp <= feedback_.back().first) {
+    if (msg->header.stamp == feedback_.back().first) feedback_.back().second = f;  // re-sent
+    return;
+  }
+  feedback_.emplace_back(msg->header.stamp, f);
+  while (feedback_.size() > 16) feedback_.pop_front();
+  if (feedback_pending_ && msg->header.stamp == pending_stamp_) {
+    feedback_pending_ = false;
+    feedback_wait_timer_.stop();
+    tryStep();
+  }
+}
+
+void MpcNode::feedbackWaitExpired(const ros::WallTimerEvent&) {
+  if (!feedback_pending_) return;
+  feedback_pending_ = false;
+  waited_stamp_ = pending_stamp_;
+  tryStep();  // steps without the feedback of that stamp
+}
+
+bool MpcNode::feedbackOver(const ros::Time& from, const ros::Time& to, Vec8* mean) const {
+  // Each feedback is the mean over the control period that ends at its stamp: the interval's
+  // mean is the mean of those in (from, to], which must include the one of `to`.
+  Vec8 sum = Vec8::Zero();
+  int n = 0;
+  bool has_end = false;
+  for (const auto& fb : feedback_) {
+    if (fb.first <= from || fb.first > to) continue;
+    sum += fb.second;
+    ++n;
+    has_end = has_end || fb.first == to;
+  }
+  if (!has_end) return false;
+  *mean = sum / n;
+  return true;
+}
+
 void MpcNode::tryStep() {
   if (!auv_.valid || !ds_.valid) return;
   if (std::abs((auv_.stamp - ds_.stamp).toSec()) > pair_tolerance_) return;  // wait for the pair
@@ -101,6 +151,22 @@ void MpcNode::tryStep() {
   }
   // One step per control period.
   if (solved_once_ && (stamp - last_solve_stamp_).toSec() < 0.5 * settings_.dt) return;
+  // Wait (briefly) for the thrust feedback of this stamp, once the topic is known to be live.
+  const bool feedback_live = thrust_feedback_ && settings_.offset_free.enabled && solved_once_ &&
+                             !feedback_.empty() && thrust_feedback_wait_ > 0.0;
+  if (feedback_live && feedback_.back().first < auv_.stamp && waited_stamp_ != stamp) {
+    if (!feedback_pending_ || pending_stamp_ != stamp) {
+      feedback_pending_ = true;
+      pending_stamp_ = stamp;
+      feedback_wait_timer_ = nh_.createWallTimer(ros::WallDuration(thrust_feedback_wait_),
+                                                 &MpcNode::feedbackWaitExpired, this, true);
+    }
+    return;
+  }
+  if (feedback_pending_) {
+    feedback_pending_ = false;
+    feedback_wait_timer_.stop();
+  }
   const double age = (ros::Time::now() - stamp).toSec();
   if (age > odom_timeout_) {
     ROS_WARN_THROTTLE(1.0, "mpc: odometry is %.3f s old (timeout %.3f s); commanding zero thrust",
@@ -119,7 +185,19 @@ void MpcNode::step(const ros::Time& stamp) {
     have_start_ = true;
     start_stamp_ = stamp;
   }
-  const MpcResult result = controller_->step(stamp.toSec(), auv_.x, ds_.x);
+  Vec8 thrust_since_last;
+  bool feedback_used = false;
+  if (thrust_feedback_ && settings_.offset_free.enabled && solved_once_) {
+    feedback_used = feedbackOver(last_auv_stamp_, auv_.stamp, &thrust_since_last);
+    if (!feedback_used && feedback_warning_.due()) {
+      ROS_WARN("mpc: no %s for t = %.3f s; the offset-free estimate assumes the previous command "
+               "acted over the interval", feedback_sub_.getTopic().c_str(), auv_.stamp.toSec());
+    }
+  }
+  const MpcResult result = feedback_used
+                               ? controller_->step(stamp.toSec(), auv_.x, ds_.x, thrust_since_last)
+                               : controller_->step(stamp.toSec(), auv_.x, ds_.x);
+  last_auv_stamp_ = auv_.stamp;
   Vec8 f = result.command;
   bool sane = f.allFinite();
   if (!sane) {
@@ -149,6 +227,7 @@ void MpcNode::step(const ros::Time& stamp) {
   d.max_fov_violation = result.max_fov_violation;
   d.predictor = settings_.predict ? toString(settings_.predictor.type) : "fixed";
   for (int i = 0; i < 6; ++i) d.wrench_estimate[i] = result.wrench_estimate(i);
+  d.thrust_feedback_used = feedback_used;
   last_diag_msg_ = d;
   {
     geometry_msgs::WrenchStamped w;

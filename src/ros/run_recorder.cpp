@@ -109,6 +109,8 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   for (const auto& st : statuses_) statuses[st.first] = st.second;
   j["solve_status"] = statuses;
   j["fallback_commands"] = fallbacks_;
+  // Solves whose offset-free estimate used the thrust feedback (auv/thrust_feedback).
+  j["thrust_feedback_solves"] = thrust_feedback_solves_;
   j["deadline_misses"] = deadline_misses_;
   // Real time only: the simulator's own stalls (its clock slipped instead of catching up).
   j["clock_slips"] = clock_slip_times_.size();

@@ -85,6 +85,7 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   status_pub_ = nh_.advertise<DockingStatus>("sim/docking_status", 10);
   if (scenario_.physical_docking) physical_pub_ = nh_.advertise<PhysicalDocking>("sim/physical_docking", 10);
   applied_pub_ = nh_.advertise<ThrusterCommand>("auv/applied_thrust", 10);
+  feedback_pub_ = nh_.advertise<ThrusterCommand>("auv/thrust_feedback", 10);
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   thrust_sub_ = nh_.subscribe("auv/thrust_cmd", 10, &SimulatorNode::thrustCallback, this, hints);
   disturbance_sub_ =
@@ -199,6 +200,7 @@ void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) 
   // real time, run() counts the periods whose answer came too late instead.
   const bool missed = real_time_factor_ <= 0.0 && msg->latency_ms > 1e3 * period_;
   recorder_->addSolve(msg->solve_ms, missed, msg->status, msg->used_fallback);
+  if (msg->thrust_feedback_used) recorder_->addThrustFeedbackSolve();
   const auto sent = std::find_if(odom_wall_.begin(), odom_wall_.end(),
                                  [&](const std::pair<ros::Time, double>& p) {
                                    return p.first == msg->header.stamp;
@@ -237,6 +239,17 @@ void SimulatorNode::publishState(bool record) {
   last_odom_stamp_ = stamp;
   thrust_msgs_since_odom_ = 0;
   applied_pub_.publish(thrustToMsg(sim_->appliedThrust(), stamp));
+  // Thrust feedback, before the odometry it goes with: the mean applied thrust since the last
+  // stamp (a re-sent odometry re-sends the same feedback).
+  if (!have_feedback_ || feedback_msg_.header.stamp != stamp) {
+    const Vec8 impulse = sim_->thrustImpulse();
+    const double gap = have_feedback_ ? (stamp - feedback_msg_.header.stamp).toSec() : 0.0;
+    const Vec8 mean = gap > 0.0 ? Vec8((impulse - feedback_impulse_) / gap) : sim_->appliedThrust();
+    feedback_msg_ = thrustToMsg(mean, stamp);
+    feedback_impulse_ = impulse;
+    have_feedback_ = true;
+  }
+  feedback_pub_.publish(feedback_msg_);
   ds_odom_pub_.publish(stateToOdometry(x_ds, stamp, world_frame_, ds_frame_));
   auv_odom_pub_.publish(stateToOdometry(x_auv, stamp, world_frame_, auv_frame_));
   tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{

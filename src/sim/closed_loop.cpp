@@ -68,6 +68,7 @@ Vec12 noisy(const Vec12& x, const OdometryNoiseSettings& n, std::mt19937& rng) {
 struct Measurement {
   double t;
   Vec12 x_auv, x_ds;
+  Vec8 impulse;  ///< the plant's ∫ applied thrust dt at t (exact, no noise)
 };
 
 }  // namespace
@@ -118,6 +119,9 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
   std::deque<Measurement> fifo;  // odometry samples, oldest first; the newest delay_samples+1 kept
   Vec8 command = Vec8::Zero();
   Vec12 last_measured_auv = x_auv0;
+  bool have_previous = false;
+  double previous_t = 0.0;
+  Vec8 previous_impulse = Vec8::Zero();
   long odometry_index = 0;
 
   // Ground truth of one odometry instant: docking, settle and co-visibility figures; then the
@@ -127,7 +131,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     const Vec12 xa = sim.auvState(), xd = sim.dsState();
     if (!xa.allFinite() || !xd.allFinite()) return false;
     metrics.add(t, xa, xd);
-    fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng)});
+    fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng), sim.thrustImpulse()});
     while (static_cast<int>(fifo.size()) > delay_samples + 1) fifo.pop_front();
     if (s.record_trajectory) {
       res.trajectory.push_back({t, xa, xd, last_measured_auv, command, sim.contactReport().in_contact,
@@ -163,11 +167,18 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     // while fewer than delay_samples have been taken).
     const Measurement& m = fifo.front();
     last_measured_auv = m.x_auv;
+    // Thrust feedback: the mean thrust the plant applied between the previous control's
+    // measurement stamp and this one (the same delay as the odometry).
+    Vec8 thrust_since_last = Vec8::Zero();
+    if (have_previous && m.t > previous_t) thrust_since_last = (m.impulse - previous_impulse) / (m.t - previous_t);
+    have_previous = true;
+    previous_t = m.t;
+    previous_impulse = m.impulse;
     ControlOutput out;
     const Clock::time_point c0 = Clock::now();
     const double cpu0 = threadCpuMs();
     try {
-      out = controller.control(m.t, m.x_auv, m.x_ds);
+      out = controller.controlWithFeedback(m.t, m.x_auv, m.x_ds, thrust_since_last);
     } catch (const std::exception& e) {
       res.end_reason = "controller_exception";
       res.error = e.what();

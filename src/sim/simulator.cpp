@@ -497,7 +497,9 @@ struct UnderwaterSimulator::Impl {
   void step(double h) {
     const bool heun = settings.integrator == SimIntegrator::kHeun;
     const double fraction = heun ? 0.5 : 1.0;
-    const Vec6 tau_auv = auv.cfg.params.tcm * meanThrust(h);  // τ = T f (5.1), body-fixed
+    const Vec8 f_mean = meanThrust(h);
+    const Vec6 tau_auv = auv.cfg.params.tcm * f_mean;  // τ = T f (5.1), body-fixed
+    impulse += f_mean * h;
     const Vec6 tau_ds = Vec6::Zero();                         // no thrusters on the DS
     auv.beginStep(tau_auv, current_world, fraction);
     ds.beginStep(tau_ds, current_world, fraction);
@@ -549,6 +551,7 @@ struct UnderwaterSimulator::Impl {
   Vehicle ds;
   Vec8 command = Vec8::Zero();  ///< saturated command [N]
   Vec8 applied = Vec8::Zero();  ///< lagged thrust [N]
+  Vec8 impulse = Vec8::Zero();  ///< ∫ applied thrust dt since the start or reset [N·s]
   Vec3 current_world = Vec3::Zero();
   double time = 0.0;
 
@@ -602,6 +605,7 @@ void UnderwaterSimulator::reset(const Vec12& x_auv0, const Vec12& x_ds0) {
   s.ds.disturbance_world.setZero();
   s.command.setZero();
   s.applied.setZero();
+  s.impulse.setZero();
   s.current_world.setZero();
   s.time = 0.0;
   s.resetContacts();
@@ -647,6 +651,7 @@ Vec12 UnderwaterSimulator::auvState() const { return impl_->auv.state(); }
 Vec12 UnderwaterSimulator::dsState() const { return impl_->ds.state(); }
 Vec8 UnderwaterSimulator::appliedThrust() const { return impl_->applied; }
 Vec8 UnderwaterSimulator::saturatedThrustCommand() const { return impl_->command; }
+Vec8 UnderwaterSimulator::thrustImpulse() const { return impl_->impulse; }
 Vec6 UnderwaterSimulator::appliedThrustWrench() const { return impl_->auv.cfg.params.tcm * impl_->applied; }
 
 VehicleFrames UnderwaterSimulator::auvFrames() const {

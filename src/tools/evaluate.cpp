@@ -318,8 +318,18 @@ class ShadowedController : public EpisodeController {
   ShadowedController(const MpcSettings& primary, const MpcSettings& shadow, const VehicleConfig& v)
       : primary_(primary, v, v), shadow_(shadow, v, v) {}
   ControlOutput control(double t, const Vec12& x_auv, const Vec12& x_ds) override {
-    const ControlOutput out = primary_.control(t, x_auv, x_ds);
-    const MpcResult r = shadow_.step(t, x_auv, x_ds);
+    return compare(primary_.control(t, x_auv, x_ds), shadow_.step(t, x_auv, x_ds));
+  }
+  ControlOutput controlWithFeedback(double t, const Vec12& x_auv, const Vec12& x_ds,
+                                    const Vec8& thrust_since_last) override {
+    return compare(primary_.controlWithFeedback(t, x_auv, x_ds, thrust_since_last),
+                   shadow_.step(t, x_auv, x_ds, thrust_since_last));
+  }
+  int compared = 0, status_mismatches = 0;
+  double max_du = 0.0;
+
+ private:
+  ControlOutput compare(const ControlOutput& out, const MpcResult& r) {
     const bool shadow_ok = r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable;
     if (!out.solver_failed && shadow_ok) {
       ++compared;
@@ -329,10 +339,7 @@ class ShadowedController : public EpisodeController {
     }
     return out;
   }
-  int compared = 0, status_mismatches = 0;
-  double max_du = 0.0;
 
- private:
   MpcEpisodeController primary_;
   MpcController shadow_;
 };

@@ -55,7 +55,7 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.input_weight, 1e-6);
   EXPECT_EQ(file.model.kind, ModelKind::kFossen);
   EXPECT_DOUBLE_EQ(file.model.damping_smoothing, 0.01);
-  EXPECT_FALSE(file.offset_free.enabled);  // off by default (config/mpc.yaml says why)
+  EXPECT_TRUE(file.offset_free.enabled);
   EXPECT_DOUBLE_EQ(file.offset_free.estimation_window, 0.5);
   EXPECT_TRUE(file.ds_fov && file.auv_fov && file.soft && file.predict);
   EXPECT_EQ(file.hessian, HessianMode::kExact);

@@ -198,6 +198,52 @@ TEST(OffsetFreeMpc, SteadyHeaveOffsetGoesToZero) {
   EXPECT_LT(e_with.head<2>().cwiseAbs().maxCoeff(), 0.01);
 }
 
+/** Static docking on the fossen ModelPlant, 4 N heavy, with each command landing `late` of a
+ *  period after the odometry it answers (the previous command acts until then, as through ROS
+ *  in real time). Returns the largest |τ̂_z − (−4 N)| after the first second; with `feedback`
+ *  the controller is given the mean thrust that acted over each interval. */
+double worstHeaveEstimateError(bool feedback, double late, double* final_offset) {
+  MpcSettings s = loadMpcSettings(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml");
+  s.model = fossenModel();
+  s.offset_free.enabled = true;
+  s.time_budget_ms = 0.0;
+  const VehicleConfig veh = vehicle();
+  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
+  x_ds(2) = -2.0;
+  x_auv.head<3>() = Vec3(2.0, 0.3, -2.3);
+  x_auv(5) = M_PI;
+  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002, s.model);
+  Vec6 heavy = Vec6::Zero();
+  heavy(2) = -4.0;
+  plant.setAuvWrench(heavy);
+  MpcController mpc(s, veh, veh);
+  Vec8 applied = Vec8::Zero(), mean = Vec8::Zero();
+  double worst = 0.0;
+  for (int k = 0; k < 300; ++k) {  // 6 s
+    const MpcResult r = feedback ? mpc.step(plant.time(), plant.auvState(), plant.dsState(), mean)
+                                 : mpc.step(plant.time(), plant.auvState(), plant.dsState());
+    EXPECT_TRUE(r.command.allFinite());
+    if (plant.time() >= 1.0) worst = std::max(worst, std::abs(r.wrench_estimate(2) + 4.0));
+    plant.advance(late * s.dt, applied, Vec6::Zero());
+    plant.advance((1.0 - late) * s.dt, r.command, Vec6::Zero());
+    mean = late * applied + (1.0 - late) * r.command;
+    applied = r.command;
+  }
+  *final_offset = connectorError(plant.auvState(), plant.dsState(), veh.docking).z();
+  return worst;
+}
+
+TEST(OffsetFreeMpc, ThrustFeedbackKeepsTheEstimateWhenCommandsLandLate) {
+  double offset_with = 0.0, offset_without = 0.0;
+  const double with = worstHeaveEstimateError(true, 0.6, &offset_with);
+  const double without = worstHeaveEstimateError(false, 0.6, &offset_without);
+  RecordProperty("worst_tau_z_error_with_feedback_n", std::to_string(with));
+  RecordProperty("worst_tau_z_error_without_feedback_n", std::to_string(without));
+  EXPECT_LT(with, 0.2 * without);
+  EXPECT_LT(with, 0.05);
+  EXPECT_LT(std::abs(offset_with), 0.002);
+}
+
 TEST(OffsetFreeMpc, SwitchedOffTheEstimateStaysZero) {
   Vec6 tau_hat = Vec6::Constant(1.0);
   finalConnectorError(false, Vec6::Zero(), &tau_hat);

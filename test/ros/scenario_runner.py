@@ -106,6 +106,14 @@ class ScenarioTest(unittest.TestCase):
         self.assertGreaterEqual(phys["latch_time_s"], r["docking_time_s"] - 1e-9,
                                 label + ": latched before docking within 4 cm")
 
+    def check_thrust_feedback(self, r, label):
+        # The offset-free estimate (on by default) pairs each odometry interval with the
+        # simulator's auv/thrust_feedback: in lockstep it is there for every solve but the first.
+        solves = r["solve_ms"]["count"]
+        self.assertGreaterEqual(r["thrust_feedback_solves"], 0.95 * (solves - 1),
+                                label + ": %d of %d solves used the thrust feedback"
+                                % (r["thrust_feedback_solves"], solves))
+
     def test_scenario(self):
         scenario = rospy.get_param("~scenario")
         time_limit = float(rospy.get_param("~time_limit"))
@@ -118,6 +126,7 @@ class ScenarioTest(unittest.TestCase):
         self.check_docked(on, scenario + " prediction on", time_limit)
         if bool(rospy.get_param("~require_latch", False)):
             self.check_latched(on, scenario + " prediction on")
+        self.check_thrust_feedback(on, scenario + " prediction on")
         if not compare:
             return
         off = run_scenario(scenario, False, timeout, workdir)

@@ -248,6 +248,43 @@ TEST(ClosedLoop, DelayedOdometryIsTheTrueStateOneDelayEarlier) {
   EXPECT_GT((truth.at(150) - truth.at(145)).segment<3>(0).norm(), 1e-3);
 }
 
+// The thrust feedback runEpisode gives the controller is the mean thrust the plant applied between
+// the stamps of consecutive measurements, which the odometry delay shifts into the past: with a
+// 50 ms delay, 10 ms odometry and 20 ms control, call k's interval [0.02k − 0.07, 0.02k − 0.05]
+// is half under the command of call k − 4 and half under that of call k − 3.
+TEST(ClosedLoop, ThrustFeedbackIsTheMeanAppliedThrustOverTheDelayedMeasurementInterval) {
+  class Recorder : public EpisodeController {
+   public:
+    ControlOutput control(double, const Vec12&, const Vec12&) override { return ControlOutput{}; }
+    ControlOutput controlWithFeedback(double, const Vec12&, const Vec12&, const Vec8& fb) override {
+      feedback.push_back(fb);
+      ControlOutput out;
+      const double k = static_cast<double>(commands.size());
+      for (int i = 0; i < 8; ++i) out.command(i) = std::fmod(3.0 * k + i, 17.0) - 8.0;
+      out.command(0) = 100.0;  // saturated by the plant: the feedback is what was applied
+      commands.push_back(out.command);
+      return out;
+    }
+    std::vector<Vec8> feedback, commands;
+  };
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.timeout = 1.0;
+  s.noise.delay = 0.05;
+  Recorder rec;
+  runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, rec);
+  ASSERT_EQ(rec.feedback.size(), 50u);
+  auto applied = [&](size_t j) {
+    return Vec8(rec.commands[j].cwiseMax(v.params.thrust_min).cwiseMin(v.params.thrust_max));
+  };
+  for (size_t k = 0; k < 3; ++k) EXPECT_EQ(rec.feedback[k], Vec8::Zero()) << "call " << k;
+  for (size_t k = 4; k < rec.feedback.size(); ++k) {
+    const Vec8 expected = 0.5 * (applied(k - 4) + applied(k - 3));
+    ASSERT_LT((rec.feedback[k] - expected).cwiseAbs().maxCoeff(), 1e-9) << "call " << k;
+  }
+  EXPECT_NEAR(rec.feedback[10](0), v.params.thrust_max, 1e-9);
+}
+
 TEST(ClosedLoop, OdometryNoiseHasTheConfiguredStandardDeviationsAndIsSeeded) {
   const VehicleConfig v;
   EpisodeSettings s = quickSettings();

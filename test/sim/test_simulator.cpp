@@ -350,6 +350,33 @@ TEST(UnderwaterSimulator, FirstOrderThrusterLagReaches63PercentAfterOneTimeConst
   EXPECT_NEAR(sim.appliedThrust()(0), 20.0, 20.0 * std::exp(-11.0) + 1e-9);
 }
 
+// thrustImpulse() is ∫ f dt of the applied thrust: a held command's impulse without lag, the
+// lagged response's exact integral f_c (t − T (1 − e^{−t/T})) with it; the difference of two
+// readings over their gap is the mean thrust in between (the offset-free MPC's feedback).
+TEST(UnderwaterSimulator, ThrustImpulseIsTheIntegralOfTheAppliedThrust) {
+  const Vec12 x0 = stateAt(Vec3(0, 0, -2), Vec3::Zero());
+  VehicleConfig cfg;
+  {
+    UnderwaterSimulator sim(SimSettings{}, cfg, cfg, x0, x0);
+    sim.setThrustCommand(Vec8::Constant(10.0));
+    sim.advance(0.013);  // the command changes part-way into a 20 ms period
+    const Vec8 i0 = sim.thrustImpulse();
+    EXPECT_NEAR(i0(0), 0.13, 1e-12);
+    sim.setThrustCommand(Vec8::Constant(-100.0));  // saturated to −40 N
+    sim.advance(0.007);
+    EXPECT_NEAR(sim.thrustImpulse()(5), 0.13 - 40.0 * 0.007, 1e-12);
+    EXPECT_NEAR((sim.thrustImpulse()(2) - 0.0) / 0.02, (10.0 * 0.013 - 40.0 * 0.007) / 0.02, 1e-9);
+    sim.reset(x0, x0);
+    EXPECT_EQ(sim.thrustImpulse().norm(), 0.0);
+  }
+  cfg.params.thruster_time_constant = 0.2;
+  UnderwaterSimulator sim(SimSettings{}, cfg, cfg, x0, x0);
+  sim.setThrustCommand(Vec8::Constant(20.0));
+  sim.advance(0.3);
+  const double T = 0.2, t = 0.3;
+  EXPECT_NEAR(sim.thrustImpulse()(7), 20.0 * (t - T * (1.0 - std::exp(-t / T))), 1e-9);
+}
+
 // With zero input, zero current and g = 0, the kinetic energy ½ νᵀ M ν (M = M_RB + M_A) decays:
 // C_RB and C_A are skew-symmetric, so dE/dt = −νᵀ D(ν) ν < 0.
 TEST(UnderwaterSimulator, EnergyDecaysWithZeroInput) {

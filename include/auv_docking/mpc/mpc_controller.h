@@ -64,6 +64,13 @@ class MpcController {
   /** One control period at time t [s]: measured AUV and DS states. Records the DS state in the
    *  predictor's history. Never throws for finite input; returns the fallback for non-finite. */
   MpcResult step(double t, const Vec12& x_auv, const Vec12& x_ds);
+  /** The same, with the mean thrust that acted on the AUV between the previous AUV sample and
+   *  this one [N] (thrust feedback: the plant's applied thrust, after any delay, saturation,
+   *  watchdog or lag). The offset-free estimate τ̂ pairs each odometry interval with it; the
+   *  overload above assumes the previous command acted over the whole interval instead, which
+   *  is only true when the command lands at the odometry instant. Ignored when offset_free is
+   *  off; a non-finite entry falls back to the previous command. */
+  MpcResult step(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8& thrust_since_last);
 
   /** Forget warm start and DS history. */
   void reset();
@@ -80,6 +87,7 @@ class MpcController {
   const Pose& dockedPoseInDs() const;
 
  private:
+  MpcResult guardedStep(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8* thrust_since_last);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

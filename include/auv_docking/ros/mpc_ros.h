@@ -4,26 +4,35 @@
 // the thrust command (a ThrusterCommand stamped with the odometry it used), the predicted AUV and
 // DP paths, the FOV pyramids, the docking status and the solver diagnostics. Non-finite odometry is
 // rejected (throttled error naming the topic); odometry older than ~odom_timeout makes it command
-// zero thrust (and warn).
+// zero thrust (and warn). With offset_free on and ~thrust_feedback true (the default), τ̂ pairs each
+// AUV odometry interval with the mean thrust applied over it (auv/thrust_feedback, stamped with
+// the odometry that ends the interval). Once feedback has arrived, a step waits for the feedback
+// of its stamp (it is published just before the odometry, but may be read after it) for up to
+// ~thrust_feedback_wait of wall time [s, default 0.002]; without it τ̂ falls back to the previous
+// command for that interval (throttled warning; SolverDiagnostics.thrust_feedback_used).
 #include <geometry_msgs/WrenchStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 
+#include <deque>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "auv_docking/SolverDiagnostics.h"
 #include "auv_docking/ThrusterCommand.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/mpc/mpc_controller.h"
 #include "auv_docking/mpc/mpc_settings.h"
+#include "auv_docking/ros/node_params.h"
 
 namespace auv_docking {
 
 class MpcNode {
  public:
   /** Reads ~mpc_config, ~vehicle_config, ~scenario_file, ~predict, ~ds_fov, ~auv_fov, ~soft,
-   *  ~odom_timeout, ~fov_depth; throws ConfigError on a bad one. */
+   *  ~odom_timeout, ~fov_depth, ~thrust_feedback, ~thrust_feedback_wait; throws ConfigError on a
+   *  bad one. */
   MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh);
 
  private:
@@ -35,6 +44,10 @@ class MpcNode {
 
   void auvCallback(const nav_msgs::Odometry::ConstPtr& msg);
   void dsCallback(const nav_msgs::Odometry::ConstPtr& msg);
+  void feedbackCallback(const ThrusterCommand::ConstPtr& msg);
+  void feedbackWaitExpired(const ros::WallTimerEvent&);
+  /** Mean thrust fed back over (from, to]; false when the feedback of `to` is missing. */
+  bool feedbackOver(const ros::Time& from, const ros::Time& to, Vec8* mean) const;
   /** Store a finite odometry; reject (throttled error naming the topic) a non-finite one. */
   bool store(const nav_msgs::Odometry& msg, const ros::Subscriber& sub, Odom* odom);
   /** Step when both odometries of one stamp are in and a control period has passed. */
@@ -56,7 +69,19 @@ class MpcNode {
   /** Frame of the published τ̂ (the AUV body frame of simulator_node's TF). */
   std::string auv_body_frame_ = "auv/base_link";
 
-  ros::Subscriber auv_sub_, ds_sub_;
+  ros::Subscriber auv_sub_, ds_sub_, feedback_sub_;
+  bool thrust_feedback_ = true;
+  double thrust_feedback_wait_ = 0.002;
+  /** A step waiting for the feedback of its stamp (and the wall timer that ends the wait). */
+  bool feedback_pending_ = false;
+  ros::Time pending_stamp_;
+  ros::Time waited_stamp_;  ///< the last stamp whose wait ran out
+  ros::WallTimer feedback_wait_timer_;
+  WallThrottle feedback_warning_{5.0};
+  /** The last few thrust feedbacks, oldest first (stamp, mean thrust of its period). */
+  std::deque<std::pair<ros::Time, Vec8>> feedback_;
+  /** AUV odometry stamp of the last solve (the start of the next τ̂ interval). */
+  ros::Time last_auv_stamp_;
   ros::Publisher wrench_pub_;
   ros::Publisher thrust_pub_, diag_pub_, auv_path_pub_, dp_path_pub_, ds_path_pub_, fov_pub_,
       status_pub_;

@@ -2,6 +2,7 @@
 // ROS parameters shared by the SIL nodes: the config files of a run and the MPC switches that the
 // launch file may override. Bad values throw ConfigError naming the parameter and the value.
 #include <ros/node_handle.h>
+#include <ros/time.h>
 
 #include <optional>
 #include <string>
@@ -10,6 +11,21 @@
 #include "auv_docking/mpc/mpc_settings.h"
 
 namespace auv_docking {
+
+/** Throttle of a log message on the wall clock. roscpp's *_THROTTLE macros use ros::Time: under
+ *  use_sim_time they drop every message before simulated time `period`, and in lockstep the
+ *  simulated time runs at any pace. */
+struct WallThrottle {
+  double period;
+  double last = -1.0;
+  /** Whether a message may be printed now (and then it counts as printed). */
+  bool due() {
+    const double now = ros::WallTime::now().toSec();
+    if (last >= 0.0 && now - last < period) return false;
+    last = now;
+    return true;
+  }
+};
 
 /** A required string parameter (a file path); throws ConfigError if unset, empty or not a string. */
 std::string requiredStringParam(const ros::NodeHandle& nh, const std::string& name);

@@ -54,6 +54,9 @@ class RunRecorder {
                              const Vec8& applied);
   /** The MPC's newest offset-free wrench estimate τ̂ (body frame), recorded with the next samples. */
   void setWrenchEstimate(const Vec6& tau_hat) { wrench_estimate_ = tau_hat; }
+  /** One solve whose τ̂ paired its odometry interval with the thrust feedback (result JSON:
+   *  thrust_feedback_solves). */
+  void addThrustFeedbackSolve() { ++thrust_feedback_solves_; }
   /** One MPC solve: its wall time [ms], whether it missed the control period, its status name
    *  and whether the command was the fallback. */
   void addSolve(double solve_ms, bool deadline_missed, const std::string& status = "solved",
@@ -175,6 +178,7 @@ class RunRecorder {
   int stale_command_periods_ = 0;
   int commands_ = 0;
   int fallbacks_ = 0;
+  int thrust_feedback_solves_ = 0;
   std::map<std::string, int> statuses_;
   bool physical_ = false;
   ContactReport contact_;

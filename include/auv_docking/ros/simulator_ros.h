@@ -22,7 +22,8 @@
 // warning naming the age). Such periods are counted in the result's stale_command_periods. A
 // command with a non-finite force (nan_commands) or stamped ahead of the simulated time
 // (malformed_commands) is rejected and does not refresh the watchdog. The thrust applied is
-// published on auv/applied_thrust every control period.
+// published on auv/applied_thrust every control period, and its mean over the period that ends
+// at the odometry stamp on auv/thrust_feedback (the offset-free MPC's thrust feedback).
 #include <geometry_msgs/Vector3Stamped.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <ros/ros.h>
@@ -37,6 +38,7 @@
 #include "auv_docking/SolverDiagnostics.h"
 #include "auv_docking/ThrusterCommand.h"
 #include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/ros/node_params.h"
 #include "auv_docking/ros/run_recorder.h"
 #include "auv_docking/mpc/scenario.h"
 #include "auv_docking/sim/command_watchdog.h"
@@ -99,7 +101,7 @@ class SimulatorNode {
   std::string ds_frame_ = "ds/base_link";
 
   ros::Publisher clock_pub_, auv_odom_pub_, ds_odom_pub_, status_pub_, applied_pub_,
-      physical_pub_;
+      feedback_pub_, physical_pub_;
   ros::Subscriber thrust_sub_, disturbance_sub_, current_sub_, diag_sub_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
@@ -109,6 +111,11 @@ class SimulatorNode {
   /** Wall time of the first publication of the odometry of the last few periods [s since the
    *  epoch], by stamp (answer timing; a late answer is matched to its own period). */
   std::deque<std::pair<ros::Time, double>> odom_wall_;
+  /** Thrust feedback of the last published stamp: the mean thrust applied over the control
+   *  period that ended there, and the simulator's thrust impulse at that stamp. */
+  ThrusterCommand feedback_msg_;
+  Vec8 feedback_impulse_ = Vec8::Zero();
+  bool have_feedback_ = false;
   /** Thrust command in effect (the watchdog's output at the last chunk) [N]. */
   Vec8 command_ = Vec8::Zero();
   /** Receipt counters of the current wait. */
@@ -121,20 +128,6 @@ class SimulatorNode {
   bool have_current_ = false;
   std::string end_reason_;
   ros::WallTime wall_start_;
-  /** Throttle of a log message on the wall clock. roscpp's *_THROTTLE macros use ros::Time: under
-   *  use_sim_time they drop every message before simulated time `period`, and in lockstep the
-   *  simulated time runs at any pace. */
-  struct WallThrottle {
-    double period;
-    double last = -1.0;
-    /** Whether a message may be printed now (and then it counts as printed). */
-    bool due() {
-      const double now = ros::WallTime::now().toSec();
-      if (last >= 0.0 && now - last < period) return false;
-      last = now;
-      return true;
-    }
-  };
   WallThrottle command_error_{1.0}, stale_warning_{1.0}, lockstep_warning_{5.0},
       disturbance_error_{1.0}, current_error_{1.0};
   /** Real time: a lag of the simulator behind wall-clock pacing above this [s] slips the clock

@@ -43,6 +43,14 @@ class EpisodeController {
    *  odometry delay). */
   virtual ControlOutput control(double t_measurement, const Vec12& x_auv_measured,
                                 const Vec12& x_ds_measured) = 0;
+  /** What runEpisode calls: the same, with the plant's thrust feedback, the mean thrust applied
+   *  between the previous measurement's stamp and this one [N] (zero at the first call). A
+   *  controller that does not use it keeps the default, which calls control(). */
+  virtual ControlOutput controlWithFeedback(double t_measurement, const Vec12& x_auv_measured,
+                                            const Vec12& x_ds_measured,
+                                            const Vec8& /*thrust_since_last*/) {
+    return control(t_measurement, x_auv_measured, x_ds_measured);
+  }
 };
 
 /** Odometry imperfections (beyond the thesis, docs/scenarios.md): white Gaussian noise on every

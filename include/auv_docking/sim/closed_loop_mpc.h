@@ -13,7 +13,21 @@ class MpcEpisodeController : public EpisodeController {
       : mpc_(settings, auv, ds) {}
 
   ControlOutput control(double t, const Vec12& x_auv, const Vec12& x_ds) override {
-    const MpcResult r = mpc_.step(t, x_auv, x_ds);
+    return output(mpc_.step(t, x_auv, x_ds));
+  }
+  /** With the plant's thrust feedback, which the offset-free estimate pairs with each odometry
+   *  interval (MpcController::step). */
+  ControlOutput controlWithFeedback(double t, const Vec12& x_auv, const Vec12& x_ds,
+                                    const Vec8& thrust_since_last) override {
+    return output(mpc_.step(t, x_auv, x_ds, thrust_since_last));
+  }
+
+  /** Solves per SolveStatus (indexed by the enum's value) since construction. */
+  const int* statusCounts() const { return status_counts_; }
+  MpcController& mpc() { return mpc_; }
+
+ private:
+  ControlOutput output(const MpcResult& r) {
     ControlOutput out;
     out.command = r.command;
     out.solve_ms = r.solve_ms;
@@ -24,11 +38,6 @@ class MpcEpisodeController : public EpisodeController {
     return out;
   }
 
-  /** Solves per SolveStatus (indexed by the enum's value) since construction. */
-  const int* statusCounts() const { return status_counts_; }
-  MpcController& mpc() { return mpc_; }
-
- private:
   MpcController mpc_;
   int status_counts_[5] = {0, 0, 0, 0, 0};
 };

@@ -125,6 +125,10 @@ class UnderwaterSimulator {
   Vec8 saturatedThrustCommand() const;
   /** Body wrench τ = T f of the applied thrust [N, N·m]. */
   Vec6 appliedThrustWrench() const;
+  /** ∫ f dt of the applied thrust since the start or the last reset() [N·s], exact under the
+   *  lag: the difference of two readings over their time gap is the mean thrust that acted in
+   *  between (what a thrust-feedback sensor reports; the offset-free MPC's estimator uses it). */
+  Vec8 thrustImpulse() const;
   /** Put both vehicles at new states, time to 0, applied thrust, command, disturbances and
    *  current to zero (for campaigns that reuse one simulator). */
   void reset(const Vec12& x_auv0, const Vec12& x_ds0);
