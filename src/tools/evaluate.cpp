@@ -96,6 +96,9 @@ struct Case {
   ModelKind model = ModelKind::kFossen;
   /** ε of the input regulariser; < 0: config/mpc.yaml's. */
   double input_weight = -1.0;
+  /** The loop without physical docking: no contacts in the plant, no approach corridor and no
+   *  offset-free τ̂ in the MPC (the speed reference of the default rows). */
+  bool contact_free = false;
 };
 
 struct Row {
@@ -187,6 +190,17 @@ std::vector<Case> grid() {
     Case c = g[k];
     c.name += ", input weight 1e-4";
     c.input_weight = 1e-4;
+    c.baseline = -1;
+    c.thesis_time = n;
+    c.thesis_mean_solve_s = n;
+    g.push_back(c);
+  }
+  // The default rows as the loop was without physical docking: what the contacts, the approach
+  // corridor and τ̂ cost per control period.
+  for (const int k : {15, 8, 14}) {
+    Case c = g[k];
+    c.name += ", contact-free loop";
+    c.contact_free = true;
     c.baseline = -1;
     c.thesis_time = n;
     c.thesis_mean_solve_s = n;
@@ -290,6 +304,10 @@ MpcSettings rowSettings(const Case& c, const MpcSettings& base, const Options& o
   m.model.kind = c.model;
   if (c.model == ModelKind::kThesis) m.offset_free.enabled = false;
   if (c.input_weight >= 0.0) m.input_weight = c.input_weight;
+  if (c.contact_free) {
+    m.approach_corridor.enabled = false;
+    m.offset_free.enabled = false;
+  }
   if (opt.soft >= 0) m.soft = opt.soft == 1;
   m.time_budget_ms = opt.budget_ms;
   if (!opt.linear_solver.empty()) m.linear_solver = opt.linear_solver;
@@ -518,7 +536,8 @@ int main(int argc, char** argv) {
       EpisodeSettings es = rowEpisode(c, sc, opt);
       row.plant = sc.plant;
       es.record_trajectory = !opt.trajectories.empty();
-      es.sim.physical_docking = opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking;
+      es.sim.physical_docking =
+          !c.contact_free && (opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking);
       row.physical = es.sim.physical_docking;
       MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
       const auto w0 = std::chrono::steady_clock::now();
@@ -676,6 +695,8 @@ int main(int argc, char** argv) {
       c["model"] = toString(row.mpc.model.kind);
       c["offset_free"] = row.mpc.offset_free.enabled;
       c["input_weight"] = jnum(row.mpc.input_weight);
+      c["contact_free"] = row.c.contact_free;
+      c["approach_corridor"] = row.mpc.approach_corridor.enabled;
       c["docked"] = m.docked;
       c["docking_time_s"] = jnum(m.docked ? m.docking_time : std::nan(""));
       c["thesis_docking_time_s"] = jnum(row.c.thesis_time);
@@ -696,7 +717,8 @@ int main(int argc, char** argv) {
                        {"p99", jnum(quantile(r.solve_ms, 0.99))},
                        {"max", jnum(maxOf(r.solve_ms))}};
       c["call_ms_max"] = jnum(maxOf(r.call_ms));
-      c["call_cpu_ms"] = {{"median", jnum(quantile(r.call_cpu_ms, 0.5))},
+      c["call_cpu_ms"] = {{"mean", jnum(meanOf(r.call_cpu_ms))},
+                          {"median", jnum(quantile(r.call_cpu_ms, 0.5))},
                           {"p99", jnum(quantile(r.call_cpu_ms, 0.99))},
                           {"max", jnum(maxOf(r.call_cpu_ms))}};
       c["cpu_deadline_misses"] = r.cpu_deadline_misses;
