@@ -64,7 +64,13 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   auv_sub_ = nh_.subscribe("auv/odom", 1, &MpcNode::auvCallback, this, hints);
   ds_sub_ = nh_.subscribe("ds/odom", 1, &MpcNode::dsCallback, this, hints);
   if (thrust_feedback_ && settings_.offset_free.enabled) {
-    feedback_sub_ = nh_.subscribe("auv/thrust_feedback", 10, &MpcNode::feedbackCallback, this, hints);
+    // On a queue of its own, served in step() (waitForFeedback): the feedback of a period is
+    // read right before its solve, whatever order the topics' messages arrive in.
+    ros::SubscribeOptions ops = ros::SubscribeOptions::create<ThrusterCommand>(
+        "auv/thrust_feedback", 10, [this](const ThrusterCommand::ConstPtr& m) { feedbackCallback(m); },
+        ros::VoidPtr(), &feedback_queue_);
+    ops.transport_hints = hints;
+    feedback_sub_ = nh_.subscribe(ops);
   }
   watchdog_timer_ = nh_.createTimer(ros::Duration(settings_.dt), &MpcNode::watchdog, this);
   ROS_INFO("mpc: ph %d, ch %d, dt %.3f s, %s goal, DS FOV %s, AUV FOV %s, %s constraints",
@@ -98,8 +104,10 @@ void MpcNode::feedbackCallback(const ThrusterCommand::ConstPtr& msg) {
   Vec8 f;
   for (int i = 0; i < 8; ++i) f(i) = msg->forces[i];
   if (!f.allFinite()) {
-    ROS_ERROR_THROTTLE(1.0, "%s: rejected a non-finite thrust feedback (t = %.3f s)",
-                       feedback_sub_.getTopic().c_str(), msg->header.stamp.toSec());
+    if (feedback_error_.due()) {
+      ROS_ERROR("%s: rejected a non-finite thrust feedback (t = %.3f s)",
+                feedback_sub_.getTopic().c_str(), msg->header.stamp.toSec());
+    }
     return;
   }
   if (!feedback_.empty() && msg->header.stamp <= feedback_.back().first) {
@@ -108,18 +116,19 @@ void MpcNode::feedbackCallback(const ThrusterCommand::ConstPtr& msg) {
   }
   feedback_.emplace_back(msg->header.stamp, f);
   while (feedback_.size() > 16) feedback_.pop_front();
-  if (feedback_pending_ && msg->header.stamp == pending_stamp_) {
-    feedback_pending_ = false;
-    feedback_wait_timer_.stop();
-    tryStep();
-  }
 }
 
-void MpcNode::feedbackWaitExpired(const ros::WallTimerEvent&) {
-  if (!feedback_pending_) return;
-  feedback_pending_ = false;
-  waited_stamp_ = pending_stamp_;
-  tryStep();  // steps without the feedback of that stamp
+void MpcNode::waitForFeedback(const ros::Time& stamp) {
+  feedback_queue_.callAvailable();  // whatever has arrived
+  // Published just before the odometry it goes with: wait for it briefly, once the topic is known
+  // to be live (a feedback has arrived before).
+  if (feedback_.empty() || thrust_feedback_wait_ <= 0.0) return;
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(thrust_feedback_wait_);
+  while (feedback_.back().first < stamp) {
+    const double left = (deadline - ros::WallTime::now()).toSec();
+    if (left <= 0.0) return;
+    feedback_queue_.callAvailable(ros::WallDuration(std::min(left, 0.0005)));
+  }
 }
 
 bool MpcNode::feedbackOver(const ros::Time& from, const ros::Time& to, Vec8* mean) const {
@@ -151,22 +160,6 @@ void MpcNode::tryStep() {
   }
   // One step per control period.
   if (solved_once_ && (stamp - last_solve_stamp_).toSec() < 0.5 * settings_.dt) return;
-  // Wait (briefly) for the thrust feedback of this stamp, once the topic is known to be live.
-  const bool feedback_live = thrust_feedback_ && settings_.offset_free.enabled && solved_once_ &&
-                             !feedback_.empty() && thrust_feedback_wait_ > 0.0;
-  if (feedback_live && feedback_.back().first < auv_.stamp && waited_stamp_ != stamp) {
-    if (!feedback_pending_ || pending_stamp_ != stamp) {
-      feedback_pending_ = true;
-      pending_stamp_ = stamp;
-      feedback_wait_timer_ = nh_.createWallTimer(ros::WallDuration(thrust_feedback_wait_),
-                                                 &MpcNode::feedbackWaitExpired, this, true);
-    }
-    return;
-  }
-  if (feedback_pending_) {
-    feedback_pending_ = false;
-    feedback_wait_timer_.stop();
-  }
   const double age = (ros::Time::now() - stamp).toSec();
   if (age > odom_timeout_) {
     ROS_WARN_THROTTLE(1.0, "mpc: odometry is %.3f s old (timeout %.3f s); commanding zero thrust",
@@ -188,6 +181,7 @@ void MpcNode::step(const ros::Time& stamp) {
   Vec8 thrust_since_last;
   bool feedback_used = false;
   if (thrust_feedback_ && settings_.offset_free.enabled && solved_once_) {
+    waitForFeedback(auv_.stamp);
     feedback_used = feedbackOver(last_auv_stamp_, auv_.stamp, &thrust_since_last);
     if (!feedback_used && feedback_warning_.due()) {
       ROS_WARN("mpc: no %s for t = %.3f s; the offset-free estimate assumes the previous command "

@@ -7,11 +7,12 @@
 // zero thrust (and warn). With offset_free on and ~thrust_feedback true (the default), τ̂ pairs each
 // AUV odometry interval with the mean thrust applied over it (auv/thrust_feedback, stamped with
 // the odometry that ends the interval). Once feedback has arrived, a step waits for the feedback
-// of its stamp (it is published just before the odometry, but may be read after it) for up to
+// of its stamp (it is published just before the odometry, but on another connection) for up to
 // ~thrust_feedback_wait of wall time [s, default 0.002]; without it τ̂ falls back to the previous
 // command for that interval (throttled warning; SolverDiagnostics.thrust_feedback_used).
 #include <geometry_msgs/WrenchStamped.h>
 #include <nav_msgs/Odometry.h>
+#include <ros/callback_queue.h>
 #include <ros/ros.h>
 
 #include <deque>
@@ -45,7 +46,8 @@ class MpcNode {
   void auvCallback(const nav_msgs::Odometry::ConstPtr& msg);
   void dsCallback(const nav_msgs::Odometry::ConstPtr& msg);
   void feedbackCallback(const ThrusterCommand::ConstPtr& msg);
-  void feedbackWaitExpired(const ros::WallTimerEvent&);
+  /** Serve the feedback queue; wait up to ~thrust_feedback_wait for the feedback of `stamp`. */
+  void waitForFeedback(const ros::Time& stamp);
   /** Mean thrust fed back over (from, to]; false when the feedback of `to` is missing. */
   bool feedbackOver(const ros::Time& from, const ros::Time& to, Vec8* mean) const;
   /** Store a finite odometry; reject (throttled error naming the topic) a non-finite one. */
@@ -72,12 +74,8 @@ class MpcNode {
   ros::Subscriber auv_sub_, ds_sub_, feedback_sub_;
   bool thrust_feedback_ = true;
   double thrust_feedback_wait_ = 0.002;
-  /** A step waiting for the feedback of its stamp (and the wall timer that ends the wait). */
-  bool feedback_pending_ = false;
-  ros::Time pending_stamp_;
-  ros::Time waited_stamp_;  ///< the last stamp whose wait ran out
-  ros::WallTimer feedback_wait_timer_;
-  WallThrottle feedback_warning_{5.0};
+  ros::CallbackQueue feedback_queue_;
+  WallThrottle feedback_warning_{5.0}, feedback_error_{1.0};
   /** The last few thrust feedbacks, oldest first (stamp, mean thrust of its period). */
   std::deque<std::pair<ros::Time, Vec8>> feedback_;
   /** AUV odometry stamp of the last solve (the start of the next τ̂ interval). */
