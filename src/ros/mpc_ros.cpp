@@ -110,10 +110,12 @@ void MpcNode::feedbackCallback(const ThrusterCommand::ConstPtr& msg) {
     }
     return;
   }
-  if (!feedback_.empty() && msg->header.stamp <= feedback_.back().first) {
-    if (msg->header.stamp == feedback_.back().first) feedback_.back().second = f;  // re-sent
+  if (!feedback_.empty() && msg->header.stamp == feedback_.back().first) {
+    feedback_.back().second = f;  // re-sent with its odometry
     return;
   }
+  // A stamp before the newest: the simulated clock was restarted.
+  if (!feedback_.empty() && msg->header.stamp < feedback_.back().first) feedback_.clear();
   feedback_.emplace_back(msg->header.stamp, f);
   while (feedback_.size() > 16) feedback_.pop_front();
 }
