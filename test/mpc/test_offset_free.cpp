@@ -151,19 +151,31 @@ VehicleConfig vehicle() {
   return loadVehicleConfig(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/bluerov2_heavy.yaml");
 }
 
-/** Static docking on the fossen ModelPlant with an unknown constant body wrench on the AUV;
- *  returns the mean connector error over the last second of `t_end` seconds and τ̂ at the end. */
-Vec3 finalConnectorError(bool offset_free, const Vec6& unknown, Vec6* tau_hat) {
+/** config/mpc.yaml on the fossen model with τ̂ on or off, without a wall-clock budget (no
+ *  dependence on the machine's speed). */
+MpcSettings settingsWithOffsetFree(bool offset_free) {
   MpcSettings s = loadMpcSettings(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml");
   s.model = fossenModel();
   s.offset_free.enabled = offset_free;
-  s.time_budget_ms = 0.0;  // no dependence on the machine's speed
-  const VehicleConfig veh = vehicle();
+  s.time_budget_ms = 0.0;
+  return s;
+}
+
+/** The ModelPlant with the DS at rest at (0, 0, −2) and the AUV facing it from `p_auv`. */
+ModelPlant staticStart(const VehicleConfig& veh, const MpcSettings& s, const Vec3& p_auv) {
   Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
   x_ds(2) = -2.0;
-  x_auv.head<3>() = Vec3(2.0, 0.1, -2.1);
+  x_auv.head<3>() = p_auv;
   x_auv(5) = M_PI;
-  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002, s.model);
+  return ModelPlant(veh, veh, x_auv, x_ds, 0.002, s.model);
+}
+
+/** Static docking on the fossen ModelPlant with an unknown constant body wrench on the AUV;
+ *  returns the mean connector error over the last second of `t_end` seconds and τ̂ at the end. */
+Vec3 finalConnectorError(bool offset_free, const Vec6& unknown, Vec6* tau_hat) {
+  const MpcSettings s = settingsWithOffsetFree(offset_free);
+  const VehicleConfig veh = vehicle();
+  ModelPlant plant = staticStart(veh, s, Vec3(2.0, 0.1, -2.1));
   plant.setAuvWrench(unknown);
   MpcController mpc(s, veh, veh);
   Vec3 acc = Vec3::Zero();
@@ -203,16 +215,9 @@ TEST(OffsetFreeMpc, SteadyHeaveOffsetGoesToZero) {
  *  in real time). Returns the largest |τ̂_z − (−4 N)| after the first second; with `feedback`
  *  the controller is given the mean thrust that acted over each interval. */
 double worstHeaveEstimateError(bool feedback, double late, double* final_offset) {
-  MpcSettings s = loadMpcSettings(std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml");
-  s.model = fossenModel();
-  s.offset_free.enabled = true;
-  s.time_budget_ms = 0.0;
+  const MpcSettings s = settingsWithOffsetFree(true);
   const VehicleConfig veh = vehicle();
-  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
-  x_ds(2) = -2.0;
-  x_auv.head<3>() = Vec3(2.0, 0.3, -2.3);
-  x_auv(5) = M_PI;
-  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002, s.model);
+  ModelPlant plant = staticStart(veh, s, Vec3(2.0, 0.3, -2.3));
   Vec6 heavy = Vec6::Zero();
   heavy(2) = -4.0;
   plant.setAuvWrench(heavy);
