@@ -16,34 +16,28 @@ namespace auv_docking {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
 void validate(const PredictorSettings& s) {
   if (s.substeps < 1)
     throw ConfigError("predictor.substeps: must be a positive integer, got " +
                       std::to_string(s.substeps));
   if (!(s.estimation_window > 0.0) || !std::isfinite(s.estimation_window))
     throw ConfigError("predictor.estimation_window: must be a positive number of seconds, got " +
-                      num(s.estimation_window));
+                      valueText(s.estimation_window));
   if (!(s.estimation_regularisation >= 0.0) || !std::isfinite(s.estimation_regularisation))
     throw ConfigError("predictor.estimation_regularisation: must be a non-negative number, got " +
-                      num(s.estimation_regularisation));
+                      valueText(s.estimation_regularisation));
   if (!(s.min_estimation_span >= 0.0) || !std::isfinite(s.min_estimation_span))
     throw ConfigError("predictor.min_estimation_span: must be a non-negative number of seconds, got " +
-                      num(s.min_estimation_span));
+                      valueText(s.min_estimation_span));
   if (!(s.max_sample_gap > 0.0) || !std::isfinite(s.max_sample_gap))
     throw ConfigError("predictor.max_sample_gap: must be a positive number of seconds, got " +
-                      num(s.max_sample_gap));
+                      valueText(s.max_sample_gap));
 }
 
 void checkHorizon(int steps, double dt) {
-  if (steps < 0) throw std::invalid_argument("DsPredictor::predict: steps must be >= 0, got " + num(steps));
+  if (steps < 0) throw std::invalid_argument("DsPredictor::predict: steps must be >= 0, got " + valueText(steps));
   if (!(dt > 0.0) || !std::isfinite(dt))
-    throw std::invalid_argument("DsPredictor::predict: dt must be positive, got " + num(dt));
+    throw std::invalid_argument("DsPredictor::predict: dt must be positive, got " + valueText(dt));
 }
 
 /** ẋ of the DS: its MPC model with zero thrust, driven by a world-frame external wrench

@@ -5,30 +5,25 @@
 #include <stdexcept>
 #include <string>
 
+#include "auv_docking/common/config_error.h"
 #include "auv_docking/model/kinematics.h"
 
 namespace auv_docking {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
 void validate(const WrenchEstimatorSettings& s) {
   if (!(s.window > 0.0) || !std::isfinite(s.window))
-    throw std::invalid_argument("estimation_window: must be a positive number of seconds, got " + num(s.window));
+    throw std::invalid_argument("estimation_window: must be a positive number of seconds, got " + valueText(s.window));
   if (!(s.regularisation >= 0.0) || !std::isfinite(s.regularisation))
     throw std::invalid_argument("estimation_regularisation: must be a non-negative number, got " +
-                                num(s.regularisation));
+                                valueText(s.regularisation));
   if (!(s.min_span >= 0.0) || !std::isfinite(s.min_span))
     throw std::invalid_argument("min_estimation_span: must be a non-negative number of seconds, got " +
-                                num(s.min_span));
+                                valueText(s.min_span));
   if (!(s.max_sample_gap > 0.0) || !std::isfinite(s.max_sample_gap))
     throw std::invalid_argument("max_sample_gap: must be a positive number of seconds, got " +
-                                num(s.max_sample_gap));
+                                valueText(s.max_sample_gap));
 }
 
 MpcModel withoutOffset(const MpcModel& model) {

@@ -32,15 +32,9 @@ void ensureOdeReady() {
   }
 }
 
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
 void validate(const SimSettings& s) {
   if (!(s.step > 0.0) || !std::isfinite(s.step))
-    throw ConfigError("sim.step: must be a positive finite time step [s], got " + num(s.step));
+    throw ConfigError("sim.step: must be a positive finite time step [s], got " + valueText(s.step));
   const std::pair<const char*, double> factors[] = {
       {"added_mass", s.plant_mismatch.added_mass},
       {"damping", s.plant_mismatch.damping},
@@ -48,17 +42,17 @@ void validate(const SimSettings& s) {
   for (const auto& f : factors) {
     if (!(std::isfinite(f.second) && f.second > 0.0))
       throw ConfigError(std::string("sim.plant_mismatch.") + f.first +
-                        ": must be a finite factor > 0, got " + num(f.second));
+                        ": must be a finite factor > 0, got " + valueText(f.second));
   }
 }
 
 void validate(const std::string& who, const VehicleParams& p) {
   if (!std::isfinite(p.thrust_min) || !std::isfinite(p.thrust_max) || p.thrust_min > p.thrust_max)
     throw ConfigError(who + ".thrust_min/thrust_max: must be finite with thrust_min <= thrust_max, got " +
-                      num(p.thrust_min) + " / " + num(p.thrust_max));
+                      valueText(p.thrust_min) + " / " + valueText(p.thrust_max));
   if (!(p.thruster_time_constant >= 0.0) || !std::isfinite(p.thruster_time_constant))
     throw ConfigError(who + ".thruster_time_constant: must be >= 0 [s] (0 = no lag), got " +
-                      num(p.thruster_time_constant));
+                      valueText(p.thruster_time_constant));
   if (!p.tcm.allFinite()) throw ConfigError(who + ".tcm: must be finite");
   if (!std::isfinite(p.weight) || !std::isfinite(p.buoyancy) || !p.r_g.allFinite() || !p.r_b.allFinite())
     throw ConfigError(who + ".weight/buoyancy/r_g/r_b: must be finite");
@@ -71,7 +65,7 @@ void validate(const std::string& who, const VehicleParams& p) {
 
 void validateContact(const ContactSettings& c, const LatchSettings& l) {
   auto bad = [](const std::string& key, double v, const std::string& what) {
-    throw ConfigError("ds.collision." + key + ": " + what + ", got " + num(v));
+    throw ConfigError("ds.collision." + key + ": " + what + ", got " + valueText(v));
   };
   if (!(c.friction >= 0.0) || !std::isfinite(c.friction)) bad("contact.friction", c.friction, "must be finite and >= 0");
   if (!(c.restitution >= 0.0 && c.restitution <= 1.0)) bad("contact.restitution", c.restitution, "must be in [0, 1]");
@@ -636,7 +630,7 @@ void UnderwaterSimulator::setCurrent(const Vec3& current_world) {
 void UnderwaterSimulator::advance(double duration) {
   if (!(duration >= 0.0) || !std::isfinite(duration))
     throw std::invalid_argument("UnderwaterSimulator::advance: duration must be finite and >= 0, got " +
-                                num(duration));
+                                valueText(duration));
   const double h = impl_->settings.step;
   // Whole steps, then one remainder step; a remainder below 1e-9 h is rounding, not time.
   const double ratio = duration / h;

@@ -1,4 +1,5 @@
 #pragma once
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -10,5 +11,12 @@ class ConfigError : public std::runtime_error {
  public:
   explicit ConfigError(const std::string& what) : std::runtime_error(what) {}
 };
+
+/** A number as the error messages show it (the stream's default format, e.g. "0.5", "1e-06"). */
+inline std::string valueText(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
 
 }  // namespace auv_docking
