@@ -92,9 +92,10 @@ mpc:
       # Time between the horizon steps the rows constrain [s], in [0, 10]: steps ph, ph - k,
       # ph - 2k, ... counted back from the last, k = round(step_spacing / dt) within [1, ph]
       # (0 = every step). Both rows are smooth in time, so a subset of the steps shapes the plan
-      # like every step, and the solves need fewer Ipopt iterations
-      # (docs/physical_docking.md#approach-corridor).
-      step_spacing: 0.1
+      # like every step, and the solves need fewer Ipopt iterations; 0.2 s (steps 25, 15 and 5 at
+      # dt = 0.02 s) still leads the fixed-goal runs into the funnel, where constraining only
+      # steps 25 and 10 did not (docs/physical_docking.md#approach-corridor).
+      step_spacing: 0.2
 
   # DS motion prediction (3.2)-(3.3), docs/ocp.md#pipeline step 3.
   prediction:
@@ -147,8 +148,13 @@ mpc:
     # into the interior of the bounds. Ipopt's 1e-2 would move saturated thrusts by 0.4 N every
     # solve; 1e-4 keeps the warm start where it was. In (0, 0.5].
     bound_push: 1.0e-4
-    # Lower limit of the initial bound multipliers in a primal-dual warm start.
-    mult_bound_push: 1.0e-4
+    # Lower limit of the initial bound multipliers in a primal-dual warm start. The shifted
+    # multipliers of inactive bounds (thrusts inside their limits, slacks of inactive rows) are
+    # far smaller than Ipopt's 1e-3; raised to it, or to 1e-4, they put the warm start off its
+    # central path and every solve spends an iteration to recover. 1e-6 keeps them, and saves
+    # iterations most where the approach corridor's rows are active. With hessian: lbfgs use
+    # 1e-4: at 1e-6 more of its solves fell back in the static test loop. In [1e-12, 1e3].
+    mult_bound_push: 1.0e-6
     # Sparse symmetric indefinite solver of the KKT systems. ldl: ours (docs/kkt_solver.md), an
     # LDLᵀ with 2×2 primal-dual pivots, a minimum-fill (Riccati-like) ordering analysed once,
     # and exact inertia, installed as Ipopt's MA27 through Ipopt's HSL loader (Ipopt <= 3.12);

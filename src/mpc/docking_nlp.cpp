@@ -247,10 +247,17 @@ void DockingNlp::buildStructure() {
       if (soft_) slack += 4;
     }
     if (corridor_) {
+      // A free placeholder between the corridor's steps (corridorAt) has its slack's entry only,
+      // so that it adds no coupling to the KKT matrix.
       jac_cor_off_[i - 1] = static_cast<int>(jac_rows_.size());
-      for (const auto& rc : pat_cor_jac_) push(corridorRow(i), xIndex(i) + rc.second);  // ∂g/∂(p,Θ)
+      const bool rows = corridorAt(i);
+      if (rows) {
+        for (const auto& rc : pat_cor_jac_) push(corridorRow(i), xIndex(i) + rc.second);  // ∂g/∂(p,Θ)
+      }
       push(corridorRow(i), slack);  // −1
-      for (const auto& rc : pat_spd_jac_) push(corridorRow(i) + 1, xIndex(i) + rc.second);  // ∂g/∂x
+      if (rows) {
+        for (const auto& rc : pat_spd_jac_) push(corridorRow(i) + 1, xIndex(i) + rc.second);  // ∂g/∂x
+      }
       push(corridorRow(i) + 1, slack + 1);  // −1
     }
   }
@@ -295,7 +302,7 @@ void DockingNlp::buildStructure() {
     m.diagonal().setConstant(1);
     if (i < ph_) m = m.cwiseMax(m_hxx);
     if (auv_fov_) m.topLeftCorner<6, 6>() = m.topLeftCorner<6, 6>().cwiseMax(m_fh);
-    if (corridor_) {
+    if (corridorAt(i)) {
       m.topLeftCorner<6, 6>() = m.topLeftCorner<6, 6>().cwiseMax(m_ch);
       m = m.cwiseMax(m_sh);
     }
@@ -656,9 +663,14 @@ bool DockingNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* z, bool new_x, 
                                           &dgs, nullptr, nullptr);
       }
       k = jac_cor_off_[i - 1];
-      for (const auto& rc : pat_cor_jac_) values[k++] = dg(0, rc.second);  // row corridorRow(i), col (p,Θ)_i+c
+      const bool rows = corridorAt(i);
+      if (rows) {
+        for (const auto& rc : pat_cor_jac_) values[k++] = dg(0, rc.second);  // row corridorRow(i), col (p,Θ)_i+c
+      }
       values[k++] = -1.0;  // row corridorRow(i), col slack
-      for (const auto& rc : pat_spd_jac_) values[k++] = dgs(0, rc.second);  // row corridorRow(i)+1, col x_i+c
+      if (rows) {
+        for (const auto& rc : pat_spd_jac_) values[k++] = dgs(0, rc.second);  // row corridorRow(i)+1, col x_i+c
+      }
       values[k++] = -1.0;  // row corridorRow(i)+1, col slack
     }
   }

@@ -78,6 +78,7 @@ struct Options {
   std::string linear_solver;  // --linear-solver: every row's KKT solver (empty: mpc.yaml's)
   bool crosscheck = false;    // --crosscheck: ldl against mumps (runKktCrosscheck)
   std::string junit;          // --junit FILE: the cross-check's verdict per row as JUnit XML
+  int loop_repeats = 4;       // --loop-repeats: alternated runs of each loop-speed pair
 };
 
 /** One row of the grid. */
@@ -257,7 +258,10 @@ Options parseArgs(int argc, char** argv) {
       .flag("--crosscheck", &o.crosscheck,
             "every row with ldl and with mumps: the same docking times within one control "
             "period and the same commands on the same states (OUT/kkt_crosscheck.md; exit 3 if not)")
-      .text("--junit", &o.junit, "FILE", "with --crosscheck: one JUnit test case per row");
+      .text("--junit", &o.junit, "FILE", "with --crosscheck: one JUnit test case per row")
+      .integer("--loop-repeats", &o.loop_repeats, "N",
+               "runs of each default row and of its contact-free loop, alternated, for the "
+               "loop-speed table (default 4; 0: none)", 0);
   cl.parseOrExit(argc, argv);
   if (cl.given("--soft")) o.soft = soft ? 1 : 0;
   if (cl.given("--physical")) o.physical = physical ? 1 : 0;
@@ -526,16 +530,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "[evaluate] in-process C++ closed loop (UnderwaterSimulator + MpcController, "
                  "lockstep, one thread, no ROS)\n");
-    for (size_t k = 0; k < g.size(); ++k) {
-      const Case& c = g[k];
-      if (!opt.only.empty() && c.name.find(opt.only) == std::string::npos) continue;
+    auto runRow = [&](const Case& c, bool record) {
       const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
       Row row;
       row.c = c;
       row.mpc = rowSettings(c, base, opt);
       EpisodeSettings es = rowEpisode(c, sc, opt);
       row.plant = sc.plant;
-      es.record_trajectory = !opt.trajectories.empty();
+      es.record_trajectory = record;
       es.sim.physical_docking =
           !c.contact_free && (opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking);
       row.physical = es.sim.physical_docking;
@@ -544,12 +546,18 @@ int main(int argc, char** argv) {
       row.r = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, ctrl);
       row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       std::copy_n(ctrl.statusCounts(), 5, row.status_counts);
+      return row;
+    };
+    for (size_t k = 0; k < g.size(); ++k) {
+      const Case& c = g[k];
+      if (!opt.only.empty() && c.name.find(opt.only) == std::string::npos) continue;
+      Row row = runRow(c, !opt.trajectories.empty());
       std::fprintf(stderr, "[evaluate] %-46s %s %6.2f s  solve mean %.2f max %.2f ms  (%.1f s wall)\n",
                    c.name.c_str(), row.r.metrics.docked ? "docked" : "NOT docked",
                    row.r.metrics.docked ? row.r.metrics.docking_time : row.r.end_time,
                    meanOf(row.r.solve_ms),
                    maxOf(row.r.solve_ms), row.wall_s);
-      if (es.sim.physical_docking) {
+      if (row.physical) {
         const ContactReport& k = row.r.contact;
         std::fprintf(stderr, "[evaluate]   physical: %s, impact %.3f m/s, peak force %.1f N, %d contact episodes, %d latch trips\n",
                      k.latched ? ("latched at " + fmt(k.latch_time) + " s").c_str() : "NOT latched",
@@ -561,6 +569,65 @@ int main(int argc, char** argv) {
       if (!opt.trajectories.empty()) writeTrajectory(opt.trajectories, k, row.r, vehicle);
       index[k] = static_cast<int>(rows.size());
       rows.push_back(row);
+    }
+
+    // ---- loop speed: each default row and its contact-free loop, run alternately ----
+    // The machine's speed drifts within minutes, so one run of each, minutes apart in the grid,
+    // compares two loads as much as two loops. Each pair runs loop_repeats more times back to
+    // back, in the order ABBA..., and the ratio is taken within each repeat.
+    Json loop_speed = Json::array();
+    const std::string free_suffix = ", contact-free loop";
+    for (size_t k = 0; k < g.size() && opt.loop_repeats > 0; ++k) {
+      if (!g[k].contact_free || index[k] < 0) continue;
+      const std::string full_name = g[k].name.substr(0, g[k].name.size() - free_suffix.size());
+      size_t kf = g.size();
+      for (size_t j = 0; j < g.size(); ++j) {
+        if (g[j].name == full_name) kf = j;
+      }
+      if (kf == g.size()) continue;
+      struct Sample { double cpu_ms, wall_ms, iterations; int periods; bool latched; };
+      std::vector<Sample> full, free;
+      std::vector<double> ratio;
+      for (int rep = 0; rep < opt.loop_repeats; ++rep) {
+        Sample sf{}, s0{};
+        for (int o = 0; o < 2; ++o) {
+          const bool run_full = (o == 0) == (rep % 2 == 0);
+          const Row row = runRow(g[run_full ? kf : k], false);
+          Sample smp{meanOf(row.r.call_cpu_ms), 1e3 * row.wall_s / std::max(row.r.periods, 1),
+                     meanInt(row.r.iterations), row.r.periods, row.r.contact.latched};
+          (run_full ? sf : s0) = smp;
+        }
+        full.push_back(sf);
+        free.push_back(s0);
+        ratio.push_back(sf.cpu_ms / s0.cpu_ms);
+      }
+      auto series = [](const std::vector<Sample>& v) {
+        Json j;
+        Json cpu = Json::array(), wall = Json::array(), it = Json::array();
+        for (const Sample& smp : v) {
+          cpu.push_back(jnum(smp.cpu_ms));
+          wall.push_back(jnum(smp.wall_ms));
+          it.push_back(jnum(smp.iterations));
+        }
+        j["call_cpu_ms_mean"] = cpu;
+        j["loop_wall_ms_per_period"] = wall;
+        j["mean_iterations"] = it;
+        j["periods"] = v.front().periods;
+        return j;
+      };
+      Json e;
+      e["case"] = full_name;
+      e["repeats"] = opt.loop_repeats;
+      e["order"] = "ABBA..., A = full";
+      e["full"] = series(full);
+      e["contact_free"] = series(free);
+      Json rj = Json::array();
+      for (double x : ratio) rj.push_back(jnum(x));
+      e["cpu_ratio"] = rj;
+      e["cpu_ratio_median"] = jnum(quantile(ratio, 0.5));
+      loop_speed.push_back(e);
+      std::fprintf(stderr, "[evaluate] loop speed %-46s CPU per period full / contact-free: median %.2f× (%d repeats, %.2f–%.2f×)\n",
+                   full_name.c_str(), quantile(ratio, 0.5), opt.loop_repeats, quantile(ratio, 0.0), maxOf(ratio));
     }
 
     // ---- markdown ----
@@ -741,6 +808,7 @@ int main(int argc, char** argv) {
       cases.push_back(c);
     }
     doc["cases"] = cases;
+    doc["loop_speed"] = loop_speed;
 
     if (opt.write) {
       std::ofstream mdf(opt.out + "/evaluation.md"), jsf(opt.out + "/evaluation.json");

@@ -411,7 +411,8 @@ TEST(DockingNlpLayout, CorridorRowsAreAlwaysSlackedAndWeighedByTheirPenalty) {
 
 // approach_corridor.step_spacing = k dt: the corridor's rows constrain steps ph, ph − k, ph − 2k, ...
 // exactly as with k = 1; at the other steps they are free placeholders (bounds (−∞, ∞), value 0
-// besides the slack, zero gradient), so that every step keeps the same layout.
+// besides the slack, zero gradient), so that every step keeps the same layout. A placeholder's
+// Jacobian row holds its slack's entry only, so it couples nothing in the KKT matrix.
 TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFromTheLast) {
   const MpcModel model{VehicleParams(), fossenModel(0.05)};
   for (bool soft : {false, true}) {
@@ -426,7 +427,11 @@ TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFr
     ASSERT_EQ(ph, 6);
     ASSERT_EQ(sub->numVariables(), full->numVariables());
     ASSERT_EQ(sub->numConstraints(), full->numConstraints());
-    ASSERT_EQ(sub->numJacobianNonzeros(), full->numJacobianNonzeros());
+    // The 4 placeholder steps (1, 3, 4, 5) drop the same structural entries each.
+    const int dropped = full->numJacobianNonzeros() - sub->numJacobianNonzeros();
+    EXPECT_GT(dropped, 0);
+    EXPECT_EQ(dropped % 4, 0) << dropped;
+    EXPECT_LT(sub->numHessianNonzeros(), full->numHessianNonzeros());
     for (int i = 1; i <= ph; ++i) {
       EXPECT_TRUE(full->corridorAt(i)) << i;
       EXPECT_EQ(sub->corridorAt(i), i == 6 || i == 2) << i;

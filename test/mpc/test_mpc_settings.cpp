@@ -82,6 +82,7 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_EQ(file.mumps_pivot_order, code.mumps_pivot_order);
   EXPECT_EQ(file.mumps_scaling, code.mumps_scaling);
   EXPECT_DOUBLE_EQ(file.bound_push, code.bound_push);
+  EXPECT_DOUBLE_EQ(file.mult_bound_push, code.mult_bound_push);
   EXPECT_EQ(file.mumps_mem_percent, code.mumps_mem_percent);
   EXPECT_DOUBLE_EQ(file.bound_relax_factor, code.bound_relax_factor);
   EXPECT_EQ(file.fast_step_computation, code.fast_step_computation);
@@ -100,8 +101,8 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.approach_corridor.throat_speed, code.approach_corridor.throat_speed);
   EXPECT_DOUBLE_EQ(file.approach_corridor.speed_gain, code.approach_corridor.speed_gain);
   EXPECT_DOUBLE_EQ(file.approach_corridor.penalty, code.approach_corridor.penalty);
-  // The file constrains steps 0.1 s apart; settings built in code every step.
-  EXPECT_DOUBLE_EQ(file.approach_corridor.step_spacing, 0.1);
+  // The file constrains steps 0.2 s apart; settings built in code every step.
+  EXPECT_DOUBLE_EQ(file.approach_corridor.step_spacing, 0.2);
   EXPECT_DOUBLE_EQ(code.approach_corridor.step_spacing, 0.0);
 }
 
@@ -177,10 +178,10 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"speed_gain: 1.0", "speed_gain: fast", "mpc.constraints.approach_corridor.speed_gain", "fast"},
       {"      penalty: 1000.0", "      penalty: -3", "mpc.constraints.approach_corridor.penalty", "-3"},
       {"      penalty: 1000.0", "      penalty: 0", "mpc.constraints.approach_corridor.penalty", "got 0"},
-      {"step_spacing: 0.1", "step_spacing: -0.1", "mpc.constraints.approach_corridor.step_spacing", "-0.1"},
-      {"step_spacing: 0.1", "step_spacing: 12", "mpc.constraints.approach_corridor.step_spacing", "12"},
-      {"step_spacing: 0.1", "step_spacing: .nan", "mpc.constraints.approach_corridor.step_spacing", "nan"},
-      {"step_spacing: 0.1", "step_spacing: often", "mpc.constraints.approach_corridor.step_spacing", "often"},
+      {"step_spacing: 0.2", "step_spacing: -0.1", "mpc.constraints.approach_corridor.step_spacing", "-0.1"},
+      {"step_spacing: 0.2", "step_spacing: 12", "mpc.constraints.approach_corridor.step_spacing", "12"},
+      {"step_spacing: 0.2", "step_spacing: .nan", "mpc.constraints.approach_corridor.step_spacing", "nan"},
+      {"step_spacing: 0.2", "step_spacing: often", "mpc.constraints.approach_corridor.step_spacing", "often"},
   };
   for (const Case& c : cases) {
     const std::string err = errorOfEdited(c.from, c.to);
@@ -208,7 +209,7 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   const char* const lines[] = {"      enabled: true\n", "      throat_radius: 0.04\n",
                                "      margin: 0.01\n", "      throat_speed: 0.15\n",
                                "      speed_gain: 1.0\n", "      penalty: 1000.0\n",
-                               "      step_spacing: 0.1\n"};
+                               "      step_spacing: 0.2\n"};
   for (const char* line : lines) {
     const std::string text(line);
     const std::string key = text.substr(6, text.find(':') - 6);

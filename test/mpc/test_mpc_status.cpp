@@ -634,6 +634,10 @@ TEST(MpcStatus, LbfgsHessianDocksTheStaticScenarioInClosedLoop) {
   // Without the margin inside the pyramids: with it the start lies just outside the narrowed DS
   // pyramid, and L-BFGS then stops at max_iter in every period (the exact Hessian does not).
   s.fov_margin = 0.0;
+  // L-BFGS's memory is lost at every solve, so the warm start's multipliers fit its first
+  // iterations less well than the exact Hessian's: the floor of 1e-4 on them (rather than the
+  // exact Hessian's 1e-6, config/mpc.yaml) keeps its fallbacks rare.
+  s.mult_bound_push = 1e-4;
   const StatusLoop o = runStatusStatic(s, 10.0);
   std::printf("[ info     ] lbfgs ph 10: docked at %.2f s, %d solves, %d not converged, %d fallbacks\n",
               o.docked_at, o.solves, o.not_converged, o.fallbacks);

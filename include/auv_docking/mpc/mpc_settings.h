@@ -129,7 +129,7 @@ struct MpcSettings {
    *  is pushed into the interior of the bounds. */
   double bound_push = 1e-4;
   /** Ipopt warm_start_mult_bound_push: minimum of the initial bound multipliers. */
-  double mult_bound_push = 1e-4;
+  double mult_bound_push = 1e-6;
   /** KKT solver: "ldl" (SparseLdl, sparse_ldl.h, installed as Ipopt's MA27; only where Ipopt
    *  has the HSL loader, ipopt_ldl.h) or "mumps" (the one built into Ipopt). The default is
    *  defaultLinearSolver(); config/mpc.yaml's "auto" means the same. */
