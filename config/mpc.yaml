@@ -150,9 +150,9 @@ mpc:
     bound_push: 1.0e-4
     # Lower limit of the initial bound multipliers in a primal-dual warm start. The shifted
     # multipliers of inactive bounds (thrusts inside their limits, slacks of inactive rows) are
-    # far smaller than Ipopt's 1e-3; raised to it, or to 1e-4, they put the warm start off its
-    # central path and every solve spends an iteration to recover. 1e-6 keeps them, and saves
-    # iterations most where the approach corridor's rows are active. With hessian: lbfgs use
+    # far smaller than Ipopt's 1e-3; raised to it, or to 1e-4, they cost the solves
+    # iterations, most where the approach corridor's rows are active. 1e-6 keeps them
+    # (docs/physical_docking.md#approach-corridor). With hessian: lbfgs use
     # 1e-4: at 1e-6 more of its solves fell back in the static test loop. In [1e-12, 1e3].
     mult_bound_push: 1.0e-6
     # Sparse symmetric indefinite solver of the KKT systems. ldl: ours (docs/kkt_solver.md), an
