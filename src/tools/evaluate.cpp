@@ -585,7 +585,7 @@ int main(int argc, char** argv) {
         if (g[j].name == full_name) kf = j;
       }
       if (kf == g.size()) continue;
-      struct Sample { double cpu_ms, wall_ms, iterations; int periods; bool latched; };
+      struct Sample { double cpu_ms, wall_ms, iterations; int periods; };
       std::vector<Sample> full, free;
       std::vector<double> ratio;
       for (int rep = 0; rep < opt.loop_repeats; ++rep) {
@@ -594,7 +594,7 @@ int main(int argc, char** argv) {
           const bool run_full = (o == 0) == (rep % 2 == 0);
           const Row row = runRow(g[run_full ? kf : k], false);
           Sample smp{meanOf(row.r.call_cpu_ms), 1e3 * row.wall_s / std::max(row.r.periods, 1),
-                     meanInt(row.r.iterations), row.r.periods, row.r.contact.latched};
+                     meanInt(row.r.iterations), row.r.periods};
           (run_full ? sf : s0) = smp;
         }
         full.push_back(sf);
