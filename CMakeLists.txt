@@ -18,6 +18,10 @@ find_package(yaml-cpp REQUIRED)
 # JSON output of the simulator layer, the run recorder and the tools (Debian nlohmann-json3-dev,
 # header-only).
 find_package(nlohmann_json 3 REQUIRED)
+# Camera localization: AprilTag detection (Debian libapriltag-dev) and the image, warp and PnP
+# maths (Debian libopencv-dev).
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
 
 # ROS messages of the MPC node (docking status, solver diagnostics, FOV geometry).
 file(GLOB MSG_FILES RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/msg CONFIGURE_DEPENDS msg/*.msg)
@@ -45,10 +49,12 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/ipopt_kkt.cmake)
 #   auv_docking_model       src/model        Eigen only
 #   auv_docking_config      src/config       model, yaml-cpp (YAML reader, vehicle file, CLI)
 #   auv_docking_estimation  src/estimation   model
+#   auv_docking_vision      src/vision       model, config, OpenCV, apriltag
 #   auv_docking_kkt         src/kkt          Ipopt (auv_docking_ipopt)
 #   auv_docking_mpc         src/mpc          model, config, estimation, kkt, Ipopt
 #   auv_docking_loaders     src/config/*_loader.cpp   config, mpc (config/mpc.yaml, scenarios)
-#   auv_docking_sim         src/sim          model, config, ODE, nlohmann-json
+#   auv_docking_sim         src/sim          model, config, estimation, vision, ODE, OpenCV,
+#                                            nlohmann-json
 # ---------------------------------------------------------------------------
 file(GLOB MODEL_SRC CONFIGURE_DEPENDS src/model/*.cpp)
 add_library(auv_docking_model ${MODEL_SRC})
@@ -92,13 +98,24 @@ add_library(auv_docking_loaders ${LOADERS_SRC})
 target_include_directories(auv_docking_loaders PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(auv_docking_loaders PUBLIC auv_docking_config auv_docking_mpc)
 
+# The camera's side: the tag layout and camera files, the AprilTag detector, the DS pose from the
+# tags' corners (PnP) and its covariance.
+file(GLOB VISION_SRC CONFIGURE_DEPENDS src/vision/*.cpp)
+add_library(auv_docking_vision ${VISION_SRC})
+target_include_directories(auv_docking_vision PUBLIC include ${EIGEN3_INCLUDE_DIR}
+  ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(auv_docking_vision PUBLIC auv_docking_config auv_docking_model
+  PkgConfig::APRILTAG ${OpenCV_LIBS})
+
 file(GLOB SIM_SRC CONFIGURE_DEPENDS src/sim/*.cpp)
 if(SIM_SRC)
   add_library(auv_docking_sim ${SIM_SRC})
   target_include_directories(auv_docking_sim PUBLIC include ${EIGEN3_INCLUDE_DIR})
   # nlohmann-json (header-only): the run metrics as JSON (metrics_json.h) for the recorder and tools.
-  target_link_libraries(auv_docking_sim PUBLIC auv_docking_model auv_docking_config PkgConfig::ODE
-    nlohmann_json::nlohmann_json)
+  # The camera renderer draws the tags of auv_docking_vision's layout; the closed loop can localise
+  # the DS through the detector and the estimator.
+  target_link_libraries(auv_docking_sim PUBLIC auv_docking_model auv_docking_config
+    auv_docking_estimation auv_docking_vision PkgConfig::ODE nlohmann_json::nlohmann_json)
 endif()
 
 # Command-line tools of the core (demos, benchmarks, in-process campaigns).
@@ -154,7 +171,7 @@ if(CATKIN_ENABLE_TESTING)
   set(TEST_LIBS_ros auv_docking_loaders)
   # test_sim also runs the closed loop with the MPC (test_physical_docking_mpc.cpp).
   set(TEST_LIBS_sim auv_docking_loaders auv_docking_mpc)
-  foreach(part model config estimation kkt mpc sim ros)
+  foreach(part model config estimation kkt mpc vision sim ros)
     file(GLOB PART_TESTS CONFIGURE_DEPENDS test/${part}/*.cpp)
     # One shared gtest main (test/test_main.cpp) for every binary.
     list(FILTER PART_TESTS EXCLUDE REGEX ".*/(test_)?main\\.cpp$")

@@ -96,6 +96,67 @@ mpc:
       # dt = 0.02 s) still leads the fixed-goal runs into the funnel, where constraining only
       # steps 25 and 10 did not (docs/physical_docking.md#approach-corridor).
       step_spacing: 0.2
+    # Attitude envelope (docs/ocp.md#attitude-envelope): the plan keeps |roll| <= max_roll_deg and
+    # |pitch| <= max_pitch_deg at every step, as rows phi^2 - phi_max^2 <= s, theta^2 - theta_max^2
+    # <= s with L1 slacks s >= 0 (a start outside the envelope is allowed and pays for its
+    # excess). Without it the plan may roll the AUV to sway on its vertical thrusters, which loses
+    # the DS camera and, near 90 deg of pitch, meets the Euler angles' singularity. A BlueROV2
+    # pilot docks within 15-20 deg; results/montecarlo.md has the peak angles on the true plant.
+    # Where the docked pose itself (the station) rolls or pitches beyond a limit, the envelope at
+    # that step widens to it (reference_margin_deg), so that a tilted station can still be docked.
+    attitude:
+      enabled: true
+      # Limits [deg], in (0, 90).
+      max_roll_deg: 15.0
+      max_pitch_deg: 15.0
+      # L1 penalty of the slacks [1/rad^2], > 0.
+      penalty: 1000.0
+      # Where the station tilts, the envelope at a step is max(limit, |docked pose's angle| +
+      # reference_margin_deg) [deg], in [0, 45): room to align with the station's tilt and
+      # follow it, instead of an envelope that ends exactly at the angle docking needs.
+      reference_margin_deg: 5.0
+
+  # Delay compensation (docs/ocp.md#delay-compensation): before each solve the measured AUV state
+  # is predicted forward from its stamp to the time the command takes effect, on the MPC model
+  # under the commands applied in between, and the DS state with the DS predictor. Through ROS
+  # that time is the node's clock at the solve's start plus extra_latency_ms; in-process it is the
+  # control instant (the loop's odometry delay) plus extra_latency_ms.
+  delay_compensation:
+    enabled: true
+    # Latency from the solve's start to the command acting, beyond the odometry's age [ms], in
+    # [0, 10000].
+    extra_latency_ms: 0.0
+
+  # Compute pressure (docs/ocp.md#compute-pressure): a solve that does not converge within
+  # time_budget_ms is interrupted; its command is used when the iterate is consistent and near
+  # enough to converged (max_interrupted_error), else the period is a fallback (so is a solve
+  # stopped before its first iteration). The next solve starts from the interrupted iterate
+  # (primal and dual, shifted), so that the optimiser goes on where it stopped. A fallback flies
+  # the last usable plan for at most max_plan_age periods; past that a stabilising law levels the
+  # AUV and brakes it, and mpc/docking_status reports degraded. While budget hits persist, the
+  # horizon is shortened.
+  degradation:
+    # Consecutive fallbacks that may fly the last plan [periods], >= 0; never more than
+    # control_horizon - 1 (a plan is not flown past its control horizon).
+    max_plan_age: 5
+    # An interrupted solve's command is used only if its iterate's scaled NLP error (what tol
+    # measures) is at most this; a less converged iterate only seeds the next solve. > 0.
+    max_interrupted_error: 100.0
+    # The horizon while the budget is tight [steps], >= 0 (0, or not below horizon: never): after
+    # reduce_after consecutive budget hits the same OCP is solved over reduced_horizon steps (the
+    # control horizon scaled alike), less work per iteration, until restore_after consecutive
+    # reduced solves converged within half the budget. Each switch warm-starts the other horizon
+    # from the current plan. A shorter reduced horizon fits a tighter budget but sees less of the
+    # approach and docks more slowly (results/budget8/montecarlo.md runs the default).
+    reduced_horizon: 18
+    reduce_after: 3
+    restore_after: 25
+    # The stabilising law: roll/pitch PD toward level [N m/rad, N m s/rad] and a brake on the body
+    # velocities [N s/m, N m s/rad], mapped to the thrusters by the TCM's least-squares inverse;
+    # each >= 0.
+    attitude_gain: 40.0
+    attitude_damping: 10.0
+    velocity_damping: 40.0
 
   # DS motion prediction (3.2)-(3.3), docs/ocp.md#pipeline step 3.
   prediction:

@@ -21,3 +21,8 @@ float64 relative_speed
 
 # Time since the start of the run [s].
 float64 time
+
+# The controller's mode (mpc/docking_status only; "" on the simulator's ground truth): "mpc" while
+# the commands come from the MPC's plans, "degraded" while its stabilising law commands (solves
+# keep failing under compute pressure: docs/ocp.md#compute-pressure).
+string controller_mode

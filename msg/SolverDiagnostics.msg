@@ -35,3 +35,12 @@ float64[6] wrench_estimate
 # (auv/thrust_feedback); false when it assumed the previous command (no feedback for the interval,
 # ~thrust_feedback off, or offset_free off).
 bool thrust_feedback_used
+
+# Where the command came from: "solution" (u_0 of this solve), "plan" (the last usable plan's input
+# for this period, a fallback within degradation.max_plan_age) or "stabilising" (the stabilising
+# law: degraded). docs/ocp.md#compute-pressure.
+string command_source
+# Consecutive fallbacks up to and including this period (0 when this one is not).
+int32 fallback_chain
+# The time the measured states were predicted over before the solve (delay compensation) [s].
+float64 compensated_delay

@@ -63,7 +63,34 @@ MpcSettings parseMpcSettings(YamlMap map) {
       s.approach_corridor.step_spacing = a.getDouble("step_spacing", 0.0, 10.0);
       a.finish();
     }
+    {  // docs/ocp.md#attitude-envelope; ranges: validateMpcSettings
+      YamlMap a = c.getMap("attitude");
+      s.attitude.enabled = a.getBool("enabled");
+      s.attitude.max_roll = a.getDouble("max_roll_deg") * M_PI / 180.0;
+      s.attitude.max_pitch = a.getDouble("max_pitch_deg") * M_PI / 180.0;
+      s.attitude.penalty = a.getDouble("penalty");
+      s.attitude.reference_margin = a.getDouble("reference_margin_deg") * M_PI / 180.0;
+      a.finish();
+    }
     c.finish();
+  }
+  {  // docs/ocp.md#delay-compensation; ranges: validateMpcSettings
+    YamlMap d = map.getMap("delay_compensation");
+    s.delay_compensation.enabled = d.getBool("enabled");
+    s.delay_compensation.extra_latency = d.getDouble("extra_latency_ms") * 1e-3;
+    d.finish();
+  }
+  {  // docs/ocp.md#compute-pressure; ranges: validateMpcSettings
+    YamlMap d = map.getMap("degradation");
+    s.degradation.max_plan_age = d.getInt("max_plan_age", 0, 1000000);  // capped at ch − 1
+    s.degradation.max_interrupted_error = d.getDouble("max_interrupted_error");
+    s.degradation.reduced_horizon = d.getInt("reduced_horizon", 0, 1000000);
+    s.degradation.reduce_after = d.getInt("reduce_after", 1, 1000000);
+    s.degradation.restore_after = d.getInt("restore_after", 1, 1000000);
+    s.degradation.attitude_gain = d.getDouble("attitude_gain");
+    s.degradation.attitude_damping = d.getDouble("attitude_damping");
+    s.degradation.velocity_damping = d.getDouble("velocity_damping");
+    d.finish();
   }
   {  // (3.2)-(3.3), docs/ocp.md#pipeline step 3
     YamlMap p = map.getMap("prediction");

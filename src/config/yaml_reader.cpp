@@ -158,6 +158,12 @@ bool YamlMap::has(const std::string& key) const {
   return map[key].IsDefined();
 }
 
+std::vector<std::string> YamlMap::keys() const {
+  std::vector<std::string> out;
+  for (const auto& kv : node_) out.push_back(kv.first.Scalar());
+  return out;
+}
+
 std::string YamlMap::keyPath(const std::string& key) const {
   return path_.empty() ? key : path_ + "." + key;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <IpIpoptCalculatedQuantities.hpp>
@@ -57,6 +58,45 @@ std::vector<std::pair<int, int>> maskToList(const Mask<R, C>& mask, bool lower_o
 
 }  // namespace
 
+namespace {
+
+/** The per-step rows the settings enable, in StepConstraintKind order (null = disabled). */
+std::vector<std::unique_ptr<StepConstraint>> makeStepConstraints(
+    const MpcSettings& s, const CameraParams& auv_camera, const ApproachCorridor& corridor,
+    const Vec3& corridor_point, int corridor_interval) {
+  std::vector<std::unique_ptr<StepConstraint>> c(kStepConstraintKinds);
+  if (s.ds_fov) c[0] = std::make_unique<DsFovRows>(s.horizon, s.soft, s.soft_penalty);
+  if (s.auv_fov) {
+    c[1] = std::make_unique<AuvFovRows>(s.horizon, s.soft, s.soft_penalty, fovPyramidInBody(auv_camera));
+  }
+  if (s.approach_corridor.enabled) {
+    c[2] = std::make_unique<CorridorRows>(s.horizon, corridor_interval, s.approach_corridor.penalty,
+                                          corridor, corridor_point);
+  }
+  if (s.attitude.enabled) {
+    c[3] = std::make_unique<AttitudeRows>(s.horizon, s.attitude.max_roll, s.attitude.max_pitch,
+                                          s.attitude.penalty, s.attitude.reference_margin);
+  }
+  return c;
+}
+
+/** round(step_spacing / dt) within [1, ph]. */
+int corridorInterval(const MpcSettings& s) {
+  const double spacing = s.approach_corridor.step_spacing;
+  if (!(spacing >= 0.0) || !std::isfinite(spacing) || !(s.dt > 0.0)) {
+    throw std::invalid_argument("DockingNlp: need approach_corridor.step_spacing >= 0 and dt > 0, got " +
+                                std::to_string(spacing) + " and " + std::to_string(s.dt));
+  }
+  if (s.horizon < 1 || s.control_horizon < 1 || s.control_horizon > s.horizon) {
+    throw std::invalid_argument("DockingNlp: need 1 <= control_horizon <= horizon, got ch = " +
+                                std::to_string(s.control_horizon) + ", ph = " + std::to_string(s.horizon));
+  }
+  const double k = std::round(spacing / s.dt);
+  return k < 1.0 ? 1 : (k > s.horizon ? s.horizon : static_cast<int>(k));
+}
+
+}  // namespace
+
 DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
                        const CameraParams& auv_camera, const ApproachCorridor& corridor,
                        const Vec3& corridor_point)
@@ -65,6 +105,7 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
       ds_fov_(settings.ds_fov),
       auv_fov_(settings.auv_fov),
       corridor_(settings.approach_corridor.enabled),
+      attitude_(settings.attitude.enabled),
       soft_(settings.soft),
       exact_hessian_(settings.hessian == HessianMode::kExact),
       held_copies_(settings.held_input_copies && settings.control_horizon < settings.horizon),
@@ -72,28 +113,17 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
       qt_w_(settings.qt_diag),
       s_w_(settings.s_diag),
       eps_(settings.input_weight),
-      rho_(settings.soft_penalty),
       u_min_(model.params().thrust_min),
       u_max_(model.params().thrust_max),
       model_(model, settings.dt, settings.integrator),
-      auv_pyramid_body_(fovPyramidInBody(auv_camera)),
-      corridor_geometry_(corridor),
-      corridor_point_(corridor_point),
-      rho_corridor_(settings.approach_corridor.penalty) {
+      corridor_interval_(corridorInterval(settings)),
+      layout_(makeStepConstraints(settings, auv_camera, corridor, corridor_point,
+                                  corridorInterval(settings))) {
   tol_ = settings.tol;
-  {
-    const double spacing = settings.approach_corridor.step_spacing;
-    if (!(spacing >= 0.0) || !std::isfinite(spacing) || !(settings.dt > 0.0)) {
-      throw std::invalid_argument("DockingNlp: need approach_corridor.step_spacing >= 0 and dt > 0, got " +
-                                  std::to_string(spacing) + " and " + std::to_string(settings.dt));
-    }
-    const double k = std::round(spacing / settings.dt);
-    corridor_interval_ = k < 1.0 ? 1 : (k > ph_ ? ph_ : static_cast<int>(k));
-  }
-  if (ph_ < 1 || ch_ < 1 || ch_ > ph_) {
-    throw std::invalid_argument("DockingNlp: need 1 <= control_horizon <= horizon, got ch = " +
-                                std::to_string(ch_) + ", ph = " + std::to_string(ph_));
-  }
+  ds_rows_ = static_cast<DsFovRows*>(layout_.constraint(StepConstraintKind::kDsFov));
+  auv_rows_ = static_cast<AuvFovRows*>(layout_.constraint(StepConstraintKind::kAuvFov));
+  corridor_rows_ = static_cast<CorridorRows*>(layout_.constraint(StepConstraintKind::kCorridor));
+  attitude_rows_ = static_cast<AttitudeRows*>(layout_.constraint(StepConstraintKind::kAttitude));
   n_u_ = kNu * (held_copies_ ? ph_ : ch_);
   n_x_ = kNx * ph_;
   n_s_ = slacksPerStep() * ph_;
@@ -102,13 +132,6 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
   m_ = rows_per_step_ * ph_ + (held_copies_ ? kNu * (ph_ - ch_) : 0);
 
   refs_.assign(ph_, Vec12::Zero());
-  ds_apex_.assign(ph_, Vec3::Zero());
-  ds_normals_.assign(ph_, std::array<Vec3, 4>{Vec3::UnitX(), Vec3::UnitX(), Vec3::UnitX(),
-                                              Vec3::UnitX()});
-  q_.assign(ph_, Vec3::Zero());
-  corridor_throat_.assign(ph_, Vec3::Zero());
-  corridor_throat_velocity_.assign(ph_, Vec3::Zero());
-  corridor_rotation_.assign(ph_, Mat3::Identity());
   guess_z_.assign(n_, 0.0);
   guess_lambda_.assign(m_, 0.0);
   guess_zl_.assign(n_, 0.0);
@@ -116,6 +139,9 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
   ax_.assign(ph_, Mat12::Zero());
   bu_.assign(ph_, Mat12x8::Zero());
   hu_acc_.assign(numInputBlocks(), Mat8::Zero());
+  std::size_t widest = 0;
+  for (const auto& b : layout_.blocks()) widest = std::max(widest, b.constraint->jacobianPattern().size());
+  row_jac_.assign(widest, 0.0);
   solution_.z.assign(n_, 0.0);
   solution_.z_l.assign(n_, 0.0);
   solution_.z_u.assign(n_, 0.0);
@@ -124,10 +150,21 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
   buildStructure();
 }
 
+int DockingNlp::rowOf(StepConstraintKind kind, int i) const {
+  const StepLayout::Block* b = layout_.block(kind);
+  return b ? inequalityRow(i) + b->row : -1;
+}
+
+int DockingNlp::slackOf(StepConstraintKind kind, int i) const {
+  const StepLayout::Block* b = layout_.block(kind);
+  return (b && b->slack >= 0) ? slackIndex(i) + b->slack : -1;
+}
+
 void DockingNlp::buildStructure() {
-  // Structural nonzeros of the model and FOV blocks, probed at random points with random
-  // multipliers: an entry that is nonzero at any probe is kept. Entries that vanish identically
-  // for these parameters (e.g. g(Θ) terms when W = B and r_g = r_b) are left out, which is exact.
+  // Structural nonzeros of the model blocks, probed at random points with random multipliers:
+  // an entry that is nonzero at any probe is kept. Entries that vanish identically for these
+  // parameters (e.g. g(Θ) terms when W = B and r_g = r_b) are left out, which is exact. The
+  // per-step rows give their own patterns (step_constraints.h).
   std::mt19937 rng(20230917);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
   auto random = [&](auto& v, double scale) {
@@ -136,12 +173,6 @@ void DockingNlp::buildStructure() {
   Mask<12, 12> m_ax = Mask<12, 12>::Zero(), m_hxx = m_ax;
   Mask<12, 8> m_bu = Mask<12, 8>::Zero(), m_hxu = m_bu;
   Mask<8, 8> m_huu = Mask<8, 8>::Zero();
-  Mask<4, 6> m_fj = Mask<4, 6>::Zero();
-  Mask<6, 6> m_fh = Mask<6, 6>::Zero();
-  Mask<1, 6> m_cj = Mask<1, 6>::Zero();
-  Mask<1, 12> m_sj = Mask<1, 12>::Zero();
-  Mask<12, 12> m_sh = Mask<12, 12>::Zero();
-  Mask<6, 6> m_ch = Mask<6, 6>::Zero();
   for (int trial = 0; trial < 4; ++trial) {
     Vec12 x, lam;
     Vec8 u;
@@ -162,40 +193,6 @@ void DockingNlp::buildStructure() {
     markNonzeros(m_hxx, Hxx, true);
     markNonzeros(m_hxu, Hxu, false);
     markNonzeros(m_huu, Huu, true);
-
-    Vec3 p, rpy, q;
-    random(p, 2.0);
-    random(rpy, 0.8);
-    random(q, 2.0);
-    Eigen::Vector4d mu;
-    random(mu, 1.0);
-    Eigen::Matrix<double, 4, 6> dh;
-    Mat6 H;
-    H.setZero();
-    fovConstraintOnObserver(p, rpy, q, auv_pyramid_body_, nullptr, &dh, &mu, &H);
-    markNonzeros(m_fj, dh, false);
-    markNonzeros(m_fh, H, true);
-
-    Vec3 throat, ds_rpy;
-    random(throat, 2.0);
-    random(ds_rpy, 0.8);
-    Vec3 point = corridor_point_;
-    if (point.isZero()) random(point, 0.5);  // the structure of a general point
-    Eigen::Matrix<double, 1, 6> dg;
-    const double mu_c = 1.0 + uni(rng);
-    H.setZero();
-    corridorConstraintOnBodyPoint(corridor_geometry_, throat, rotation(ds_rpy), p, rpy, point,
-                                  nullptr, &dg, &mu_c, &H);
-    markNonzeros(m_cj, dg, false);
-    markNonzeros(m_ch, H, true);
-    Vec3 throat_velocity;
-    random(throat_velocity, 0.5);
-    Eigen::Matrix<double, 1, 12> dgs;
-    Mat12 Hs;
-    closingSpeedConstraintOnBodyPoint(corridor_geometry_, throat, throat_velocity, rotation(ds_rpy),
-                                      x, point, nullptr, &dgs, &mu_c, &Hs);
-    markNonzeros(m_sj, dgs, false);
-    markNonzeros(m_sh, Hs, true);
   }
   m_ax.diagonal().setConstant(1);
   pat_ax_ = maskToList(m_ax, false);
@@ -203,18 +200,12 @@ void DockingNlp::buildStructure() {
   pat_hxx_ = maskToList(m_hxx, true);
   pat_hxu_ = maskToList(m_hxu, false);
   pat_huu_ = maskToList(m_huu, true);
-  pat_fov_jac_ = maskToList(m_fj, false);
-  pat_fov_hess_ = maskToList(m_fh, true);
-  pat_cor_jac_ = maskToList(m_cj, false);
-  pat_spd_jac_ = maskToList(m_sj, false);
 
   // ---- Jacobian of the constraints, step by step (rows of step i, see rowIndex) ----
   jac_rows_.clear();
   jac_cols_.clear();
   jac_dyn_off_.assign(ph_, 0);
-  jac_ds_off_.assign(ph_, 0);
-  jac_auv_off_.assign(ph_, 0);
-  jac_cor_off_.assign(ph_, 0);
+  jac_ineq_off_.assign(ph_, 0);
   auto push = [&](int r, int c) {
     jac_rows_.push_back(r);
     jac_cols_.push_back(c);
@@ -227,38 +218,22 @@ void DockingNlp::buildStructure() {
       for (const auto& rc : pat_ax_) push(row + rc.first, xIndex(i - 1) + rc.second);  // −∂Φ/∂x
     }
     for (const auto& rc : pat_bu_) push(row + rc.first, uIndex(i - 1) + rc.second);  // −∂Φ/∂u
-    int slack = slackIndex(i);
-    if (ds_fov_) {
-      jac_ds_off_[i - 1] = static_cast<int>(jac_rows_.size());
-      for (int k = 0; k < 4; ++k) {
-        for (int a = 0; a < 3; ++a) push(dsFovRow(i) + k, xIndex(i) + idx::kPos + a);  // n_k
-        if (soft_) push(dsFovRow(i) + k, slack + k);                                  // −1
-      }
-      if (soft_) slack += 4;
-    }
-    if (auv_fov_) {
-      jac_auv_off_[i - 1] = static_cast<int>(jac_rows_.size());
-      for (int k = 0; k < 4; ++k) {
-        for (const auto& rc : pat_fov_jac_) {
-          if (rc.first == k) push(auvFovRow(i) + k, xIndex(i) + rc.second);  // ∂h_k/∂(p,Θ)
+    // Per-step rows, kind by kind and row by row: ∂g_r/∂x_i (at an active step), then −1 on the
+    // row's slack. A free placeholder has its slack's entry only, so that it adds no coupling to
+    // the KKT matrix.
+    jac_ineq_off_[i - 1] = static_cast<int>(jac_rows_.size());
+    for (const StepLayout::Block& b : layout_.blocks()) {
+      const StepConstraint& c = *b.constraint;
+      const bool active = c.activeAt(i);
+      for (int r = 0; r < c.rows(); ++r) {
+        const int g_row = inequalityRow(i) + b.row + r;
+        if (active) {
+          for (int e = b.row_begin[r]; e < b.row_begin[r + 1]; ++e) {
+            push(g_row, xIndex(i) + c.jacobianPattern()[e].second);
+          }
         }
-        if (soft_) push(auvFovRow(i) + k, slack + k);  // −1
+        if (b.slack >= 0) push(g_row, slackIndex(i) + b.slack + r);
       }
-      if (soft_) slack += 4;
-    }
-    if (corridor_) {
-      // A free placeholder between the corridor's steps (corridorAt) has its slack's entry only,
-      // so that it adds no coupling to the KKT matrix.
-      jac_cor_off_[i - 1] = static_cast<int>(jac_rows_.size());
-      const bool rows = corridorAt(i);
-      if (rows) {
-        for (const auto& rc : pat_cor_jac_) push(corridorRow(i), xIndex(i) + rc.second);  // ∂g/∂(p,Θ)
-      }
-      push(corridorRow(i), slack);  // −1
-      if (rows) {
-        for (const auto& rc : pat_spd_jac_) push(corridorRow(i) + 1, xIndex(i) + rc.second);  // ∂g/∂x
-      }
-      push(corridorRow(i) + 1, slack + 1);  // −1
     }
   }
 
@@ -296,15 +271,14 @@ void DockingNlp::buildStructure() {
     }
   }
   for (int i = 1; i <= ph_; ++i) {
-    // x_i: cost diagonal (2Q, 2Q_t) ∪ −λᵀ∂²Φ/∂x² of the step leaving x_i ∪ AUV-FOV and corridor
-    // on (p, Θ)
+    // x_i: cost diagonal (2Q, 2Q_t) ∪ −λᵀ∂²Φ/∂x² of the step leaving x_i ∪ the per-step rows
+    // active at step i
     Mask<12, 12> m = Mask<12, 12>::Zero();
     m.diagonal().setConstant(1);
     if (i < ph_) m = m.cwiseMax(m_hxx);
-    if (auv_fov_) m.topLeftCorner<6, 6>() = m.topLeftCorner<6, 6>().cwiseMax(m_fh);
-    if (corridorAt(i)) {
-      m.topLeftCorner<6, 6>() = m.topLeftCorner<6, 6>().cwiseMax(m_ch);
-      m = m.cwiseMax(m_sh);
+    for (const StepLayout::Block& b : layout_.blocks()) {
+      if (!b.constraint->activeAt(i)) continue;
+      for (const auto& rc : b.constraint->hessianPattern()) m(rc.first, rc.second) = 1;
     }
     for (const auto& rc : maskToList(m, true)) hpush(hess_x_[i - 1], xIndex(i), xIndex(i), rc.first, rc.second);
     if (i < ph_) {
@@ -315,15 +289,16 @@ void DockingNlp::buildStructure() {
 }
 
 void DockingNlp::setDsPyramid(int i, const FovPyramid& pyramid) {
-  ds_apex_[i - 1] = pyramid.apex;
-  ds_normals_[i - 1] = pyramid.normals;
+  if (ds_rows_) ds_rows_->setPyramid(i, pyramid);
+}
+
+void DockingNlp::setDsPosition(int i, const Vec3& q) {
+  if (auv_rows_) auv_rows_->setDsPosition(i, q);
 }
 
 void DockingNlp::setCorridor(int i, const Vec3& throat_world, const Vec3& throat_velocity_world,
                              const Mat3& ds_rotation) {
-  corridor_throat_[i - 1] = throat_world;
-  corridor_throat_velocity_[i - 1] = throat_velocity_world;
-  corridor_rotation_[i - 1] = ds_rotation;
+  if (corridor_rows_) corridor_rows_->set(i, throat_world, throat_velocity_world, ds_rotation);
 }
 
 void DockingNlp::setDeadline(std::chrono::steady_clock::time_point deadline, bool enabled) {
@@ -355,8 +330,11 @@ void DockingNlp::setPrimalGuess(const Eigen::MatrixXd& u, const Eigen::MatrixXd&
     std::vector<double> g(m_, 0.0);
     computeInequalityRowValues(guess_z_.data(), g.data());
     for (int i = 1; i <= ph_; ++i) {
-      for (int j = 0; j < slacksPerStep(); ++j) {
-        guess_z_[slackIndex(i) + j] = std::max(0.0, g[firstSlackedRow(i) + j]);
+      for (const StepLayout::Block& b : layout_.blocks()) {
+        if (b.slack < 0) continue;
+        for (int r = 0; r < b.constraint->rows(); ++r) {
+          guess_z_[slackIndex(i) + b.slack + r] = std::max(0.0, g[inequalityRow(i) + b.row + r]);
+        }
       }
     }
   }
@@ -375,56 +353,34 @@ void DockingNlp::setDualGuess(const std::vector<double>& lambda, const std::vect
 }
 
 void DockingNlp::computeInequalityRowValues(const double* z, double* g) const {
-  // Inequality rows without their slacks: DS FOV n_{k,i}·(p_i − a_i) (4.9, linear in p), AUV FOV
-  // n_kᵇ·(R(Θ_i)ᵀ(q_i − p_i) − c) (4.8)-(4.9), the corridor row g of approach_corridor.h.
+  // The per-step rows without their slacks (step_constraints.h); placeholders are 0.
   for (int i = 1; i <= ph_; ++i) {
-    const Eigen::Map<const Vec12> x(z + xIndex(i));
-    const Vec3 p = x.segment<3>(idx::kPos);
-    if (ds_fov_) {
-      const Vec3 d = p - ds_apex_[i - 1];
-      for (int k = 0; k < 4; ++k) g[dsFovRow(i) + k] = ds_normals_[i - 1][k].dot(d);
-    }
-    if (auv_fov_) {
-      Eigen::Vector4d h;
-      fovConstraintOnObserver(p, x.segment<3>(idx::kAtt), q_[i - 1], auv_pyramid_body_, &h,
-                              nullptr, nullptr, nullptr);
-      for (int k = 0; k < 4; ++k) g[auvFovRow(i) + k] = h(k);
-    }
-    if (corridor_ && !corridorAt(i)) {
-      g[corridorRow(i)] = g[corridorRow(i) + 1] = 0.0;
-    } else if (corridor_) {
-      corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
-                                    corridor_rotation_[i - 1], p, x.segment<3>(idx::kAtt),
-                                    corridor_point_, &g[corridorRow(i)], nullptr, nullptr, nullptr);
-      closingSpeedConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
-                                        corridor_throat_velocity_[i - 1], corridor_rotation_[i - 1],
-                                        x, corridor_point_, &g[corridorRow(i) + 1], nullptr, nullptr,
-                                        nullptr);
+    const Eigen::Map<const Vec12> xm(z + xIndex(i));
+    const Vec12 x = xm;
+    for (const StepLayout::Block& b : layout_.blocks()) {
+      double* row = g + inequalityRow(i) + b.row;
+      if (b.constraint->activeAt(i)) {
+        b.constraint->values(i, x, row);
+      } else {
+        std::fill(row, row + b.constraint->rows(), 0.0);
+      }
     }
   }
 }
 
+bool DockingNlp::hasInequalityHessian(int s) const {
+  for (const StepLayout::Block& b : layout_.blocks()) {
+    if (!b.constraint->linear() && b.constraint->activeAt(s)) return true;
+  }
+  return false;
+}
+
 Mat12 DockingNlp::inequalityHessian(const double* z, const double* lambda, int s) const {
   Mat12 H = Mat12::Zero();
-  const Eigen::Map<const Vec12> xs(z + xIndex(s));
-  Mat6 Hf;
-  if (auv_fov_) {
-    const Eigen::Vector4d mu(lambda + auvFovRow(s));
-    fovConstraintOnObserver(xs.segment<3>(idx::kPos), xs.segment<3>(idx::kAtt), q_[s - 1],
-                            auv_pyramid_body_, nullptr, nullptr, &mu, &Hf);
-    H.topLeftCorner<6, 6>() += Hf;
-  }
-  if (corridorAt(s)) {
-    corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[s - 1], corridor_rotation_[s - 1],
-                                  xs.segment<3>(idx::kPos), xs.segment<3>(idx::kAtt), corridor_point_,
-                                  nullptr, nullptr, lambda + corridorRow(s), &Hf);
-    H.topLeftCorner<6, 6>() += Hf;
-    Mat12 Hs;
-    closingSpeedConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[s - 1],
-                                      corridor_throat_velocity_[s - 1], corridor_rotation_[s - 1],
-                                      xs, corridor_point_, nullptr, nullptr,
-                                      lambda + corridorRow(s) + 1, &Hs);
-    H += Hs;
+  const Vec12 xs = Eigen::Map<const Vec12>(z + xIndex(s));
+  for (const StepLayout::Block& b : layout_.blocks()) {
+    if (b.constraint->linear() || !b.constraint->activeAt(s)) continue;
+    b.constraint->addHessian(s, xs, lambda + inequalityRow(s) + b.row, &H);
   }
   return H;
 }
@@ -483,13 +439,12 @@ bool DockingNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Numb
       g_l[rowIndex(i) + r] = 0.0;
       g_u[rowIndex(i) + r] = 0.0;
     }
-    for (int j = 0; j < inequalityRowsPerStep(); ++j) {  // FOV and corridor rows ≤ 0
-      g_l[inequalityRow(i) + j] = -kInf;
-      g_u[inequalityRow(i) + j] = 0.0;
-    }
-    if (corridor_ && !corridorAt(i)) {  // free placeholders between the corridor's steps
-      g_u[corridorRow(i)] = kInf;
-      g_u[corridorRow(i) + 1] = kInf;
+    for (const StepLayout::Block& b : layout_.blocks()) {  // per-step rows ≤ 0; placeholders free
+      const double upper = b.constraint->activeAt(i) ? 0.0 : kInf;
+      for (int r = 0; r < b.constraint->rows(); ++r) {
+        g_l[inequalityRow(i) + b.row + r] = -kInf;
+        g_u[inequalityRow(i) + b.row + r] = upper;
+      }
     }
   }
   for (int j = rows_per_step_ * ph_; j < m_; ++j) {  // held copies u_k − u_{k−1} = 0
@@ -502,13 +457,11 @@ bool DockingNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Numb
 bool DockingNlp::get_constraints_linearity(Ipopt::Index m, LinearityType* const_types) {
   for (int i = 1; i <= ph_; ++i) {
     for (int r = 0; r < kNx; ++r) const_types[rowIndex(i) + r] = NON_LINEAR;
-    if (ds_fov_) {
-      for (int k = 0; k < 4; ++k) const_types[dsFovRow(i) + k] = LINEAR;
+    for (const StepLayout::Block& b : layout_.blocks()) {
+      for (int r = 0; r < b.constraint->rows(); ++r) {
+        const_types[inequalityRow(i) + b.row + r] = b.constraint->linear() ? LINEAR : NON_LINEAR;
+      }
     }
-    if (auv_fov_) {
-      for (int k = 0; k < 4; ++k) const_types[auvFovRow(i) + k] = NON_LINEAR;
-    }
-    if (corridor_) const_types[corridorRow(i)] = const_types[corridorRow(i) + 1] = NON_LINEAR;
   }
   for (int j = rows_per_step_ * ph_; j < m_; ++j) const_types[j] = LINEAR;
   return true;
@@ -520,6 +473,7 @@ bool DockingNlp::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* 
   solution_.valid = false;
   solution_.iterations = 0;
   solution_.budget_hit = false;
+  solution_.nlp_error = std::numeric_limits<double>::infinity();
   if (init_x) std::copy(guess_z_.begin(), guess_z_.end(), x);
   const bool have_dual = dual_guess_valid_;
   if (init_z) {
@@ -590,9 +544,12 @@ bool DockingNlp::eval_g(Ipopt::Index n, const Ipopt::Number* z, bool new_x, Ipop
   }
   if (inequalityRowsPerStep() > 0) {
     computeInequalityRowValues(z, g);
-    if (slacksPerStep() > 0) {
-      for (int i = 1; i <= ph_; ++i) {
-        for (int j = 0; j < slacksPerStep(); ++j) g[firstSlackedRow(i) + j] -= z[slackIndex(i) + j];
+    for (int i = 1; i <= ph_; ++i) {
+      for (const StepLayout::Block& b : layout_.blocks()) {
+        if (b.slack < 0) continue;
+        for (int r = 0; r < b.constraint->rows(); ++r) {
+          g[inequalityRow(i) + b.row + r] -= z[slackIndex(i) + b.slack + r];
+        }
       }
     }
   }
@@ -626,52 +583,20 @@ bool DockingNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* z, bool new_x, 
       for (const auto& rc : pat_ax_) values[k++] = -A(rc.first, rc.second);  // row +r, col x_{i−1}+c
     }
     for (const auto& rc : pat_bu_) values[k++] = -B(rc.first, rc.second);  // row +r, col u_{i−1}+c
-    if (ds_fov_) {
-      k = jac_ds_off_[i - 1];
-      for (int r = 0; r < 4; ++r) {
-        const Vec3& nk = ds_normals_[i - 1][r];
-        for (int a = 0; a < 3; ++a) values[k++] = nk(a);  // row dsFovRow(i)+r, col p_i+a
-        if (soft_) values[k++] = -1.0;                    // row dsFovRow(i)+r, col slack
-      }
-    }
-    if (auv_fov_) {
-      const Eigen::Map<const Vec12> x(z + xIndex(i));
-      Eigen::Matrix<double, 4, 6> dh;
-      fovConstraintOnObserver(x.segment<3>(idx::kPos), x.segment<3>(idx::kAtt), q_[i - 1],
-                              auv_pyramid_body_, nullptr, &dh, nullptr, nullptr);
-      k = jac_auv_off_[i - 1];
-      for (int r = 0; r < 4; ++r) {
-        for (const auto& rc : pat_fov_jac_) {
-          if (rc.first == r) values[k++] = dh(r, rc.second);  // row auvFovRow(i)+r, col (p,Θ)_i+c
+    // Per-step rows in the order of buildStructure: per kind and row, ∂g_r/∂x_i (active steps),
+    // then −1 on the row's slack.
+    const Vec12 x = Eigen::Map<const Vec12>(z + xIndex(i));
+    k = jac_ineq_off_[i - 1];
+    for (const StepLayout::Block& b : layout_.blocks()) {
+      const StepConstraint& c = *b.constraint;
+      const bool active = c.activeAt(i);
+      if (active) c.jacobian(i, x, row_jac_.data());
+      for (int r = 0; r < c.rows(); ++r) {
+        if (active) {
+          for (int e = b.row_begin[r]; e < b.row_begin[r + 1]; ++e) values[k++] = row_jac_[e];
         }
-        if (soft_) values[k++] = -1.0;  // row auvFovRow(i)+r, col slack
+        if (b.slack >= 0) values[k++] = -1.0;
       }
-    }
-    if (corridor_) {
-      // Between the corridor's steps (corridorAt) the rows are free placeholders: zero gradient.
-      const Eigen::Map<const Vec12> x(z + xIndex(i));
-      Eigen::Matrix<double, 1, 6> dg = Eigen::Matrix<double, 1, 6>::Zero();
-      Eigen::Matrix<double, 1, 12> dgs = Eigen::Matrix<double, 1, 12>::Zero();
-      if (corridorAt(i)) {
-        corridorConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
-                                      corridor_rotation_[i - 1], x.segment<3>(idx::kPos),
-                                      x.segment<3>(idx::kAtt), corridor_point_, nullptr, &dg,
-                                      nullptr, nullptr);
-        closingSpeedConstraintOnBodyPoint(corridor_geometry_, corridor_throat_[i - 1],
-                                          corridor_throat_velocity_[i - 1],
-                                          corridor_rotation_[i - 1], x, corridor_point_, nullptr,
-                                          &dgs, nullptr, nullptr);
-      }
-      k = jac_cor_off_[i - 1];
-      const bool rows = corridorAt(i);
-      if (rows) {
-        for (const auto& rc : pat_cor_jac_) values[k++] = dg(0, rc.second);  // row corridorRow(i), col (p,Θ)_i+c
-      }
-      values[k++] = -1.0;  // row corridorRow(i), col slack
-      if (rows) {
-        for (const auto& rc : pat_spd_jac_) values[k++] = dgs(0, rc.second);  // row corridorRow(i)+1, col x_i+c
-      }
-      values[k++] = -1.0;  // row corridorRow(i)+1, col slack
     }
   }
   if (held_copies_) {
@@ -719,20 +644,20 @@ bool DockingNlp::eval_h(Ipopt::Index n, const Ipopt::Number* z, bool new_x,
     model_.hessianContracted(x_prev, u, lam, &Hxx, &Hxu, &Huu);
     hu_acc_[uIndex(i - 1) / kNu] -= Huu;
     if (i >= 2) {
-      // x_{i−1} block: cost + this step's −Hxx + AUV FOV and corridor at step i−1
+      // x_{i−1} block: cost + this step's −Hxx + the nonlinear per-step rows at step i−1
       const int s = i - 1;
       HX = -Hxx;
       HX.diagonal() += obj_factor * 2.0 * q_w_;
-      if (auv_fov_ || corridor_) HX += inequalityHessian(z, lambda, s);
+      if (hasInequalityHessian(s)) HX += inequalityHessian(z, lambda, s);
       for (const Entry& e : hess_x_[s - 1]) values[e.k] = HX(e.r, e.c);  // row x_s+r, col x_s+c
       for (const Entry& e : hess_xu_[s - 1]) values[e.k] = -Hxu(e.r, e.c);  // row x_s+r, col u+c
     }
   }
   {
-    // x_ph block: cost (stage + terminal) + AUV FOV and corridor at step ph
+    // x_ph block: cost (stage + terminal) + the nonlinear per-step rows at step ph
     HX.setZero();
     HX.diagonal() = obj_factor * 2.0 * (q_w_ + qt_w_);
-    if (auv_fov_ || corridor_) HX += inequalityHessian(z, lambda, ph_);
+    if (hasInequalityHessian(ph_)) HX += inequalityHessian(z, lambda, ph_);
     for (const Entry& e : hess_x_[ph_ - 1]) values[e.k] = HX(e.r, e.c);  // row x_ph+r, col x_ph+c
   }
   for (int k = 0; k < numInputBlocks(); ++k) {
@@ -776,6 +701,8 @@ bool DockingNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index i
                                        Ipopt::Index ls_trials, const Ipopt::IpoptData* ip_data,
                                        Ipopt::IpoptCalculatedQuantities* ip_cq) {
   solution_.iterations = iter;
+  // Cached by Ipopt for its own convergence test of this iterate, which follows this callback.
+  solution_.nlp_error = ip_cq != nullptr ? ip_cq->curr_nlp_error() : 0.0;
   const Clock::time_point now = Clock::now();
   const Clock::duration last_iteration = now - last_callback_;
   last_callback_ = now;
@@ -783,7 +710,7 @@ bool DockingNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index i
     // Ipopt calls this before its convergence test: an iterate that already meets tol is let
     // through, so that Ipopt reports it converged (with its multipliers for the next warm
     // start) instead of a budget hit.
-    if (ip_cq != nullptr && ip_cq->curr_nlp_error() <= tol_) return true;
+    if (ip_cq != nullptr && solution_.nlp_error <= tol_) return true;
     solution_.budget_hit = true;
     return false;  // → USER_REQUESTED_STOP
   }

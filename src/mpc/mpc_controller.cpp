@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <string>
 #include <limits>
 
@@ -12,6 +13,7 @@
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/mpc/docking_nlp.h"
+#include "auv_docking/mpc/stabilising_law.h"
 
 namespace auv_docking {
 
@@ -33,20 +35,66 @@ double maxDynamicsResidual(const DockingNlp& nlp, const std::vector<double>& g) 
   return r;
 }
 
-/** Largest violation of an inequality row (FOV and corridor rows ≤ 0; in soft mode they include
- *  the slack; infinite if a row value is not finite). */
+/** Largest violation of a per-step row at the steps its kind constrains (the row values include
+ *  their slacks; infinite if a row value is not finite). */
 double maxInequalityRowViolation(const DockingNlp& nlp, const std::vector<double>& g) {
   double r = 0.0;
   for (int i = 1; i <= nlp.horizon(); ++i) {
-    for (int j = 0; j < nlp.inequalityRowsPerStep(); ++j) {
-      const double v = g[nlp.inequalityRow(i) + j];
-      r = std::isfinite(v) ? std::max(r, v) : std::numeric_limits<double>::infinity();
+    for (const StepLayout::Block& b : nlp.layout().blocks()) {
+      if (!b.constraint->activeAt(i)) continue;
+      for (int k = 0; k < b.constraint->rows(); ++k) {
+        const double v = g[nlp.inequalityRow(i) + b.row + k];
+        r = std::isfinite(v) ? std::max(r, v) : std::numeric_limits<double>::infinity();
+      }
     }
   }
   return r;
 }
 
+/** The commands issued, each with the time it takes effect: what delay compensation integrates
+ *  the AUV's state under between the odometry stamp and the next command's effect. */
+class CommandHistory {
+ public:
+  void clear() { entries_.clear(); }
+  void add(double t, const Vec8& u) {
+    if (!entries_.empty() && t < entries_.back().first) entries_.clear();  // a restarted clock
+    entries_.emplace_back(t, u);
+    while (entries_.size() > 256) entries_.pop_front();
+  }
+  /** The command in effect at time t (zero before the first). */
+  Vec8 at(double t) const {
+    Vec8 u = Vec8::Zero();
+    for (const auto& e : entries_) {
+      if (e.first > t) break;
+      u = e.second;
+    }
+    return u;
+  }
+  /** The first time a new command takes effect in (t0, t1), or t1. */
+  double nextChange(double t0, double t1) const {
+    for (const auto& e : entries_) {
+      if (e.first > t0 && e.first < t1) return e.first;
+    }
+    return t1;
+  }
+
+ private:
+  std::deque<std::pair<double, Vec8>> entries_;
+};
+
 }  // namespace
+
+const char* toString(CommandSource source) {
+  switch (source) {
+    case CommandSource::kSolution:
+      return "solution";
+    case CommandSource::kPlan:
+      return "plan";
+    case CommandSource::kStabilising:
+      return "stabilising";
+  }
+  return "unknown";
+}
 
 const char* toString(SolveStatus status) {
   switch (status) {
@@ -72,7 +120,8 @@ struct MpcController::Impl {
         auv_model(auv_in.params, s.model),
         ds_model(ds_in.params, s.model),
         step_model(auv_model, s.dt, s.integrator),
-        dp_in_ds(auv_in.docking.dockedPoseInDs()) {
+        dp_in_ds(auv_in.docking.dockedPoseInDs()),
+        stabilising(s.degradation, auv_in.params) {
     validateMpcSettings(settings);
     PredictorSettings ps = settings.predictor;
     if (!settings.predict) ps.type = PredictorType::kFixed;  // fixed goal (3.2)
@@ -108,18 +157,74 @@ struct MpcController::Impl {
         throw ConfigError(std::string("mpc.constraints.") + e.what());
       }
     }
-    nlp = new DockingNlp(settings, auv_model, mpcCamera(auv.camera, settings), corridor,
-                         auv.docking.auv_connector_in_auv.p);
-    app = IpoptApplicationFactory();
-    configureIpopt();
-    guess_u = Eigen::MatrixXd::Zero(kNu, ch);
-    guess_x = Eigen::MatrixXd::Zero(kNx, ph);
+    full = makeSolver(settings);
+    const int ph_r = settings.degradation.reduced_horizon;
+    if (ph_r > 0 && ph_r < settings.horizon) {
+      // The horizon while the budget is tight (docs/ocp.md#compute-pressure): the same OCP over
+      // fewer steps, its control horizon scaled alike.
+      MpcSettings r = settings;
+      r.horizon = ph_r;
+      r.control_horizon = std::max(
+          1, std::min(ph_r, static_cast<int>(std::lround(static_cast<double>(settings.control_horizon) *
+                                                          ph_r / settings.horizon))));
+      reduced = makeSolver(r);
+    }
+    active = full.get();
+  }
+
+  /** One horizon's NLP, Ipopt application and warm start. */
+  struct Solver {
+    MpcSettings settings;  ///< the controller's, with this solver's horizon
+    int ph = 0, ch = 0;
+    Ipopt::SmartPtr<DockingNlp> nlp;
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+    bool first_solve = true;
+    double last_linsolve_total = 0.0;
+    bool warm_dual_option = false;
+    bool has_guess = false;
+    bool has_dual = false;
+    Eigen::MatrixXd guess_u, guess_x;
+    std::vector<double> lambda, z_l, z_u;
+  };
+
+  std::unique_ptr<Solver> makeSolver(const MpcSettings& s) {
+    auto v = std::make_unique<Solver>();
+    v->settings = s;
+    v->ph = s.horizon;
+    v->ch = s.control_horizon;
+    v->nlp = new DockingNlp(s, auv_model, mpcCamera(auv.camera, s), corridor,
+                            auv.docking.auv_connector_in_auv.p);
+    v->app = IpoptApplicationFactory();
+    configureIpopt(*v);
+    v->guess_u = Eigen::MatrixXd::Zero(kNu, v->ch);
+    v->guess_x = Eigen::MatrixXd::Zero(kNx, v->ph);
+    return v;
+  }
+
+  /** Make `to` the active solver, its primal warm start the active one's guess (inputs and
+   *  states cut or held to its horizon; the states are re-simulated before its first solve when
+   *  warm_start_rollout is on), without multipliers. */
+  void switchSolver(Solver* to) {
+    Solver& from = *active;
+    to->has_guess = from.has_guess;
+    to->has_dual = false;
+    for (int k = 0; k < to->ch; ++k) to->guess_u.col(k) = from.guess_u.col(std::min(k, from.ch - 1));
+    for (int i = 0; i < to->ph; ++i) {
+      if (i < from.ph) {
+        to->guess_x.col(i) = from.guess_x.col(i);
+      } else {
+        to->guess_x.col(i) = step_model.step(to->guess_x.col(i - 1), to->guess_u.col(std::min(i, to->ch - 1)));
+      }
+    }
+    to->nlp->setWrenchOffset(from.nlp->wrenchOffset());
+    active = to;
+    pressure = relief = 0;
   }
 
   /** Ipopt options, set once (see config/mpc.yaml for why each suits the MPC). */
-  void configureIpopt() {
-    Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
-    for (const IpoptOption& opt : ipoptOptions(settings)) {
+  void configureIpopt(Solver& v) {
+    Ipopt::SmartPtr<Ipopt::OptionsList> o = v.app->Options();
+    for (const IpoptOption& opt : ipoptOptions(v.settings)) {
       bool ok = true;
       switch (opt.type) {
         case IpoptOption::Type::kString:
@@ -135,8 +240,8 @@ struct MpcController::Impl {
       if (!ok) throw ConfigError("mpc.solver: Ipopt rejected the option " + opt.name);
     }
     o->SetStringValue("warm_start_init_point", "no");
-    warm_dual_option = false;
-    const Ipopt::ApplicationReturnStatus st = app->Initialize();
+    v.warm_dual_option = false;
+    const Ipopt::ApplicationReturnStatus st = v.app->Initialize();
     if (st != Ipopt::Solve_Succeeded) {
       throw ConfigError("mpc.solver: Ipopt rejected the options (status " +
                         std::to_string(static_cast<int>(st)) + ")");
@@ -144,26 +249,50 @@ struct MpcController::Impl {
   }
 
   void reset() {
-    has_guess = false;
-    has_dual = false;
-    nlp->clearDualGuess();
+    for (Solver* v : {full.get(), reduced.get()}) {
+      if (v == nullptr) continue;
+      v->has_guess = false;
+      v->has_dual = false;
+      v->nlp->clearDualGuess();
+    }
+    active = full.get();
+    pressure = relief = 0;
+    has_plan = false;
+    plan_age = 0;
+    fallback_chain = 0;
     predictor->reset();
     if (wrench_estimator) wrench_estimator->reset();
     setWrenchOffset(Vec6::Zero());
     last_command.setZero();
+    commands.clear();
   }
 
   void setWrenchOffset(const Vec6& tau_hat) {
-    nlp->setWrenchOffset(tau_hat);
+    full->nlp->setWrenchOffset(tau_hat);
+    if (reduced) reduced->nlp->setWrenchOffset(tau_hat);
     step_model.setWrenchOffset(tau_hat);
   }
 
-  /** Command when no solution of this period is usable: the previous plan's next input if there
-   *  is one (it is guess_u.col(0) after the shift), else zero; clamped and finite. */
-  Vec8 fallbackCommand() const {
-    Vec8 u = Vec8::Zero();
-    if (has_guess && guess_u.col(0).allFinite()) u = guess_u.col(0);
-    return clamp(u);
+  /** Command of a period without a usable solve (docs/ocp.md#compute-pressure): the last usable
+   *  plan's input for this period while the plan is at most degradation.max_plan_age periods old
+   *  (never past its control horizon), else the stabilising law at x. Clamped and finite. */
+  Vec8 fallbackCommand(const Vec12& x, CommandSource* source) const {
+    if (has_plan && plan_age <= settings.degradation.max_plan_age && plan_age < plan_u.cols() &&
+        plan_u.col(plan_age).allFinite()) {
+      *source = CommandSource::kPlan;
+      return clamp(plan_u.col(plan_age));
+    }
+    *source = CommandSource::kStabilising;
+    return clamp(stabilising.thrust(x, full->nlp->wrenchOffset()));
+  }
+
+  /** A period that gives the fallback: the plan ages by one period and the chain grows. */
+  void recordFallback(MpcResult* res, const Vec12& x) {
+    ++plan_age;
+    ++fallback_chain;
+    res->used_fallback = true;
+    res->command = fallbackCommand(x, &res->command_source);
+    res->fallback_chain = fallback_chain;
   }
 
   Vec8 clamp(const Vec8& u) const {
@@ -176,45 +305,81 @@ struct MpcController::Impl {
   }
 
   /** Shift a solution one step: u_k ← u_{k+1} (u_{ch−1} held), x_i ← x_{i+1}, x_ph ← Φ(x_ph, u). */
-  void shiftPrimal(const Eigen::MatrixXd& u, const Eigen::MatrixXd& x) {
+  void shiftPrimal(Solver& v, const Eigen::MatrixXd& u, const Eigen::MatrixXd& x) {
+    const int ph = v.ph, ch = v.ch;
     Eigen::MatrixXd u_new(kNu, ch), x_new(kNx, ph);
     for (int k = 0; k < ch; ++k) u_new.col(k) = u.col(std::min(k + 1, ch - 1));
     for (int i = 0; i + 1 < ph; ++i) x_new.col(i) = x.col(i + 1);
     x_new.col(ph - 1) = step_model.step(x.col(ph - 1), u.col(ch - 1));
     if (!x_new.allFinite()) x_new.col(ph - 1) = x.col(ph - 1);
-    guess_u = u_new;
-    guess_x = x_new;
+    v.guess_u = u_new;
+    v.guess_x = x_new;
   }
 
-  /** Shift the multipliers the same way (constraint rows and slack bounds by step). */
-  void shiftDual(const DockingNlp::Solution& sol) {
+  /** Shift the multipliers the same way, over the NLP's step layout: the dynamics rows by one
+   *  step, each kind of per-step rows (and their slacks' bound multipliers) from
+   *  StepLayout::shiftSource, so that a kind constraining a subset of the steps keeps its
+   *  multipliers on its own steps. */
+  void shiftDual(Solver& v, const DockingNlp::Solution& sol) {
+    const int ph = v.ph, ch = v.ch;
+    const DockingNlp* nlp = Ipopt::GetRawPtr(v.nlp);
+    std::vector<double>& lambda = v.lambda;
+    std::vector<double>& z_l = v.z_l;
+    std::vector<double>& z_u = v.z_u;
     lambda.assign(sol.lambda.size(), 0.0);
     z_l.assign(sol.z_l.size(), 0.0);
     z_u.assign(sol.z_u.size(), 0.0);
-    const int rows = nlp->rowIndex(2);
+    const StepLayout& layout = nlp->layout();
     for (int i = 1; i <= ph; ++i) {
-      const int from = std::min(i + 1, ph);
-      std::copy_n(sol.lambda.begin() + nlp->rowIndex(from), rows, lambda.begin() + nlp->rowIndex(i));
+      const int next = std::min(i + 1, ph);
+      std::copy_n(sol.lambda.begin() + nlp->rowIndex(next), kNx, lambda.begin() + nlp->rowIndex(i));
+      for (const StepLayout::Block& b : layout.blocks()) {
+        const int from = layout.shiftSource(b, i, ph);
+        const int rows = b.constraint->rows();
+        std::copy_n(sol.lambda.begin() + nlp->inequalityRow(from) + b.row, rows,
+                    lambda.begin() + nlp->inequalityRow(i) + b.row);
+        if (b.slack >= 0) {
+          std::copy_n(sol.z_l.begin() + nlp->slackIndex(from) + b.slack, rows,
+                      z_l.begin() + nlp->slackIndex(i) + b.slack);
+        }
+      }
     }
     for (int k = 0; k < ch; ++k) {
       const int from = std::min(k + 1, ch - 1);
       std::copy_n(sol.z_l.begin() + nlp->uIndex(from), kNu, z_l.begin() + nlp->uIndex(k));
       std::copy_n(sol.z_u.begin() + nlp->uIndex(from), kNu, z_u.begin() + nlp->uIndex(k));
     }
-    if (nlp->slacksPerStep() > 0) {
-      const int ns = nlp->slacksPerStep();
-      for (int i = 1; i <= ph; ++i) {
-        const int from = std::min(i + 1, ph);
-        std::copy_n(sol.z_l.begin() + nlp->slackIndex(from), ns, z_l.begin() + nlp->slackIndex(i));
-      }
-    }
     bool finite = true;
-    for (double v : lambda) finite = finite && std::isfinite(v);
-    for (double v : z_l) finite = finite && std::isfinite(v);
-    has_dual = finite;
+    for (double e : lambda) finite = finite && std::isfinite(e);
+    for (double e : z_l) finite = finite && std::isfinite(e);
+    for (double e : z_u) finite = finite && std::isfinite(e);
+    v.has_dual = finite;
   }
 
-  MpcResult step(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8* thrust_since_last);
+  /** Delay compensation: x predicted from `from` to `to` on the MPC model (with τ̂) under the
+   *  commands in effect in between (RK4, sub-steps of at most dt / 2). */
+  Vec12 predictAuv(Vec12 x, double from, double to) const {
+    const MpcModel& m = step_model.model();
+    const double h_max = 0.5 * settings.dt;
+    double t = from;
+    while (t < to - 1e-12) {
+      const double t_end = commands.nextChange(t, to);
+      const Vec8 u = commands.at(t);
+      const int n = std::max(1, static_cast<int>(std::ceil((t_end - t) / h_max - 1e-9)));
+      const double h = (t_end - t) / n;
+      for (int k = 0; k < n; ++k) {
+        const Vec12 k1 = m.f(x, u);
+        const Vec12 k2 = m.f(x + 0.5 * h * k1, u);
+        const Vec12 k3 = m.f(x + 0.5 * h * k2, u);
+        const Vec12 k4 = m.f(x + h * k3, u);
+        x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      }
+      t = t_end;
+    }
+    return x;
+  }
+
+  MpcResult step(const MpcInput& in);
 
   MpcSettings settings;
   VehicleConfig auv, ds;
@@ -225,34 +390,39 @@ struct MpcController::Impl {
   std::unique_ptr<DsPredictor> predictor;
   std::unique_ptr<WrenchEstimator> wrench_estimator;  ///< τ̂ (offset-free), null when off
   Vec8 last_command = Vec8::Zero();                   ///< the command returned last period
+  StabilisingLaw stabilising;
+  CommandHistory commands;  ///< commands issued, by the time they take effect
+  bool has_plan = false;    ///< plan_u holds the last usable solve's inputs
+  Eigen::MatrixXd plan_u;   ///< the last usable plan's inputs u_0..u_{ch−1}
+  int plan_age = 0;         ///< periods since plan_u was solved
+  int fallback_chain = 0;   ///< consecutive fallbacks up to the last period
   int ph = 0, ch = 0;
-  Ipopt::SmartPtr<DockingNlp> nlp;
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
-  bool first_solve = true;
-  double last_linsolve_total = 0.0;
-  bool warm_dual_option = false;
-  bool has_guess = false;
-  bool has_dual = false;
-  Eigen::MatrixXd guess_u, guess_x;
-  std::vector<double> lambda, z_l, z_u;
+  std::unique_ptr<Solver> full;     ///< the configured horizon
+  std::unique_ptr<Solver> reduced;  ///< degradation.reduced_horizon (null when off)
+  Solver* active = nullptr;         ///< the one that solves this period
+  int pressure = 0;  ///< consecutive budget hits of the full horizon
+  int relief = 0;    ///< consecutive reduced solves converged within half the budget
 };
 
-MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x_ds,
-                                    const Vec8* thrust_since_last) {
+MpcResult MpcController::Impl::step(const MpcInput& in) {
+  Solver& S = *active;  // the full horizon, or the reduced one under compute pressure
+  const int ph = S.ph, ch = S.ch;
+  DockingNlp* nlp = Ipopt::GetRawPtr(S.nlp);
+  const double t = in.stamp;
   MpcResult res;
   res.predicted_auv = Eigen::MatrixXd::Zero(kNx, ph + 1);
   res.reference = Eigen::MatrixXd::Zero(kNx, ph);
   res.predicted_ds = Eigen::MatrixXd::Zero(kNx, ph);
   res.cost = std::numeric_limits<double>::quiet_NaN();
-  if (!x_auv.allFinite() || !x_ds.allFinite() || !std::isfinite(t)) {
+  const double apply = std::isnan(in.apply_time) ? t : in.apply_time;
+  if (!in.x_auv.allFinite() || !in.x_ds.allFinite() || !std::isfinite(t) || !std::isfinite(apply)) {
     // Non-finite measurement: never solve on it, never return NaN.
     res.status = SolveStatus::kFailed;
-    res.used_fallback = true;
-    res.command = fallbackCommand();
+    recordFallback(&res, in.x_auv);
     res.wrench_estimate = nlp->wrenchOffset();
     last_command = res.command;
-    if (has_guess) shiftPrimal(guess_u, guess_x);
-    has_dual = false;
+    if (S.has_guess) shiftPrimal(S, S.guess_u, S.guess_x);
+    S.has_dual = false;
     return res;
   }
 
@@ -260,15 +430,30 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   // (the thrust feedback when given, else this controller's previous command), held over the
   // horizon.
   if (wrench_estimator) {
-    const bool feedback = thrust_since_last != nullptr && thrust_since_last->allFinite();
-    wrench_estimator->observe(t, x_auv, feedback ? *thrust_since_last : last_command);
+    const bool feedback = in.has_thrust_feedback && in.thrust_since_last.allFinite();
+    wrench_estimator->observe(t, in.x_auv, feedback ? in.thrust_since_last : last_command);
     setWrenchOffset(wrench_estimator->wrench());
   }
   res.wrench_estimate = nlp->wrenchOffset();
 
   // Pipeline (docs/ocp.md#pipeline, Fig. 4.1) step 2-3: record the DS state, predict it over the
-  // horizon.
-  predictor->observe(t, x_ds);
+  // horizon. With delay compensation both states are first predicted from their stamp to the
+  // time the command takes effect (docs/ocp.md#delay-compensation).
+  predictor->observe(t, in.x_ds);
+  Vec12 x_auv = in.x_auv, x_ds = in.x_ds;
+  if (settings.delay_compensation.enabled) {
+    const double to = std::max(apply, t) + settings.delay_compensation.extra_latency;
+    const double delay = std::min(to - t, 1.0);  // never extrapolate a stale sample by seconds
+    if (delay > 1e-9) {
+      const Vec12 xa = predictAuv(in.x_auv, t, t + delay);
+      const Eigen::MatrixXd xd = predictor->predict(in.x_ds, 1, delay);
+      if (xa.allFinite() && xd.allFinite()) {
+        x_auv = xa;
+        x_ds = xd.col(0);
+        res.compensated_delay = delay;
+      }
+    }
+  }
   res.predicted_ds = predictor->predict(x_ds, ph, settings.dt);
   if (!res.predicted_ds.allFinite()) {
     for (int i = 0; i < ph; ++i) res.predicted_ds.col(i) = x_ds;  // fixed goal (3.2) fallback
@@ -293,7 +478,7 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
       nlp->setCorridor(i, ds_i.p + R_ds * corridor.throat_in_ds, throat_velocity, R_ds);
     }
   }
-  // The states of the MPC model from the measured x_0 under the inputs u (held after ch).
+  // The states of the MPC model from x_0 under the inputs u (held after ch).
   auto rollout = [&](const Eigen::MatrixXd& u) {
     Eigen::MatrixXd xr(kNx, ph);
     Vec12 x = x_auv;
@@ -303,42 +488,41 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
     }
     return xr;
   };
-  if (!has_guess) {
+  if (!S.has_guess) {
     // First guess (docs/ocp.md#pipeline step 1): zero thrust, the states rolled out from x0 under
     // it.
-    guess_u.setZero();
-    guess_x = rollout(guess_u);
-    has_dual = false;
+    S.guess_u.setZero();
+    S.guess_x = rollout(S.guess_u);
+    S.has_dual = false;
   } else {
     // Keep the guess's angles on the same 2π branch as the measurement.
     for (int a = 0; a < 3; ++a) {
-      const double k = std::round((guess_x(idx::kAtt + a, 0) - x_auv(idx::kAtt + a)) / (2.0 * M_PI));
-      if (k != 0.0) guess_x.row(idx::kAtt + a).array() -= 2.0 * M_PI * k;
+      const double k = std::round((S.guess_x(idx::kAtt + a, 0) - x_auv(idx::kAtt + a)) / (2.0 * M_PI));
+      if (k != 0.0) S.guess_x.row(idx::kAtt + a).array() -= 2.0 * M_PI * k;
     }
     if (settings.warm_start_rollout) {
       // The shifted states were predicted from last period's x_0 on the MPC model; the plant
-      // (and a real vehicle) moved a little differently. Re-simulate them from the measured x_0
-      // under the shifted inputs, so that the guess meets every dynamics row exactly: on the
-      // ODE plant this cut the 90th-percentile solve by a quarter (fewer iterations).
-      const Eigen::MatrixXd xr = rollout(guess_u);
-      if (xr.allFinite()) guess_x = xr;
+      // (and a real vehicle) moved a little differently. Re-simulate them from x_0 under the
+      // shifted inputs, so that the guess meets every dynamics row exactly (fewer iterations).
+      const Eigen::MatrixXd xr = rollout(S.guess_u);
+      if (xr.allFinite()) S.guess_x = xr;
     }
   }
-  res.guess_u = guess_u;
-  res.guess_x = guess_x;
-  nlp->setPrimalGuess(guess_u, guess_x);
-  const bool use_dual = settings.warm_start == WarmStart::kPrimalDual && has_dual;
+  res.guess_u = S.guess_u;
+  res.guess_x = S.guess_x;
+  nlp->setPrimalGuess(S.guess_u, S.guess_x);
+  const bool use_dual = settings.warm_start == WarmStart::kPrimalDual && S.has_dual;
   if (use_dual) {
-    nlp->setDualGuess(lambda, z_l, z_u);
-    res.guess_lambda = lambda;
-    res.guess_z_l = z_l;
-    res.guess_z_u = z_u;
+    nlp->setDualGuess(S.lambda, S.z_l, S.z_u);
+    res.guess_lambda = S.lambda;
+    res.guess_z_l = S.z_l;
+    res.guess_z_u = S.z_u;
   } else {
     nlp->clearDualGuess();
   }
-  if (use_dual != warm_dual_option) {
-    app->Options()->SetStringValue("warm_start_init_point", use_dual ? "yes" : "no");
-    warm_dual_option = use_dual;
+  if (use_dual != S.warm_dual_option) {
+    S.app->Options()->SetStringValue("warm_start_init_point", use_dual ? "yes" : "no");
+    S.warm_dual_option = use_dual;
   }
 
   const Clock::time_point t0 = Clock::now();
@@ -347,17 +531,17 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   nlp->resetEvalTime();
   Ipopt::ApplicationReturnStatus st;
   try {
-    st = first_solve ? app->OptimizeTNLP(nlp) : app->ReOptimizeTNLP(nlp);
+    st = S.first_solve ? S.app->OptimizeTNLP(S.nlp) : S.app->ReOptimizeTNLP(S.nlp);
   } catch (...) {
     st = Ipopt::NonIpopt_Exception_Thrown;
   }
   // A status below -10 (problem definition, options, exceptions, memory) means Ipopt may not
   // have set the problem's structure up: the next period then starts over with OptimizeTNLP.
-  if (first_solve && static_cast<int>(st) > -10) {
+  if (S.first_solve && static_cast<int>(st) > -10) {
     // Same structure from now on: Ipopt keeps the KKT solver's symbolic analysis (ordering,
     // elimination tree) across ReOptimizeTNLP calls instead of redoing it every period.
-    app->Options()->SetStringValue("warm_start_same_structure", "yes");
-    first_solve = false;
+    S.app->Options()->SetStringValue("warm_start_same_structure", "yes");
+    S.first_solve = false;
   }
   res.solve_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   res.eval_ms = nlp->evalSeconds() * 1e3;
@@ -365,8 +549,8 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   res.iterations = sol.iterations;
   {
     const double total = sol.linear_solver_seconds;
-    const double delta = total >= last_linsolve_total ? total - last_linsolve_total : total;
-    last_linsolve_total = total;
+    const double delta = total >= S.last_linsolve_total ? total - S.last_linsolve_total : total;
+    S.last_linsolve_total = total;
     res.linsolve_ms = delta * 1e3;
   }
 
@@ -396,28 +580,37 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   if (finite) {
     for (double v : sol.z) finite = finite && std::isfinite(v);
   }
-  // A converged solve is used as is; an interrupted one (budget or iteration limit) only if its
-  // iterate is dynamically consistent and meets the FOV rows (hard: the constraints themselves;
-  // soft: with their slacks), each within 1e-3 (interior-point iterates always respect the
-  // thrust bounds).
+  // A converged solve is used as is; an interrupted one (budget or iteration limit) only if it
+  // took at least one iteration (else it is the unimproved guess), is nearly converged
+  // (degradation.max_interrupted_error) and its iterate is dynamically consistent and meets the
+  // per-step rows (hard: the constraints themselves; soft: with their slacks), each within 1e-3
+  // (interior-point iterates always respect the thrust bounds).
   const bool converged = res.status == SolveStatus::kSolved || res.status == SolveStatus::kAcceptable;
+  const bool interrupted = finite && res.status == SolveStatus::kBudgetHit && sol.iterations > 0;
   const bool usable =
-      finite && (converged || (res.status == SolveStatus::kBudgetHit &&
+      finite && (converged || (interrupted && sol.nlp_error <= settings.degradation.max_interrupted_error &&
                                maxDynamicsResidual(*nlp, sol.g) < 1e-3 &&
                                maxInequalityRowViolation(*nlp, sol.g) < 1e-3));
 
   Eigen::MatrixXd u_sol(kNu, ch), x_sol(kNx, ph);
-  if (usable) {
+  if (finite && (usable || interrupted)) {
     for (int k = 0; k < ch; ++k) u_sol.col(k) = nlp->inputOf(sol.z.data(), k);
     for (int i = 1; i <= ph; ++i) x_sol.col(i - 1) = nlp->stateOf(sol.z.data(), i);
+  } else {
+    u_sol = S.guess_u;
+    x_sol = S.guess_x;
+  }
+  if (usable) {
     res.command = clamp(u_sol.col(0));
     res.used_fallback = false;
+    res.command_source = CommandSource::kSolution;
     res.cost = converged ? sol.objective : nlp->costDirect(sol.z.data());
+    plan_u = u_sol;
+    has_plan = true;
+    plan_age = 0;
+    fallback_chain = 0;
   } else {
-    res.command = fallbackCommand();
-    res.used_fallback = true;
-    u_sol = guess_u;
-    x_sol = guess_x;
+    recordFallback(&res, x_auv);
   }
   res.predicted_auv.col(0) = x_auv;
   res.predicted_auv.rightCols(ph) = x_sol;
@@ -443,20 +636,38 @@ MpcResult MpcController::Impl::step(double t, const Vec12& x_auv, const Vec12& x
   }
   res.max_fov_violation = std::isfinite(viol) ? viol : 0.0;
 
-  // Step 6: keep the whole solution, shifted one step, as the next guess.
-  if (usable) {
-    shiftPrimal(u_sol, x_sol);
-    has_guess = true;
-    if (settings.warm_start == WarmStart::kPrimalDual && converged) {
-      shiftDual(sol);
+  // Step 6: keep the solution, shifted one step, as the next guess. An interrupted solve's
+  // iterate (primal and dual) is kept too, even when its command was not used: the next solve
+  // goes on from where this one stopped (docs/ocp.md#compute-pressure) instead of from an ever
+  // older plan.
+  if (usable || interrupted) {
+    shiftPrimal(S, u_sol, x_sol);
+    S.has_guess = true;
+    if (settings.warm_start == WarmStart::kPrimalDual && (converged || interrupted)) {
+      shiftDual(S, sol);
     } else {
-      has_dual = false;
+      S.has_dual = false;
     }
   } else {
-    if (has_guess) shiftPrimal(guess_u, guess_x);
-    has_dual = false;
+    if (S.has_guess) shiftPrimal(S, S.guess_u, S.guess_x);
+    S.has_dual = false;
   }
+  // Compute pressure (docs/ocp.md#compute-pressure): after reduce_after consecutive wall-clock
+  // budget hits the reduced horizon takes over; after restore_after consecutive reduced solves
+  // that converged within half the budget the full one is back.
+  if (reduced) {
+    const DegradationSettings& d = settings.degradation;
+    if (active == full.get()) {
+      pressure = sol.budget_hit ? pressure + 1 : 0;
+      if (pressure >= d.reduce_after) switchSolver(reduced.get());
+    } else {
+      relief = converged && res.solve_ms < 0.5 * settings.time_budget_ms ? relief + 1 : 0;
+      if (relief >= d.restore_after) switchSolver(full.get());
+    }
+  }
+  res.horizon = ph;
   last_command = res.command;
+  commands.add(std::max(apply, t) + settings.delay_compensation.extra_latency, res.command);
   return res;
 }
 
@@ -467,27 +678,39 @@ MpcController::MpcController(const MpcSettings& settings, const VehicleConfig& a
 MpcController::~MpcController() = default;
 
 MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
-  return guardedStep(t, x_auv, x_ds, nullptr);
+  MpcInput in;
+  in.stamp = t;
+  in.apply_time = t;
+  in.x_auv = x_auv;
+  in.x_ds = x_ds;
+  return guardedStep(in);
 }
 
 MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds,
                               const Vec8& thrust_since_last) {
-  return guardedStep(t, x_auv, x_ds, &thrust_since_last);
+  MpcInput in;
+  in.stamp = t;
+  in.apply_time = t;
+  in.x_auv = x_auv;
+  in.x_ds = x_ds;
+  in.has_thrust_feedback = true;
+  in.thrust_since_last = thrust_since_last;
+  return guardedStep(in);
 }
 
-MpcResult MpcController::guardedStep(double t, const Vec12& x_auv, const Vec12& x_ds,
-                                     const Vec8* thrust_since_last) {
+MpcResult MpcController::step(const MpcInput& input) { return guardedStep(input); }
+
+MpcResult MpcController::guardedStep(const MpcInput& input) {
   try {
-    return impl_->step(t, x_auv, x_ds, thrust_since_last);
+    return impl_->step(input);
   } catch (const std::exception&) {
     // Never let an exception of a library below (predictor, Ipopt) escape the control loop: the
     // fallback command is always defined, finite and within the bounds.
     MpcResult res;
     res.status = SolveStatus::kFailed;
-    res.used_fallback = true;
-    res.command = impl_->fallbackCommand();
+    impl_->recordFallback(&res, input.x_auv);
     res.cost = std::numeric_limits<double>::quiet_NaN();
-    impl_->has_dual = false;
+    impl_->active->has_dual = false;
     impl_->last_command = res.command;
     return res;
   }
@@ -502,6 +725,12 @@ double MpcController::prepare(const Vec12& x_auv, const Vec12& x_ds) {
 }
 
 const MpcSettings& MpcController::settings() const { return impl_->settings; }
+
+void MpcController::setTimeBudget(double time_budget_ms) {
+  if (!(time_budget_ms >= 0.0) || !std::isfinite(time_budget_ms))
+    throw ConfigError("mpc.solver.time_budget_ms: must be finite and >= 0, got " + formatNumber(time_budget_ms));
+  impl_->settings.time_budget_ms = time_budget_ms;
+}
 
 const Pose& MpcController::dockedPoseInDs() const { return impl_->dp_in_ds; }
 

@@ -93,6 +93,44 @@ void validateMpcSettings(const MpcSettings& s) {
   if (!(s.approach_corridor.margin >= 0.0) || !std::isfinite(s.approach_corridor.margin))
     fail("constraints.approach_corridor.margin: must be finite and >= 0, got " +
          formatNumber(s.approach_corridor.margin));
+  {
+    const double deg = 180.0 / M_PI;
+    const double roll = s.attitude.max_roll * deg, pitch = s.attitude.max_pitch * deg;
+    if (!(roll > 0.0 && roll < 90.0))
+      fail("constraints.attitude.max_roll_deg: must be in (0, 90), got " + formatNumber(roll));
+    if (!(pitch > 0.0 && pitch < 90.0))
+      fail("constraints.attitude.max_pitch_deg: must be in (0, 90), got " + formatNumber(pitch));
+    if (!(s.attitude.penalty > 0.0) || !std::isfinite(s.attitude.penalty))
+      fail("constraints.attitude.penalty: must be finite and > 0, got " + formatNumber(s.attitude.penalty));
+    const double margin = s.attitude.reference_margin * deg;
+    if (!(margin >= 0.0 && margin < 45.0))
+      fail("constraints.attitude.reference_margin_deg: must be in [0, 45), got " + formatNumber(margin));
+  }
+  if (!(s.delay_compensation.extra_latency >= 0.0 && s.delay_compensation.extra_latency <= 10.0))
+    fail("delay_compensation.extra_latency_ms: must be in [0, 10000], got " +
+         formatNumber(s.delay_compensation.extra_latency * 1e3));
+  if (s.degradation.max_plan_age < 0)
+    fail("degradation.max_plan_age: must be >= 0, got " + std::to_string(s.degradation.max_plan_age));
+  if (s.degradation.reduced_horizon < 0)
+    fail("degradation.reduced_horizon: must be >= 0 (0, or not below horizon: never reduce), got " +
+         std::to_string(s.degradation.reduced_horizon));
+  if (s.degradation.reduce_after < 1)
+    fail("degradation.reduce_after: must be >= 1, got " + std::to_string(s.degradation.reduce_after));
+  if (s.degradation.restore_after < 1)
+    fail("degradation.restore_after: must be >= 1, got " + std::to_string(s.degradation.restore_after));
+  if (!(s.degradation.max_interrupted_error > 0.0) || !std::isfinite(s.degradation.max_interrupted_error))
+    fail("degradation.max_interrupted_error: must be finite and > 0, got " +
+         formatNumber(s.degradation.max_interrupted_error));
+  {
+    const std::pair<const char*, double> gains[] = {
+        {"attitude_gain", s.degradation.attitude_gain},
+        {"attitude_damping", s.degradation.attitude_damping},
+        {"velocity_damping", s.degradation.velocity_damping}};
+    for (const auto& g : gains) {
+      if (!(g.second >= 0.0) || !std::isfinite(g.second))
+        fail(std::string("degradation.") + g.first + ": must be finite and >= 0, got " + formatNumber(g.second));
+    }
+  }
   if (!(s.soft_penalty > 0.0) || !std::isfinite(s.soft_penalty))
     fail("constraints.soft_penalty: must be finite and > 0, got " + formatNumber(s.soft_penalty));
   if (s.mu_strategy != "monotone" && s.mu_strategy != "adaptive")

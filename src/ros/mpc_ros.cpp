@@ -190,9 +190,17 @@ void MpcNode::step(const ros::Time& stamp) {
                "acted over the interval", feedback_sub_.getTopic().c_str(), auv_.stamp.toSec());
     }
   }
-  const MpcResult result = feedback_used
-                               ? controller_->step(stamp.toSec(), auv_.x, ds_.x, thrust_since_last)
-                               : controller_->step(stamp.toSec(), auv_.x, ds_.x);
+  // Delay compensation: the odometry is stamp-old now, and the command acts from now on
+  // (plus delay_compensation.extra_latency, added by the controller).
+  MpcInput in;
+  in.stamp = stamp.toSec();
+  in.apply_time = std::max(ros::Time::now().toSec(), in.stamp);
+  in.x_auv = auv_.x;
+  in.x_ds = ds_.x;
+  in.has_thrust_feedback = feedback_used;
+  in.thrust_since_last = thrust_since_last;
+  const MpcResult result = controller_->step(in);
+  degraded_ = result.degraded();
   last_auv_stamp_ = auv_.stamp;
   Vec8 f = result.command;
   bool sane = f.allFinite();
@@ -224,6 +232,9 @@ void MpcNode::step(const ros::Time& stamp) {
   d.predictor = settings_.predict ? toString(settings_.predictor.type) : "fixed";
   for (int i = 0; i < 6; ++i) d.wrench_estimate[i] = result.wrench_estimate(i);
   d.thrust_feedback_used = feedback_used;
+  d.command_source = toString(result.command_source);
+  d.fallback_chain = result.fallback_chain;
+  d.compensated_delay = result.compensated_delay;
   last_diag_msg_ = d;
   {
     geometry_msgs::WrenchStamped w;
@@ -257,6 +268,7 @@ void MpcNode::publishZero(const ros::Time& stamp, const std::string& status) {
   d.cost = std::numeric_limits<double>::quiet_NaN();
   d.period = settings_.dt;
   d.used_fallback = true;
+  d.command_source = "zero";
   d.predictor = settings_.predict ? toString(settings_.predictor.type) : "fixed";
   diag_pub_.publish(d);
   zero_commanded_ = true;
@@ -317,6 +329,7 @@ void MpcNode::publishVisuals(const ros::Time& stamp, const MpcResult& result) {
   s.attitude_error = dm.attitude_error;
   s.relative_speed = dm.relative_speed;
   s.time = t;
+  s.controller_mode = degraded_ ? "degraded" : "mpc";
   status_pub_.publish(s);
 }
 

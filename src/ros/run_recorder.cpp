@@ -63,11 +63,14 @@ const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec1
 }
 
 void RunRecorder::addSolve(double solve_ms, bool deadline_missed, const std::string& status,
-                           bool used_fallback) {
+                           bool used_fallback, bool degraded) {
   solve_ms_.push_back(solve_ms);
   if (deadline_missed) ++deadline_misses_;
   ++statuses_[status];
   if (used_fallback) ++fallbacks_;
+  fallback_chain_ = used_fallback ? fallback_chain_ + 1 : 0;
+  longest_fallback_chain_ = std::max(longest_fallback_chain_, fallback_chain_);
+  if (degraded) ++degraded_periods_;
 }
 
 void RunRecorder::addCommand(const Vec8& command) {
@@ -95,6 +98,10 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   j["connector_error_xyz_m"] = have ? vec(m.at_docking.connector_error) : Json(nullptr);
   j["attitude_error_rad"] = num(have ? m.at_docking.attitude_error : nan);
   j["relative_speed_mps"] = num(have ? m.at_docking.relative_speed : nan);
+  // The AUV's peak |roll| and |pitch| on the simulator's true states, before the first docking
+  // (the flight envelope's measure, docs/ocp.md#attitude-envelope).
+  j["peak_roll_deg"] = num(m.peak_roll * kDeg);
+  j["peak_pitch_deg"] = num(m.peak_pitch * kDeg);
   j["solve_ms"] = {{"median", num(quantile(solve_ms_, 0.5))},
                    {"p90", num(quantile(solve_ms_, 0.9))},
                    {"p99", num(quantile(solve_ms_, 0.99))},
@@ -109,6 +116,10 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   for (const auto& st : statuses_) statuses[st.first] = st.second;
   j["solve_status"] = statuses;
   j["fallback_commands"] = fallbacks_;
+  j["budget_hits"] = statuses_.count("budget_hit") ? statuses_.at("budget_hit") : 0;
+  j["longest_fallback_chain"] = longest_fallback_chain_;
+  // Periods commanded by the MPC's stabilising law (docs/ocp.md#compute-pressure).
+  j["degraded_periods"] = degraded_periods_;
   // Solves whose offset-free estimate used the thrust feedback (auv/thrust_feedback).
   j["thrust_feedback_solves"] = thrust_feedback_solves_;
   j["deadline_misses"] = deadline_misses_;

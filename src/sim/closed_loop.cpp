@@ -123,6 +123,8 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
   double previous_t = 0.0;
   Vec8 previous_impulse = Vec8::Zero();
   long odometry_index = 0;
+  int fallback_chain = 0;
+  ControlOutput last_output;  ///< of the last control call (for the trajectory)
 
   // Ground truth of one odometry instant: docking, settle and co-visibility figures; then the
   // noisy sample. Returns false when the state is no longer finite.
@@ -135,7 +137,8 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     while (static_cast<int>(fifo.size()) > delay_samples + 1) fifo.pop_front();
     if (s.record_trajectory) {
       res.trajectory.push_back({t, xa, xd, last_measured_auv, command, sim.contactReport().in_contact,
-                                sim.contactReport().latched});
+                                sim.contactReport().latched, last_output.used_fallback,
+                                last_output.degraded, last_output.budget_hit, last_output.iterations});
     }
     res.end_time = t;
     return true;
@@ -178,12 +181,14 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     const Clock::time_point c0 = Clock::now();
     const double cpu0 = threadCpuMs();
     try {
-      out = controller.controlWithFeedback(m.t, m.x_auv, m.x_ds, thrust_since_last);
+      out = controller.controlAt(static_cast<double>(odometry_index) * s.odometry_period, m.t, m.x_auv,
+                                 m.x_ds, thrust_since_last);
     } catch (const std::exception& e) {
       res.end_reason = "controller_exception";
       res.error = e.what();
       break;
     }
+    last_output = out;
     const double call_ms = std::chrono::duration<double, std::milli>(Clock::now() - c0).count();
     const double call_cpu_ms = threadCpuMs() - cpu0;
     ++res.periods;
@@ -194,7 +199,15 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     if (call_ms > 1e3 * s.control_period) ++res.deadline_misses;
     if (call_cpu_ms > 1e3 * s.control_period) ++res.cpu_deadline_misses;
     if (out.solver_failed) ++res.solver_failures;
-    if (out.used_fallback) ++res.fallbacks;
+    if (out.used_fallback) {
+      ++res.fallbacks;
+      ++fallback_chain;
+      res.longest_fallback_chain = std::max(res.longest_fallback_chain, fallback_chain);
+    } else {
+      fallback_chain = 0;
+    }
+    if (out.budget_hit) ++res.budget_hits;
+    if (out.degraded) ++res.degraded_periods;
     if (!out.command.allFinite()) {
       ++res.nan_commands;
       command.setZero();  // never NaN thrust into the plant

@@ -110,9 +110,12 @@ MpcSettings configSettings(const Options& o) {
   s.soft = true;
   s.predict = true;
   s.ds_fov = true;
-  // The thesis's configurations have the FOV rows only; the CasADi comparator builds the same
-  // OCP, without the approach corridor of physical docking.
+  // The thesis's configurations have the FOV rows only; the CasADi comparator (bench/
+  // casadi_nmpc.py) builds those and neither the approach corridor of physical docking nor the
+  // attitude envelope, so both are off here: the benchmark compares one OCP, which is the
+  // default OCP without those two kinds of rows (docs/ocp.md#comparator).
   s.approach_corridor.enabled = false;
+  s.attitude.enabled = false;
   if (o.config == "i") {
     s.horizon = 25, s.control_horizon = 15, s.dt = 0.02, s.auv_fov = false;
   } else if (o.config == "ii") {

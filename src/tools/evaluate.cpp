@@ -347,6 +347,11 @@ class ShadowedController : public EpisodeController {
     return compare(primary_.controlWithFeedback(t, x_auv, x_ds, thrust_since_last),
                    shadow_.step(t, x_auv, x_ds, thrust_since_last));
   }
+  ControlOutput controlAt(double t_control, double t, const Vec12& x_auv, const Vec12& x_ds,
+                          const Vec8& thrust_since_last) override {
+    const MpcInput in = MpcInput::withFeedback(t, t_control, x_auv, x_ds, thrust_since_last);
+    return compare(primary_.controlAt(t_control, t, x_auv, x_ds, thrust_since_last), shadow_.step(in));
+  }
   int compared = 0, status_mismatches = 0;
   double max_du = 0.0;
 

@@ -81,16 +81,20 @@ struct Options {
   double current_speed = 0.2;
   /** Half-width F of the plant-mismatch factors' uniform range [1 − F, 1 + F]; 0 = off. */
   double mismatch = 0.0;
+  /** Odometry delay of both vehicles [ms], a whole number of odometry periods (10 ms). */
+  double delay_ms = 50.0;
+  /** Wall-clock budget per solve [ms], enforced as mpc_node does; 0 = none (deterministic). */
+  double budget_ms = 0.0;
 };
 
 /** The campaign's fixed odometry imperfections (docs/scenarios.md, beyond the thesis). */
-OdometryNoiseSettings campaignNoise(unsigned seed) {
+OdometryNoiseSettings campaignNoise(unsigned seed, double delay_ms) {
   OdometryNoiseSettings n;
   n.position_sigma = 0.01;
   n.attitude_sigma = 0.5 * M_PI / 180.0;
   n.linear_velocity_sigma = 0.01;
   n.angular_velocity_sigma = 0.5 * M_PI / 180.0;
-  n.delay = 0.05;
+  n.delay = delay_ms * 1e-3;
   n.seed = seed;
   return n;
 }
@@ -186,7 +190,9 @@ MpcSettings campaignMpc(const Options& o) {
   m.soft = true;
   m.predict = true;
   m.predictor.type = PredictorType::kDisturbanceAware;
-  m.time_budget_ms = 0.0;  // deterministic (replayable); max_iter bounds each solve
+  // No budget by default: deterministic (replayable), max_iter bounds each solve. --budget-ms
+  // enforces one as mpc_node does (a real-time campaign; not replayable exactly).
+  m.time_budget_ms = o.budget_ms;
   validateMpcSettings(m);
   return m;
 }
@@ -239,7 +245,7 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   es.odometry_period = 0.01;
   es.timeout = o.timeout;
   es.settle_window = o.settle;
-  es.noise = campaignNoise(seed);
+  es.noise = campaignNoise(seed, o.delay_ms);
   out.plant = plantFor(o, out.profile, seed);
   es.sim.plant_mismatch = out.plant;
   es.record_trajectory = record;
@@ -276,8 +282,13 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   j["settle_docked_fraction"] = jnum(m.settle_docked_fraction);
   j["relative_speed_at_docking_mps"] = jnum(m.docked ? m.at_docking.relative_speed : std::nan(""));
   j["periods"] = r.periods;
+  j["odometry_delay_ms"] = o.delay_ms;
+  j["budget_ms"] = o.budget_ms;
   j["solver_failures"] = r.solver_failures;
   j["fallbacks"] = r.fallbacks;
+  j["budget_hits"] = r.budget_hits;
+  j["longest_fallback_chain"] = r.longest_fallback_chain;
+  j["degraded_periods"] = r.degraded_periods;
   j["thrust_bound_violations"] = r.thrust_bound_violations;
   j["nan_commands"] = r.nan_commands;
   j["max_abs_command_n"] = jnum(r.max_abs_command);
@@ -288,6 +299,12 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   j["cpu_ms_median"] = jnum(quantile(r.call_cpu_ms, 0.5));
   j["cpu_ms_p99"] = jnum(quantile(r.call_cpu_ms, 0.99));
   j["cpu_ms_max"] = jnum(maxOf(r.call_cpu_ms));
+  {
+    std::vector<double> it(r.iterations.begin(), r.iterations.end());
+    j["iterations_median"] = jnum(quantile(it, 0.5));
+    j["iterations_p90"] = jnum(quantile(it, 0.9));
+    j["iterations_max"] = jnum(maxOf(it));
+  }
   // Ground truth before the first docking (model/docking_metrics.h).
   addGroundTruthJson(j, m);
   j["physical_docking"] =
@@ -336,6 +353,12 @@ Options parseArgs(int argc, char** argv) {
       .number("--mismatch", &o.mismatch, "F",
               "plant mismatch: the simulator's added mass, damping and inertia times factors drawn "
               "per run uniform in [1-F, 1+F], F < 1 (default 0: off)",
+              0.0)
+      .number("--delay-ms", &o.delay_ms, "D",
+              "odometry delay of both vehicles [ms], a multiple of 10 (default 50)", 0.0)
+      .number("--budget-ms", &o.budget_ms, "B",
+              "wall-clock budget per solve [ms], enforced as mpc_node does (default 0: none, "
+              "deterministic)",
               0.0)
       .text("--physical", &o.physical, "true|false",
             "override the scenario file's physical_docking (contacts, funnel and latch)",
@@ -399,10 +422,12 @@ void printReplay(const Options& o, const RunOutput& x) {
               100 * m.fov_exit_share_auv_camera, kDeg * m.fov_worst_excess_auv_camera,
               m.fov_exit_samples_ds_camera, 100 * m.fov_exit_share_ds_camera,
               kDeg * m.fov_worst_excess_ds_camera, kDeg * m.peak_roll, kDeg * m.peak_pitch);
-  std::printf("  %d periods, solver failures %d, fallbacks %d, thrust-bound violations %d, NaN "
-              "commands %d, max |f| %.2f N\n",
-              r.periods, r.solver_failures, r.fallbacks, r.thrust_bound_violations, r.nan_commands,
-              r.max_abs_command);
+  std::printf("  odometry delay %.0f ms, budget %s\n", o.delay_ms,
+              o.budget_ms > 0.0 ? (std::to_string(o.budget_ms).substr(0, 5) + " ms").c_str() : "none");
+  std::printf("  %d periods, solver failures %d, fallbacks %d (longest chain %d, budget hits %d, "
+              "degraded %d), thrust-bound violations %d, NaN commands %d, max |f| %.2f N\n",
+              r.periods, r.solver_failures, r.fallbacks, r.longest_fallback_chain, r.budget_hits,
+              r.degraded_periods, r.thrust_bound_violations, r.nan_commands, r.max_abs_command);
   std::printf("  solve median %.2f ms max %.2f ms; CPU per call p99 %.2f ms max %.2f ms; deadline "
               "misses wall %d CPU %d; wall %.1f s\n",
               quantile(r.solve_ms, 0.5), maxOf(r.solve_ms), quantile(r.call_cpu_ms, 0.99),
@@ -410,7 +435,8 @@ void printReplay(const Options& o, const RunOutput& x) {
   if (!o.csv.empty()) {
     std::ofstream f(o.csv);
     f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
-         "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched\n";
+         "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched,"
+         "fallback,degraded,budget_hit,iterations\n";
     for (const EpisodeSample& smp : r.trajectory) {
       const Vec3 e = connectorError(smp.x_auv, smp.x_ds, VehicleConfig{}.docking);
       f << smp.t;
@@ -418,7 +444,8 @@ void printReplay(const Options& o, const RunOutput& x) {
       for (int k = 0; k < 6; ++k) f << "," << smp.x_ds(k);
       for (int k = 0; k < 3; ++k) f << "," << e(k);
       for (int k = 0; k < 8; ++k) f << "," << smp.command(k);
-      f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "\n";
+      f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "," << smp.used_fallback
+        << "," << smp.degraded << "," << smp.budget_hit << "," << smp.iterations << "\n";
     }
     std::printf("  trajectory written to %s\n", o.csv.c_str());
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "auv_docking/config/yaml_reader.h"
 
@@ -54,6 +55,16 @@ TEST(YamlReader, ReadsEveryTypeAndAcceptsACompleteMap) {
   EXPECT_EQ(sub.getInt("k", 0, 10), 7);
   EXPECT_NO_THROW(sub.finish());
   EXPECT_NO_THROW(m.finish());
+}
+
+TEST(YamlReader, KeysAreListedInFileOrderAndStillMustBeRead) {
+  YamlMap m = mapOf("far: {id: 0}\nnear: {id: 1}\nmid: {id: 2}\n", "tags.layout");
+  EXPECT_EQ(m.keys(), (std::vector<std::string>{"far", "near", "mid"}));
+  m.getMap("far");
+  m.getMap("near");
+  const std::string msg = errorOf([&] { m.finish(); });
+  EXPECT_NE(msg.find("tags.layout.mid: unknown key"), std::string::npos) << msg;
+  EXPECT_TRUE(mapOf("", "x").keys().empty());
 }
 
 TEST(YamlReader, MissingKeyNamesTheFullPath) {

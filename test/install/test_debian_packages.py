@@ -424,10 +424,15 @@ class DebianPackagesTest(unittest.TestCase):
                     elif mode and not re.match(r"^[0-9.]+$", a):
                         comps.append(a)
                 targets = [(name, name)] + [(c, c) for c in comps]
+                own = cache.get("%s_DIR" % name)
                 for label, n in targets:
                     d = cache.get("%s_DIR" % n) or (cache.get("%s%s_DIR" % (name, n)) if n != name else None)
                     what = "find_package(%s)" % label if n == name else \
                         "find_package(%s COMPONENTS %s)" % (name, label)
+                    if n != name and not d and own and not own.endswith("-NOTFOUND"):
+                        # A component of the package's own config (OpenCV's modules), not a
+                        # config of its own (Qt5's): the package's config file covers it.
+                        continue
                     if d and not d.endswith("-NOTFOUND"):
                         cfg = config_file(d, n) or config_file(d, name + n)
                         needs.append((where, what, cfg, "config file in %s" % d))

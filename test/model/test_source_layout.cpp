@@ -68,7 +68,8 @@ const std::map<std::string, std::set<std::string>>& allowedFolders() {
       {"estimation", {"estimation", "model", "common"}},
       {"kkt", {"kkt", "common"}},
       {"mpc", {"mpc", "kkt", "estimation", "config", "model", "common"}},
-      {"sim", {"sim", "config", "model", "common"}},
+      {"vision", {"vision", "estimation", "config", "model", "common"}},
+      {"sim", {"sim", "vision", "estimation", "config", "model", "common"}},
   };
   return allowed;
 }

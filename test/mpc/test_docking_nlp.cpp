@@ -33,6 +33,7 @@ struct Variant {
   ModelKind model = ModelKind::kFossen;  ///< the prediction model
   bool corridor = false;  ///< the approach corridor's two rows (always slacked)
   int corridor_interval = 1;  ///< steps between the corridor's (step_spacing = this × dt)
+  bool attitude = false;  ///< the attitude envelope's two rows (always slacked)
 };
 
 MpcModelOptions optionsOf(const Variant& v) {
@@ -43,7 +44,8 @@ std::string variantName(const Variant& v) {
   return std::string(v.integrator == Integrator::kRk4 ? "rk4" : "euler") + (v.soft ? "_soft" : "_hard") +
          (v.ds_fov ? "_ds" : "") + (v.auv_fov ? "_auv" : "") + (v.copies ? "" : "_eliminated") +
          "_" + toString(v.model) + (v.corridor ? "_corridor" : "") +
-         (v.corridor_interval > 1 ? "_every" + std::to_string(v.corridor_interval) : "");
+         (v.corridor_interval > 1 ? "_every" + std::to_string(v.corridor_interval) : "") +
+         (v.attitude ? "_attitude" : "");
 }
 
 /** The approach corridor of the default vehicles (docs/physical_docking.md#approach-corridor),
@@ -59,6 +61,8 @@ const Vec3 kCorridorPoint = DockingGeometry().auv_connector_in_auv.p;
 
 /** The corridor slacks' L1 weight in the tests: unlike ρ, so that a mix-up shows. */
 constexpr double kCorridorPenalty = 320.0;
+/** The attitude slacks' L1 weight in the tests, unlike both. */
+constexpr double kAttitudePenalty = 170.0;
 
 MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
   MpcSettings s;
@@ -75,6 +79,10 @@ MpcSettings smallSettings(const Variant& v, int ph = 6, int ch = 4) {
   s.approach_corridor.enabled = v.corridor;
   s.approach_corridor.penalty = kCorridorPenalty;
   s.approach_corridor.step_spacing = v.corridor_interval * s.dt;
+  s.attitude.enabled = v.attitude;
+  s.attitude.max_roll = 0.1;  // below the scenes' angles, so that the rows are active
+  s.attitude.max_pitch = 0.12;
+  s.attitude.penalty = kAttitudePenalty;
   return s;
 }
 
@@ -310,18 +318,26 @@ INSTANTIATE_TEST_SUITE_P(
                       Variant{Integrator::kEuler, false, true, true, true, ModelKind::kThesis, true},
                       // The corridor on a subset of the steps (free placeholder rows between).
                       Variant{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, true, 2},
-                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kFossen, true, 4}),
+                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kFossen, true, 4},
+                      // With the attitude envelope (its rows slacked in hard mode too).
+                      Variant{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, true, 2, true},
+                      Variant{Integrator::kRk4, false, true, true, true, ModelKind::kFossen, true, 1, true},
+                      Variant{Integrator::kEuler, false, false, false, true, ModelKind::kFossen, false, 1, true},
+                      Variant{Integrator::kRk4, true, false, true, false, ModelKind::kFossen, false, 1, true}),
     [](const ::testing::TestParamInfo<Variant>& info) { return variantName(info.param); });
 
 TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
-  MpcSettings s;  // ph 25, ch 15, both FOVs, soft
+  MpcSettings s;  // ph 25, ch 15, both FOVs, soft, the attitude envelope
+  s.approach_corridor.enabled = false;
   const MpcModel model{VehicleParams(), thesisModel()};
   DockingNlp nlp(s, model, CameraParams());
-  // Held copies: u_0..u_24 (u_15..u_24 tied to u_14 by 8 equalities each), x_1..x_25, 8 slacks/step.
-  EXPECT_EQ(nlp.numVariables(), 8 * 25 + 12 * 25 + 8 * 25);
-  EXPECT_EQ(nlp.numConstraints(), (12 + 8) * 25 + 8 * 10);
+  // Held copies: u_0..u_24 (u_15..u_24 tied to u_14 by 8 equalities each), x_1..x_25,
+  // 8 FOV + 2 attitude slacks per step.
+  EXPECT_EQ(nlp.numVariables(), 8 * 25 + 12 * 25 + 10 * 25);
+  EXPECT_EQ(nlp.numConstraints(), (12 + 8 + 2) * 25 + 8 * 10);
   s.soft = false;
   s.auv_fov = false;
+  s.attitude.enabled = false;
   s.held_input_copies = false;
   DockingNlp hard(s, model, CameraParams());
   // Eliminated: only u_0..u_14; steps >= 15 use u_14 itself.
@@ -352,7 +368,8 @@ TEST(DockingNlpLayout, CorridorRowsAreAlwaysSlackedAndWeighedByTheirPenalty) {
     EXPECT_EQ(nlp->numConstraints(), (12 + 10) * ph + 8 * (ph - ch));
     for (int i = 1; i <= ph; ++i) {
       EXPECT_EQ(nlp->corridorRow(i), nlp->rowIndex(i) + 12 + 8);
-      EXPECT_EQ(nlp->firstSlackedRow(i), soft ? nlp->dsFovRow(i) : nlp->corridorRow(i));
+      EXPECT_EQ(nlp->slackOf(StepConstraintKind::kCorridor, i), nlp->slackIndex(i) + (soft ? 8 : 0));
+      EXPECT_EQ(nlp->slackOf(StepConstraintKind::kDsFov, i), soft ? nlp->slackIndex(i) : -1);
     }
     const int n = nlp->numVariables(), m = nlp->numConstraints();
     std::vector<double> x_l(n), x_u(n), g_l(m), g_u(m);
@@ -385,7 +402,7 @@ TEST(DockingNlpLayout, CorridorRowsAreAlwaysSlackedAndWeighedByTheirPenalty) {
     for (int i = 1; i <= ph; ++i) {
       for (int k = 0; k < 2; ++k) {
         std::vector<double> zp = z;
-        const int slack = nlp->slackIndex(i) + nlp->slacksPerStep() - 2 + k;
+        const int slack = nlp->slackOf(StepConstraintKind::kCorridor, i) + k;
         zp[slack] += 0.25;
         const Eigen::VectorXd g1 = constraints(*nlp, zp);
         nlp->eval_f(n, zp.data(), true, f1);
@@ -401,7 +418,7 @@ TEST(DockingNlpLayout, CorridorRowsAreAlwaysSlackedAndWeighedByTheirPenalty) {
     const Eigen::VectorXd g_start = constraints(*nlp, start);
     for (int i = 1; i <= ph; ++i) {
       for (int k = 0; k < 2; ++k) {
-        const double slack = start[nlp->slackIndex(i) + nlp->slacksPerStep() - 2 + k];
+        const double slack = start[nlp->slackOf(StepConstraintKind::kCorridor, i) + k];
         const double row = g_start(nlp->corridorRow(i) + k) + slack;  // without its slack
         EXPECT_NEAR(slack, std::max(0.0, row), 1e-12);
       }
@@ -442,12 +459,11 @@ TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFr
     const std::vector<double> z = randomPoint(*sub, 8);
     const Eigen::VectorXd g_full = constraints(*full, z), g_sub = constraints(*sub, z);
     const Eigen::MatrixXd J_full = denseJacobian(*full, z), J_sub = denseJacobian(*sub, z);
-    const int ns = sub->slacksPerStep();
     for (int i = 1; i <= ph; ++i) {
       SCOPED_TRACE("step " + std::to_string(i));
       for (int k = 0; k < 2; ++k) {
         const int row = sub->corridorRow(i) + k;
-        const int slack = sub->slackIndex(i) + ns - 2 + k;
+        const int slack = sub->slackOf(StepConstraintKind::kCorridor, i) + k;
         EXPECT_LE(g_l[row], -1e19);
         if (sub->corridorAt(i)) {
           EXPECT_EQ(g_u[row], 0.0);
@@ -470,8 +486,8 @@ TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFr
     sub->get_starting_point(n, true, start.data(), false, zl.data(), zu.data(), m, false, lam.data());
     for (int i = 1; i <= ph; ++i) {
       if (sub->corridorAt(i)) continue;
-      EXPECT_EQ(start[sub->slackIndex(i) + ns - 2], 0.0);
-      EXPECT_EQ(start[sub->slackIndex(i) + ns - 1], 0.0);
+      EXPECT_EQ(start[sub->slackOf(StepConstraintKind::kCorridor, i)], 0.0);
+      EXPECT_EQ(start[sub->slackOf(StepConstraintKind::kCorridor, i) + 1], 0.0);
     }
   }
   // k = round(step_spacing / dt) within [1, ph]: 0 and anything up to 1.5 dt give every step,
@@ -491,6 +507,136 @@ TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFr
   s.approach_corridor.step_spacing = -0.05;
   EXPECT_THROW(DockingNlp(s, model, CameraParams(), defaultCorridor(), kCorridorPoint),
                std::invalid_argument);
+}
+
+// The step layout (step_constraints.h) in every combination of the per-step kinds, soft and hard:
+// each kind's rows at each step hold exactly its own values, its own Jacobian entries on x_i (as
+// the kind computes them, and as finite differences of its values) and −1 on its own slacks, its
+// slacks weigh its own penalty, and its multiplier-weighted Hessian lands on x_i's block. A row
+// whose entries were written in another row's order, or a kind placed at another kind's offset,
+// fails here.
+TEST(DockingNlpLayout, AttitudeEnvelopeWidensToAStationTiltedBeyondIt) {
+  // The envelope at step i is max(limit, |reference| + margin) per angle: a station pitched
+  // beyond the limit can still be docked (the docked pose has its pitch), a level one keeps the
+  // limit.
+  const MpcModel model{VehicleParams(), fossenModel(0.05)};
+  const Variant v{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, false, 2, true};
+  Ipopt::SmartPtr<DockingNlp> nlp = newNlp(v, model);
+  fillScene(*nlp, model, sceneStart(2), 5);
+  const double limit = smallSettings(v).attitude.max_pitch, roll_limit = smallSettings(v).attitude.max_roll;
+  const double margin = smallSettings(v).attitude.reference_margin;
+  const int n = nlp->numVariables(), m = nlp->numConstraints();
+  std::vector<double> z = randomPoint(*nlp, 3);
+  const int i_tilted = 2, i_level = 3;
+  Vec12 r_tilted = Vec12::Zero(), r_level = Vec12::Zero();
+  r_tilted(idx::kAtt) = -(roll_limit + 0.1);  // rolled beyond the limit, either sign
+  r_tilted(idx::kAtt + 1) = limit + 0.3;
+  nlp->setReference(i_tilted, r_tilted);
+  nlp->setReference(i_level, r_level);
+  for (int i : {i_tilted, i_level}) {
+    z[nlp->xIndex(i) + idx::kAtt] = 0.0;
+    z[nlp->xIndex(i) + idx::kAtt + 1] = limit + 0.2;  // between the limit and the tilted reference
+    for (int k = 0; k < 2; ++k) z[nlp->slackOf(StepConstraintKind::kAttitude, i) + k] = 0.0;
+  }
+  std::vector<double> g(m);
+  ASSERT_TRUE(nlp->eval_g(n, z.data(), true, m, g.data()));
+  const int tilted = nlp->rowOf(StepConstraintKind::kAttitude, i_tilted);
+  const int level = nlp->rowOf(StepConstraintKind::kAttitude, i_level);
+  const double p = limit + 0.2;
+  const double wide_roll = roll_limit + 0.1 + margin, wide_pitch = limit + 0.3 + margin;
+  EXPECT_NEAR(g[tilted + 0], -wide_roll * wide_roll, 1e-12);
+  EXPECT_NEAR(g[tilted + 1], p * p - wide_pitch * wide_pitch, 1e-12);
+  EXPECT_LT(g[tilted + 1], 0.0) << "inside the widened envelope";
+  EXPECT_NEAR(g[level + 0], -roll_limit * roll_limit, 1e-12);
+  EXPECT_NEAR(g[level + 1], p * p - limit * limit, 1e-12);
+  EXPECT_GT(g[level + 1], 0.0) << "outside the limit where the station is level";
+  // A non-finite reference keeps the plain limit.
+  Vec12 r_nan = Vec12::Zero();
+  r_nan(idx::kAtt + 1) = std::nan("");
+  nlp->setReference(i_tilted, r_nan);
+  ASSERT_TRUE(nlp->eval_g(n, z.data(), true, m, g.data()));
+  EXPECT_NEAR(g[tilted + 1], p * p - limit * limit, 1e-12);
+}
+
+TEST(DockingNlpLayout, EveryCombinationOfKindsPlacesEachRowsValuesJacobianAndHessian) {
+  const MpcModel model{VehicleParams(), fossenModel(0.05)};
+  for (int kinds = 0; kinds < 16; ++kinds) {
+    for (bool soft : {false, true}) {
+      const Variant v{Integrator::kEuler, soft, (kinds & 1) != 0, (kinds & 2) != 0, true,
+                      ModelKind::kFossen, (kinds & 4) != 0, 2, (kinds & 8) != 0};
+      SCOPED_TRACE(variantName(v));
+      Ipopt::SmartPtr<DockingNlp> nlp = newNlp(v, model);
+      fillScene(*nlp, model, sceneStart(2), 11 + kinds);
+      const int n = nlp->numVariables(), m = nlp->numConstraints(), ph = nlp->horizon();
+      const std::vector<double> z = randomPoint(*nlp, 90 + kinds);
+      const Eigen::MatrixXd J = denseJacobian(*nlp, z);
+      const Eigen::VectorXd g = constraints(*nlp, z), grad = gradient(*nlp, z);
+      const int nnz_h = nlp->numHessianNonzeros();
+      std::vector<Ipopt::Index> hr(nnz_h), hc(nnz_h);
+      nlp->eval_h(n, nullptr, true, 0.0, m, nullptr, true, nnz_h, hr.data(), hc.data(), nullptr);
+      int rows = 0;
+      for (const StepLayout::Block& b : nlp->layout().blocks()) {
+        const StepConstraint& c = *b.constraint;
+        rows += c.rows();
+        EXPECT_EQ(b.slack >= 0, c.slacked());
+        for (int i = 1; i <= ph; ++i) {
+          const int row0 = nlp->rowOf(c.kind(), i);
+          ASSERT_EQ(row0, nlp->inequalityRow(i) + b.row);
+          const bool active = c.activeAt(i);
+          const Vec12 x = nlp->stateOf(z.data(), i);
+          std::vector<double> val(c.rows(), 0.0), jac(c.jacobianPattern().size(), 0.0);
+          if (active) {
+            c.values(i, x, val.data());
+            c.jacobian(i, x, jac.data());
+          }
+          for (int r = 0; r < c.rows(); ++r) {
+            Eigen::RowVectorXd expected = Eigen::RowVectorXd::Zero(n);
+            for (std::size_t e = 0; active && e < jac.size(); ++e) {
+              if (c.jacobianPattern()[e].first == r) expected(nlp->xIndex(i) + c.jacobianPattern()[e].second) = jac[e];
+            }
+            double slack = 0.0;
+            if (b.slack >= 0) {
+              const int j = nlp->slackOf(c.kind(), i) + r;
+              expected(j) = -1.0;
+              slack = z[j];
+              EXPECT_EQ(grad(j), c.penalty()) << "slack weight, step " << i << " row " << r;
+            }
+            EXPECT_EQ((J.row(row0 + r) - expected).cwiseAbs().maxCoeff(), 0.0) << "step " << i << " row " << r;
+            EXPECT_NEAR(g(row0 + r), val[r] - slack, 1e-12) << "step " << i << " row " << r;
+            if (!active) continue;
+            for (int a = 0; a < kNx; ++a) {  // the kind's own values, differentiated numerically
+              Vec12 xp = x, xm = x;
+              xp(a) += 1e-6;
+              xm(a) -= 1e-6;
+              std::vector<double> vp(c.rows()), vm(c.rows());
+              c.values(i, xp, vp.data());
+              c.values(i, xm, vm.data());
+              EXPECT_NEAR(expected(nlp->xIndex(i) + a), (vp[r] - vm[r]) / 2e-6, 1e-6) << "step " << i << " row " << r << " x" << a;
+            }
+          }
+          // μ on this kind's rows of step i alone: the Lagrangian's Hessian is the kind's.
+          std::vector<double> lambda(m, 0.0), hv(nnz_h, 0.0);
+          std::vector<double> mu(c.rows());
+          for (int r = 0; r < c.rows(); ++r) lambda[row0 + r] = mu[r] = 0.5 + 0.25 * r;
+          nlp->eval_h(n, z.data(), true, 0.0, m, lambda.data(), true, nnz_h, nullptr, nullptr, hv.data());
+          Mat12 expected_h = Mat12::Zero();
+          if (active) c.addHessian(i, x, mu.data(), &expected_h);
+          Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+          for (int k = 0; k < nnz_h; ++k) {
+            H(hr[k], hc[k]) += hv[k];
+            if (hr[k] != hc[k]) H(hc[k], hr[k]) += hv[k];
+          }
+          Eigen::MatrixXd rest = H;
+          rest.block<12, 12>(nlp->xIndex(i), nlp->xIndex(i)).setZero();
+          EXPECT_LT((H.block<12, 12>(nlp->xIndex(i), nlp->xIndex(i)) - expected_h).cwiseAbs().maxCoeff(), 1e-12)
+              << "step " << i;
+          EXPECT_EQ(rest.cwiseAbs().maxCoeff(), 0.0) << "step " << i;
+        }
+      }
+      EXPECT_EQ(nlp->inequalityRowsPerStep(), rows);
+      EXPECT_EQ(nlp->numConstraints(), (12 + rows) * ph + 8 * (ph - nlp->controlHorizon()));
+    }
+  }
 }
 
 namespace {

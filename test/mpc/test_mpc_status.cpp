@@ -89,34 +89,27 @@ void expectPlanFollowsTheModel(const MpcResult& r, const MpcSettings& s, const V
   }
 }
 
-TEST(MpcStatus, TinyTimeBudgetReportsBudgetHitWithABoundedFiniteCommand) {
+TEST(MpcStatus, TinyTimeBudgetStopsAtTheGuessWhichCountsAsAFallback) {
   const VehicleConfig veh = statusVehicle();
   MpcSettings s = statusSettings(true);
   // 10 µs: far below Ipopt's own set-up before the first intermediate callback (evaluations and
-  // a first KKT factorisation of a 700-variable NLP), so the callback always stops the solve.
+  // a first KKT factorisation of a 700-variable NLP), so the callback always stops the solve
+  // before its first iteration: the iterate is the unimproved guess.
   s.time_budget_ms = 0.01;
   MpcController mpc(s, veh, veh);
   Vec12 x_auv, x_ds;
   statusStaticStart(&x_auv, &x_ds);
-  for (int k = 0; k < 3; ++k) {  // cold start, then warm-started (shifted) solves
+  for (int k = 0; k < 3; ++k) {  // no usable plan ever: the stabilising law from the start
     const MpcResult r = mpc.step(k * s.dt, x_auv, x_ds);
     const std::string what = "solve " + std::to_string(k);
     EXPECT_EQ(r.status, SolveStatus::kBudgetHit) << what << ": " << toString(r.status);
     EXPECT_STREQ(toString(r.status), "budget_hit");
-    EXPECT_LE(r.iterations, 1) << what;
+    EXPECT_EQ(r.iterations, 0) << what;
     expectFiniteWithinBounds(r.command, veh.params, what);
-    // The guess is dynamically consistent by construction (the zero-thrust rollout, then the
-    // shifted plan re-simulated from x_0: warm_start_rollout), so the interrupted iterate is
-    // used: its u_0 is the command, and its predicted path follows the model from x_0.
-    ASSERT_FALSE(r.used_fallback) << what;
-    EXPECT_LT((r.command - r.planned_u.col(0)).cwiseAbs().maxCoeff(), 1e-9) << what;
-    DiscreteModel dm(MpcModel(veh.params, s.model), s.dt, s.integrator);
-    Vec12 x = x_auv;
-    for (int i = 0; i < s.horizon; ++i) {
-      x = dm.step(x, r.planned_u.col(std::min(i, s.control_horizon - 1)));
-      EXPECT_LT((x - r.predicted_auv.col(i + 1)).cwiseAbs().maxCoeff(), 2e-3) << what << " step " << i;
-    }
-    EXPECT_TRUE(std::isfinite(r.cost)) << what;
+    EXPECT_TRUE(r.used_fallback) << what;
+    EXPECT_EQ(r.command_source, CommandSource::kStabilising) << what;
+    EXPECT_TRUE(r.degraded()) << what;
+    EXPECT_EQ(r.fallback_chain, k + 1) << what;
     EXPECT_TRUE(r.predicted_auv.allFinite()) << what;
   }
 }
@@ -128,18 +121,21 @@ TEST(MpcStatus, TinyTimeBudgetWithAGuessOffTheDynamicsGivesTheShiftedPlan) {
   // fallback, the last plan's next input, and the plan reported is the last one shifted.
   const VehicleConfig veh = statusVehicle();
   MpcSettings s = statusSettings(true);
-  s.time_budget_ms = 0.01;
+  s.time_budget_ms = 0.0;
   s.warm_start_rollout = false;
   MpcController mpc(s, veh, veh);
   Vec12 x_auv, x_ds;
   statusStaticStart(&x_auv, &x_ds);
   const MpcResult first = mpc.step(0.0, x_auv, x_ds);
   ASSERT_FALSE(first.used_fallback) << toString(first.status);
+  mpc.setTimeBudget(0.01);
   Vec12 moved = first.predicted_auv.col(1);
   moved(0) += 0.3;
   const MpcResult r = mpc.step(s.dt, moved, x_ds);
   EXPECT_EQ(r.status, SolveStatus::kBudgetHit) << toString(r.status);
   EXPECT_TRUE(r.used_fallback);
+  EXPECT_EQ(r.command_source, CommandSource::kPlan);
+  EXPECT_EQ(r.fallback_chain, 1);
   EXPECT_EQ(r.command, first.planned_u.col(1));
   expectFiniteWithinBounds(r.command, veh.params, "fallback");
   for (int i = 1; i < s.horizon; ++i) {
@@ -448,7 +444,7 @@ TEST(MpcStatus, IpoptSecondOrderCheckerPh25NonNeutralBuoyancyBothFovsSoftAndHard
     fillDriftingStatusScene(*nlp, s, model, x0, soft ? 11u : 12u);
     const std::string name = soft ? "soft" : "hard";
     const int first = nlp->rowIndex(s.horizon);
-    ASSERT_EQ(nlp->numConstraints() - first, kNx + 8);
+    ASSERT_EQ(nlp->numConstraints() - first, kNx + 8 + 2);  // dynamics, FOV, attitude
     const std::string out =
         test::runDerivativeChecker(nlp, "derivcheck_" + name + ".txt", first);
     ASSERT_NE(out.find("Starting derivative checker for second derivatives"), std::string::npos)

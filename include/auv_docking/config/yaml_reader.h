@@ -25,6 +25,8 @@ class YamlMap {
   YamlMap(const YAML::Node& node, std::string path, std::string file = "");
 
   bool has(const std::string& key) const;
+  /** The keys of the map, in file order (for maps whose keys are names the user chooses). */
+  std::vector<std::string> keys() const;
   const std::string& path() const { return path_; }
   std::string keyPath(const std::string& key) const;
 

@@ -17,6 +17,7 @@
 #include "auv_docking/model/mpc_model.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/mpc/mpc_settings.h"
+#include "auv_docking/mpc/step_constraints.h"
 
 namespace auv_docking {
 
@@ -56,43 +57,48 @@ class DockingNlp : public Ipopt::TNLP {
   bool heldCopies() const { return held_copies_; }
   /** Index of x_i's first component, i = 1..ph. */
   int xIndex(int i) const { return n_u_ + kNx * (i - 1); }
+  /** The per-step inequality rows (step_constraints.h): which kinds are enabled and where their
+   *  rows and slacks sit within a step. */
+  const StepLayout& layout() const { return layout_; }
   /** Inequality rows (and slacks) per step: 4 per enabled FOV pyramid, 2 for the approach
-   *  corridor (its radius and the closing speed). */
-  int inequalityRowsPerStep() const {
-    return 4 * (ds_fov_ ? 1 : 0) + 4 * (auv_fov_ ? 1 : 0) + (corridor_ ? 2 : 0);
-  }
+   *  corridor (its radius and the closing speed), 2 for the attitude envelope (roll, pitch). */
+  int inequalityRowsPerStep() const { return layout_.rowsPerStep(); }
   /** Rows of the approach corridor per step (0 when it is off). */
   int corridorRowsPerStep() const { return corridor_ ? 2 : 0; }
   /** Steps between the ones the corridor's rows constrain: round(approach_corridor.step_spacing
    *  / dt) within [1, ph]. */
   int corridorStepInterval() const { return corridor_interval_; }
   /** Whether the corridor's rows constrain step i = 1..ph: steps ph, ph − k, ph − 2k, ... with
-   *  k = corridorStepInterval(). At the
-   *  other steps the two rows stay in the layout (every step has the same rows, which the
-   *  warm-start shift relies on) but are free: value 0, zero gradient, bounds (−∞, ∞), so that
-   *  their slacks go to 0. */
+   *  k = corridorStepInterval(). At the other steps the two rows stay in the layout (every step
+   *  has the same rows, which the warm-start shift relies on) but are free: value 0, zero
+   *  gradient, bounds (−∞, ∞), so that their slacks go to 0. */
   bool corridorAt(int i) const { return corridor_ && (ph_ - i) % corridor_interval_ == 0; }
-  /** Slacks per step: one per inequality row in soft mode; otherwise the corridor's rows only,
-   *  which always have slacks (a guidance constraint that a vehicle starting outside the corridor,
-   *  or faster than its allowance, cannot meet at once). The slacked rows are the last
-   *  slacksPerStep() inequality rows of the step, from firstSlackedRow(i). */
-  int slacksPerStep() const { return soft_ ? inequalityRowsPerStep() : corridorRowsPerStep(); }
-  int firstSlackedRow(int i) const { return soft_ ? inequalityRow(i) : corridorRow(i); }
+  /** Slacks per step: one per row of every slacked kind (the FOV rows in soft mode; the corridor
+   *  and attitude rows always, guidance rows that a vehicle starting outside them cannot meet at
+   *  once). */
+  int slacksPerStep() const { return layout_.slacksPerStep(); }
   /** Index of the first slack of step i = 1..ph (when slacksPerStep() > 0). */
   int slackIndex(int i) const { return n_u_ + n_x_ + slacksPerStep() * (i - 1); }
-  /** First constraint row of step i = 1..ph: 12 dynamics rows x_i − Φ(x_{i−1}, u_{i−1}), then 4
-   *  DS-FOV rows, 4 AUV-FOV rows and the 2 approach-corridor rows (radius, closing speed) at x_i
-   *  (each if enabled). */
+  /** First constraint row of step i = 1..ph: 12 dynamics rows x_i − Φ(x_{i−1}, u_{i−1}), then
+   *  the inequality rows of the enabled kinds in StepConstraintKind order: 4 DS-FOV rows, 4
+   *  AUV-FOV rows, the 2 approach-corridor rows (radius, closing speed), the 2 attitude rows
+   *  (roll, pitch), all at x_i. */
   int rowIndex(int i) const { return rows_per_step_ * (i - 1); }
-  /** First inequality row of step i (all ≤ 0; soft: each minus its slack). */
+  /** First inequality row of step i (all ≤ 0; slacked rows minus their slack). */
   int inequalityRow(int i) const { return rowIndex(i) + kNx; }
-  int dsFovRow(int i) const { return rowIndex(i) + kNx; }
-  int auvFovRow(int i) const { return rowIndex(i) + kNx + (ds_fov_ ? 4 : 0); }
-  int corridorRow(int i) const { return auvFovRow(i) + (auv_fov_ ? 4 : 0); }
+  /** First row of a kind at step i (−1 when the kind is disabled). */
+  int rowOf(StepConstraintKind kind, int i) const;
+  /** Index of the first slack of a kind at step i (−1 when disabled or hard). */
+  int slackOf(StepConstraintKind kind, int i) const;
+  int dsFovRow(int i) const { return rowOf(StepConstraintKind::kDsFov, i); }
+  int auvFovRow(int i) const { return rowOf(StepConstraintKind::kAuvFov, i); }
+  int corridorRow(int i) const { return rowOf(StepConstraintKind::kCorridor, i); }
+  int attitudeRow(int i) const { return rowOf(StepConstraintKind::kAttitude, i); }
   bool soft() const { return soft_; }
   bool dsFov() const { return ds_fov_; }
   bool auvFov() const { return auv_fov_; }
   bool corridor() const { return corridor_; }
+  bool attitude() const { return attitude_; }
 
   // ---- per-solve data ----
   void setInitialState(const Vec12& x0) { x0_ = x0; }
@@ -101,11 +107,16 @@ class DockingNlp : public Ipopt::TNLP {
   void setWrenchOffset(const Vec6& tau_hat_body) { model_.setWrenchOffset(tau_hat_body); }
   const Vec6& wrenchOffset() const { return model_.model().wrenchOffset(); }
   /** Reference r_i, i = 1..ph (angles already unwrapped). */
-  void setReference(int i, const Vec12& r) { refs_[i - 1] = r; }
+  /** The reference r_i; with the attitude envelope on, it also widens the envelope at step i to
+   *  the reference's roll and pitch where they exceed the limits. */
+  void setReference(int i, const Vec12& r) {
+    refs_[i - 1] = r;
+    if (attitude_rows_) attitude_rows_->setReference(i, r(idx::kAtt), r(idx::kAtt + 1));
+  }
   /** DS-FOV pyramid at step i = 1..ph (world apex and unit outward normals). */
   void setDsPyramid(int i, const FovPyramid& pyramid);
   /** DS position q_i observed by the AUV camera at step i = 1..ph [m, world]. */
-  void setDsPosition(int i, const Vec3& q) { q_[i - 1] = q; }
+  void setDsPosition(int i, const Vec3& q);
   /** Approach corridor at step i = 1..ph: the DS connector's world position and velocity and the
    *  DS's body→world rotation at the predicted state. */
   void setCorridor(int i, const Vec3& throat_world, const Vec3& throat_velocity_world,
@@ -131,6 +142,8 @@ class DockingNlp : public Ipopt::TNLP {
     double objective = 0.0;
     int iterations = 0;
     bool budget_hit = false;
+    /** Ipopt's scaled NLP error at the last iteration (the convergence measure tol applies to). */
+    double nlp_error = 0.0;
     /** Ipopt's cumulative wall time in the linear solver (MUMPS: symbolic + numeric factorisation
      *  and back-solves) at the end of this solve [s]; the counter may persist across solves. */
     double linear_solver_seconds = 0.0;
@@ -188,45 +201,43 @@ class DockingNlp : public Ipopt::TNLP {
     int r, c, k;
   };
   void buildStructure();
-  /** L1 weight of slack j (0-based among the slacks): ρ, or the corridor's penalty. */
-  double slackWeight(int j) const {
-    return (corridor_ && j % slacksPerStep() >= slacksPerStep() - 2) ? rho_corridor_ : rho_;
-  }
+  /** L1 weight of slack j (0-based among all slacks). */
+  double slackWeight(int j) const { return layout_.slackWeight(j % slacksPerStep()); }
   /** How many steps use input block b in ε Σ uᵢᵀuᵢ: ph − ch + 1 for an eliminated u_{ch−1}. */
   double inputCount(int b) const { return (!held_copies_ && b == ch_ - 1) ? (ph_ - ch_ + 1) : 1.0; }
   void computeInequalityRowValues(const double* z, double* g) const;
-  /** Σ μ ∇² of the AUV-FOV and corridor rows of step s w.r.t. x_s. */
+  /** Σ μ ∇² of the per-step rows active at step s w.r.t. x_s. */
   Mat12 inequalityHessian(const double* z, const double* lambda, int s) const;
+  /** Σ μ ∇² at step s is structurally nonzero (some active kind is nonlinear). */
+  bool hasInequalityHessian(int s) const;
 
   // settings that fix the structure
   int ph_, ch_;
-  bool ds_fov_, auv_fov_, corridor_, soft_;
+  bool ds_fov_, auv_fov_, corridor_, attitude_, soft_;
   bool exact_hessian_;
   bool held_copies_;
   int n_u_, n_x_, n_s_, n_, m_, rows_per_step_;
   Vec12 q_w_, qt_w_;
   Vec8 s_w_;
-  double eps_, rho_;
+  double eps_;
   double u_min_, u_max_;
   DiscreteModel model_;
-  FovPyramidBody auv_pyramid_body_;
-  ApproachCorridor corridor_geometry_;
-  Vec3 corridor_point_;
   int corridor_interval_ = 1;  ///< corridorStepInterval()
-  double rho_corridor_;
+  StepLayout layout_;
+  DsFovRows* ds_rows_ = nullptr;  ///< the layout's constraints of each kind (null when off)
+  AuvFovRows* auv_rows_ = nullptr;
+  CorridorRows* corridor_rows_ = nullptr;
+  AttitudeRows* attitude_rows_ = nullptr;
 
   // sparsity patterns of the model blocks (probed at construction at random points)
   std::vector<std::pair<int, int>> pat_ax_, pat_bu_;        // ∂Φ/∂x, ∂Φ/∂u
   std::vector<std::pair<int, int>> pat_hxx_, pat_hxu_, pat_huu_;  // lower Hxx, Hxu, lower Huu
-  std::vector<std::pair<int, int>> pat_fov_jac_;            // 4×6 ∂h/∂(p,Θ)
-  std::vector<std::pair<int, int>> pat_fov_hess_;           // lower 6×6
-  std::vector<std::pair<int, int>> pat_cor_jac_;            // 1×6 corridor ∂g/∂(p,Θ)
-  std::vector<std::pair<int, int>> pat_spd_jac_;            // 1×12 closing speed ∂g/∂x
 
   // Jacobian structure and offsets of each block's values
   std::vector<Ipopt::Index> jac_rows_, jac_cols_;
-  std::vector<int> jac_dyn_off_, jac_ds_off_, jac_auv_off_, jac_cor_off_;  // per step i−1
+  std::vector<int> jac_dyn_off_, jac_ineq_off_;  // per step i−1
   int jac_held_off_ = 0;
+  std::vector<double> row_jac_;  ///< one kind's ∂g/∂x_i values (scratch, allocated once)
   // Hessian structure and the entries of each block
   std::vector<Ipopt::Index> hess_rows_, hess_cols_;
   std::vector<std::vector<Entry>> hess_x_;   // x_i block (i−1), lower
@@ -237,11 +248,6 @@ class DockingNlp : public Ipopt::TNLP {
   // per-solve data
   Vec12 x0_ = Vec12::Zero();
   std::vector<Vec12> refs_;
-  std::vector<Vec3> ds_apex_;
-  std::vector<std::array<Vec3, 4>> ds_normals_;
-  std::vector<Vec3> q_;
-  std::vector<Vec3> corridor_throat_, corridor_throat_velocity_;
-  std::vector<Mat3> corridor_rotation_;
   std::vector<double> guess_z_, guess_lambda_, guess_zl_, guess_zu_;
   bool dual_guess_valid_ = false;
   std::chrono::steady_clock::time_point deadline_;

@@ -2,6 +2,7 @@
 // The docking NMPC loop (docs/ocp.md#pipeline, Fig. 4.1): predict the DS, build DP references,
 // solve the OCP of docs/ocp.md with Ipopt, return u_0 and keep the shifted solution as the next
 // guess. ROS-free. (mpc_settings.h holds MpcSettings and its loader.)
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -16,12 +17,61 @@ namespace auv_docking {
 enum class SolveStatus { kSolved, kAcceptable, kBudgetHit, kInfeasible, kFailed };
 const char* toString(SolveStatus status);
 
+/** Where a period's command came from (docs/ocp.md#compute-pressure). */
+enum class CommandSource {
+  kSolution,    ///< u_0 of this period's solve
+  kPlan,        ///< the last usable plan's input for this period (a fallback within its age)
+  kStabilising  ///< the stabilising law (a fallback past the plan's age, or without a plan)
+};
+const char* toString(CommandSource source);
+
+/** One control period's measurements. */
+struct MpcInput {
+  /** Stamp of the measurements [s]. */
+  double stamp = 0.0;
+  /** When the command takes effect [s] (>= stamp; NaN: at the stamp). With delay compensation
+   *  on, the AUV and DS states are predicted from the stamp to this time plus
+   *  delay_compensation.extra_latency before the solve. */
+  double apply_time = std::numeric_limits<double>::quiet_NaN();
+  Vec12 x_auv = Vec12::Zero();
+  Vec12 x_ds = Vec12::Zero();
+  /** The mean thrust that acted on the AUV between the previous AUV sample and this one [N]
+   *  (thrust feedback), if there is one. */
+  bool has_thrust_feedback = false;
+  Vec8 thrust_since_last = Vec8::Zero();
+
+  /** The input of one period of a loop: states stamped `stamp`, the command acting at
+   *  `apply_time`, with the thrust that acted since the previous sample. */
+  static MpcInput withFeedback(double stamp, double apply_time, const Vec12& x_auv,
+                               const Vec12& x_ds, const Vec8& thrust_since_last) {
+    MpcInput in;
+    in.stamp = stamp;
+    in.apply_time = apply_time;
+    in.x_auv = x_auv;
+    in.x_ds = x_ds;
+    in.has_thrust_feedback = true;
+    in.thrust_since_last = thrust_since_last;
+    return in;
+  }
+};
+
 struct MpcResult {
   /** Thrust command to apply now [N]; always finite and within the bounds (fallback if needed). */
   Vec8 command = Vec8::Zero();
   SolveStatus status = SolveStatus::kFailed;
-  /** True when `command` is the fallback rather than u_0 of this solve. */
+  /** True when `command` is the fallback rather than u_0 of this solve: the solve was not
+   *  usable, or it was stopped before its first iteration (its unimproved guess). */
   bool used_fallback = true;
+  /** Where `command` came from; kStabilising means degraded. */
+  CommandSource command_source = CommandSource::kStabilising;
+  bool degraded() const { return command_source == CommandSource::kStabilising; }
+  /** Consecutive fallbacks up to and including this period (0 when this one is not). */
+  int fallback_chain = 0;
+  /** The time the initial state was predicted over (delay compensation) [s]; 0 without it. */
+  double compensated_delay = 0.0;
+  /** The horizon this period solved over [steps]: mpc.horizon, or degradation.reduced_horizon
+   *  under compute pressure. */
+  int horizon = 0;
   /** Wall time of the solve [ms]. */
   double solve_ms = 0.0;
   int iterations = 0;
@@ -71,6 +121,9 @@ class MpcController {
    *  is only true when the command lands at the odometry instant. Ignored when offset_free is
    *  off; a non-finite entry falls back to the previous command. */
   MpcResult step(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8& thrust_since_last);
+  /** The same, with the time the command takes effect (delay compensation) and the optional
+   *  thrust feedback in one struct: the overloads above are this with apply_time = t. */
+  MpcResult step(const MpcInput& input);
 
   /** Forget warm start and DS history. */
   void reset();
@@ -83,11 +136,16 @@ class MpcController {
 
   const MpcSettings& settings() const;
 
+  /** Change the wall-clock budget per solve [ms] (0: none) from the next period on, e.g. when
+   *  the companion computer's load changes. Throws ConfigError for a negative or non-finite
+   *  value. */
+  void setTimeBudget(double time_budget_ms);
+
   /** The DP of the AUV body frame in the DS frame, η_dp^ds (docs/model.md#docked-pose). */
   const Pose& dockedPoseInDs() const;
 
  private:
-  MpcResult guardedStep(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8* thrust_since_last);
+  MpcResult guardedStep(const MpcInput& input);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

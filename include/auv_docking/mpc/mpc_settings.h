@@ -45,6 +45,57 @@ struct OffsetFreeSettings {
   double estimation_regularisation = 1e-6;
 };
 
+/** The attitude envelope (docs/ocp.md#attitude-envelope): soft limits on the planned roll and
+ *  pitch at every step, φ_i² − φ_max² ≤ s and θ_i² − θ_max² ≤ s with an L1 penalty on s ≥ 0. */
+struct AttitudeEnvelopeSettings {
+  bool enabled = true;
+  /** φ_max [rad], in (0, π/2). */
+  double max_roll = 15.0 * M_PI / 180.0;
+  /** θ_max [rad], in (0, π/2). */
+  double max_pitch = 15.0 * M_PI / 180.0;
+  /** L1 penalty of the slacks [1/rad²], > 0. */
+  double penalty = 1000.0;
+  /** Room beyond the docked pose's own roll and pitch where the station tilts [rad], in
+   *  [0, π/4): the envelope at a step is max(limit, |reference| + margin) per angle. */
+  double reference_margin = 5.0 * M_PI / 180.0;
+};
+
+/** Delay compensation (docs/ocp.md#delay-compensation): before each solve the measured AUV state
+ *  is predicted forward from its stamp to the time the command takes effect, on the MPC model
+ *  under the commands applied in between, and the DS state with the DS predictor. */
+struct DelayCompensationSettings {
+  bool enabled = true;
+  /** Expected latency from the solve's start to the command acting on the thrusters, beyond the
+   *  odometry's age [s], >= 0: the command's transport and the thrusters' response. */
+  double extra_latency = 0.0;
+};
+
+/** What the controller does when solves stop converging within the budget
+ *  (docs/ocp.md#compute-pressure). */
+struct DegradationSettings {
+  /** A plan is flown open loop (its next input after each fallback) for at most this many
+   *  consecutive fallbacks, and never past its control horizon (ch − 1) [periods], >= 0. Past
+   *  that the stabilising law takes over. */
+  int max_plan_age = 5;
+  /** An interrupted solve's command is used only if its iterate's scaled NLP error (Ipopt's
+   *  convergence measure) is at most this, > 0; a less converged iterate only seeds the next
+   *  solve, and the period is a fallback. */
+  double max_interrupted_error = 100.0;
+  /** The horizon while the budget is tight [steps], >= 0 (0 or >= horizon: never): after reduce_after
+   *  consecutive wall-clock budget hits the controller solves the same OCP over this many steps
+   *  (the control horizon scaled alike), and returns to the full horizon after restore_after
+   *  consecutive reduced solves that converged within half the budget. 0: never. */
+  int reduced_horizon = 18;
+  int reduce_after = 3;
+  int restore_after = 25;
+  /** The stabilising law: PD gains on roll and pitch toward level [N·m/rad, N·m·s/rad] and a
+   *  brake on the body velocity [N·s/m, N·m·s/rad], mapped to the thrusters by the TCM's
+   *  least-squares inverse and clamped. */
+  double attitude_gain = 40.0;
+  double attitude_damping = 10.0;
+  double velocity_damping = 40.0;
+};
+
 struct MpcSettings;
 
 /** The camera the MPC constrains with: `camera` with both half-angles narrowed by
@@ -98,6 +149,12 @@ struct MpcSettings {
   /** Approach corridor: the AUV connector inside a pyramid on the DS's funnel axis at every step
    *  (approach_corridor.h), soft or hard like the FOV rows. */
   ApproachCorridorSettings approach_corridor;
+  /** The attitude envelope: soft limits on the planned roll and pitch. */
+  AttitudeEnvelopeSettings attitude;
+  /** The odometry's age and the command's latency predicted out of the initial state. */
+  DelayCompensationSettings delay_compensation;
+  /** Fallbacks under compute pressure. */
+  DegradationSettings degradation;
 
   /** Dynamic goal (true: the DS is predicted over the horizon) or fixed goal (false: the current
    *  DS state repeated, (3.2)). */

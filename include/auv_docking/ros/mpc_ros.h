@@ -87,6 +87,8 @@ class MpcNode {
 
   Odom auv_, ds_;
   bool solved_once_ = false;
+  /** The last command came from the controller's stabilising law (mpc/docking_status). */
+  bool degraded_ = false;
   ros::Time last_solve_stamp_;
   ThrusterCommand last_thrust_msg_;
   SolverDiagnostics last_diag_msg_;

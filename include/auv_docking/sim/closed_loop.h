@@ -33,6 +33,10 @@ struct ControlOutput {
   bool solver_failed = false;
   /** The command is a fallback, not the solution of this period. */
   bool used_fallback = false;
+  /** The solve was stopped by its wall-clock budget (or iteration limit). */
+  bool budget_hit = false;
+  /** The command comes from the controller's stabilising law, not from a plan. */
+  bool degraded = false;
 };
 
 /** A feedback law, called once per control period with the measured (noisy, delayed) states. */
@@ -50,6 +54,13 @@ class EpisodeController {
                                             const Vec12& x_ds_measured,
                                             const Vec8& /*thrust_since_last*/) {
     return control(t_measurement, x_auv_measured, x_ds_measured);
+  }
+  /** What runEpisode calls: the same, with the control instant `t_control` [s], when the command
+   *  takes effect on the plant (t_measurement plus the odometry delay). A controller that does
+   *  not compensate the delay keeps the default, which calls controlWithFeedback(). */
+  virtual ControlOutput controlAt(double t_control, double t_measurement, const Vec12& x_auv_measured,
+                                  const Vec12& x_ds_measured, const Vec8& thrust_since_last) {
+    return controlWithFeedback(t_measurement, x_auv_measured, x_ds_measured, thrust_since_last);
   }
 };
 
@@ -102,6 +113,11 @@ struct EpisodeSample {
   /** Physical docking: the vehicles touch in the simulator's last step / are latched. */
   bool in_contact = false;
   bool latched = false;
+  /** The last control output's flags and iterations (ControlOutput). */
+  bool used_fallback = false;
+  bool degraded = false;
+  bool budget_hit = false;
+  int iterations = 0;
 };
 
 struct EpisodeResult {
@@ -137,6 +153,12 @@ struct EpisodeResult {
   int solver_failures = 0;
   /** Periods whose command was a fallback. */
   int fallbacks = 0;
+  /** Periods whose solve hit its budget (ControlOutput::budget_hit). */
+  int budget_hits = 0;
+  /** The longest run of consecutive fallbacks [periods]. */
+  int longest_fallback_chain = 0;
+  /** Periods commanded by the stabilising law (ControlOutput::degraded). */
+  int degraded_periods = 0;
   /** Commands with an entry outside [thrust_min, thrust_max] (finite ones). */
   int thrust_bound_violations = 0;
   /** Commands with a non-finite entry (replaced by zero thrust before the plant). */

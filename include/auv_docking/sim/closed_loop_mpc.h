@@ -22,6 +22,14 @@ class MpcEpisodeController : public EpisodeController {
     return output(mpc_.step(t, x_auv, x_ds, thrust_since_last));
   }
 
+  /** With the control instant: MpcController predicts the measured states from their stamp to
+   *  it (delay compensation). */
+  ControlOutput controlAt(double t_control, double t, const Vec12& x_auv, const Vec12& x_ds,
+                          const Vec8& thrust_since_last) override {
+    const MpcInput in = MpcInput::withFeedback(t, t_control, x_auv, x_ds, thrust_since_last);
+    return output(mpc_.step(in));
+  }
+
   /** Solves per SolveStatus (indexed by the enum's value) since construction. */
   const int* statusCounts() const { return status_counts_; }
   MpcController& mpc() { return mpc_; }
@@ -34,6 +42,8 @@ class MpcEpisodeController : public EpisodeController {
     out.iterations = r.iterations;
     out.solver_failed = !(r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable);
     out.used_fallback = r.used_fallback;
+    out.budget_hit = r.status == SolveStatus::kBudgetHit;
+    out.degraded = r.degraded();
     ++status_counts_[static_cast<int>(r.status)];
     return out;
   }

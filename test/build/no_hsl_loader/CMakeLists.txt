@@ -1,4 +1,4 @@
-# The ROS-free core (src/ but the ROS, RViz, simulator and tool folders) and one gtest, built alone against the Ipopt headers
+# The ROS-free core (src/ but the ROS, RViz, simulator, vision and tool folders) and one gtest, built alone against the Ipopt headers
 # named by -DIPOPT_INCLUDE_DIR (test/build/no_hsl_loader.sh gives a copy without HSLLoader.h).
 # It checks that the package builds and solves without Ipopt's HSL loader (Ipopt >= 3.13).
 cmake_minimum_required(VERSION 3.16)
@@ -17,12 +17,13 @@ find_package(yaml-cpp REQUIRED)
 find_package(GTest REQUIRED)
 include(${PKG}/cmake/ipopt_kkt.cmake)
 
-# Every ROS-free library folder of src/ but the simulator (ODE) and the tools, as one library.
+# Every ROS-free library folder of src/ but the simulator (ODE), the camera localization (OpenCV,
+# libapriltag: the MPC needs neither) and the tools, as one library.
 file(GLOB CORE_DIRS LIST_DIRECTORIES true ${PKG}/src/*)
 set(CORE_SRC "")
 foreach(dir ${CORE_DIRS})
   get_filename_component(part ${dir} NAME)
-  if(IS_DIRECTORY ${dir} AND NOT part MATCHES "^(ros|rviz|sim|tools)$")
+  if(IS_DIRECTORY ${dir} AND NOT part MATCHES "^(ros|rviz|sim|tools|vision)$")
     file(GLOB part_src ${dir}/*.cpp)
     list(APPEND CORE_SRC ${part_src})
   endif()

@@ -1,0 +1,96 @@
+# The AUV camera's image, the AprilTags on the docking station (DS), the tag detector and the DS
+# state estimator (docs/camera.md). Loaded by auv_docking::loadLocalizationConfig().
+#
+# Every key is required: a missing, misspelt, mistyped or out-of-range value is an error naming
+# the key and the value. The camera's pose and field of view are the vehicle file's
+# (config/bluerov2_heavy.yaml, vehicle.camera: 80° × 64°); the focal lengths follow from them and
+# the image size. Units are SI, angles in radians, images in pixels and 8-bit grey levels.
+camera:
+  # Image width and height [px]. Integers >= 1.
+  width: 640
+  height: 480
+  # Frame rate [Hz]. In (0, 1000].
+  rate: 10.0
+  # Time from exposure to the DS pose reaching the estimator [s]; each pose carries its exposure
+  # stamp. In [0, 10].
+  latency: 0.07
+  # The simulator's rendered image only (a real camera ignores this section).
+  rendering:
+    # Grey level of the water behind the tags. In [0, 255].
+    background: 40
+    # Grey levels of a tag's white and black cells seen from zero range. In [0, 255], white above
+    # black.
+    tag_white: 210
+    tag_black: 20
+    # Contrast loss with range c [1/m]: at range r a tag's levels move toward the background by
+    # the factor exp(-c r). In [0, 100].
+    attenuation: 0.15
+    # Sigma of the Gaussian blur [px]; 0 = none. In [0, 50].
+    blur_sigma: 0.6
+    # Sigma of the additive Gaussian sensor noise [grey levels]. In [0, 255].
+    noise_sigma: 2.0
+    # A tag with a corner nearer than this depth along the optical axis is not drawn [m].
+    # In (0, 10].
+    near_clip: 0.02
+
+# The tags on the DS. Each is a name of your choice with its code id, its size (the edge of its
+# black square, whose corners the detector finds; the printed tag with its white border is 10/8
+# of it for tag36h11) [m], and its pose in the DS body frame (x, y, z [m], roll, pitch, yaw
+# [rad]). A tag's frame has the printed face in its y-z plane and the face's normal along its +x
+# (docs/camera.md#tags): the identity attitude faces along the DS's +x, toward the docking AUV.
+# The default layout sits on the hull's front face (x = 0.23 m), beside the funnel (which is at
+# y = -0.2 m): a large tag for the far range (usable to about 30 times its size) and two small
+# ones that stay whole in the image down to the docked pose.
+tags:
+  # The tag family (libapriltag's name). Only tag36h11.
+  family: tag36h11
+  layout:
+    far:
+      id: 0
+      size: 0.15
+      pose: [0.23, 0.14, 0.0, 0.0, 0.0, 0.0]
+    near_upper:
+      id: 1
+      size: 0.04
+      pose: [0.23, 0.0, 0.065, 0.0, 0.0, 0.0]
+    near_lower:
+      id: 2
+      size: 0.04
+      pose: [0.23, 0.0, -0.065, 0.0, 0.0, 0.0]
+
+# libapriltag's detector and the pose covariance.
+detector:
+  # Image decimation of the quad search (quad_decimate). In [1, 16]; 1 = full resolution.
+  decimate: 1.0
+  # Gaussian blur sigma before the quad search [px] (quad_sigma). In [0, 20].
+  blur_sigma: 0.0
+  # Snap the quad edges to strong gradients (refine_edges).
+  refine_edges: true
+  # Worker threads. In [1, 64].
+  threads: 1
+  # Largest number of corrected bit errors accepted. In [0, 3].
+  max_hamming: 0
+  # Smallest decision margin of an accepted tag (how clearly its bits were read). >= 0.
+  min_decision_margin: 20.0
+  # Sigma of a detected corner [px]: the pose covariance is corner_sigma^2 (J^T J)^-1, J the
+  # corners' pixels' Jacobian w.r.t. the pose. In (0, 100].
+  corner_sigma: 0.5
+
+# The DS state estimator (a Kalman filter of the DS pose and velocity in the world frame).
+estimator:
+  # Spectral densities of the white-noise accelerations of the constant-velocity model
+  # [m^2/s^3, rad^2/s^3]. > 0.
+  accel_noise_linear: 0.02
+  accel_noise_angular: 0.02
+  # Mahalanobis gate: a pose whose normalised innovation squared exceeds this is rejected
+  # (chi-square, 6 dof: 22.46 keeps 99.9 % of consistent poses). > 0.
+  gate_chi2: 22.46
+  # How far back a delayed pose is still fused at its stamp [s]. In [0, 60].
+  buffer_window: 1.0
+  # The estimate is stale when its last accepted pose is older than stale_age [s] or its
+  # position sigma exceeds stale_position_sigma [m]. > 0.
+  stale_age: 1.0
+  stale_position_sigma: 0.1
+  # Sigma of the velocity [m/s] and of the Euler rates [rad/s] at the first pose. > 0.
+  initial_velocity_sigma: 0.3
+  initial_angular_rate_sigma: 0.3

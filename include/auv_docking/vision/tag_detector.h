@@ -1,0 +1,123 @@
+#pragma once
+// AprilTag detection (Debian libapriltag-dev) and the DS pose from the detected tags' corners
+// (docs/camera.md#detector): OpenCV's solvePnP on the corners of every detected tag of the
+// layout at once, then the covariance of that pose from the corners' pixel noise through the
+// projection's Jacobian, Σ = σ_px² (JᵀJ)⁻¹. Far tags leave few pixels per metre, so the
+// covariance grows with range (the depth σ about as r², SPEC's σ ≈ α r²) and with obliquity
+// (the foreshortened face constrains the pose less).
+#include <array>
+#include <memory>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "auv_docking/estimation/ds_state_ekf.h"
+#include "auv_docking/model/kinematics.h"
+#include "auv_docking/vision/camera_model.h"
+#include "auv_docking/vision/tag_layout.h"
+
+struct apriltag_detector;
+
+namespace auv_docking {
+
+class TagFamily;
+
+struct DetectorSettings {
+  /** Decimation of the image for the quad search (libapriltag quad_decimate); >= 1. */
+  double decimate = 1.0;
+  /** Gaussian blur σ applied before the quad search [px] (quad_sigma); >= 0. */
+  double blur_sigma = 0.0;
+  /** Snap the quad edges to strong gradients (refine_edges). */
+  bool refine_edges = true;
+  /** Worker threads of the detector; >= 1. */
+  int threads = 1;
+  /** Largest number of corrected bit errors accepted, in [0, 3]. */
+  int max_hamming = 0;
+  /** Smallest decision margin of an accepted detection (libapriltag's measure of how clearly
+   *  the bits were read); >= 0. */
+  double min_decision_margin = 20.0;
+  /** σ of a detected corner's pixel coordinates [px], the noise the pose covariance derives
+   *  from; > 0. */
+  double corner_sigma = 0.5;
+};
+
+/** One decoded tag in an image. */
+struct TagDetection {
+  int id = 0;
+  /** Corners of the black square [px], libapriltag's order (tag_layout.h: tagCornersInTag). */
+  std::array<Eigen::Vector2d, 4> corners;
+  double decision_margin = 0.0;
+  int hamming = 0;
+};
+
+struct TagDetections {
+  /** Accepted detections, by increasing id. */
+  std::vector<TagDetection> tags;
+  /** Wall time of the detection [s]. */
+  double detection_time = 0.0;
+};
+
+class TagDetector {
+ public:
+  /** Throws std::invalid_argument for a bad setting (naming it) or family. */
+  TagDetector(const DetectorSettings& settings, const std::string& family);
+  ~TagDetector();
+  TagDetector(const TagDetector&) = delete;
+  TagDetector& operator=(const TagDetector&) = delete;
+
+  /** Detect the tags in a grey image (CV_8UC1, continuous or not). Throws std::invalid_argument
+   *  for another image type. */
+  TagDetections detect(const cv::Mat& grey);
+  const DetectorSettings& settings() const { return settings_; }
+
+ private:
+  DetectorSettings settings_;
+  std::unique_ptr<TagFamily> family_;
+  apriltag_detector* detector_ = nullptr;
+};
+
+/** The DS pose seen by the camera. */
+struct DsPoseMeasurement {
+  /** False when no detected tag is in the layout (or PnP failed); nothing else is set then. */
+  bool valid = false;
+  /** DS body frame in the package's camera frame, η_ds^cam. */
+  Pose ds_in_camera;
+  /** Covariance of (δp, δφ) in the camera frame: δp the DS origin's position error [m], δφ the
+   *  small rotation with R_ds^cam = exp([δφ]×) R̂_ds^cam [rad]. */
+  Mat6 covariance = Mat6::Identity();
+  /** Ids of the layout's tags that entered the solution. */
+  std::vector<int> ids;
+  /** RMS of the corners' reprojection error [px]. */
+  double reprojection_rms = 0.0;
+  /** Coplanar corners allow a second pose, mirrored about the line of sight, which fits them
+   *  almost as well far away or head on (the planar ambiguity): it is kept here, with its RMS
+   *  reprojection error, for a caller with a prior to choose (the estimator's gate). */
+  bool has_alternative = false;
+  Pose alternative_in_camera;
+  double alternative_reprojection_rms = 0.0;
+  Mat6 alternative_covariance = Mat6::Identity();
+  /** Distance from the camera to the DS origin [m]. */
+  double range = 0.0;
+};
+
+/** The DS pose from the detections of the layout's tags (others are ignored), with its
+ *  covariance (see the file comment; σ_px = settings.corner_sigma). */
+DsPoseMeasurement estimateDsPose(const std::vector<TagDetection>& detections,
+                                 const TagLayout& layout, const PinholeCamera& camera,
+                                 double corner_sigma);
+
+/** Σ = σ_px² (JᵀJ)⁻¹ for the DS at η_ds^cam seen through `camera` with these layout corners
+ *  (DS frame), J the Jacobian of their pixels w.r.t. (δp, δφ) in the camera frame. */
+Mat6 dsPoseCovariance(const Pose& ds_in_camera, const std::vector<Vec3>& corners_in_ds,
+                      const PinholeCamera& camera, double corner_sigma);
+
+/** The measurement as the estimator's observation in the world frame, stamped at the exposure:
+ *  η_ds^world = η_cam^world ⊗ η_ds^cam (2.4), the position covariance rotated by R_cam^world and
+ *  the small rotation's turned into Euler angles, δΘ = J(Θ) R(Θ)ᵀ δφ_world (2.11), Θ the DS's
+ *  attitude. The camera pose (from the AUV's odometry) is taken as exact. With `alternative`,
+ *  of the measurement's alternative pose (if it has one). */
+DsPoseObservation dsObservationInWorld(const DsPoseMeasurement& measurement,
+                                       const Pose& camera_in_world, double stamp,
+                                       bool alternative = false);
+
+}  // namespace auv_docking

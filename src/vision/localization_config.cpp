@@ -1,0 +1,126 @@
+#include "auv_docking/vision/localization_config.h"
+
+#include <cmath>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include "auv_docking/vision/tag_family.h"
+
+namespace auv_docking {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double positive(YamlMap& map, const std::string& key, double hi = kInf) {
+  const double v = map.getDouble(key);
+  if (!(v > 0.0) || v > hi)
+    map.fail(key, "must be > 0" + (std::isfinite(hi) ? " and <= " + formatNumber(hi) : "") +
+                      ", got " + formatNumber(v));
+  return v;
+}
+
+UnderwaterRendering parseRendering(YamlMap map) {
+  UnderwaterRendering r;
+  r.background = map.getDouble("background", 0.0, 255.0);
+  r.tag_white = map.getDouble("tag_white", 0.0, 255.0);
+  r.tag_black = map.getDouble("tag_black", 0.0, 255.0);
+  if (!(r.tag_white > r.tag_black))
+    map.fail("tag_white", "must be above tag_black (" + formatNumber(r.tag_black) + "), got " +
+                              formatNumber(r.tag_white));
+  r.attenuation = map.getDouble("attenuation", 0.0, 100.0);
+  r.blur_sigma = map.getDouble("blur_sigma", 0.0, 50.0);
+  r.noise_sigma = map.getDouble("noise_sigma", 0.0, 255.0);
+  r.near_clip = positive(map, "near_clip", 10.0);
+  map.finish();
+  return r;
+}
+
+CameraSettings parseCamera(YamlMap map) {
+  CameraSettings c;
+  c.width = map.getInt("width", 1, 100000);
+  c.height = map.getInt("height", 1, 100000);
+  c.rate = positive(map, "rate", 1000.0);
+  c.latency = map.getDouble("latency", 0.0, 10.0);
+  c.rendering = parseRendering(map.getMap("rendering"));
+  map.finish();
+  return c;
+}
+
+TagSpec parseTag(YamlMap map, const TagFamily& family) {
+  TagSpec tag;
+  tag.id = map.getInt("id", 0, family.codes() - 1);
+  tag.size = positive(map, "size", 10.0);
+  const Eigen::VectorXd pose = map.getVector("pose", 6, -kInf, kInf);
+  for (int i = 3; i < 6; ++i) {
+    if (std::abs(pose(i)) > 2.0 * M_PI + 1e-9)
+      map.fail("pose[" + std::to_string(i) + "]",
+               "angles are in radians and must be in [-2pi, 2pi], got " + formatNumber(pose(i)));
+  }
+  tag.pose_in_ds = Pose::fromVec6(pose);
+  map.finish();
+  return tag;
+}
+
+TagLayout parseTags(YamlMap map) {
+  TagLayout layout;
+  layout.family = map.getChoice("family", {"tag36h11"});
+  const TagFamily family(layout.family);
+  YamlMap tags = map.getMap("layout");
+  if (tags.keys().empty()) map.fail("layout", "has no tags; at least one is needed");
+  std::set<int> ids;
+  for (const std::string& name : tags.keys()) {
+    layout.tags.push_back(parseTag(tags.getMap(name), family));
+    if (!ids.insert(layout.tags.back().id).second)
+      tags.fail(name, "id " + std::to_string(layout.tags.back().id) + " is used by another tag");
+  }
+  tags.finish();
+  map.finish();
+  return layout;
+}
+
+DetectorSettings parseDetector(YamlMap map) {
+  DetectorSettings d;
+  d.decimate = map.getDouble("decimate", 1.0, 16.0);
+  d.blur_sigma = map.getDouble("blur_sigma", 0.0, 20.0);
+  d.refine_edges = map.getBool("refine_edges");
+  d.threads = map.getInt("threads", 1, 64);
+  d.max_hamming = map.getInt("max_hamming", 0, 3);
+  d.min_decision_margin = map.getDouble("min_decision_margin", 0.0, 1e6);
+  d.corner_sigma = positive(map, "corner_sigma", 100.0);
+  map.finish();
+  return d;
+}
+
+DsEkfSettings parseEstimator(YamlMap map) {
+  DsEkfSettings e;
+  e.accel_noise_linear = positive(map, "accel_noise_linear");
+  e.accel_noise_angular = positive(map, "accel_noise_angular");
+  e.gate_chi2 = positive(map, "gate_chi2");
+  e.buffer_window = map.getDouble("buffer_window", 0.0, 60.0);
+  e.stale_age = positive(map, "stale_age");
+  e.stale_position_sigma = positive(map, "stale_position_sigma");
+  e.initial_velocity_sigma = positive(map, "initial_velocity_sigma");
+  e.initial_angular_rate_sigma = positive(map, "initial_angular_rate_sigma");
+  map.finish();
+  return e;
+}
+
+}  // namespace
+
+LocalizationConfig parseLocalizationConfig(YamlMap map) {
+  LocalizationConfig config;
+  config.camera = parseCamera(map.getMap("camera"));
+  config.tags = parseTags(map.getMap("tags"));
+  config.detector = parseDetector(map.getMap("detector"));
+  config.estimator = parseEstimator(map.getMap("estimator"));
+  map.finish();
+  return config;
+}
+
+LocalizationConfig loadLocalizationConfig(const std::string& file) {
+  return parseLocalizationConfig(YamlMap(loadYamlFile(file), "", file));
+}
+
+}  // namespace auv_docking
