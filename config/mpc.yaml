@@ -115,6 +115,14 @@ mpc:
       # reference_margin_deg) [deg], in [0, 45): room to align with the station's tilt and
       # follow it, instead of an envelope that ends exactly at the angle docking needs.
       reference_margin_deg: 5.0
+      # Attitude recovery (docs/ocp.md#attitude-recovery), on the state the command acts on: when
+      # |roll| or |pitch| exceeds the envelope's bound at the first step by more than
+      # recovery_margin_deg [deg, in [0, 45)], the stabilising law (degradation) levels and brakes
+      # the AUV until both angles are back within the bound, whatever the solver returned; the
+      # solves go on meanwhile. It catches what the soft envelope cannot: an interrupted iterate
+      # under compute pressure, a plan flown open loop, a disturbance. Needs enabled.
+      recovery: true
+      recovery_margin_deg: 3.0
 
   # Delay compensation (docs/ocp.md#delay-compensation): before each solve the measured AUV state
   # is predicted forward from its stamp to the time the command takes effect, on the MPC model

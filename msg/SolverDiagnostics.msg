@@ -37,8 +37,9 @@ float64[6] wrench_estimate
 bool thrust_feedback_used
 
 # Where the command came from: "solution" (u_0 of this solve), "plan" (the last usable plan's input
-# for this period, a fallback within degradation.max_plan_age) or "stabilising" (the stabilising
-# law: degraded). docs/ocp.md#compute-pressure.
+# for this period, a fallback within degradation.max_plan_age), "stabilising" (the stabilising
+# law: degraded, docs/ocp.md#compute-pressure) or "recovery" (the stabilising law flying the AUV
+# back into the attitude envelope: degraded, docs/ocp.md#attitude-recovery).
 string command_source
 # Consecutive fallbacks up to and including this period (0 when this one is not).
 int32 fallback_chain

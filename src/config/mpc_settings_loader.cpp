@@ -70,6 +70,8 @@ MpcSettings parseMpcSettings(YamlMap map) {
       s.attitude.max_pitch = a.getDouble("max_pitch_deg") * M_PI / 180.0;
       s.attitude.penalty = a.getDouble("penalty");
       s.attitude.reference_margin = a.getDouble("reference_margin_deg") * M_PI / 180.0;
+      s.attitude.recovery = a.getBool("recovery");
+      s.attitude.recovery_margin = a.getDouble("recovery_margin_deg") * M_PI / 180.0;
       a.finish();
     }
     c.finish();

@@ -92,6 +92,8 @@ const char* toString(CommandSource source) {
       return "plan";
     case CommandSource::kStabilising:
       return "stabilising";
+    case CommandSource::kRecovery:
+      return "recovery";
   }
   return "unknown";
 }
@@ -260,6 +262,7 @@ struct MpcController::Impl {
     has_plan = false;
     plan_age = 0;
     fallback_chain = 0;
+    recovering = false;
     predictor->reset();
     if (wrench_estimator) wrench_estimator->reset();
     setWrenchOffset(Vec6::Zero());
@@ -284,6 +287,32 @@ struct MpcController::Impl {
     }
     *source = CommandSource::kStabilising;
     return clamp(stabilising.thrust(x, full->nlp->wrenchOffset()));
+  }
+
+  /** Attitude recovery (docs/ocp.md#attitude-recovery): enters when |roll| or |pitch| of x, the
+   *  state the command acts on, exceeds the envelope's bound at the first step (the limit, or
+   *  the docked pose's angle plus reference_margin where the station tilts beyond it) by
+   *  recovery_margin; leaves when both are within the bound. Meanwhile the stabilising law's
+   *  command replaces whatever the solver or the fallback gave. */
+  void applyRecovery(MpcResult* res, const Vec12& x) {
+    const AttitudeEnvelopeSettings& a = settings.attitude;
+    if (!a.enabled || !a.recovery || !x.allFinite() || res->reference.cols() < 1) {
+      recovering = false;
+      return;
+    }
+    const Vec12 r = res->reference.col(0);
+    const double roll = std::abs(wrapAngle(x(idx::kAtt))), pitch = std::abs(wrapAngle(x(idx::kAtt + 1)));
+    const double roll_bound = std::max(a.max_roll, std::abs(wrapAngle(r(idx::kAtt))) + a.reference_margin);
+    const double pitch_bound =
+        std::max(a.max_pitch, std::abs(wrapAngle(r(idx::kAtt + 1))) + a.reference_margin);
+    if (recovering) {
+      recovering = !(roll <= roll_bound && pitch <= pitch_bound);
+    } else {
+      recovering = roll > roll_bound + a.recovery_margin || pitch > pitch_bound + a.recovery_margin;
+    }
+    if (!recovering) return;
+    res->command = clamp(stabilising.thrust(x, full->nlp->wrenchOffset()));
+    res->command_source = CommandSource::kRecovery;
   }
 
   /** A period that gives the fallback: the plan ages by one period and the chain grows. */
@@ -396,6 +425,7 @@ struct MpcController::Impl {
   Eigen::MatrixXd plan_u;   ///< the last usable plan's inputs u_0..u_{ch−1}
   int plan_age = 0;         ///< periods since plan_u was solved
   int fallback_chain = 0;   ///< consecutive fallbacks up to the last period
+  bool recovering = false;  ///< the attitude recovery flies the AUV (applyRecovery)
   int ph = 0, ch = 0;
   std::unique_ptr<Solver> full;     ///< the configured horizon
   std::unique_ptr<Solver> reduced;  ///< degradation.reduced_horizon (null when off)
@@ -665,6 +695,7 @@ MpcResult MpcController::Impl::step(const MpcInput& in) {
       if (relief >= d.restore_after) switchSolver(full.get());
     }
   }
+  applyRecovery(&res, x_auv);
   res.horizon = ph;
   last_command = res.command;
   commands.add(std::max(apply, t) + settings.delay_compensation.extra_latency, res.command);

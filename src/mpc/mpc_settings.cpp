@@ -94,17 +94,22 @@ void validateMpcSettings(const MpcSettings& s) {
     fail("constraints.approach_corridor.margin: must be finite and >= 0, got " +
          formatNumber(s.approach_corridor.margin));
   {
-    const double deg = 180.0 / M_PI;
-    const double roll = s.attitude.max_roll * deg, pitch = s.attitude.max_pitch * deg;
+    // In the keys' unit, rounded to 1e-9 deg so that the message shows the value as written
+    // (120, not the radian round trip's 119.99999999999999).
+    const auto degrees = [](double rad) { return std::round(rad * 180.0 / M_PI * 1e9) / 1e9; };
+    const double roll = degrees(s.attitude.max_roll), pitch = degrees(s.attitude.max_pitch);
     if (!(roll > 0.0 && roll < 90.0))
       fail("constraints.attitude.max_roll_deg: must be in (0, 90), got " + formatNumber(roll));
     if (!(pitch > 0.0 && pitch < 90.0))
       fail("constraints.attitude.max_pitch_deg: must be in (0, 90), got " + formatNumber(pitch));
     if (!(s.attitude.penalty > 0.0) || !std::isfinite(s.attitude.penalty))
       fail("constraints.attitude.penalty: must be finite and > 0, got " + formatNumber(s.attitude.penalty));
-    const double margin = s.attitude.reference_margin * deg;
+    const double margin = degrees(s.attitude.reference_margin);
     if (!(margin >= 0.0 && margin < 45.0))
       fail("constraints.attitude.reference_margin_deg: must be in [0, 45), got " + formatNumber(margin));
+    const double recovery = degrees(s.attitude.recovery_margin);
+    if (!(recovery >= 0.0 && recovery < 45.0))
+      fail("constraints.attitude.recovery_margin_deg: must be in [0, 45), got " + formatNumber(recovery));
   }
   if (!(s.delay_compensation.extra_latency >= 0.0 && s.delay_compensation.extra_latency <= 10.0))
     fail("delay_compensation.extra_latency_ms: must be in [0, 10000], got " +

@@ -63,7 +63,7 @@ const RunSample& RunRecorder::addSample(double t, const Vec12& x_auv, const Vec1
 }
 
 void RunRecorder::addSolve(double solve_ms, bool deadline_missed, const std::string& status,
-                           bool used_fallback, bool degraded) {
+                           bool used_fallback, bool degraded, bool recovery) {
   solve_ms_.push_back(solve_ms);
   if (deadline_missed) ++deadline_misses_;
   ++statuses_[status];
@@ -71,6 +71,7 @@ void RunRecorder::addSolve(double solve_ms, bool deadline_missed, const std::str
   fallback_chain_ = used_fallback ? fallback_chain_ + 1 : 0;
   longest_fallback_chain_ = std::max(longest_fallback_chain_, fallback_chain_);
   if (degraded) ++degraded_periods_;
+  if (recovery) ++recovery_periods_;
 }
 
 void RunRecorder::addCommand(const Vec8& command) {
@@ -120,6 +121,8 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   j["longest_fallback_chain"] = longest_fallback_chain_;
   // Periods commanded by the MPC's stabilising law (docs/ocp.md#compute-pressure).
   j["degraded_periods"] = degraded_periods_;
+  // ... of them, as the attitude recovery (docs/ocp.md#attitude-recovery).
+  j["recovery_periods"] = recovery_periods_;
   // Solves whose offset-free estimate used the thrust feedback (auv/thrust_feedback).
   j["thrust_feedback_solves"] = thrust_feedback_solves_;
   j["deadline_misses"] = deadline_misses_;

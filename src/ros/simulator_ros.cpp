@@ -200,7 +200,8 @@ void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) 
   // real time, run() counts the periods whose answer came too late instead.
   const bool missed = real_time_factor_ <= 0.0 && msg->latency_ms > 1e3 * period_;
   recorder_->addSolve(msg->solve_ms, missed, msg->status, msg->used_fallback,
-                      msg->command_source == "stabilising");
+                      msg->command_source == "stabilising" || msg->command_source == "recovery",
+                      msg->command_source == "recovery");
   if (msg->thrust_feedback_used) recorder_->addThrustFeedbackSolve();
   const auto sent = std::find_if(odom_wall_.begin(), odom_wall_.end(),
                                  [&](const std::pair<ros::Time, double>& p) {

@@ -138,7 +138,8 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     if (s.record_trajectory) {
       res.trajectory.push_back({t, xa, xd, last_measured_auv, command, sim.contactReport().in_contact,
                                 sim.contactReport().latched, last_output.used_fallback,
-                                last_output.degraded, last_output.budget_hit, last_output.iterations});
+                                last_output.degraded, last_output.budget_hit, last_output.iterations,
+                                last_output.recovery});
     }
     res.end_time = t;
     return true;
@@ -208,6 +209,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     }
     if (out.budget_hit) ++res.budget_hits;
     if (out.degraded) ++res.degraded_periods;
+    if (out.recovery) ++res.recovery_periods;
     if (!out.command.allFinite()) {
       ++res.nan_commands;
       command.setZero();  // never NaN thrust into the plant

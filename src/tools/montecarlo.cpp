@@ -289,6 +289,7 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   j["budget_hits"] = r.budget_hits;
   j["longest_fallback_chain"] = r.longest_fallback_chain;
   j["degraded_periods"] = r.degraded_periods;
+  j["recovery_periods"] = r.recovery_periods;
   j["thrust_bound_violations"] = r.thrust_bound_violations;
   j["nan_commands"] = r.nan_commands;
   j["max_abs_command_n"] = jnum(r.max_abs_command);
@@ -425,9 +426,10 @@ void printReplay(const Options& o, const RunOutput& x) {
   std::printf("  odometry delay %.0f ms, budget %s\n", o.delay_ms,
               o.budget_ms > 0.0 ? (std::to_string(o.budget_ms).substr(0, 5) + " ms").c_str() : "none");
   std::printf("  %d periods, solver failures %d, fallbacks %d (longest chain %d, budget hits %d, "
-              "degraded %d), thrust-bound violations %d, NaN commands %d, max |f| %.2f N\n",
+              "degraded %d, attitude recovery %d), thrust-bound violations %d, NaN commands %d, max |f| "
+              "%.2f N\n",
               r.periods, r.solver_failures, r.fallbacks, r.longest_fallback_chain, r.budget_hits,
-              r.degraded_periods, r.thrust_bound_violations, r.nan_commands, r.max_abs_command);
+              r.degraded_periods, r.recovery_periods, r.thrust_bound_violations, r.nan_commands, r.max_abs_command);
   std::printf("  solve median %.2f ms max %.2f ms; CPU per call p99 %.2f ms max %.2f ms; deadline "
               "misses wall %d CPU %d; wall %.1f s\n",
               quantile(r.solve_ms, 0.5), maxOf(r.solve_ms), quantile(r.call_cpu_ms, 0.99),
@@ -436,7 +438,7 @@ void printReplay(const Options& o, const RunOutput& x) {
     std::ofstream f(o.csv);
     f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
          "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched,"
-         "fallback,degraded,budget_hit,iterations\n";
+         "fallback,degraded,budget_hit,iterations,recovery\n";
     for (const EpisodeSample& smp : r.trajectory) {
       const Vec3 e = connectorError(smp.x_auv, smp.x_ds, VehicleConfig{}.docking);
       f << smp.t;
@@ -445,7 +447,8 @@ void printReplay(const Options& o, const RunOutput& x) {
       for (int k = 0; k < 3; ++k) f << "," << e(k);
       for (int k = 0; k < 8; ++k) f << "," << smp.command(k);
       f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "," << smp.used_fallback
-        << "," << smp.degraded << "," << smp.budget_hit << "," << smp.iterations << "\n";
+        << "," << smp.degraded << "," << smp.budget_hit << "," << smp.iterations << ","
+        << smp.recovery << "\n";
     }
     std::printf("  trajectory written to %s\n", o.csv.c_str());
   }

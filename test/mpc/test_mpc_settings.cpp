@@ -182,6 +182,23 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"step_spacing: 0.2", "step_spacing: 12", "mpc.constraints.approach_corridor.step_spacing", "12"},
       {"step_spacing: 0.2", "step_spacing: .nan", "mpc.constraints.approach_corridor.step_spacing", "nan"},
       {"step_spacing: 0.2", "step_spacing: often", "mpc.constraints.approach_corridor.step_spacing", "often"},
+      // Attitude envelope and recovery (docs/ocp.md#attitude-envelope).
+      {"max_roll_deg: 15.0", "max_roll_deg: -5", "constraints.attitude.max_roll_deg", "-5"},
+      {"max_roll_deg: 15.0", "max_roll_deg: 90", "constraints.attitude.max_roll_deg", "90"},
+      {"max_roll_deg: 15.0", "max_roll_deg: .nan", "constraints.attitude.max_roll_deg", "nan"},
+      {"max_pitch_deg: 15.0", "max_pitch_deg: 120", "constraints.attitude.max_pitch_deg", "120"},
+      {"max_pitch_deg: 15.0", "max_pitch_deg: 0", "constraints.attitude.max_pitch_deg", "got 0"},
+      {"      penalty: 1000.0\n      # Where", "      penalty: -1\n      # Where", "constraints.attitude.penalty", "-1"},
+      {"reference_margin_deg: 5.0", "reference_margin_deg: 45", "constraints.attitude.reference_margin_deg", "45"},
+      {"recovery: true", "recovery: sometimes", "constraints.attitude.recovery", "sometimes"},
+      {"recovery_margin_deg: 3.0", "recovery_margin_deg: -1", "constraints.attitude.recovery_margin_deg", "-1"},
+      {"recovery_margin_deg: 3.0", "recovery_margin_deg: .nan", "constraints.attitude.recovery_margin_deg", "nan"},
+      // Delay compensation and degradation (docs/ocp.md#delay-compensation, #compute-pressure).
+      {"extra_latency_ms: 0.0", "extra_latency_ms: -10", "delay_compensation.extra_latency_ms", "-10"},
+      {"max_plan_age: 5", "max_plan_age: -1", "degradation.max_plan_age", "-1"},
+      {"max_interrupted_error: 100.0", "max_interrupted_error: 0", "degradation.max_interrupted_error", "got 0"},
+      {"reduce_after: 3", "reduce_after: 0", "degradation.reduce_after", "0"},
+      {"attitude_gain: 40.0", "attitude_gain: -40", "degradation.attitude_gain", "-40"},
   };
   for (const Case& c : cases) {
     const std::string err = errorOfEdited(c.from, c.to);

@@ -16,6 +16,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
@@ -23,6 +24,7 @@
 #include "auv_docking/mpc/docking_nlp.h"
 #include "auv_docking/mpc/model_plant.h"
 #include "auv_docking/mpc/mpc_controller.h"
+#include "auv_docking/mpc/stabilising_law.h"
 #include "mpc_test_util.h"
 
 using namespace auv_docking;
@@ -712,4 +714,76 @@ TEST(MpcStatus, InfInTheAuvStateOnlyGivesTheFallback) {
   EXPECT_TRUE(r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable)
       << toString(r.status);
   EXPECT_TRUE(r.command.allFinite());
+}
+
+// Attitude recovery (docs/ocp.md#attitude-recovery): beyond the envelope's bound plus
+// recovery_margin the stabilising law's command replaces the solver's, until both angles are
+// back within the bound (hysteresis); the solver's own outcome is still reported; a station
+// tilted beyond the limit moves the bound; with recovery off the solver's command stands.
+TEST(MpcStatus, AttitudeRecoveryTakesOverBeyondTheEnvelopeAndHandsBackWithinIt) {
+  const VehicleConfig veh = statusVehicle();
+  MpcSettings s = statusSettings(true);
+  ASSERT_TRUE(s.attitude.enabled && s.attitude.recovery);
+  const double deg = M_PI / 180.0;
+  const double limit = s.attitude.max_roll, margin = s.attitude.recovery_margin;
+  ASSERT_DOUBLE_EQ(limit, s.attitude.max_pitch);
+  const StabilisingLaw law(s.degradation, veh.params);
+  Vec12 x_auv, x_ds;
+  statusStaticStart(&x_auv, &x_ds);
+
+  auto run = [&](MpcController& mpc, const std::vector<std::pair<int, double>>& angles, const Vec12& ds) {
+    std::vector<MpcResult> out;
+    for (size_t k = 0; k < angles.size(); ++k) {
+      Vec12 x = x_auv;
+      x(idx::kAtt + angles[k].first) = angles[k].second;
+      out.push_back(mpc.step(k * s.dt, x, ds));
+      const MpcResult& r = out.back();
+      expectFiniteWithinBounds(r.command, veh.params, "step " + std::to_string(k));
+      EXPECT_TRUE(r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable)
+          << "step " << k << ": " << toString(r.status);
+      EXPECT_FALSE(r.used_fallback) << "the solver's outcome is reported as it was, step " << k;
+      if (r.recovery()) {
+        EXPECT_TRUE(r.degraded());
+        EXPECT_STREQ(toString(r.command_source), "recovery");
+        const Vec8 expected = law.thrust(x, r.wrench_estimate);
+        EXPECT_LT((r.command - expected).cwiseAbs().maxCoeff(), 1e-9) << "step " << k;
+      }
+    }
+    return out;
+  };
+  {
+    MpcController mpc(s, veh, veh);
+    // roll: inside; beyond bound + margin (enter); between bound and bound + margin (stay);
+    // within the bound (leave); between again (not re-entered); pitch beyond (enter).
+    const std::vector<std::pair<int, double>> angles = {
+        {0, 0.5 * limit}, {0, limit + margin + 2 * deg}, {0, limit + 0.5 * margin},
+        {0, limit - 1 * deg}, {0, limit + 0.5 * margin}, {1, limit + margin + 2 * deg}};
+    const std::vector<bool> expect = {false, true, true, false, false, true};
+    const std::vector<MpcResult> r = run(mpc, angles, x_ds);
+    for (size_t k = 0; k < r.size(); ++k) {
+      EXPECT_EQ(r[k].recovery(), expect[k]) << "step " << k << ": " << toString(r[k].command_source);
+      if (!expect[k]) EXPECT_EQ(r[k].command_source, CommandSource::kSolution) << "step " << k;
+    }
+    // Recovery levels the AUV: the commanded roll moment opposes the roll.
+    const Vec6 tau = veh.params.tcm * r[1].command;
+    EXPECT_LT(tau(3), 0.0);
+  }
+  {
+    // The station rolled 25 deg: the bound is 25 + reference_margin, so 28 deg is no recovery and
+    // 25 + reference_margin + margin + 2 deg is.
+    Vec12 ds = x_ds;
+    ds(idx::kAtt) = 25.0 * deg;
+    const double bound = 25.0 * deg + s.attitude.reference_margin;
+    MpcController mpc(s, veh, veh);
+    const std::vector<MpcResult> r = run(mpc, {{0, 28.0 * deg}, {0, bound + margin + 2 * deg}}, ds);
+    EXPECT_FALSE(r[0].recovery());
+    EXPECT_TRUE(r[1].recovery());
+  }
+  {
+    MpcSettings off = s;
+    off.attitude.recovery = false;
+    MpcController mpc(off, veh, veh);
+    const std::vector<MpcResult> r = run(mpc, {{0, 40.0 * deg}}, x_ds);
+    EXPECT_EQ(r[0].command_source, CommandSource::kSolution);
+  }
 }

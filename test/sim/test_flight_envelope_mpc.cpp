@@ -7,9 +7,13 @@
 //  - Under forced compute pressure (an iteration limit that stops nearly every solve), the
 //    vehicle stays within the envelope, the fallback counters are what the controller did, and no
 //    command is taken from a plan older than degradation.max_plan_age.
+//  - Under the same pressure, a lateral run that pitches past the envelope is flown back by the
+//    attitude recovery, and pitches further without it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -47,6 +51,7 @@ class RecordingController : public EpisodeController {
     out.used_fallback = r.used_fallback;
     out.budget_hit = r.status == SolveStatus::kBudgetHit;
     out.degraded = r.degraded();
+    out.recovery = r.recovery();
     return out;
   }
   std::vector<MpcResult> results;
@@ -184,6 +189,11 @@ TEST(FlightEnvelopeMpc, UnderComputePressureTheVehicleStaysLevelAndPlansAgeOut) 
   const MpcResult* plan = nullptr;
   int plan_steps = 0, law_steps = 0;
   for (const MpcResult& p : run.periods) {
+    if (p.recovery()) {  // the attitude recovery overrides whatever the solver gave
+      if (!p.used_fallback) age = 0, plan = &p;
+      else if (age >= 0) ++age;
+      continue;
+    }
     if (!p.used_fallback) {
       EXPECT_EQ(p.command_source, CommandSource::kSolution);
       plan = &p;
@@ -203,6 +213,31 @@ TEST(FlightEnvelopeMpc, UnderComputePressureTheVehicleStaysLevelAndPlansAgeOut) 
   }
   EXPECT_GT(plan_steps, 0);
   EXPECT_GT(law_steps, 0) << "no chain of fallbacks outlived its plan";
+}
+
+TEST(FlightEnvelopeMpc, UnderComputePressureTheAttitudeRecoveryFliesTheVehicleBack) {
+  // One iteration per solve: interrupted iterates are flown and tip the AUV past the envelope.
+  MpcSettings mpc = campaignMpc();
+  mpc.max_iter = 1;
+  ASSERT_TRUE(mpc.attitude.enabled && mpc.attitude.recovery);
+  const double bound_deg = std::max(mpc.attitude.max_roll, mpc.attitude.max_pitch) / kDeg;
+  const double enter_deg = bound_deg + mpc.attitude.recovery_margin / kDeg;
+  const EnvelopeRun on = runScenario("lateral", mpc, nullptr, 0.05, 9);
+  int recovery = 0;
+  for (const MpcResult& p : on.periods) recovery += p.recovery();
+  EXPECT_GT(recovery, 0) << "the run no longer leaves the envelope: pick another";
+  EXPECT_EQ(on.result.recovery_periods, recovery);
+  EXPECT_EQ(on.result.nan_commands, 0);
+  // The state is caught at bound + margin; what it overshoots by is the vehicle's response.
+  EXPECT_LE(peakAttitudeDeg(on.result), enter_deg + 2.0);
+
+  mpc.attitude.recovery = false;
+  const EnvelopeRun off = runScenario("lateral", mpc, nullptr, 0.05, 9);
+  EXPECT_EQ(off.result.recovery_periods, 0);
+  EXPECT_GT(peakAttitudeDeg(off.result), peakAttitudeDeg(on.result) + 10.0)
+      << "without the recovery the run stays as level: the test shows nothing";
+  std::printf("[ info     ] peak attitude with recovery %.1f deg (%d periods), without %.1f deg\n",
+              peakAttitudeDeg(on.result), recovery, peakAttitudeDeg(off.result));
 }
 
 TEST(StabilisingLaw, LevelsAndBrakesWithinTheThrustBounds) {

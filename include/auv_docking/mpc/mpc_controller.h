@@ -21,7 +21,8 @@ const char* toString(SolveStatus status);
 enum class CommandSource {
   kSolution,    ///< u_0 of this period's solve
   kPlan,        ///< the last usable plan's input for this period (a fallback within its age)
-  kStabilising  ///< the stabilising law (a fallback past the plan's age, or without a plan)
+  kStabilising,  ///< the stabilising law (a fallback past the plan's age, or without a plan)
+  kRecovery      ///< the stabilising law flying the AUV back into the attitude envelope
 };
 const char* toString(CommandSource source);
 
@@ -62,9 +63,14 @@ struct MpcResult {
   /** True when `command` is the fallback rather than u_0 of this solve: the solve was not
    *  usable, or it was stopped before its first iteration (its unimproved guess). */
   bool used_fallback = true;
-  /** Where `command` came from; kStabilising means degraded. */
+  /** Where `command` came from; kStabilising and kRecovery mean degraded. */
   CommandSource command_source = CommandSource::kStabilising;
-  bool degraded() const { return command_source == CommandSource::kStabilising; }
+  bool degraded() const {
+    return command_source == CommandSource::kStabilising || command_source == CommandSource::kRecovery;
+  }
+  /** The command is the attitude recovery's (constraints.attitude.recovery), not the solver's
+   *  or the fallback's; `used_fallback` and `status` still say what the solver did. */
+  bool recovery() const { return command_source == CommandSource::kRecovery; }
   /** Consecutive fallbacks up to and including this period (0 when this one is not). */
   int fallback_chain = 0;
   /** The time the initial state was predicted over (delay compensation) [s]; 0 without it. */

@@ -58,6 +58,13 @@ struct AttitudeEnvelopeSettings {
   /** Room beyond the docked pose's own roll and pitch where the station tilts [rad], in
    *  [0, π/4): the envelope at a step is max(limit, |reference| + margin) per angle. */
   double reference_margin = 5.0 * M_PI / 180.0;
+  /** Attitude recovery on the measured state (docs/ocp.md#attitude-recovery): when |roll| or
+   *  |pitch| of the state the command acts on exceeds the envelope's bound at the first step by
+   *  more than recovery_margin, the stabilising law (degradation.*) flies the AUV back until both
+   *  are within the bound again, whatever the solver returned. Needs enabled. */
+  bool recovery = true;
+  /** [rad], in [0, π/4). */
+  double recovery_margin = 3.0 * M_PI / 180.0;
 };
 
 /** Delay compensation (docs/ocp.md#delay-compensation): before each solve the measured AUV state

@@ -58,9 +58,10 @@ class RunRecorder {
    *  thrust_feedback_solves). */
   void addThrustFeedbackSolve() { ++thrust_feedback_solves_; }
   /** One MPC solve: its wall time [ms], whether it missed the control period, its status name,
-   *  whether the command was the fallback and whether it came from the stabilising law. */
+   *  whether the command was the fallback, whether it came from the stabilising law and whether
+   *  that was the attitude recovery. */
   void addSolve(double solve_ms, bool deadline_missed, const std::string& status = "solved",
-                bool used_fallback = false, bool degraded = false);
+                bool used_fallback = false, bool degraded = false, bool recovery = false);
   /** A period (starting at simulated time t) whose command did not arrive in time (counts as a
    *  deadline miss, no solve time). */
   void addMissedPeriod(double t) {
@@ -178,7 +179,7 @@ class RunRecorder {
   int stale_command_periods_ = 0;
   int commands_ = 0;
   int fallbacks_ = 0;
-  int fallback_chain_ = 0, longest_fallback_chain_ = 0, degraded_periods_ = 0;
+  int fallback_chain_ = 0, longest_fallback_chain_ = 0, degraded_periods_ = 0, recovery_periods_ = 0;
   int thrust_feedback_solves_ = 0;
   std::map<std::string, int> statuses_;
   bool physical_ = false;

@@ -37,6 +37,8 @@ struct ControlOutput {
   bool budget_hit = false;
   /** The command comes from the controller's stabilising law, not from a plan. */
   bool degraded = false;
+  /** ... as the attitude recovery (a subset of degraded). */
+  bool recovery = false;
 };
 
 /** A feedback law, called once per control period with the measured (noisy, delayed) states. */
@@ -118,6 +120,7 @@ struct EpisodeSample {
   bool degraded = false;
   bool budget_hit = false;
   int iterations = 0;
+  bool recovery = false;
 };
 
 struct EpisodeResult {
@@ -159,6 +162,8 @@ struct EpisodeResult {
   int longest_fallback_chain = 0;
   /** Periods commanded by the stabilising law (ControlOutput::degraded). */
   int degraded_periods = 0;
+  /** ... of them, as the attitude recovery (ControlOutput::recovery). */
+  int recovery_periods = 0;
   /** Commands with an entry outside [thrust_min, thrust_max] (finite ones). */
   int thrust_bound_violations = 0;
   /** Commands with a non-finite entry (replaced by zero thrust before the plant). */

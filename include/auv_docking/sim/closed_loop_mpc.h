@@ -44,6 +44,7 @@ class MpcEpisodeController : public EpisodeController {
     out.used_fallback = r.used_fallback;
     out.budget_hit = r.status == SolveStatus::kBudgetHit;
     out.degraded = r.degraded();
+    out.recovery = r.recovery();
     ++status_counts_[static_cast<int>(r.status)];
     return out;
   }
