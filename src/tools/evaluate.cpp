@@ -100,6 +100,11 @@ struct Case {
   /** The loop without physical docking: no contacts in the plant, no approach corridor and no
    *  offset-free τ̂ in the MPC (the speed reference of the default rows). */
   bool contact_free = false;
+  /** The odometry delay of the row's loop [s] (the grid's rows: none). */
+  double odometry_delay = 0.0;
+  /** The loop without the flight envelope: no attitude rows (nor their recovery) and no delay
+   *  compensation in the MPC (the speed reference of the delayed default rows). */
+  bool no_envelope = false;
 };
 
 struct Row {
@@ -207,6 +212,20 @@ std::vector<Case> grid() {
     c.thesis_mean_solve_s = n;
     g.push_back(c);
   }
+  // The default rows with the campaigns' 50 ms odometry delay, with and without the flight
+  // envelope (attitude rows, recovery, delay compensation): what the envelope costs per period.
+  for (const int k : {15, 8, 14}) {
+    Case c = g[k];
+    c.name += ", 50 ms delay";
+    c.odometry_delay = 0.05;
+    c.baseline = -1;
+    c.thesis_time = n;
+    c.thesis_mean_solve_s = n;
+    g.push_back(c);
+    c.name += ", no envelope";
+    c.no_envelope = true;
+    g.push_back(c);
+  }
   return g;
 }
 
@@ -312,6 +331,10 @@ MpcSettings rowSettings(const Case& c, const MpcSettings& base, const Options& o
     m.approach_corridor.enabled = false;
     m.offset_free.enabled = false;
   }
+  if (c.no_envelope) {
+    m.attitude.enabled = false;
+    m.delay_compensation.enabled = false;
+  }
   if (opt.soft >= 0) m.soft = opt.soft == 1;
   m.time_budget_ms = opt.budget_ms;
   if (!opt.linear_solver.empty()) m.linear_solver = opt.linear_solver;
@@ -326,6 +349,7 @@ EpisodeSettings rowEpisode(const Case& c, const ScenarioConfig& sc, const Option
   es.timeout = opt.timeout > 0 ? opt.timeout : sc.run.timeout;
   es.settle_window = opt.settle >= 0 ? opt.settle : sc.run.settle_time;
   es.sim.plant_mismatch = sc.plant;
+  es.noise.delay = c.odometry_delay;
   return es;
 }
 
@@ -576,15 +600,16 @@ int main(int argc, char** argv) {
       rows.push_back(row);
     }
 
-    // ---- loop speed: each default row and its contact-free loop, run alternately ----
+    // ---- loop speed: each default row and its reference loop (contact-free, or without the
+    // flight envelope), run alternately ----
     // The machine's speed drifts within minutes, so one run of each, minutes apart in the grid,
     // compares two loads as much as two loops. Each pair runs loop_repeats more times back to
     // back, in the order ABBA..., and the ratio is taken within each repeat.
     Json loop_speed = Json::array();
-    const std::string free_suffix = ", contact-free loop";
     for (size_t k = 0; k < g.size() && opt.loop_repeats > 0; ++k) {
-      if (!g[k].contact_free || index[k] < 0) continue;
-      const std::string full_name = g[k].name.substr(0, g[k].name.size() - free_suffix.size());
+      if (!(g[k].contact_free || g[k].no_envelope) || index[k] < 0) continue;
+      const std::string suffix = g[k].contact_free ? ", contact-free loop" : ", no envelope";
+      const std::string full_name = g[k].name.substr(0, g[k].name.size() - suffix.size());
       size_t kf = g.size();
       for (size_t j = 0; j < g.size(); ++j) {
         if (g[j].name == full_name) kf = j;
@@ -625,13 +650,14 @@ int main(int argc, char** argv) {
       e["repeats"] = opt.loop_repeats;
       e["order"] = "ABBA..., A = full";
       e["full"] = series(full);
-      e["contact_free"] = series(free);
+      e["reference_kind"] = g[k].contact_free ? "contact-free loop" : "no envelope";
+      e["reference"] = series(free);
       Json rj = Json::array();
       for (double x : ratio) rj.push_back(jnum(x));
       e["cpu_ratio"] = rj;
       e["cpu_ratio_median"] = jnum(quantile(ratio, 0.5));
       loop_speed.push_back(e);
-      std::fprintf(stderr, "[evaluate] loop speed %-46s CPU per period full / contact-free: median %.2f× (%d repeats, %.2f–%.2f×)\n",
+      std::fprintf(stderr, "[evaluate] loop speed %-46s CPU per period full / reference: median %.2f× (%d repeats, %.2f–%.2f×)\n",
                    full_name.c_str(), quantile(ratio, 0.5), opt.loop_repeats, quantile(ratio, 0.0), maxOf(ratio));
     }
 
@@ -768,6 +794,8 @@ int main(int argc, char** argv) {
       c["offset_free"] = row.mpc.offset_free.enabled;
       c["input_weight"] = jnum(row.mpc.input_weight);
       c["contact_free"] = row.c.contact_free;
+      c["no_envelope"] = row.c.no_envelope;
+      c["odometry_delay_s"] = row.c.odometry_delay;
       c["approach_corridor"] = row.mpc.approach_corridor.enabled;
       c["docked"] = m.docked;
       c["docking_time_s"] = jnum(m.docked ? m.docking_time : std::nan(""));
