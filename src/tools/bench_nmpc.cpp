@@ -14,7 +14,16 @@
 // model uses, each solve's wrench offset τ̂ (instance tau_hat, held over the horizon), and
 // `model_samples`: ẋ = f(x, u) of our MPC model at N seeded random states, inputs and τ̂, so that
 // the comparator checks its model against ours before it compares any solve.
-// Configurations (docs/scenarios.md#targets), all soft FOV constraints, Euler, exact Hessian:
+// The OCP is config/mpc.yaml's (docs/ocp.md), with the approach corridor and the attitude
+// envelope as the file sets them (on by default): the dump carries their settings (`settings.
+// approach_corridor`, `settings.attitude`), the per-step layout of our NLP (`settings.
+// step_layout`: kinds, rows, slacks, penalties, constrained steps), per instance the corridor's
+// data at each step (`corridor`: the DS connector's world position and velocity and the DS
+// rotation at the predicted DS state, as the controller sets them) and, in `ours_rows`, every
+// per-step row as our NLP evaluates it at our plan's states, so that the comparator's rows can be
+// checked against ours row by row (bench/test_bench.py).
+// Configurations (docs/scenarios.md#targets), all soft FOV constraints, Euler, exact Hessian,
+// each with config/mpc.yaml's corridor and attitude envelope:
 //   i    ph = 25, ch = 15, dt = 0.02, DS FOV, prediction on
 //   ii   (i) + AUV FOV
 //   iii  ph = 50, ch = 25, dt = 0.02, every constraint
@@ -110,12 +119,9 @@ MpcSettings configSettings(const Options& o) {
   s.soft = true;
   s.predict = true;
   s.ds_fov = true;
-  // The thesis's configurations have the FOV rows only; the CasADi comparator (bench/
-  // casadi_nmpc.py) builds those and neither the approach corridor of physical docking nor the
-  // attitude envelope, so both are off here: the benchmark compares one OCP, which is the
-  // default OCP without those two kinds of rows (docs/ocp.md#comparator).
-  s.approach_corridor.enabled = false;
-  s.attitude.enabled = false;
+  // The approach corridor and the attitude envelope stay as config/mpc.yaml sets them: the CasADi
+  // comparator (bench/casadi_nmpc.py) builds both, so the benchmark compares the whole default
+  // OCP (docs/ocp.md#comparator).
   if (o.config == "i") {
     s.horizon = 25, s.control_horizon = 15, s.dt = 0.02, s.auv_fov = false;
   } else if (o.config == "ii") {
@@ -184,18 +190,105 @@ void setOption(const Ipopt::SmartPtr<Ipopt::OptionsList>& o, const IpoptOption& 
   }
 }
 
+/** The approach corridor of the loop's controller (MpcController: the DS's funnel, the AUV's
+ *  probe), and the point of the AUV body its rows keep inside (the AUV connector). */
+struct CorridorSetup {
+  ApproachCorridor corridor;
+  Vec3 point = Vec3::Zero();
+};
+
+CorridorSetup corridorSetup(const MpcSettings& s, const VehicleConfig& auv, const VehicleConfig& ds) {
+  CorridorSetup c;
+  c.point = auv.docking.auv_connector_in_auv.p;
+  if (s.approach_corridor.enabled) {
+    c.corridor = makeApproachCorridor(s.approach_corridor, ds.docking, ds.collision.geometry.receptacle,
+                                      auv.collision.geometry.probe_radius);
+  }
+  return c;
+}
+
+/** The corridor's data at the predicted DS state of one step, as MpcController sets it
+ *  (mpc_controller.cpp, step 5): the DS connector's world position and velocity and the DS's
+ *  body→world rotation. */
+struct CorridorFrame {
+  Vec3 throat, throat_velocity;
+  Mat3 rotation;
+};
+
+CorridorFrame corridorFrame(const ApproachCorridor& corridor, const Vec12& x_ds) {
+  const Pose ds = poseOf(x_ds);
+  const Mat3 R_ds = ds.R();
+  CorridorFrame f;
+  f.throat = ds.p + R_ds * corridor.throat_in_ds;
+  f.throat_velocity =
+      R_ds * (x_ds.segment<3>(idx::kLin) + x_ds.segment<3>(idx::kAng).cross(corridor.throat_in_ds));
+  f.rotation = R_ds;
+  return f;
+}
+
+/** The data of one solve of the loop (its x0, references, DS pyramids and positions, corridor
+ *  and τ̂) into another NLP of the same settings. */
+void setInstance(DockingNlp* nlp, const Vec12& x0, const MpcResult& r, const CameraParams& ds_camera,
+                 const ApproachCorridor& corridor) {
+  nlp->setInitialState(x0);
+  for (int i = 1; i <= nlp->horizon(); ++i) {
+    const Vec12 xd = r.predicted_ds.col(i - 1);
+    nlp->setReference(i, r.reference.col(i - 1));
+    nlp->setDsPyramid(i, fovPyramid(poseOf(xd), ds_camera));
+    nlp->setDsPosition(i, xd.segment<3>(idx::kPos));
+    if (nlp->corridor()) {
+      const CorridorFrame f = corridorFrame(corridor, xd);
+      nlp->setCorridor(i, f.throat, f.throat_velocity, f.rotation);
+    }
+  }
+  nlp->setWrenchOffset(r.wrench_estimate);
+}
+
+/** Our NLP's per-step rows (before slacks, placeholders 0) at given states x_1..x_ph: what the
+ *  comparator's rows must equal (the dump's `ours_rows`). */
+class RowProbe {
+ public:
+  RowProbe(const MpcSettings& s, const VehicleConfig& auv, const VehicleConfig& ds,
+           const CorridorSetup& corridor)
+      : ds_camera_(mpcCamera(ds.camera, s)), corridor_(corridor.corridor) {
+    MpcModel model(auv.params, s.model);
+    nlp_ = new DockingNlp(s, model, mpcCamera(auv.camera, s), corridor.corridor, corridor.point);
+  }
+  const DockingNlp& nlp() const { return *nlp_; }
+  /** Row values (ph × rows per step) at the states x (12 × ph) with the instance's data. */
+  Eigen::MatrixXd rows(const Vec12& x0, const MpcResult& r, const Eigen::MatrixXd& x) {
+    DockingNlp& nlp = *nlp_;
+    setInstance(&nlp, x0, r, ds_camera_, corridor_);
+    std::vector<double> z(nlp.numVariables(), 0.0), g(nlp.numConstraints(), 0.0);
+    for (int i = 1; i <= nlp.horizon(); ++i) Eigen::Map<Vec12>(z.data() + nlp.xIndex(i)) = x.col(i - 1);
+    nlp.eval_g(nlp.numVariables(), z.data(), true, nlp.numConstraints(), g.data());  // slacks 0
+    const int n = nlp.inequalityRowsPerStep();
+    Eigen::MatrixXd out(nlp.horizon(), n);
+    for (int i = 1; i <= nlp.horizon(); ++i) {
+      for (int k = 0; k < n; ++k) out(i - 1, k) = g[nlp.inequalityRow(i) + k];
+    }
+    return out;
+  }
+
+ private:
+  CameraParams ds_camera_;
+  ApproachCorridor corridor_;
+  Ipopt::SmartPtr<DockingNlp> nlp_;
+};
+
 /** The tight re-solve (tol = 1e-8, primal start from the same guess, untimed). */
 class TightSolver {
  public:
-  TightSolver(const MpcSettings& s, const VehicleConfig& auv, const VehicleConfig& ds)
-      : ds_camera_(mpcCamera(ds.camera, s)) {
+  TightSolver(const MpcSettings& s, const VehicleConfig& auv, const VehicleConfig& ds,
+              const CorridorSetup& corridor)
+      : ds_camera_(mpcCamera(ds.camera, s)), corridor_(corridor.corridor) {
     MpcSettings t = s;
     t.tol = 1e-8;
     t.acceptable_tol = 1e-8;
     t.max_iter = 500;
     t.time_budget_ms = 0.0;
     MpcModel model(auv.params, t.model);
-    nlp_ = new DockingNlp(t, model, mpcCamera(auv.camera, s));
+    nlp_ = new DockingNlp(t, model, mpcCamera(auv.camera, s), corridor.corridor, corridor.point);
     app_ = IpoptApplicationFactory();
     // The loop's options (mpc_settings.h ipoptOptions) with the tight tolerances, primal start.
     t.print_level = 0;
@@ -205,14 +298,7 @@ class TightSolver {
     app_->Initialize();
   }
   void solve(const Vec12& x0, const MpcResult& r, double* cost, std::string* status) {
-    nlp_->setInitialState(x0);
-    for (int i = 1; i <= nlp_->horizon(); ++i) {
-      const Vec12 xd = r.predicted_ds.col(i - 1);
-      nlp_->setReference(i, r.reference.col(i - 1));
-      nlp_->setDsPyramid(i, fovPyramid(poseOf(xd), ds_camera_));
-      nlp_->setDsPosition(i, xd.segment<3>(idx::kPos));
-    }
-    nlp_->setWrenchOffset(r.wrench_estimate);
+    setInstance(Ipopt::GetRawPtr(nlp_), x0, r, ds_camera_, corridor_);
     nlp_->setPrimalGuess(r.guess_u, r.guess_x);
     nlp_->clearDualGuess();
     nlp_->setDeadline({}, false);
@@ -229,6 +315,7 @@ class TightSolver {
 
  private:
   CameraParams ds_camera_;
+  ApproachCorridor corridor_;
   Ipopt::SmartPtr<DockingNlp> nlp_;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
   bool first_ = true;
@@ -240,10 +327,12 @@ int main(int argc, char** argv) {
   Options opt;
   MpcSettings s;
   VehicleConfig veh;
+  CorridorSetup corridor;
   try {
     opt = parseArgs(argc, argv);
     s = configSettings(opt);
     veh = loadVehicleConfig(opt.vehicle_file);
+    corridor = corridorSetup(s, veh, veh);
     // Ipopt's timing clock is opt-in (ipopt_clock.h): the benchmark runs the configured one.
     setIpoptClock(ipoptClockFromName(s.ipopt_clock));
   } catch (const std::exception& e) {
@@ -288,6 +377,47 @@ int main(int argc, char** argv) {
   sj["held_input_copies"] = s.held_input_copies;
   sj["bound_push"] = num(s.bound_push);
   sj["mult_bound_push"] = num(s.mult_bound_push);
+  RowProbe probe(s, veh, veh, corridor);
+  {
+    // The per-step rows beyond the FOV pyramids (docs/ocp.md#per-step-rows), with what the
+    // comparator needs to build them: the corridor's constants (approach_corridor.h; the DS's
+    // connector and funnel, the AUV's probe) and the envelope's limits [rad].
+    const ApproachCorridor& c = corridor.corridor;
+    sj["approach_corridor"] = {{"enabled", s.approach_corridor.enabled},
+                               {"penalty", num(s.approach_corridor.penalty)},
+                               {"step_spacing", num(s.approach_corridor.step_spacing)}};
+    if (s.approach_corridor.enabled) {
+      Json& cj = sj["approach_corridor"];
+      cj["step_interval"] = probe.nlp().corridorStepInterval();
+      cj["throat_radius"] = num(c.throat_radius);
+      cj["curvature"] = num(c.curvature);
+      cj["smoothing"] = num(c.smoothing);
+      cj["throat_speed"] = num(c.throat_speed);
+      cj["speed_gain"] = num(c.speed_gain);
+      cj["throat_in_ds"] = vec(c.throat_in_ds);
+      cj["point_in_body"] = vec(corridor.point);
+    }
+    sj["attitude"] = {{"enabled", s.attitude.enabled},
+                      {"max_roll", num(s.attitude.max_roll)},
+                      {"max_pitch", num(s.attitude.max_pitch)},
+                      {"penalty", num(s.attitude.penalty)},
+                      {"reference_margin", num(s.attitude.reference_margin)}};
+    // Our NLP's layout of the rows within a step (StepLayout): the comparator checks its own.
+    Json layout = Json::array();
+    for (const StepLayout::Block& b : probe.nlp().layout().blocks()) {
+      const StepConstraint& k = *b.constraint;
+      Json steps = Json::array();
+      for (int i = 1; i <= ph; ++i) {
+        if (k.activeAt(i)) steps.push_back(i);
+      }
+      layout.push_back({{"kind", toString(k.kind())},
+                        {"rows", k.rows()},
+                        {"slacked", k.slacked()},
+                        {"penalty", k.slacked() ? num(k.penalty()) : Json(nullptr)},
+                        {"steps", std::move(steps)}});
+    }
+    sj["step_layout"] = std::move(layout);
+  }
   // Every other Ipopt option of the loop, verbatim, so that the comparator runs Ipopt with
   // exactly our options (the keys above it sets itself; the tight solve changes tol). A numeric
   // option is a JSON float (it keeps a decimal point: a Python float), an integer one is not.
@@ -361,7 +491,7 @@ int main(int argc, char** argv) {
   int failures = 0, fallbacks = 0, docked_episodes = 0;
   std::vector<double> dock_times;
   std::unique_ptr<TightSolver> tight;
-  if (opt.tight) tight = std::make_unique<TightSolver>(s, veh, veh);
+  if (opt.tight) tight = std::make_unique<TightSolver>(s, veh, veh, corridor);
 
   for (int e = 0; e < opt.episodes; ++e) {
     // Default starts (docs/scenarios.md#start-states): DS at rest at (0, 0, −2), yaw 0; AUV at rest
@@ -406,10 +536,13 @@ int main(int argc, char** argv) {
       }
 
       if (!opt.out.empty()) {
+        // x0 of the solve: the measured state, or with delay compensation the state predicted
+        // to the time the command acts (the controller's x_0, MpcResult::predicted_auv).
+        const Vec12 x0 = r.predicted_auv.col(0);
         Json in;
         in["episode"] = e;
         in["step"] = k;
-        in["x0"] = vec(x_auv);
+        in["x0"] = vec(x0);
         Json refs = Json::array(), ds_poses = Json::array();
         for (int i = 0; i < ph; ++i) {
           refs.push_back(vec(Vec12(r.reference.col(i))));
@@ -427,6 +560,20 @@ int main(int argc, char** argv) {
         }
         in["ds_apex"] = std::move(apex);
         in["ds_normals"] = std::move(normals);
+        if (s.approach_corridor.enabled) {
+          Json throat = Json::array(), velocity = Json::array(), rotation = Json::array();
+          for (int i = 0; i < ph; ++i) {
+            const CorridorFrame f = corridorFrame(corridor.corridor, r.predicted_ds.col(i));
+            throat.push_back(vec(f.throat));
+            velocity.push_back(vec(f.throat_velocity));
+            Json rows = Json::array();
+            for (int q = 0; q < 3; ++q) rows.push_back(vec(Vec3(f.rotation.row(q).transpose())));
+            rotation.push_back(std::move(rows));
+          }
+          in["corridor"] = {{"throat", std::move(throat)},
+                            {"throat_velocity", std::move(velocity)},
+                            {"ds_rotation", std::move(rotation)}};
+        }
         in["tau_hat"] = vec(r.wrench_estimate);
         Json guess_u = Json::array(), guess_x = Json::array();
         for (int c = 0; c < ch; ++c) guess_u.push_back(vec(Vec8(r.guess_u.col(c))));
@@ -445,6 +592,17 @@ int main(int argc, char** argv) {
           in["guess_z_l"] = dvec(r.guess_z_l);
           in["guess_z_u"] = dvec(r.guess_z_u);
         }
+        {
+          // Every per-step row of our NLP at our plan's states (before slacks; placeholders 0).
+          const Eigen::MatrixXd plan = r.predicted_auv.rightCols(ph);
+          const Eigen::MatrixXd g = probe.rows(x0, r, plan);
+          Json xs = Json::array(), gs = Json::array();
+          for (int i = 0; i < ph; ++i) {
+            xs.push_back(vec(Vec12(plan.col(i))));
+            gs.push_back(vec(Eigen::VectorXd(g.row(i).transpose())));
+          }
+          in["ours_rows"] = {{"x", std::move(xs)}, {"g", std::move(gs)}};
+        }
         in["ours"] = {{"ms", num(r.solve_ms)},
                       {"cpu_ms", num(cpu_ms.back())},
                       {"iters", r.iterations},
@@ -455,7 +613,7 @@ int main(int argc, char** argv) {
         if (tight) {
           double c = 0.0;
           std::string status;
-          tight->solve(x_auv, r, &c, &status);
+          tight->solve(x0, r, &c, &status);
           in["ours_tight"] = {{"cost", num(c)}, {"status", status}};
         }
         instances.push_back(std::move(in));
@@ -481,14 +639,16 @@ int main(int argc, char** argv) {
     sum_lin += lin_ms[k];
   }
   std::printf(
-      "config %s (%s, model %s, ph=%d ch=%d dt=%g, ds_fov=%d auv_fov=%d soft=%d, eps=%g): "
+      "config %s (%s, model %s, ph=%d ch=%d dt=%g, ds_fov=%d auv_fov=%d soft=%d, corridor=%d "
+      "attitude=%d, eps=%g): "
       "%zu solves, "
       "median %.3f ms, p90 %.3f, p99 %.3f, max %.3f ms (CPU median %.3f, p99 %.3f ms), "
       "median iters %.0f, failures %d "
       "(fallbacks %d); time in evals %.0f%%, in MUMPS %.0f%%; docked %d/%d episodes "
       "(first at %.2f s)\n",
       opt.config.c_str(), opt.scenario.c_str(), toString(s.model.kind), ph, ch, s.dt, s.ds_fov, s.auv_fov, s.soft,
-      s.input_weight, ms.size(), quantile(ms, 0.5), quantile(ms, 0.9), quantile(ms, 0.99),
+      s.approach_corridor.enabled, s.attitude.enabled, s.input_weight, ms.size(), quantile(ms, 0.5),
+      quantile(ms, 0.9), quantile(ms, 0.99),
       quantile(ms, 1.0), quantile(cpu_ms, 0.5), quantile(cpu_ms, 0.99),
       quantile(iters, 0.5), failures, fallbacks,
       100.0 * sum_eval / std::max(sum_ms, 1e-12), 100.0 * sum_lin / std::max(sum_ms, 1e-12),
