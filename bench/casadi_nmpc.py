@@ -2,14 +2,17 @@
 """CasADi + Ipopt comparator: exactly the docking OCP of docs/ocp.md (co-visibility:
 docs/model.md#co-visibility), with either MPC model of the instance's settings.model: fossen (the
 full model (2.5) with the smoothed quadratic damping and the per-solve wrench offset tau_hat of the
-instance) or thesis ((4.2)).
+instance) or thesis ((4.2)), and every kind of per-step row the settings enable (docs/ocp.md#
+per-step-rows): the DS and AUV FOV pyramids (hard or soft), the approach corridor
+(docs/physical_docking.md#approach-corridor) at its steps and the attitude envelope.
 
-Decision variables w = [input blocks (8 each), x_1..x_ph (12 each), slacks (soft mode)]; x_0 is
+Decision variables w = [input blocks (8 each), x_1..x_ph (12 each), slacks per step]; x_0 is
 fixed; the held inputs u_i = u_{ch-1} (i >= ch) (4.5) are ph - ch tied copies when the instance's
 settings say held_input_copies (bench_nmpc's dumps: our loop's layout, docking_nlp.h), else
 eliminated (ch blocks). The nlpsol is built ONCE per configuration (settings + vehicle) with the
-per-solve data (x0, references, DS positions, DS FOV apex and normals, and tau_hat for fossen) as
-CasADi parameters, exact Hessian, the instance file's Ipopt options.
+per-solve data (x0, references, DS positions, DS FOV apex and normals, the corridor's DS connector
+position, velocity and DS rotation per step, and tau_hat for fossen) as CasADi parameters, exact
+Hessian, the instance file's Ipopt options.
 
 Usage:
   python3 bench/casadi_nmpc.py INSTANCES.json [--out RESULTS.json] [--check] [--no-tight]
@@ -176,6 +179,32 @@ def check_settings(s):
         raise ValueError("settings.dt: must be > 0, got %r" % (s["dt"],))
 
 
+def corridor_rows(cor, x, throat, throat_velocity, A_t):
+    """The approach corridor's two rows at the state x (SX) for the DS connector at `throat`
+    moving at `throat_velocity` and A_t = A^T (the DS's world->body rotation), before slacks
+    (approach_corridor.h): with the AUV connector c = p + R(Theta) r and d = A^T (c - o),
+    sqrt(d_y^2 + d_z^2 + delta^2) - delta - (r_t + b d_x^2) and -e_x . A^T (R (v + w x r) - v_o)
+    - (v_t + k d_x)."""
+    r = ca.DM(cor["point_in_body"])
+    R = _rotation(x[3:6])
+    d = ca.mtimes(A_t, x[0:3] + ca.mtimes(R, r) - throat)
+    delta = float(cor["smoothing"])
+    radius = ca.sqrt(d[1] * d[1] + d[2] * d[2] + delta * delta) - delta \
+        - (float(cor["throat_radius"]) + float(cor["curvature"]) * d[0] * d[0])
+    d_dot = ca.mtimes(A_t, ca.mtimes(R, x[6:9] + ca.cross(x[9:12], r)) - throat_velocity)
+    speed = -d_dot[0] - (float(cor["throat_speed"]) + float(cor["speed_gain"]) * d[0])
+    return ca.vertcat(radius, speed)
+
+
+def attitude_rows(att, x, ref):
+    """The attitude envelope's two rows phi^2 - phi_bar^2, theta^2 - theta_bar^2 at the state x,
+    phi_bar = max(max_roll, |phi_ref| + margin) and theta_bar alike (docs/ocp.md#attitude-envelope)."""
+    m = float(att["reference_margin"])
+    roll_bar = ca.fmax(float(att["max_roll"]), ca.fabs(ref[3]) + m)
+    pitch_bar = ca.fmax(float(att["max_pitch"]), ca.fabs(ref[4]) + m)
+    return ca.vertcat(x[3] * x[3] - roll_bar * roll_bar, x[4] * x[4] - pitch_bar * pitch_bar)
+
+
 class CasadiNmpc:
     """The docs/ocp.md NLP, built once, solved per instance."""
 
@@ -188,12 +217,20 @@ class CasadiNmpc:
         self.soft = bool(settings["soft"])
         self.ds_fov = bool(settings["ds_fov"])
         self.auv_fov = bool(settings["auv_fov"])
+        # The per-step rows (docs/ocp.md#per-step-rows): the enabled kinds, their slacks and the
+        # steps they constrain, checked against the layout bench_nmpc dumps from ours.
+        self.layout = ocp_numpy.step_layout(settings)
+        ocp_numpy.check_step_layout(settings)
+        self.corridor = ocp_numpy.corridor_options(settings)
+        self.attitude = ocp_numpy.attitude_options(settings)
         # Layout of docking_nlp.h, so that primal and dual vectors map one to one:
-        # w = [u_0..u_{ch-1}, x_1..x_ph, slacks of step 1 (DS rows, AUV rows), step 2, ...];
-        # g = [step 1: 12 dynamics rows, 4 DS-FOV rows, 4 AUV-FOV rows; step 2: ...].
-        self.rows_per_step = 4 * (int(self.ds_fov) + int(self.auv_fov))
+        # w = [input blocks, x_1..x_ph, slacks of step 1 (its slacked rows in kind order), step 2,
+        # ...]; g = [step 1: 12 dynamics rows, 4 DS-FOV, 4 AUV-FOV, 2 corridor, 2 attitude rows
+        # (the enabled kinds'); step 2: ...; the held-copy rows].
+        self.rows_per_step = sum(b["rows"] for b in self.layout)
+        self.slacks_per_step = sum(b["rows"] for b in self.layout if b["slacked"])
         self.n_rows = self.rows_per_step * ph
-        self.n_slack = self.n_rows if self.soft else 0
+        self.n_slack = self.slacks_per_step * ph
 
         # Held inputs u_i = u_{ch-1}, i >= ch (4.5): tied copies (held_input_copies, our loop's
         # default: one input block per step plus the rows u_k - u_{k-1} = 0 after all step rows,
@@ -209,10 +246,17 @@ class CasadiNmpc:
         P_q = ca.SX.sym("q", 3, ph)
         P_a = ca.SX.sym("a", 3, ph)
         P_n = ca.SX.sym("n", 12, ph)  # column i: n_1..n_4 of step i stacked
+        # Corridor (when on): the DS connector's world position o_i and velocity v_o,i and the
+        # DS rotation A_i (column i: A_i's rows stacked) at step i.
+        n_cor = ph if self.corridor is not None else 0
+        P_o = ca.SX.sym("o", 3, n_cor)
+        P_vo = ca.SX.sym("v_o", 3, n_cor)
+        P_A = ca.SX.sym("A", 9, n_cor)
         # fossen: the wrench offset tau_hat (body frame), one per solve, held over the horizon.
         self.model, self.delta = ocp_numpy.model_options(settings)
         P_tau = ca.SX.sym("tau_hat", 6 if self.model == "fossen" else 0)
-        p = ca.vertcat(P_x0, ca.vec(P_ref), ca.vec(P_q), ca.vec(P_a), ca.vec(P_n), P_tau)
+        p = ca.vertcat(P_x0, ca.vec(P_ref), ca.vec(P_q), ca.vec(P_a), ca.vec(P_n), ca.vec(P_o),
+                       ca.vec(P_vo), ca.vec(P_A), P_tau)
         w = ca.vertcat(ca.vec(U), ca.vec(X), S)
         self.n_u, self.n_x = 8 * self.n_blocks, 12 * ph
 
@@ -225,44 +269,70 @@ class CasadiNmpc:
         eps = float(settings["input_weight"])
         nb = ca.DM(vehicle.camera_normals_body)  # 4 x 3
         c = ca.DM(vehicle.camera_position)
-        nr = self.rows_per_step
+        ns = self.slacks_per_step
 
         J = 0
         g_parts = []
-        fov_parts = []  # FOV rows without slacks (for the slack initial guess)
+        ubg_parts = []
+        row_parts = []  # every per-step row without slacks (placeholders 0), step by step
+        slacked_parts = []  # the rows that have slacks, in the slacks' order (their initial guess)
         x_prev = P_x0
         for i in range(ph):
             u_i = U[:, i] if self.held_copies else U[:, min(i, ch - 1)]  # (4.5)
             x_i1 = X[:, i]
             g_parts.append(x_i1 - Phi(x_prev, u_i, *extra))  # (4.4)
+            ubg_parts.append(np.zeros(12))
             e = x_i1 - P_ref[:, i]
             J += ca.sum1(Q * e * e)  # (4.3) B
             J += eps * ca.sumsqr(u_i)  # input weight, every step
             p_i = x_i1[0:3]
-            fov = []
-            if self.ds_fov:  # n_{k,i} . (p_i - a_i) <= 0  (4.9)
-                N_i = ca.reshape(P_n[:, i], 3, 4).T
-                fov.append(ca.mtimes(N_i, p_i - P_a[:, i]))
-            if self.auv_fov:  # n_k^b . (R^T (q_i - p_i) - c) <= 0
-                R_i = _rotation(x_i1[3:6])
-                fov.append(ca.mtimes(nb, ca.mtimes(R_i.T, P_q[:, i] - p_i) - c))
-            if fov:
-                h_i = ca.vertcat(*fov)
-                fov_parts.append(h_i)
-                g_parts.append(h_i - S[nr * i:nr * (i + 1)] if self.soft else h_i)
+            s_i = S[ns * i:ns * (i + 1)]
+            k_s = 0  # next slack of the step
+            for b in self.layout:
+                kind, n = b["kind"], b["rows"]
+                if (i + 1) not in b["steps"]:
+                    # A free placeholder (the corridor between its steps): value 0, bounds
+                    # (-inf, inf), its slack's entry only.
+                    h = ca.SX.zeros(n)
+                    ubg_parts.append(np.full(n, np.inf))
+                elif kind == "ds_fov":  # n_{k,i} . (p_i - a_i) <= 0  (4.9)
+                    h = ca.mtimes(ca.reshape(P_n[:, i], 3, 4).T, p_i - P_a[:, i])
+                elif kind == "auv_fov":  # n_k^b . (R^T (q_i - p_i) - c) <= 0
+                    R_i = _rotation(x_i1[3:6])
+                    h = ca.mtimes(nb, ca.mtimes(R_i.T, P_q[:, i] - p_i) - c)
+                elif kind == "approach_corridor":
+                    # ca.reshape fills column-major: the stacked rows of A_i give A_i^T.
+                    h = corridor_rows(self.corridor, x_i1, P_o[:, i], P_vo[:, i],
+                                      ca.reshape(P_A[:, i], 3, 3))
+                else:
+                    h = attitude_rows(self.attitude, x_i1, P_ref[:, i])
+                if (i + 1) in b["steps"]:
+                    ubg_parts.append(np.zeros(n))
+                row_parts.append(h)
+                if b["slacked"]:
+                    slacked_parts.append(h)
+                    h = h - s_i[k_s:k_s + n]
+                    k_s += n
+                g_parts.append(h)
             x_prev = x_i1
         e_t = X[:, ph - 1] - P_ref[:, ph - 1]
         J += ca.sum1(Qt * e_t * e_t)  # (4.3) A
         for i in range(ch - 1):  # (4.3) C, zero for i >= ch-1
             du = U[:, i + 1] - U[:, i]
             J += ca.sum1(Sw * du * du)
-        if self.soft:
-            J += float(settings["soft_penalty"]) * ca.sum1(S)  # exact L1 penalty
+        if self.n_slack:  # the exact L1 penalties, each slack with its kind's weight
+            self.slack_weights = np.tile([b["penalty"] for b in self.layout if b["slacked"]
+                                          for _ in range(b["rows"])], ph)
+            J += ca.dot(ca.DM(self.slack_weights), S)
+        else:
+            self.slack_weights = np.zeros(0)
         if self.held_copies:
             for k in range(ch, ph):
                 g_parts.append(U[:, k] - U[:, k - 1])
+                ubg_parts.append(np.zeros(8))
         g = ca.vertcat(*g_parts)
-        rows = ca.vertcat(*fov_parts) if fov_parts else ca.SX(0, 1)
+        rows = ca.vertcat(*slacked_parts) if slacked_parts else ca.SX(0, 1)
+        all_rows = ca.vertcat(*row_parts) if row_parts else ca.SX(0, 1)
 
         self.n_w = w.shape[0]
         self.n_g = g.shape[0]
@@ -273,9 +343,11 @@ class CasadiNmpc:
         self.ubx = np.concatenate([np.full(8 * ch, float(settings["thrust_max"])),
                                    np.full(n_copy, np.inf),
                                    np.full(self.n_x, np.inf), np.full(self.n_slack, np.inf)])
+        nr = self.rows_per_step
         self.lbg = np.concatenate([np.tile(np.concatenate([np.zeros(12), np.full(nr, -np.inf)]), ph),
                                    np.zeros(self.n_g - (12 + nr) * ph)])
-        self.ubg = np.zeros(self.n_g)
+        self.ubg = np.concatenate(ubg_parts)
+        assert self.ubg.shape == (self.n_g,)
 
         ipopt = {
             "tol": float(settings["tol"] if tol is None else tol),
@@ -310,7 +382,9 @@ class CasadiNmpc:
         opts = {"ipopt": ipopt, "print_time": False, "record_time": True}
         self.solver = ca.nlpsol("docking", "ipopt", {"x": w, "p": p, "f": J, "g": g}, opts)
         self.rows_fn = ca.Function("rows", [w, p], [rows])
-        self.nlp_fn = ca.Function("nlp", [w, p], [J, g])  # for tests: cost and constraints
+        # For tests: cost and constraints, and every per-step row before slacks (ph x rows/step).
+        self.nlp_fn = ca.Function("nlp", [w, p], [J, g])
+        self.step_rows_fn = ca.Function("step_rows", [w, p], [all_rows])
 
     # -------------------------------------------------------------------------- per instance
     def parameters(self, inst):
@@ -325,9 +399,14 @@ class CasadiNmpc:
                 raise ValueError("instance.%s: expected shape %s, got %s" % (key, shape, arr.shape))
         tau = ocp_numpy.instance_tau_hat(inst, self.model)
         tau = tau if self.model == "fossen" else np.zeros(0)
-        # Column-major vec of (12 x ph) etc. equals the row-major flattening of (ph x 12).
-        return np.concatenate([x0, refs.reshape(-1), q.reshape(-1), a.reshape(-1), n.reshape(-1),
-                               tau])
+        if self.corridor is not None:
+            cor = ocp_numpy.instance_corridor(inst, self.ph)
+        else:
+            cor = (np.zeros(0),) * 3
+        # Column-major vec of (12 x ph) etc. equals the row-major flattening of (ph x 12); each
+        # step's 3 x 3 rotation is flattened row by row.
+        return np.concatenate([x0, refs.reshape(-1), q.reshape(-1), a.reshape(-1), n.reshape(-1)]
+                              + [v.reshape(-1) for v in cor] + [tau])
 
     def initial_guess(self, inst, p):
         gu = np.asarray(inst["guess_u"], float)
@@ -377,10 +456,19 @@ class CasadiNmpc:
         s = w[self.n_u + self.n_x:]
         return u, x, s
 
+    def step_rows(self, inst, x):
+        """Every per-step row before slacks at the states x (ph x 12), ph x rows_per_step, as the
+        NLP builds them (placeholders 0)."""
+        p = self.parameters(inst)
+        w = np.concatenate([np.zeros(self.n_u), np.asarray(x, float).reshape(-1),
+                            np.zeros(self.n_slack)])
+        return np.asarray(self.step_rows_fn(w, p)).reshape(self.ph, self.rows_per_step)
+
 
 def self_check(nmpc, inst, res, dyn_tol=1e-8, con_tol=1e-6):
-    """Independent NumPy check of a solution: dynamics residual, thrust bounds, FOV rows (with
-    slacks), and the cost recomputed. Returns a list of problems (empty = pass)."""
+    """Independent NumPy check of a solution: dynamics residual, thrust bounds, the per-step rows
+    (FOV, corridor, attitude, with their slacks), and the cost recomputed. Returns a list of
+    problems (empty = pass)."""
     problems = []
     u, x, s = nmpc.split(res["w"])
     prob = ocp_numpy.Problem(nmpc.s, nmpc.veh, inst)
@@ -392,15 +480,11 @@ def self_check(nmpc, inst, res, dyn_tol=1e-8, con_tol=1e-6):
     # Ipopt relaxes every bound by bound_relax_factor = 1e-8 (relative): allow that much.
     if u.min() < lo - 1e-8 * max(1.0, abs(lo)) - 1e-12 or u.max() > hi + 1e-8 * max(1.0, abs(hi)) + 1e-12:
         problems.append("thrust outside [%g, %g]: %g..%g" % (lo, hi, u.min(), u.max()))
-    rows = prob.active_rows(x)
-    if nmpc.soft:
-        if s.size and s.min() < -1.01e-8:
-            problems.append("negative slack %g" % s.min())
-        viol = float(np.max(rows - s)) if rows.size else -1.0
-    else:
-        viol = float(np.max(rows)) if rows.size else -1.0
+    if s.size and s.min() < -1.01e-8:
+        problems.append("negative slack %g" % s.min())
+    viol = prob.row_violation(x, s if s.size else None)
     if viol > con_tol:
-        problems.append("FOV row violated by %.3g" % viol)
+        problems.append("per-step row violated by %.3g" % viol)
     J = prob.cost(u, x, s)
     if abs(J - res["cost"]) > 1e-9 * max(1.0, abs(J)):
         problems.append("cost mismatch: NumPy %.12g vs CasADi %.12g" % (J, res["cost"]))
@@ -461,9 +545,12 @@ def run_file(data, tight=True, check=False, progress=None):
         res = loop.solve(inst)
         rec = {key: res[key] for key in ("ms", "cpu_ms", "ipopt_ms", "iters", "cost", "status")}
         if check:
-            # At the loop tolerance Ipopt only promises constraint violations of order tol.
-            rec["check"] = self_check(loop, inst, res,
-                                      dyn_tol=max(1e-8, float(data["settings"]["tol"])))
+            # At the loop tolerance Ipopt only promises constraint violations of order tol, and a
+            # solve stopped at the acceptable level of order acceptable_tol.
+            loop_tol = float(data["settings"]["acceptable_tol" if res["status"] == "acceptable"
+                                              else "tol"])
+            rec["check"] = self_check(loop, inst, res, dyn_tol=max(1e-8, loop_tol),
+                                      con_tol=max(1e-6, loop_tol))
             rec["dyn_residual"] = res["dyn_residual"]
         if tight_solver is not None:
             tr = tight_solver.solve(inst)

@@ -4,8 +4,11 @@
 A closed loop on the MPC's own model (docs/scenarios.md#targets): the plant is the MPC model
 (settings.model: the full model (2.5) with the smoothed damping, or the thesis's (4.2)) integrated
 with RK4 over each control period dt; the controller is the CasADi NMPC of casadi_nmpc.py; every
-solve instance (x0, DP references, DS data, shifted warm-start guess) is written. The first guess is
-u = 0 and x_i = x0 (docs/ocp.md#pipeline step 1), then the solution shifted one step.
+solve instance (x0, DP references, DS data, the corridor's data per step, shifted warm-start guess)
+is written. The first guess is u = 0 and x_i = x0 (docs/ocp.md#pipeline step 1), then the solution
+shifted one step. The OCP is config/mpc.yaml's default: the FOV rows of the configuration, the
+approach corridor (with config/bluerov2_heavy.yaml's connectors and funnel) and the attitude
+envelope.
 
 Scenarios (docs/scenarios.md): static (DS at rest at (0,0,-2), yaw 0; AUV at rest at (3.5,0.4,-2.3),
 yaw pi), lateral (world wrench Fx=-1 N, Fy=4 N, Mz=1 N m on the DS for the first 1.5 s) and vertical
@@ -18,6 +21,7 @@ The records carry no "ours" block: they are for developing and testing the compa
 Usage: python3 bench/make_instances.py --config i --steps 150 --out /tmp/inst_i.json
 """
 import argparse
+import copy
 import json
 import math
 import os
@@ -50,6 +54,25 @@ DEFAULT_SETTINGS = dict(
     # Optional keys (mpc_settings.h defaults); the comparator passes them to Ipopt when present.
     bound_push=1e-4, mult_bound_push=1e-4, warm_start="primal",
 )
+
+
+def default_corridor(enabled=True):
+    """config/mpc.yaml's approach corridor on config/bluerov2_heavy.yaml's geometry (the DS is the
+    same vehicle), as bench_nmpc dumps it: r_m = mouth_radius - probe_radius - margin = 0.12 -
+    0.015 - 0.01, b = (r_m - r_t) / L^2 with L = 0.15 (approach_corridor.cpp)."""
+    r_t, r_m, length = 0.04, 0.12 - 0.015 - 0.01, 0.15
+    return dict(enabled=enabled, penalty=1000.0, step_spacing=0.2, throat_radius=r_t,
+                curvature=(r_m - r_t) / (length * length), smoothing=1e-3, throat_speed=0.15,
+                speed_gain=1.0, throat_in_ds=[0.5, -0.2, 0.0], point_in_body=[0.5, 0.2, 0.0])
+
+
+def default_attitude(enabled=True):
+    """config/mpc.yaml's attitude envelope [rad, 1/rad^2]."""
+    return dict(enabled=enabled, max_roll=math.radians(15.0), max_pitch=math.radians(15.0),
+                penalty=1000.0, reference_margin=math.radians(5.0))
+
+
+DEFAULT_SETTINGS.update(approach_corridor=default_corridor(), attitude=default_attitude())
 
 
 def default_vehicle():
@@ -98,9 +121,11 @@ def body_wrench(x, w_world):
     return np.concatenate([Rt @ w_world[:3], Rt @ w_world[3:]])
 
 
-def ds_instance_data(veh, x_ds, ph, dt, integrator, prediction, model="thesis", delta=None):
+def ds_instance_data(veh, x_ds, ph, dt, integrator, prediction, model="thesis", delta=None,
+                     throat_in_ds=None):
     """DS states at steps 1..ph (free drift with the MPC model, or repeated), DP references, FOV
-    apex/normals."""
+    apex/normals, and (throat_in_ds given) the corridor's data per step: the instance's
+    `corridor` block."""
     zero = np.zeros(8)
     states = []
     x = np.array(x_ds, float)
@@ -115,7 +140,13 @@ def ds_instance_data(veh, x_ds, ph, dt, integrator, prediction, model="thesis", 
         a, n = ocp_numpy.fov_world(xs[:6], veh.camera_position, veh.camera_normals_body)
         apex.append(a)
         normals.append(n)
-    return np.array(refs), np.array(poses), np.array(apex), np.array(normals)
+    corridor = None
+    if throat_in_ds is not None:
+        frames = [ocp_numpy.corridor_frame(xs, throat_in_ds) for xs in states]
+        corridor = {"throat": [f[0].tolist() for f in frames],
+                    "throat_velocity": [f[1].tolist() for f in frames],
+                    "ds_rotation": [f[2].tolist() for f in frames]}
+    return np.array(refs), np.array(poses), np.array(apex), np.array(normals), corridor
 
 
 def generate(config, steps, scenario="static", prediction=True, overrides=None, name=None,
@@ -124,10 +155,12 @@ def generate(config, steps, scenario="static", prediction=True, overrides=None, 
     tau_hat (a perfect offset-free estimate); every instance records its tau_hat."""
     import casadi_nmpc  # local import: the generator needs CasADi for the loop's controller
 
-    settings = dict(DEFAULT_SETTINGS)
+    settings = copy.deepcopy(DEFAULT_SETTINGS)
     settings.update(CONFIGS[config])
     if overrides:
-        settings.update(overrides)
+        settings.update(copy.deepcopy(overrides))
+    corridor = ocp_numpy.corridor_options(settings)
+    throat_in_ds = corridor["throat_in_ds"] if corridor is not None else None
     model, delta = ocp_numpy.model_options(settings)
     tau_hat = np.zeros(6) if auv_wrench is None else np.asarray(auv_wrench, float)
     if tau_hat.shape != (6,):
@@ -152,13 +185,15 @@ def generate(config, steps, scenario="static", prediction=True, overrides=None, 
     n_sub = 4
     for k in range(steps):
         t = k * dt
-        refs, poses, apex, normals = ds_instance_data(veh, x_ds, ph, dt, settings["integrator"],
-                                                      prediction, model, delta)
+        refs, poses, apex, normals, cor = ds_instance_data(
+            veh, x_ds, ph, dt, settings["integrator"], prediction, model, delta, throat_in_ds)
         refs = ocp_numpy.unwrap_refs(x_auv, refs)
         inst = {"t": t, "x0": x_auv.tolist(), "refs": refs.tolist(), "ds_poses": poses.tolist(),
                 "ds_apex": apex.tolist(), "ds_normals": normals.tolist(),
                 "guess_u": guess_u.tolist(), "guess_x": guess_x.tolist(),
                 "tau_hat": tau_hat.tolist()}
+        if cor is not None:
+            inst["corridor"] = cor
         instances.append(inst)
         res = nmpc.solve(inst)
         u, x, _ = nmpc.split(res["w"])
@@ -193,6 +228,8 @@ def main(argv=None):
     ap.add_argument("--model", choices=list(ocp_numpy.MODELS), help="MPC model (default fossen)")
     ap.add_argument("--auv-wrench", type=float, nargs=6, metavar="W",
                     help="constant body wrench on the AUV, the fossen MPC's tau_hat")
+    ap.add_argument("--no-corridor", action="store_true", help="approach corridor off")
+    ap.add_argument("--no-attitude", action="store_true", help="attitude envelope off")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     if args.steps < 1:
@@ -206,6 +243,10 @@ def main(argv=None):
         over["tol"] = args.tol
     if args.model:
         over["model"] = args.model
+    if args.no_corridor:
+        over["approach_corridor"] = default_corridor(False)
+    if args.no_attitude:
+        over["attitude"] = default_attitude(False)
     data = generate(args.config, args.steps, args.scenario, not args.no_prediction, over,
                     auv_wrench=args.auv_wrench)
     with open(args.out, "w") as fh:

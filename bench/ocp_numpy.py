@@ -1,9 +1,12 @@
 """Plain NumPy version of the docking OCP of docs/ocp.md and docs/model.md.
 
-Used by the instance generator (plant, DS prediction, FOV pyramids, DP references) and by the
-self-check of the CasADi comparator (an independent evaluation of the dynamics residual, the
-constraints and the cost of a solution). Everything here is written from docs/ocp.md and
-docs/model.md, not from the CasADi code, so that the two implementations check each other.
+Used by the instance generator (plant, DS prediction, FOV pyramids, DP references, corridor
+frames) and by the self-check of the CasADi comparator (an independent evaluation of the dynamics
+residual, the per-step rows and the cost of a solution). Everything here is written from
+docs/ocp.md, docs/model.md and docs/physical_docking.md#approach-corridor, not from the CasADi
+code, so that the two implementations check each other. The settings' reading (which kinds of
+per-step rows, where and with which slacks: step_layout) is shared with the comparator and checked
+against the layout bench_nmpc dumps (check_step_layout).
 """
 import math
 
@@ -293,6 +296,163 @@ def instance_tau_hat(inst, model):
     return t
 
 
+def instance_corridor(inst, ph):
+    """The instance's corridor data per step 1..ph (settings.approach_corridor on): the DS
+    connector's world position (ph x 3) and velocity (ph x 3) and the DS rotation (ph x 3 x 3)."""
+    c = inst.get("corridor")
+    if c is None:
+        raise ValueError("instance.corridor: missing (settings.approach_corridor is enabled)")
+    out = []
+    for key, shape in (("throat", (ph, 3)), ("throat_velocity", (ph, 3)),
+                       ("ds_rotation", (ph, 3, 3))):
+        if key not in c:
+            raise ValueError("instance.corridor.%s: missing" % key)
+        a = np.asarray(c[key], float)
+        if a.shape != shape or not np.all(np.isfinite(a)):
+            raise ValueError("instance.corridor.%s: expected %s finite values, got shape %s"
+                             % (key, shape, a.shape))
+        out.append(a)
+    return tuple(out)
+
+
+# ----------------------------------------------------------------------------- per-step rows
+
+# The kinds of per-step rows in the order their rows (and slacks) sit within a step
+# (include/auv_docking/mpc/step_constraints.h StepConstraintKind).
+STEP_KINDS = ("ds_fov", "auv_fov", "approach_corridor", "attitude")
+CORRIDOR_KEYS = ("penalty", "step_spacing", "throat_radius", "curvature", "smoothing",
+                 "throat_speed", "speed_gain", "point_in_body")
+ATTITUDE_KEYS = ("max_roll", "max_pitch", "penalty", "reference_margin")
+
+
+def _enabled_block(settings, name, keys):
+    """settings[name] when it is there and enabled (its keys checked), else None: instance files
+    without the block (older dumps) have the kind off."""
+    block = settings.get(name)
+    if not block or not block.get("enabled", False):
+        return None
+    for key in keys:
+        if key not in block:
+            raise ValueError("settings.%s.%s: missing" % (name, key))
+    return block
+
+
+def corridor_options(settings):
+    """settings.approach_corridor (docs/physical_docking.md#approach-corridor): r_t
+    (throat_radius), b (curvature), delta (smoothing), v_t (throat_speed), k (speed_gain), the L1
+    penalty, step_spacing [s] and the AUV connector in the AUV body frame (point_in_body); None when
+    the corridor is off."""
+    return _enabled_block(settings, "approach_corridor", CORRIDOR_KEYS)
+
+
+def attitude_options(settings):
+    """settings.attitude (docs/ocp.md#attitude-envelope): max_roll, max_pitch, reference_margin
+    [rad] and the L1 penalty [1/rad^2]; None when the envelope is off."""
+    return _enabled_block(settings, "attitude", ATTITUDE_KEYS)
+
+
+def corridor_interval(settings):
+    """k = round(step_spacing / dt) within [1, ph] (round half away from zero, as std::round)."""
+    c = corridor_options(settings)
+    ph = int(settings["ph"])
+    spacing, dt = float(c["step_spacing"]), float(settings["dt"])
+    if not (math.isfinite(spacing) and spacing >= 0.0 and dt > 0.0):
+        raise ValueError("settings.approach_corridor.step_spacing: must be finite and >= 0 (and dt "
+                         "> 0), got %r" % (c["step_spacing"],))
+    k = math.floor(spacing / dt + 0.5)
+    k = min(max(k, 1), ph)
+    if "step_interval" in c and int(c["step_interval"]) != k:
+        raise ValueError("settings.approach_corridor.step_interval: the dump says %r, but "
+                         "round(step_spacing / dt) within [1, ph] is %d" % (c["step_interval"], k))
+    return k
+
+
+def active_steps(settings, kind):
+    """The steps i = 1..ph whose rows of `kind` constrain: the corridor's at ph, ph - k, ph - 2k,
+    ..., every other kind's at every step."""
+    ph = int(settings["ph"])
+    if kind == "approach_corridor":
+        k = corridor_interval(settings)
+        return [i for i in range(1, ph + 1) if (ph - i) % k == 0]
+    return list(range(1, ph + 1))
+
+
+def step_layout(settings):
+    """The enabled kinds of per-step rows, in STEP_KINDS order, as dicts (kind, rows, slacked,
+    penalty, steps): the FOV rows have slacks in soft mode (soft_penalty), the corridor's and the
+    attitude rows always (their own penalties)."""
+    soft = bool(settings["soft"])
+    out = []
+    for kind, on, rows, slacked, penalty in (
+            ("ds_fov", settings["ds_fov"], 4, soft, lambda: settings["soft_penalty"]),
+            ("auv_fov", settings["auv_fov"], 4, soft, lambda: settings["soft_penalty"]),
+            ("approach_corridor", corridor_options(settings) is not None, 2, True,
+             lambda: corridor_options(settings)["penalty"]),
+            ("attitude", attitude_options(settings) is not None, 2, True,
+             lambda: attitude_options(settings)["penalty"])):
+        if on:
+            out.append({"kind": kind, "rows": rows, "slacked": slacked,
+                        "penalty": float(penalty()) if slacked else None,
+                        "steps": active_steps(settings, kind)})
+    return out
+
+
+def check_step_layout(settings):
+    """The layout of step_layout() against settings.step_layout (bench_nmpc dumps ours, from
+    DockingNlp's StepLayout), if the file has one. Raises ValueError naming the difference."""
+    dumped = settings.get("step_layout")
+    if dumped is None:
+        return
+    mine = step_layout(settings)
+    if [b["kind"] for b in dumped] != [b["kind"] for b in mine]:
+        raise ValueError("settings.step_layout: kinds %s, but the settings give %s"
+                         % ([b["kind"] for b in dumped], [b["kind"] for b in mine]))
+    for d, m in zip(dumped, mine):
+        for key in ("rows", "slacked", "steps"):
+            if d[key] != m[key]:
+                raise ValueError("settings.step_layout %s.%s: %r in the dump, %r from the settings"
+                                 % (m["kind"], key, d[key], m[key]))
+        if m["slacked"] and float(d["penalty"]) != m["penalty"]:
+            raise ValueError("settings.step_layout %s.penalty: %r in the dump, %r from the "
+                             "settings" % (m["kind"], d["penalty"], m["penalty"]))
+
+
+def corridor_frame(x_ds, throat_in_ds):
+    """The corridor's data at one DS state (docs/physical_docking.md#approach-corridor): the DS
+    connector's world position o = p + A c and world velocity v_o = A (v + w x c), and A = R(Theta)
+    the DS's body->world rotation, with c the DS connector in the DS body frame."""
+    x_ds = np.asarray(x_ds, float)
+    c = np.asarray(throat_in_ds, float)
+    A = rotation(x_ds[3:6])
+    return x_ds[:3] + A @ c, A @ (x_ds[6:9] + np.cross(x_ds[9:12], c)), A
+
+
+def corridor_row_values(cor, throat, throat_velocity, A, x):
+    """The corridor's two rows (docs/physical_docking.md#approach-corridor) at the AUV state x, for
+    the DS connector at `throat` moving at `throat_velocity` and the DS rotation A: the AUV
+    connector's offset d = A^T (p + R(Theta) r - o),
+      radius        sqrt(d_y^2 + d_z^2 + delta^2) - delta - (r_t + b d_x^2),
+      closing speed -d_x' - (v_t + k d_x),  d' = A^T (R(Theta) (v + w x r) - v_o)."""
+    x = np.asarray(x, float)
+    r = np.asarray(cor["point_in_body"], float)
+    R = rotation(x[3:6])
+    d = A.T @ (x[:3] + R @ r - throat)
+    delta = float(cor["smoothing"])
+    rho = math.sqrt(d[1] * d[1] + d[2] * d[2] + delta * delta)
+    radius = rho - delta - (float(cor["throat_radius"]) + float(cor["curvature"]) * d[0] * d[0])
+    d_dot = A.T @ (R @ (x[6:9] + np.cross(x[9:12], r)) - throat_velocity)
+    speed = -d_dot[0] - (float(cor["throat_speed"]) + float(cor["speed_gain"]) * d[0])
+    return np.array([radius, speed])
+
+
+def attitude_limits(att, ref):
+    """(phi_bar, theta_bar) at a step with reference ref (docs/ocp.md#attitude-envelope):
+    max(limit, |reference angle| + margin) per angle."""
+    m = float(att["reference_margin"])
+    return (max(float(att["max_roll"]), abs(float(ref[3])) + m),
+            max(float(att["max_pitch"]), abs(float(ref[4])) + m))
+
+
 class Problem:
     """One instance's OCP, for evaluating a candidate solution (u: ch x 8, x: ph x 12)."""
 
@@ -308,6 +468,11 @@ class Problem:
         self.normals = np.asarray(inst["ds_normals"], float)
         self.model, self.delta = model_options(settings)
         self.tau_hat = instance_tau_hat(inst, self.model)
+        self.layout = step_layout(settings)
+        self.corridor = corridor_options(settings)
+        self.attitude = attitude_options(settings)
+        if self.corridor is not None:
+            self.throat, self.throat_velocity, self.ds_rotation = instance_corridor(inst, self.ph)
 
     def inputs(self, u):
         """u_0..u_{ph-1} with the held inputs (4.5)."""
@@ -335,19 +500,70 @@ class Problem:
             auv[i] = self.veh.camera_normals_body @ (rotation(x[i, 3:6]).T @ (self.q[i] - p) - c)
         return ds, auv
 
-    def active_rows(self, x):
-        """The FOV rows switched on, in the order of the slacks: step 1 (DS rows, AUV rows),
-        step 2, ... (the layout of docking_nlp.h)."""
+    def corridor_rows(self, x):
+        """The corridor's rows (ph x 2: radius, closing speed) at every step, before slacks."""
+        return np.array([corridor_row_values(self.corridor, self.throat[i], self.throat_velocity[i],
+                                             self.ds_rotation[i], x[i]) for i in range(self.ph)])
+
+    def attitude_rows(self, x):
+        """The envelope's rows (ph x 2): phi_i^2 - phi_bar_i^2, theta_i^2 - theta_bar_i^2."""
+        out = np.zeros((self.ph, 2))
+        for i in range(self.ph):
+            roll_bar, pitch_bar = attitude_limits(self.attitude, self.refs[i])
+            out[i] = [x[i, 3] ** 2 - roll_bar ** 2, x[i, 4] ** 2 - pitch_bar ** 2]
+        return out
+
+    def step_rows(self, x):
+        """Every per-step inequality row before slacks, ph x (rows per step), in the layout of
+        docking_nlp.h (step i: DS FOV, AUV FOV, corridor, attitude; the disabled kinds take no
+        columns). A kind's rows at a step it does not constrain are free placeholders: 0."""
         ds, auv = self.fov_rows(x)
+        values = {"ds_fov": ds, "auv_fov": auv}
+        if self.corridor is not None:
+            values["approach_corridor"] = self.corridor_rows(x)
+        if self.attitude is not None:
+            values["attitude"] = self.attitude_rows(x)
         parts = []
-        if self.s["ds_fov"]:
-            parts.append(ds)
-        if self.s["auv_fov"]:
-            parts.append(auv)
-        return np.hstack(parts).reshape(-1) if parts else np.zeros(0)
+        for b in self.layout:
+            v = values[b["kind"]].copy()
+            for i in range(1, self.ph + 1):
+                if i not in b["steps"]:
+                    v[i - 1] = 0.0
+            parts.append(v)
+        return np.hstack(parts) if parts else np.zeros((self.ph, 0))
+
+    def row_active(self):
+        """ph x (rows per step): whether a row constrains (upper bound 0) or is a placeholder."""
+        cols = [np.array([[i in b["steps"]] * b["rows"] for i in range(1, self.ph + 1)])
+                for b in self.layout]
+        return np.hstack(cols) if cols else np.zeros((self.ph, 0), bool)
+
+    def row_slacked(self):
+        """(rows per step): whether each row of a step has a slack."""
+        return np.array([b["slacked"] for b in self.layout for _ in range(b["rows"])], bool)
+
+    def slack_weights(self):
+        """The L1 weights of one step's slacks, in their order (the slacked rows')."""
+        return np.array([b["penalty"] for b in self.layout if b["slacked"] for _ in range(b["rows"])])
+
+    def slacked_rows(self, x):
+        """The rows that have slacks, in the order of the slacks: step 1's, step 2's, ..."""
+        return self.step_rows(x)[:, self.row_slacked()].reshape(-1)
+
+    def row_violation(self, x, slack=None):
+        """max over the constraining rows of (row - its slack) (hard rows: the row); -1 when
+        there is none."""
+        g = self.step_rows(x)
+        sl = self.row_slacked()
+        if slack is not None and sl.any():
+            g = g.copy()
+            g[:, sl] -= np.asarray(slack, float).reshape(self.ph, -1)
+        active = self.row_active()
+        return float(np.max(g[active])) if active.any() else -1.0
 
     def cost(self, u, x, slack=None):
-        """J of docs/ocp.md (blocks A, B, C, input weight, L1 slack penalty)."""
+        """J of docs/ocp.md (blocks A, B, C, input weight, L1 slack penalties); slack: every
+        slack, step by step in the order of slacked_rows."""
         Q = np.asarray(self.s["q_diag"], float)
         Qt = np.asarray(self.s["qt_diag"], float)
         S = np.asarray(self.s["s_diag"], float)
@@ -357,6 +573,7 @@ class Problem:
             du = u[i + 1] - u[i]
             J += float(S @ (du * du))
         J += float(self.s["input_weight"]) * sum(float(ui @ ui) for ui in self.inputs(u))
-        if self.s["soft"] and slack is not None:
-            J += float(self.s["soft_penalty"]) * float(np.sum(slack))
+        if slack is not None and len(slack):  # the exact L1 penalties, each row's own weight
+            w = np.tile(self.slack_weights(), self.ph)
+            J += float(w @ np.asarray(slack, float))
         return J

@@ -23,6 +23,7 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 import casadi_nmpc  # noqa: E402
 import make_instances  # noqa: E402
+import ocp_numpy  # noqa: E402
 import bench_table  # noqa: E402
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
 import provenance  # noqa: E402
@@ -138,7 +139,8 @@ def compare(data, recs):
         "name": data.get("name"),
         "model": s.get("model"),
         "ph": int(s["ph"]), "ch": int(s["ch"]), "dt": float(s["dt"]),
-        "constraints": "+".join(k for k in ("ds_fov", "auv_fov") if s[k]) or "bounds",
+        "constraints": "+".join(b["kind"].replace("approach_", "")
+                                for b in ocp_numpy.step_layout(s)) or "bounds",
         "soft": bool(s["soft"]), "integrator": s["integrator"], "tol": float(s["tol"]),
         "casadi": cas,
     }

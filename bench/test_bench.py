@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Tests of the benchmark comparator: the CasADi OCP against the independent NumPy model, the
-physics of the model and the FOV geometry, and the comparison logic.
+physics of the model, the FOV and corridor geometry, the per-step rows (FOV, approach corridor,
+attitude envelope) against ours (bench_nmpc's dump), and the comparison logic.
 Run: python3 -m unittest discover -s bench -p 'test_*.py'   (needs casadi; scripts/bench installs it)
 """
 import copy
@@ -25,10 +26,23 @@ def vehicle(**over):
 
 
 def settings(config="iv", **over):
-    s = dict(make_instances.DEFAULT_SETTINGS)
+    s = copy.deepcopy(make_instances.DEFAULT_SETTINGS)
     s.update(make_instances.CONFIGS[config])
     s.update(over)
     return s
+
+
+def binding(**over):
+    """Overrides under which the corridor's and the envelope's rows bind in config iv's lateral
+    scenario: a 1 deg envelope without reference margin, a corridor that narrows fast away from
+    the mouth (b = 0.1 / m) and allows little closing speed."""
+    cor = make_instances.default_corridor()
+    cor.update(curvature=0.1, throat_speed=0.05, speed_gain=0.3)
+    att = make_instances.default_attitude()
+    att.update(max_roll=math.radians(1.0), max_pitch=math.radians(1.0), reference_margin=0.0)
+    out = dict(approach_corridor=cor, attitude=att)
+    out.update(over)
+    return out
 
 
 def heavy_offset_vehicle(**over):
@@ -301,7 +315,9 @@ class OcpTest(unittest.TestCase):
                 if model == "fossen":
                     inst["tau_hat"] = AUV_WRENCH
                 p = nmpc.parameters(inst)
-                self.assertEqual(p.size, 12 + 8 * (12 + 3 + 3 + 12) + (6 if model == "fossen" else 0))
+                # x0, per step r, q, a, n and the corridor's o, v_o, A; tau_hat
+                self.assertEqual(p.size, 12 + 8 * (12 + 3 + 3 + 12) + 8 * (3 + 3 + 9)
+                                 + (6 if model == "fossen" else 0))
                 rng = np.random.default_rng(1)
                 prob = ocp_numpy.Problem(s, veh, inst)
                 tau = np.asarray(AUV_WRENCH) if model == "fossen" else None
@@ -314,16 +330,143 @@ class OcpTest(unittest.TestCase):
                     J, g = (np.asarray(v).ravel() for v in nmpc.nlp_fn(w, p))
                     u, x, sl = nmpc.split(w)
                     self.assertAlmostEqual(J[0], prob.cost(u, x, sl), delta=1e-9 * abs(J[0]))
-                    rows = prob.active_rows(x) - (sl if soft else 0)
-                    per_step = g.reshape(s["ph"], -1)  # 12 dynamics rows then the FOV rows
-                    np.testing.assert_allclose(per_step[:, 12:].ravel(), rows, atol=1e-10)
-                    self.assertEqual(per_step.shape[1], 12 + 8)
+                    # 12 dynamics rows, then 4 DS-FOV, 4 AUV-FOV, 2 corridor, 2 attitude rows
+                    per_step = g.reshape(s["ph"], -1)
+                    self.assertEqual(per_step.shape[1], 12 + 4 + 4 + 2 + 2)
+                    rows = prob.step_rows(x)
+                    rows[:, prob.row_slacked()] -= sl.reshape(s["ph"], -1)
+                    np.testing.assert_allclose(per_step[:, 12:], rows, atol=1e-10)
+                    np.testing.assert_allclose(nmpc.step_rows(inst, x), prob.step_rows(x),
+                                               atol=1e-10)
+                    # Not vacuous: the corridor's rows at its steps (8, 6, 4, 2) and the attitude
+                    # rows have values; the corridor's placeholders are 0.
+                    cor = prob.step_rows(x)[:, 8:10]
+                    self.assertGreater(np.abs(cor[1::2]).min(), 1e-3)
+                    np.testing.assert_array_equal(cor[0::2], 0.0)
+                    self.assertGreater(np.abs(prob.step_rows(x)[:, 10:12]).min(), 1e-6)
                     prev = np.asarray(inst["x0"], float)
                     for i, ui in enumerate(prob.inputs(u)):
                         want = x[i] - ocp_numpy.step(veh, prev, ui, s["dt"], s["integrator"], tau,
                                                      model, delta)
                         np.testing.assert_allclose(per_step[i, :12], want, atol=1e-10)
                         prev = x[i]
+
+    def test_per_step_rows_bounds_and_slacks(self):
+        # ph = 8 at dt = 0.1 s: the corridor (step_spacing 0.2 s, k = 2) constrains steps 8, 6, 4,
+        # 2 and is a free placeholder at the others; the corridor's and the attitude rows have
+        # slacks also when the FOV rows are hard, each kind with its own L1 weight.
+        veh = vehicle()
+        for soft in (True, False):
+            s = settings("iv", ph=8, ch=3, soft=soft, soft_penalty=700.0)
+            s["approach_corridor"]["penalty"] = 250.0
+            s["attitude"]["penalty"] = 40.0
+            self.assertEqual(ocp_numpy.active_steps(s, "approach_corridor"), [2, 4, 6, 8])
+            nmpc = casadi_nmpc.CasadiNmpc(s, veh)
+            self.assertEqual(nmpc.rows_per_step, 12)
+            self.assertEqual(nmpc.slacks_per_step, 12 if soft else 4)
+            lb, ub = nmpc.lbg.reshape(8, 24), nmpc.ubg.reshape(8, 24)
+            np.testing.assert_array_equal(lb[:, :12], 0.0)
+            np.testing.assert_array_equal(ub[:, :12], 0.0)
+            np.testing.assert_array_equal(lb[:, 12:], -np.inf)
+            for i in range(1, 9):
+                np.testing.assert_array_equal(ub[i - 1, 12:20], 0.0)  # FOV rows
+                np.testing.assert_array_equal(ub[i - 1, 20:22], 0.0 if i % 2 == 0 else np.inf)
+                np.testing.assert_array_equal(ub[i - 1, 22:24], 0.0)  # attitude rows
+            step_weights = ([700.0] * 8 if soft else []) + [250.0] * 2 + [40.0] * 2
+            np.testing.assert_array_equal(nmpc.slack_weights, np.tile(step_weights, 8))
+            # The cost's slope in each slack is its weight (the exact L1 penalty).
+            inst = make_instances.generate("iv", 1, "static", overrides=dict(ph=8, ch=3))[
+                "instances"][0]
+            p = nmpc.parameters(inst)
+            w = nmpc.initial_guess(inst, p)
+            J0 = float(nmpc.nlp_fn(w, p)[0])
+            for j in (0, 3, nmpc.slacks_per_step + 1, nmpc.n_slack - 1):
+                w1 = w.copy()
+                w1[nmpc.n_u + nmpc.n_x + j] += 1.0
+                self.assertAlmostEqual(float(nmpc.nlp_fn(w1, p)[0]) - J0, nmpc.slack_weights[j],
+                                       places=8)
+
+    def test_attitude_envelope_widens_to_the_reference(self):
+        # phi_bar_i = max(phi_max, |phi_ref,i| + margin), theta_bar_i alike: level flight pays
+        # -phi_bar^2 per row, wider where the reference rolls or pitches beyond the limit.
+        s = settings("iv")
+        att = s["attitude"]
+        veh = vehicle()
+        inst = make_instances.generate("iv", 1, "static")["instances"][0]
+        inst["refs"][2][3] = 0.5    # roll of step 3 beyond 15 deg
+        inst["refs"][4][4] = -0.4   # pitch of step 5
+        inst["refs"][1][3] = -0.1   # |-0.1 rad| + 5 deg is below 15 deg: the plain limit
+        x = np.zeros((5, 12))
+        x[:, 3] = 0.1
+        want = np.empty((5, 2))
+        for i in range(5):
+            roll_bar = max(att["max_roll"], abs(inst["refs"][i][3]) + att["reference_margin"])
+            pitch_bar = max(att["max_pitch"], abs(inst["refs"][i][4]) + att["reference_margin"])
+            want[i] = [0.01 - roll_bar ** 2, -pitch_bar ** 2]
+        self.assertAlmostEqual(want[2, 0], 0.01 - (0.5 + math.radians(5)) ** 2)
+        self.assertAlmostEqual(want[4, 1], -(0.4 + math.radians(5)) ** 2)
+        self.assertAlmostEqual(want[1, 0], 0.01 - math.radians(15) ** 2)
+        prob = ocp_numpy.Problem(s, veh, inst)
+        np.testing.assert_allclose(prob.attitude_rows(x), want, atol=1e-14)
+        np.testing.assert_allclose(casadi_nmpc.CasadiNmpc(s, veh).step_rows(inst, x)[:, 10:12],
+                                   want, atol=1e-14)
+
+    def test_corridor_rows_geometry(self):
+        # A DS at rest, yaw 0 (funnel axis world +x), the AUV at yaw pi facing it: its connector
+        # (0.5, 0.2, 0) in the body is at p + (-0.5, -0.2, 0) in the world.
+        cor = make_instances.default_corridor()
+        throat, A = np.array([0.5, -0.2, -2.0]), np.eye(3)
+        x = np.zeros(12)
+        x[5] = math.pi
+        d_x = 0.8
+        x[:3] = throat + [d_x + 0.5, 0.2, 0.0]  # connector on the axis, d_x out
+        radius, speed = ocp_numpy.corridor_row_values(cor, throat, np.zeros(3), A, x)
+        self.assertAlmostEqual(radius, -(cor["throat_radius"] + cor["curvature"] * d_x ** 2))
+        self.assertAlmostEqual(speed, -(cor["throat_speed"] + cor["speed_gain"] * d_x))
+        x[2] += 0.3  # 0.3 m above the axis
+        x[6] = 0.4   # surging toward the DS at 0.4 m/s (body x is world -x)
+        radius, speed = ocp_numpy.corridor_row_values(cor, throat, np.zeros(3), A, x)
+        delta = cor["smoothing"]
+        self.assertAlmostEqual(radius, math.sqrt(0.09 + delta ** 2) - delta
+                               - (cor["throat_radius"] + cor["curvature"] * d_x ** 2))
+        self.assertAlmostEqual(speed, 0.4 - (cor["throat_speed"] + cor["speed_gain"] * d_x))
+        # A DS moving toward the AUV closes the distance too; yawing the AUV moves its connector.
+        _, speed_ds = ocp_numpy.corridor_row_values(cor, throat, np.array([0.1, 0, 0]), A, x)
+        self.assertAlmostEqual(speed_ds, speed + 0.1)
+        x[11] = 0.5  # yaw rate: the connector (0.2 m off the centre line) moves along the axis
+        _, speed_w = ocp_numpy.corridor_row_values(cor, throat, np.zeros(3), A, x)
+        self.assertAlmostEqual(speed_w, speed - 0.5 * 0.2)
+        # The frame of a moving, yawed DS: o = p + A c, v_o = A (v + w x c).
+        x_ds = np.zeros(12)
+        x_ds[:6] = [1.0, 2.0, -2.0, 0.0, 0.0, math.pi / 2]
+        x_ds[6], x_ds[11] = 0.3, 0.2
+        o, v_o, A = ocp_numpy.corridor_frame(x_ds, cor["throat_in_ds"])
+        np.testing.assert_allclose(o, [1.2, 2.5, -2.0], atol=1e-12)
+        np.testing.assert_allclose(v_o, A @ ([0.3, 0, 0] + np.cross([0, 0, 0.2], [0.5, -0.2, 0])),
+                                   atol=1e-12)
+        np.testing.assert_allclose(v_o, [-0.1, 0.34, 0.0], atol=1e-12)
+
+    def test_binding_corridor_and_envelope_solutions_pass_the_self_check(self):
+        # The rows bind at the optimum (binding()): the solutions meet them with their slacks, the
+        # cost counts each slack with its weight, and the loop and tight solves agree.
+        data = make_instances.generate("iv", 6, "lateral", overrides=binding())
+        recs = casadi_nmpc.run_file(data, tight=True, check=True)
+        for r in recs:
+            self.assertTrue(casadi_nmpc.is_success(r["status"]), r["status"])
+            self.assertEqual(r["check"], [])
+            self.assertEqual(r["tight_check"], [])
+        veh = ocp_numpy.Vehicle(data["vehicle"])
+        nmpc = casadi_nmpc.CasadiNmpc(data["settings"], veh, tol=1e-9)
+        worst = np.full(4, -np.inf)  # corridor radius, speed, roll, pitch over the solutions
+        for inst in data["instances"]:
+            res = nmpc.solve(inst)
+            u, x, sl = nmpc.split(res["w"])
+            prob = ocp_numpy.Problem(data["settings"], veh, inst)
+            g = prob.step_rows(x)
+            steps = [i - 1 for i in ocp_numpy.active_steps(data["settings"], "approach_corridor")]
+            worst = np.maximum(worst, np.concatenate([g[steps, 8:10].max(axis=0),
+                                                      g[:, 10:12].max(axis=0)]))
+        self.assertTrue(np.all(worst > -1e-6), worst)  # every row active somewhere
 
     def test_solutions_pass_the_self_check(self):
         for model in ("fossen", "thesis"):
@@ -471,22 +614,59 @@ class ModelSamplesTest(unittest.TestCase):
         self.assertEqual(lines[3].split()[2:4], ["5.00x", "5.00x"])
 
 
-def offset_vehicle_yaml(path):
-    """config/bluerov2_heavy.yaml with every restoring and coupling term switched on: slightly
-    heavy, the COG below and off the origin (full M_RB), the COB above it."""
-    with open(os.path.join(run_bench.ROOT, "config", "bluerov2_heavy.yaml")) as fh:
+def edited_yaml(name, path, edits):
+    """config/NAME with the values of some keys replaced (each key once in the file, any indent)."""
+    with open(os.path.join(run_bench.ROOT, "config", name)) as fh:
         text = fh.read()
-    for key, value in (("weight", "113.5"), ("r_g", "[0.005, -0.003, -0.02]"),
-                       ("r_b", "[0.0, 0.0, 0.01]")):
-        text, n = __import__("re").subn(r"(?m)^(  %s: ).*$" % key, r"\g<1>" + value, text)
+    for key, value in edits:
+        text, n = __import__("re").subn(r"(?m)^(\s+%s: )[^#\n]*" % key, r"\g<1>" + value, text)
         assert n == 1, key
     with open(path, "w") as fh:
         fh.write(text)
 
 
+# Every restoring and coupling term switched on: slightly heavy, the COG below and off the origin
+# (full M_RB), the COB above it.
+OFFSET_VEHICLE = (("weight", "113.5"), ("r_g", "[0.005, -0.003, -0.02]"),
+                  ("r_b", "[0.0, 0.0, 0.01]"))
+
+
+def offset_vehicle_yaml(path, extra=()):
+    """config/bluerov2_heavy.yaml with OFFSET_VEHICLE (and `extra`)."""
+    edited_yaml("bluerov2_heavy.yaml", path, OFFSET_VEHICLE + tuple(extra))
+
+
+def binding_yaml(mpc_path, vehicle_path):
+    """config/mpc.yaml and the offset vehicle under which the corridor's and the envelope's rows
+    bind in bench_nmpc's config iv within its first 30 periods: a 2 deg envelope without reference
+    margin, a closing speed of 0.05 + 0.3 d_x m/s, and a long, wide funnel (mouth radius 0.5 m,
+    length 2 m: b = 0.11 / m) whose corridor the connector's offset from the start reaches."""
+    edited_yaml("mpc.yaml", mpc_path, (("throat_speed", "0.05"), ("speed_gain", "0.3"),
+                                       ("max_roll_deg", "2.0"), ("max_pitch_deg", "2.0"),
+                                       ("reference_margin_deg", "0.0")))
+    offset_vehicle_yaml(vehicle_path, (("mouth_radius", "0.5"), ("length", "2.0")))
+
+
+def rows_against_ours(data):
+    """Largest |row - ours| over every per-step row of every instance, at our plan's states
+    (the dump's ours_rows): (NumPy's, CasADi's). Raises ValueError when the settings' layout is
+    not the dumped one."""
+    veh = ocp_numpy.Vehicle(data["vehicle"])
+    nmpc = casadi_nmpc.CasadiNmpc(data["settings"], veh)
+    worst_np = worst_ca = 0.0
+    for inst in data["instances"]:
+        x = np.asarray(inst["ours_rows"]["x"], float)
+        ours = np.asarray(inst["ours_rows"]["g"], float)
+        prob = ocp_numpy.Problem(data["settings"], veh, inst)
+        worst_np = max(worst_np, float(np.max(np.abs(prob.step_rows(x) - ours))))
+        worst_ca = max(worst_ca, float(np.max(np.abs(nmpc.step_rows(inst, x) - ours))))
+    return worst_np, worst_ca
+
+
 class CppComparisonTest(unittest.TestCase):
-    """Our C++ NMPC (bench_nmpc, built by scripts/setup) and the comparator on the same instances:
-    the same model f(x, u) and the same optimum, for both MPC models."""
+    """Our C++ NMPC (bench_nmpc, built by scripts/setup) and the comparator on the same instances
+    of the default OCP: the same model f(x, u), the same per-step rows (FOV, corridor, attitude) and
+    the same optimum, for both MPC models."""
 
     @classmethod
     def setUpClass(cls):
@@ -496,16 +676,49 @@ class CppComparisonTest(unittest.TestCase):
         if not run_bench.tool_flags(cls.tool)["model"]:
             raise unittest.SkipTest("%s has no --model flag (an older build)" % cls.tool)
 
-    def run_tool(self, model, d):
+    def run_tool(self, model, d, binding_rows=False, steps=6):
         import subprocess
         veh = os.path.join(d, "vehicle.yaml")
-        offset_vehicle_yaml(veh)
-        out = os.path.join(d, "inst_%s.json" % model)
-        cmd = [self.tool, "--config", "iv", "--model", model, "--steps", "6", "--out", out,
-               "--vehicle", veh, "--warm-start", "primal"]
+        mpc = os.path.join(run_bench.ROOT, "config", "mpc.yaml")
+        if binding_rows:
+            mpc = os.path.join(d, "mpc.yaml")
+            binding_yaml(mpc, veh)
+        else:
+            offset_vehicle_yaml(veh)
+        out = os.path.join(d, "inst_%s%s.json" % (model, "_binding" if binding_rows else ""))
+        cmd = [self.tool, "--config", "iv", "--model", model, "--steps", str(steps), "--out", out,
+               "--vehicle", veh, "--mpc", mpc, "--warm-start", "primal"]
         r = subprocess.run(cmd, cwd=run_bench.ROOT, capture_output=True, text=True)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         return casadi_nmpc.load_instances(out)
+
+    def assert_same_rows_and_optimum(self, data, label):
+        s = data["settings"]
+        # The default OCP: both FOV kinds, the corridor at steps 5, 3, 1 (0.2 s at dt = 0.1 s),
+        # the envelope at every step; the comparator's layout is the dumped one.
+        self.assertEqual([b["kind"] for b in s["step_layout"]],
+                         ["ds_fov", "auv_fov", "approach_corridor", "attitude"], label)
+        self.assertEqual(s["step_layout"][2]["steps"], [1, 3, 5], label)
+        self.assertEqual(ocp_numpy.step_layout(s), s["step_layout"], label)
+        # Our rows and the comparator's (and NumPy's) at our plans, row by row.
+        worst_np, worst_ca = rows_against_ours(data)
+        self.assertLess(worst_np, 1e-9, label)
+        self.assertLess(worst_ca, 1e-9, label)
+        # The corridor's data is the predicted DS pose's: o = p + A c, A = R(Theta).
+        c = np.asarray(s["approach_corridor"]["throat_in_ds"], float)
+        for inst in data["instances"]:
+            for pose, o, A in zip(inst["ds_poses"], inst["corridor"]["throat"],
+                                  inst["corridor"]["ds_rotation"]):
+                R = ocp_numpy.rotation(pose[3:6])
+                np.testing.assert_allclose(A, R, atol=1e-12)
+                np.testing.assert_allclose(o, np.asarray(pose[:3]) + R @ c, atol=1e-12)
+        recs = casadi_nmpc.run_file(data, tight=True, check=True)
+        row = run_bench.compare(data, recs)
+        self.assertEqual(row["cost_compared_tight"], len(data["instances"]), label)
+        self.assertLess(row["cost_rel_diff_max_tight"], 1e-6, label)
+        self.assertEqual(row["constraints"], "ds_fov+auv_fov+corridor+attitude", label)
+        for r in recs:
+            self.assertEqual(r["check"] + r["tight_check"], [], label)
 
     def test_same_model_and_same_optimum(self):
         import tempfile
@@ -520,12 +733,46 @@ class CppComparisonTest(unittest.TestCase):
                 if model == "thesis":
                     for inst in data["instances"]:
                         self.assertEqual(inst["tau_hat"], [0.0] * 6)
-                recs = casadi_nmpc.run_file(data, tight=True, check=True)
-                row = run_bench.compare(data, recs)
-                self.assertEqual(row["cost_compared_tight"], len(data["instances"]), model)
-                self.assertLess(row["cost_rel_diff_max_tight"], 1e-6, model)
-                for r in recs:
-                    self.assertEqual(r["check"] + r["tight_check"], [], model)
+                self.assert_same_rows_and_optimum(data, model)
+
+    def test_binding_corridor_and_envelope_same_rows_and_optimum(self):
+        # Where the corridor's and the envelope's rows bind (binding_yaml), every one of the four
+        # is active (>= 0 before its slack) in some plan, and the two sides still agree on every
+        # row and on the optimum.
+        import tempfile
+        with tempfile.TemporaryDirectory() as d:
+            data = self.run_tool("fossen", d, binding_rows=True, steps=30)
+        g = np.array([inst["ours_rows"]["g"] for inst in data["instances"]])  # n x ph x 12
+        steps = [i - 1 for i in data["settings"]["step_layout"][2]["steps"]]
+        worst = np.concatenate([g[:, steps, 8:10].max(axis=(0, 1)), g[:, :, 10:12].max(axis=(0, 1))])
+        self.assertTrue(np.all(worst > -1e-6), worst)
+        self.assert_same_rows_and_optimum(data, "binding")
+        # The row check sees a single row that differs: a changed corridor or envelope constant,
+        # one instance's corridor data, or another choice of the corridor's steps.
+        def mutated(edit):
+            m = copy.deepcopy(data)
+            edit(m["settings"], m["instances"][3])
+            return m
+        mutations = {
+            "smoothing": lambda s, i: s["approach_corridor"].update(smoothing=2e-3),
+            "curvature": lambda s, i: s["approach_corridor"].update(
+                curvature=s["approach_corridor"]["curvature"] * 1.001),
+            "throat_speed": lambda s, i: s["approach_corridor"].update(throat_speed=0.0501),
+            "point_in_body": lambda s, i: s["approach_corridor"]["point_in_body"].__setitem__(
+                2, 1e-3),
+            "throat_velocity": lambda s, i: i["corridor"]["throat_velocity"][4].__setitem__(
+                0, i["corridor"]["throat_velocity"][4][0] + 1e-4),
+            "reference_margin": lambda s, i: s["attitude"].update(reference_margin=1e-3),
+            "max_pitch": lambda s, i: s["attitude"].update(max_pitch=s["attitude"]["max_pitch"]
+                                                           * 1.001),
+        }
+        for name, edit in mutations.items():
+            self.assertGreater(min(rows_against_ours(mutated(edit))), 1e-7, name)
+        for name, edit in (("step_spacing", lambda s, i: s["approach_corridor"].update(
+                                step_spacing=0.3)),
+                           ("steps", lambda s, i: s["step_layout"][2].update(steps=[2, 4]))):
+            with self.assertRaisesRegex(ValueError, "step_interval|step_layout"):
+                rows_against_ours(mutated(edit))
 
 
 class RunnerTest(unittest.TestCase):
