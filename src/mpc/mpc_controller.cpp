@@ -270,6 +270,41 @@ struct MpcController::Impl {
     commands.clear();
   }
 
+  MpcResult hold(const MpcInput& in) {
+    MpcResult res;
+    res.status = SolveStatus::kFailed;
+    res.used_fallback = false;
+    res.command_source = CommandSource::kStabilising;
+    res.cost = std::numeric_limits<double>::quiet_NaN();
+    const double t = in.stamp;
+    if (wrench_estimator && in.x_auv.allFinite() && std::isfinite(t)) {
+      const bool feedback = in.has_thrust_feedback && in.thrust_since_last.allFinite();
+      wrench_estimator->observe(t, in.x_auv, feedback ? in.thrust_since_last : last_command);
+      setWrenchOffset(wrench_estimator->wrench());
+    }
+    res.wrench_estimate = full->nlp->wrenchOffset();
+    res.command = in.x_auv.allFinite() ? clamp(stabilising.thrust(in.x_auv, full->nlp->wrenchOffset()))
+                                       : clamp(Vec8::Zero());
+    // Nothing of the last plan applies to the DS state the next solve will be given.
+    for (Solver* v : {full.get(), reduced.get()}) {
+      if (v == nullptr) continue;
+      v->has_guess = false;
+      v->has_dual = false;
+      v->nlp->clearDualGuess();
+    }
+    has_plan = false;
+    plan_age = 0;
+    fallback_chain = 0;
+    recovering = false;
+    predictor->reset();
+    last_command = res.command;
+    const double apply = std::isnan(in.apply_time) ? t : in.apply_time;
+    if (std::isfinite(apply)) {
+      commands.add(std::max(apply, t) + settings.delay_compensation.extra_latency, res.command);
+    }
+    return res;
+  }
+
   void setWrenchOffset(const Vec6& tau_hat) {
     full->nlp->setWrenchOffset(tau_hat);
     if (reduced) reduced->nlp->setWrenchOffset(tau_hat);
@@ -742,6 +777,19 @@ MpcResult MpcController::guardedStep(const MpcInput& input) {
     impl_->recordFallback(&res, input.x_auv);
     res.cost = std::numeric_limits<double>::quiet_NaN();
     impl_->active->has_dual = false;
+    impl_->last_command = res.command;
+    return res;
+  }
+}
+
+MpcResult MpcController::hold(const MpcInput& input) {
+  try {
+    return impl_->hold(input);
+  } catch (const std::exception&) {
+    MpcResult res;
+    res.status = SolveStatus::kFailed;
+    res.used_fallback = false;
+    res.command = impl_->clamp(Vec8::Zero());
     impl_->last_command = res.command;
     return res;
   }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <memory>
 #include <random>
 
 #include <time.h>
@@ -69,7 +70,66 @@ struct Measurement {
   double t;
   Vec12 x_auv, x_ds;
   Vec8 impulse;  ///< the plant's ∫ applied thrust dt at t (exact, no noise)
+  Vec12 x_ds_true;  ///< the DS's true state at t (the camera estimate's error)
 };
+
+/** Count one control period's output into the result; returns the command for the plant
+ *  (zero thrust for a non-finite one). */
+Vec8 tally(const ControlOutput& out, double call_ms, double call_cpu_ms, double control_period,
+           double f_min, double f_max, int* fallback_chain, EpisodeResult* res) {
+  ++res->periods;
+  res->solve_ms.push_back(out.solve_ms);
+  res->call_ms.push_back(call_ms);
+  res->iterations.push_back(out.iterations);
+  res->call_cpu_ms.push_back(call_cpu_ms);
+  if (call_ms > 1e3 * control_period) ++res->deadline_misses;
+  if (call_cpu_ms > 1e3 * control_period) ++res->cpu_deadline_misses;
+  if (out.solver_failed) ++res->solver_failures;
+  if (out.used_fallback) {
+    ++res->fallbacks;
+    ++*fallback_chain;
+    res->longest_fallback_chain = std::max(res->longest_fallback_chain, *fallback_chain);
+  } else {
+    *fallback_chain = 0;
+  }
+  if (out.budget_hit) ++res->budget_hits;
+  if (out.degraded) ++res->degraded_periods;
+  if (out.recovery) ++res->recovery_periods;
+  if (out.hold) ++res->hold_periods;
+  if (!out.command.allFinite()) {
+    ++res->nan_commands;
+    return Vec8::Zero();  // never NaN thrust into the plant
+  }
+  res->max_abs_command = std::max(res->max_abs_command, out.command.cwiseAbs().maxCoeff());
+  if ((out.command.array() < f_min - 1e-9).any() || (out.command.array() > f_max + 1e-9).any()) {
+    ++res->thrust_bound_violations;
+  }
+  return out.command;
+}
+
+/** Throws ConfigError for bad settings; the odometry periods per control period and of the
+ *  delay. */
+void checkSettings(const EpisodeSettings& s, int* substeps_out, int* delay_samples_out) {
+  requireFinitePositive("control_period", s.control_period);
+  requireFinitePositive("odometry_period", s.odometry_period);
+  requireFinitePositive("timeout", s.timeout);
+  requireFiniteNonNegative("settle_window", s.settle_window);
+  requireFiniteNonNegative("noise.position_sigma", s.noise.position_sigma);
+  requireFiniteNonNegative("noise.attitude_sigma", s.noise.attitude_sigma);
+  requireFiniteNonNegative("noise.linear_velocity_sigma", s.noise.linear_velocity_sigma);
+  requireFiniteNonNegative("noise.angular_velocity_sigma", s.noise.angular_velocity_sigma);
+  requireFiniteNonNegative("noise.delay", s.noise.delay);
+  const int substeps =
+      wholeMultiple("control_period", s.control_period, s.odometry_period, "odometry periods");
+  if (substeps < 1) {
+    throw ConfigError("episode.odometry_period: must not exceed control_period (" +
+                      formatNumber(s.control_period) + "), got " + formatNumber(s.odometry_period));
+  }
+  const int delay_samples =
+      wholeMultiple("noise.delay", s.noise.delay, s.odometry_period, "odometry periods");
+  *substeps_out = substeps;
+  *delay_samples_out = delay_samples;
+}
 
 }  // namespace
 
@@ -89,23 +149,8 @@ std::string contactReportJson(const ContactReport& r) {
 EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, const VehicleConfig& ds,
                          const Vec12& x_auv0, const Vec12& x_ds0,
                          const DisturbanceSettings& disturbance, EpisodeController& controller) {
-  requireFinitePositive("control_period", s.control_period);
-  requireFinitePositive("odometry_period", s.odometry_period);
-  requireFinitePositive("timeout", s.timeout);
-  requireFiniteNonNegative("settle_window", s.settle_window);
-  requireFiniteNonNegative("noise.position_sigma", s.noise.position_sigma);
-  requireFiniteNonNegative("noise.attitude_sigma", s.noise.attitude_sigma);
-  requireFiniteNonNegative("noise.linear_velocity_sigma", s.noise.linear_velocity_sigma);
-  requireFiniteNonNegative("noise.angular_velocity_sigma", s.noise.angular_velocity_sigma);
-  requireFiniteNonNegative("noise.delay", s.noise.delay);
-  const int substeps =
-      wholeMultiple("control_period", s.control_period, s.odometry_period, "odometry periods");
-  if (substeps < 1) {
-    throw ConfigError("episode.odometry_period: must not exceed control_period (" +
-                      formatNumber(s.control_period) + "), got " + formatNumber(s.odometry_period));
-  }
-  const int delay_samples =
-      wholeMultiple("noise.delay", s.noise.delay, s.odometry_period, "odometry periods");
+  int substeps = 0, delay_samples = 0;
+  checkSettings(s, &substeps, &delay_samples);
 
   UnderwaterSimulator sim(s.sim, auv, ds, x_auv0, x_ds0);
   DisturbanceProfile profile(disturbance);
@@ -119,6 +164,15 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
   std::deque<Measurement> fifo;  // odometry samples, oldest first; the newest delay_samples+1 kept
   Vec8 command = Vec8::Zero();
   Vec12 last_measured_auv = x_auv0;
+  Vec12 last_measured_ds = x_ds0;
+  std::unique_ptr<CameraLocalization> camera;
+  if (s.localization.mode == LocalizationMode::kCamera) {
+    LocalizationSettings loc = s.localization;
+    loc.odometry_position_sigma = s.noise.position_sigma;
+    loc.odometry_attitude_sigma = s.noise.attitude_sigma;
+    camera = std::make_unique<CameraLocalization>(loc, auv, s.control_period);
+  }
+  res.localization = s.localization.mode;
   bool have_previous = false;
   double previous_t = 0.0;
   Vec8 previous_impulse = Vec8::Zero();
@@ -133,13 +187,14 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     const Vec12 xa = sim.auvState(), xd = sim.dsState();
     if (!xa.allFinite() || !xd.allFinite()) return false;
     metrics.add(t, xa, xd);
-    fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng), sim.thrustImpulse()});
+    fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng), sim.thrustImpulse(), xd});
+    if (camera) camera->sample(t, xa, xd, fifo.back().x_auv);
     while (static_cast<int>(fifo.size()) > delay_samples + 1) fifo.pop_front();
     if (s.record_trajectory) {
       res.trajectory.push_back({t, xa, xd, last_measured_auv, command, sim.contactReport().in_contact,
                                 sim.contactReport().latched, last_output.used_fallback,
                                 last_output.degraded, last_output.budget_hit, last_output.iterations,
-                                last_output.recovery});
+                                last_output.recovery, last_output.hold, last_measured_ds});
     }
     res.end_time = t;
     return true;
@@ -178,12 +233,18 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     have_previous = true;
     previous_t = m.t;
     previous_impulse = m.impulse;
+    // The DS state: the DS's odometry sample, or the camera's estimate at the same stamp (none
+    // while it is stale: the controller holds station).
+    const bool estimated =
+        !camera || camera->estimate(m.t, m.x_ds_true, !metrics.metrics().docked, &last_measured_ds);
+    if (!camera) last_measured_ds = m.x_ds;
+    const double t_control = static_cast<double>(odometry_index) * s.odometry_period;
     ControlOutput out;
     const Clock::time_point c0 = Clock::now();
     const double cpu0 = threadCpuMs();
     try {
-      out = controller.controlAt(static_cast<double>(odometry_index) * s.odometry_period, m.t, m.x_auv,
-                                 m.x_ds, thrust_since_last);
+      out = estimated ? controller.controlAt(t_control, m.t, m.x_auv, last_measured_ds, thrust_since_last)
+                      : controller.holdAt(t_control, m.t, m.x_auv, thrust_since_last);
     } catch (const std::exception& e) {
       res.end_reason = "controller_exception";
       res.error = e.what();
@@ -192,34 +253,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     last_output = out;
     const double call_ms = std::chrono::duration<double, std::milli>(Clock::now() - c0).count();
     const double call_cpu_ms = threadCpuMs() - cpu0;
-    ++res.periods;
-    res.solve_ms.push_back(out.solve_ms);
-    res.call_ms.push_back(call_ms);
-    res.iterations.push_back(out.iterations);
-    res.call_cpu_ms.push_back(call_cpu_ms);
-    if (call_ms > 1e3 * s.control_period) ++res.deadline_misses;
-    if (call_cpu_ms > 1e3 * s.control_period) ++res.cpu_deadline_misses;
-    if (out.solver_failed) ++res.solver_failures;
-    if (out.used_fallback) {
-      ++res.fallbacks;
-      ++fallback_chain;
-      res.longest_fallback_chain = std::max(res.longest_fallback_chain, fallback_chain);
-    } else {
-      fallback_chain = 0;
-    }
-    if (out.budget_hit) ++res.budget_hits;
-    if (out.degraded) ++res.degraded_periods;
-    if (out.recovery) ++res.recovery_periods;
-    if (!out.command.allFinite()) {
-      ++res.nan_commands;
-      command.setZero();  // never NaN thrust into the plant
-    } else {
-      command = out.command;
-      res.max_abs_command = std::max(res.max_abs_command, command.cwiseAbs().maxCoeff());
-      if ((command.array() < f_min - 1e-9).any() || (command.array() > f_max + 1e-9).any()) {
-        ++res.thrust_bound_violations;
-      }
-    }
+    command = tally(out, call_ms, call_cpu_ms, s.control_period, f_min, f_max, &fallback_chain, &res);
     sim.setThrustCommand(command);  // the simulator saturates to the bounds
 
     bool finite = true;
@@ -239,6 +273,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
   }
   res.contact = sim.contactReport();
   res.metrics = metrics.metrics();
+  if (camera) res.localization_metrics = camera->metrics(res.end_time, res.metrics.docked);
   return res;
 }
 

@@ -4,7 +4,7 @@
 // process per core, each with its own MpcController / Ipopt / MUMPS) and aggregates their output.
 //
 //   montecarlo --profile static|vertical|lateral|current --seeds FIRST:LAST[:STRIDE] --jsonl FILE
-//              [--mismatch F]
+//              [--mismatch F] [--localization truth|camera]
 //   montecarlo --profile NAME --seed S --replay [--csv FILE] [--mismatch F]   one run, in detail
 //
 // A run with seed S is fully determined by (profile, S, F): the random start, the odometry noise,
@@ -23,7 +23,11 @@
 // simulator's added mass, damping (linear and quadratic) and moments of inertia of both vehicles
 // are scaled by factors drawn per run, independently, uniform in [1 − F, 1 + F]; the MPC keeps
 // the nominal model. Without it the plant is the scenario file's (nominal in config/scenarios).
-// Every run's line records the factors it ran with. Exit code 0 when it ran, 1 on a ConfigError, 2 on bad arguments.
+// Every run's line records the factors it ran with. --localization camera: the MPC's DS state
+// comes from the camera chain (sim/camera_localization.h, ROOT/config/camera.yaml; the images'
+// noise seeded from (profile, seed)), and the line gains a "camera" object (frames, detection
+// rate, longest dropout, estimate error, detection time, stale periods); truth (default) as
+// before. Exit code 0 when it ran, 1 on a ConfigError, 2 on bad arguments.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -85,6 +89,9 @@ struct Options {
   double delay_ms = 50.0;
   /** Wall-clock budget per solve [ms], enforced as mpc_node does; 0 = none (deterministic). */
   double budget_ms = 0.0;
+  /** Where the MPC's DS state comes from: "truth" (the DS's odometry) or "camera" (the rendered
+   *  image, the tag detector and the DS estimator of ROOT/config/camera.yaml). */
+  std::string localization = "truth";
 };
 
 /** The campaign's fixed odometry imperfections (docs/scenarios.md, beyond the thesis). */
@@ -234,8 +241,8 @@ struct RunOutput {
   double wall_s;
 };
 
-RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mpc, unsigned seed,
-                 bool record) {
+RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mpc,
+                 const LocalizationSettings& loc, unsigned seed, bool record) {
   RunOutput out;
   out.seed = seed;
   out.profile = profileFor(o, o.profile, seed);
@@ -250,11 +257,37 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   es.sim.plant_mismatch = out.plant;
   es.record_trajectory = record;
   es.sim.physical_docking = out.profile.physical_docking;
+  es.localization = loc;
+  // The rendered images' noise: the (profile, seed) stream 5.
+  es.localization.seed = static_cast<unsigned>(rngFor(o.profile, seed, 5)());
   MpcEpisodeController ctrl(mpc, v, v);
   const auto w0 = std::chrono::steady_clock::now();
   out.r = runEpisode(es, v, v, out.start.x_auv0, out.profile.x_ds0, out.profile.disturbance, ctrl);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   return out;
+}
+
+/** The camera localization's figures of a run (camera_localization.h). */
+Json cameraJson(const LocalizationMetrics& c) {
+  Json j;
+  j["frames"] = c.frames;
+  j["frames_detected"] = c.frames_detected;
+  j["detection_rate"] = jnum(c.detectionRate());
+  j["longest_dropout_s"] = jnum(c.longest_dropout);
+  j["position_error_rms_m"] = jnum(c.position_error_rms);
+  j["attitude_error_rms_rad"] = jnum(c.attitude_error_rms);
+  j["position_error_at_docking_m"] = jnum(c.position_error_at_docking);
+  j["attitude_error_at_docking_rad"] = jnum(c.attitude_error_at_docking);
+  j["detection_ms_median"] = jnum(quantile(c.detection_ms, 0.5));
+  j["detection_ms_p99"] = jnum(quantile(c.detection_ms, 0.99));
+  j["acquisition_time_s"] = jnum(c.acquisition_time);
+  j["stale_periods"] = c.stale_periods;
+  j["stale_control_periods"] = c.hold_control_periods;
+  j["longest_stale_s"] = jnum(c.longest_stale);
+  j["observations_accepted"] = c.observations_accepted;
+  j["observations_rejected"] = c.observations_rejected;
+  j["reinitialisations"] = c.reinitialisations;
+  return j;
 }
 
 std::string jsonLine(const Options& o, const RunOutput& x) {
@@ -308,6 +341,10 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   }
   // Ground truth before the first docking (model/docking_metrics.h).
   addGroundTruthJson(j, m);
+  j["localization"] = o.localization;
+  j["hold_periods"] = r.hold_periods;
+  j["camera"] = r.localization == LocalizationMode::kCamera ? cameraJson(r.localization_metrics)
+                                                            : Json(nullptr);
   j["physical_docking"] =
       x.profile.physical_docking ? Json::parse(contactReportJson(r.contact)) : Json(nullptr);
   j["wall_time_s"] = jnum(x.wall_s);
@@ -361,6 +398,10 @@ Options parseArgs(int argc, char** argv) {
               "wall-clock budget per solve [ms], enforced as mpc_node does (default 0: none, "
               "deterministic)",
               0.0)
+      .text("--localization", &o.localization, "truth|camera",
+            "the MPC's DS state: the DS's odometry (truth, default) or the camera, the tag detector "
+            "and the DS estimator of ROOT/config/camera.yaml",
+            {"truth", "camera"})
       .text("--physical", &o.physical, "true|false",
             "override the scenario file's physical_docking (contacts, funnel and latch)",
             {"true", "false"})
@@ -423,6 +464,18 @@ void printReplay(const Options& o, const RunOutput& x) {
               100 * m.fov_exit_share_auv_camera, kDeg * m.fov_worst_excess_auv_camera,
               m.fov_exit_samples_ds_camera, 100 * m.fov_exit_share_ds_camera,
               kDeg * m.fov_worst_excess_ds_camera, kDeg * m.peak_roll, kDeg * m.peak_pitch);
+  if (r.localization == LocalizationMode::kCamera) {
+    const LocalizationMetrics& c = r.localization_metrics;
+    std::printf("  camera: %d frames, %d with a detection (%.1f %%), longest dropout %.2f s; estimate "
+                "error RMS %.1f mm / %.2f deg, at docking %.1f mm / %.2f deg; detection median %.2f "
+                "ms p99 %.2f ms; acquired at %.2f s; %d stale periods (longest %.2f s; %d control periods "
+                "held in all), %d re-initialisations\n",
+                c.frames, c.frames_detected, 100 * c.detectionRate(), c.longest_dropout,
+                1e3 * c.position_error_rms, kDeg * c.attitude_error_rms,
+                1e3 * c.position_error_at_docking, kDeg * c.attitude_error_at_docking,
+                quantile(c.detection_ms, 0.5), quantile(c.detection_ms, 0.99), c.acquisition_time,
+                c.stale_periods, c.longest_stale, c.hold_control_periods, c.reinitialisations);
+  }
   std::printf("  odometry delay %.0f ms, budget %s\n", o.delay_ms,
               o.budget_ms > 0.0 ? (std::to_string(o.budget_ms).substr(0, 5) + " ms").c_str() : "none");
   std::printf("  %d periods, solver failures %d, fallbacks %d (longest chain %d, budget hits %d, "
@@ -438,7 +491,8 @@ void printReplay(const Options& o, const RunOutput& x) {
     std::ofstream f(o.csv);
     f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
          "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched,"
-         "fallback,degraded,budget_hit,iterations,recovery\n";
+         "fallback,degraded,budget_hit,iterations,recovery,hold,ds_seen_x,ds_seen_y,ds_seen_z,"
+         "ds_seen_roll,ds_seen_pitch,ds_seen_yaw\n";
     for (const EpisodeSample& smp : r.trajectory) {
       const Vec3 e = connectorError(smp.x_auv, smp.x_ds, VehicleConfig{}.docking);
       f << smp.t;
@@ -448,7 +502,9 @@ void printReplay(const Options& o, const RunOutput& x) {
       for (int k = 0; k < 8; ++k) f << "," << smp.command(k);
       f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "," << smp.used_fallback
         << "," << smp.degraded << "," << smp.budget_hit << "," << smp.iterations << ","
-        << smp.recovery << "\n";
+        << smp.recovery << "," << smp.hold;
+      for (int k = 0; k < 6; ++k) f << "," << smp.x_ds_measured(k);
+      f << "\n";
     }
     std::printf("  trajectory written to %s\n", o.csv.c_str());
   }
@@ -462,8 +518,13 @@ int main(int argc, char** argv) {
   try {
     const VehicleConfig v = loadVehicleConfig(o.root + "/config/bluerov2_heavy.yaml");
     const MpcSettings mpc = campaignMpc(o);
+    LocalizationSettings loc;
+    loc.mode = localizationModeFromName(o.localization, "montecarlo --localization");
+    if (loc.mode == LocalizationMode::kCamera) {
+      loc.config = loadLocalizationConfig(o.root + "/config/camera.yaml");
+    }
     if (o.replay) {
-      printReplay(o, runOne(o, v, mpc, static_cast<unsigned>(o.first), !o.csv.empty()));
+      printReplay(o, runOne(o, v, mpc, loc, static_cast<unsigned>(o.first), !o.csv.empty()));
       return 0;
     }
     std::ofstream out(o.jsonl, std::ios::app);
@@ -472,7 +533,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     for (long seed = o.first; seed <= o.last; seed += o.stride) {
-      const RunOutput x = runOne(o, v, mpc, static_cast<unsigned>(seed), false);
+      const RunOutput x = runOne(o, v, mpc, loc, static_cast<unsigned>(seed), false);
       out << jsonLine(o, x) << "\n";
       out.flush();
       const std::string reason = failureReason(x.r);

@@ -131,6 +131,14 @@ class MpcController {
    *  thrust feedback in one struct: the overloads above are this with apply_time = t. */
   MpcResult step(const MpcInput& input);
 
+  /** A period without a usable DS state (the camera's estimate is stale, docs/camera.md#closed-loop):
+   *  no solve; the stabilising law's command at input.x_auv (levels and brakes the AUV,
+   *  cancelling the offset-free τ̂, which keeps tracking the AUV's odometry and thrust; input.x_ds
+   *  is ignored). The plan, the warm start and the DS predictor's history are dropped, so the
+   *  next step() starts cold from the DS state it is given. command_source kStabilising,
+   *  status kFailed (nothing was solved), used_fallback false. Never throws; finite command. */
+  MpcResult hold(const MpcInput& input);
+
   /** Forget warm start and DS history. */
   void reset();
 

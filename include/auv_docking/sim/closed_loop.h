@@ -17,6 +17,7 @@
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/types.h"
+#include "auv_docking/sim/camera_localization.h"
 #include "auv_docking/sim/simulator.h"
 
 namespace auv_docking {
@@ -39,6 +40,8 @@ struct ControlOutput {
   bool degraded = false;
   /** ... as the attitude recovery (a subset of degraded). */
   bool recovery = false;
+  /** A holdAt() period: no DS estimate, the controller holds station (not counted as degraded). */
+  bool hold = false;
 };
 
 /** A feedback law, called once per control period with the measured (noisy, delayed) states. */
@@ -63,6 +66,16 @@ class EpisodeController {
   virtual ControlOutput controlAt(double t_control, double t_measurement, const Vec12& x_auv_measured,
                                   const Vec12& x_ds_measured, const Vec8& thrust_since_last) {
     return controlWithFeedback(t_measurement, x_auv_measured, x_ds_measured, thrust_since_last);
+  }
+  /** What runEpisode calls instead of controlAt() while there is no usable DS state (the camera
+   *  localization's estimate is stale): hold station, do not fly to a guessed pose. The default
+   *  commands zero thrust; MpcEpisodeController commands the MPC's stabilising law. The output
+   *  should set `hold`. */
+  virtual ControlOutput holdAt(double /*t_control*/, double /*t_measurement*/,
+                               const Vec12& /*x_auv_measured*/, const Vec8& /*thrust_since_last*/) {
+    ControlOutput out;
+    out.hold = true;
+    return out;
   }
 };
 
@@ -101,6 +114,9 @@ struct EpisodeSettings {
   SimSettings sim;
   /** Keep the per-odometry-period trajectory in the result (for plots and tests). */
   bool record_trajectory = false;
+  /** Where the controller's DS state comes from (camera_localization.h): the DS's odometry
+   *  sample (truth, the default), or the camera, the tag detector and the DS state estimator. */
+  LocalizationSettings localization;
 };
 
 /** One odometry period of the trajectory (ground truth). */
@@ -121,6 +137,11 @@ struct EpisodeSample {
   bool budget_hit = false;
   int iterations = 0;
   bool recovery = false;
+  /** The last control output held station (ControlOutput::hold). */
+  bool hold = false;
+  /** With localization camera: the DS state the controller saw last (the estimate; the DS's
+   *  odometry sample with truth; unchanged while holding). */
+  Vec12 x_ds_measured = Vec12::Zero();
 };
 
 struct EpisodeResult {
@@ -164,6 +185,11 @@ struct EpisodeResult {
   int degraded_periods = 0;
   /** ... of them, as the attitude recovery (ControlOutput::recovery). */
   int recovery_periods = 0;
+  /** Periods in which the controller held station for want of a DS estimate (holdAt). */
+  int hold_periods = 0;
+  /** localization.mode of the episode, and with camera its figures (all zero with truth). */
+  LocalizationMode localization = LocalizationMode::kTruth;
+  LocalizationMetrics localization_metrics;
   /** Commands with an entry outside [thrust_min, thrust_max] (finite ones). */
   int thrust_bound_violations = 0;
   /** Commands with a non-finite entry (replaced by zero thrust before the plant). */

@@ -30,6 +30,18 @@ class MpcEpisodeController : public EpisodeController {
     return output(mpc_.step(in));
   }
 
+  /** No DS state (stale estimate): the MPC's stabilising law, no solve (MpcController::hold);
+   *  not counted in statusCounts(). */
+  ControlOutput holdAt(double t_control, double t, const Vec12& x_auv,
+                       const Vec8& thrust_since_last) override {
+    const MpcInput in = MpcInput::withFeedback(t, t_control, x_auv, Vec12::Zero(), thrust_since_last);
+    const MpcResult r = mpc_.hold(in);
+    ControlOutput out;
+    out.command = r.command;
+    out.hold = true;
+    return out;
+  }
+
   /** Solves per SolveStatus (indexed by the enum's value) since construction. */
   const int* statusCounts() const { return status_counts_; }
   MpcController& mpc() { return mpc_; }

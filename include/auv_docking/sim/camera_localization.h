@@ -1,0 +1,155 @@
+#pragma once
+// The DS state from the AUV camera in the in-process closed loop (docs/camera.md#closed-loop):
+// `localization: camera` of runEpisode (closed_loop.h). At the camera's rate the simulator's
+// camera renders the tags from the TRUE poses, the detector finds them and solves the DS pose
+// in the camera frame, and that pose becomes a world-frame observation through the camera pose
+// of the AUV's odometry sample at the exposure (noisy, as the controller sees it). The
+// observation is stamped at the exposure and delivered to the Kalman filter (DsStateEkf) after
+// camera.latency, which fuses it at its stamp. The controller's DS state is the filter's at the
+// measurement time the controller uses; when the filter is stale the controller holds station
+// instead (EpisodeController::holdAt).
+//
+// Figures per episode (LocalizationMetrics): frames, frames with a detection, the longest
+// dropout, the estimate's error against the truth, detection time per frame, stale periods.
+#include <deque>
+#include <limits>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/estimation/ds_state_ekf.h"
+#include "auv_docking/model/types.h"
+#include "auv_docking/vision/localization_config.h"
+
+namespace auv_docking {
+
+class CameraRenderer;
+class TagDetector;
+
+/** Where the controller's DS state comes from. */
+enum class LocalizationMode {
+  /** The DS's odometry sample (the simulator's truth plus the odometry noise and delay). */
+  kTruth,
+  /** The camera chain and the DS state estimator (this file). */
+  kCamera,
+};
+const char* toString(LocalizationMode mode);
+/** "truth" or "camera"; anything else is a ConfigError naming `key` and the value. */
+LocalizationMode localizationModeFromName(const std::string& name,
+                                          const std::string& key = "localization");
+
+struct LocalizationSettings {
+  LocalizationMode mode = LocalizationMode::kTruth;
+  /** config/camera.yaml (loadLocalizationConfig); used with kCamera only. */
+  LocalizationConfig config;
+  /** Seed of the rendered images' sensor noise (the same seed and poses give the same images). */
+  unsigned seed = 1;
+  /** Exposure intervals [from, to) [s] in which the camera sees nothing (the lens covered, the
+   *  water opaque): those frames are counted, without a detection, and not rendered. */
+  std::vector<std::pair<double, double>> blackouts;
+  /** σ of the AUV odometry's position [m] and Euler angles [rad] (per axis), which the camera's
+   *  pose in the world inherits: each observation's covariance gains σ_p² + (σ_Θ r)² per
+   *  position axis (r the range to the DS) and σ_Θ² per Euler angle. runEpisode sets them from
+   *  EpisodeSettings::noise. */
+  double odometry_position_sigma = 0.0;
+  double odometry_attitude_sigma = 0.0;
+};
+
+/** Throws ConfigError naming the first bad field (localization.*) and its value. */
+void validate(const LocalizationSettings& settings);
+
+struct LocalizationMetrics {
+  /** Frames exposed, and of them those with a pose of the DS (at least one layout tag found). */
+  int frames = 0;
+  int frames_detected = 0;
+  /** Poses the filter accepted / rejected (gate, too old); re-initialisations after a rejection
+   *  while stale (re-acquisition). */
+  int observations_accepted = 0;
+  int observations_rejected = 0;
+  int reinitialisations = 0;
+  /** The longest time between consecutive frames with a detection (from the episode's start
+   *  to the first, and from the last to the episode's end, included) [s]. */
+  double longest_dropout = 0.0;
+  /** Estimate (what the controller received) against the truth at its stamp, over the control
+   *  periods before the first docking that had an estimate: RMS position [m] and attitude
+   *  (rotation angle) [rad] error; and of the last such period (at docking; NaN if not docked). */
+  double position_error_rms = std::numeric_limits<double>::quiet_NaN();
+  double attitude_error_rms = std::numeric_limits<double>::quiet_NaN();
+  double position_error_at_docking = std::numeric_limits<double>::quiet_NaN();
+  double attitude_error_at_docking = std::numeric_limits<double>::quiet_NaN();
+  /** Control periods with an estimate whose error entered the RMS. */
+  int error_samples = 0;
+  /** Detection time of each rendered frame [ms] (render time excluded). */
+  std::vector<double> detection_ms;
+  /** The first measurement stamp at which the controller had an estimate (NaN: never): until
+   *  then it held station, acquiring. */
+  double acquisition_time = std::numeric_limits<double>::quiet_NaN();
+  /** Stale periods: after the acquisition, runs of consecutive control periods in which the
+   *  estimate was stale and the controller held station; the longest run [s]. */
+  int stale_periods = 0;
+  double longest_stale = 0.0;
+  /** Control periods held for want of an estimate, acquisition included. */
+  int hold_control_periods = 0;
+  /** Detection rate frames_detected / frames (NaN without frames). */
+  double detectionRate() const;
+};
+
+class CameraLocalization {
+ public:
+  /** `auv` gives the camera's pose in the body and its FOV (vehicle.camera); `control_period`
+   *  the length of a stale period's control period [s]. Throws ConfigError for bad settings. */
+  CameraLocalization(const LocalizationSettings& settings, const VehicleConfig& auv,
+                     double control_period);
+  ~CameraLocalization();
+  CameraLocalization(const CameraLocalization&) = delete;
+  CameraLocalization& operator=(const CameraLocalization&) = delete;
+
+  /** One odometry instant t: expose a frame if one is due (rendered from the true states,
+   *  turned into a world observation through `x_auv_odometry`, the AUV's odometry sample
+   *  stamped t), then fuse every observation delivered by t. */
+  void sample(double t, const Vec12& x_auv_true, const Vec12& x_ds_true,
+              const Vec12& x_auv_odometry);
+
+  /** The DS state for a controller whose measurements are stamped `t_measurement`: false when
+   *  the estimate is stale there (hold station), else true with *x_ds the filter's state at
+   *  t_measurement. `x_ds_true` (the truth at that stamp) and `before_docking` feed the error
+   *  figures. Call once per control period. */
+  bool estimate(double t_measurement, const Vec12& x_ds_true, bool before_docking, Vec12* x_ds);
+
+  /** The figures so far; `end_time` closes the running dropout [s]; without `docked` the
+   *  errors at docking are NaN. */
+  LocalizationMetrics metrics(double end_time, bool docked) const;
+  const DsStateEkf& filter() const { return ekf_; }
+
+ private:
+  struct Pending {
+    double deliver_at;
+    DsPoseObservation primary, alternative;
+    bool has_alternative;
+  };
+  void expose(double t, const Vec12& x_auv_true, const Vec12& x_ds_true,
+              const Vec12& x_auv_odometry);
+  void deliver(const Pending& p);
+  bool blackedOut(double t) const;
+  /** NIS of z against the filter's prediction at its stamp. */
+  double nis(const DsPoseObservation& z) const;
+
+  LocalizationSettings settings_;
+  VehicleConfig auv_;
+  double control_period_;
+  std::unique_ptr<CameraRenderer> renderer_;
+  std::unique_ptr<TagDetector> detector_;
+  DsStateEkf ekf_;
+  std::deque<Pending> pending_;
+  long next_frame_ = 0;
+  double last_detection_t_ = 0.0;
+  bool acquired_ = false;
+  bool stale_run_ = false;
+  int stale_run_periods_ = 0;
+  double error_sq_pos_ = 0.0, error_sq_att_ = 0.0;
+  LocalizationMetrics m_;
+};
+
+}  // namespace auv_docking

@@ -1,0 +1,225 @@
+#include "auv_docking/sim/camera_localization.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "auv_docking/common/config_error.h"
+#include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/model/kinematics.h"
+#include "auv_docking/sim/camera_renderer.h"
+#include "auv_docking/sim/vehicle_frames.h"
+#include "auv_docking/vision/tag_detector.h"
+
+namespace auv_docking {
+
+namespace {
+
+constexpr double kEps = 1e-9;
+
+/** The EKF of the settings, its own errors (std::invalid_argument) as ConfigErrors. */
+DsEkfSettings checkedEstimator(const LocalizationSettings& s) {
+  validate(s);
+  return s.config.estimator;
+}
+
+}  // namespace
+
+const char* toString(LocalizationMode mode) {
+  return mode == LocalizationMode::kCamera ? "camera" : "truth";
+}
+
+LocalizationMode localizationModeFromName(const std::string& name, const std::string& key) {
+  if (name == "truth") return LocalizationMode::kTruth;
+  if (name == "camera") return LocalizationMode::kCamera;
+  throw ConfigError(key + ": must be truth or camera, got '" + name + "'");
+}
+
+void validate(const LocalizationSettings& s) {
+  const CameraSettings& c = s.config.camera;
+  if (!(std::isfinite(c.rate) && c.rate > 0.0)) {
+    throw ConfigError("localization.camera.rate: must be a finite number > 0, got " +
+                      formatNumber(c.rate));
+  }
+  if (!(std::isfinite(s.odometry_position_sigma) && s.odometry_position_sigma >= 0.0 &&
+        std::isfinite(s.odometry_attitude_sigma) && s.odometry_attitude_sigma >= 0.0)) {
+    throw ConfigError("localization.odometry_position_sigma/odometry_attitude_sigma: must be finite "
+                      "numbers >= 0, got " + formatNumber(s.odometry_position_sigma) + " / " +
+                      formatNumber(s.odometry_attitude_sigma));
+  }
+  if (!(std::isfinite(c.latency) && c.latency >= 0.0)) {
+    throw ConfigError("localization.camera.latency: must be a finite number >= 0, got " +
+                      formatNumber(c.latency));
+  }
+  if (c.width < 1 || c.height < 1) {
+    throw ConfigError("localization.camera.width/height: must be >= 1, got " +
+                      std::to_string(c.width) + " x " + std::to_string(c.height));
+  }
+  for (const auto& b : s.blackouts) {
+    if (!(std::isfinite(b.first) && std::isfinite(b.second) && b.first <= b.second)) {
+      throw ConfigError("localization.blackouts: each must be a finite [from, to) with from <= to, "
+                        "got [" + formatNumber(b.first) + ", " + formatNumber(b.second) + ")");
+    }
+  }
+  try {
+    validate(s.config.estimator);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(std::string("localization.estimator.") + e.what());
+  }
+}
+
+double LocalizationMetrics::detectionRate() const {
+  return frames > 0 ? static_cast<double>(frames_detected) / frames
+                    : std::numeric_limits<double>::quiet_NaN();
+}
+
+CameraLocalization::CameraLocalization(const LocalizationSettings& settings,
+                                       const VehicleConfig& auv, double control_period)
+    : settings_(settings),
+      auv_(auv),
+      control_period_(control_period),
+      ekf_(checkedEstimator(settings)) {
+  const PinholeCamera camera =
+      pinholeFromFov(auv.camera, settings.config.camera.width, settings.config.camera.height);
+  try {
+    renderer_ = std::make_unique<CameraRenderer>(camera, settings.config.camera.rendering,
+                                                 settings.config.tags, settings.seed);
+    detector_ = std::make_unique<TagDetector>(settings.config.detector, settings.config.tags.family);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(std::string("localization: ") + e.what());
+  }
+}
+
+CameraLocalization::~CameraLocalization() = default;
+
+bool CameraLocalization::blackedOut(double t) const {
+  for (const auto& b : settings_.blackouts) {
+    if (t >= b.first - kEps && t < b.second - kEps) return true;
+  }
+  return false;
+}
+
+void CameraLocalization::sample(double t, const Vec12& x_auv_true, const Vec12& x_ds_true,
+                                const Vec12& x_auv_odometry) {
+  // Frames at k / rate, exposed at the first odometry instant at or after it.
+  const double period = 1.0 / settings_.config.camera.rate;
+  if (t >= static_cast<double>(next_frame_) * period - kEps) {
+    expose(t, x_auv_true, x_ds_true, x_auv_odometry);
+    next_frame_ = static_cast<long>(std::floor(t / period + kEps)) + 1;
+  }
+  while (!pending_.empty() && pending_.front().deliver_at <= t + kEps) {
+    deliver(pending_.front());
+    pending_.pop_front();
+  }
+}
+
+void CameraLocalization::expose(double t, const Vec12& x_auv_true, const Vec12& x_ds_true,
+                                const Vec12& x_auv_odometry) {
+  ++m_.frames;
+  if (blackedOut(t)) return;
+  const Pose cam_true = auvFrames(x_auv_true, auv_.docking, auv_.camera).camera;
+  const RenderedImage image = renderer_->render(cam_true, poseOf(x_ds_true));
+  const TagDetections found = detector_->detect(image.image);
+  m_.detection_ms.push_back(1e3 * found.detection_time);
+  const DsPoseMeasurement pose = estimateDsPose(found.tags, settings_.config.tags,
+                                                renderer_->camera(),
+                                                settings_.config.detector.corner_sigma);
+  if (!pose.valid) return;
+  ++m_.frames_detected;
+  const double gap = t - (m_.frames_detected > 1 ? last_detection_t_ : 0.0);
+  m_.longest_dropout = std::max(m_.longest_dropout, gap);
+  last_detection_t_ = t;
+  // The camera's pose as the controller knows it: from the AUV's odometry at the exposure.
+  const Pose cam_odometry = auvFrames(x_auv_odometry, auv_.docking, auv_.camera).camera;
+  Pending p;
+  p.deliver_at = t + settings_.config.camera.latency;
+  p.primary = dsObservationInWorld(pose, cam_odometry, t);
+  p.has_alternative = pose.has_alternative;
+  if (p.has_alternative) p.alternative = dsObservationInWorld(pose, cam_odometry, t, true);
+  // The camera's pose is the odometry's, not exact: its error enters every observation.
+  const double sp = settings_.odometry_position_sigma, sa = settings_.odometry_attitude_sigma;
+  const double var_p = sp * sp + sa * sa * pose.range * pose.range;
+  for (DsPoseObservation* z : {&p.primary, &p.alternative}) {
+    z->covariance.topLeftCorner<3, 3>() += var_p * Mat3::Identity();
+    z->covariance.bottomRightCorner<3, 3>() += sa * sa * Mat3::Identity();
+  }
+  pending_.push_back(p);
+}
+
+double CameraLocalization::nis(const DsPoseObservation& z) const {
+  const Vec12 s = ekf_.filterState(z.stamp);
+  Vec6 y;
+  y.head<3>() = z.pose.p - s.head<3>();
+  for (int i = 0; i < 3; ++i) y(3 + i) = wrapAngle(z.pose.rpy(i) - s(3 + i));
+  const Mat6 S = ekf_.covariance(z.stamp).topLeftCorner<6, 6>() + z.covariance;
+  const double d = y.dot(S.ldlt().solve(y));
+  return std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
+}
+
+void CameraLocalization::deliver(const Pending& p) {
+  // The planar ambiguity (docs/camera.md#detector): of the two poses, the one nearer the
+  // filter's prediction; before the first, the better fitting one (primary).
+  const DsPoseObservation* z = &p.primary;
+  if (p.has_alternative && ekf_.initialised() && nis(p.alternative) < nis(p.primary)) {
+    z = &p.alternative;
+  }
+  const bool was_stale = ekf_.stale(z->stamp);
+  ObservationResult r = ekf_.addObservation(*z);
+  if (r.status == ObservationStatus::kRejectedOutlier && was_stale) {
+    // Re-acquisition: a stale estimate that rejects what the camera sees again is dropped and
+    // the filter starts over from this pose.
+    ekf_.reset();
+    r = ekf_.addObservation(*z);
+    ++m_.reinitialisations;
+  }
+  if (r.status == ObservationStatus::kAccepted || r.status == ObservationStatus::kInitialised) {
+    ++m_.observations_accepted;
+  } else {
+    ++m_.observations_rejected;
+  }
+}
+
+bool CameraLocalization::estimate(double t_measurement, const Vec12& x_ds_true,
+                                  bool before_docking, Vec12* x_ds) {
+  if (ekf_.stale(t_measurement)) {
+    ++m_.hold_control_periods;
+    if (!acquired_) return false;  // still acquiring: not a stale period
+    if (!stale_run_) ++m_.stale_periods;
+    stale_run_ = true;
+    ++stale_run_periods_;
+    m_.longest_stale = std::max(m_.longest_stale, stale_run_periods_ * control_period_);
+    return false;
+  }
+  if (!acquired_) m_.acquisition_time = t_measurement;
+  acquired_ = true;
+  stale_run_ = false;
+  stale_run_periods_ = 0;
+  *x_ds = ekf_.dsState(t_measurement);
+  if (before_docking) {
+    const double e_pos = (x_ds->segment<3>(idx::kPos) - x_ds_true.segment<3>(idx::kPos)).norm();
+    const double e_att = rotationAngleBetween(poseOf(*x_ds).R(), poseOf(x_ds_true).R());
+    error_sq_pos_ += e_pos * e_pos;
+    error_sq_att_ += e_att * e_att;
+    ++m_.error_samples;
+    m_.position_error_at_docking = e_pos;
+    m_.attitude_error_at_docking = e_att;
+  }
+  return true;
+}
+
+LocalizationMetrics CameraLocalization::metrics(double end_time, bool docked) const {
+  LocalizationMetrics m = m_;
+  if (!docked) {
+    m.position_error_at_docking = m.attitude_error_at_docking = std::numeric_limits<double>::quiet_NaN();
+  }
+  const double since = end_time - (m.frames_detected > 0 ? last_detection_t_ : 0.0);
+  m.longest_dropout = std::max(m.longest_dropout, since);
+  if (m.error_samples > 0) {
+    m.position_error_rms = std::sqrt(error_sq_pos_ / m.error_samples);
+    m.attitude_error_rms = std::sqrt(error_sq_att_ / m.error_samples);
+  }
+  return m;
+}
+
+}  // namespace auv_docking

@@ -1,0 +1,217 @@
+// The camera in the loop (docs/camera.md#closed-loop): MpcController with config/mpc.yaml on the
+// ODE plant of the static scenario (config/scenarios/static.yaml, physical docking), its DS state
+// from the rendered image, the tag detector and the DS state estimator of config/camera.yaml
+// (localization camera). It latches with a small estimate error; with the camera blacked out for
+// a stretch the controller holds station while the estimate is stale and re-acquires after; and
+// localization truth ignores every camera setting.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "auv_docking/common/config_error.h"
+#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/docking.h"
+#include "auv_docking/mpc/scenario.h"
+#include "auv_docking/sim/camera_localization.h"
+#include "auv_docking/sim/closed_loop.h"
+#include "auv_docking/sim/closed_loop_mpc.h"
+
+namespace auv_docking {
+namespace {
+
+const std::string kRoot = AUV_DOCKING_SOURCE_DIR;
+
+struct LoopRun {
+  VehicleConfig vehicle;
+  EpisodeResult result;
+};
+
+/** The static scenario with config/mpc.yaml and the scenario's overrides, no wall-clock budget
+ *  (max_iter bounds a solve: the run does not depend on the machine's speed). */
+LoopRun runStatic(const LocalizationSettings& loc) {
+  LoopRun run;
+  run.vehicle = loadVehicleConfig(kRoot + "/config/bluerov2_heavy.yaml");
+  const std::string scenario_file = kRoot + "/config/scenarios/static.yaml";
+  const ScenarioConfig sc = loadScenario(scenario_file);
+  MpcSettings mpc = loadRunMpcSettings(kRoot + "/config/mpc.yaml", scenario_file);
+  mpc.time_budget_ms = 0.0;
+  EpisodeSettings es;
+  es.control_period = mpc.dt;
+  es.odometry_period = 0.01;
+  es.timeout = sc.run.timeout;
+  es.settle_window = sc.run.settle_time;
+  es.sim.plant_mismatch = sc.plant;
+  es.sim.physical_docking = sc.physical_docking;
+  es.record_trajectory = true;
+  es.localization = loc;
+  MpcEpisodeController controller(mpc, run.vehicle, run.vehicle);
+  run.result = runEpisode(es, run.vehicle, run.vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, controller);
+  return run;
+}
+
+void print(const char* what, const EpisodeResult& r) {
+  const LocalizationMetrics& c = r.localization_metrics;
+  std::printf("%s: latched %d at %.2f s; %d/%d frames with a pose, longest dropout %.2f s, "
+              "acquired at %.2f s, %d stale periods (longest %.2f s, %d held periods); estimate "
+              "error RMS %.1f mm / %.2f deg, at docking %.1f mm / %.2f deg\n",
+              what, r.contact.latched, r.contact.latch_time, c.frames_detected, c.frames,
+              c.longest_dropout, c.acquisition_time, c.stale_periods, c.longest_stale,
+              r.hold_periods, 1e3 * c.position_error_rms, c.attitude_error_rms * 180 / M_PI,
+              1e3 * c.position_error_at_docking, c.attitude_error_at_docking * 180 / M_PI);
+}
+
+LocalizationSettings cameraSettings() {
+  LocalizationSettings loc;
+  loc.mode = LocalizationMode::kCamera;
+  loc.config = loadLocalizationConfig(kRoot + "/config/camera.yaml");
+  loc.seed = 7;
+  return loc;
+}
+
+TEST(CameraLoopMpc, StaticScenarioLatchesOnTheCameraEstimate) {
+  const LoopRun run = runStatic(cameraSettings());
+  const EpisodeResult& r = run.result;
+  const LocalizationMetrics& c = r.localization_metrics;
+  print("camera", r);
+  ASSERT_EQ(r.localization, LocalizationMode::kCamera);
+  EXPECT_TRUE(r.contact.latched) << r.end_reason;
+  EXPECT_TRUE(r.metrics.docked);
+  EXPECT_EQ(r.nan_commands, 0);
+  EXPECT_EQ(r.thrust_bound_violations, 0);
+  // One frame per 0.1 s of the episode, the first at t = 0.
+  EXPECT_NEAR(c.frames, std::floor(r.end_time * 10.0 + 1e-9) + 1, 1);
+  // The start (3.5 m out) and the whole approach are in range of the large tag and the two small
+  // ones take over near the DS: nearly every frame has a pose.
+  EXPECT_GE(c.detectionRate(), 0.9) << c.frames_detected << " of " << c.frames;
+  EXPECT_LE(c.longest_dropout, 0.5);
+  // It holds until the first pose has arrived (the latency) and the filter's σ is below
+  // stale_position_sigma; at most one short stale period follows while the velocity settles.
+  EXPECT_LT(c.acquisition_time, 0.5);
+  EXPECT_LE(c.stale_periods, 1);
+  EXPECT_LE(c.longest_stale, 0.5);
+  EXPECT_EQ(r.hold_periods, c.hold_control_periods);
+  EXPECT_LT(r.hold_periods, 50);
+  EXPECT_GT(c.error_samples, 100);
+  // At docking the small tags fill the image: the target is 2 cm, with a 5 mm tolerance for the
+  // seed's image noise.
+  EXPECT_LE(c.position_error_at_docking, 0.025);
+  EXPECT_LE(c.attitude_error_at_docking, 3.0 * M_PI / 180.0);
+  EXPECT_LE(c.position_error_rms, 0.10);
+  ASSERT_FALSE(c.detection_ms.empty());
+  for (double ms : c.detection_ms) EXPECT_TRUE(std::isfinite(ms) && ms >= 0.0);
+
+  // Replayable: the same seed gives the same run.
+  const LoopRun again = runStatic(cameraSettings());
+  EXPECT_EQ(again.result.periods, r.periods);
+  EXPECT_EQ(again.result.localization_metrics.frames_detected, c.frames_detected);
+  EXPECT_DOUBLE_EQ(again.result.localization_metrics.position_error_rms, c.position_error_rms);
+}
+
+TEST(CameraLoopMpc, HoldsStationWhileBlindAndReacquires) {
+  LocalizationSettings loc = cameraSettings();
+  const double from = 2.0, to = 5.0;
+  loc.blackouts = {{from, to}};
+  const LoopRun run = runStatic(loc);
+  const EpisodeResult& r = run.result;
+  const LocalizationMetrics& c = r.localization_metrics;
+  print("camera, blind 2-5 s", r);
+  // Stale once the last pose is older than stale_age (plus the latency and the odometry delay),
+  // fresh again once the first pose after the blackout has arrived.
+  EXPECT_GE(c.stale_periods, 1);
+  EXPECT_GT(r.hold_periods, 50);
+  EXPECT_EQ(r.hold_periods, c.hold_control_periods);
+  EXPECT_GE(c.longest_dropout, to - from);
+  EXPECT_GE(c.longest_stale, to - from - loc.config.estimator.stale_age);
+  const double stale_age = loc.config.estimator.stale_age;
+  // The hold of the blackout: the one that starts after the blackout did (the acquisition at
+  // the start is not part of it).
+  double hold_start = -1.0, hold_end = -1.0;
+  Vec3 p_start = Vec3::Zero(), p_end = Vec3::Zero();
+  double speed_end = 0.0;
+  bool previous_hold = false;
+  for (const EpisodeSample& s : r.trajectory) {
+    const bool starts = s.hold && !previous_hold;
+    previous_hold = s.hold;
+    if (s.t < from) continue;
+    if (starts && hold_start >= 0.0 && s.t > to + 0.5) break;  // a later, unrelated hold
+    if (starts && hold_start < 0.0) {
+      hold_start = s.t;
+      p_start = s.x_auv.segment<3>(idx::kPos);
+    }
+    if (s.hold) {
+      hold_end = s.t;
+      p_end = s.x_auv.segment<3>(idx::kPos);
+      speed_end = s.x_auv.segment<3>(idx::kLin).norm();
+    }
+  }
+  ASSERT_GE(hold_start, 0.0);
+  EXPECT_GT(hold_start, from + stale_age - 0.1);
+  EXPECT_LT(hold_start, from + stale_age + 0.3);
+  EXPECT_GT(hold_end, to);
+  EXPECT_LT(hold_end, to + 0.5);
+  // Holding: the stabilising law brakes the AUV; it does not fly on toward the docked pose.
+  EXPECT_LT((p_end - p_start).norm(), 0.5) << p_start.transpose() << " -> " << p_end.transpose();
+  EXPECT_LT(speed_end, 0.1);
+  EXPECT_FALSE(r.metrics.docked && r.metrics.docking_time < hold_end);
+  // Re-acquired: the approach goes on and latches.
+  EXPECT_TRUE(r.contact.latched) << r.end_reason;
+  EXPECT_TRUE(r.metrics.docked);
+  EXPECT_EQ(r.nan_commands, 0);
+  EXPECT_EQ(r.thrust_bound_violations, 0);
+}
+
+TEST(CameraLoopMpc, TruthIgnoresTheCameraSettings) {
+  LocalizationSettings loc = cameraSettings();
+  loc.mode = LocalizationMode::kTruth;
+  loc.blackouts = {{0.0, 100.0}};
+  const LoopRun with = runStatic(loc);
+  const LoopRun plain = runStatic(LocalizationSettings{});
+  const EpisodeResult& a = with.result;
+  const EpisodeResult& b = plain.result;
+  EXPECT_EQ(a.localization, LocalizationMode::kTruth);
+  EXPECT_EQ(a.localization_metrics.frames, 0);
+  EXPECT_EQ(a.hold_periods, 0);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  for (std::size_t i = 0; i < a.trajectory.size(); ++i) {
+    ASSERT_EQ(a.trajectory[i].x_auv, b.trajectory[i].x_auv) << "t " << a.trajectory[i].t;
+    ASSERT_EQ(a.trajectory[i].command, b.trajectory[i].command) << "t " << a.trajectory[i].t;
+  }
+  EXPECT_EQ(a.metrics.docking_time, b.metrics.docking_time);
+}
+
+TEST(CameraLoopMpc, BadSettingsNameTheKey) {
+  EXPECT_THROW(localizationModeFromName("cam"), ConfigError);
+  try {
+    localizationModeFromName("cam", "montecarlo --localization");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("montecarlo --localization"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("cam"), std::string::npos);
+  }
+  LocalizationSettings loc = cameraSettings();
+  loc.config.camera.rate = -1.0;
+  try {
+    validate(loc);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("camera.rate"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("-1"), std::string::npos) << e.what();
+  }
+  loc = cameraSettings();
+  loc.blackouts = {{3.0, 1.0}};
+  EXPECT_THROW(validate(loc), ConfigError);
+  loc = cameraSettings();
+  loc.config.estimator.stale_age = std::nan("");
+  try {
+    validate(loc);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("stale_age"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace auv_docking
