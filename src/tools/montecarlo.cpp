@@ -16,7 +16,8 @@
 // its centre is inside the DS camera pyramid and the DS centre inside its own, both with a 5 cm
 // margin. Odometry (both vehicles): σ 1 cm position, 0.5° per Euler angle, 1 cm/s linear
 // velocity, 0.5°/s angular rate, 50 ms delay, sampled at 100 Hz. MPC: config/mpc.yaml with
-// ph = 25, ch = 15, dt = 0.02, both FOV constraints, soft, prediction on (disturbance-aware).
+// ph = 25, ch = 15, dt = 0.02, the FOV constraints of the configuration (both on in
+// config/mpc.yaml), soft, prediction on (disturbance-aware).
 // Profiles: static (none), vertical and lateral (config/scenarios), current (the static scenario
 // with a 0.2 m/s mean current in a random horizontal direction plus a Gauss–Markov part, σ 5 cm/s,
 // τ 20 s, on both vehicles). Plant mismatch (--mismatch F, 0 < F < 1; off by default): the
@@ -192,8 +193,8 @@ MpcSettings campaignMpc(const Options& o) {
   m.horizon = 25;
   m.control_horizon = 15;
   m.dt = 0.02;
-  m.ds_fov = true;
-  m.auv_fov = true;
+  // The FOV constraints are the configuration's (constraints.ds_fov / auv_fov; both on in
+  // config/mpc.yaml): a --config copy can turn them off.
   m.soft = true;
   m.predict = true;
   m.predictor.type = PredictorType::kDisturbanceAware;
@@ -239,12 +240,16 @@ struct RunOutput {
   PlantMismatch plant;
   EpisodeResult r;
   double wall_s;
+  /** The MPC's FOV constraints (the configuration's). */
+  bool ds_fov = true, auv_fov = true;
 };
 
 RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mpc,
                  const LocalizationSettings& loc, unsigned seed, bool record) {
   RunOutput out;
   out.seed = seed;
+  out.ds_fov = mpc.ds_fov;
+  out.auv_fov = mpc.auv_fov;
   out.profile = profileFor(o, o.profile, seed);
   out.start = sampleStart(o, o.profile, seed, out.profile.x_ds0, v);
   EpisodeSettings es;
@@ -341,6 +346,8 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   }
   // Ground truth before the first docking (model/docking_metrics.h).
   addGroundTruthJson(j, m);
+  j["mpc_ds_fov"] = x.ds_fov;
+  j["mpc_auv_fov"] = x.auv_fov;
   j["localization"] = o.localization;
   j["hold_periods"] = r.hold_periods;
   j["camera"] = r.localization == LocalizationMode::kCamera ? cameraJson(r.localization_metrics)
