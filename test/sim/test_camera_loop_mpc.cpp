@@ -95,9 +95,8 @@ TEST(CameraLoopMpc, StaticScenarioLatchesOnTheCameraEstimate) {
   EXPECT_EQ(r.hold_periods, c.hold_control_periods);
   EXPECT_LT(r.hold_periods, 50);
   EXPECT_GT(c.error_samples, 100);
-  // At docking the small tags fill the image: the target is 2 cm, with a 5 mm tolerance for the
-  // seed's image noise.
-  EXPECT_LE(c.position_error_at_docking, 0.025);
+  // At docking the small tags fill the image and the range is short: the target, 2 cm.
+  EXPECT_LE(c.position_error_at_docking, 0.02);
   EXPECT_LE(c.attitude_error_at_docking, 3.0 * M_PI / 180.0);
   EXPECT_LE(c.position_error_rms, 0.10);
   ASSERT_FALSE(c.detection_ms.empty());
