@@ -134,36 +134,19 @@ void CameraLocalization::expose(double t, const Vec12& x_auv_true, const Vec12& 
   const Pose cam_odometry = auvFrames(x_auv_odometry, auv_.docking, auv_.camera).camera;
   Pending p;
   p.deliver_at = t + settings_.config.camera.latency;
-  p.primary = dsObservationInWorld(pose, cam_odometry, t);
-  p.has_alternative = pose.has_alternative;
-  if (p.has_alternative) p.alternative = dsObservationInWorld(pose, cam_odometry, t, true);
+  p.pose = dsObservationInWorld(pose, cam_odometry, t);
   // The camera's pose is the odometry's, not exact: its error enters every observation.
   const double sp = settings_.odometry_position_sigma, sa = settings_.odometry_attitude_sigma;
   const double var_p = sp * sp + sa * sa * pose.range * pose.range;
-  for (DsPoseObservation* z : {&p.primary, &p.alternative}) {
-    z->covariance.topLeftCorner<3, 3>() += var_p * Mat3::Identity();
-    z->covariance.bottomRightCorner<3, 3>() += sa * sa * Mat3::Identity();
-  }
+  p.pose.covariance.topLeftCorner<3, 3>() += var_p * Mat3::Identity();
+  p.pose.covariance.bottomRightCorner<3, 3>() += sa * sa * Mat3::Identity();
   pending_.push_back(p);
 }
 
-double CameraLocalization::nis(const DsPoseObservation& z) const {
-  const Vec12 s = ekf_.filterState(z.stamp);
-  Vec6 y;
-  y.head<3>() = z.pose.p - s.head<3>();
-  for (int i = 0; i < 3; ++i) y(3 + i) = wrapAngle(z.pose.rpy(i) - s(3 + i));
-  const Mat6 S = ekf_.covariance(z.stamp).topLeftCorner<6, 6>() + z.covariance;
-  const double d = y.dot(S.ldlt().solve(y));
-  return std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
-}
-
 void CameraLocalization::deliver(const Pending& p) {
-  // The planar ambiguity (docs/camera.md#detector): of the two poses, the one nearer the
-  // filter's prediction; before the first, the better fitting one (primary).
-  const DsPoseObservation* z = &p.primary;
-  if (p.has_alternative && ekf_.initialised() && nis(p.alternative) < nis(p.primary)) {
-    z = &p.alternative;
-  }
+  // The planar ambiguity (docs/camera.md#closed-loop): the better fitting pose, always. Choosing
+  // the one nearer the filter's prediction keeps a filter that started on the wrong branch there.
+  const DsPoseObservation* z = &p.pose;
   const bool was_stale = ekf_.stale(z->stamp);
   ObservationResult r = ekf_.addObservation(*z);
   if (r.status == ObservationStatus::kRejectedOutlier && was_stale) {

@@ -126,15 +126,12 @@ class CameraLocalization {
  private:
   struct Pending {
     double deliver_at;
-    DsPoseObservation primary, alternative;
-    bool has_alternative;
+    DsPoseObservation pose;
   };
   void expose(double t, const Vec12& x_auv_true, const Vec12& x_ds_true,
               const Vec12& x_auv_odometry);
   void deliver(const Pending& p);
   bool blackedOut(double t) const;
-  /** NIS of z against the filter's prediction at its stamp. */
-  double nis(const DsPoseObservation& z) const;
 
   LocalizationSettings settings_;
   VehicleConfig auv_;
