@@ -277,11 +277,7 @@ struct MpcController::Impl {
     res.command_source = CommandSource::kStabilising;
     res.cost = std::numeric_limits<double>::quiet_NaN();
     const double t = in.stamp;
-    if (wrench_estimator && in.x_auv.allFinite() && std::isfinite(t)) {
-      const bool feedback = in.has_thrust_feedback && in.thrust_since_last.allFinite();
-      wrench_estimator->observe(t, in.x_auv, feedback ? in.thrust_since_last : last_command);
-      setWrenchOffset(wrench_estimator->wrench());
-    }
+    if (in.x_auv.allFinite() && std::isfinite(t)) observeWrench(in);
     res.wrench_estimate = full->nlp->wrenchOffset();
     res.command = in.x_auv.allFinite() ? clamp(stabilising.thrust(in.x_auv, full->nlp->wrenchOffset()))
                                        : clamp(Vec8::Zero());
@@ -303,6 +299,16 @@ struct MpcController::Impl {
       commands.add(std::max(apply, t) + settings.delay_compensation.extra_latency, res.command);
     }
     return res;
+  }
+
+  /** Offset-free MPC: τ̂ from the AUV's odometry and the thrust in effect since the last sample
+   *  (the thrust feedback when given, else this controller's previous command), held over the
+   *  horizon. */
+  void observeWrench(const MpcInput& in) {
+    if (!wrench_estimator) return;
+    const bool feedback = in.has_thrust_feedback && in.thrust_since_last.allFinite();
+    wrench_estimator->observe(in.stamp, in.x_auv, feedback ? in.thrust_since_last : last_command);
+    setWrenchOffset(wrench_estimator->wrench());
   }
 
   void setWrenchOffset(const Vec6& tau_hat) {
@@ -491,14 +497,7 @@ MpcResult MpcController::Impl::step(const MpcInput& in) {
     return res;
   }
 
-  // Offset-free MPC: τ̂ from the AUV's odometry and the thrust in effect since the last sample
-  // (the thrust feedback when given, else this controller's previous command), held over the
-  // horizon.
-  if (wrench_estimator) {
-    const bool feedback = in.has_thrust_feedback && in.thrust_since_last.allFinite();
-    wrench_estimator->observe(t, in.x_auv, feedback ? in.thrust_since_last : last_command);
-    setWrenchOffset(wrench_estimator->wrench());
-  }
+  observeWrench(in);
   res.wrench_estimate = nlp->wrenchOffset();
 
   // Pipeline (docs/ocp.md#pipeline, Fig. 4.1) step 2-3: record the DS state, predict it over the

@@ -762,7 +762,9 @@ TEST(MpcStatus, AttitudeRecoveryTakesOverBeyondTheEnvelopeAndHandsBackWithinIt) 
     const std::vector<MpcResult> r = run(mpc, angles, x_ds);
     for (size_t k = 0; k < r.size(); ++k) {
       EXPECT_EQ(r[k].recovery(), expect[k]) << "step " << k << ": " << toString(r[k].command_source);
-      if (!expect[k]) EXPECT_EQ(r[k].command_source, CommandSource::kSolution) << "step " << k;
+      if (!expect[k]) {
+        EXPECT_EQ(r[k].command_source, CommandSource::kSolution) << "step " << k;
+      }
     }
     // Recovery levels the AUV: the commanded roll moment opposes the roll.
     const Vec6 tau = veh.params.tcm * r[1].command;

@@ -190,8 +190,12 @@ TEST(FlightEnvelopeMpc, UnderComputePressureTheVehicleStaysLevelAndPlansAgeOut) 
   int plan_steps = 0, law_steps = 0;
   for (const MpcResult& p : run.periods) {
     if (p.recovery()) {  // the attitude recovery overrides whatever the solver gave
-      if (!p.used_fallback) age = 0, plan = &p;
-      else if (age >= 0) ++age;
+      if (!p.used_fallback) {
+        age = 0;
+        plan = &p;
+      } else if (age >= 0) {
+        ++age;
+      }
       continue;
     }
     if (!p.used_fallback) {
