@@ -68,8 +68,8 @@ mpc:
     # results/evaluation.md).
     fov_margin_deg: 1.0
     # Approach corridor (docs/physical_docking.md#approach-corridor): the AUV connector, the
-    # probe's tip, inside a round region on the DS funnel's axis at every step, soft or hard with
-    # the FOV rows, so that the probe reaches the funnel's mouth inside its rim. Its radius is
+    # probe's tip, inside a round region on the DS funnel's axis at the steps step_spacing apart
+    # (below), always with L1 slacks, so that the probe reaches the funnel's mouth inside its rim. Its radius is
     # throat_radius at the throat, (mouth_radius - probe_radius - margin) at the mouth, and grows
     # with the square of the distance along the axis.
     approach_corridor:

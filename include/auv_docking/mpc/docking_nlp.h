@@ -1,8 +1,9 @@
 #pragma once
 // The docking OCP of docs/ocp.md as an Ipopt TNLP (co-visibility: docs/model.md#co-visibility):
-// multiple shooting with x_0 fixed, held inputs eliminated, DS-FOV and AUV-FOV rows (hard or soft
-// with L1 slacks), the approach corridor's two rows (always with L1 slacks;
-// docs/physical_docking.md#approach-corridor), exact Hessian. The TNLP only maps the OCP to
+// multiple shooting with x_0 fixed, held inputs eliminated or tied by copies (held_input_copies),
+// DS-FOV and AUV-FOV rows (hard or soft with L1 slacks), the approach corridor's two rows at the
+// steps step_spacing apart and the attitude envelope's two rows at every step (both always with
+// L1 slacks; docs/physical_docking.md#approach-corridor, docs/ocp.md#per-step-rows), exact Hessian. The TNLP only maps the OCP to
 // Ipopt's arrays; the model, FOV and corridor derivatives live in model/. Dimensions and sparsity depend only on the settings and are built
 // once in the constructor; the per-solve data (x0, references, DS pyramids, guess) is set between
 // solves, so one object is reused with IpoptApplication::ReOptimizeTNLP.
