@@ -11,15 +11,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDegToRad = M_PI / 180.0;
 
-/** A required number strictly greater than zero (and at most hi). */
-double positive(YamlMap& map, const std::string& key, double hi = kInf) {
-  const double v = map.getDouble(key);
-  if (!(v > 0.0) || v > hi)
-    map.fail(key, "must be > 0" + (std::isfinite(hi) ? " and <= " + formatNumber(hi) : "") +
-                      ", got " + formatNumber(v));
-  return v;
-}
-
 /** A required list of finite numbers, each strictly greater than zero. */
 Eigen::VectorXd positiveVector(YamlMap& map, const std::string& key, int size) {
   const Eigen::VectorXd v = map.getVector(key, size, -kInf, kInf);
@@ -76,22 +67,22 @@ DockingGeometry parseDocking(YamlMap map) {
   docking.auv_connector_in_auv = poseFrom(map, "auv_connector_in_auv");
   docking.ds_connector_in_ds = poseFrom(map, "ds_connector_in_ds");
   docking.auv_connector_in_ds_connector = poseFrom(map, "auv_connector_in_ds_connector");
-  docking.dock_tolerance = positive(map, "dock_tolerance", 1.0);
+  docking.dock_tolerance = map.getPositive("dock_tolerance", 1.0);
   map.finish();
   return docking;
 }
 
 ReceptacleGeometry parseReceptacle(YamlMap map) {
   ReceptacleGeometry r;
-  r.mouth_radius = positive(map, "mouth_radius", 1.0);
-  r.throat_radius = positive(map, "throat_radius", 1.0);
+  r.mouth_radius = map.getPositive("mouth_radius", 1.0);
+  r.throat_radius = map.getPositive("throat_radius", 1.0);
   if (!(r.throat_radius < r.mouth_radius))
     map.fail("throat_radius", "must be smaller than mouth_radius (" + formatNumber(r.mouth_radius) +
                                   "), got " + formatNumber(r.throat_radius));
-  r.length = positive(map, "length", 2.0);
-  r.wall_thickness = positive(map, "wall_thickness", 0.2);
+  r.length = map.getPositive("length", 2.0);
+  r.wall_thickness = map.getPositive("wall_thickness", 0.2);
   r.segments = map.getInt("segments", 6, 64);
-  r.seat_width = positive(map, "seat_width", 1.0);
+  r.seat_width = map.getPositive("seat_width", 1.0);
   if (!(r.seat_width > 2.0 * r.throat_radius))
     map.fail("seat_width", "must exceed the throat diameter (" + formatNumber(2.0 * r.throat_radius) +
                                ") so that the seat closes the throat, got " + formatNumber(r.seat_width));
@@ -104,7 +95,7 @@ ContactSettings parseContact(YamlMap map) {
   c.friction = map.getDouble("friction", 0.0, 10.0);
   c.restitution = map.getDouble("restitution", 0.0, 1.0);
   c.restitution_min_speed = map.getDouble("restitution_min_speed", 0.0, 10.0);
-  c.stiffness = positive(map, "stiffness", 1e9);
+  c.stiffness = map.getPositive("stiffness", 1e9);
   c.damping = map.getDouble("damping", 0.0, 1e9);
   map.finish();
   return c;
@@ -112,8 +103,8 @@ ContactSettings parseContact(YamlMap map) {
 
 LatchSettings parseLatch(YamlMap map) {
   LatchSettings l;
-  l.radius = positive(map, "radius", 1.0);
-  l.speed = positive(map, "speed", 10.0);
+  l.radius = map.getPositive("radius", 1.0);
+  l.speed = map.getPositive("speed", 10.0);
   const double deg = map.getDouble("angle_deg");
   if (!(deg > 0.0 && deg <= 180.0))
     map.fail("angle_deg", "must be in (0, 180] degrees, got " + formatNumber(deg));
@@ -129,7 +120,7 @@ CollisionConfig parseCollision(YamlMap map, const DockingGeometry& docking) {
   CollisionGeometry& g = c.geometry;
   g.hull_size = positiveVector(map, "hull_size", 3);
   g.hull_center = map.getVector("hull_center", 3, -10.0, 10.0);
-  g.probe_radius = positive(map, "probe_radius", 0.5);
+  g.probe_radius = map.getPositive("probe_radius", 0.5);
   g.receptacle = parseReceptacle(map.getMap("receptacle"));
   if (!(g.probe_radius < g.receptacle.throat_radius))
     map.fail("probe_radius", "must be smaller than receptacle.throat_radius (" +
@@ -168,7 +159,7 @@ VehicleConfig parseVehicleConfig(YamlMap map) {
   VehicleConfig config;
   VehicleParams& p = config.params;
   // Table 5.1 (docs/model.md).
-  p.mass = positive(map, "mass");
+  p.mass = map.getPositive("mass");
   p.inertia = positiveVector(map, "inertia", 3);
   p.added_mass = map.getVector("added_mass", 6, 0.0, kInf);
   p.linear_damping = dampingVector(map, "linear_damping");

@@ -215,6 +215,14 @@ double YamlMap::getDouble(const std::string& key, double lo, double hi) {
   return v;
 }
 
+double YamlMap::getPositive(const std::string& key, double hi) {
+  const double v = getDouble(key);
+  if (!(v > 0.0) || v > hi)
+    fail(key, "must be > 0" + (std::isfinite(hi) ? " and <= " + formatNumber(hi) : "") + ", got " +
+                  formatNumber(v));
+  return v;
+}
+
 int YamlMap::getInt(const std::string& key, int lo, int hi) {
   const YAML::Node n = lookup(key);
   long long v = 0;

@@ -13,14 +13,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double positive(YamlMap& map, const std::string& key, double hi = kInf) {
-  const double v = map.getDouble(key);
-  if (!(v > 0.0) || v > hi)
-    map.fail(key, "must be > 0" + (std::isfinite(hi) ? " and <= " + formatNumber(hi) : "") +
-                      ", got " + formatNumber(v));
-  return v;
-}
-
 UnderwaterRendering parseRendering(YamlMap map) {
   UnderwaterRendering r;
   r.background = map.getDouble("background", 0.0, 255.0);
@@ -32,7 +24,7 @@ UnderwaterRendering parseRendering(YamlMap map) {
   r.attenuation = map.getDouble("attenuation", 0.0, 100.0);
   r.blur_sigma = map.getDouble("blur_sigma", 0.0, 50.0);
   r.noise_sigma = map.getDouble("noise_sigma", 0.0, 255.0);
-  r.near_clip = positive(map, "near_clip", 10.0);
+  r.near_clip = map.getPositive("near_clip", 10.0);
   map.finish();
   return r;
 }
@@ -41,7 +33,7 @@ CameraSettings parseCamera(YamlMap map) {
   CameraSettings c;
   c.width = map.getInt("width", 1, 100000);
   c.height = map.getInt("height", 1, 100000);
-  c.rate = positive(map, "rate", 1000.0);
+  c.rate = map.getPositive("rate", 1000.0);
   c.latency = map.getDouble("latency", 0.0, 10.0);
   c.rendering = parseRendering(map.getMap("rendering"));
   map.finish();
@@ -51,7 +43,7 @@ CameraSettings parseCamera(YamlMap map) {
 TagSpec parseTag(YamlMap map, const TagFamily& family) {
   TagSpec tag;
   tag.id = map.getInt("id", 0, family.codes() - 1);
-  tag.size = positive(map, "size", 10.0);
+  tag.size = map.getPositive("size", 10.0);
   const Eigen::VectorXd pose = map.getVector("pose", 6, -kInf, kInf);
   for (int i = 3; i < 6; ++i) {
     if (std::abs(pose(i)) > 2.0 * M_PI + 1e-9)
@@ -88,21 +80,21 @@ DetectorSettings parseDetector(YamlMap map) {
   d.threads = map.getInt("threads", 1, 64);
   d.max_hamming = map.getInt("max_hamming", 0, 3);
   d.min_decision_margin = map.getDouble("min_decision_margin", 0.0, 1e6);
-  d.corner_sigma = positive(map, "corner_sigma", 100.0);
+  d.corner_sigma = map.getPositive("corner_sigma", 100.0);
   map.finish();
   return d;
 }
 
 DsEkfSettings parseEstimator(YamlMap map) {
   DsEkfSettings e;
-  e.accel_noise_linear = positive(map, "accel_noise_linear");
-  e.accel_noise_angular = positive(map, "accel_noise_angular");
-  e.gate_chi2 = positive(map, "gate_chi2");
+  e.accel_noise_linear = map.getPositive("accel_noise_linear");
+  e.accel_noise_angular = map.getPositive("accel_noise_angular");
+  e.gate_chi2 = map.getPositive("gate_chi2");
   e.buffer_window = map.getDouble("buffer_window", 0.0, 60.0);
-  e.stale_age = positive(map, "stale_age");
-  e.stale_position_sigma = positive(map, "stale_position_sigma");
-  e.initial_velocity_sigma = positive(map, "initial_velocity_sigma");
-  e.initial_angular_rate_sigma = positive(map, "initial_angular_rate_sigma");
+  e.stale_age = map.getPositive("stale_age");
+  e.stale_position_sigma = map.getPositive("stale_position_sigma");
+  e.initial_velocity_sigma = map.getPositive("initial_velocity_sigma");
+  e.initial_angular_rate_sigma = map.getPositive("initial_angular_rate_sigma");
   map.finish();
   return e;
 }

@@ -33,6 +33,9 @@ class YamlMap {
   double getDouble(const std::string& key);
   /** Required double with a closed range [lo, hi]. */
   double getDouble(const std::string& key, double lo, double hi);
+  /** Required number strictly greater than zero and at most hi (NaN fails). */
+  double getPositive(const std::string& key,
+                     double hi = std::numeric_limits<double>::infinity());
   int getInt(const std::string& key, int lo, int hi);
   bool getBool(const std::string& key);
   std::string getString(const std::string& key);
