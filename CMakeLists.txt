@@ -9,7 +9,8 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 find_package(catkin REQUIRED COMPONENTS
-  roscpp std_msgs geometry_msgs nav_msgs rosgraph_msgs tf2 tf2_ros message_generation)
+  roscpp std_msgs geometry_msgs nav_msgs sensor_msgs image_transport rosgraph_msgs tf2 tf2_ros
+  message_generation)
 find_package(Eigen3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)

@@ -30,6 +30,14 @@
   <arg name="command_timeout" default=""/>
   <!-- false: the run goes on when mpc_node dies (the command watchdog then zeroes the thrust). -->
   <arg name="mpc_required" default="true"/>
+  <!-- Where the MPC's DS state comes from (docs/camera.md#ros): truth = the simulator's DS odometry;
+       camera = the simulator renders the AUV camera's image of the DS's AprilTags, tag_detector
+       finds them and solves the DS pose, ds_estimator filters it with the AUV's odometry, and the
+       MPC flies on that estimate (holding station while it is stale). -->
+  <arg name="localization" default="truth"/>
+  <arg name="camera_config" default="$(find auv_docking)/config/camera.yaml"/>
+  <!-- Seed of the rendered images' sensor noise. -->
+  <arg name="camera_seed" default="1"/>
   <arg name="rviz" default="false"/>
   <arg name="mpc_config" default="$(find auv_docking)/config/mpc.yaml"/>
   <arg name="vehicle_config" default="$(find auv_docking)/config/bluerov2_heavy.yaml"/>
@@ -51,7 +59,20 @@
     <param name="timeout" value="$(arg timeout)"/>
     <param name="settle_time" value="$(arg settle_time)"/>
     <param name="command_timeout" value="$(arg command_timeout)"/>
+    <param name="camera" value="$(eval arg('localization') == 'camera')"/>
+    <param name="camera_config" value="$(arg camera_config)"/>
+    <param name="camera_seed" value="$(arg camera_seed)"/>
   </node>
+
+  <group if="$(eval arg('localization') == 'camera')">
+    <node pkg="auv_docking" type="tag_detector_node" name="tag_detector" output="$(arg output)" required="true">
+      <param name="camera_config" value="$(arg camera_config)"/>
+    </node>
+    <node pkg="auv_docking" type="ds_estimator_node" name="ds_estimator" output="$(arg output)" required="true">
+      <param name="camera_config" value="$(arg camera_config)"/>
+      <param name="vehicle_config" value="$(arg vehicle_config)"/>
+    </node>
+  </group>
 
   <node pkg="auv_docking" type="disturbance_node" name="disturbance" output="$(arg output)" required="true">
     <param name="scenario_file" value="$(arg scenario_file)"/>
@@ -66,9 +87,11 @@
     <param name="auv_fov" value="$(arg auv_fov)"/>
     <param name="soft" value="$(arg soft)"/>
     <param name="time_budget_ms" value="$(arg time_budget_ms)"/>
+    <param name="localization" value="$(arg localization)"/>
+    <remap if="$(eval arg('localization') == 'camera')" from="ds/odom" to="ds/odom_estimate"/>
   </node>
 
   <!-- RViz is optional: rviz/docking.rviz and the rviz binary may be absent; neither is required. -->
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" required="false"
-        args="-d $(find auv_docking)/rviz/docking.rviz"/>
+        args="-d $(find auv_docking)/rviz/$(eval 'camera' if arg('localization') == 'camera' else 'docking').rviz"/>
 </launch>

@@ -25,5 +25,6 @@ float64 time
 # The controller's mode (mpc/docking_status only; "" on the simulator's ground truth): "mpc" while
 # the commands come from the MPC's plans, "degraded" while its stabilising law commands (solves
 # keep failing under compute pressure, docs/ocp.md#compute-pressure, or the attitude recovery
-# flies the AUV back into its envelope, docs/ocp.md#attitude-recovery).
+# flies the AUV back into its envelope, docs/ocp.md#attitude-recovery), "hold" while the camera's
+# DS estimate is stale and the stabilising law holds station (docs/camera.md#ros).
 string controller_mode

@@ -15,6 +15,7 @@
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/node_params.h"
 #include "auv_docking/ros/run_recorder.h"
+#include "auv_docking/sim/camera_localization.h"
 
 namespace auv_docking {
 
@@ -28,6 +29,13 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   thrust_feedback_wait_ = doubleParam(pnh_, "thrust_feedback_wait", 0.002, 0.0, 0.1);
   pnh_.param<std::string>("world_frame", world_frame_, "world");
   pnh_.param<std::string>("auv_frame", auv_body_frame_, "auv/base_link");
+  {
+    std::string localization;
+    pnh_.param<std::string>("localization", localization, "truth");
+    camera_localization_ =
+        localizationModeFromName(localization, pnh_.resolveName("localization")) ==
+        LocalizationMode::kCamera;
+  }
   // The DS is the same vehicle with no thrusters (docs/model.md).
   // Ipopt's timing clock is opt-in (ipopt_clock.h): this node runs the configured one.
   setIpoptClock(ipoptClockFromName(settings_.ipopt_clock));
@@ -63,6 +71,10 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   auv_sub_ = nh_.subscribe("auv/odom", 1, &MpcNode::auvCallback, this, hints);
   ds_sub_ = nh_.subscribe("ds/odom", 1, &MpcNode::dsCallback, this, hints);
+  if (camera_localization_) {
+    localization_sub_ =
+        nh_.subscribe("ds/localization", 1, &MpcNode::localizationCallback, this, hints);
+  }
   if (thrust_feedback_ && settings_.offset_free.enabled) {
     // On a queue of its own, served in step() (waitForFeedback): the feedback of a period is
     // read right before its solve, whatever order the topics' messages arrive in.
@@ -98,6 +110,13 @@ void MpcNode::auvCallback(const nav_msgs::Odometry::ConstPtr& msg) {
 
 void MpcNode::dsCallback(const nav_msgs::Odometry::ConstPtr& msg) {
   if (store(*msg, ds_sub_, &ds_)) tryStep();
+}
+
+void MpcNode::localizationCallback(const LocalizationStatus::ConstPtr& msg) {
+  have_status_ = true;
+  status_stale_ = msg->stale;
+  status_stamp_ = msg->header.stamp;
+  tryStep();
 }
 
 void MpcNode::feedbackCallback(const ThrusterCommand::ConstPtr& msg) {
@@ -151,9 +170,20 @@ bool MpcNode::feedbackOver(const ros::Time& from, const ros::Time& to, Vec8* mea
 }
 
 void MpcNode::tryStep() {
-  if (!auv_.valid || !ds_.valid) return;
-  if (std::abs((auv_.stamp - ds_.stamp).toSec()) > pair_tolerance_) return;  // wait for the pair
-  const ros::Time stamp = std::max(auv_.stamp, ds_.stamp);
+  bool hold = false;
+  ros::Time stamp;
+  if (camera_localization_) {
+    // The estimator answers each AUV odometry with its status (after the estimate, if fresh):
+    // wait for the status of this stamp; a stale one, or no estimate of this stamp, holds station.
+    if (!auv_.valid || !have_status_ || status_stamp_ != auv_.stamp) return;
+    hold = status_stale_ || !ds_.valid ||
+           std::abs((auv_.stamp - ds_.stamp).toSec()) > pair_tolerance_;
+    stamp = auv_.stamp;
+  } else {
+    if (!auv_.valid || !ds_.valid) return;
+    if (std::abs((auv_.stamp - ds_.stamp).toSec()) > pair_tolerance_) return;  // wait for the pair
+    stamp = std::max(auv_.stamp, ds_.stamp);
+  }
   if (solved_once_ && stamp == last_solve_stamp_) {
     // The lockstep simulator re-sent this period's odometry (it missed the answer): re-send it.
     thrust_pub_.publish(last_thrust_msg_);
@@ -169,10 +199,10 @@ void MpcNode::tryStep() {
     publishZero(stamp, "stale_odometry");
     return;
   }
-  step(stamp);
+  step(stamp, hold);
 }
 
-void MpcNode::step(const ros::Time& stamp) {
+void MpcNode::step(const ros::Time& stamp, bool hold) {
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t0 = Clock::now();
   const double wall_start = ros::WallTime::now().toSec();
@@ -199,8 +229,9 @@ void MpcNode::step(const ros::Time& stamp) {
   in.x_ds = ds_.x;
   in.has_thrust_feedback = feedback_used;
   in.thrust_since_last = thrust_since_last;
-  const MpcResult result = controller_->step(in);
+  const MpcResult result = hold ? controller_->hold(in) : controller_->step(in);
   degraded_ = result.degraded();
+  holding_ = hold;
   last_auv_stamp_ = auv_.stamp;
   Vec8 f = result.command;
   bool sane = f.allFinite();
@@ -275,16 +306,23 @@ void MpcNode::publishZero(const ros::Time& stamp, const std::string& status) {
 }
 
 void MpcNode::watchdog(const ros::TimerEvent&) {
-  if (!auv_.valid && !ds_.valid) return;  // nothing received yet: nothing to command
+  if (!auv_.valid && !ds_.valid && !have_status_) return;  // nothing received yet: nothing to command
   const ros::Time now = ros::Time::now();
   const double auv_age = auv_.valid ? (now - auv_.stamp).toSec() : HUGE_VAL;
-  const double ds_age = ds_.valid ? (now - ds_.stamp).toSec() : HUGE_VAL;
+  // With the camera the estimator's status stands for the DS: a stale estimate holds station
+  // (step), a silent estimator stops the thrusters here.
+  const double ds_age = camera_localization_ ? (have_status_ ? (now - status_stamp_).toSec() : HUGE_VAL)
+                                             : (ds_.valid ? (now - ds_.stamp).toSec() : HUGE_VAL);
   if (auv_age <= odom_timeout_ && ds_age <= odom_timeout_) return;
   const bool auv_stale = auv_age > odom_timeout_;
   ROS_WARN_THROTTLE(1.0, "mpc: no valid odometry on %s for over %.3f s; commanding zero thrust",
-                    (auv_stale ? auv_sub_ : ds_sub_).getTopic().c_str(), odom_timeout_);
+                    (auv_stale ? auv_sub_ : camera_localization_ ? localization_sub_ : ds_sub_)
+                        .getTopic().c_str(),
+                    odom_timeout_);
   // Stamped with the last odometry (not now), so a lockstep simulator never takes it for an answer.
-  publishZero(auv_stale ? (auv_.valid ? auv_.stamp : ros::Time(0)) : ds_.stamp, "stale_odometry");
+  publishZero(auv_stale ? (auv_.valid ? auv_.stamp : ros::Time(0))
+                        : (camera_localization_ ? status_stamp_ : ds_.stamp),
+              "stale_odometry");
 }
 
 void MpcNode::publishVisuals(const ros::Time& stamp, const MpcResult& result) {
@@ -329,7 +367,7 @@ void MpcNode::publishVisuals(const ros::Time& stamp, const MpcResult& result) {
   s.attitude_error = dm.attitude_error;
   s.relative_speed = dm.relative_speed;
   s.time = t;
-  s.controller_mode = degraded_ ? "degraded" : "mpc";
+  s.controller_mode = holding_ ? "hold" : degraded_ ? "degraded" : "mpc";
   status_pub_.publish(s);
 }
 

@@ -247,6 +247,7 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   j["wall_time_s"] = num(wall_time_s);
   j["real_time_factor"] = num(real_time_factor);
   j["end_reason"] = end_reason;
+  for (const auto& block : blocks_.items()) j[block.key()] = block.value();
   return j.dump(2) + "\n";
 }
 

@@ -12,9 +12,12 @@
 #include "auv_docking/DockingStatus.h"
 #include "auv_docking/common/config_error.h"
 #include "auv_docking/model/docking.h"
+#include "auv_docking/ros/camera_ros.h"
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/node_params.h"
 #include "auv_docking/sim/cpu_steal.h"
+#include "auv_docking/sim/metrics_json.h"
+#include "auv_docking/sim/vehicle_frames.h"
 #include "auv_docking/sim/wall_pacer.h"
 
 namespace auv_docking {
@@ -104,6 +107,104 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
       transformMsg(camera_in_body, ros::Time(0), ds_frame_, ds_prefix + "camera_link"),
       transformMsg(vehicle_.docking.ds_connector_in_ds, ros::Time(0), ds_frame_,
                    ds_prefix + "connector")});
+  if (optionalBoolParam(pnh_, "camera").value_or(false)) setUpCamera();
+}
+
+void SimulatorNode::setUpCamera() {
+  const LocalizationConfig loc = loadLocalizationConfig(requiredStringParam(pnh_, "camera_config"));
+  const auto seed = static_cast<unsigned>(doubleParam(pnh_, "camera_seed", 1.0, 0.0, 4294967295.0));
+  const PinholeCamera pinhole = pinholeFromFov(vehicle_.camera, loc.camera.width, loc.camera.height);
+  try {
+    camera_ = std::make_unique<CameraRenderer>(pinhole, loc.camera.rendering, loc.tags, seed);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(std::string("camera_config: ") + e.what());
+  }
+  camera_rate_ = loc.camera.rate;
+  // The image's frame is the camera's optical frame (x right, y down, z along the optical axis),
+  // fixed to the package's camera frame (x along the optical axis).
+  const std::string auv_prefix = prefixOf(auv_frame_);
+  camera_optical_frame_ = auv_prefix + "camera_optical";
+  static_tf_.sendTransform(transformMsg(Pose(Vec3::Zero(), eulerFromRotation(opticalToCamera())),
+                                        ros::Time(0), auv_prefix + "camera_link",
+                                        camera_optical_frame_));
+  it_ = std::make_unique<image_transport::ImageTransport>(nh_);
+  camera_pub_ = it_->advertiseCamera("auv/camera/image_raw", 2);
+  const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
+  detections_sub_ = nh_.subscribe("ds/tag_detections", 50, &SimulatorNode::detectionsCallback, this, hints);
+  estimate_sub_ = nh_.subscribe("ds/odom_estimate", 50, &SimulatorNode::estimateCallback, this, hints);
+  localization_sub_ = nh_.subscribe("ds/localization", 50, &SimulatorNode::localizationCallback, this, hints);
+  ROS_INFO("simulator: camera %d x %d at %.1f Hz on %s", pinhole.width, pinhole.height, camera_rate_,
+           camera_pub_.getTopic().c_str());
+}
+
+void SimulatorNode::publishFrame(const ros::Time& stamp, const Vec12& x_auv, const Vec12& x_ds) {
+  const double t = stamp.toSec();
+  // Frames at k / rate, exposed at the first odometry instant at or after it (as in-process).
+  const double period = 1.0 / camera_rate_;
+  if (t < static_cast<double>(next_frame_) * period - 1e-9) return;
+  next_frame_ = static_cast<long>(std::floor(t / period + 1e-9)) + 1;
+  const Pose camera = auvFrames(x_auv, vehicle_.docking, vehicle_.camera).camera;
+  const RenderedImage image = camera_->render(camera, poseOf(x_ds));
+  ++loc_.frames;
+  frame_msg_ = greyToImageMsg(image.image, stamp, camera_optical_frame_);
+  frame_info_msg_ = cameraInfoMsg(camera_->camera(), stamp, camera_optical_frame_);
+  frame_stamp_ = stamp;
+  have_frame_ = true;
+  camera_pub_.publish(frame_msg_, frame_info_msg_);
+}
+
+void SimulatorNode::detectionsCallback(const TagDetectionArray::ConstPtr& msg) {
+  if (msg->header.stamp == last_detections_stamp_ && !loc_.detection_ms.empty()) return;
+  last_detections_stamp_ = msg->header.stamp;
+  loc_.detection_ms.push_back(msg->detection_ms);
+  if (!msg->pose_valid) return;
+  const double t = msg->header.stamp.toSec();
+  ++loc_.frames_detected;
+  loc_.longest_dropout =
+      std::max(loc_.longest_dropout, t - (loc_.frames_detected > 1 ? last_detection_t_ : 0.0));
+  last_detection_t_ = std::max(last_detection_t_, t);
+}
+
+void SimulatorNode::estimateCallback(const nav_msgs::Odometry::ConstPtr& msg) {
+  Vec12 x;
+  std::string why;
+  if (!odometryToState(*msg, &x, &why) || recorder_->docked()) return;
+  const double t = msg->header.stamp.toSec();
+  for (const auto& truth : ds_truth_) {
+    if (std::abs(truth.first - t) > 1e-6) continue;
+    const double e_pos = (x.head<3>() - truth.second.head<3>()).norm();
+    const double e_att = rotationAngleBetween(poseOf(x).R(), poseOf(truth.second).R());
+    error_sq_pos_ += e_pos * e_pos;
+    error_sq_att_ += e_att * e_att;
+    ++loc_.error_samples;
+    loc_.position_error_at_docking = e_pos;
+    loc_.attitude_error_at_docking = e_att;
+    loc_.position_error_rms = std::sqrt(error_sq_pos_ / loc_.error_samples);
+    loc_.attitude_error_rms = std::sqrt(error_sq_att_ / loc_.error_samples);
+    return;
+  }
+}
+
+void SimulatorNode::localizationCallback(const LocalizationStatus::ConstPtr& msg) {
+  const double t = msg->header.stamp.toSec();
+  if (t <= last_status_t_) return;  // re-sent with a re-sent odometry
+  last_status_t_ = t;
+  loc_.observations_accepted = msg->accepted;
+  loc_.observations_rejected = msg->rejected;
+  loc_.reinitialisations = msg->reinitialisations;
+  if (!msg->stale) {
+    if (!acquired_) loc_.acquisition_time = t;
+    acquired_ = true;
+    stale_run_ = false;
+    stale_run_periods_ = 0;
+    return;
+  }
+  ++loc_.hold_control_periods;
+  if (!acquired_) return;  // still acquiring
+  if (!stale_run_) ++loc_.stale_periods;
+  stale_run_ = true;
+  ++stale_run_periods_;
+  loc_.longest_stale = std::max(loc_.longest_stale, stale_run_periods_ * period_);
 }
 
 ros::Time SimulatorNode::stampOf(long k) const { return ros::Time(static_cast<double>(k) * period_); }
@@ -252,6 +353,11 @@ void SimulatorNode::publishState(bool record) {
     have_feedback_ = true;
   }
   feedback_pub_.publish(feedback_msg_);
+  if (record && camera_) {
+    publishFrame(stamp, x_auv, x_ds);
+    ds_truth_.emplace_back(stamp.toSec(), x_ds);
+    while (ds_truth_.size() > 200) ds_truth_.pop_front();
+  }
   ds_odom_pub_.publish(stateToOdometry(x_ds, stamp, world_frame_, ds_frame_));
   auv_odom_pub_.publish(stateToOdometry(x_auv, stamp, world_frame_, auv_frame_));
   tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{
@@ -286,7 +392,10 @@ bool SimulatorNode::answered(const ros::Time& stamp) const {
   const bool dist = !wait_for_disturbance_ ||
                     (have_disturbance_ && last_disturbance_stamp_ == stamp && have_current_ &&
                      last_current_stamp_ == stamp);
-  return mpc && dist;
+  // With the camera, lockstep also waits for the detector's answer to the newest frame, so the
+  // images are processed at the camera's rate of simulated time however slow the detector is.
+  const bool frame = !have_frame_ || last_detections_stamp_ == frame_stamp_;
+  return mpc && dist && frame;
 }
 
 bool SimulatorNode::waitForAnswer(const ros::Time& stamp, double timeout_s) {
@@ -302,6 +411,9 @@ bool SimulatorNode::waitForAnswer(const ros::Time& stamp, double timeout_s) {
       // A subscriber that connected late missed it; the MPC answers a repeated stamp again.
       const int received = thrust_msgs_since_odom_;
       publishState(false);
+      if (have_frame_ && last_detections_stamp_ != frame_stamp_) {
+        camera_pub_.publish(frame_msg_, frame_info_msg_);
+      }
       thrust_msgs_since_odom_ = received;
       last_publish = now;
     }
@@ -339,6 +451,17 @@ void SimulatorNode::writeResult() {
   if (recorder_->staleCommandPeriods() > 0) {
     ROS_WARN("simulator: zero thrust for a stale or missing command in %d control periods "
              "(~command_timeout %.3f s)", recorder_->staleCommandPeriods(), command_timeout_);
+  }
+  if (camera_) {
+    LocalizationMetrics m = loc_;
+    const double end = stampOf(period_index_).toSec();
+    m.longest_dropout =
+        std::max(m.longest_dropout, end - (m.frames_detected > 0 ? last_detection_t_ : 0.0));
+    if (!recorder_->docked()) {
+      m.position_error_at_docking = m.attitude_error_at_docking = std::numeric_limits<double>::quiet_NaN();
+    }
+    recorder_->setBlock("localization", "camera");
+    recorder_->setBlock("camera", localizationJson(m));
   }
   if (result_file_.empty()) return;
   std::string error;

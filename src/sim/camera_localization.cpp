@@ -143,19 +143,27 @@ void CameraLocalization::expose(double t, const Vec12& x_auv_true, const Vec12& 
   pending_.push_back(p);
 }
 
-void CameraLocalization::deliver(const Pending& p) {
-  // The planar ambiguity (docs/camera.md#closed-loop): the better fitting pose, always. Choosing
-  // the one nearer the filter's prediction keeps a filter that started on the wrong branch there.
-  const DsPoseObservation* z = &p.pose;
-  const bool was_stale = ekf_.stale(z->stamp);
-  ObservationResult r = ekf_.addObservation(*z);
+ObservationResult fuseCameraObservation(DsStateEkf* ekf, const DsPoseObservation& z,
+                                        bool* reinitialised) {
+  *reinitialised = false;
+  const bool was_stale = ekf->stale(z.stamp);
+  ObservationResult r = ekf->addObservation(z);
   if (r.status == ObservationStatus::kRejectedOutlier && was_stale) {
     // Re-acquisition: a stale estimate that rejects what the camera sees again is dropped and
     // the filter starts over from this pose.
-    ekf_.reset();
-    r = ekf_.addObservation(*z);
-    ++m_.reinitialisations;
+    ekf->reset();
+    r = ekf->addObservation(z);
+    *reinitialised = true;
   }
+  return r;
+}
+
+void CameraLocalization::deliver(const Pending& p) {
+  // The planar ambiguity (docs/camera.md#closed-loop): the better fitting pose, always. Choosing
+  // the one nearer the filter's prediction keeps a filter that started on the wrong branch there.
+  bool reinitialised = false;
+  const ObservationResult r = fuseCameraObservation(&ekf_, p.pose, &reinitialised);
+  if (reinitialised) ++m_.reinitialisations;
   if (r.status == ObservationStatus::kAccepted || r.status == ObservationStatus::kInitialised) {
     ++m_.observations_accepted;
   } else {

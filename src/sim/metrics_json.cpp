@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "auv_docking/model/statistics.h"
+
 namespace auv_docking {
 
 namespace {
@@ -28,6 +30,28 @@ void addGroundTruthJson(Json& j, const RunMetrics& m, const GroundTruthJsonKeys&
   }
   j["peak_roll_deg"] = num(kDeg * m.peak_roll);
   j["peak_pitch_deg"] = num(kDeg * m.peak_pitch);
+}
+
+Json localizationJson(const LocalizationMetrics& c) {
+  Json j;
+  j["frames"] = c.frames;
+  j["frames_detected"] = c.frames_detected;
+  j["detection_rate"] = num(c.detectionRate());
+  j["longest_dropout_s"] = num(c.longest_dropout);
+  j["position_error_rms_m"] = num(c.position_error_rms);
+  j["attitude_error_rms_rad"] = num(c.attitude_error_rms);
+  j["position_error_at_docking_m"] = num(c.position_error_at_docking);
+  j["attitude_error_at_docking_rad"] = num(c.attitude_error_at_docking);
+  j["detection_ms_median"] = num(quantile(c.detection_ms, 0.5));
+  j["detection_ms_p99"] = num(quantile(c.detection_ms, 0.99));
+  j["acquisition_time_s"] = num(c.acquisition_time);
+  j["stale_periods"] = c.stale_periods;
+  j["stale_control_periods"] = c.hold_control_periods;
+  j["longest_stale_s"] = num(c.longest_stale);
+  j["observations_accepted"] = c.observations_accepted;
+  j["observations_rejected"] = c.observations_rejected;
+  j["reinitialisations"] = c.reinitialisations;
+  return j;
 }
 
 }  // namespace auv_docking

@@ -272,29 +272,6 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   return out;
 }
 
-/** The camera localization's figures of a run (camera_localization.h). */
-Json cameraJson(const LocalizationMetrics& c) {
-  Json j;
-  j["frames"] = c.frames;
-  j["frames_detected"] = c.frames_detected;
-  j["detection_rate"] = jnum(c.detectionRate());
-  j["longest_dropout_s"] = jnum(c.longest_dropout);
-  j["position_error_rms_m"] = jnum(c.position_error_rms);
-  j["attitude_error_rms_rad"] = jnum(c.attitude_error_rms);
-  j["position_error_at_docking_m"] = jnum(c.position_error_at_docking);
-  j["attitude_error_at_docking_rad"] = jnum(c.attitude_error_at_docking);
-  j["detection_ms_median"] = jnum(quantile(c.detection_ms, 0.5));
-  j["detection_ms_p99"] = jnum(quantile(c.detection_ms, 0.99));
-  j["acquisition_time_s"] = jnum(c.acquisition_time);
-  j["stale_periods"] = c.stale_periods;
-  j["stale_control_periods"] = c.hold_control_periods;
-  j["longest_stale_s"] = jnum(c.longest_stale);
-  j["observations_accepted"] = c.observations_accepted;
-  j["observations_rejected"] = c.observations_rejected;
-  j["reinitialisations"] = c.reinitialisations;
-  return j;
-}
-
 std::string jsonLine(const Options& o, const RunOutput& x) {
   const EpisodeResult& r = x.r;
   const RunMetrics& m = r.metrics;
@@ -350,7 +327,7 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   j["mpc_auv_fov"] = x.auv_fov;
   j["localization"] = o.localization;
   j["hold_periods"] = r.hold_periods;
-  j["camera"] = r.localization == LocalizationMode::kCamera ? cameraJson(r.localization_metrics)
+  j["camera"] = r.localization == LocalizationMode::kCamera ? localizationJson(r.localization_metrics)
                                                             : Json(nullptr);
   j["physical_docking"] =
       x.profile.physical_docking ? Json::parse(contactReportJson(r.contact)) : Json(nullptr);

@@ -13,6 +13,9 @@ Private parameters:
   ~timeout     simulated time after which a run ends undocked [s]
   ~require_latch  the scenario has physical docking on: prediction on must also latch (the
                probe caught in the DS's funnel), slower than the latch speed
+  ~localization   truth (default) | camera: the MPC flies on the DS estimate of the camera chain
+               (simulator image, tag_detector, ds_estimator); the result's camera block must
+               show the chain at work and an estimate within 2 cm of the truth at docking
 """
 import csv
 import json
@@ -38,7 +41,7 @@ def free_port():
     return port
 
 
-def run_scenario(scenario, predict, timeout, workdir):
+def run_scenario(scenario, predict, timeout, workdir, localization="truth"):
     """One lockstep run; returns the parsed result JSON (fails the test if there is none)."""
     result = os.path.join(workdir, "%s_predict_%s.json" % (scenario, predict))
     log = os.path.join(workdir, "%s_predict_%s.log" % (scenario, predict))
@@ -46,7 +49,8 @@ def run_scenario(scenario, predict, timeout, workdir):
     env = dict(os.environ, ROS_MASTER_URI="http://localhost:%d" % port)
     cmd = ["roslaunch", "-p", str(port), PKG, "dock.launch", "scenario:=" + scenario,
            "predict:=" + ("true" if predict else "false"), "real_time_factor:=0",
-           "result_file:=" + result, "timeout:=%g" % timeout, "output:=log"]
+           "result_file:=" + result, "timeout:=%g" % timeout, "output:=log",
+           "localization:=" + localization]
     with open(log, "w") as out:
         # Generous wall-clock guard: a lockstep run takes about (solve time / dt) of simulated time.
         subprocess.run(cmd, env=env, stdout=out, stderr=subprocess.STDOUT, timeout=60 + 20 * timeout)
@@ -114,6 +118,21 @@ class ScenarioTest(unittest.TestCase):
                                 label + ": %d of %d solves used the thrust feedback"
                                 % (r["thrust_feedback_solves"], solves))
 
+    def check_camera(self, r, label):
+        # docs/camera.md#ros: the MPC flew on the camera's estimate, which the simulator's result
+        # compares with the truth at each stamp.
+        cam = r.get("camera")
+        self.assertIsNotNone(cam, label + ": the result has no camera block")
+        self.assertGreater(cam["frames"], 0, label + ": no frame rendered")
+        self.assertGreaterEqual(cam["detection_rate"], 0.8,
+                                label + ": %d of %d frames gave a DS pose"
+                                % (cam["frames_detected"], cam["frames"]))
+        self.assertIsNotNone(cam["acquisition_time_s"], label + ": the estimate was never fresh")
+        self.assertGreater(cam["observations_accepted"], 0, label + ": the estimator fused no pose")
+        self.assertLess(cam["position_error_at_docking_m"], 0.02,
+                        label + ": the estimate was %.3f m off the DS at docking"
+                        % cam["position_error_at_docking_m"])
+
     def test_scenario(self):
         scenario = rospy.get_param("~scenario")
         time_limit = float(rospy.get_param("~time_limit"))
@@ -121,7 +140,10 @@ class ScenarioTest(unittest.TestCase):
         compare_error = bool(rospy.get_param("~compare_error", compare))
         timeout = float(rospy.get_param("~timeout", 20.0))
         workdir = tempfile.mkdtemp(prefix="auv_docking_%s_" % scenario)
-        on = run_scenario(scenario, True, timeout, workdir)
+        localization = rospy.get_param("~localization", "truth")
+        on = run_scenario(scenario, True, timeout, workdir, localization)
+        if localization == "camera":
+            self.check_camera(on, scenario + " camera")
         self.check_safe(on, scenario + " prediction on")
         self.check_docked(on, scenario + " prediction on", time_limit)
         if bool(rospy.get_param("~require_latch", False)):

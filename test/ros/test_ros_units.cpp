@@ -15,6 +15,7 @@
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/kinematics.h"
+#include "auv_docking/ros/camera_ros.h"
 #include "auv_docking/ros/conversions.h"
 #include "auv_docking/ros/run_recorder.h"
 #include "auv_docking/sim/closed_loop.h"
@@ -551,3 +552,86 @@ TEST(Conversions, PyramidMessage) {
 
 }  // namespace
 }  // namespace auv_docking
+
+// ---------------------------------------------------------------------------------------------
+// Camera localization over ROS (ros/camera_ros.h): the messages between the simulator's camera,
+// the detector and the estimator carry what the in-process chain passes by value.
+
+TEST(CameraRos, GreyImageRoundTripsAndOtherEncodingsAreRejected) {
+  cv::Mat grey(48, 64, CV_8UC1);
+  for (int r = 0; r < grey.rows; ++r) {
+    for (int c = 0; c < grey.cols; ++c) grey.at<uint8_t>(r, c) = static_cast<uint8_t>((3 * r + 7 * c) % 256);
+  }
+  const sensor_msgs::Image msg = auv_docking::greyToImageMsg(grey, ros::Time(1.5), "auv/camera_optical");
+  EXPECT_EQ(msg.encoding, "mono8");
+  EXPECT_EQ(msg.width, 64u);
+  EXPECT_EQ(msg.height, 48u);
+  cv::Mat back;
+  std::string why;
+  ASSERT_TRUE(auv_docking::imageMsgToGrey(msg, &back, &why)) << why;
+  EXPECT_EQ(cv::norm(grey, back, cv::NORM_INF), 0.0);
+
+  sensor_msgs::Image rgb = msg;
+  rgb.encoding = "rgb8";
+  EXPECT_FALSE(auv_docking::imageMsgToGrey(rgb, &back, &why));
+  EXPECT_NE(why.find("rgb8"), std::string::npos) << why;
+  sensor_msgs::Image short_data = msg;
+  short_data.data.resize(10);
+  EXPECT_FALSE(auv_docking::imageMsgToGrey(short_data, &back, &why));
+}
+
+TEST(CameraRos, CameraInfoCarriesThePinholeAndRejectsAZeroSizeOrFocalLength) {
+  auv_docking::PinholeCamera cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.fx = 381.4;
+  cam.fy = 384.1;
+  cam.cx = 319.5;
+  cam.cy = 239.5;
+  const sensor_msgs::CameraInfo info = auv_docking::cameraInfoMsg(cam, ros::Time(2.0), "cam");
+  auv_docking::PinholeCamera back;
+  std::string why;
+  ASSERT_TRUE(auv_docking::cameraFromInfo(info, &back, &why)) << why;
+  EXPECT_EQ(back.width, 640);
+  EXPECT_EQ(back.height, 480);
+  EXPECT_DOUBLE_EQ(back.fx, cam.fx);
+  EXPECT_DOUBLE_EQ(back.fy, cam.fy);
+  EXPECT_DOUBLE_EQ(back.cx, cam.cx);
+  EXPECT_DOUBLE_EQ(back.cy, cam.cy);
+  sensor_msgs::CameraInfo zero = info;
+  zero.width = 0;
+  EXPECT_FALSE(auv_docking::cameraFromInfo(zero, &back, &why));
+  EXPECT_NE(why.find("size 0"), std::string::npos) << why;
+  sensor_msgs::CameraInfo no_focal = info;
+  no_focal.K[0] = 0.0;
+  EXPECT_FALSE(auv_docking::cameraFromInfo(no_focal, &back, &why));
+  EXPECT_NE(why.find("fx"), std::string::npos) << why;
+}
+
+TEST(CameraRos, PoseMeasurementRoundTripsAndABadCovarianceIsRejected) {
+  auv_docking::DsPoseMeasurement m;
+  m.valid = true;
+  m.ds_in_camera = auv_docking::Pose(auv_docking::Vec3(2.0, -0.3, 0.4), auv_docking::Vec3(0.1, -0.2, 2.9));
+  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Random();
+  m.covariance = 1e-4 * (a * a.transpose() + Eigen::Matrix<double, 6, 6>::Identity());
+  const auto msg = auv_docking::measurementToMsg(m, ros::Time(3.0), "auv/camera_link");
+  auv_docking::DsPoseMeasurement back;
+  std::string why;
+  ASSERT_TRUE(auv_docking::msgToMeasurement(msg, &back, &why)) << why;
+  EXPECT_TRUE(back.valid);
+  EXPECT_LT((back.ds_in_camera.p - m.ds_in_camera.p).norm(), 1e-12);
+  EXPECT_LT(auv_docking::rotationAngleBetween(back.ds_in_camera.R(), m.ds_in_camera.R()), 1e-9);
+  EXPECT_LT((back.covariance - m.covariance).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_NEAR(back.range, m.ds_in_camera.p.norm(), 1e-12);
+
+  auto indefinite = msg;
+  indefinite.pose.covariance[0] = -1.0;
+  EXPECT_FALSE(auv_docking::msgToMeasurement(indefinite, &back, &why));
+  EXPECT_NE(why.find("positive definite"), std::string::npos) << why;
+  auto asymmetric = msg;
+  asymmetric.pose.covariance[1] += 1.0;
+  EXPECT_FALSE(auv_docking::msgToMeasurement(asymmetric, &back, &why));
+  auto nan_pose = msg;
+  nan_pose.pose.pose.position.x = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(auv_docking::msgToMeasurement(nan_pose, &back, &why));
+}

@@ -20,6 +20,7 @@
 #include <string>
 #include <utility>
 
+#include "auv_docking/LocalizationStatus.h"
 #include "auv_docking/SolverDiagnostics.h"
 #include "auv_docking/ThrusterCommand.h"
 #include "auv_docking/config/vehicle_config.h"
@@ -46,6 +47,8 @@ class MpcNode {
   void auvCallback(const nav_msgs::Odometry::ConstPtr& msg);
   void dsCallback(const nav_msgs::Odometry::ConstPtr& msg);
   void feedbackCallback(const ThrusterCommand::ConstPtr& msg);
+  /** ~localization camera: the DS estimator's status of each AUV odometry stamp. */
+  void localizationCallback(const LocalizationStatus::ConstPtr& msg);
   /** Serve the feedback queue; wait up to ~thrust_feedback_wait for the feedback of `stamp`. */
   void waitForFeedback(const ros::Time& stamp);
   /** Mean thrust fed back over (from, to]; false when the feedback of `to` is missing. */
@@ -54,7 +57,8 @@ class MpcNode {
   bool store(const nav_msgs::Odometry& msg, const ros::Subscriber& sub, Odom* odom);
   /** Step when both odometries of one stamp are in and a control period has passed. */
   void tryStep();
-  void step(const ros::Time& stamp);
+  /** One control period; `hold`: the DS estimate is stale, the stabilising law holds station. */
+  void step(const ros::Time& stamp, bool hold = false);
   /** Zero thrust when an odometry is older than the timeout. */
   void watchdog(const ros::TimerEvent&);
   void publishZero(const ros::Time& stamp, const std::string& status);
@@ -86,9 +90,16 @@ class MpcNode {
   ros::Timer watchdog_timer_;
 
   Odom auv_, ds_;
+  // ~localization camera: ds/odom is the estimator's, and each period waits for its status.
+  bool camera_localization_ = false;
+  ros::Subscriber localization_sub_;
+  bool have_status_ = false;
+  bool status_stale_ = true;
+  ros::Time status_stamp_;
   bool solved_once_ = false;
   /** The last command came from the controller's stabilising law (mpc/docking_status). */
   bool degraded_ = false;
+  bool holding_ = false;
   ros::Time last_solve_stamp_;
   ThrusterCommand last_thrust_msg_;
   SolverDiagnostics last_diag_msg_;

@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/statistics.h"
@@ -52,6 +54,9 @@ class RunRecorder {
    *  thrust. Updates the docking, settle and co-visibility figures. */
   const RunSample& addSample(double t, const Vec12& x_auv, const Vec12& x_ds, const Vec8& command,
                              const Vec8& applied);
+  /** A block of figures that another part of the run measured (the camera's), written under
+   *  `key` at the end of the result JSON. */
+  void setBlock(const std::string& key, const nlohmann::ordered_json& block) { blocks_[key] = block; }
   /** The MPC's newest offset-free wrench estimate τ̂ (body frame), recorded with the next samples. */
   void setWrenchEstimate(const Vec6& tau_hat) { wrench_estimate_ = tau_hat; }
   /** One solve whose τ̂ paired its odometry interval with the thrust feedback (result JSON:
@@ -159,6 +164,7 @@ class RunRecorder {
   Pose dp_in_ds_;
   DockingMetricsTracker tracker_;
   PlantMismatch plant_mismatch_;
+  nlohmann::ordered_json blocks_ = nlohmann::ordered_json::object();
   std::string scenario_;
   bool predict_;
   std::vector<RunSample> samples_;

@@ -24,24 +24,41 @@
 // (malformed_commands) is rejected and does not refresh the watchdog. The thrust applied is
 // published on auv/applied_thrust every control period, and its mean over the period that ends
 // at the odometry stamp on auv/thrust_feedback (the offset-free MPC's thrust feedback).
+//
+// Camera (~camera true, docs/camera.md#ros): the AUV camera's image of the DS's tags, rendered
+// from the true states (sim/camera_renderer.h, ~camera_config, seeded by ~camera_seed) at the
+// camera's rate, on auv/camera/image_raw + camera_info (image_transport), before the odometry of
+// the same stamp. In lockstep each period with a frame also waits for its ds/tag_detections (the
+// frame is re-sent while waiting), so the chain sees every frame whatever the detector's speed.
+// The result JSON then gains a `camera` block: frames, the detections and
+// detection times of ds/tag_detections, the estimate on ds/odom_estimate against the truth at
+// its stamp, and the stale periods of ds/localization (sim/metrics_json.h localizationJson).
 #include <geometry_msgs/Vector3Stamped.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <ros/ros.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <image_transport/image_transport.h>
+#include <nav_msgs/Odometry.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
 
 #include <deque>
 #include <memory>
 #include <utility>
 #include <string>
 
+#include "auv_docking/LocalizationStatus.h"
 #include "auv_docking/SolverDiagnostics.h"
+#include "auv_docking/TagDetectionArray.h"
 #include "auv_docking/ThrusterCommand.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/ros/node_params.h"
 #include "auv_docking/ros/run_recorder.h"
 #include "auv_docking/mpc/scenario.h"
 #include "auv_docking/sim/command_watchdog.h"
+#include "auv_docking/sim/camera_localization.h"
+#include "auv_docking/sim/camera_renderer.h"
 #include "auv_docking/sim/simulator.h"
 
 namespace auv_docking {
@@ -63,6 +80,13 @@ class SimulatorNode {
   /** Publish /clock, both odometries, TF and the ground-truth docking status at the current time,
    *  and record the period (recorder sample). */
   void publishState(bool record);
+  /** The camera (~camera): renderer, publisher, and the localization chain's topics. */
+  void setUpCamera();
+  /** Render and publish the frame of `stamp` if one is due. */
+  void publishFrame(const ros::Time& stamp, const Vec12& x_auv, const Vec12& x_ds);
+  void detectionsCallback(const TagDetectionArray::ConstPtr& msg);
+  void estimateCallback(const nav_msgs::Odometry::ConstPtr& msg);
+  void localizationCallback(const LocalizationStatus::ConstPtr& msg);
   void publishClock();
   /** Set the plant's thrust to the command watchdog's output for the present simulated time (the
    *  newest command, or zero when stale); warns (throttled) when it zeroes. */
@@ -103,6 +127,26 @@ class SimulatorNode {
   ros::Publisher clock_pub_, auv_odom_pub_, ds_odom_pub_, status_pub_, applied_pub_,
       feedback_pub_, physical_pub_;
   ros::Subscriber thrust_sub_, disturbance_sub_, current_sub_, diag_sub_;
+  // Camera (~camera).
+  std::unique_ptr<CameraRenderer> camera_;
+  double camera_rate_ = 0.0;
+  long next_frame_ = 0;
+  std::string camera_optical_frame_;
+  std::unique_ptr<image_transport::ImageTransport> it_;
+  image_transport::CameraPublisher camera_pub_;
+  ros::Subscriber detections_sub_, estimate_sub_, localization_sub_;
+  LocalizationMetrics loc_;
+  // The newest frame (re-sent while lockstep waits for its detections) and its detections' stamp.
+  sensor_msgs::Image frame_msg_;
+  sensor_msgs::CameraInfo frame_info_msg_;
+  ros::Time frame_stamp_, last_detections_stamp_;
+  bool have_frame_ = false;
+  double last_detection_t_ = 0.0;
+  double error_sq_pos_ = 0.0, error_sq_att_ = 0.0;
+  bool acquired_ = false, stale_run_ = false;
+  int stale_run_periods_ = 0;
+  double last_status_t_ = -1.0;
+  std::deque<std::pair<double, Vec12>> ds_truth_;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
 

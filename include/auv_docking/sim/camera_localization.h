@@ -60,6 +60,13 @@ struct LocalizationSettings {
 /** Throws ConfigError naming the first bad field (localization.*) and its value. */
 void validate(const LocalizationSettings& settings);
 
+/** Fuse one camera observation into the filter, as the in-process loop and the ROS estimator
+ *  node both do: an observation that the gate rejects while the estimate is stale means the
+ *  filter lost the DS and the camera found it again (re-acquisition), so the filter starts over
+ *  from it (*reinitialised true). Returns the filter's verdict on the observation. */
+ObservationResult fuseCameraObservation(DsStateEkf* ekf, const DsPoseObservation& z,
+                                        bool* reinitialised);
+
 struct LocalizationMetrics {
   /** Frames exposed, and of them those with a pose of the DS (at least one layout tag found). */
   int frames = 0;

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "auv_docking/model/docking_metrics.h"
+#include "auv_docking/sim/camera_localization.h"
 
 namespace auv_docking {
 
@@ -21,5 +22,11 @@ struct GroundTruthJsonKeys {
  *  not finite are written as null (JSON has no NaN). */
 void addGroundTruthJson(nlohmann::ordered_json& j, const RunMetrics& m,
                         const GroundTruthJsonKeys& keys = GroundTruthJsonKeys());
+
+/** The camera localization's figures of a run (LocalizationMetrics), as the in-process campaign
+ *  and the ROS run recorder both write them: frames, frames_detected, detection_rate,
+ *  longest_dropout_s, the estimate's errors (RMS and at docking), detection time median and
+ *  p99, acquisition, stale periods, and the filter's verdicts. */
+nlohmann::ordered_json localizationJson(const LocalizationMetrics& c);
 
 }  // namespace auv_docking
