@@ -62,6 +62,13 @@ tags:
 detector:
   # Image decimation of the quad search (quad_decimate). In [1, 16]; 1 = full resolution.
   decimate: 1.0
+  # Decimation of a frame whose DS was nearer than near_range [m] in the previous frame's pose:
+  # near tags have pixels to spare, and the search's cost falls with the square of the
+  # decimation (camera_bench prints the detection time and the detection rate per range). A
+  # decimated search that finds no tag is repeated at `decimate`. near_decimate in [1, 16];
+  # near_range in [0, 100], 0 = never.
+  near_decimate: 2.0
+  near_range: 3.5
   # Gaussian blur sigma before the quad search [px] (quad_sigma). In [0, 20].
   blur_sigma: 0.0
   # Snap the quad edges to strong gradients (refine_edges).

@@ -166,6 +166,7 @@ void TagDetectorNode::imageCallback(const sensor_msgs::ImageConstPtr& image,
   detection_ms_.push_back(1e3 * found.detection_time);
   const DsPoseMeasurement pose =
       estimateDsPose(found.tags, config_.tags, camera, config_.detector.corner_sigma);
+  detector_->setRangeHint(pose.valid ? pose.range : std::numeric_limits<double>::infinity());
 
   TagDetectionArray d;
   d.header = image->header;

@@ -125,6 +125,7 @@ void CameraLocalization::expose(double t, const Vec12& x_auv_true, const Vec12& 
   const DsPoseMeasurement pose = estimateDsPose(found.tags, settings_.config.tags,
                                                 renderer_->camera(),
                                                 settings_.config.detector.corner_sigma);
+  detector_->setRangeHint(pose.valid ? pose.range : std::numeric_limits<double>::infinity());
   if (!pose.valid) return;
   ++m_.frames_detected;
   const double gap = t - (m_.frames_detected > 1 ? last_detection_t_ : 0.0);

@@ -105,6 +105,9 @@ int main(int argc, char** argv) {
     const Pose cam = auvFrames(x_auv, vehicle.docking, vehicle.camera).camera;
     const Pose ds = poseOf(x_ds);
     const RenderedImage image = renderer.render(cam, ds);
+    // The range hint of an approach, where the previous frame's pose is a tenth of a second
+    // away: the frames here are independent poses, so the hint is this one's true range.
+    detector.setRangeHint(compose(inverse(cam), ds).p.norm());
     const TagDetections found = detector.detect(image.image);
     times.push_back(found.detection_time);
     const DsPoseMeasurement m = estimateDsPose(found.tags, loc.tags, camera, loc.detector.corner_sigma);

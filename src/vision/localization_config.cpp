@@ -75,6 +75,8 @@ TagLayout parseTags(YamlMap map) {
 DetectorSettings parseDetector(YamlMap map) {
   DetectorSettings d;
   d.decimate = map.getDouble("decimate", 1.0, 16.0);
+  d.near_decimate = map.getDouble("near_decimate", 1.0, 16.0);
+  d.near_range = map.getDouble("near_range", 0.0, 100.0);
   d.blur_sigma = map.getDouble("blur_sigma", 0.0, 20.0);
   d.refine_edges = map.getBool("refine_edges");
   d.threads = map.getInt("threads", 1, 64);

@@ -20,6 +20,10 @@ namespace {
 void validate(const DetectorSettings& s) {
   if (!(s.decimate >= 1.0) || !std::isfinite(s.decimate))
     throw std::invalid_argument("decimate: must be >= 1, got " + valueText(s.decimate));
+  if (!(s.near_decimate >= 1.0) || !std::isfinite(s.near_decimate))
+    throw std::invalid_argument("near_decimate: must be >= 1, got " + valueText(s.near_decimate));
+  if (!(s.near_range >= 0.0) || !std::isfinite(s.near_range))
+    throw std::invalid_argument("near_range: must be >= 0, got " + valueText(s.near_range));
   if (!(s.blur_sigma >= 0.0) || !std::isfinite(s.blur_sigma))
     throw std::invalid_argument("blur_sigma: must be >= 0, got " + valueText(s.blur_sigma));
   if (s.threads < 1)
@@ -97,10 +101,21 @@ TagDetections TagDetector::detect(const cv::Mat& grey) {
   if (grey.type() != CV_8UC1 || grey.empty())
     throw std::invalid_argument("TagDetector::detect: expected a non-empty 8-bit grey image");
   const auto start = std::chrono::steady_clock::now();
+  const bool near = range_hint_ < settings_.near_range && settings_.near_decimate != settings_.decimate;
+  TagDetections out = search(grey, near ? settings_.near_decimate : settings_.decimate);
+  if (near && out.tags.empty()) out = search(grey, settings_.decimate);
+  out.detection_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+TagDetections TagDetector::search(const cv::Mat& grey, double decimate) {
+  detector_->quad_decimate = static_cast<float>(decimate);
   image_u8_t im = {grey.cols, grey.rows, static_cast<int32_t>(grey.step[0]),
                    const_cast<uint8_t*>(grey.ptr<uint8_t>(0))};
   zarray_t* found = apriltag_detector_detect(detector_, &im);
   TagDetections out;
+  out.decimate = decimate;
   for (int i = 0; i < zarray_size(found); ++i) {
     apriltag_detection_t* det = nullptr;
     zarray_get(found, i, &det);
@@ -116,8 +131,6 @@ TagDetections TagDetector::detect(const cv::Mat& grey) {
   apriltag_detections_destroy(found);
   std::sort(out.tags.begin(), out.tags.end(),
             [](const TagDetection& a, const TagDetection& b) { return a.id < b.id; });
-  out.detection_time =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

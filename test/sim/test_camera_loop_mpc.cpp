@@ -111,14 +111,14 @@ TEST(CameraLoopMpc, StaticScenarioLatchesOnTheCameraEstimate) {
 
 TEST(CameraLoopMpc, HoldsStationWhileBlindAndReacquires) {
   LocalizationSettings loc = cameraSettings();
-  const double from = 2.0, to = 5.0;
+  const double from = 1.0, to = 4.0;
   loc.blackouts = {{from, to}};
   const LoopRun run = runStatic(loc);
   const EpisodeResult& r = run.result;
   const LocalizationMetrics& c = r.localization_metrics;
-  print("camera, blind 2-5 s", r);
-  // Stale once the last pose is older than stale_age (plus the latency and the odometry delay),
-  // fresh again once the first pose after the blackout has arrived.
+  print("camera, blind 1-4 s", r);
+  // Stale once the last pose is older than stale_age or its σ has grown past the limit (plus the
+  // latency and the odometry delay), fresh again once the first pose after the blackout arrived.
   EXPECT_GE(c.stale_periods, 1);
   EXPECT_GT(r.hold_periods, 50);
   EXPECT_EQ(r.hold_periods, c.hold_control_periods);
@@ -147,7 +147,9 @@ TEST(CameraLoopMpc, HoldsStationWhileBlindAndReacquires) {
     }
   }
   ASSERT_GE(hold_start, 0.0);
-  EXPECT_GT(hold_start, from + stale_age - 0.1);
+  // Stale once the newest pose is older than stale_age or the predicted position σ has grown
+  // past stale_position_sigma, whichever comes first: after the blackout began, by stale_age.
+  EXPECT_GT(hold_start, from);
   EXPECT_LT(hold_start, from + stale_age + 0.3);
   EXPECT_GT(hold_end, to);
   EXPECT_LT(hold_end, to + 0.5);

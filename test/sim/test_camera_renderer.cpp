@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,41 @@ TEST(CameraDetector, ATagAtKnownPosesIsDetectedAndItsPoseRecovered) {
                 what.c_str(), worst_corner, e.head<3>().norm(), e.tail<3>().norm() * 180.0 / M_PI,
                 d2);
   }
+}
+
+TEST(CameraDetector, ANearRangeHintDecimatesAndAFailedDecimatedSearchIsRepeatedInFull) {
+  // detector.near_decimate / near_range: a frame after a near pose is searched decimated; one
+  // whose decimated search finds nothing (here a far tag behind a wrong hint) is searched again
+  // at full resolution, so the hint never costs a detection.
+  LocalizationConfig config = shippedConfig();
+  config.detector.decimate = 1.0;
+  config.detector.near_decimate = 4.0;
+  config.detector.near_range = 3.0;
+  const PinholeCamera camera = cameraOf(config);
+  TagDetector detector(config.detector, "tag36h11");
+  const TagLayout near_layout = oneTag(3, 0.05), far_layout = oneTag(3, 0.15);
+  CameraRenderer near_renderer(camera, config.camera.rendering, near_layout, 5);
+  CameraRenderer far_renderer(camera, config.camera.rendering, far_layout, 6);
+  const RenderedImage near = near_renderer.render(Pose(), dsForTag(near_layout.tags[0], 0.6, 0.0));
+  const RenderedImage far = far_renderer.render(Pose(), dsForTag(far_layout.tags[0], 4.5, 0.0));
+
+  detector.setRangeHint(std::numeric_limits<double>::infinity());
+  const TagDetections unknown = detector.detect(near.image);
+  ASSERT_EQ(unknown.tags.size(), 1u);
+  EXPECT_EQ(unknown.decimate, 1.0);
+  detector.setRangeHint(0.6);
+  const TagDetections decimated = detector.detect(near.image);
+  ASSERT_EQ(decimated.tags.size(), 1u);
+  EXPECT_EQ(decimated.decimate, 4.0);
+  for (int k = 0; k < 4; ++k) {
+    // Edges are refined on the full image: the corners agree within the corner σ.
+    EXPECT_LT((decimated.tags[0].corners[k] - unknown.tags[0].corners[k]).norm(),
+              config.detector.corner_sigma);
+  }
+  detector.setRangeHint(0.6);  // wrong: the tag is far
+  const TagDetections repeated = detector.detect(far.image);
+  ASSERT_EQ(repeated.tags.size(), 1u) << "the full-resolution search was not repeated";
+  EXPECT_EQ(repeated.decimate, 1.0);
 }
 
 /** Rendering without blur and noise, so that an empty image is exactly the water's level. */

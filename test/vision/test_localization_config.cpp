@@ -90,6 +90,12 @@ TEST(LocalizationConfig, OtherBadValuesNameTheirKeys) {
   const std::string margin =
       errorAfter([](YAML::Node& r) { r["detector"]["max_hamming"] = 4; });
   EXPECT_TRUE(contains(margin, "detector.max_hamming")) << margin;
+  const std::string near =
+      errorAfter([](YAML::Node& r) { r["detector"]["near_decimate"] = 0.5; });
+  EXPECT_TRUE(contains(near, "detector.near_decimate") && contains(near, "0.5")) << near;
+  const std::string near_range =
+      errorAfter([](YAML::Node& r) { r["detector"]["near_range"] = -1.0; });
+  EXPECT_TRUE(contains(near_range, "detector.near_range")) << near_range;
   const std::string gate = errorAfter([](YAML::Node& r) { r["estimator"]["gate_chi2"] = -3.0; });
   EXPECT_TRUE(contains(gate, "estimator.gate_chi2")) << gate;
   const std::string levels =

@@ -6,6 +6,7 @@
 // covariance grows with range (the depth σ about as r², SPEC's σ ≈ α r²) and with obliquity
 // (the foreshortened face constrains the pose less).
 #include <array>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -25,6 +26,13 @@ class TagFamily;
 struct DetectorSettings {
   /** Decimation of the image for the quad search (libapriltag quad_decimate); >= 1. */
   double decimate = 1.0;
+  /** Decimation of a frame whose DS is nearer than near_range (the range hint of the previous
+   *  pose, setRangeHint): near tags have pixels to spare, and the quad search's cost falls with
+   *  the square of the decimation. A decimated search that finds no tag is repeated at
+   *  `decimate`. >= 1. */
+  double near_decimate = 1.0;
+  /** Range below which near_decimate applies [m]; 0 = never. >= 0. */
+  double near_range = 0.0;
   /** Gaussian blur σ applied before the quad search [px] (quad_sigma); >= 0. */
   double blur_sigma = 0.0;
   /** Snap the quad edges to strong gradients (refine_edges). */
@@ -53,8 +61,10 @@ struct TagDetection {
 struct TagDetections {
   /** Accepted detections, by increasing id. */
   std::vector<TagDetection> tags;
-  /** Wall time of the detection [s]. */
+  /** Wall time of the detection [s] (both searches, when the decimated one found nothing). */
   double detection_time = 0.0;
+  /** The decimation of the search that gave `tags`. */
+  double decimate = 1.0;
 };
 
 class TagDetector {
@@ -68,12 +78,19 @@ class TagDetector {
   /** Detect the tags in a grey image (CV_8UC1, continuous or not). Throws std::invalid_argument
    *  for another image type. */
   TagDetections detect(const cv::Mat& grey);
+  /** The DS's range in the previous frame [m] (infinite: unknown, e.g. no pose): the next
+   *  detect() searches at near_decimate when it is below near_range. */
+  void setRangeHint(double range) { range_hint_ = range; }
   const DetectorSettings& settings() const { return settings_; }
 
  private:
+  /** One quad search and decode at this decimation. */
+  TagDetections search(const cv::Mat& grey, double decimate);
+
   DetectorSettings settings_;
   std::unique_ptr<TagFamily> family_;
   apriltag_detector* detector_ = nullptr;
+  double range_hint_ = std::numeric_limits<double>::infinity();
 };
 
 /** The DS pose seen by the camera. */
