@@ -119,14 +119,14 @@ class RenderResults(unittest.TestCase):
         self.assertIn("commit `0123abc` **with uncommitted changes", md)
 
     def test_missing_source_is_kept_and_reported(self):
-        os.remove(self.path("results/realtime_campaign.json"))
-        md = self.read("results/realtime_campaign.md")
-        r = run("--check", "--root", self.tmp, self.path("results/realtime_campaign.md"))
+        os.remove(self.path("results/realtime_budget8.json"))
+        md = self.read("results/realtime_budget8.md")
+        r = run("--check", "--root", self.tmp, self.path("results/realtime_budget8.md"))
         self.assertEqual(r.returncode, 0)
-        self.assertIn("no results/realtime_campaign.json: kept as written", r.stderr)
-        r = run("--check", "--strict", "--root", self.tmp, self.path("results/realtime_campaign.md"))
+        self.assertIn("no results/realtime_budget8.json: kept as written", r.stderr)
+        r = run("--check", "--strict", "--root", self.tmp, self.path("results/realtime_budget8.md"))
         self.assertEqual(r.returncode, 1)
-        self.assertEqual(self.read("results/realtime_campaign.md"), md)
+        self.assertEqual(self.read("results/realtime_budget8.md"), md)
 
     def test_malformed_markers_are_errors(self):
         for bad, why in (("<!-- table:montecarlo -->\nno end\n", "without <!-- /table -->"),
