@@ -13,6 +13,7 @@
 #include "auv_docking/model/kinematics.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/metrics_json.h"
+#include "auv_docking/sim/run_csv.h"
 
 namespace auv_docking {
 
@@ -275,30 +276,23 @@ bool RunRecorder::write(const std::string& file, const std::string& end_reason,
     if (error) *error = "cannot write CSV file '" + csv + "'";
     return false;
   }
-  static const char* kState[12] = {"x", "y", "z", "roll", "pitch", "yaw",
-                                   "u", "v", "w", "p", "q", "r"};
-  out << "t";
-  for (const char* who : {"auv", "ds", "dp"}) {
-    for (const char* s : kState) out << "," << who << "_" << s;
-  }
-  for (int i = 1; i <= kNu; ++i) out << ",cmd_" << i;
-  for (int i = 1; i <= kNu; ++i) out << ",thrust_" << i;
-  out << ",connector_dx,connector_dy,connector_dz,docked,fov_excess_deg_auv_camera,"
-         "fov_excess_deg_ds_camera,tau_hat_fx,tau_hat_fy,tau_hat_fz,tau_hat_mx,tau_hat_my,"
-         "tau_hat_mz,contact,latched\n";
-  out << std::setprecision(9);
+  writeRunCsvHeader(out);
   for (const RunSample& s : samples_) {
-    out << s.t;
-    for (const Vec12* x : {&s.x_auv, &s.x_ds, &s.x_dp}) {
-      for (int i = 0; i < kNx; ++i) out << "," << (*x)(i);
-    }
-    for (int i = 0; i < kNu; ++i) out << "," << s.command(i);
-    for (int i = 0; i < kNu; ++i) out << "," << s.applied(i);
-    out << "," << s.docking.connector_error(0) << "," << s.docking.connector_error(1) << ","
-        << s.docking.connector_error(2) << "," << (s.docking.docked ? 1 : 0) << ","
-        << kDeg * s.fov.excess_auv_camera << "," << kDeg * s.fov.excess_ds_camera;
-    for (int i = 0; i < 6; ++i) out << "," << s.wrench_estimate(i);
-    out << "," << (s.in_contact ? 1 : 0) << "," << (s.latched ? 1 : 0) << "\n";
+    RunCsvRow row;
+    row.t = s.t;
+    row.x_auv = s.x_auv;
+    row.x_ds = s.x_ds;
+    row.x_dp = s.x_dp;
+    row.command = s.command;
+    row.applied = s.applied;
+    row.connector_error = s.docking.connector_error;
+    row.docked = s.docking.docked;
+    row.fov_excess_auv_camera = s.fov.excess_auv_camera;
+    row.fov_excess_ds_camera = s.fov.excess_ds_camera;
+    row.wrench_estimate = s.wrench_estimate;
+    row.in_contact = s.in_contact;
+    row.latched = s.latched;
+    writeRunCsvRow(out, row);
   }
   return true;
 }

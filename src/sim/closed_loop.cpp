@@ -194,7 +194,8 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
       res.trajectory.push_back({t, xa, xd, last_measured_auv, command, sim.contactReport().in_contact,
                                 sim.contactReport().latched, last_output.used_fallback,
                                 last_output.degraded, last_output.budget_hit, last_output.iterations,
-                                last_output.recovery, last_output.hold, last_measured_ds});
+                                last_output.recovery, last_output.hold, last_measured_ds,
+                                sim.appliedThrust()});
     }
     res.end_time = t;
     return true;

@@ -58,6 +58,7 @@
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
 #include "auv_docking/sim/metrics_json.h"
+#include "auv_docking/sim/run_csv.h"
 #include "auv_docking/mpc/scenario.h"
 #include "tool_util.h"
 
@@ -430,7 +431,7 @@ Options parseArgs(int argc, char** argv) {
   return o;
 }
 
-void printReplay(const Options& o, const RunOutput& x) {
+void printReplay(const Options& o, const VehicleConfig& v, const RunOutput& x) {
   const EpisodeResult& r = x.r;
   const Vec3 p = x.start.x_auv0.segment<3>(idx::kPos);
   std::printf("profile %s, seed %u (in-process C++, lockstep, deterministic)\n", o.profile.c_str(),
@@ -495,23 +496,24 @@ void printReplay(const Options& o, const RunOutput& x) {
               quantile(r.solve_ms, 0.5), maxOf(r.solve_ms), quantile(r.call_cpu_ms, 0.99),
               maxOf(r.call_cpu_ms), r.deadline_misses, r.cpu_deadline_misses, x.wall_s);
   if (!o.csv.empty()) {
+    // The run CSV of every runner (sim/run_csv.h), then the controller's per-period flags and
+    // the DS state it saw last.
     std::ofstream f(o.csv);
-    f << "t,auv_x,auv_y,auv_z,auv_roll,auv_pitch,auv_yaw,ds_x,ds_y,ds_z,ds_roll,ds_pitch,ds_yaw,"
-         "conn_err_x,conn_err_y,conn_err_z,f1,f2,f3,f4,f5,f6,f7,f8,contact,latched,"
-         "fallback,degraded,budget_hit,iterations,recovery,hold,ds_seen_x,ds_seen_y,ds_seen_z,"
-         "ds_seen_roll,ds_seen_pitch,ds_seen_yaw\n";
+    writeRunCsvHeader(f, {"fallback", "degraded", "budget_hit", "iterations", "recovery", "hold",
+                          "ds_seen_x", "ds_seen_y", "ds_seen_z", "ds_seen_roll", "ds_seen_pitch",
+                          "ds_seen_yaw"});
     for (const EpisodeSample& smp : r.trajectory) {
-      const Vec3 e = connectorError(smp.x_auv, smp.x_ds, VehicleConfig{}.docking);
-      f << smp.t;
-      for (int k = 0; k < 6; ++k) f << "," << smp.x_auv(k);
-      for (int k = 0; k < 6; ++k) f << "," << smp.x_ds(k);
-      for (int k = 0; k < 3; ++k) f << "," << e(k);
-      for (int k = 0; k < 8; ++k) f << "," << smp.command(k);
-      f << "," << (smp.in_contact ? 1 : 0) << "," << (smp.latched ? 1 : 0) << "," << smp.used_fallback
-        << "," << smp.degraded << "," << smp.budget_hit << "," << smp.iterations << ","
-        << smp.recovery << "," << smp.hold;
-      for (int k = 0; k < 6; ++k) f << "," << smp.x_ds_measured(k);
-      f << "\n";
+      RunCsvRow row = runCsvRowFromStates(smp.t, smp.x_auv, smp.x_ds, v, v);
+      row.command = smp.command;
+      row.applied = smp.applied;
+      // The replay's controller output does not carry the wrench estimate.
+      row.wrench_estimate.setConstant(std::nan(""));
+      row.in_contact = smp.in_contact;
+      row.latched = smp.latched;
+      row.extra = {double(smp.used_fallback), double(smp.degraded), double(smp.budget_hit),
+                   double(smp.iterations),    double(smp.recovery), double(smp.hold)};
+      for (int k = 0; k < 6; ++k) row.extra.push_back(smp.x_ds_measured(k));
+      writeRunCsvRow(f, row);
     }
     std::printf("  trajectory written to %s\n", o.csv.c_str());
   }
@@ -531,7 +533,7 @@ int main(int argc, char** argv) {
       loc.config = loadLocalizationConfig(o.root + "/config/camera.yaml");
     }
     if (o.replay) {
-      printReplay(o, runOne(o, v, mpc, loc, static_cast<unsigned>(o.first), !o.csv.empty()));
+      printReplay(o, v, runOne(o, v, mpc, loc, static_cast<unsigned>(o.first), !o.csv.empty()));
       return 0;
     }
     std::ofstream out(o.jsonl, std::ios::app);

@@ -1,4 +1,4 @@
-"""A synthetic run log in RunRecorder's CSV columns (src/ros/run_recorder.cpp), for developing and
+"""A synthetic run log in the run CSV's columns (include/auv_docking/sim/run_csv.h), for developing and
 testing scripts/plot_run without running the MPC: the AUV converges to the docked pose of a DS
 sinking at 0.1 m/s, with a first-order response of time constant `tau` (smaller = faster, as with
 prediction), and thrusts that saturate at ±40 N at first."""

@@ -142,6 +142,8 @@ struct EpisodeSample {
   /** With localization camera: the DS state the controller saw last (the estimate; the DS's
    *  odometry sample with truth; unchanged while holding). */
   Vec12 x_ds_measured = Vec12::Zero();
+  /** The thrust the plant applies (after saturation and lag) [N]. */
+  Vec8 applied = Vec8::Zero();
 };
 
 struct EpisodeResult {
