@@ -128,6 +128,42 @@ class RenderResults(unittest.TestCase):
         self.assertEqual(r.returncode, 1)
         self.assertEqual(self.read("results/realtime_budget8.md"), md)
 
+    def images(self, sidecar_date=None, sidecar_commit=None):
+        """docs/img with the README's images, and for each a sidecar (or none: date None)."""
+        shutil.copytree(os.path.join(ROOT, "docs", "img"), self.path("docs/img"),
+                        ignore=shutil.ignore_patterns("*.json"))
+        names = [f for f in os.listdir(self.path("docs/img")) if f.endswith(".png")]
+        if sidecar_date is not None:
+            for n in names:
+                self.write("docs/img/" + n[:-4] + ".json", json.dumps(
+                    {"commit": sidecar_commit, "dirty": False, "date": sidecar_date,
+                     "shows": ["results/sil_lockstep.json"]}))
+        return names
+
+    def test_an_image_without_provenance_fails_the_check(self):
+        names = self.images()
+        r = run("--check", "--root", self.tmp)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("docs/img/%s: no provenance" % sorted(n for n in names if "vertical_compare" in n)[0],
+                      r.stderr)
+
+    def test_an_image_older_than_its_result_fails_the_check(self):
+        res = json.loads(self.read("results/sil_lockstep.json"))
+        # Not a git checkout: the dates decide. A day before the result: stale.
+        self.images(sidecar_date="2000-01-01 00:00 UTC", sidecar_commit="0000000")
+        r = run("--check", "--root", self.tmp)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("docs/img/vertical_compare.png (commit 0000000, 2000-01-01 00:00 UTC) is older "
+                      "than results/sil_lockstep.json (commit %s" % res["commit"], r.stderr)
+        # Made after the result: up to date.
+        for f in os.listdir(self.path("docs/img")):
+            if f.endswith(".json"):
+                doc = json.loads(self.read("docs/img/" + f))
+                doc["date"] = "2999-01-01 00:00 UTC"
+                self.write("docs/img/" + f, json.dumps(doc))
+        r = run("--check", "--root", self.tmp)
+        self.assertEqual(r.returncode, 0, r.stderr)
+
     def test_malformed_markers_are_errors(self):
         for bad, why in (("<!-- table:montecarlo -->\nno end\n", "without <!-- /table -->"),
                          ("<!-- table:nosuchtable -->\n<!-- /table -->\n", "unknown table kind 'nosuchtable'")):
