@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """rostest node: the controller dies mid-run and the simulator's command watchdog stops the thrust.
 
-simulator_node and disturbance_node run a docking scenario with mpc_node, which this node starts
-itself (as /mpc, with the private parameters the .test file sets under /mpc) once it listens to
-the topics: the simulator waits for the controller's first answer, so nothing of the run is
+simulator_node and disturbance_node run a docking scenario with mpc_node. This node starts
+simulator_node itself (as /simulator, with the parameters the .test file sets under /simulator
+and its result file in a fresh temporary directory) and mpc_node (as /mpc, likewise) once it
+listens to the topics: the simulator waits for the controller's first answer, so nothing of the run is
 missed. When the simulated time reaches ~kill_at, this node sends SIGKILL to mpc_node. Then:
 
   - the thrust the simulator applies (auv/applied_thrust, and the run's CSV) is zero on every
@@ -15,7 +16,6 @@ missed. When the simulated time reaches ~kill_at, this node sends SIGKILL to mpc
   - no NaN anywhere: commands, applied thrust, odometry, the CSV, nan_commands = 0.
 
 Private parameters:
-  ~result_file      the simulator's result JSON
   ~kill_at          simulated time at which mpc_node is killed [s]
   ~run_timeout      the simulator's ~timeout [s]
   ~command_timeout  the simulator's ~command_timeout [s]
@@ -25,11 +25,13 @@ import csv
 import json
 import math
 import os
+import shutil
 import signal
 import sys
 import threading
 import time
 import subprocess
+import tempfile
 import unittest
 
 import roslib.packages
@@ -48,16 +50,15 @@ def finite(values):
 
 class MpcKillTest(unittest.TestCase):
     def setUp(self):
-        self.result = rospy.get_param("~result_file")
+        # The result in a fresh directory of this run's own: no result of another run can be
+        # taken for this one's.
+        self.dir = tempfile.mkdtemp(prefix="auv_docking_mpc_kill_")
+        self.addCleanup(shutil.rmtree, self.dir, True)
+        self.result = os.path.join(self.dir, "result.json")
         self.kill_at = float(rospy.get_param("~kill_at"))
         self.run_timeout = float(rospy.get_param("~run_timeout"))
         self.command_timeout = float(rospy.get_param("~command_timeout"))
         self.period = float(rospy.get_param("~period", 0.02))
-        # A result of an earlier run must not be taken for this one's (this run cannot end before
-        # the kill below).
-        for stale in (self.result, self.result[:-5] + ".csv"):
-            if os.path.exists(stale):
-                os.remove(stale)
         self.lock = threading.Lock()
         self.commands = []  # (stamp, forces) from mpc_node
         self.applied = {}  # stamp -> forces applied by the simulator
@@ -66,6 +67,10 @@ class MpcKillTest(unittest.TestCase):
         rospy.Subscriber("/auv/thrust_cmd", ThrusterCommand, self.on_command, queue_size=200)
         rospy.Subscriber("/auv/applied_thrust", ThrusterCommand, self.on_applied, queue_size=200)
         rospy.Subscriber("/auv/odom", Odometry, self.on_odom, queue_size=50)
+        found = roslib.packages.find_node(PKG, "simulator_node")
+        self.assertTrue(found, "test setup: executable simulator_node of %s not found" % PKG)
+        self.sim = subprocess.Popen([found[0], "__name:=simulator", "_result_file:=" + self.result])
+        self.addCleanup(self.stop_simulator)
         # The simulator re-sends its first odometry until the controller answers: once it is
         # here, this node's subscriptions are connected.
         deadline = time.time() + 30.0
@@ -75,6 +80,15 @@ class MpcKillTest(unittest.TestCase):
         found = roslib.packages.find_node(PKG, "mpc_node")
         self.assertTrue(found, "test setup: executable mpc_node of %s not found" % PKG)
         self.mpc = subprocess.Popen([found[0], "__name:=mpc"])
+
+    def stop_simulator(self):
+        if self.sim.poll() is None:
+            self.sim.terminate()
+            try:
+                self.sim.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.sim.kill()
+                self.sim.wait()
 
     def tearDown(self):
         if self.mpc.poll() is None:
