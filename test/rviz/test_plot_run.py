@@ -39,6 +39,38 @@ def pixels_near(png, rgb, tol=40):
     return int(np.count_nonzero(np.all(np.abs(a - np.array(rgb)) <= tol, axis=-1))), a.shape
 
 
+def read_columns(path):
+    """The CSV's columns as floats, read here with the csv module (not with plot_run)."""
+    import csv
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {k: [float(r[k]) for r in rows] for k in rows[0]}
+
+
+@contextlib.contextmanager
+def captured_figures():
+    """The matplotlib figures plot_run saves, by file name, with their lines' data."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    saved = {}
+    original = Figure.savefig
+
+    def savefig(fig, fname, *args, **kwargs):
+        saved[os.path.basename(str(fname))] = fig
+        return original(fig, fname, *args, **kwargs)
+
+    Figure.savefig = savefig
+    try:
+        yield saved
+    finally:
+        Figure.savefig = original
+
+
+def same_angle(a, b):
+    return abs(math.remainder(a - b, 2.0 * math.pi)) < 1e-9
+
+
 class PlotRunTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -78,8 +110,11 @@ class PlotRunTest(unittest.TestCase):
                                         "prediction on", "prediction off",
                                         "--out-dir", self.dir, "--prefix", "vertical"])
         self.assertEqual(code, 0, err)
-        self.assertIn("prediction on: 301 samples over 6.00 s, docked at 2.080 s", out)
-        self.assertIn("prediction off: 301 samples over 6.00 s, docked at 3.740 s", out)
+        for label, path in (("prediction on", self.on), ("prediction off", self.off)):
+            cols = read_columns(path)
+            t_dock = next(t for t, d in zip(cols["t"], cols["docked"]) if d == 1.0)
+            self.assertIn("%s: %d samples over %.2f s, docked at %.3f s" % (
+                label, len(cols["t"]), cols["t"][-1] - cols["t"][0], t_dock), out)
         red = (214, 39, 40)  # matplotlib C3: the dashed goal and the ±40 N bounds
         for name, size in (("states", (1000, 1200)), ("thrusts", (900, 1100)),
                            ("compare", (1200, 1000))):
@@ -91,6 +126,43 @@ class PlotRunTest(unittest.TestCase):
                 self.assertGreater(n, 500, name)
         # τ̂ of the offset-free MPC is drawn when the CSV has it.
         self.assertTrue(os.path.isfile(os.path.join(self.dir, "vertical_wrench.png")))
+
+    def test_figures_draw_the_csv_columns(self):
+        """The lines of each figure are the CSV's columns: states against the docked pose (angles
+        only shifted by whole turns), commanded and applied thrusts, the bounds and the docking
+        time at the first docked sample."""
+        cols = read_columns(self.on)
+        t_dock = next(t for t, d in zip(cols["t"], cols["docked"]) if d == 1.0)
+        with captured_figures() as figs:
+            code, _, err = self.run_main([self.on, "--out-dir", self.dir, "--prefix", "content"])
+        self.assertEqual(code, 0, err)
+        states = figs["content_states.png"]
+        for i, s in enumerate(plot_run.STATES):
+            ax = states.axes[i]
+            auv, goal = ax.get_lines()[0], ax.get_lines()[1]
+            self.assertEqual(list(auv.get_xdata()), cols["t"], s)
+            for got, want in ((auv, cols["auv_" + s]), (goal, cols["dp_" + s])):
+                for g, w in zip(got.get_ydata(), want):
+                    if s in plot_run.ANGLES:
+                        self.assertTrue(same_angle(g, w), "%s: %r drawn for %r" % (s, g, w))
+                    else:
+                        self.assertAlmostEqual(g, w, places=9, msg=s)
+            # The dotted docking line at the first docked sample of the CSV.
+            docking = [l for l in ax.get_lines() if l.get_linestyle() == ":"]
+            self.assertEqual([l.get_xdata()[0] for l in docking], [t_dock], s)
+        thrusts = figs["content_thrusts.png"]
+        for i in range(plot_run.NU):
+            lines = thrusts.axes[i].get_lines()
+            self.assertEqual(list(lines[0].get_ydata()), cols["cmd_%d" % (i + 1)])
+            self.assertEqual(list(lines[1].get_ydata()), cols["thrust_%d" % (i + 1)])
+            bounds = sorted(l.get_ydata()[0] for l in lines if l.get_linestyle() == "--")
+            self.assertEqual(bounds, [-40.0, 40.0])
+        peak = max(abs(v) for i in range(1, plot_run.NU + 1) for v in cols["cmd_%d" % i])
+        self.assertIn("peak |f| = %.2f N" % peak, thrusts._suptitle.get_text())
+        wrench = figs["content_wrench.png"]
+        drawn = {l.get_label(): list(l.get_ydata()) for ax in wrench.axes for l in ax.get_lines()}
+        for name in plot_run.TAU_HAT:
+            self.assertEqual(drawn[name.replace("tau_hat_", "")], cols[name], name)
 
     def test_contacts_and_latch_are_read_and_marked(self):
         path = synthetic_run.write(os.path.join(self.dir, "physical.csv"), tau=0.5, physical=True)
