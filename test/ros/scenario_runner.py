@@ -132,23 +132,33 @@ class ScenarioTest(unittest.TestCase):
         off = run_scenario(scenario, False, timeout, workdir)
         self.check_safe(off, scenario + " prediction off")
         # The thesis's headline (docs/model.md#the-job, docs/scenarios.md#targets): predicting the
-        # DS docks faster than a fixed goal. A fixed goal that never docks counts as slower.
-        if off["docked"]:
-            self.assertLess(on["docking_time_s"], off["docking_time_s"],
-                            "%s: prediction docked at %.2f s, fixed goal at %.2f s"
-                            % (scenario, on["docking_time_s"], off["docking_time_s"]))
-            # ... and with smaller error: the RMS connector distance over the same span of time,
-            # from the start to the end of the shorter run (each run stops settle_time after its
-            # first docking). The settle figures after each run's own first docking are over
-            # different phases of the DS's motion (with prediction the AUV docks while the DS
-            # still sinks fast), so they do not compare.
-            if not compare_error:
-                return
-            t_end = min(last_sample_time(on), last_sample_time(off))
-            e_on = rms_connector_distance(on, t_end)
-            e_off = rms_connector_distance(off, t_end)
-            self.assertLess(e_on, e_off, "%s: RMS connector distance over [0, %.2f] s %.3f m with "
-                            "prediction, %.3f m with a fixed goal" % (scenario, t_end, e_on, e_off))
+        # DS docks faster than a fixed goal. The prediction run has docked (check_docked above);
+        # a fixed goal that never docks within the timeout is slower by definition, and then the
+        # comparison is decided: it is stated, not skipped.
+        self.assertTrue(on["docked"], scenario + ": the prediction run must dock to be compared")
+        if not off["docked"]:
+            rospy.loginfo("%s: prediction docked at %.2f s, the fixed goal not within %.2f s: "
+                          "prediction is faster", scenario, on["docking_time_s"], off["sim_time_s"])
+            self.assertGreater(off["sim_time_s"], on["docking_time_s"],
+                               "%s: the fixed-goal run ended at %.2f s, before the prediction run "
+                               "docked at %.2f s: nothing is compared"
+                               % (scenario, off["sim_time_s"], on["docking_time_s"]))
+            return
+        self.assertLess(on["docking_time_s"], off["docking_time_s"],
+                        "%s: prediction docked at %.2f s, fixed goal at %.2f s"
+                        % (scenario, on["docking_time_s"], off["docking_time_s"]))
+        # ... and with smaller error: the RMS connector distance over the same span of time,
+        # from the start to the end of the shorter run (each run stops settle_time after its
+        # first docking). The settle figures after each run's own first docking are over
+        # different phases of the DS's motion (with prediction the AUV docks while the DS
+        # still sinks fast), so they do not compare.
+        if not compare_error:
+            return
+        t_end = min(last_sample_time(on), last_sample_time(off))
+        e_on = rms_connector_distance(on, t_end)
+        e_off = rms_connector_distance(off, t_end)
+        self.assertLess(e_on, e_off, "%s: RMS connector distance over [0, %.2f] s %.3f m with "
+                        "prediction, %.3f m with a fixed goal" % (scenario, t_end, e_on, e_off))
 
 if __name__ == "__main__":
     rospy.init_node("scenario_runner", anonymous=True)
