@@ -21,8 +21,8 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 SCRIPT = os.path.join(ROOT, "scripts", "montecarlo")
 TOOL = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--tool=")),
             os.path.join(ROOT, ".ws", "devel", "lib", "auv_docking", "montecarlo"))
-# A tiny campaign: the short timeout keeps it to a minute or two of CPU; long enough that some
-# runs dock and some do not, so both kinds of run line are compared.
+# A tiny campaign: the short timeout keeps it to a minute or two of CPU; long enough that every
+# run docks, so the docking figures of every run line are compared.
 CAMPAIGN = ["--runs", "3", "--profile", "static", "--profile", "current", "--timeout", "6",
             "--settle", "0.5", "--workers", "2", "--allow-dirty"]
 
@@ -96,8 +96,14 @@ class MontecarloShards(unittest.TestCase):
         for a, b in zip(full, merged):
             self.assertEqual(without(a, MC.TIMING_RUN_FIELDS), without(b, MC.TIMING_RUN_FIELDS),
                              "%s seed %d" % (a["profile"], a["seed"]))
-        # The campaign has runs that dock and runs that do not (both kinds compared).
-        self.assertTrue(any(r["docked"] for r in full))
+        # Every run of the campaign docks within the timeout, so the docking figures of every
+        # run are compared; and the merged set has exactly the campaign's seeds, each once.
+        self.assertEqual([r for r in full if not r["docked"]], [])
+        self.assertEqual(sorted((r["profile"], r["seed"]) for r in merged),
+                         sorted((p, s) for p in ("static", "current") for s in (1, 2, 3)))
+        # The outcome of each run is in what is compared (not a timing field left out).
+        for key in ("docked", "docking_time_s", "seed", "profile"):
+            self.assertNotIn(key, MC.TIMING_RUN_FIELDS)
 
     def test_merged_summary_equals_the_unsharded_one(self):
         with open(os.path.join(self.full, "montecarlo.json")) as fh:
