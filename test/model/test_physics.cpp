@@ -170,6 +170,76 @@ TEST(Physics, FossenSurgeReachesQuadraticTerminalVelocity) {
   EXPECT_LT(x(6), 0.25 * tau(0) / dl);
 }
 
+// Closed form of the surge transient m u' = tau - d_l u - d_q u|u| from rest (u >= 0): a Riccati
+// equation with the roots u1 > 0 > u2 of d_q u^2 + d_l u - tau = 0, whose solution is
+// (u - u1) / (u - u2) = (u1 / u2) e^{-k t}, k = d_q (u1 - u2) / m. Its integral from 0 is
+// x(t) = u1 t + ((u1 - u2) / k) ln((1 - r(t)) / (1 - r(0))), r(t) = (u1 / u2) e^{-k t}.
+struct SurgeTransient {
+  double m, dl, dq, tau;
+  double u1() const { return (-dl + std::sqrt(dl * dl + 4.0 * dq * tau)) / (2.0 * dq); }
+  double u2() const { return (-dl - std::sqrt(dl * dl + 4.0 * dq * tau)) / (2.0 * dq); }
+  double k() const { return dq * (u1() - u2()) / m; }
+  double velocity(double t) const {
+    const double r = u1() / u2() * std::exp(-k() * t);
+    return (u1() - r * u2()) / (1.0 - r);
+  }
+  double position(double t) const {
+    // x = integral of u: with u = u1 + (u1 - u2) r / (1 - r) and r = (u1/u2) e^{-kt},
+    // the integral of r / (1 - r) dt is ln((1 - r(t)) / (1 - r(0))) / k.
+    const double r0 = u1() / u2(), rt = r0 * std::exp(-k() * t);
+    return u1() * t + (u1() - u2()) / k() * std::log((1.0 - rt) / (1.0 - r0));
+  }
+};
+
+TEST(Physics, FossenSurgeTransientMatchesTheClosedFormSolution) {
+  // COG and COB at the origin, W = B: pure surge under a constant surge force stays pure surge,
+  // and its velocity and distance follow the Riccati solution above, an independent reference
+  // for the model's mass, added mass and both damping terms (a wrong added mass, a missing
+  // quadratic term or a factor on either shifts the curve long before the terminal speed).
+  VehicleParams p;
+  p.r_g = Vec3::Zero();
+  p.r_b = Vec3::Zero();
+  p.buoyancy = p.weight;
+  const FossenModel model(p);
+  const SurgeTransient ref{p.mass + p.added_mass(0), p.linear_damping(0), p.quadratic_damping(0), 20.0};
+  Vec6 tau = Vec6::Zero();
+  tau(0) = ref.tau;
+  Vec12 x = Vec12::Zero();
+  double t = 0.0;
+  for (const double t_next : {0.5, 1.0, 2.0, 4.0, 8.0}) {
+    x = integrateFossen(model, x, tau, Vec3::Zero(), 1e-3, t_next - t);
+    t = t_next;
+    // RK4 at 1 ms on a smooth scalar ODE: far below 1e-8 relative.
+    EXPECT_NEAR(x(6), ref.velocity(t), 1e-8 * ref.u1()) << "t = " << t;
+    EXPECT_NEAR(x(0), ref.position(t), 1e-8 * ref.u1() * t) << "t = " << t;
+    EXPECT_LT(x.segment<5>(7).norm(), 1e-12);
+  }
+  // The transient is not yet at the terminal speed at 1 s: the check above is not the terminal
+  // speed in disguise.
+  EXPECT_LT(ref.velocity(1.0), 0.9 * ref.u1());
+}
+
+TEST(Physics, MpcModelSurgeTransientMatchesTheExponential) {
+  // The MPC model's pure surge is linear: u(t) = u_inf (1 - e^{-t/T}), x(t) = u_inf (t - T (1 -
+  // e^{-t/T})), T = M/D_L from the parameters (not from the model's own matrices).
+  const VehicleParams p;
+  const MpcModel model(p, thesisModel());
+  Vec6 tau = Vec6::Zero();
+  tau(0) = 20.0;
+  const Vec8 f = p.tcm.completeOrthogonalDecomposition().solve(tau);
+  const double M = p.mass + p.added_mass(0), D = p.linear_damping(0), u_inf = tau(0) / D, T = M / D;
+  const DiscreteModel dm(model, 0.01, Integrator::kRk4);
+  Vec12 x = Vec12::Zero();
+  for (int i = 1; i <= 500; ++i) {  // 5 s
+    x = dm.step(x, f);
+    if (i % 100 == 0) {
+      const double t = 0.01 * i;
+      EXPECT_NEAR(x(6), u_inf * (1.0 - std::exp(-t / T)), 1e-8) << "t = " << t;
+      EXPECT_NEAR(x(0), u_inf * (t - T * (1.0 - std::exp(-t / T))), 1e-8) << "t = " << t;
+    }
+  }
+}
+
 TEST(Physics, NeutralBuoyancyWithCobAtCogHasNoRestoringWrench) {
   for (int n = 0; n < 1000; ++n) {
     VehicleParams p;
