@@ -562,24 +562,71 @@ TEST(UnderwaterSimulator, ThreadsGiveTheSameResultAsSerial) {
   EXPECT_EQ((b - serial).cwiseAbs().maxCoeff(), 0.0);
 }
 
-// Not a timing assertion: prints the speed of 10 s at 1 kHz with the full schedule (both bodies).
+// Prints the simulator's speed (10 s at 1 kHz, both bodies) on a run whose motion is known in
+// closed form, and checks the motion: the AUV pushed from rest by a constant surge thrust and
+// the DS by a constant surge force (COG and COB at the origin, W = B: pure surge), each follows
+// m u' = F - d_l u - d_q u|u|, a Riccati equation. With the roots u1 > 0 > u2 of
+// d_q u^2 + d_l u - F = 0 and k = d_q (u1 - u2) / m: u(t) = (u1 - r u2) / (1 - r), r = (u1 / u2)
+// e^{-k t}, and x(t) - x(0) = u1 t + ((u1 - u2) / k) ln((1 - r) / (1 - u1 / u2)).
+struct SurgeReference {
+  double m, dl, dq, force;
+  double root(double sign) const { return (-dl + sign * std::sqrt(dl * dl + 4.0 * dq * force)) / (2.0 * dq); }
+  double r(double t) const { return root(1) / root(-1) * std::exp(-dq * (root(1) - root(-1)) / m * t); }
+  double velocity(double t) const { return (root(1) - r(t) * root(-1)) / (1.0 - r(t)); }
+  double distance(double t) const {
+    const double k = dq * (root(1) - root(-1)) / m;
+    return root(1) * t + (root(1) - root(-1)) / k * std::log((1.0 - r(t)) / (1.0 - r(0.0)));
+  }
+};
+
 TEST(UnderwaterSimulator, ReportsSpeed) {
-  const VehicleConfig cfg = defaultConfig();
-  const Vec12 x0 = stateAt(Vec3(3.5, 0.4, -2.3), Vec3(0, 0, M_PI));
-  UnderwaterSimulator sim(SimSettings{}, cfg, cfg, x0, stateAt(Vec3(0, 0, -2), Vec3::Zero()));
-  sim.setCurrent(Vec3(0.1, 0.0, 0.0));
+  VehicleConfig cfg = defaultConfig();
+  cfg.params.r_g = Vec3::Zero();
+  cfg.params.r_b = Vec3::Zero();
+  cfg.params.buoyancy = cfg.params.weight;
+  const VehicleParams& p = cfg.params;
+  Vec6 surge = Vec6::Zero();
+  surge(0) = 20.0;
+  const Vec8 f = p.tcm.completeOrthogonalDecomposition().solve(surge);
+  ASSERT_LT((p.tcm * f - surge).norm(), 1e-10);
+  ASSERT_LE(f.cwiseAbs().maxCoeff(), p.thrust_max);
+  Vec6 ds_push = Vec6::Zero();
+  ds_push(0) = 5.0;
+  const Vec12 x_auv0 = stateAt(Vec3(3.5, 0.4, -2.3), Vec3::Zero());
+  const Vec12 x_ds0 = stateAt(Vec3(0, 0, -2), Vec3::Zero());
+  UnderwaterSimulator sim(SimSettings{}, cfg, cfg, x_auv0, x_ds0);
+  const SurgeReference auv{p.mass + p.added_mass(0), p.linear_damping(0), p.quadratic_damping(0), surge(0)};
+  const SurgeReference ds{p.mass + p.added_mass(0), p.linear_damping(0), p.quadratic_damping(0), ds_push(0)};
+  // Heun's global error is O(h^2): with h = 1 ms and rates k of order 1/s it is about (k h)^2 of
+  // the speed, orders below these tolerances; a wrong mass, added mass or damping term, a
+  // missing half kick or a thrust applied one step late moves the curve by far more.
+  const double tol_speed = 1e-5 * auv.root(1), tol_distance = 1e-5 * auv.root(1);
   const auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < 1000; ++k) {
-    sim.setThrustCommand(thrustSchedule(k * 0.01));
-    sim.setDsDisturbance(dsWrenchSchedule(k * 0.01));
+  for (int k = 1; k <= 1000; ++k) {
+    sim.setThrustCommand(f);
+    sim.setDsDisturbance(ds_push);
     sim.advance(0.01);
+    // Pure surge of this body is an unstable equilibrium: the Munk moment of its unequal surge
+    // and sway added masses turns it, so round-off grows in yaw and sway within seconds. The
+    // known motion is checked over the first 4 s, while that growth is still below the round-off
+    // bound; the run goes on to 10 s for the speed report.
+    if (k % 100 == 0 && k <= 400) {
+      const double t = 0.01 * k;
+      const Vec12 a = sim.auvState(), d = sim.dsState();
+      ASSERT_NEAR(a(6), auv.velocity(t), tol_speed) << "AUV surge at t = " << t;
+      ASSERT_NEAR(a(0) - x_auv0(0), auv.distance(t), tol_distance * t) << "AUV distance at t = " << t;
+      ASSERT_NEAR(d(6), ds.velocity(t), tol_speed) << "DS surge at t = " << t;
+      ASSERT_NEAR(d(0) - x_ds0(0), ds.distance(t), tol_distance * t) << "DS distance at t = " << t;
+      ASSERT_LT((a.segment<5>(7)).norm() + (d.segment<5>(7)).norm(), 1e-9) << "not pure surge at t = " << t;
+    }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "[sim] 10 s simulated at 1 kHz (AUV + DS) in " << wall * 1e3 << " ms wall, real-time factor "
             << 10.0 / wall << "\n";
   RecordProperty("wall_ms_10s_at_1kHz", std::to_string(wall * 1e3));
-  EXPECT_TRUE(sim.auvState().allFinite());
   EXPECT_NEAR(sim.time(), 10.0, 1e-9);
+  // Not yet at the terminal speed after 1 s: the check is on the transient.
+  EXPECT_LT(auv.velocity(1.0), 0.9 * auv.root(1));
 }
 
 // Plant mismatch: the factors scale the simulated vehicles (both of them) and nothing else.
