@@ -102,9 +102,12 @@ TEST(ClosedLoop, PdControllerDocksAndTheDockingTimeIsTheFirstSampleWithinToleran
   const EpisodeResult r = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, pd);
   ASSERT_TRUE(r.metrics.docked) << r.end_reason;
   EXPECT_EQ(r.end_reason, "settled");
-  // 2.6 m to go with a ~1 rad/s PD: docked within 3-15 s.
-  EXPECT_GT(r.metrics.docking_time, 2.0);
-  EXPECT_LT(r.metrics.docking_time, 15.0);
+  // The run is deterministic (no noise, a fixed PD law, a fixed step): its docking time changes
+  // only when the plant, the PD law, the docking criterion or the sampling change. The band is
+  // five odometry periods either side, room for floating-point differences between compilers
+  // and math libraries to move the 4 cm crossing by a few samples; a wrong gain, a sign, a
+  // missing damping term or a thrust applied a period late moves it further.
+  EXPECT_NEAR(r.metrics.docking_time, 6.01, 5 * s.odometry_period);
   // The first trajectory sample that meets the 4 cm criterion is the docking time.
   double first = -1.0;
   for (const EpisodeSample& smp : r.trajectory) {
