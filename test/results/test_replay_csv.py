@@ -65,7 +65,7 @@ class ReplayCsv(unittest.TestCase):
         self.assertIn("iterations", header[len(SHARED):])
 
     def test_plot_run_plots_the_replay(self):
-        r = subprocess.run(["/usr/bin/python3", PLOT_RUN, self.csv, "--out-dir", self.tmp],
+        r = subprocess.run([sys.executable, PLOT_RUN, self.csv, "--out-dir", self.tmp],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.assertEqual(r.returncode, 0, r.stderr)
         for name in ("replay_states.png", "replay_thrusts.png"):
