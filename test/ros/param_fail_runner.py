@@ -5,7 +5,7 @@ error naming the bad key (and value), and never advertise its command topic.
 
 Private parameters:
   ~node      executable of auv_docking to start (mpc_node, simulator_node, disturbance_node)
-  ~corrupt   which file gets the bad value: mpc | vehicle | scenario | none
+  ~corrupt   which file gets the bad value: mpc | vehicle | scenario | camera | none
   ~find      text to replace in that file (must occur in it)
   ~replace   its replacement
   ~args      extra private parameters for the node, "name:=value name2:=value2"
@@ -34,6 +34,7 @@ class ParamFailTest(unittest.TestCase):
             "mpc": os.path.join(root, "config", "mpc.yaml"),
             "vehicle": os.path.join(root, "config", "bluerov2_heavy.yaml"),
             "scenario": os.path.join(root, "config", "scenarios", "vertical.yaml"),
+            "camera": os.path.join(root, "config", "camera.yaml"),
         }
         node = rospy.get_param("~node")
         corrupt = rospy.get_param("~corrupt")
@@ -54,7 +55,7 @@ class ParamFailTest(unittest.TestCase):
         self.assertTrue(found, "test setup: executable %s of %s not found" % (node, PKG))
         cmd = [found[0], "__name:=" + name,
                "_mpc_config:=" + files["mpc"], "_vehicle_config:=" + files["vehicle"],
-               "_scenario_file:=" + files["scenario"]]
+               "_scenario_file:=" + files["scenario"], "_camera_config:=" + files["camera"]]
         cmd += ["_" + a for a in rospy.get_param("~args", "").split()]
         proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=60,
                               universal_newlines=True)
