@@ -101,3 +101,21 @@ estimator:
   # Sigma of the velocity [m/s] and of the Euler rates [rad/s] at the first pose. > 0.
   initial_velocity_sigma: 0.3
   initial_angular_rate_sigma: 0.3
+
+# While the DS estimate is stale (no pose yet, or none for stale_age, or its sigma above the
+# limit), the controller's stabilising law holds the AUV level instead of flying to a guessed
+# pose (docs/camera.md#search). With search on it also looks for the tags: with a DS position
+# from an earlier pose it turns to face it and closes in slowly, so that the tags grow in the
+# image and the pose sharpens; without one it sweeps its heading to and fro.
+search:
+  # false: level and brake in place.
+  enabled: true
+  # Closing in stops this far from the DS position [m], in [0, 100], at this speed [m/s], in
+  # [0, 2], and only while facing it within facing_tolerance_deg [deg], in [0, 180].
+  standoff: 2.0
+  speed: 0.15
+  facing_tolerance_deg: 15.0
+  # The heading sweep without a DS position: +- scan_amplitude_deg [deg], in [0, 180], about
+  # the heading the search began at, one sweep per scan_period [s], in (0, 3600].
+  scan_amplitude_deg: 35.0
+  scan_period: 10.0

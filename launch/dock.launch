@@ -88,6 +88,7 @@
     <param name="soft" value="$(arg soft)"/>
     <param name="time_budget_ms" value="$(arg time_budget_ms)"/>
     <param name="localization" value="$(arg localization)"/>
+    <param name="camera_config" value="$(arg camera_config)"/>
     <remap if="$(eval arg('localization') == 'camera')" from="ds/odom" to="ds/odom_estimate"/>
   </node>
 

@@ -10,6 +10,11 @@ bool initialised
 # sigma [m] (the largest of its position covariance) at this stamp.
 float64 age
 float64 position_sigma
+# The DS position (world frame) at the newest accepted camera pose, while one exists
+# (has_position): a stale estimate's last fix, which the MPC's search turns to
+# (docs/camera.md#search).
+bool has_position
+geometry_msgs/Point position
 # Camera poses received, accepted, rejected by the gate, and re-initialisations (a rejection
 # while stale: the DS found again).
 int32 poses

@@ -279,8 +279,9 @@ struct MpcController::Impl {
     const double t = in.stamp;
     if (in.x_auv.allFinite() && std::isfinite(t)) observeWrench(in);
     res.wrench_estimate = full->nlp->wrenchOffset();
-    res.command = in.x_auv.allFinite() ? clamp(stabilising.thrust(in.x_auv, full->nlp->wrenchOffset()))
-                                       : clamp(Vec8::Zero());
+    res.command = in.x_auv.allFinite()
+                      ? clamp(stabilising.thrust(in.x_auv, full->nlp->wrenchOffset(), in.hold_reference))
+                      : clamp(Vec8::Zero());
     // Nothing of the last plan applies to the DS state the next solve will be given.
     for (Solver* v : {full.get(), reduced.get()}) {
       if (v == nullptr) continue;

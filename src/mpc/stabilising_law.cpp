@@ -23,9 +23,22 @@ Vec6 StabilisingLaw::wrench(const Vec12& x, const Vec6& tau_hat) const {
   return tau - (tau_hat.allFinite() ? tau_hat : Vec6::Zero());
 }
 
+Vec6 StabilisingLaw::wrench(const Vec12& x, const Vec6& tau_hat, const HoldReference& ref) const {
+  Vec6 tau = wrench(x, tau_hat);
+  if (!ref.active || !std::isfinite(ref.yaw) || !ref.velocity_world.allFinite()) return tau;
+  const Vec3 v_ref_body = rotation(x.segment<3>(idx::kAtt)).transpose() * ref.velocity_world;
+  tau.head<3>() += s_.velocity_damping * v_ref_body;
+  tau(5) -= s_.attitude_gain * wrapAngle(x(idx::kAtt + 2) - ref.yaw);
+  return tau;
+}
+
 Vec8 StabilisingLaw::thrust(const Vec12& x, const Vec6& tau_hat) const {
+  return thrust(x, tau_hat, HoldReference());
+}
+
+Vec8 StabilisingLaw::thrust(const Vec12& x, const Vec6& tau_hat, const HoldReference& ref) const {
   if (!x.allFinite()) return Vec8::Zero();
-  Vec8 u = allocation_ * wrench(x, tau_hat);
+  Vec8 u = allocation_ * wrench(x, tau_hat, ref);
   // Scale the whole vector into the bounds, so that the wrench keeps its direction.
   double scale = 1.0;
   for (int k = 0; k < kNu; ++k) {

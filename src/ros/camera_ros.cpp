@@ -336,6 +336,13 @@ void DsEstimatorNode::auvCallback(const nav_msgs::Odometry::ConstPtr& msg) {
   s.initialised = ekf_.initialised();
   s.age = ekf_.age(t);
   s.position_sigma = ekf_.positionSigma(t);
+  s.has_position = ekf_.initialised() && std::isfinite(s.age);
+  if (s.has_position) {
+    const Vec3 p = ekf_.filterState(t - s.age).head<3>();
+    s.position.x = p.x();
+    s.position.y = p.y();
+    s.position.z = p.z();
+  }
   s.poses = poses_;
   s.accepted = ekf_.acceptedCount();
   s.rejected = ekf_.rejectedCount();

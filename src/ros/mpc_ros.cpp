@@ -72,6 +72,8 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   auv_sub_ = nh_.subscribe("auv/odom", 1, &MpcNode::auvCallback, this, hints);
   ds_sub_ = nh_.subscribe("ds/odom", 1, &MpcNode::dsCallback, this, hints);
   if (camera_localization_) {
+    const std::string camera_config = requiredStringParam(pnh_, "camera_config");
+    search_ = std::make_unique<AcquisitionSearch>(loadLocalizationConfig(camera_config).search);
     localization_sub_ =
         nh_.subscribe("ds/localization", 1, &MpcNode::localizationCallback, this, hints);
   }
@@ -116,6 +118,8 @@ void MpcNode::localizationCallback(const LocalizationStatus::ConstPtr& msg) {
   have_status_ = true;
   status_stale_ = msg->stale;
   status_stamp_ = msg->header.stamp;
+  status_has_position_ = msg->has_position;
+  status_position_ = Vec3(msg->position.x, msg->position.y, msg->position.z);
   tryStep();
 }
 
@@ -229,6 +233,15 @@ void MpcNode::step(const ros::Time& stamp, bool hold) {
   in.x_ds = ds_.x;
   in.has_thrust_feedback = feedback_used;
   in.thrust_since_last = thrust_since_last;
+  if (search_) {
+    // Stale: search for the tags (docs/camera.md#search); fresh: the next search starts over.
+    if (hold) {
+      in.hold_reference = search_->reference(in.stamp, auv_.x,
+                                             status_has_position_ ? &status_position_ : nullptr);
+    } else {
+      search_->stop();
+    }
+  }
   const MpcResult result = hold ? controller_->hold(in) : controller_->step(in);
   degraded_ = result.degraded();
   holding_ = hold;

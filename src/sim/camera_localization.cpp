@@ -79,7 +79,8 @@ CameraLocalization::CameraLocalization(const LocalizationSettings& settings,
     : settings_(settings),
       auv_(auv),
       control_period_(control_period),
-      ekf_(checkedEstimator(settings)) {
+      ekf_(checkedEstimator(settings)),
+      search_(settings.config.search) {
   const PinholeCamera camera =
       pinholeFromFov(auv.camera, settings.config.camera.width, settings.config.camera.height);
   try {
@@ -185,6 +186,7 @@ bool CameraLocalization::estimate(double t_measurement, const Vec12& x_ds_true,
   }
   if (!acquired_) m_.acquisition_time = t_measurement;
   acquired_ = true;
+  search_.stop();
   stale_run_ = false;
   stale_run_periods_ = 0;
   *x_ds = ekf_.dsState(t_measurement);
@@ -198,6 +200,40 @@ bool CameraLocalization::estimate(double t_measurement, const Vec12& x_ds_true,
     m_.attitude_error_at_docking = e_att;
   }
   return true;
+}
+
+HoldReference AcquisitionSearch::reference(double t, const Vec12& x_auv, const Vec3* ds_position) {
+  HoldReference ref;
+  if (!s_.enabled || !x_auv.allFinite() || !std::isfinite(t)) return ref;
+  const double yaw = x_auv(idx::kAtt + 2);
+  if (!searching_) {
+    searching_ = true;
+    t0_ = t;
+    yaw0_ = yaw;
+  }
+  ref.active = true;
+  if (ds_position != nullptr && ds_position->allFinite()) {
+    const Vec3 d = *ds_position - x_auv.segment<3>(idx::kPos);
+    ref.yaw = std::atan2(d.y(), d.x());
+    const double range = d.norm();
+    if (range > s_.standoff && std::abs(wrapAngle(yaw - ref.yaw)) <= s_.facing_tolerance) {
+      ref.velocity_world = s_.speed * d / range;
+    }
+    return ref;
+  }
+  ref.yaw = yaw0_ + s_.scan_amplitude * std::sin(2.0 * M_PI * (t - t0_) / s_.scan_period);
+  return ref;
+}
+
+HoldReference CameraLocalization::holdReference(double t_measurement, const Vec12& x_auv_measured) {
+  const double age = ekf_.age(t_measurement);
+  if (!ekf_.initialised() || !std::isfinite(age)) {
+    return search_.reference(t_measurement, x_auv_measured, nullptr);
+  }
+  // The position at the newest accepted pose: a stale estimate's prediction beyond it drifts
+  // with a velocity nothing has confirmed.
+  const Vec3 p = ekf_.filterState(t_measurement - age).head<3>();
+  return search_.reference(t_measurement, x_auv_measured, &p);
 }
 
 LocalizationMetrics CameraLocalization::metrics(double end_time, bool docked) const {

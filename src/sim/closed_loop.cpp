@@ -245,7 +245,8 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     const double cpu0 = threadCpuMs();
     try {
       out = estimated ? controller.controlAt(t_control, m.t, m.x_auv, last_measured_ds, thrust_since_last)
-                      : controller.holdAt(t_control, m.t, m.x_auv, thrust_since_last);
+                      : controller.holdAt(t_control, m.t, m.x_auv, thrust_since_last,
+                                          camera->holdReference(m.t, m.x_auv));
     } catch (const std::exception& e) {
       res.end_reason = "controller_exception";
       res.error = e.what();

@@ -101,6 +101,18 @@ DsEkfSettings parseEstimator(YamlMap map) {
   return e;
 }
 
+SearchSettings parseSearch(YamlMap map) {
+  SearchSettings s;
+  s.enabled = map.getBool("enabled");
+  s.standoff = map.getDouble("standoff", 0.0, 100.0);
+  s.speed = map.getDouble("speed", 0.0, 2.0);
+  s.facing_tolerance = map.getDouble("facing_tolerance_deg", 0.0, 180.0) * M_PI / 180.0;
+  s.scan_amplitude = map.getDouble("scan_amplitude_deg", 0.0, 180.0) * M_PI / 180.0;
+  s.scan_period = map.getPositive("scan_period", 3600.0);
+  map.finish();
+  return s;
+}
+
 }  // namespace
 
 LocalizationConfig parseLocalizationConfig(YamlMap map) {
@@ -109,6 +121,7 @@ LocalizationConfig parseLocalizationConfig(YamlMap map) {
   config.tags = parseTags(map.getMap("tags"));
   config.detector = parseDetector(map.getMap("detector"));
   config.estimator = parseEstimator(map.getMap("estimator"));
+  config.search = parseSearch(map.getMap("search"));
   map.finish();
   return config;
 }

@@ -15,6 +15,7 @@
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/mpc/scenario.h"
+#include "auv_docking/mpc/stabilising_law.h"
 #include "auv_docking/sim/camera_localization.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
@@ -31,7 +32,7 @@ struct LoopRun {
 
 /** The static scenario with config/mpc.yaml and the scenario's overrides, no wall-clock budget
  *  (max_iter bounds a solve: the run does not depend on the machine's speed). */
-LoopRun runStatic(const LocalizationSettings& loc) {
+LoopRun runStatic(const LocalizationSettings& loc, const Vec12* x_auv0 = nullptr) {
   LoopRun run;
   run.vehicle = loadVehicleConfig(kRoot + "/config/bluerov2_heavy.yaml");
   const std::string scenario_file = kRoot + "/config/scenarios/static.yaml";
@@ -48,7 +49,8 @@ LoopRun runStatic(const LocalizationSettings& loc) {
   es.record_trajectory = true;
   es.localization = loc;
   MpcEpisodeController controller(mpc, run.vehicle, run.vehicle);
-  run.result = runEpisode(es, run.vehicle, run.vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, controller);
+  run.result = runEpisode(es, run.vehicle, run.vehicle, x_auv0 ? *x_auv0 : sc.x_auv0, sc.x_ds0,
+                          sc.disturbance, controller);
   return run;
 }
 
@@ -212,6 +214,89 @@ TEST(CameraLoopMpc, BadSettingsNameTheKey) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("stale_age"), std::string::npos) << e.what();
   }
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// The search for the tags while the estimate is stale (docs/camera.md#search).
+
+TEST(AcquisitionSearch, FacesTheLastPositionClosesInToTheStandoffAndSweepsWithoutOne) {
+  SearchSettings s;
+  s.standoff = 2.0;
+  s.speed = 0.15;
+  s.facing_tolerance = 15.0 * M_PI / 180.0;
+  s.scan_amplitude = 30.0 * M_PI / 180.0;
+  s.scan_period = 8.0;
+  Vec12 x = Vec12::Zero();
+  x(idx::kAtt + 2) = 0.3;
+  {
+    AcquisitionSearch search(s);
+    const Vec3 far(3.0, 3.0, -0.5);  // bearing 45 deg: not faced yet
+    HoldReference r = search.reference(0.0, x, &far);
+    ASSERT_TRUE(r.active);
+    EXPECT_NEAR(r.yaw, M_PI / 4.0, 1e-12);
+    EXPECT_EQ(r.velocity_world.norm(), 0.0) << "closing in before facing the DS";
+    x(idx::kAtt + 2) = M_PI / 4.0 + 0.1;  // within the tolerance
+    r = search.reference(0.1, x, &far);
+    EXPECT_NEAR(r.velocity_world.norm(), s.speed, 1e-12);
+    EXPECT_NEAR(r.velocity_world.normalized().dot(far.normalized()), 1.0, 1e-12);
+    const Vec3 near(1.0, 1.0, 0.0);  // inside the standoff
+    EXPECT_EQ(search.reference(0.2, x, &near).velocity_world.norm(), 0.0);
+  }
+  {
+    AcquisitionSearch search(s);
+    x(idx::kAtt + 2) = 0.3;
+    EXPECT_NEAR(search.reference(5.0, x, nullptr).yaw, 0.3, 1e-12);
+    x(idx::kAtt + 2) = 1.0;  // the sweep keeps its centre while it goes on
+    EXPECT_NEAR(search.reference(5.0 + s.scan_period / 4.0, x, nullptr).yaw, 0.3 + s.scan_amplitude, 1e-12);
+    EXPECT_EQ(search.reference(6.0, x, nullptr).velocity_world.norm(), 0.0);
+    search.stop();  // a fresh estimate: the next search is centred on the heading then
+    EXPECT_NEAR(search.reference(9.0, x, nullptr).yaw, 1.0, 1e-12);
+  }
+  s.enabled = false;
+  AcquisitionSearch off(s);
+  EXPECT_FALSE(off.reference(0.0, x, nullptr).active);
+}
+
+TEST(AcquisitionSearch, TheStabilisingLawTurnsAndFliesToTheReference) {
+  const VehicleConfig v = loadVehicleConfig(kRoot + "/config/bluerov2_heavy.yaml");
+  const MpcSettings mpc = loadRunMpcSettings(kRoot + "/config/mpc.yaml", kRoot + "/config/scenarios/static.yaml");
+  const StabilisingLaw law(mpc.degradation, v.params);
+  Vec12 x = Vec12::Zero();
+  x(idx::kAtt + 2) = M_PI / 2.0;  // facing world +y
+  HoldReference ref;
+  ref.active = true;
+  ref.yaw = M_PI / 2.0 + 0.2;
+  ref.velocity_world = Vec3(0.0, 0.1, 0.0);  // straight ahead
+  const Vec6 tau = law.wrench(x, Vec6::Zero(), ref);
+  EXPECT_GT(tau(5), 0.0) << "yaw torque toward the reference";
+  EXPECT_GT(tau(0), 0.0) << "surge toward the reference velocity (body x is world +y)";
+  EXPECT_NEAR(tau(1), 0.0, 1e-9);
+  const Vec6 plain = law.wrench(x, Vec6::Zero());
+  EXPECT_EQ(law.wrench(x, Vec6::Zero(), HoldReference()), plain);
+  const Vec8 f = law.thrust(x, Vec6::Zero(), ref);
+  EXPECT_TRUE(f.allFinite());
+  EXPECT_LE(f.maxCoeff(), v.params.thrust_max + 1e-9);
+  EXPECT_GE(f.minCoeff(), v.params.thrust_min - 1e-9);
+}
+
+TEST(CameraLoopMpc, ASearchFindsTagsThatTheStartLeavesOutOfTheImage) {
+  // A static start 1.1 m from the docked pose with the DS's centre in the AUV camera's pyramid
+  // but its tags beyond the image's edge: holding in place never sees them, the search turns
+  // to them, acquires and latches.
+  Vec12 x0 = Vec12::Zero();
+  x0.head<3>() = Vec3(1.582, -0.811, -1.557);
+  x0(idx::kAtt + 2) = -177.1 * M_PI / 180.0;
+  LocalizationSettings loc = cameraSettings();
+  const LoopRun searching = runStatic(loc, &x0);
+  print("camera, tags outside the image, search on", searching.result);
+  EXPECT_TRUE(searching.result.contact.latched) << searching.result.end_reason;
+  EXPECT_TRUE(std::isfinite(searching.result.localization_metrics.acquisition_time));
+  loc.config.search.enabled = false;
+  const LoopRun holding = runStatic(loc, &x0);
+  print("camera, tags outside the image, search off", holding.result);
+  EXPECT_FALSE(holding.result.contact.latched);
+  EXPECT_EQ(holding.result.localization_metrics.frames_detected, 0);
 }
 
 }  // namespace

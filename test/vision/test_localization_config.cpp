@@ -96,6 +96,8 @@ TEST(LocalizationConfig, OtherBadValuesNameTheirKeys) {
   const std::string near_range =
       errorAfter([](YAML::Node& r) { r["detector"]["near_range"] = -1.0; });
   EXPECT_TRUE(contains(near_range, "detector.near_range")) << near_range;
+  const std::string speed = errorAfter([](YAML::Node& r) { r["search"]["speed"] = 5.0; });
+  EXPECT_TRUE(contains(speed, "search.speed") && contains(speed, "5")) << speed;
   const std::string gate = errorAfter([](YAML::Node& r) { r["estimator"]["gate_chi2"] = -3.0; });
   EXPECT_TRUE(contains(gate, "estimator.gate_chi2")) << gate;
   const std::string levels =

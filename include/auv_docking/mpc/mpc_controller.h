@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/hold_reference.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/mpc/mpc_settings.h"
 
@@ -40,6 +41,9 @@ struct MpcInput {
    *  (thrust feedback), if there is one. */
   bool has_thrust_feedback = false;
   Vec8 thrust_since_last = Vec8::Zero();
+  /** hold() only: what the stabilising law holds (a search for the DS, docs/camera.md#search);
+   *  inactive: level and brake. */
+  HoldReference hold_reference;
 
   /** The input of one period of a loop: states stamped `stamp`, the command acting at
    *  `apply_time`, with the thrust that acted since the previous sample. */

@@ -5,6 +5,7 @@
 // velocities and of the yaw rate), cancelling the offset-free wrench estimate, and maps the body
 // wrench to the eight thrusters by the TCM's least-squares inverse, scaled down as a whole when a
 // thruster would saturate (the wrench's direction is kept). Always finite and within the bounds.
+#include "auv_docking/model/hold_reference.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/model/vehicle_params.h"
 #include "auv_docking/mpc/mpc_settings.h"
@@ -17,9 +18,14 @@ class StabilisingLaw {
   /** The body wrench the law asks for at state x (world pose, body velocities) with the
    *  unmodelled body wrench estimate tau_hat [N, N·m]. */
   Vec6 wrench(const Vec12& x, const Vec6& tau_hat) const;
+  /** The same with a reference (when active): the yaw PD turns toward ref.yaw with the roll and
+   *  pitch gains, and the velocity brake acts on the difference to ref.velocity_world (in the
+   *  body frame). */
+  Vec6 wrench(const Vec12& x, const Vec6& tau_hat, const HoldReference& ref) const;
   /** The thrusts that realise wrench(x, tau_hat), within [thrust_min, thrust_max] [N]; zero for a
    *  non-finite state. */
   Vec8 thrust(const Vec12& x, const Vec6& tau_hat) const;
+  Vec8 thrust(const Vec12& x, const Vec6& tau_hat, const HoldReference& ref) const;
 
  private:
   DegradationSettings s_;

@@ -27,6 +27,7 @@
 #include "auv_docking/mpc/mpc_controller.h"
 #include "auv_docking/mpc/mpc_settings.h"
 #include "auv_docking/ros/node_params.h"
+#include "auv_docking/sim/camera_localization.h"
 
 namespace auv_docking {
 
@@ -96,6 +97,10 @@ class MpcNode {
   bool have_status_ = false;
   bool status_stale_ = true;
   ros::Time status_stamp_;
+  // The search for the tags while stale (~camera_config's search section).
+  std::unique_ptr<AcquisitionSearch> search_;
+  bool status_has_position_ = false;
+  Vec3 status_position_ = Vec3::Zero();
   bool solved_once_ = false;
   /** The last command came from the controller's stabilising law (mpc/docking_status). */
   bool degraded_ = false;

@@ -20,6 +20,7 @@
 
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/estimation/ds_state_ekf.h"
+#include "auv_docking/model/hold_reference.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/vision/localization_config.h"
 
@@ -103,6 +104,26 @@ struct LocalizationMetrics {
   double detectionRate() const;
 };
 
+/** The search for the DS's tags while the estimate is stale (docs/camera.md#search): the
+ *  stabilising law's reference, from the DS position of the newest accepted pose if there is
+ *  one (face it, close in to the standoff), else a heading sweep about the heading the search
+ *  began at. The in-process loop (CameraLocalization) and mpc_node both run it. */
+class AcquisitionSearch {
+ public:
+  explicit AcquisitionSearch(const SearchSettings& settings) : s_(settings) {}
+  /** The reference at time t [s] for the AUV at x_auv (its odometry), `ds_position` the DS
+   *  position of the newest accepted pose (nullptr: none). Inactive when search is off. */
+  HoldReference reference(double t, const Vec12& x_auv, const Vec3* ds_position);
+  /** The estimate is fresh again: the next search starts over (a new sweep centre). */
+  void stop() { searching_ = false; }
+  bool searching() const { return searching_; }
+
+ private:
+  SearchSettings s_;
+  bool searching_ = false;
+  double t0_ = 0.0, yaw0_ = 0.0;
+};
+
 class CameraLocalization {
  public:
   /** `auv` gives the camera's pose in the body and its FOV (vehicle.camera); `control_period`
@@ -128,6 +149,9 @@ class CameraLocalization {
   /** The figures so far; `end_time` closes the running dropout [s]; without `docked` the
    *  errors at docking are NaN. */
   LocalizationMetrics metrics(double end_time, bool docked) const;
+  /** The hold's reference of a control period whose estimate() was false (docs/camera.md#search):
+   *  AcquisitionSearch on the DS position of the newest accepted pose. */
+  HoldReference holdReference(double t_measurement, const Vec12& x_auv_measured);
   const DsStateEkf& filter() const { return ekf_; }
 
  private:
@@ -146,6 +170,7 @@ class CameraLocalization {
   std::unique_ptr<CameraRenderer> renderer_;
   std::unique_ptr<TagDetector> detector_;
   DsStateEkf ekf_;
+  AcquisitionSearch search_;
   std::deque<Pending> pending_;
   long next_frame_ = 0;
   double last_detection_t_ = 0.0;

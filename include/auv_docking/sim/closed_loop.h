@@ -68,11 +68,13 @@ class EpisodeController {
     return controlWithFeedback(t_measurement, x_auv_measured, x_ds_measured, thrust_since_last);
   }
   /** What runEpisode calls instead of controlAt() while there is no usable DS state (the camera
-   *  localization's estimate is stale): hold station, do not fly to a guessed pose. The default
+   *  localization's estimate is stale): hold station, do not fly to a guessed pose; `reference`
+   *  is the search for the tags (CameraLocalization::holdReference, docs/camera.md#search). The default
    *  commands zero thrust; MpcEpisodeController commands the MPC's stabilising law. The output
    *  should set `hold`. */
   virtual ControlOutput holdAt(double /*t_control*/, double /*t_measurement*/,
-                               const Vec12& /*x_auv_measured*/, const Vec8& /*thrust_since_last*/) {
+                               const Vec12& /*x_auv_measured*/, const Vec8& /*thrust_since_last*/,
+                               const HoldReference& /*reference*/) {
     ControlOutput out;
     out.hold = true;
     return out;

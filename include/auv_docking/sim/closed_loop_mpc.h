@@ -33,8 +33,9 @@ class MpcEpisodeController : public EpisodeController {
   /** No DS state (stale estimate): the MPC's stabilising law, no solve (MpcController::hold);
    *  not counted in statusCounts(). */
   ControlOutput holdAt(double t_control, double t, const Vec12& x_auv,
-                       const Vec8& thrust_since_last) override {
-    const MpcInput in = MpcInput::withFeedback(t, t_control, x_auv, Vec12::Zero(), thrust_since_last);
+                       const Vec8& thrust_since_last, const HoldReference& reference) override {
+    MpcInput in = MpcInput::withFeedback(t, t_control, x_auv, Vec12::Zero(), thrust_since_last);
+    in.hold_reference = reference;
     const MpcResult r = mpc_.hold(in);
     ControlOutput out;
     out.command = r.command;
