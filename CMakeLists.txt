@@ -45,14 +45,15 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/ipopt_kkt.cmake)
 # ---------------------------------------------------------------------------
 # ROS-free core. Nothing here includes ros/, tf2_ros/ or rviz/. One library per folder of src/
 # (the layout and the dependencies between them: README.md#source-layout; test/model/
-# test_source_layout.cpp checks the includes against them):
+# test_source_layout.cpp checks the includes of each folder against them):
+#   (common)                include/auv_docking/common   header-only: ConfigError, formatNumber
 #   auv_docking_model       src/model        Eigen only
 #   auv_docking_config      src/config       model, yaml-cpp (YAML reader, vehicle file, CLI)
 #   auv_docking_estimation  src/estimation   model
 #   auv_docking_vision      src/vision       model, config, OpenCV, apriltag
 #   auv_docking_kkt         src/kkt          Ipopt (auv_docking_ipopt)
-#   auv_docking_mpc         src/mpc          model, config, estimation, kkt, Ipopt
-#   auv_docking_loaders     src/config/*_loader.cpp   config, mpc (config/mpc.yaml, scenarios)
+#   auv_docking_mpc         src/mpc          model, estimation, kkt, Ipopt (no YAML)
+#   auv_docking_loaders     src/loaders      config, mpc (config/mpc.yaml, scenarios)
 #   auv_docking_sim         src/sim          model, config, estimation, vision, ODE, OpenCV,
 #                                            nlohmann-json
 # ---------------------------------------------------------------------------
@@ -60,13 +61,9 @@ file(GLOB MODEL_SRC CONFIGURE_DEPENDS src/model/*.cpp)
 add_library(auv_docking_model ${MODEL_SRC})
 target_include_directories(auv_docking_model PUBLIC include ${EIGEN3_INCLUDE_DIR})
 
-# src/config: the YAML reader, the vehicle file and the command line (needed by the simulator,
-# which has no Ipopt) in auv_docking_config; the loaders of the MPC's files (*_loader.cpp) in
-# auv_docking_loaders, above the MPC whose settings they fill.
+# The YAML reader, the vehicle file and the command line (needed by the simulator, which has no
+# Ipopt).
 file(GLOB CONFIG_SRC CONFIGURE_DEPENDS src/config/*.cpp)
-set(LOADERS_SRC ${CONFIG_SRC})
-list(FILTER CONFIG_SRC EXCLUDE REGEX ".*_loader\\.cpp$")
-list(FILTER LOADERS_SRC INCLUDE REGEX ".*_loader\\.cpp$")
 add_library(auv_docking_config ${CONFIG_SRC})
 target_include_directories(auv_docking_config PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(auv_docking_config PUBLIC auv_docking_model yaml-cpp)
@@ -91,9 +88,12 @@ endif()
 file(GLOB MPC_SRC CONFIGURE_DEPENDS src/mpc/*.cpp)
 add_library(auv_docking_mpc ${MPC_SRC})
 target_include_directories(auv_docking_mpc PUBLIC include ${EIGEN3_INCLUDE_DIR})
-target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_estimation auv_docking_config
+target_link_libraries(auv_docking_mpc PUBLIC auv_docking_model auv_docking_estimation
   auv_docking_kkt auv_docking_ipopt)
 
+# The loaders of the MPC's files (config/mpc.yaml, the scenarios), above the MPC whose settings
+# they fill.
+file(GLOB LOADERS_SRC CONFIGURE_DEPENDS src/loaders/*.cpp)
 add_library(auv_docking_loaders ${LOADERS_SRC})
 target_include_directories(auv_docking_loaders PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(auv_docking_loaders PUBLIC auv_docking_config auv_docking_mpc)

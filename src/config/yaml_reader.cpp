@@ -82,15 +82,6 @@ std::string closest(const std::string& word, const std::vector<std::string>& can
 
 }  // namespace
 
-std::string formatNumber(double value) {
-  if (std::isnan(value)) return ".nan";
-  if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
-  char buf[64];
-  // Shortest text that reads back as the same double ("40", "0.1", "1e-04").
-  const auto result = std::to_chars(buf, buf + sizeof buf, value);
-  return std::string(buf, result.ptr);
-}
-
 std::string describe(const YAML::Node& node) {
   std::string s;
   if (!node.IsDefined()) {

@@ -9,6 +9,8 @@
 #include <string>
 #include <limits>
 
+#include "auv_docking/common/config_error.h"
+#include "auv_docking/common/format_number.h"
 #include "auv_docking/estimation/wrench_estimator.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"

@@ -1,6 +1,6 @@
 #include "auv_docking/mpc/mpc_settings.h"
 
-#include "auv_docking/config/yaml_reader.h"
+#include "auv_docking/common/format_number.h"
 #include "auv_docking/kkt/ipopt_ldl.h"
 
 #include <cmath>

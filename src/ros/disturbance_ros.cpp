@@ -1,4 +1,4 @@
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 #include "auv_docking/ros/disturbance_ros.h"
 
 #include <geometry_msgs/Vector3Stamped.h>

@@ -1,4 +1,4 @@
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 #include "auv_docking/ros/node_params.h"
 
 #include <ros/console.h>

@@ -45,7 +45,7 @@
 #include <nlohmann/json.hpp>
 
 #include "auv_docking/config/command_line.h"
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/kkt/ipopt_ldl.h"
 #include "auv_docking/model/disturbance.h"

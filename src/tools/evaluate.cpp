@@ -38,8 +38,8 @@
 #include <unistd.h>
 
 #include "auv_docking/config/command_line.h"
-#include "auv_docking/config/mpc_settings_loader.h"
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 #include "auv_docking/common/config_error.h"
 #include "auv_docking/config/vehicle_config.h"
 #include <nlohmann/json.hpp>

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/kkt/ipopt_ldl.h"
 #include "auv_docking/kkt/sparse_ldl.h"

@@ -14,7 +14,7 @@
 #include <string>
 #include <thread>
 
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/mpc/ipopt_clock.h"
 #include "auv_docking/mpc/model_plant.h"

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/kkt/ipopt_ldl.h"
 #include "auv_docking/model/docking.h"

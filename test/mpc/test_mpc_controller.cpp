@@ -5,7 +5,7 @@
 #include <cmath>
 #include <string>
 
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/collision_geometry.h"
 #include "auv_docking/model/docking.h"

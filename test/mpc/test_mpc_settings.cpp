@@ -8,7 +8,7 @@
 #include <sstream>
 #include <string>
 
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/config/yaml_reader.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"

@@ -7,7 +7,7 @@
 #include <random>
 #include <string>
 
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/estimation/wrench_estimator.h"
 #include "auv_docking/model/docking.h"

@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "auv_docking/common/config_error.h"
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/kinematics.h"

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "auv_docking/common/config_error.h"
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/mpc/scenario.h"

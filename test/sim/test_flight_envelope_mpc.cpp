@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "auv_docking/config/mpc_settings_loader.h"
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/kinematics.h"

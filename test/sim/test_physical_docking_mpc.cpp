@@ -9,7 +9,7 @@
 #include <cmath>
 #include <string>
 
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/approach_corridor.h"
 #include "auv_docking/model/docking.h"

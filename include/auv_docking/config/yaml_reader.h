@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "auv_docking/common/config_error.h"
+#include "auv_docking/common/format_number.h"
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {
@@ -79,8 +80,5 @@ YAML::Node loadYamlFile(const std::string& file);
 
 /** Render a YAML node compactly for error messages (flow style, long values shortened). */
 std::string describe(const YAML::Node& node);
-
-/** Shortest text that reads back as the same double (e.g. "0.1", "-40", "inf"). */
-std::string formatNumber(double value);
 
 }  // namespace auv_docking

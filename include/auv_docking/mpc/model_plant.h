@@ -4,7 +4,7 @@
 // the commanded thrust, the DS the same vehicle with no thrusters, pushed by a world-frame
 // disturbance wrench. Used by the closed-loop tests and bench_nmpc; the ODE simulator (sim/) is the
 // richer plant.
-#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/vehicle_config.h"
 #include "auv_docking/model/disturbance.h"
 #include "auv_docking/model/mpc_model.h"
 

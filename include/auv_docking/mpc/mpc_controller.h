@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "auv_docking/config/vehicle_config.h"
+#include "auv_docking/model/vehicle_config.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/mpc/mpc_settings.h"
 

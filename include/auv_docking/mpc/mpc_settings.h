@@ -1,7 +1,7 @@
 #pragma once
 // Settings of the docking NMPC (docs/model.md#co-visibility, docs/ocp.md,
 // docs/scenarios.md#targets) and their checks. The strict loader of config/mpc.yaml is
-// config/mpc_settings_loader.h.
+// loaders/mpc_settings_loader.h.
 #include <cmath>
 #include <string>
 #include <vector>

@@ -2,7 +2,7 @@
 // Scenario files (config/scenarios/*.yaml, docs/scenarios.md): initial states, the DS disturbance
 // profile, the scenario's MPC overrides of config/mpc.yaml and the run's end conditions. Shared by
 // the simulator, disturbance and MPC nodes so that all three read one file the same way. ROS-free.
-// The loader of the files is config/scenario_loader.h.
+// The loader of the files is loaders/scenario_loader.h.
 #include <optional>
 #include <string>
 

@@ -1,4 +1,4 @@
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 
 #include <cmath>
 #include <string>

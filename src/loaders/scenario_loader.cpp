@@ -1,9 +1,9 @@
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 
 #include <cmath>
 #include <limits>
 
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {
