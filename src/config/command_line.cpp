@@ -121,21 +121,34 @@ CommandLine& CommandLine::number(const std::string& name, double* target, const 
   return *this;
 }
 
+namespace {
+
+/** The setter of a whole-number option of type T (int or long): a whole number >= min that fits
+ *  in T. */
+template <typename T>
+std::function<void(const std::string&)> wholeNumberSetter(T* target, T min) {
+  return [target, min](const std::string& v) {
+    const std::string expected =
+        "expected a whole number" +
+        (min == std::numeric_limits<T>::min() ? std::string() : " >= " + std::to_string(min));
+    char* end = nullptr;
+    errno = 0;
+    const long x = std::strtol(v.c_str(), &end, 10);
+    if (v.empty() || *end != '\0' || errno == ERANGE || x < min || x > std::numeric_limits<T>::max()) {
+      throw BadValue{expected};
+    }
+    *target = static_cast<T>(x);
+  };
+}
+
+}  // namespace
+
 CommandLine& CommandLine::integer(const std::string& name, long* target, const std::string& metavar,
                                   const std::string& help, long min) {
   Option& o = add(name);
   o.metavar = metavar;
   o.help = help;
-  o.set = [target, min](const std::string& v) {
-    const std::string expected =
-        "expected a whole number" +
-        (min == std::numeric_limits<long>::min() ? std::string() : " >= " + std::to_string(min));
-    char* end = nullptr;
-    errno = 0;
-    const long x = std::strtol(v.c_str(), &end, 10);
-    if (v.empty() || *end != '\0' || errno == ERANGE || x < min) throw BadValue{expected};
-    *target = x;
-  };
+  o.set = wholeNumberSetter(target, min);
   return *this;
 }
 
@@ -144,19 +157,7 @@ CommandLine& CommandLine::integer(const std::string& name, int* target, const st
   Option& o = add(name);
   o.metavar = metavar;
   o.help = help;
-  o.set = [target, min](const std::string& v) {
-    const std::string expected =
-        "expected a whole number" +
-        (min == std::numeric_limits<int>::min() ? std::string() : " >= " + std::to_string(min));
-    char* end = nullptr;
-    errno = 0;
-    const long x = std::strtol(v.c_str(), &end, 10);
-    if (v.empty() || *end != '\0' || errno == ERANGE || x < min ||
-        x > std::numeric_limits<int>::max()) {
-      throw BadValue{expected};
-    }
-    *target = static_cast<int>(x);
-  };
+  o.set = wholeNumberSetter(target, min);
   return *this;
 }
 

@@ -193,10 +193,7 @@ VehicleConfig parseVehicleConfig(YamlMap map) {
 }
 
 VehicleConfig loadVehicleConfig(const std::string& file) {
-  YamlMap root(loadYamlFile(file), "", file);
-  VehicleConfig config = parseVehicleConfig(root.getMap("vehicle"));
-  root.finish();
-  return config;
+  return loadYamlSection(file, "vehicle", parseVehicleConfig);
 }
 
 }  // namespace auv_docking

@@ -214,6 +214,14 @@ double YamlMap::getPositive(const std::string& key, double hi) {
   return v;
 }
 
+int YamlMap::getInt(const std::string& key) {
+  const YAML::Node n = lookup(key);
+  long long v = 0;
+  if (!readInteger(n, &v) || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    fail(key, "expected an integer, got " + describe(n));
+  return static_cast<int>(v);
+}
+
 int YamlMap::getInt(const std::string& key, int lo, int hi) {
   const YAML::Node n = lookup(key);
   long long v = 0;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "auv_docking/common/config_error.h"
+#include "auv_docking/common/enum_names.h"
 #include "auv_docking/estimation/wrench_estimator.h"
 #include "auv_docking/model/kinematics.h"
 
@@ -144,25 +145,25 @@ class DisturbanceAwarePredictor : public DsPredictor {
 
 }  // namespace
 
+namespace {
+
+constexpr EnumName<PredictorType> kPredictorNames[] = {
+    {PredictorType::kFixed, "fixed"},
+    {PredictorType::kFreeDrift, "free_drift"},
+    {PredictorType::kDisturbanceAware, "disturbance_aware"},
+};
+
+}  // namespace
+
 PredictorType predictorFromString(const std::string& name) {
-  if (name == "fixed") return PredictorType::kFixed;
-  if (name == "free_drift") return PredictorType::kFreeDrift;
-  if (name == "disturbance_aware") return PredictorType::kDisturbanceAware;
-  throw ConfigError("predictor.type: unknown predictor '" + name +
-                    "', expected one of fixed, free_drift, disturbance_aware");
+  PredictorType type{};
+  if (!enumFromName(kPredictorNames, name, &type))
+    throw ConfigError("predictor.type: unknown predictor '" + name + "', expected one of " +
+                      enumNames(kPredictorNames));
+  return type;
 }
 
-const char* toString(PredictorType type) {
-  switch (type) {
-    case PredictorType::kFixed:
-      return "fixed";
-    case PredictorType::kFreeDrift:
-      return "free_drift";
-    case PredictorType::kDisturbanceAware:
-      return "disturbance_aware";
-  }
-  return "unknown";
-}
+const char* toString(PredictorType type) { return enumName(kPredictorNames, type); }
 
 std::unique_ptr<DsPredictor> makePredictor(const PredictorSettings& settings,
                                            const MpcModel& ds_model) {

@@ -1,6 +1,7 @@
 #include "auv_docking/loaders/mpc_settings_loader.h"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "auv_docking/kkt/ipopt_ldl.h"
@@ -8,6 +9,8 @@
 namespace auv_docking {
 
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 Integrator integratorFromName(YamlMap& map, const std::string& key) {
   const std::string name = map.getChoice(key, {"euler", "rk4"});
@@ -17,32 +20,30 @@ Integrator integratorFromName(YamlMap& map, const std::string& key) {
 }  // namespace
 
 MpcSettings parseMpcSettings(YamlMap map) {
+  // The keys' types here; their ranges, and the checks between them, in validateMpcSettings (one
+  // check per setting, for the file, a scenario's overrides and settings built in code alike).
   MpcSettings s;
-  s.horizon = map.getInt("horizon", 1, 1000);
-  s.control_horizon = map.getInt("control_horizon", 1, 1000);
-  if (s.control_horizon > s.horizon) {
-    map.fail("control_horizon", "must be <= horizon (" + std::to_string(s.horizon) + "), got " +
-                                    std::to_string(s.control_horizon));
-  }
-  s.dt = map.getDouble("dt", 1e-4, 10.0);
+  s.horizon = map.getInt("horizon");
+  s.control_horizon = map.getInt("control_horizon");
+  s.dt = map.getDouble("dt");
   s.integrator = integratorFromName(map, "integrator");
   s.model.kind = map.getChoice("model", {"fossen", "thesis"}) == "thesis" ? ModelKind::kThesis
                                                                         : ModelKind::kFossen;
-  s.model.damping_smoothing = map.getDouble("damping_smoothing", 1e-9, 10.0);
+  s.model.damping_smoothing = map.getDouble("damping_smoothing");
   {  // offset-free MPC: τ̂ from the AUV's odometry and commanded thrust
     YamlMap o = map.getMap("offset_free");
     s.offset_free.enabled = o.getBool("enabled");
-    s.offset_free.estimation_window = o.getDouble("estimation_window", 1e-3, 60.0);
-    s.offset_free.estimation_regularisation = o.getDouble("estimation_regularisation", 0.0, 1e6);
+    s.offset_free.estimation_window = o.getDouble("estimation_window");
+    s.offset_free.estimation_regularisation = o.getDouble("estimation_regularisation");
     o.finish();
   }
 
   {  // (4.3) weights, docs/ocp.md
     YamlMap w = map.getMap("weights");
-    s.q_diag = w.getVector("q_diag", kNx, 0.0, 1e9);
-    s.qt_diag = w.getVector("qt_diag", kNx, 0.0, 1e9);
-    s.s_diag = w.getVector("s_diag", kNu, 0.0, 1e9);
-    s.input_weight = w.getDouble("input_weight", 0.0, 1e9);
+    s.q_diag = w.getVector("q_diag", kNx, -kInf, kInf);
+    s.qt_diag = w.getVector("qt_diag", kNx, -kInf, kInf);
+    s.s_diag = w.getVector("s_diag", kNu, -kInf, kInf);
+    s.input_weight = w.getDouble("input_weight");
     w.finish();
   }
   {  // (4.6)-(4.9), docs/model.md#co-visibility
@@ -50,20 +51,20 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.ds_fov = c.getBool("ds_fov");
     s.auv_fov = c.getBool("auv_fov");
     s.soft = c.getBool("soft");
-    s.soft_penalty = c.getDouble("soft_penalty", 1e-9, 1e12);
-    s.fov_margin = c.getDouble("fov_margin_deg", 0.0, 20.0) * M_PI / 180.0;
+    s.soft_penalty = c.getDouble("soft_penalty");
+    s.fov_margin = c.getDouble("fov_margin_deg") * M_PI / 180.0;
     {  // docs/physical_docking.md#approach-corridor
       YamlMap a = c.getMap("approach_corridor");
       s.approach_corridor.enabled = a.getBool("enabled");
-      s.approach_corridor.throat_radius = a.getDouble("throat_radius", 1e-4, 1.0);
-      s.approach_corridor.margin = a.getDouble("margin", 0.0, 1.0);
-      s.approach_corridor.penalty = a.getDouble("penalty", 1e-9, 1e12);
-      s.approach_corridor.throat_speed = a.getDouble("throat_speed", 1e-3, 10.0);
-      s.approach_corridor.speed_gain = a.getDouble("speed_gain", 0.0, 100.0);
-      s.approach_corridor.step_spacing = a.getDouble("step_spacing", 0.0, 10.0);
+      s.approach_corridor.throat_radius = a.getDouble("throat_radius");
+      s.approach_corridor.margin = a.getDouble("margin");
+      s.approach_corridor.penalty = a.getDouble("penalty");
+      s.approach_corridor.throat_speed = a.getDouble("throat_speed");
+      s.approach_corridor.speed_gain = a.getDouble("speed_gain");
+      s.approach_corridor.step_spacing = a.getDouble("step_spacing");
       a.finish();
     }
-    {  // docs/ocp.md#attitude-envelope; ranges: validateMpcSettings
+    {  // docs/ocp.md#attitude-envelope
       YamlMap a = c.getMap("attitude");
       s.attitude.enabled = a.getBool("enabled");
       s.attitude.max_roll = a.getDouble("max_roll_deg") * M_PI / 180.0;
@@ -76,19 +77,19 @@ MpcSettings parseMpcSettings(YamlMap map) {
     }
     c.finish();
   }
-  {  // docs/ocp.md#delay-compensation; ranges: validateMpcSettings
+  {  // docs/ocp.md#delay-compensation
     YamlMap d = map.getMap("delay_compensation");
     s.delay_compensation.enabled = d.getBool("enabled");
     s.delay_compensation.extra_latency = d.getDouble("extra_latency_ms") * 1e-3;
     d.finish();
   }
-  {  // docs/ocp.md#compute-pressure; ranges: validateMpcSettings
+  {  // docs/ocp.md#compute-pressure
     YamlMap d = map.getMap("degradation");
-    s.degradation.max_plan_age = d.getInt("max_plan_age", 0, 1000000);  // capped at ch − 1
+    s.degradation.max_plan_age = d.getInt("max_plan_age");  // capped at ch − 1
     s.degradation.max_interrupted_error = d.getDouble("max_interrupted_error");
-    s.degradation.reduced_horizon = d.getInt("reduced_horizon", 0, 1000000);
-    s.degradation.reduce_after = d.getInt("reduce_after", 1, 1000000);
-    s.degradation.restore_after = d.getInt("restore_after", 1, 1000000);
+    s.degradation.reduced_horizon = d.getInt("reduced_horizon");
+    s.degradation.reduce_after = d.getInt("reduce_after");
+    s.degradation.restore_after = d.getInt("restore_after");
     s.degradation.attitude_gain = d.getDouble("attitude_gain");
     s.degradation.attitude_damping = d.getDouble("attitude_damping");
     s.degradation.velocity_damping = d.getDouble("velocity_damping");
@@ -100,9 +101,9 @@ MpcSettings parseMpcSettings(YamlMap map) {
     const std::string type =
         p.getChoice("predictor", {"fixed", "free_drift", "disturbance_aware"});
     s.predictor.type = predictorFromString(type);
-    s.predictor.substeps = p.getInt("substeps", 1, 1000);
-    s.predictor.estimation_window = p.getDouble("estimation_window", 1e-3, 60.0);
-    s.predictor.estimation_regularisation = p.getDouble("estimation_regularisation", 0.0, 1e6);
+    s.predictor.substeps = p.getInt("substeps");
+    s.predictor.estimation_window = p.getDouble("estimation_window");
+    s.predictor.estimation_regularisation = p.getDouble("estimation_regularisation");
     p.finish();
   }
   {  // Ipopt
@@ -110,39 +111,30 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.held_input_copies = o.getBool("held_input_copies");
     s.hessian = o.getChoice("hessian", {"exact", "lbfgs"}) == "lbfgs" ? HessianMode::kLbfgs
                                                                       : HessianMode::kExact;
-    s.tol = o.getDouble("tol", 1e-14, 1.0);
-    s.acceptable_tol = o.getDouble("acceptable_tol", 1e-14, 1e6);
-    if (s.acceptable_tol < s.tol) {
-      o.fail("acceptable_tol", "must be >= tol (" + formatNumber(s.tol) + "), got " +
-                                   formatNumber(s.acceptable_tol));
-    }
-    s.acceptable_iter = o.getInt("acceptable_iter", 0, 1000);
-    s.max_iter = o.getInt("max_iter", 1, 100000);
+    s.tol = o.getDouble("tol");
+    s.acceptable_tol = o.getDouble("acceptable_tol");
+    s.acceptable_iter = o.getInt("acceptable_iter");
+    s.max_iter = o.getInt("max_iter");
     s.mu_strategy = o.getChoice("mu_strategy", {"monotone", "adaptive"});
-    s.mu_init = o.getDouble("mu_init", 1e-12, 1e3);
+    s.mu_init = o.getDouble("mu_init");
     s.warm_start = o.getChoice("warm_start", {"primal", "primal_dual"}) == "primal"
                        ? WarmStart::kPrimal
                        : WarmStart::kPrimalDual;
     s.warm_start_rollout = o.getBool("warm_start_rollout");
-    s.bound_push = o.getDouble("bound_push", 1e-12, 0.5);
-    s.mult_bound_push = o.getDouble("mult_bound_push", 1e-12, 1e3);
+    s.bound_push = o.getDouble("bound_push");
+    s.mult_bound_push = o.getDouble("mult_bound_push");
     // auto: ldl where it is built in, else mumps. An explicit ldl that is not built in is an
     // error, not a quiet switch to another solver.
     s.linear_solver = o.getChoice("linear_solver", {"auto", "ldl", "mumps"});
     if (s.linear_solver == "auto") s.linear_solver = defaultLinearSolver();
-    if (s.linear_solver == "ldl" && !sparseLdlAvailable()) o.fail("linear_solver", std::string(ldlNotBuiltInReason()) + ", got ldl");
-    s.mumps_pivot_order = o.getInt("mumps_pivot_order", 0, 7);
-    if (s.mumps_pivot_order == 1 || s.mumps_pivot_order == 3) {
-      o.fail("mumps_pivot_order", "must be 0, 2, 4, 5, 6 or 7 (1 needs a user ordering, 3 SCOTCH), got " +
-                                      std::to_string(s.mumps_pivot_order));
-    }
-    s.mumps_scaling = o.getInt("mumps_scaling", -2, 77);
-    s.mumps_mem_percent = o.getInt("mumps_mem_percent", 0, 100000);
-    s.bound_relax_factor = o.getDouble("bound_relax_factor", 0.0, 1.0);
+    s.mumps_pivot_order = o.getInt("mumps_pivot_order");
+    s.mumps_scaling = o.getInt("mumps_scaling");
+    s.mumps_mem_percent = o.getInt("mumps_mem_percent");
+    s.bound_relax_factor = o.getDouble("bound_relax_factor");
     s.fast_step_computation = o.getBool("fast_step_computation");
     s.ipopt_clock = o.getChoice("ipopt_clock", {"wall", "process"});
-    s.print_level = o.getInt("print_level", 0, 12);
-    s.time_budget_ms = o.getDouble("time_budget_ms", 0.0, 1e6);
+    s.print_level = o.getInt("print_level");
+    s.time_budget_ms = o.getDouble("time_budget_ms");
     o.finish();
   }
   map.finish();
@@ -151,10 +143,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
 }
 
 MpcSettings loadMpcSettings(const std::string& file) {
-  YamlMap root(loadYamlFile(file), "", file);
-  MpcSettings s = parseMpcSettings(root.getMap("mpc"));
-  root.finish();
-  return s;
+  return loadYamlSection(file, "mpc", parseMpcSettings);
 }
 
 }  // namespace auv_docking

@@ -93,9 +93,10 @@ PlantMismatch parsePlantMismatch(YamlMap map) {
 
 MpcOverrides parseMpcOverrides(YamlMap map) {
   MpcOverrides o;
-  if (map.has("horizon")) o.horizon = map.getInt("horizon", 1, 1000);
-  if (map.has("control_horizon")) o.control_horizon = map.getInt("control_horizon", 1, 1000);
-  if (map.has("dt")) o.dt = map.getDouble("dt", 1e-4, 10.0);
+  // The ranges: validateMpcSettings, on the settings with the overrides applied.
+  if (map.has("horizon")) o.horizon = map.getInt("horizon");
+  if (map.has("control_horizon")) o.control_horizon = map.getInt("control_horizon");
+  if (map.has("dt")) o.dt = map.getDouble("dt");
   if (map.has("predict")) o.predict = map.getBool("predict");
   if (map.has("ds_fov")) o.ds_fov = map.getBool("ds_fov");
   if (map.has("auv_fov")) o.auv_fov = map.getBool("auv_fov");
@@ -103,7 +104,7 @@ MpcOverrides parseMpcOverrides(YamlMap map) {
   if (map.has("predictor")) {
     o.predictor = map.getChoice("predictor", {"free_drift", "disturbance_aware"});
   }
-  if (map.has("time_budget_ms")) o.time_budget_ms = map.getDouble("time_budget_ms", 0.0, 1e5);
+  if (map.has("time_budget_ms")) o.time_budget_ms = map.getDouble("time_budget_ms");
   // Absent keys keep the mpc.yaml value; finish() names any other key (a typo).
   map.finish();
   return o;
@@ -125,10 +126,7 @@ ScenarioConfig parseScenario(YamlMap map) {
 }
 
 ScenarioConfig loadScenario(const std::string& file) {
-  YamlMap root(loadYamlFile(file), "", file);
-  ScenarioConfig c = parseScenario(root.getMap("scenario"));
-  root.finish();
-  return c;
+  return loadYamlSection(file, "scenario", parseScenario);
 }
 
 MpcSettings loadRunMpcSettings(const std::string& mpc_file, const std::string& scenario_file) {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "auv_docking/common/config_error.h"
+#include "auv_docking/common/enum_names.h"
 
 namespace auv_docking {
 
@@ -138,30 +139,26 @@ void DisturbanceProfile::update(double t, const Vec12& x_ds) {
   }
 }
 
+namespace {
+
+constexpr EnumName<DisturbanceType> kDisturbanceNames[] = {
+    {DisturbanceType::kNone, "none"},
+    {DisturbanceType::kVerticalOscillation, "vertical"},
+    {DisturbanceType::kLateralRotation, "lateral"},
+    {DisturbanceType::kCurrent, "current"},
+    {DisturbanceType::kWave, "wave"},
+};
+
+}  // namespace
+
 DisturbanceType disturbanceFromString(const std::string& name) {
-  if (name == "none") return DisturbanceType::kNone;
-  if (name == "vertical") return DisturbanceType::kVerticalOscillation;
-  if (name == "lateral") return DisturbanceType::kLateralRotation;
-  if (name == "current") return DisturbanceType::kCurrent;
-  if (name == "wave") return DisturbanceType::kWave;
-  throw ConfigError("disturbance: unknown profile '" + name +
-                    "', expected one of none, vertical, lateral, current, wave");
+  DisturbanceType type{};
+  if (!enumFromName(kDisturbanceNames, name, &type))
+    throw ConfigError("disturbance: unknown profile '" + name + "', expected one of " +
+                      enumNames(kDisturbanceNames));
+  return type;
 }
 
-const char* toString(DisturbanceType type) {
-  switch (type) {
-    case DisturbanceType::kNone:
-      return "none";
-    case DisturbanceType::kVerticalOscillation:
-      return "vertical";
-    case DisturbanceType::kLateralRotation:
-      return "lateral";
-    case DisturbanceType::kCurrent:
-      return "current";
-    case DisturbanceType::kWave:
-      return "wave";
-  }
-  return "unknown";
-}
+const char* toString(DisturbanceType type) { return enumName(kDisturbanceNames, type); }
 
 }  // namespace auv_docking

@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "auv_docking/common/config_error.h"
+#include "auv_docking/common/enum_names.h"
 #include "auv_docking/common/format_number.h"
 #include "auv_docking/estimation/wrench_estimator.h"
 #include "auv_docking/model/docking.h"
@@ -86,35 +87,28 @@ class CommandHistory {
 
 }  // namespace
 
-const char* toString(CommandSource source) {
-  switch (source) {
-    case CommandSource::kSolution:
-      return "solution";
-    case CommandSource::kPlan:
-      return "plan";
-    case CommandSource::kStabilising:
-      return "stabilising";
-    case CommandSource::kRecovery:
-      return "recovery";
-  }
-  return "unknown";
-}
+namespace {
 
-const char* toString(SolveStatus status) {
-  switch (status) {
-    case SolveStatus::kSolved:
-      return "solved";
-    case SolveStatus::kAcceptable:
-      return "acceptable";
-    case SolveStatus::kBudgetHit:
-      return "budget_hit";
-    case SolveStatus::kInfeasible:
-      return "infeasible";
-    case SolveStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
+constexpr EnumName<CommandSource> kCommandSourceNames[] = {
+    {CommandSource::kSolution, "solution"},
+    {CommandSource::kPlan, "plan"},
+    {CommandSource::kStabilising, "stabilising"},
+    {CommandSource::kRecovery, "recovery"},
+};
+
+constexpr EnumName<SolveStatus> kSolveStatusNames[] = {
+    {SolveStatus::kSolved, "solved"},
+    {SolveStatus::kAcceptable, "acceptable"},
+    {SolveStatus::kBudgetHit, "budget_hit"},
+    {SolveStatus::kInfeasible, "infeasible"},
+    {SolveStatus::kFailed, "failed"},
+};
+
+}  // namespace
+
+const char* toString(CommandSource source) { return enumName(kCommandSourceNames, source); }
+
+const char* toString(SolveStatus status) { return enumName(kSolveStatusNames, status); }
 
 struct MpcController::Impl {
   Impl(const MpcSettings& s, const VehicleConfig& auv_in, const VehicleConfig& ds_in)
@@ -744,22 +738,27 @@ MpcController::MpcController(const MpcSettings& settings, const VehicleConfig& a
 
 MpcController::~MpcController() = default;
 
-MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
+namespace {
+
+/** The input of a step at time t whose command acts at t. */
+MpcInput inputAt(double t, const Vec12& x_auv, const Vec12& x_ds) {
   MpcInput in;
   in.stamp = t;
   in.apply_time = t;
   in.x_auv = x_auv;
   in.x_ds = x_ds;
-  return guardedStep(in);
+  return in;
+}
+
+}  // namespace
+
+MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds) {
+  return guardedStep(inputAt(t, x_auv, x_ds));
 }
 
 MpcResult MpcController::step(double t, const Vec12& x_auv, const Vec12& x_ds,
                               const Vec8& thrust_since_last) {
-  MpcInput in;
-  in.stamp = t;
-  in.apply_time = t;
-  in.x_auv = x_auv;
-  in.x_ds = x_ds;
+  MpcInput in = inputAt(t, x_auv, x_ds);
   in.has_thrust_feedback = true;
   in.thrust_since_last = thrust_since_last;
   return guardedStep(in);

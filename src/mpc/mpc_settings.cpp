@@ -4,6 +4,7 @@
 #include "auv_docking/kkt/ipopt_ldl.h"
 
 #include <cmath>
+#include <limits>
 
 namespace auv_docking {
 
@@ -36,128 +37,144 @@ CameraParams mpcCamera(const CameraParams& camera, const MpcSettings& settings) 
   return c;
 }
 
+namespace {
+
+[[noreturn]] void failSetting(const std::string& key, const std::string& what) {
+  throw ConfigError("mpc." + key + ": " + what);
+}
+
+/** The range of one number: [lo, hi], either end open; hi = inf means no upper limit. NaN and the
+ *  infinities are never in range. */
+struct Range {
+  double lo, hi;
+  bool lo_open = false, hi_open = false;
+};
+constexpr double kNoLimit = std::numeric_limits<double>::infinity();
+constexpr Range atLeast(double lo) { return {lo, kNoLimit, false, true}; }
+constexpr Range above(double lo) { return {lo, kNoLimit, true, true}; }
+constexpr Range closed(double lo, double hi) { return {lo, hi, false, false}; }
+constexpr Range open(double lo, double hi) { return {lo, hi, true, true}; }
+constexpr Range rightOpen(double lo, double hi) { return {lo, hi, false, true}; }
+
+std::string rangeText(const Range& r) {
+  if (std::isinf(r.hi)) return std::string("finite and ") + (r.lo_open ? "> " : ">= ") + formatNumber(r.lo);
+  return std::string("in ") + (r.lo_open ? "(" : "[") + formatNumber(r.lo) + ", " + formatNumber(r.hi) +
+         (r.hi_open ? ")" : "]");
+}
+
+/** "mpc.<key>: must be <range>, got <value>" unless value is in r. */
+void checkNumber(const std::string& key, double value, const Range& r) {
+  const bool ok = std::isfinite(value) && (r.lo_open ? value > r.lo : value >= r.lo) &&
+                  (r.hi_open ? value < r.hi : value <= r.hi);
+  if (!ok) failSetting(key, "must be " + rangeText(r) + ", got " + formatNumber(value));
+}
+
+/** "mpc.<key>: must be an integer in [lo, hi], got <value>" unless lo <= value <= hi. */
+void checkInteger(const std::string& key, int value, int lo, int hi) {
+  if (value < lo || value > hi) {
+    failSetting(key, "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                         "], got " + std::to_string(value));
+  }
+}
+
+/** An angle setting in radians, checked in its key's unit, degrees, rounded to 1e-9 deg so that
+ *  the message shows the value as written (120, not the radian round trip's 119.99999999999999). */
+void checkDegrees(const std::string& key, double radians, const Range& r) {
+  checkNumber(key, std::round(radians * 180.0 / M_PI * 1e9) / 1e9, r);
+}
+
+[[noreturn]] void failLdlNotBuiltIn() {
+  failSetting("solver.linear_solver", std::string(ldlNotBuiltInReason()) + ", got ldl");
+}
+
+}  // namespace
+
 void validateMpcSettings(const MpcSettings& s) {
-  auto fail = [](const std::string& what) { throw ConfigError("mpc." + what); };
-  if (s.horizon < 1) fail("horizon: must be a positive integer, got " + std::to_string(s.horizon));
+  // The one range check of every setting, whether it comes from config/mpc.yaml, a scenario's
+  // overrides or code; the ranges are those config/mpc.yaml documents.
+  checkInteger("horizon", s.horizon, 1, 1000);
   if (s.control_horizon < 1 || s.control_horizon > s.horizon) {
-    fail("control_horizon: must be in [1, horizon = " + std::to_string(s.horizon) + "], got " +
-         std::to_string(s.control_horizon));
+    failSetting("control_horizon", "must be in [1, horizon = " + std::to_string(s.horizon) +
+                                       "], got " + std::to_string(s.control_horizon));
   }
-  if (!(s.dt > 0.0) || !std::isfinite(s.dt)) fail("dt: must be > 0, got " + formatNumber(s.dt));
-  if (s.model.kind == ModelKind::kFossen &&
-      (!(s.model.damping_smoothing > 0.0) || !std::isfinite(s.model.damping_smoothing)))
-    fail("damping_smoothing: must be finite and > 0, got " + formatNumber(s.model.damping_smoothing));
+  checkNumber("dt", s.dt, closed(1e-4, 10.0));
+  checkNumber("damping_smoothing", s.model.damping_smoothing, closed(1e-9, 10.0));
   if (s.offset_free.enabled && s.model.kind == ModelKind::kThesis)
-    fail("offset_free.enabled: true needs model: fossen (the thesis model (4.2) has no wrench "
-         "offset), got model: thesis");
-  if (!(s.offset_free.estimation_window > 0.0) || !std::isfinite(s.offset_free.estimation_window))
-    fail("offset_free.estimation_window: must be finite and > 0, got " +
-         formatNumber(s.offset_free.estimation_window));
-  if (!(s.offset_free.estimation_regularisation >= 0.0) ||
-      !std::isfinite(s.offset_free.estimation_regularisation))
-    fail("offset_free.estimation_regularisation: must be finite and >= 0, got " +
-         formatNumber(s.offset_free.estimation_regularisation));
+    failSetting("offset_free.enabled", "true needs model: fossen (the thesis model (4.2) has no "
+                                       "wrench offset), got model: thesis");
+  checkNumber("offset_free.estimation_window", s.offset_free.estimation_window, closed(1e-3, 60.0));
+  checkNumber("offset_free.estimation_regularisation", s.offset_free.estimation_regularisation,
+              closed(0.0, 1e6));
   for (int k = 0; k < kNx; ++k) {
-    if (!(s.q_diag(k) >= 0.0) || !std::isfinite(s.q_diag(k)))
-      fail("weights.q_diag[" + std::to_string(k) + "]: must be finite and >= 0, got " +
-           formatNumber(s.q_diag(k)));
-    if (!(s.qt_diag(k) >= 0.0) || !std::isfinite(s.qt_diag(k)))
-      fail("weights.qt_diag[" + std::to_string(k) + "]: must be finite and >= 0, got " +
-           formatNumber(s.qt_diag(k)));
+    checkNumber("weights.q_diag[" + std::to_string(k) + "]", s.q_diag(k), closed(0.0, 1e9));
+    checkNumber("weights.qt_diag[" + std::to_string(k) + "]", s.qt_diag(k), closed(0.0, 1e9));
   }
-  for (int k = 0; k < kNu; ++k) {
-    if (!(s.s_diag(k) >= 0.0) || !std::isfinite(s.s_diag(k)))
-      fail("weights.s_diag[" + std::to_string(k) + "]: must be finite and >= 0, got " +
-           formatNumber(s.s_diag(k)));
-  }
-  if (!(s.input_weight >= 0.0) || !std::isfinite(s.input_weight))
-    fail("weights.input_weight: must be finite and >= 0, got " + formatNumber(s.input_weight));
-  if (!(s.fov_margin >= 0.0) || !std::isfinite(s.fov_margin))
-    fail("constraints.fov_margin_deg: must be finite and >= 0, got " +
-         formatNumber(s.fov_margin * 180.0 / M_PI));
-  if (!(s.approach_corridor.throat_radius > 0.0) || !std::isfinite(s.approach_corridor.throat_radius))
-    fail("constraints.approach_corridor.throat_radius: must be finite and > 0, got " +
-         formatNumber(s.approach_corridor.throat_radius));
-  if (!(s.approach_corridor.penalty > 0.0) || !std::isfinite(s.approach_corridor.penalty))
-    fail("constraints.approach_corridor.penalty: must be finite and > 0, got " +
-         formatNumber(s.approach_corridor.penalty));
-  if (!(s.approach_corridor.throat_speed > 0.0) || !std::isfinite(s.approach_corridor.throat_speed))
-    fail("constraints.approach_corridor.throat_speed: must be finite and > 0, got " +
-         formatNumber(s.approach_corridor.throat_speed));
-  if (!(s.approach_corridor.speed_gain >= 0.0) || !std::isfinite(s.approach_corridor.speed_gain))
-    fail("constraints.approach_corridor.speed_gain: must be finite and >= 0, got " +
-         formatNumber(s.approach_corridor.speed_gain));
-  if (!(s.approach_corridor.step_spacing >= 0.0) || !std::isfinite(s.approach_corridor.step_spacing))
-    fail("constraints.approach_corridor.step_spacing: must be finite and >= 0, got " +
-         formatNumber(s.approach_corridor.step_spacing));
-  if (!(s.approach_corridor.margin >= 0.0) || !std::isfinite(s.approach_corridor.margin))
-    fail("constraints.approach_corridor.margin: must be finite and >= 0, got " +
-         formatNumber(s.approach_corridor.margin));
-  {
-    // In the keys' unit, rounded to 1e-9 deg so that the message shows the value as written
-    // (120, not the radian round trip's 119.99999999999999).
-    const auto degrees = [](double rad) { return std::round(rad * 180.0 / M_PI * 1e9) / 1e9; };
-    const double roll = degrees(s.attitude.max_roll), pitch = degrees(s.attitude.max_pitch);
-    if (!(roll > 0.0 && roll < 90.0))
-      fail("constraints.attitude.max_roll_deg: must be in (0, 90), got " + formatNumber(roll));
-    if (!(pitch > 0.0 && pitch < 90.0))
-      fail("constraints.attitude.max_pitch_deg: must be in (0, 90), got " + formatNumber(pitch));
-    if (!(s.attitude.penalty > 0.0) || !std::isfinite(s.attitude.penalty))
-      fail("constraints.attitude.penalty: must be finite and > 0, got " + formatNumber(s.attitude.penalty));
-    const double margin = degrees(s.attitude.reference_margin);
-    if (!(margin >= 0.0 && margin < 45.0))
-      fail("constraints.attitude.reference_margin_deg: must be in [0, 45), got " + formatNumber(margin));
-    const double recovery = degrees(s.attitude.recovery_margin);
-    if (!(recovery >= 0.0 && recovery < 45.0))
-      fail("constraints.attitude.recovery_margin_deg: must be in [0, 45), got " + formatNumber(recovery));
-  }
-  if (!(s.delay_compensation.extra_latency >= 0.0 && s.delay_compensation.extra_latency <= 10.0))
-    fail("delay_compensation.extra_latency_ms: must be in [0, 10000], got " +
-         formatNumber(s.delay_compensation.extra_latency * 1e3));
-  if (s.degradation.max_plan_age < 0)
-    fail("degradation.max_plan_age: must be >= 0, got " + std::to_string(s.degradation.max_plan_age));
-  if (s.degradation.reduced_horizon < 0)
-    fail("degradation.reduced_horizon: must be >= 0 (0, or not below horizon: never reduce), got " +
-         std::to_string(s.degradation.reduced_horizon));
-  if (s.degradation.reduce_after < 1)
-    fail("degradation.reduce_after: must be >= 1, got " + std::to_string(s.degradation.reduce_after));
-  if (s.degradation.restore_after < 1)
-    fail("degradation.restore_after: must be >= 1, got " + std::to_string(s.degradation.restore_after));
-  if (!(s.degradation.max_interrupted_error > 0.0) || !std::isfinite(s.degradation.max_interrupted_error))
-    fail("degradation.max_interrupted_error: must be finite and > 0, got " +
-         formatNumber(s.degradation.max_interrupted_error));
-  {
-    const std::pair<const char*, double> gains[] = {
-        {"attitude_gain", s.degradation.attitude_gain},
-        {"attitude_damping", s.degradation.attitude_damping},
-        {"velocity_damping", s.degradation.velocity_damping}};
-    for (const auto& g : gains) {
-      if (!(g.second >= 0.0) || !std::isfinite(g.second))
-        fail(std::string("degradation.") + g.first + ": must be finite and >= 0, got " + formatNumber(g.second));
-    }
-  }
-  if (!(s.soft_penalty > 0.0) || !std::isfinite(s.soft_penalty))
-    fail("constraints.soft_penalty: must be finite and > 0, got " + formatNumber(s.soft_penalty));
-  if (s.mu_strategy != "monotone" && s.mu_strategy != "adaptive")
-    fail("solver.mu_strategy: must be one of monotone, adaptive, got " + s.mu_strategy);
-  if (s.linear_solver != "mumps" && s.linear_solver != "ldl")
-    fail("solver.linear_solver: must be ldl or mumps, got " + s.linear_solver);
-  if (s.linear_solver == "ldl" && !sparseLdlAvailable())
-    fail(std::string("solver.linear_solver: ") + ldlNotBuiltInReason() + ", got ldl");
-  if (s.ipopt_clock != "wall" && s.ipopt_clock != "process")
-    fail("solver.ipopt_clock: must be wall or process, got " + s.ipopt_clock);
-  if (!(s.tol > 0.0)) fail("solver.tol: must be > 0, got " + formatNumber(s.tol));
+  for (int k = 0; k < kNu; ++k)
+    checkNumber("weights.s_diag[" + std::to_string(k) + "]", s.s_diag(k), closed(0.0, 1e9));
+  checkNumber("weights.input_weight", s.input_weight, closed(0.0, 1e9));
+
+  checkNumber("constraints.soft_penalty", s.soft_penalty, closed(1e-9, 1e12));
+  checkDegrees("constraints.fov_margin_deg", s.fov_margin, rightOpen(0.0, 20.0));
+  const ApproachCorridorSettings& a = s.approach_corridor;
+  checkNumber("constraints.approach_corridor.throat_radius", a.throat_radius, closed(1e-4, 1.0));
+  checkNumber("constraints.approach_corridor.margin", a.margin, closed(0.0, 1.0));
+  checkNumber("constraints.approach_corridor.penalty", a.penalty, closed(1e-9, 1e12));
+  checkNumber("constraints.approach_corridor.throat_speed", a.throat_speed, closed(1e-3, 10.0));
+  checkNumber("constraints.approach_corridor.speed_gain", a.speed_gain, closed(0.0, 100.0));
+  checkNumber("constraints.approach_corridor.step_spacing", a.step_spacing, closed(0.0, 10.0));
+  checkDegrees("constraints.attitude.max_roll_deg", s.attitude.max_roll, open(0.0, 90.0));
+  checkDegrees("constraints.attitude.max_pitch_deg", s.attitude.max_pitch, open(0.0, 90.0));
+  checkNumber("constraints.attitude.penalty", s.attitude.penalty, above(0.0));
+  checkDegrees("constraints.attitude.reference_margin_deg", s.attitude.reference_margin,
+               rightOpen(0.0, 45.0));
+  checkDegrees("constraints.attitude.recovery_margin_deg", s.attitude.recovery_margin,
+               rightOpen(0.0, 45.0));
+
+  checkNumber("delay_compensation.extra_latency_ms", s.delay_compensation.extra_latency * 1e3,
+              closed(0.0, 10000.0));
+  const DegradationSettings& d = s.degradation;
+  checkInteger("degradation.max_plan_age", d.max_plan_age, 0, 1000000);
+  checkNumber("degradation.max_interrupted_error", d.max_interrupted_error, above(0.0));
+  checkInteger("degradation.reduced_horizon", d.reduced_horizon, 0, 1000000);
+  checkInteger("degradation.reduce_after", d.reduce_after, 1, 1000000);
+  checkInteger("degradation.restore_after", d.restore_after, 1, 1000000);
+  checkNumber("degradation.attitude_gain", d.attitude_gain, atLeast(0.0));
+  checkNumber("degradation.attitude_damping", d.attitude_damping, atLeast(0.0));
+  checkNumber("degradation.velocity_damping", d.velocity_damping, atLeast(0.0));
+
+  checkInteger("prediction.substeps", s.predictor.substeps, 1, 1000);
+  checkNumber("prediction.estimation_window", s.predictor.estimation_window, closed(1e-3, 60.0));
+  checkNumber("prediction.estimation_regularisation", s.predictor.estimation_regularisation,
+              closed(0.0, 1e6));
+
+  checkNumber("solver.tol", s.tol, closed(1e-14, 1.0));
+  checkNumber("solver.acceptable_tol", s.acceptable_tol, closed(1e-14, 1e6));
   if (!(s.acceptable_tol >= s.tol))
-    fail("solver.acceptable_tol: must be >= tol (" + formatNumber(s.tol) + "), got " +
-         formatNumber(s.acceptable_tol));
-  if (s.max_iter < 1) fail("solver.max_iter: must be >= 1, got " + std::to_string(s.max_iter));
-  if (!(s.mu_init > 0.0)) fail("solver.mu_init: must be > 0, got " + formatNumber(s.mu_init));
-  if (s.mumps_mem_percent < 0)
-    fail("solver.mumps_mem_percent: must be >= 0, got " + std::to_string(s.mumps_mem_percent));
-  if (!(s.bound_relax_factor >= 0.0 && s.bound_relax_factor <= 1.0))
-    fail("solver.bound_relax_factor: must be in [0, 1], got " + formatNumber(s.bound_relax_factor));
-  if (!(s.time_budget_ms >= 0.0) || !std::isfinite(s.time_budget_ms))
-    fail("solver.time_budget_ms: must be finite and >= 0, got " + formatNumber(s.time_budget_ms));
+    failSetting("solver.acceptable_tol", "must be >= tol (" + formatNumber(s.tol) + "), got " +
+                                             formatNumber(s.acceptable_tol));
+  checkInteger("solver.acceptable_iter", s.acceptable_iter, 0, 1000);
+  checkInteger("solver.max_iter", s.max_iter, 1, 100000);
+  if (s.mu_strategy != "monotone" && s.mu_strategy != "adaptive")
+    failSetting("solver.mu_strategy", "must be one of monotone, adaptive, got " + s.mu_strategy);
+  checkNumber("solver.mu_init", s.mu_init, closed(1e-12, 1e3));
+  checkNumber("solver.bound_push", s.bound_push, closed(1e-12, 0.5));
+  checkNumber("solver.mult_bound_push", s.mult_bound_push, closed(1e-12, 1e3));
+  if (s.linear_solver != "mumps" && s.linear_solver != "ldl")
+    failSetting("solver.linear_solver", "must be ldl or mumps, got " + s.linear_solver);
+  if (s.linear_solver == "ldl" && !sparseLdlAvailable()) failLdlNotBuiltIn();
+  checkInteger("solver.mumps_pivot_order", s.mumps_pivot_order, 0, 7);
+  if (s.mumps_pivot_order == 1 || s.mumps_pivot_order == 3) {
+    failSetting("solver.mumps_pivot_order",
+                "must be 0, 2, 4, 5, 6 or 7 (1 needs a user ordering, 3 SCOTCH), got " +
+                    std::to_string(s.mumps_pivot_order));
+  }
+  checkInteger("solver.mumps_scaling", s.mumps_scaling, -2, 77);
+  checkInteger("solver.mumps_mem_percent", s.mumps_mem_percent, 0, 100000);
+  checkNumber("solver.bound_relax_factor", s.bound_relax_factor, closed(0.0, 1.0));
+  if (s.ipopt_clock != "wall" && s.ipopt_clock != "process")
+    failSetting("solver.ipopt_clock", "must be wall or process, got " + s.ipopt_clock);
+  checkInteger("solver.print_level", s.print_level, 0, 12);
+  checkNumber("solver.time_budget_ms", s.time_budget_ms, closed(0.0, 1e5));
 }
 
 std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
@@ -180,9 +197,7 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {
   if (s.linear_solver == "ldl") {
     // Our SparseLdl, installed into Ipopt as its MA27 (ipopt_ldl.h). Registering here means that
     // every IpoptApplication configured from these options has it.
-    if (!registerSparseLdlWithIpopt()) {
-      throw ConfigError(std::string("mpc.solver.linear_solver: ") + ldlNotBuiltInReason() + ", got ldl");
-    }
+    if (!registerSparseLdlWithIpopt()) failLdlNotBuiltIn();
     str("linear_solver", "ma27");
     str("linear_system_scaling", "none");  // MC19 (MA27's default scaling) is not available
   } else {

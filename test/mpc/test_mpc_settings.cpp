@@ -138,6 +138,7 @@ TEST(MpcSettings, IpoptOptionListCarriesEverySolverSetting) {
   EXPECT_EQ(find("warm_start_init_point"), nullptr);
 }
 
+// The values as the range checks print them (formatNumber: 0.00005 reads "5e-05").
 TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
   struct Case {
     const char* from;
@@ -165,12 +166,12 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"bound_relax_factor: 0.0", "bound_relax_factor: 2", "mpc.solver.bound_relax_factor", "2"},
       {"      enabled: true\n      # Radius at the throat", "      enabled: sometimes\n      # Radius at the throat",
        "mpc.constraints.approach_corridor.enabled", "sometimes"},
-      {"throat_radius: 0.04", "throat_radius: 0.00005", "mpc.constraints.approach_corridor.throat_radius", "0.00005"},
+      {"throat_radius: 0.04", "throat_radius: 0.00005", "mpc.constraints.approach_corridor.throat_radius", "5e-05"},
       {"throat_radius: 0.04", "throat_radius: 1.25", "mpc.constraints.approach_corridor.throat_radius", "1.25"},
       {"throat_radius: 0.04", "throat_radius: .nan", "mpc.constraints.approach_corridor.throat_radius", "nan"},
       {"margin: 0.01", "margin: -0.02", "mpc.constraints.approach_corridor.margin", "-0.02"},
       {"margin: 0.01", "margin: 1.5", "mpc.constraints.approach_corridor.margin", "1.5"},
-      {"throat_speed: 0.15", "throat_speed: 0.0005", "mpc.constraints.approach_corridor.throat_speed", "0.0005"},
+      {"throat_speed: 0.15", "throat_speed: 0.0005", "mpc.constraints.approach_corridor.throat_speed", "5e-04"},
       {"throat_speed: 0.15", "throat_speed: -0.15", "mpc.constraints.approach_corridor.throat_speed", "-0.15"},
       {"throat_speed: 0.15", "throat_speed: 12", "mpc.constraints.approach_corridor.throat_speed", "12"},
       {"speed_gain: 1.0", "speed_gain: -0.25", "mpc.constraints.approach_corridor.speed_gain", "-0.25"},

@@ -37,6 +37,8 @@ class YamlMap {
   /** Required number strictly greater than zero and at most hi (NaN fails). */
   double getPositive(const std::string& key,
                      double hi = std::numeric_limits<double>::infinity());
+  /** Required integer (any int); its range is the caller's to check. */
+  int getInt(const std::string& key);
   int getInt(const std::string& key, int lo, int hi);
   bool getBool(const std::string& key);
   std::string getString(const std::string& key);
@@ -77,6 +79,16 @@ class YamlMap {
 
 /** Load a YAML file, turning parse errors into ConfigError naming the file. */
 YAML::Node loadYamlFile(const std::string& file);
+
+/** parse(map) of the one top-level key `section` of a YAML file (e.g. "mpc" of config/mpc.yaml);
+ *  any other top-level key is an error. */
+template <typename Parse>
+auto loadYamlSection(const std::string& file, const std::string& section, Parse parse) {
+  YamlMap root(loadYamlFile(file), "", file);
+  auto value = parse(root.getMap(section));
+  root.finish();
+  return value;
+}
 
 /** Render a YAML node compactly for error messages (flow style, long values shortened). */
 std::string describe(const YAML::Node& node);
