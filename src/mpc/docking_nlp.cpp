@@ -160,7 +160,20 @@ int DockingNlp::slackOf(StepConstraintKind kind, int i) const {
   return (b && b->slack >= 0) ? slackIndex(i) + b->slack : -1;
 }
 
+/** The model's second-derivative patterns the Hessian's blocks are built from. */
+struct DockingNlp::ModelMasks {
+  Mask<12, 12> hxx;
+  Mask<8, 8> huu;
+};
+
 void DockingNlp::buildStructure() {
+  ModelMasks masks;
+  probeModelPatterns(&masks);
+  buildJacobianStructure();
+  buildHessianStructure(masks);
+}
+
+void DockingNlp::probeModelPatterns(ModelMasks* masks) {
   // Structural nonzeros of the model blocks, probed at random points with random multipliers:
   // an entry that is nonzero at any probe is kept. Entries that vanish identically for these
   // parameters (e.g. g(Θ) terms when W = B and r_g = r_b) are left out, which is exact. The
@@ -170,9 +183,12 @@ void DockingNlp::buildStructure() {
   auto random = [&](auto& v, double scale) {
     for (int k = 0; k < v.size(); ++k) v(k) = scale * uni(rng);
   };
-  Mask<12, 12> m_ax = Mask<12, 12>::Zero(), m_hxx = m_ax;
+  Mask<12, 12> m_ax = Mask<12, 12>::Zero();
   Mask<12, 8> m_bu = Mask<12, 8>::Zero(), m_hxu = m_bu;
-  Mask<8, 8> m_huu = Mask<8, 8>::Zero();
+  Mask<12, 12>& m_hxx = masks->hxx;
+  Mask<8, 8>& m_huu = masks->huu;
+  m_hxx.setZero();
+  m_huu.setZero();
   for (int trial = 0; trial < 4; ++trial) {
     Vec12 x, lam;
     Vec8 u;
@@ -200,8 +216,10 @@ void DockingNlp::buildStructure() {
   pat_hxx_ = maskToList(m_hxx, true);
   pat_hxu_ = maskToList(m_hxu, false);
   pat_huu_ = maskToList(m_huu, true);
+}
 
-  // ---- Jacobian of the constraints, step by step (rows of step i, see rowIndex) ----
+void DockingNlp::buildJacobianStructure() {
+  // Rows of step i, see rowIndex.
   jac_rows_.clear();
   jac_cols_.clear();
   jac_dyn_off_.assign(ph_, 0);
@@ -246,8 +264,10 @@ void DockingNlp::buildStructure() {
       }
     }
   }
+}
 
-  // ---- Hessian of the Lagrangian, lower triangle (variables ordered u, x, s) ----
+void DockingNlp::buildHessianStructure(const ModelMasks& masks) {
+  // Lower triangle, variables ordered u, x, s.
   hess_rows_.clear();
   hess_cols_.clear();
   hess_x_.assign(ph_, {});
@@ -260,6 +280,8 @@ void DockingNlp::buildStructure() {
     hess_rows_.push_back(r0 + r);
     hess_cols_.push_back(c0 + c);
   };
+  const Mask<12, 12>& m_hxx = masks.hxx;
+  const Mask<8, 8>& m_huu = masks.huu;
   for (int k = 0; k < numInputBlocks(); ++k) {
     // input block k: cost diagonal (2S, 2ε) ∪ −Σλᵀ∂²Φ/∂u² (RK4)
     Mask<8, 8> m = m_huu;

@@ -446,6 +446,23 @@ struct MpcController::Impl {
   }
 
   MpcResult step(const MpcInput& in);
+  // The stages of step():
+  /** Pipeline (docs/ocp.md#pipeline) steps 2-4: the AUV state the command acts on (returned),
+   *  the predicted DS states and the references (into res). */
+  Vec12 predictStates(const MpcInput& in, double apply, int ph, MpcResult* res);
+  /** Step 5: the OCP's data (x_0, references, pyramids, corridor frames). */
+  void setOcpData(DockingNlp* nlp, const Vec12& x_auv, const MpcResult& res, int ph);
+  /** The states of the MPC model from x0 under the inputs u (held after ch). */
+  Eigen::MatrixXd rollout(const Vec12& x0, const Eigen::MatrixXd& u, int ph, int ch) const;
+  /** The primal (and dual) starting point of the solve. */
+  void prepareGuess(Solver& S, const Vec12& x_auv, MpcResult* res);
+  /** The solve, timed, with the solve's counters into res. */
+  Ipopt::ApplicationReturnStatus solveOcp(Solver& S, MpcResult* res);
+  static SolveStatus statusOf(Ipopt::ApplicationReturnStatus st, const DockingNlp::Solution& sol);
+  /** Largest FOV row value over the horizon of the plan x_sol (enabled constraints only). */
+  double maxFovViolation(const Eigen::MatrixXd& x_sol, const Eigen::MatrixXd& predicted_ds, int ph) const;
+  /** Compute pressure: the reduced or the full horizon for the next period. */
+  void adaptHorizon(const DockingNlp::Solution& sol, bool converged, double solve_ms);
 
   MpcSettings settings;
   VehicleConfig auv, ds;
@@ -495,146 +512,12 @@ MpcResult MpcController::Impl::step(const MpcInput& in) {
 
   observeWrench(in);
   res.wrench_estimate = nlp->wrenchOffset();
-
-  // Pipeline (docs/ocp.md#pipeline, Fig. 4.1) step 2-3: record the DS state, predict it over the
-  // horizon. With delay compensation both states are first predicted from their stamp to the
-  // time the command takes effect (docs/ocp.md#delay-compensation).
-  predictor->observe(t, in.x_ds);
-  Vec12 x_auv = in.x_auv, x_ds = in.x_ds;
-  if (settings.delay_compensation.enabled) {
-    const double to = std::max(apply, t) + settings.delay_compensation.extra_latency;
-    const double delay = std::min(to - t, 1.0);  // never extrapolate a stale sample by seconds
-    if (delay > 1e-9) {
-      const Vec12 xa = predictAuv(in.x_auv, t, t + delay);
-      const Eigen::MatrixXd xd = predictor->predict(in.x_ds, 1, delay);
-      if (xa.allFinite() && xd.allFinite()) {
-        x_auv = xa;
-        x_ds = xd.col(0);
-        res.compensated_delay = delay;
-      }
-    }
-  }
-  res.predicted_ds = predictor->predict(x_ds, ph, settings.dt);
-  if (!res.predicted_ds.allFinite()) {
-    for (int i = 0; i < ph; ++i) res.predicted_ds.col(i) = x_ds;  // fixed goal (3.2) fallback
-  }
-  // Step 4: DP reference per predicted DS state (3.1), angles unwrapped
-  // (docs/decisions.md#docked-pose).
-  for (int i = 0; i < ph; ++i) res.reference.col(i) = dockedPoseState(res.predicted_ds.col(i), dp_in_ds);
-  unwrapReferenceAngles(x_auv.segment<3>(idx::kAtt), res.reference);
-
-  // Step 5: data of the OCP.
-  nlp->setInitialState(x_auv);
-  for (int i = 1; i <= ph; ++i) {
-    const Vec12 x_ds_i = res.predicted_ds.col(i - 1);
-    nlp->setReference(i, res.reference.col(i - 1));
-    nlp->setDsPyramid(i, fovPyramid(poseOf(x_ds_i), mpcCamera(ds.camera, settings)));  // (4.8) at the predicted pose
-    nlp->setDsPosition(i, x_ds_i.segment<3>(idx::kPos));
-    if (settings.approach_corridor.enabled) {
-      const Pose ds_i = poseOf(x_ds_i);
-      const Mat3 R_ds = ds_i.R();
-      const Vec3 throat_velocity =
-          R_ds * (x_ds_i.segment<3>(idx::kLin) + x_ds_i.segment<3>(idx::kAng).cross(corridor.throat_in_ds));
-      nlp->setCorridor(i, ds_i.p + R_ds * corridor.throat_in_ds, throat_velocity, R_ds);
-    }
-  }
-  // The states of the MPC model from x_0 under the inputs u (held after ch).
-  auto rollout = [&](const Eigen::MatrixXd& u) {
-    Eigen::MatrixXd xr(kNx, ph);
-    Vec12 x = x_auv;
-    for (int i = 0; i < ph; ++i) {
-      x = step_model.step(x, u.col(std::min(i, ch - 1)));
-      xr.col(i) = x;
-    }
-    return xr;
-  };
-  if (!S.has_guess) {
-    // First guess (docs/ocp.md#pipeline step 1): zero thrust, the states rolled out from x0 under
-    // it.
-    S.guess_u.setZero();
-    S.guess_x = rollout(S.guess_u);
-    S.has_dual = false;
-  } else {
-    // Keep the guess's angles on the same 2π branch as the measurement.
-    for (int a = 0; a < 3; ++a) {
-      const double k = std::round((S.guess_x(idx::kAtt + a, 0) - x_auv(idx::kAtt + a)) / (2.0 * M_PI));
-      if (k != 0.0) S.guess_x.row(idx::kAtt + a).array() -= 2.0 * M_PI * k;
-    }
-    if (settings.warm_start_rollout) {
-      // The shifted states were predicted from last period's x_0 on the MPC model; the plant
-      // (and a real vehicle) moved a little differently. Re-simulate them from x_0 under the
-      // shifted inputs, so that the guess meets every dynamics row exactly (fewer iterations).
-      const Eigen::MatrixXd xr = rollout(S.guess_u);
-      if (xr.allFinite()) S.guess_x = xr;
-    }
-  }
-  res.guess_u = S.guess_u;
-  res.guess_x = S.guess_x;
-  nlp->setPrimalGuess(S.guess_u, S.guess_x);
-  const bool use_dual = settings.warm_start == WarmStart::kPrimalDual && S.has_dual;
-  if (use_dual) {
-    nlp->setDualGuess(S.lambda, S.z_l, S.z_u);
-    res.guess_lambda = S.lambda;
-    res.guess_z_l = S.z_l;
-    res.guess_z_u = S.z_u;
-  } else {
-    nlp->clearDualGuess();
-  }
-  if (use_dual != S.warm_dual_option) {
-    S.app->Options()->SetStringValue("warm_start_init_point", use_dual ? "yes" : "no");
-    S.warm_dual_option = use_dual;
-  }
-
-  const Clock::time_point t0 = Clock::now();
-  nlp->setDeadline(t0 + std::chrono::microseconds(static_cast<long>(settings.time_budget_ms * 1e3)),
-                   settings.time_budget_ms > 0.0);
-  nlp->resetEvalTime();
-  Ipopt::ApplicationReturnStatus st;
-  try {
-    st = S.first_solve ? S.app->OptimizeTNLP(S.nlp) : S.app->ReOptimizeTNLP(S.nlp);
-  } catch (...) {
-    st = Ipopt::NonIpopt_Exception_Thrown;
-  }
-  // A status below -10 (problem definition, options, exceptions, memory) means Ipopt may not
-  // have set the problem's structure up: the next period then starts over with OptimizeTNLP.
-  if (S.first_solve && static_cast<int>(st) > -10) {
-    // Same structure from now on: Ipopt keeps the KKT solver's symbolic analysis (ordering,
-    // elimination tree) across ReOptimizeTNLP calls instead of redoing it every period.
-    S.app->Options()->SetStringValue("warm_start_same_structure", "yes");
-    S.first_solve = false;
-  }
-  res.solve_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  res.eval_ms = nlp->evalSeconds() * 1e3;
+  const Vec12 x_auv = predictStates(in, apply, ph, &res);
+  setOcpData(nlp, x_auv, res, ph);
+  prepareGuess(S, x_auv, &res);
+  const Ipopt::ApplicationReturnStatus st = solveOcp(S, &res);
   const DockingNlp::Solution& sol = nlp->solution();
-  res.iterations = sol.iterations;
-  {
-    const double total = sol.linear_solver_seconds;
-    const double delta = total >= S.last_linsolve_total ? total - S.last_linsolve_total : total;
-    S.last_linsolve_total = total;
-    res.linsolve_ms = delta * 1e3;
-  }
-
-  // Status mapping.
-  switch (st) {
-    case Ipopt::Solve_Succeeded:
-      res.status = SolveStatus::kSolved;
-      break;
-    case Ipopt::Solved_To_Acceptable_Level:
-      res.status = SolveStatus::kAcceptable;
-      break;
-    case Ipopt::User_Requested_Stop:
-    case Ipopt::Maximum_Iterations_Exceeded:
-    case Ipopt::Maximum_CpuTime_Exceeded:
-      res.status = SolveStatus::kBudgetHit;
-      break;
-    case Ipopt::Infeasible_Problem_Detected:
-      res.status = SolveStatus::kInfeasible;
-      break;
-    default:
-      res.status = SolveStatus::kFailed;
-      break;
-  }
-  if (st == Ipopt::User_Requested_Stop && !sol.budget_hit) res.status = SolveStatus::kFailed;
+  res.status = statusOf(st, sol);
 
   bool finite = sol.valid;
   if (finite) {
@@ -675,26 +558,7 @@ MpcResult MpcController::Impl::step(const MpcInput& in) {
   res.predicted_auv.col(0) = x_auv;
   res.predicted_auv.rightCols(ph) = x_sol;
   res.planned_u = u_sol;
-
-  // Largest FOV row value over the horizon of the plan (enabled constraints only).
-  const FovPyramidBody auv_pyramid = fovPyramidInBody(mpcCamera(auv.camera, settings));
-  double viol = -std::numeric_limits<double>::infinity();
-  for (int i = 1; i <= ph; ++i) {
-    const Vec12 xi = x_sol.col(i - 1);
-    const Vec12 x_ds_i = res.predicted_ds.col(i - 1);
-    if (settings.ds_fov) {
-      const FovPyramid pyr = fovPyramid(poseOf(x_ds_i), mpcCamera(ds.camera, settings));
-      viol = std::max(viol, fovPlaneValues(pyr, xi.segment<3>(idx::kPos)).maxCoeff());
-    }
-    if (settings.auv_fov) {
-      Eigen::Vector4d h;
-      fovConstraintOnObserver(xi.segment<3>(idx::kPos), xi.segment<3>(idx::kAtt),
-                              x_ds_i.segment<3>(idx::kPos), auv_pyramid, &h, nullptr, nullptr,
-                              nullptr);
-      viol = std::max(viol, h.maxCoeff());
-    }
-  }
-  res.max_fov_violation = std::isfinite(viol) ? viol : 0.0;
+  res.max_fov_violation = maxFovViolation(x_sol, res.predicted_ds, ph);
 
   // Step 6: keep the solution, shifted one step, as the next guess. An interrupted solve's
   // iterate (primal and dual) is kept too, even when its command was not used: the next solve
@@ -712,6 +576,198 @@ MpcResult MpcController::Impl::step(const MpcInput& in) {
     if (S.has_guess) shiftPrimal(S, S.guess_u, S.guess_x);
     S.has_dual = false;
   }
+  adaptHorizon(sol, converged, res.solve_ms);
+  applyRecovery(&res, x_auv);
+  res.horizon = ph;
+  last_command = res.command;
+  commands.add(std::max(apply, t) + settings.delay_compensation.extra_latency, res.command);
+  return res;
+}
+
+Vec12 MpcController::Impl::predictStates(const MpcInput& in, double apply, int ph, MpcResult* res) {
+  // Pipeline (docs/ocp.md#pipeline, Fig. 4.1) step 2-3: record the DS state, predict it over the
+  // horizon. With delay compensation both states are first predicted from their stamp to the
+  // time the command takes effect (docs/ocp.md#delay-compensation).
+  const double t = in.stamp;
+  predictor->observe(t, in.x_ds);
+  Vec12 x_auv = in.x_auv, x_ds = in.x_ds;
+  if (settings.delay_compensation.enabled) {
+    const double to = std::max(apply, t) + settings.delay_compensation.extra_latency;
+    const double delay = std::min(to - t, 1.0);  // never extrapolate a stale sample by seconds
+    if (delay > 1e-9) {
+      const Vec12 xa = predictAuv(in.x_auv, t, t + delay);
+      const Eigen::MatrixXd xd = predictor->predict(in.x_ds, 1, delay);
+      if (xa.allFinite() && xd.allFinite()) {
+        x_auv = xa;
+        x_ds = xd.col(0);
+        res->compensated_delay = delay;
+      }
+    }
+  }
+  res->predicted_ds = predictor->predict(x_ds, ph, settings.dt);
+  if (!res->predicted_ds.allFinite()) {
+    for (int i = 0; i < ph; ++i) res->predicted_ds.col(i) = x_ds;  // fixed goal (3.2) fallback
+  }
+  // Step 4: DP reference per predicted DS state (3.1), angles unwrapped
+  // (docs/decisions.md#docked-pose).
+  for (int i = 0; i < ph; ++i) res->reference.col(i) = dockedPoseState(res->predicted_ds.col(i), dp_in_ds);
+  unwrapReferenceAngles(x_auv.segment<3>(idx::kAtt), res->reference);
+
+  return x_auv;
+}
+
+void MpcController::Impl::setOcpData(DockingNlp* nlp, const Vec12& x_auv, const MpcResult& res, int ph) {
+  // Step 5 of the pipeline: data of the OCP.
+  nlp->setInitialState(x_auv);
+  for (int i = 1; i <= ph; ++i) {
+    const Vec12 x_ds_i = res.predicted_ds.col(i - 1);
+    nlp->setReference(i, res.reference.col(i - 1));
+    nlp->setDsPyramid(i, fovPyramid(poseOf(x_ds_i), mpcCamera(ds.camera, settings)));  // (4.8) at the predicted pose
+    nlp->setDsPosition(i, x_ds_i.segment<3>(idx::kPos));
+    if (settings.approach_corridor.enabled) {
+      const Pose ds_i = poseOf(x_ds_i);
+      const Mat3 R_ds = ds_i.R();
+      const Vec3 throat_velocity =
+          R_ds * (x_ds_i.segment<3>(idx::kLin) + x_ds_i.segment<3>(idx::kAng).cross(corridor.throat_in_ds));
+      nlp->setCorridor(i, ds_i.p + R_ds * corridor.throat_in_ds, throat_velocity, R_ds);
+    }
+  }
+}
+
+Eigen::MatrixXd MpcController::Impl::rollout(const Vec12& x0, const Eigen::MatrixXd& u, int ph, int ch) const {
+  Eigen::MatrixXd xr(kNx, ph);
+  Vec12 x = x0;
+  for (int i = 0; i < ph; ++i) {
+    x = step_model.step(x, u.col(std::min(i, ch - 1)));
+    xr.col(i) = x;
+  }
+  return xr;
+}
+
+void MpcController::Impl::prepareGuess(Solver& S, const Vec12& x_auv, MpcResult* res) {
+  const int ph = S.ph, ch = S.ch;
+  DockingNlp* nlp = Ipopt::GetRawPtr(S.nlp);
+  if (!S.has_guess) {
+    // First guess (docs/ocp.md#pipeline step 1): zero thrust, the states rolled out from x0 under
+    // it.
+    S.guess_u.setZero();
+    S.guess_x = rollout(x_auv, S.guess_u, ph, ch);
+    S.has_dual = false;
+  } else {
+    // Keep the guess's angles on the same 2π branch as the measurement.
+    for (int a = 0; a < 3; ++a) {
+      const double k = std::round((S.guess_x(idx::kAtt + a, 0) - x_auv(idx::kAtt + a)) / (2.0 * M_PI));
+      if (k != 0.0) S.guess_x.row(idx::kAtt + a).array() -= 2.0 * M_PI * k;
+    }
+    if (settings.warm_start_rollout) {
+      // The shifted states were predicted from last period's x_0 on the MPC model; the plant
+      // (and a real vehicle) moved a little differently. Re-simulate them from x_0 under the
+      // shifted inputs, so that the guess meets every dynamics row exactly (fewer iterations).
+      const Eigen::MatrixXd xr = rollout(x_auv, S.guess_u, ph, ch);
+      if (xr.allFinite()) S.guess_x = xr;
+    }
+  }
+  res->guess_u = S.guess_u;
+  res->guess_x = S.guess_x;
+  nlp->setPrimalGuess(S.guess_u, S.guess_x);
+  const bool use_dual = settings.warm_start == WarmStart::kPrimalDual && S.has_dual;
+  if (use_dual) {
+    nlp->setDualGuess(S.lambda, S.z_l, S.z_u);
+    res->guess_lambda = S.lambda;
+    res->guess_z_l = S.z_l;
+    res->guess_z_u = S.z_u;
+  } else {
+    nlp->clearDualGuess();
+  }
+  if (use_dual != S.warm_dual_option) {
+    S.app->Options()->SetStringValue("warm_start_init_point", use_dual ? "yes" : "no");
+    S.warm_dual_option = use_dual;
+  }
+}
+
+Ipopt::ApplicationReturnStatus MpcController::Impl::solveOcp(Solver& S, MpcResult* res) {
+  DockingNlp* nlp = Ipopt::GetRawPtr(S.nlp);
+  const Clock::time_point t0 = Clock::now();
+  nlp->setDeadline(t0 + std::chrono::microseconds(static_cast<long>(settings.time_budget_ms * 1e3)),
+                   settings.time_budget_ms > 0.0);
+  nlp->resetEvalTime();
+  Ipopt::ApplicationReturnStatus st;
+  try {
+    st = S.first_solve ? S.app->OptimizeTNLP(S.nlp) : S.app->ReOptimizeTNLP(S.nlp);
+  } catch (...) {
+    st = Ipopt::NonIpopt_Exception_Thrown;
+  }
+  // A status below -10 (problem definition, options, exceptions, memory) means Ipopt may not
+  // have set the problem's structure up: the next period then starts over with OptimizeTNLP.
+  if (S.first_solve && static_cast<int>(st) > -10) {
+    // Same structure from now on: Ipopt keeps the KKT solver's symbolic analysis (ordering,
+    // elimination tree) across ReOptimizeTNLP calls instead of redoing it every period.
+    S.app->Options()->SetStringValue("warm_start_same_structure", "yes");
+    S.first_solve = false;
+  }
+  res->solve_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  res->eval_ms = nlp->evalSeconds() * 1e3;
+  const DockingNlp::Solution& sol = nlp->solution();
+  res->iterations = sol.iterations;
+  {
+    const double total = sol.linear_solver_seconds;
+    const double delta = total >= S.last_linsolve_total ? total - S.last_linsolve_total : total;
+    S.last_linsolve_total = total;
+    res->linsolve_ms = delta * 1e3;
+  }
+
+  return st;
+}
+
+SolveStatus MpcController::Impl::statusOf(Ipopt::ApplicationReturnStatus st, const DockingNlp::Solution& sol) {
+  SolveStatus status;
+  switch (st) {
+    case Ipopt::Solve_Succeeded:
+      status = SolveStatus::kSolved;
+      break;
+    case Ipopt::Solved_To_Acceptable_Level:
+      status = SolveStatus::kAcceptable;
+      break;
+    case Ipopt::User_Requested_Stop:
+    case Ipopt::Maximum_Iterations_Exceeded:
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      status = SolveStatus::kBudgetHit;
+      break;
+    case Ipopt::Infeasible_Problem_Detected:
+      status = SolveStatus::kInfeasible;
+      break;
+    default:
+      status = SolveStatus::kFailed;
+      break;
+  }
+  if (st == Ipopt::User_Requested_Stop && !sol.budget_hit) status = SolveStatus::kFailed;
+  return status;
+}
+
+double MpcController::Impl::maxFovViolation(const Eigen::MatrixXd& x_sol, const Eigen::MatrixXd& predicted_ds,
+                                            int ph) const {
+  // Largest FOV row value over the horizon of the plan (enabled constraints only).
+  const FovPyramidBody auv_pyramid = fovPyramidInBody(mpcCamera(auv.camera, settings));
+  double viol = -std::numeric_limits<double>::infinity();
+  for (int i = 1; i <= ph; ++i) {
+    const Vec12 xi = x_sol.col(i - 1);
+    const Vec12 x_ds_i = predicted_ds.col(i - 1);
+    if (settings.ds_fov) {
+      const FovPyramid pyr = fovPyramid(poseOf(x_ds_i), mpcCamera(ds.camera, settings));
+      viol = std::max(viol, fovPlaneValues(pyr, xi.segment<3>(idx::kPos)).maxCoeff());
+    }
+    if (settings.auv_fov) {
+      Eigen::Vector4d h;
+      fovConstraintOnObserver(xi.segment<3>(idx::kPos), xi.segment<3>(idx::kAtt),
+                              x_ds_i.segment<3>(idx::kPos), auv_pyramid, &h, nullptr, nullptr,
+                              nullptr);
+      viol = std::max(viol, h.maxCoeff());
+    }
+  }
+  return std::isfinite(viol) ? viol : 0.0;
+}
+
+void MpcController::Impl::adaptHorizon(const DockingNlp::Solution& sol, bool converged, double solve_ms) {
   // Compute pressure (docs/ocp.md#compute-pressure): after reduce_after consecutive wall-clock
   // budget hits the reduced horizon takes over; after restore_after consecutive reduced solves
   // that converged within half the budget the full one is back.
@@ -721,15 +777,10 @@ MpcResult MpcController::Impl::step(const MpcInput& in) {
       pressure = sol.budget_hit ? pressure + 1 : 0;
       if (pressure >= d.reduce_after) switchSolver(reduced.get());
     } else {
-      relief = converged && res.solve_ms < 0.5 * settings.time_budget_ms ? relief + 1 : 0;
+      relief = converged && solve_ms < 0.5 * settings.time_budget_ms ? relief + 1 : 0;
       if (relief >= d.restore_after) switchSolver(full.get());
     }
   }
-  applyRecovery(&res, x_auv);
-  res.horizon = ph;
-  last_command = res.command;
-  commands.add(std::max(apply, t) + settings.delay_compensation.extra_latency, res.command);
-  return res;
 }
 
 MpcController::MpcController(const MpcSettings& settings, const VehicleConfig& auv,

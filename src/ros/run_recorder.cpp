@@ -85,6 +85,92 @@ void RunRecorder::addCommand(const Vec8& command) {
   }
 }
 
+void RunRecorder::addAnswerTimingJson(Json& j) const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> answer, to_node, node, from_node;
+  for (const AnswerTiming& a : answers_) {
+    answer.push_back(a.answer_ms);
+    to_node.push_back(a.to_node_ms);
+    node.push_back(a.node_ms);
+    from_node.push_back(a.from_node_ms);
+  }
+  auto stats = [&](const std::vector<double>& v) {
+    return Json{{"median", num(quantile(v, 0.5))},
+                {"p99", num(quantile(v, 0.99))},
+                {"max", num(maxOf(v))}};
+  };
+  j["answer_ms"] = {{"total", stats(answer)},
+                    {"to_node", stats(to_node)},
+                    {"node", stats(node)},
+                    {"from_node", stats(from_node)},
+                    {"count", answers_.size()}};
+  const double period = control_period_ > 0.0 ? control_period_
+                        : samples_.size() > 1 ? samples_[1].t - samples_[0].t
+                                              : 0.0;
+  // Cumulative steal at the last reading at or before t (the first one before any).
+  auto stealAt = [&](double t) {
+    double v = steal_.empty() ? 0.0 : steal_.front().second;
+    for (const auto& p : steal_) {
+      if (p.first > t + 1e-9) break;
+      v = p.second;
+    }
+    return v;
+  };
+  j["cpu_steal_ms"] =
+      steal_.empty() ? Json(nullptr) : num(1e3 * (steal_.back().second - steal_.front().second));
+  auto isMissed = [&](double t) {
+    for (double missed : missed_period_times_) {
+      if (std::abs(missed - t) < 1e-9) return true;
+    }
+    return false;
+  };
+  // One period's record: its answer's timing (null when it was not timed: no answer, or one
+  // the simulator could not match to its odometry), the clock slips inside it, and the steal
+  // from the start of the period before to the end of the one after (tick resolution).
+  auto detail = [&](double t, const AnswerTiming* a) {
+    Json o;
+    o["t"] = num(t);
+    if (a) {
+      o["answer_ms"] = num(a->answer_ms);
+      o["to_node_ms"] = num(a->to_node_ms);
+      o["node_ms"] = num(a->node_ms);
+      o["solve_ms"] = num(a->solve_ms);
+      o["from_node_ms"] = num(a->from_node_ms);
+    } else {
+      o["answer_ms"] = nullptr;
+    }
+    double slip = 0.0;
+    for (std::size_t k = 0; k < clock_slip_times_.size(); ++k) {
+      if (clock_slip_times_[k] >= t - 1e-9 && clock_slip_times_[k] < t + period - 1e-9) {
+        slip += clock_slip_lags_[k];
+      }
+    }
+    o["clock_slip_ms"] = num(1e3 * slip);
+    o["steal_ms_around"] = steal_.empty()
+                               ? Json(nullptr)
+                               : num(1e3 * (stealAt(t + 2.0 * period) - stealAt(t - period)));
+    o["missed"] = isMissed(t);
+    return o;
+  };
+  Json miss_detail = Json::array();
+  for (double t : missed_period_times_) {
+    const AnswerTiming* found = nullptr;
+    for (const AnswerTiming& a : answers_) {
+      if (std::abs(a.t - t) < 1e-9) found = &a;
+    }
+    miss_detail.push_back(detail(t, found));
+  }
+  j["deadline_miss_detail"] = miss_detail;
+  Json late_detail = Json::array();
+  for (const AnswerTiming& a : answers_) {
+    if (!(answer_deadline_ms_ > 0.0) || !(a.answer_ms > answer_deadline_ms_)) continue;
+    late_detail.push_back(detail(a.t, &a));
+  }
+  j["answer_deadline_ms"] = num(answer_deadline_ms_ > 0.0 ? answer_deadline_ms_ : nan);
+  j["late_answers"] = late_detail.size();
+  j["late_answer_detail"] = late_detail;
+}
+
 std::string RunRecorder::resultJson(const std::string& end_reason, double real_time_factor,
                                     double wall_time_s) const {
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -134,90 +220,7 @@ std::string RunRecorder::resultJson(const std::string& end_reason, double real_t
   j["deadline_miss_times_s"] = numbers(missed_period_times_);
   // Where each period's answer time went (wall ms; see AnswerTiming); every missed period and
   // every late answer with its timing, the clock slips inside it and the steal around it.
-  {
-    std::vector<double> answer, to_node, node, from_node;
-    for (const AnswerTiming& a : answers_) {
-      answer.push_back(a.answer_ms);
-      to_node.push_back(a.to_node_ms);
-      node.push_back(a.node_ms);
-      from_node.push_back(a.from_node_ms);
-    }
-    auto stats = [&](const std::vector<double>& v) {
-      return Json{{"median", num(quantile(v, 0.5))},
-                  {"p99", num(quantile(v, 0.99))},
-                  {"max", num(maxOf(v))}};
-    };
-    j["answer_ms"] = {{"total", stats(answer)},
-                      {"to_node", stats(to_node)},
-                      {"node", stats(node)},
-                      {"from_node", stats(from_node)},
-                      {"count", answers_.size()}};
-    const double period = control_period_ > 0.0 ? control_period_
-                          : samples_.size() > 1 ? samples_[1].t - samples_[0].t
-                                                : 0.0;
-    // Cumulative steal at the last reading at or before t (the first one before any).
-    auto stealAt = [&](double t) {
-      double v = steal_.empty() ? 0.0 : steal_.front().second;
-      for (const auto& p : steal_) {
-        if (p.first > t + 1e-9) break;
-        v = p.second;
-      }
-      return v;
-    };
-    j["cpu_steal_ms"] =
-        steal_.empty() ? Json(nullptr) : num(1e3 * (steal_.back().second - steal_.front().second));
-    auto isMissed = [&](double t) {
-      for (double missed : missed_period_times_) {
-        if (std::abs(missed - t) < 1e-9) return true;
-      }
-      return false;
-    };
-    // One period's record: its answer's timing (null when it was not timed: no answer, or one
-    // the simulator could not match to its odometry), the clock slips inside it, and the steal
-    // from the start of the period before to the end of the one after (tick resolution).
-    auto detail = [&](double t, const AnswerTiming* a) {
-      Json o;
-      o["t"] = num(t);
-      if (a) {
-        o["answer_ms"] = num(a->answer_ms);
-        o["to_node_ms"] = num(a->to_node_ms);
-        o["node_ms"] = num(a->node_ms);
-        o["solve_ms"] = num(a->solve_ms);
-        o["from_node_ms"] = num(a->from_node_ms);
-      } else {
-        o["answer_ms"] = nullptr;
-      }
-      double slip = 0.0;
-      for (std::size_t k = 0; k < clock_slip_times_.size(); ++k) {
-        if (clock_slip_times_[k] >= t - 1e-9 && clock_slip_times_[k] < t + period - 1e-9) {
-          slip += clock_slip_lags_[k];
-        }
-      }
-      o["clock_slip_ms"] = num(1e3 * slip);
-      o["steal_ms_around"] = steal_.empty()
-                                 ? Json(nullptr)
-                                 : num(1e3 * (stealAt(t + 2.0 * period) - stealAt(t - period)));
-      o["missed"] = isMissed(t);
-      return o;
-    };
-    Json miss_detail = Json::array();
-    for (double t : missed_period_times_) {
-      const AnswerTiming* found = nullptr;
-      for (const AnswerTiming& a : answers_) {
-        if (std::abs(a.t - t) < 1e-9) found = &a;
-      }
-      miss_detail.push_back(detail(t, found));
-    }
-    j["deadline_miss_detail"] = miss_detail;
-    Json late_detail = Json::array();
-    for (const AnswerTiming& a : answers_) {
-      if (!(answer_deadline_ms_ > 0.0) || !(a.answer_ms > answer_deadline_ms_)) continue;
-      late_detail.push_back(detail(a.t, &a));
-    }
-    j["answer_deadline_ms"] = num(answer_deadline_ms_ > 0.0 ? answer_deadline_ms_ : nan);
-    j["late_answers"] = late_detail.size();
-    j["late_answer_detail"] = late_detail;
-  }
+  addAnswerTimingJson(j);
   j["thrust_bound_violations"] = thrust_bound_violations_;
   j["nan_commands"] = nan_commands_;
   j["malformed_commands"] = malformed_commands_;

@@ -131,6 +131,35 @@ void checkSettings(const EpisodeSettings& s, int* substeps_out, int* delay_sampl
   *delay_samples_out = delay_samples;
 }
 
+/** The camera localization of the DS when the settings ask for it (null for ground truth). */
+std::unique_ptr<CameraLocalization> makeCamera(const EpisodeSettings& s, const VehicleConfig& auv) {
+  if (s.localization.mode != LocalizationMode::kCamera) return nullptr;
+  LocalizationSettings loc = s.localization;
+  loc.odometry_position_sigma = s.noise.position_sigma;
+  loc.odometry_attitude_sigma = s.noise.attitude_sigma;
+  return std::make_unique<CameraLocalization>(loc, auv, s.control_period);
+}
+
+/** Thrust feedback: the mean thrust the plant applied between the previous control's measurement
+ *  stamp and this one (the same delay as the odometry). */
+class ThrustFeedback {
+ public:
+  Vec8 since(const Measurement& m) {
+    Vec8 thrust_since_last = Vec8::Zero();
+    if (have_previous_ && m.t > previous_t_)
+      thrust_since_last = (m.impulse - previous_impulse_) / (m.t - previous_t_);
+    have_previous_ = true;
+    previous_t_ = m.t;
+    previous_impulse_ = m.impulse;
+    return thrust_since_last;
+  }
+
+ private:
+  bool have_previous_ = false;
+  double previous_t_ = 0.0;
+  Vec8 previous_impulse_ = Vec8::Zero();
+};
+
 }  // namespace
 
 std::string contactReportJson(const ContactReport& r) {
@@ -165,17 +194,9 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
   Vec8 command = Vec8::Zero();
   Vec12 last_measured_auv = x_auv0;
   Vec12 last_measured_ds = x_ds0;
-  std::unique_ptr<CameraLocalization> camera;
-  if (s.localization.mode == LocalizationMode::kCamera) {
-    LocalizationSettings loc = s.localization;
-    loc.odometry_position_sigma = s.noise.position_sigma;
-    loc.odometry_attitude_sigma = s.noise.attitude_sigma;
-    camera = std::make_unique<CameraLocalization>(loc, auv, s.control_period);
-  }
+  std::unique_ptr<CameraLocalization> camera = makeCamera(s, auv);
   res.localization = s.localization.mode;
-  bool have_previous = false;
-  double previous_t = 0.0;
-  Vec8 previous_impulse = Vec8::Zero();
+  ThrustFeedback feedback;
   long odometry_index = 0;
   int fallback_chain = 0;
   ControlOutput last_output;  ///< of the last control call (for the trajectory)
@@ -226,13 +247,7 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     // while fewer than delay_samples have been taken).
     const Measurement& m = fifo.front();
     last_measured_auv = m.x_auv;
-    // Thrust feedback: the mean thrust the plant applied between the previous control's
-    // measurement stamp and this one (the same delay as the odometry).
-    Vec8 thrust_since_last = Vec8::Zero();
-    if (have_previous && m.t > previous_t) thrust_since_last = (m.impulse - previous_impulse) / (m.t - previous_t);
-    have_previous = true;
-    previous_t = m.t;
-    previous_impulse = m.impulse;
+    const Vec8 thrust_since_last = feedback.since(m);
     // The DS state: the DS's odometry sample, or the camera's estimate at the same stamp (none
     // while it is stale: the controller holds station).
     const bool estimated =

@@ -321,31 +321,10 @@ class TightSolver {
   bool first_ = true;
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  Options opt;
-  MpcSettings s;
-  VehicleConfig veh;
-  CorridorSetup corridor;
-  try {
-    opt = parseArgs(argc, argv);
-    s = configSettings(opt);
-    veh = loadVehicleConfig(opt.vehicle_file);
-    corridor = corridorSetup(s, veh, veh);
-    // Ipopt's timing clock is opt-in (ipopt_clock.h): the benchmark runs the configured one.
-    setIpoptClock(ipoptClockFromName(s.ipopt_clock));
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_nmpc: %s\n", e.what());
-    return 2;
-  }
-  const int steps = opt.steps > 0 ? opt.steps : static_cast<int>(std::lround(4.0 / s.dt));
+/** The settings of the run as the comparator reads them (its OCP is built from these). */
+Json settingsJson(const MpcSettings& s, const VehicleConfig& veh) {
   const int ph = s.horizon, ch = s.control_horizon;
-
-  Json j;
-  j["name"] = opt.config;
-  j["scenario"] = opt.scenario;
-  Json& sj = j["settings"];
+  Json sj;
   sj["ph"] = ph;
   sj["ch"] = ch;
   sj["dt"] = num(s.dt);
@@ -377,76 +356,85 @@ int main(int argc, char** argv) {
   sj["held_input_copies"] = s.held_input_copies;
   sj["bound_push"] = num(s.bound_push);
   sj["mult_bound_push"] = num(s.mult_bound_push);
-  RowProbe probe(s, veh, veh, corridor);
-  {
-    // The per-step rows beyond the FOV pyramids (docs/ocp.md#per-step-rows), with what the
-    // comparator needs to build them: the corridor's constants (approach_corridor.h; the DS's
-    // connector and funnel, the AUV's probe) and the envelope's limits [rad].
-    const ApproachCorridor& c = corridor.corridor;
-    sj["approach_corridor"] = {{"enabled", s.approach_corridor.enabled},
-                               {"penalty", num(s.approach_corridor.penalty)},
-                               {"step_spacing", num(s.approach_corridor.step_spacing)}};
-    if (s.approach_corridor.enabled) {
-      Json& cj = sj["approach_corridor"];
-      cj["step_interval"] = probe.nlp().corridorStepInterval();
-      cj["throat_radius"] = num(c.throat_radius);
-      cj["curvature"] = num(c.curvature);
-      cj["smoothing"] = num(c.smoothing);
-      cj["throat_speed"] = num(c.throat_speed);
-      cj["speed_gain"] = num(c.speed_gain);
-      cj["throat_in_ds"] = vec(c.throat_in_ds);
-      cj["point_in_body"] = vec(corridor.point);
-    }
-    sj["attitude"] = {{"enabled", s.attitude.enabled},
-                      {"max_roll", num(s.attitude.max_roll)},
-                      {"max_pitch", num(s.attitude.max_pitch)},
-                      {"penalty", num(s.attitude.penalty)},
-                      {"reference_margin", num(s.attitude.reference_margin)}};
-    // Our NLP's layout of the rows within a step (StepLayout): the comparator checks its own.
-    Json layout = Json::array();
-    for (const StepLayout::Block& b : probe.nlp().layout().blocks()) {
-      const StepConstraint& k = *b.constraint;
-      Json steps = Json::array();
-      for (int i = 1; i <= ph; ++i) {
-        if (k.activeAt(i)) steps.push_back(i);
-      }
-      layout.push_back({{"kind", toString(k.kind())},
-                        {"rows", k.rows()},
-                        {"slacked", k.slacked()},
-                        {"penalty", k.slacked() ? num(k.penalty()) : Json(nullptr)},
-                        {"steps", std::move(steps)}});
-    }
-    sj["step_layout"] = std::move(layout);
+  return sj;
+}
+
+/** The per-step rows beyond the FOV pyramids (docs/ocp.md#per-step-rows), with what the
+ *  comparator needs to build them: the corridor's constants (approach_corridor.h; the DS's
+ *  connector and funnel, the AUV's probe) and the envelope's limits [rad]; and our NLP's layout
+ *  of the rows within a step (StepLayout), which the comparator checks its own against. */
+void addStepRowsJson(Json& sj, const MpcSettings& s, const CorridorSetup& corridor, RowProbe& probe) {
+  const int ph = s.horizon;
+  const ApproachCorridor& c = corridor.corridor;
+  sj["approach_corridor"] = {{"enabled", s.approach_corridor.enabled},
+                             {"penalty", num(s.approach_corridor.penalty)},
+                             {"step_spacing", num(s.approach_corridor.step_spacing)}};
+  if (s.approach_corridor.enabled) {
+    Json& cj = sj["approach_corridor"];
+    cj["step_interval"] = probe.nlp().corridorStepInterval();
+    cj["throat_radius"] = num(c.throat_radius);
+    cj["curvature"] = num(c.curvature);
+    cj["smoothing"] = num(c.smoothing);
+    cj["throat_speed"] = num(c.throat_speed);
+    cj["speed_gain"] = num(c.speed_gain);
+    cj["throat_in_ds"] = vec(c.throat_in_ds);
+    cj["point_in_body"] = vec(corridor.point);
   }
-  // Every other Ipopt option of the loop, verbatim, so that the comparator runs Ipopt with
-  // exactly our options (the keys above it sets itself; the tight solve changes tol). A numeric
-  // option is a JSON float (it keeps a decimal point: a Python float), an integer one is not.
-  {
-    const std::vector<std::string> own = {"tol", "acceptable_tol", "acceptable_iter", "max_iter",
-                                          "mu_strategy", "mu_init", "print_level", "sb",
-                                          "hessian_approximation", "bound_push", "bound_frac",
-                                          "warm_start_bound_push", "warm_start_bound_frac",
-                                          "warm_start_slack_bound_push",
-                                          "warm_start_slack_bound_frac",
-                                          "warm_start_mult_bound_push"};
-    Json options = Json::object();
-    for (const IpoptOption& o : ipoptOptions(s)) {
-      if (std::find(own.begin(), own.end(), o.name) != own.end()) continue;
-      if (o.name == "linear_solver" && o.text == "ma27") {
-        // Ours is SparseLdl installed as Ipopt's MA27 (ipopt_ldl.h); the comparator's Ipopt has
-        // no such hook and runs MUMPS with the same MUMPS options.
-        options[o.name] = "mumps";
-      } else if (o.type == IpoptOption::Type::kString) {
-        options[o.name] = o.text;
-      } else if (o.type == IpoptOption::Type::kInteger) {
-        options[o.name] = static_cast<int>(o.number);
-      } else {
-        options[o.name] = o.number;
-      }
+  sj["attitude"] = {{"enabled", s.attitude.enabled},
+                    {"max_roll", num(s.attitude.max_roll)},
+                    {"max_pitch", num(s.attitude.max_pitch)},
+                    {"penalty", num(s.attitude.penalty)},
+                    {"reference_margin", num(s.attitude.reference_margin)}};
+  // Our NLP's layout of the rows within a step (StepLayout): the comparator checks its own.
+  Json layout = Json::array();
+  for (const StepLayout::Block& b : probe.nlp().layout().blocks()) {
+    const StepConstraint& k = *b.constraint;
+    Json steps = Json::array();
+    for (int i = 1; i <= ph; ++i) {
+      if (k.activeAt(i)) steps.push_back(i);
     }
-    sj["ipopt_options"] = options;
+    layout.push_back({{"kind", toString(k.kind())},
+                      {"rows", k.rows()},
+                      {"slacked", k.slacked()},
+                      {"penalty", k.slacked() ? num(k.penalty()) : Json(nullptr)},
+                      {"steps", std::move(steps)}});
   }
-  Json& vj = j["vehicle"];
+  sj["step_layout"] = std::move(layout);
+}
+
+/** Every other Ipopt option of the loop, verbatim, so that the comparator runs Ipopt with
+ *  exactly our options (the keys of settingsJson it sets itself; the tight solve changes tol). A
+ *  numeric option is a JSON float (it keeps a decimal point: a Python float), an integer one is
+ *  not. */
+Json comparatorIpoptOptions(const MpcSettings& s) {
+  const std::vector<std::string> own = {"tol", "acceptable_tol", "acceptable_iter", "max_iter",
+                                        "mu_strategy", "mu_init", "print_level", "sb",
+                                        "hessian_approximation", "bound_push", "bound_frac",
+                                        "warm_start_bound_push", "warm_start_bound_frac",
+                                        "warm_start_slack_bound_push",
+                                        "warm_start_slack_bound_frac",
+                                        "warm_start_mult_bound_push"};
+  Json options = Json::object();
+  for (const IpoptOption& o : ipoptOptions(s)) {
+    if (std::find(own.begin(), own.end(), o.name) != own.end()) continue;
+    if (o.name == "linear_solver" && o.text == "ma27") {
+      // Ours is SparseLdl installed as Ipopt's MA27 (ipopt_ldl.h); the comparator's Ipopt has
+      // no such hook and runs MUMPS with the same MUMPS options.
+      options[o.name] = "mumps";
+    } else if (o.type == IpoptOption::Type::kString) {
+      options[o.name] = o.text;
+    } else if (o.type == IpoptOption::Type::kInteger) {
+      options[o.name] = static_cast<int>(o.number);
+    } else {
+      options[o.name] = o.number;
+    }
+  }
+  return options;
+}
+
+/** The vehicle as the comparator's model needs it. */
+Json vehicleJson(const MpcSettings& s, const VehicleConfig& veh) {
+  Json vj;
   vj["mass_diag"] = vec(veh.params.totalMassDiagonal());
   vj["mass"] = num(veh.params.mass);
   vj["inertia"] = vec(veh.params.inertia);
@@ -463,33 +451,139 @@ int main(int argc, char** argv) {
   const FovPyramidBody pyr_body = fovPyramidInBody(mpcCamera(veh.camera, s));
   vj["camera_normals_body"] = Json::array();
   for (int k = 0; k < 4; ++k) vj["camera_normals_body"].push_back(vec(pyr_body.normals[k]));
-  {
-    // ẋ = f(x, u) of our MPC model with a τ̂ at seeded random points: the comparator's model must
-    // give the same (bench/casadi_nmpc.py check_model_samples).
-    Json samples = Json::array();
-    std::mt19937 rng(4242);
-    std::uniform_real_distribution<double> unif(-1.0, 1.0);
-    for (int k = 0; k < opt.model_samples; ++k) {
-      Vec12 x;
-      Vec8 u;
-      Vec6 tau;
-      for (int q = 0; q < 12; ++q) x(q) = (q >= 3 && q < 6 ? 0.6 : 1.0) * unif(rng);
-      for (int q = 0; q < 8; ++q) u(q) = veh.params.thrust_max * unif(rng);
-      for (int q = 0; q < 6; ++q) tau(q) = (q < 3 ? 3.0 : 0.3) * unif(rng);
-      if (s.model.kind == ModelKind::kThesis) tau.setZero();
-      MpcModel model(veh.params, s.model);
-      model.setWrenchOffset(tau);
-      samples.push_back({{"x", vec(x)}, {"u", vec(u)}, {"tau_hat", vec(tau)}, {"xdot", vec(model.f(x, u))}});
-    }
-    j["model_samples"] = std::move(samples);
-  }
-  Json& instances = j["instances"];
-  instances = Json::array();
+  return vj;
+}
 
+/** ẋ = f(x, u) of our MPC model with a τ̂ at seeded random points: the comparator's model must
+ *  give the same (bench/casadi_nmpc.py check_model_samples). */
+Json modelSamplesJson(const Options& opt, const MpcSettings& s, const VehicleConfig& veh) {
+  Json samples = Json::array();
+  std::mt19937 rng(4242);
+  std::uniform_real_distribution<double> unif(-1.0, 1.0);
+  for (int k = 0; k < opt.model_samples; ++k) {
+    Vec12 x;
+    Vec8 u;
+    Vec6 tau;
+    for (int q = 0; q < 12; ++q) x(q) = (q >= 3 && q < 6 ? 0.6 : 1.0) * unif(rng);
+    for (int q = 0; q < 8; ++q) u(q) = veh.params.thrust_max * unif(rng);
+    for (int q = 0; q < 6; ++q) tau(q) = (q < 3 ? 3.0 : 0.3) * unif(rng);
+    if (s.model.kind == ModelKind::kThesis) tau.setZero();
+    MpcModel model(veh.params, s.model);
+    model.setWrenchOffset(tau);
+    samples.push_back({{"x", vec(x)}, {"u", vec(u)}, {"tau_hat", vec(tau)}, {"xdot", vec(model.f(x, u))}});
+  }
+  return samples;
+}
+
+/** One solve of the loop as the comparator re-solves it: x0, the references, the DS's pyramids and
+ *  corridor frames, our guess, our rows at our plan and our result (and the tight solve's). */
+Json instanceJson(int e, int k, const MpcResult& r, double cpu_ms, const MpcSettings& s,
+                  const VehicleConfig& veh, const CorridorSetup& corridor, RowProbe& probe,
+                  TightSolver* tight) {
+  const int ph = s.horizon, ch = s.control_horizon;
+  // x0 of the solve: the measured state, or with delay compensation the state predicted
+  // to the time the command acts (the controller's x_0, MpcResult::predicted_auv).
+  const Vec12 x0 = r.predicted_auv.col(0);
+  Json in;
+  in["episode"] = e;
+  in["step"] = k;
+  in["x0"] = vec(x0);
+  Json refs = Json::array(), ds_poses = Json::array();
+  for (int i = 0; i < ph; ++i) {
+    refs.push_back(vec(Vec12(r.reference.col(i))));
+    ds_poses.push_back(vec(Vec6(r.predicted_ds.col(i).head<6>())));
+  }
+  in["refs"] = std::move(refs);
+  in["ds_poses"] = std::move(ds_poses);
+  Json apex = Json::array(), normals = Json::array();
+  for (int i = 0; i < ph; ++i) {
+    const FovPyramid pyr = fovPyramid(poseOf(r.predicted_ds.col(i)), mpcCamera(veh.camera, s));
+    apex.push_back(vec(pyr.apex));
+    Json n = Json::array();
+    for (int q = 0; q < 4; ++q) n.push_back(vec(pyr.normals[q]));
+    normals.push_back(std::move(n));
+  }
+  in["ds_apex"] = std::move(apex);
+  in["ds_normals"] = std::move(normals);
+  if (s.approach_corridor.enabled) {
+    Json throat = Json::array(), velocity = Json::array(), rotation = Json::array();
+    for (int i = 0; i < ph; ++i) {
+      const CorridorFrame f = corridorFrame(corridor.corridor, r.predicted_ds.col(i));
+      throat.push_back(vec(f.throat));
+      velocity.push_back(vec(f.throat_velocity));
+      Json rows = Json::array();
+      for (int q = 0; q < 3; ++q) rows.push_back(vec(Vec3(f.rotation.row(q).transpose())));
+      rotation.push_back(std::move(rows));
+    }
+    in["corridor"] = {{"throat", std::move(throat)},
+                      {"throat_velocity", std::move(velocity)},
+                      {"ds_rotation", std::move(rotation)}};
+  }
+  in["tau_hat"] = vec(r.wrench_estimate);
+  Json guess_u = Json::array(), guess_x = Json::array();
+  for (int c = 0; c < ch; ++c) guess_u.push_back(vec(Vec8(r.guess_u.col(c))));
+  for (int i = 0; i < ph; ++i) guess_x.push_back(vec(Vec12(r.guess_x.col(i))));
+  in["guess_u"] = std::move(guess_u);
+  in["guess_x"] = std::move(guess_x);
+  if (!r.guess_lambda.empty()) {
+    // The shifted multipliers our solve started from, in the same layout as the CasADi
+    // comparator's w and g (docking_nlp.h), so that it can start from them too.
+    auto dvec = [](const std::vector<double>& v) {
+      Json a = Json::array();
+      for (double x : v) a.push_back(num(x));
+      return a;
+    };
+    in["guess_lambda"] = dvec(r.guess_lambda);
+    in["guess_z_l"] = dvec(r.guess_z_l);
+    in["guess_z_u"] = dvec(r.guess_z_u);
+  }
+  {
+    // Every per-step row of our NLP at our plan's states (before slacks; placeholders 0).
+    const Eigen::MatrixXd plan = r.predicted_auv.rightCols(ph);
+    const Eigen::MatrixXd g = probe.rows(x0, r, plan);
+    Json xs = Json::array(), gs = Json::array();
+    for (int i = 0; i < ph; ++i) {
+      xs.push_back(vec(Vec12(plan.col(i))));
+      gs.push_back(vec(Eigen::VectorXd(g.row(i).transpose())));
+    }
+    in["ours_rows"] = {{"x", std::move(xs)}, {"g", std::move(gs)}};
+  }
+  in["ours"] = {{"ms", num(r.solve_ms)},
+                {"cpu_ms", num(cpu_ms)},
+                {"iters", r.iterations},
+                {"cost", num(r.cost)},
+                {"status", toString(r.status)},
+                {"eval_ms", num(r.eval_ms)},
+                {"linsolve_ms", num(r.linsolve_ms)}};
+  if (tight) {
+    double c = 0.0;
+    std::string status;
+    tight->solve(x0, r, &c, &status);
+    in["ours_tight"] = {{"cost", num(c)}, {"status", status}};
+  }
+  return in;
+}
+
+/** What the loop's solves measured, over all episodes. */
+struct BenchStats {
   std::vector<double> ms, cpu_ms, eval_ms, lin_ms;
   std::vector<double> iters;
   int failures = 0, fallbacks = 0, docked_episodes = 0;
   std::vector<double> dock_times;
+};
+
+/** The closed loops of the benchmark (the plant is the MPC's own model), each solve appended to
+ *  `instances` when the dump is written. */
+BenchStats runEpisodes(const Options& opt, const MpcSettings& s, const VehicleConfig& veh,
+                       const CorridorSetup& corridor, RowProbe& probe, Json& instances) {
+  const int steps = opt.steps > 0 ? opt.steps : static_cast<int>(std::lround(4.0 / s.dt));
+  BenchStats b;
+  std::vector<double>& ms = b.ms;
+  std::vector<double>& cpu_ms = b.cpu_ms;
+  std::vector<double>& eval_ms = b.eval_ms;
+  std::vector<double>& lin_ms = b.lin_ms;
+  std::vector<double>& iters = b.iters;
+  std::vector<double>& dock_times = b.dock_times;
   std::unique_ptr<TightSolver> tight;
   if (opt.tight) tight = std::make_unique<TightSolver>(s, veh, veh, corridor);
 
@@ -528,110 +622,31 @@ int main(int argc, char** argv) {
       lin_ms.push_back(r.linsolve_ms);
       iters.push_back(r.iterations);
       const bool ok = r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable;
-      if (!ok) ++failures;
-      if (r.used_fallback) ++fallbacks;
+      if (!ok) ++b.failures;
+      if (r.used_fallback) ++b.fallbacks;
       if (!docked && isDocked(x_auv, x_ds, veh.docking)) {
         docked = true;
         dock_times.push_back(t);
       }
 
       if (!opt.out.empty()) {
-        // x0 of the solve: the measured state, or with delay compensation the state predicted
-        // to the time the command acts (the controller's x_0, MpcResult::predicted_auv).
-        const Vec12 x0 = r.predicted_auv.col(0);
-        Json in;
-        in["episode"] = e;
-        in["step"] = k;
-        in["x0"] = vec(x0);
-        Json refs = Json::array(), ds_poses = Json::array();
-        for (int i = 0; i < ph; ++i) {
-          refs.push_back(vec(Vec12(r.reference.col(i))));
-          ds_poses.push_back(vec(Vec6(r.predicted_ds.col(i).head<6>())));
-        }
-        in["refs"] = std::move(refs);
-        in["ds_poses"] = std::move(ds_poses);
-        Json apex = Json::array(), normals = Json::array();
-        for (int i = 0; i < ph; ++i) {
-          const FovPyramid pyr = fovPyramid(poseOf(r.predicted_ds.col(i)), mpcCamera(veh.camera, s));
-          apex.push_back(vec(pyr.apex));
-          Json n = Json::array();
-          for (int q = 0; q < 4; ++q) n.push_back(vec(pyr.normals[q]));
-          normals.push_back(std::move(n));
-        }
-        in["ds_apex"] = std::move(apex);
-        in["ds_normals"] = std::move(normals);
-        if (s.approach_corridor.enabled) {
-          Json throat = Json::array(), velocity = Json::array(), rotation = Json::array();
-          for (int i = 0; i < ph; ++i) {
-            const CorridorFrame f = corridorFrame(corridor.corridor, r.predicted_ds.col(i));
-            throat.push_back(vec(f.throat));
-            velocity.push_back(vec(f.throat_velocity));
-            Json rows = Json::array();
-            for (int q = 0; q < 3; ++q) rows.push_back(vec(Vec3(f.rotation.row(q).transpose())));
-            rotation.push_back(std::move(rows));
-          }
-          in["corridor"] = {{"throat", std::move(throat)},
-                            {"throat_velocity", std::move(velocity)},
-                            {"ds_rotation", std::move(rotation)}};
-        }
-        in["tau_hat"] = vec(r.wrench_estimate);
-        Json guess_u = Json::array(), guess_x = Json::array();
-        for (int c = 0; c < ch; ++c) guess_u.push_back(vec(Vec8(r.guess_u.col(c))));
-        for (int i = 0; i < ph; ++i) guess_x.push_back(vec(Vec12(r.guess_x.col(i))));
-        in["guess_u"] = std::move(guess_u);
-        in["guess_x"] = std::move(guess_x);
-        if (!r.guess_lambda.empty()) {
-          // The shifted multipliers our solve started from, in the same layout as the CasADi
-          // comparator's w and g (docking_nlp.h), so that it can start from them too.
-          auto dvec = [](const std::vector<double>& v) {
-            Json a = Json::array();
-            for (double x : v) a.push_back(num(x));
-            return a;
-          };
-          in["guess_lambda"] = dvec(r.guess_lambda);
-          in["guess_z_l"] = dvec(r.guess_z_l);
-          in["guess_z_u"] = dvec(r.guess_z_u);
-        }
-        {
-          // Every per-step row of our NLP at our plan's states (before slacks; placeholders 0).
-          const Eigen::MatrixXd plan = r.predicted_auv.rightCols(ph);
-          const Eigen::MatrixXd g = probe.rows(x0, r, plan);
-          Json xs = Json::array(), gs = Json::array();
-          for (int i = 0; i < ph; ++i) {
-            xs.push_back(vec(Vec12(plan.col(i))));
-            gs.push_back(vec(Eigen::VectorXd(g.row(i).transpose())));
-          }
-          in["ours_rows"] = {{"x", std::move(xs)}, {"g", std::move(gs)}};
-        }
-        in["ours"] = {{"ms", num(r.solve_ms)},
-                      {"cpu_ms", num(cpu_ms.back())},
-                      {"iters", r.iterations},
-                      {"cost", num(r.cost)},
-                      {"status", toString(r.status)},
-                      {"eval_ms", num(r.eval_ms)},
-                      {"linsolve_ms", num(r.linsolve_ms)}};
-        if (tight) {
-          double c = 0.0;
-          std::string status;
-          tight->solve(x0, r, &c, &status);
-          in["ours_tight"] = {{"cost", num(c)}, {"status", status}};
-        }
-        instances.push_back(std::move(in));
+        instances.push_back(instanceJson(e, k, r, cpu_ms.back(), s, veh, corridor, probe, tight.get()));
       }
       plant.advance(s.dt, r.command, dist.wrench());
     }
-    if (docked) ++docked_episodes;
+    if (docked) ++b.docked_episodes;
   }
-  if (!opt.out.empty()) {
-    FILE* f = std::fopen(opt.out.c_str(), "w");
-    if (!f) {
-      std::fprintf(stderr, "bench_nmpc: cannot write %s\n", opt.out.c_str());
-      return 1;
-    }
-    const std::string text = j.dump();
-    std::fwrite(text.data(), 1, text.size(), f);
-    std::fclose(f);
-  }
+  return b;
+}
+
+/** The one-line summary of the run on stdout, and the ldl and clock counters. */
+void printSummary(const Options& opt, const MpcSettings& s, const BenchStats& b) {
+  const int ph = s.horizon, ch = s.control_horizon;
+  const std::vector<double>& ms = b.ms;
+  const std::vector<double>& cpu_ms = b.cpu_ms;
+  const std::vector<double>& eval_ms = b.eval_ms;
+  const std::vector<double>& lin_ms = b.lin_ms;
+  const std::vector<double>& iters = b.iters;
   double sum_ms = 0, sum_eval = 0, sum_lin = 0;
   for (size_t k = 0; k < ms.size(); ++k) {
     sum_ms += ms[k];
@@ -650,9 +665,9 @@ int main(int argc, char** argv) {
       s.approach_corridor.enabled, s.attitude.enabled, s.input_weight, ms.size(), quantile(ms, 0.5),
       quantile(ms, 0.9), quantile(ms, 0.99),
       quantile(ms, 1.0), quantile(cpu_ms, 0.5), quantile(cpu_ms, 0.99),
-      quantile(iters, 0.5), failures, fallbacks,
+      quantile(iters, 0.5), b.failures, b.fallbacks,
       100.0 * sum_eval / std::max(sum_ms, 1e-12), 100.0 * sum_lin / std::max(sum_ms, 1e-12),
-      docked_episodes, opt.episodes, dock_times.empty() ? std::nan("") : dock_times.front());
+      b.docked_episodes, opt.episodes, b.dock_times.empty() ? std::nan("") : b.dock_times.front());
   if (s.linear_solver == "ldl") {
     const SparseLdlIpoptCounters k = sparseLdlIpoptCounters();
     std::printf("ldl: %lld factorisations, %lld threshold repairs, %lld verification failures, "
@@ -668,5 +683,50 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_nmpc: solver.ipopt_clock is wall, but libipopt never called the "
                          "interposed clock (libipopt linked before libauv_docking_mpc?)\n");
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  MpcSettings s;
+  VehicleConfig veh;
+  CorridorSetup corridor;
+  try {
+    opt = parseArgs(argc, argv);
+    s = configSettings(opt);
+    veh = loadVehicleConfig(opt.vehicle_file);
+    corridor = corridorSetup(s, veh, veh);
+    // Ipopt's timing clock is opt-in (ipopt_clock.h): the benchmark runs the configured one.
+    setIpoptClock(ipoptClockFromName(s.ipopt_clock));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_nmpc: %s\n", e.what());
+    return 2;
+  }
+
+  Json j;
+  j["name"] = opt.config;
+  j["scenario"] = opt.scenario;
+  j["settings"] = settingsJson(s, veh);
+  Json& sj = j["settings"];
+  RowProbe probe(s, veh, veh, corridor);
+  addStepRowsJson(sj, s, corridor, probe);
+  sj["ipopt_options"] = comparatorIpoptOptions(s);
+  j["vehicle"] = vehicleJson(s, veh);
+  j["model_samples"] = modelSamplesJson(opt, s, veh);
+  Json& instances = j["instances"];
+  instances = Json::array();
+  const BenchStats stats = runEpisodes(opt, s, veh, corridor, probe, instances);
+  if (!opt.out.empty()) {
+    FILE* f = std::fopen(opt.out.c_str(), "w");
+    if (!f) {
+      std::fprintf(stderr, "bench_nmpc: cannot write %s\n", opt.out.c_str());
+      return 1;
+    }
+    const std::string text = j.dump();
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+  }
+  printSummary(opt, s, stats);
   return 0;
 }

@@ -190,37 +190,34 @@ std::vector<Case> grid() {
     if (c.baseline >= 0) c.baseline += base;
     g.push_back(c);
   }
-  // The input regulariser at the former default ε = 1e-4 (full model): the steady offsets it
-  // leaves wherever a force must be held.
-  for (const int k : {8, 14, 15}) {
+  // A variant of row k beyond the thesis's grid: no thesis figures, no baseline.
+  const auto variant = [&g, n](int k, const char* suffix) {
     Case c = g[k];
-    c.name += ", input weight 1e-4";
-    c.input_weight = 1e-4;
+    c.name += suffix;
     c.baseline = -1;
     c.thesis_time = n;
     c.thesis_mean_solve_s = n;
+    return c;
+  };
+  // The input regulariser at the former default ε = 1e-4 (full model): the steady offsets it
+  // leaves wherever a force must be held.
+  for (const int k : {8, 14, 15}) {
+    Case c = variant(k, ", input weight 1e-4");
+    c.input_weight = 1e-4;
     g.push_back(c);
   }
   // The default rows as the loop was without physical docking: what the contacts, the approach
   // corridor and τ̂ cost per control period.
   for (const int k : {15, 8, 14}) {
-    Case c = g[k];
-    c.name += ", contact-free loop";
+    Case c = variant(k, ", contact-free loop");
     c.contact_free = true;
-    c.baseline = -1;
-    c.thesis_time = n;
-    c.thesis_mean_solve_s = n;
     g.push_back(c);
   }
   // The default rows with the campaigns' 50 ms odometry delay, with and without the flight
   // envelope (attitude rows, recovery, delay compensation): what the envelope costs per period.
   for (const int k : {15, 8, 14}) {
-    Case c = g[k];
-    c.name += ", 50 ms delay";
+    Case c = variant(k, ", 50 ms delay");
     c.odometry_delay = 0.05;
-    c.baseline = -1;
-    c.thesis_time = n;
-    c.thesis_mean_solve_s = n;
     g.push_back(c);
     c.name += ", no envelope";
     c.no_envelope = true;
@@ -407,6 +404,118 @@ std::string xmlEscape(const std::string& in) {
   return o;
 }
 
+/** The cross-check of one row of the grid. */
+struct CrosscheckRow {
+    std::string name;
+    double dt = 0.0, t_ldl = -1.0, t_mumps = -1.0, max_du = 0.0;
+    int compared = 0, periods = 0, status_mismatches = 0;
+    bool docked_ldl = false, docked_mumps = false;
+    std::string failure;
+};
+
+/** Row c with linear_solver ldl (a MUMPS controller solving beside it on the same states) and
+ *  with mumps: the verdict in `failure` ("" when they agree). */
+CrosscheckRow crosscheckRow(const Case& c, const Options& opt, const VehicleConfig& vehicle,
+                            const MpcSettings& base, double du_tol) {
+  const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
+  Options o = opt;
+  o.linear_solver = "ldl";
+  const MpcSettings ldl = rowSettings(c, base, o);
+  o.linear_solver = "mumps";
+  const MpcSettings mumps = rowSettings(c, base, o);
+  const EpisodeSettings es = rowEpisode(c, sc, opt);
+  CrosscheckRow ch;
+  ch.name = c.name;
+  ch.dt = c.dt;
+  ShadowedController shadowed(ldl, mumps, vehicle);
+  const EpisodeResult a = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, shadowed);
+  MpcEpisodeController alone(mumps, vehicle, vehicle);
+  const EpisodeResult b = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, alone);
+  ch.docked_ldl = a.metrics.docked;
+  ch.docked_mumps = b.metrics.docked;
+  ch.t_ldl = a.metrics.docking_time;
+  ch.t_mumps = b.metrics.docking_time;
+  ch.max_du = shadowed.max_du;
+  ch.compared = shadowed.compared;
+  ch.periods = a.periods;
+  ch.status_mismatches = shadowed.status_mismatches;
+  char buf[256];
+  if (a.metrics.docked != b.metrics.docked) {
+    std::snprintf(buf, sizeof buf, "docked with ldl: %s, with mumps: %s", a.metrics.docked ? "yes" : "no",
+                  b.metrics.docked ? "yes" : "no");
+    ch.failure = buf;
+  } else if (a.metrics.docked && !(std::fabs(a.metrics.docking_time - b.metrics.docking_time) <= c.dt + 1e-9)) {
+    std::snprintf(buf, sizeof buf, "docking times %.3f s (ldl) and %.3f s (mumps) differ by more "
+                  "than one control period (%.3f s)", a.metrics.docking_time, b.metrics.docking_time, c.dt);
+    ch.failure = buf;
+  } else if (!(ch.max_du <= du_tol)) {
+    std::snprintf(buf, sizeof buf, "commands on the same states differ by %.3g N > %.3g N",
+                  ch.max_du, du_tol);
+    ch.failure = buf;
+  } else if (ch.compared < a.periods / 2) {
+    std::snprintf(buf, sizeof buf, "only %d of %d periods had both solves converged", ch.compared,
+                  a.periods);
+    ch.failure = buf;
+  }
+  std::fprintf(stderr, "[crosscheck] %-46s docked %s / %s s, max |du| %.2e N over %d periods%s%s\n",
+               c.name.c_str(), a.metrics.docked ? fmt(a.metrics.docking_time).c_str() : "no",
+               b.metrics.docked ? fmt(b.metrics.docking_time).c_str() : "no", ch.max_du, ch.compared,
+               ch.failure.empty() ? "" : "  FAILED: ", ch.failure.c_str());
+  return ch;
+}
+
+/** results/kkt_crosscheck.md. */
+std::string crosscheckMarkdown(const Options& opt, const VehicleConfig& vehicle, const MpcSettings& base,
+                               const std::vector<CrosscheckRow>& checks, int failed, double min_s,
+                               double du_tol, double wall) {
+  std::ostringstream md;
+  md << "# KKT solvers cross-checked on the chapter-6 grid\n\n"
+     << "Regenerate: `scripts/evaluate --crosscheck` (run by `scripts/test`).\n\n"
+     << "Every row of `scripts/evaluate`'s grid" << (opt.only.empty() ? "" : " matching `" + opt.only + "`")
+     << " twice: once with `linear_solver: ldl` (SparseLdl, `docs/kkt_solver.md`) and once with "
+        "`mumps`, the lockstep closed loop of `results/evaluation.md` (no solve budget). The docking "
+        "times must agree within one control period. The commands are compared on the same "
+        "states: in the ldl loop a second controller with MUMPS solves every period on the same "
+        "measurements, and periods where both solves converged count. Their tolerance follows "
+        "from Ipopt's termination: the scaled KKT error is at most acceptable_tol = "
+     << base.acceptable_tol << " (tol = " << base.tol
+     << "), the objective's curvature in the inputs at least 2·min(S) = " << 2.0 * min_s
+     << ", and Ipopt's gradient scaling at most 100, so each solve's inputs lie within "
+        "100·acceptable_tol/(2·min S) of the optimum and two solves within "
+     << du_tol << " N of each other (of commands up to " << vehicle.params.thrust_max << " N).\n\n"
+     << "| case | docked at (ldl / mumps) | difference | control period | max \\|Δu\\| same states | periods compared | verdict |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  for (const CrosscheckRow& ch : checks) {
+    char du[32];
+    std::snprintf(du, sizeof du, "%.2e N", ch.max_du);
+    md << "| " << ch.name << " | " << (ch.docked_ldl ? fmt(ch.t_ldl) + " s" : "not docked") << " / "
+       << (ch.docked_mumps ? fmt(ch.t_mumps) + " s" : "not docked") << " | "
+       << (ch.docked_ldl && ch.docked_mumps ? fmt(std::fabs(ch.t_ldl - ch.t_mumps), 3) + " s" : "–")
+       << " | " << fmt(ch.dt, 2) << " s | " << du << " | " << ch.compared << " of " << ch.periods
+       << " | " << (ch.failure.empty() ? "agree" : "**" + ch.failure + "**") << " |\n";
+  }
+  md << "\n" << checks.size() - failed << " of " << checks.size() << " rows agree; " << fmt(wall, 0)
+     << " s wall for both loops and the second controller.\n";
+  return md.str();
+}
+
+/** One JUnit test case per row; false if the file cannot be written. */
+bool writeCrosscheckJunit(const std::string& path, const std::vector<CrosscheckRow>& checks, int failed) {
+  std::error_code ec;  // catkin's result folder may not exist yet
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  std::ofstream x(path);
+  x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"KktCrosscheck\" tests=\""
+    << checks.size() << "\" failures=\"" << failed << "\" errors=\"0\">\n";
+  for (const CrosscheckRow& ch : checks) {
+    x << "  <testcase classname=\"KktCrosscheck\" name=\"" << xmlEscape(ch.name) << "\">";
+    if (!ch.failure.empty()) x << "<failure message=\"" << xmlEscape(ch.failure) << "\"/>";
+    x << "</testcase>\n";
+  }
+  x << "</testsuite>\n";
+  return static_cast<bool>(x);
+}
+
 /** Every row of the grid (or those --only selects) with linear_solver ldl and with mumps:
  *  the docking times of the two loops must agree within one control period, and the commands
  *  of the two solvers on the same states within du_tol (below). Writes OUT/kkt_crosscheck.md
@@ -425,14 +534,7 @@ int runKktCrosscheck(const Options& opt, const VehicleConfig& vehicle, const Mpc
   //   du_tol = 2 · 100 · acceptable_tol / (2 · min S) = 100 · acceptable_tol / min S.
   const double min_s = base.s_diag.minCoeff();
   const double du_tol = 100.0 * std::max(base.tol, base.acceptable_tol) / std::max(min_s, 1e-12);
-  struct Check {
-    std::string name;
-    double dt = 0.0, t_ldl = -1.0, t_mumps = -1.0, max_du = 0.0;
-    int compared = 0, periods = 0, status_mismatches = 0;
-    bool docked_ldl = false, docked_mumps = false;
-    std::string failure;
-  };
-  std::vector<Check> checks;
+  std::vector<CrosscheckRow> checks;
   const auto w0 = std::chrono::steady_clock::now();
   for (const Case& c : g) {
     if (!opt.only.empty() && c.name.find(opt.only) == std::string::npos) continue;
@@ -440,113 +542,351 @@ int runKktCrosscheck(const Options& opt, const VehicleConfig& vehicle, const Mpc
     // the package flies (its lateral run's commands differ between the two KKT solvers by a
     // little more than du_tol; not investigated), so the cross-check covers the configured OCPs.
     if (c.no_envelope) continue;
-    const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
-    Options o = opt;
-    o.linear_solver = "ldl";
-    const MpcSettings ldl = rowSettings(c, base, o);
-    o.linear_solver = "mumps";
-    const MpcSettings mumps = rowSettings(c, base, o);
-    const EpisodeSettings es = rowEpisode(c, sc, opt);
-    Check ch;
-    ch.name = c.name;
-    ch.dt = c.dt;
-    ShadowedController shadowed(ldl, mumps, vehicle);
-    const EpisodeResult a = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, shadowed);
-    MpcEpisodeController alone(mumps, vehicle, vehicle);
-    const EpisodeResult b = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, alone);
-    ch.docked_ldl = a.metrics.docked;
-    ch.docked_mumps = b.metrics.docked;
-    ch.t_ldl = a.metrics.docking_time;
-    ch.t_mumps = b.metrics.docking_time;
-    ch.max_du = shadowed.max_du;
-    ch.compared = shadowed.compared;
-    ch.periods = a.periods;
-    ch.status_mismatches = shadowed.status_mismatches;
-    char buf[256];
-    if (a.metrics.docked != b.metrics.docked) {
-      std::snprintf(buf, sizeof buf, "docked with ldl: %s, with mumps: %s", a.metrics.docked ? "yes" : "no",
-                    b.metrics.docked ? "yes" : "no");
-      ch.failure = buf;
-    } else if (a.metrics.docked && !(std::fabs(a.metrics.docking_time - b.metrics.docking_time) <= c.dt + 1e-9)) {
-      std::snprintf(buf, sizeof buf, "docking times %.3f s (ldl) and %.3f s (mumps) differ by more "
-                    "than one control period (%.3f s)", a.metrics.docking_time, b.metrics.docking_time, c.dt);
-      ch.failure = buf;
-    } else if (!(ch.max_du <= du_tol)) {
-      std::snprintf(buf, sizeof buf, "commands on the same states differ by %.3g N > %.3g N",
-                    ch.max_du, du_tol);
-      ch.failure = buf;
-    } else if (ch.compared < a.periods / 2) {
-      std::snprintf(buf, sizeof buf, "only %d of %d periods had both solves converged", ch.compared,
-                    a.periods);
-      ch.failure = buf;
-    }
-    std::fprintf(stderr, "[crosscheck] %-46s docked %s / %s s, max |du| %.2e N over %d periods%s%s\n",
-                 c.name.c_str(), a.metrics.docked ? fmt(a.metrics.docking_time).c_str() : "no",
-                 b.metrics.docked ? fmt(b.metrics.docking_time).c_str() : "no", ch.max_du, ch.compared,
-                 ch.failure.empty() ? "" : "  FAILED: ", ch.failure.c_str());
-    checks.push_back(ch);
+    checks.push_back(crosscheckRow(c, opt, vehicle, base, du_tol));
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   int failed = 0;
-  for (const Check& ch : checks) failed += ch.failure.empty() ? 0 : 1;
-  std::ostringstream md;
-  md << "# KKT solvers cross-checked on the chapter-6 grid\n\n"
-     << "Regenerate: `scripts/evaluate --crosscheck` (run by `scripts/test`).\n\n"
-     << "Every row of `scripts/evaluate`'s grid" << (opt.only.empty() ? "" : " matching `" + opt.only + "`")
-     << " twice: once with `linear_solver: ldl` (SparseLdl, `docs/kkt_solver.md`) and once with "
-        "`mumps`, the lockstep closed loop of `results/evaluation.md` (no solve budget). The docking "
-        "times must agree within one control period. The commands are compared on the same "
-        "states: in the ldl loop a second controller with MUMPS solves every period on the same "
-        "measurements, and periods where both solves converged count. Their tolerance follows "
-        "from Ipopt's termination: the scaled KKT error is at most acceptable_tol = "
-     << base.acceptable_tol << " (tol = " << base.tol
-     << "), the objective's curvature in the inputs at least 2·min(S) = " << 2.0 * min_s
-     << ", and Ipopt's gradient scaling at most 100, so each solve's inputs lie within "
-        "100·acceptable_tol/(2·min S) of the optimum and two solves within "
-     << du_tol << " N of each other (of commands up to " << vehicle.params.thrust_max << " N).\n\n"
-     << "| case | docked at (ldl / mumps) | difference | control period | max \\|Δu\\| same states | periods compared | verdict |\n"
-     << "|---|---|---|---|---|---|---|\n";
-  for (const Check& ch : checks) {
-    char du[32];
-    std::snprintf(du, sizeof du, "%.2e N", ch.max_du);
-    md << "| " << ch.name << " | " << (ch.docked_ldl ? fmt(ch.t_ldl) + " s" : "not docked") << " / "
-       << (ch.docked_mumps ? fmt(ch.t_mumps) + " s" : "not docked") << " | "
-       << (ch.docked_ldl && ch.docked_mumps ? fmt(std::fabs(ch.t_ldl - ch.t_mumps), 3) + " s" : "–")
-       << " | " << fmt(ch.dt, 2) << " s | " << du << " | " << ch.compared << " of " << ch.periods
-       << " | " << (ch.failure.empty() ? "agree" : "**" + ch.failure + "**") << " |\n";
-  }
-  md << "\n" << checks.size() - failed << " of " << checks.size() << " rows agree; " << fmt(wall, 0)
-     << " s wall for both loops and the second controller.\n";
-  std::fputs(md.str().c_str(), stdout);
+  for (const CrosscheckRow& ch : checks) failed += ch.failure.empty() ? 0 : 1;
+  const std::string md = crosscheckMarkdown(opt, vehicle, base, checks, failed, min_s, du_tol, wall);
+  std::fputs(md.c_str(), stdout);
   if (opt.write) {
     const std::string path = opt.out + "/kkt_crosscheck.md";
     std::ofstream f(path);
-    f << md.str();
+    f << md;
     if (!f) std::fprintf(stderr, "evaluate: cannot write %s\n", path.c_str());
   }
-  if (!opt.junit.empty()) {
-    std::error_code ec;  // catkin's result folder may not exist yet
-    const std::filesystem::path parent = std::filesystem::path(opt.junit).parent_path();
-    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-    std::ofstream x(opt.junit);
-    x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"KktCrosscheck\" tests=\""
-      << checks.size() << "\" failures=\"" << failed << "\" errors=\"0\">\n";
-    for (const Check& ch : checks) {
-      x << "  <testcase classname=\"KktCrosscheck\" name=\"" << xmlEscape(ch.name) << "\">";
-      if (!ch.failure.empty()) x << "<failure message=\"" << xmlEscape(ch.failure) << "\"/>";
-      x << "</testcase>\n";
-    }
-    x << "</testsuite>\n";
-    if (!x) {
-      std::fprintf(stderr, "evaluate: cannot write %s\n", opt.junit.c_str());
-      return 1;
-    }
+  if (!opt.junit.empty() && !writeCrosscheckJunit(opt.junit, checks, failed)) {
+    std::fprintf(stderr, "evaluate: cannot write %s\n", opt.junit.c_str());
+    return 1;
   }
   if (checks.empty()) {
     std::fprintf(stderr, "evaluate --crosscheck: no row matches --only '%s'\n", opt.only.c_str());
     return 3;
   }
   return failed == 0 ? 0 : 3;
+}
+
+/** What every row of the grid runs with: the options, the vehicle and config/mpc.yaml. */
+struct RowRunner {
+  const Options& opt;
+  const VehicleConfig& vehicle;
+  const MpcSettings& base;
+
+  /** One closed-loop run of row c (its trajectory recorded when `record`). */
+  Row run(const Case& c, bool record) const {
+    const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
+    Row row;
+    row.c = c;
+    row.mpc = rowSettings(c, base, opt);
+    EpisodeSettings es = rowEpisode(c, sc, opt);
+    row.plant = sc.plant;
+    es.record_trajectory = record;
+    es.sim.physical_docking =
+        !c.contact_free && (opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking);
+    row.physical = es.sim.physical_docking;
+    MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
+    const auto w0 = std::chrono::steady_clock::now();
+    row.r = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, ctrl);
+    row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    std::copy_n(ctrl.statusCounts(), 5, row.status_counts);
+    return row;
+  }
+};
+
+/** Every row of the grid (or those --only selects), logged as it ends; index[k] is row k's
+ *  place in the result, -1 where --only skips it. */
+std::vector<Row> runGrid(const RowRunner& runner, const std::vector<Case>& g, std::vector<int>* index) {
+  const Options& opt = runner.opt;
+  const VehicleConfig& vehicle = runner.vehicle;
+  std::vector<Row> rows;
+  index->assign(g.size(), -1);
+  std::fprintf(stderr,
+               "[evaluate] in-process C++ closed loop (UnderwaterSimulator + MpcController, "
+               "lockstep, one thread, no ROS)\n");
+  for (size_t k = 0; k < g.size(); ++k) {
+    const Case& c = g[k];
+    if (!opt.only.empty() && c.name.find(opt.only) == std::string::npos) continue;
+    Row row = runner.run(c, !opt.trajectories.empty());
+    std::fprintf(stderr, "[evaluate] %-46s %s %6.2f s  solve mean %.2f max %.2f ms  (%.1f s wall)\n",
+                 c.name.c_str(), row.r.metrics.docked ? "docked" : "NOT docked",
+                 row.r.metrics.docked ? row.r.metrics.docking_time : row.r.end_time,
+                 meanOf(row.r.solve_ms),
+                 maxOf(row.r.solve_ms), row.wall_s);
+    if (row.physical) {
+      const ContactReport& k = row.r.contact;
+      std::fprintf(stderr, "[evaluate]   physical: %s, impact %.3f m/s, peak force %.1f N, %d contact episodes, %d latch trips\n",
+                   k.latched ? ("latched at " + fmt(k.latch_time) + " s").c_str() : "NOT latched",
+                   k.impact_speed, k.peak_contact_force, k.contact_episodes, k.latch_trips);
+    }
+    std::fprintf(stderr, "[evaluate]   status: solved %d acceptable %d budget %d infeasible %d failed %d; mean iters %.1f\n",
+                 row.status_counts[0], row.status_counts[1], row.status_counts[2],
+                 row.status_counts[3], row.status_counts[4], meanInt(row.r.iterations));
+    if (!opt.trajectories.empty()) writeTrajectory(opt.trajectories, k, row.r, vehicle);
+    (*index)[k] = static_cast<int>(rows.size());
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+/** The loop-speed runs: each default row and its reference loop (contact-free, or without the
+ *  flight envelope), run alternately. The machine's speed drifts within minutes, so one run of
+ *  each, minutes apart in the grid, compares two loads as much as two loops. Each pair runs
+ *  loop_repeats more times back to back, in the order ABBA..., and the ratio is taken within
+ *  each repeat. */
+Json runLoopSpeed(const RowRunner& runner, const std::vector<Case>& g, const std::vector<int>& index) {
+  const Options& opt = runner.opt;
+  Json loop_speed = Json::array();
+  for (size_t k = 0; k < g.size() && opt.loop_repeats > 0; ++k) {
+    if (!(g[k].contact_free || g[k].no_envelope) || index[k] < 0) continue;
+    const std::string suffix = g[k].contact_free ? ", contact-free loop" : ", no envelope";
+    const std::string full_name = g[k].name.substr(0, g[k].name.size() - suffix.size());
+    size_t kf = g.size();
+    for (size_t j = 0; j < g.size(); ++j) {
+      if (g[j].name == full_name) kf = j;
+    }
+    if (kf == g.size()) continue;
+    struct Sample { double cpu_ms, wall_ms, iterations; int periods; };
+    std::vector<Sample> full, free;
+    std::vector<double> ratio;
+    for (int rep = 0; rep < opt.loop_repeats; ++rep) {
+      Sample sf{}, s0{};
+      for (int o = 0; o < 2; ++o) {
+        const bool run_full = (o == 0) == (rep % 2 == 0);
+        const Row row = runner.run(g[run_full ? kf : k], false);
+        Sample smp{meanOf(row.r.call_cpu_ms), 1e3 * row.wall_s / std::max(row.r.periods, 1),
+                   meanInt(row.r.iterations), row.r.periods};
+        (run_full ? sf : s0) = smp;
+      }
+      full.push_back(sf);
+      free.push_back(s0);
+      ratio.push_back(sf.cpu_ms / s0.cpu_ms);
+    }
+    auto series = [](const std::vector<Sample>& v) {
+      Json j;
+      Json cpu = Json::array(), wall = Json::array(), it = Json::array();
+      for (const Sample& smp : v) {
+        cpu.push_back(jnum(smp.cpu_ms));
+        wall.push_back(jnum(smp.wall_ms));
+        it.push_back(jnum(smp.iterations));
+      }
+      j["call_cpu_ms_mean"] = cpu;
+      j["loop_wall_ms_per_period"] = wall;
+      j["mean_iterations"] = it;
+      j["periods"] = v.front().periods;
+      return j;
+    };
+    Json e;
+    e["case"] = full_name;
+    e["repeats"] = opt.loop_repeats;
+    e["order"] = "ABBA..., A = full";
+    e["full"] = series(full);
+    e["reference_kind"] = g[k].contact_free ? "contact-free loop" : "no envelope";
+    e["reference"] = series(free);
+    Json rj = Json::array();
+    for (double x : ratio) rj.push_back(jnum(x));
+    e["cpu_ratio"] = rj;
+    e["cpu_ratio_median"] = jnum(quantile(ratio, 0.5));
+    loop_speed.push_back(e);
+    std::fprintf(stderr, "[evaluate] loop speed %-46s CPU per period full / reference: median %.2f× (%d repeats, %.2f–%.2f×)\n",
+                 full_name.c_str(), quantile(ratio, 0.5), opt.loop_repeats, quantile(ratio, 0.0), maxOf(ratio));
+  }
+  return loop_speed;
+}
+
+/** The co-visibility, attitude and physical-docking tables of results/evaluation.md. */
+void appendGroundTruthTables(std::ostringstream& md, const std::vector<Row>& rows) {
+  md << "\nCo-visibility and attitude on the ground truth (the simulator's true states, every 10 "
+        "ms up to the first docking; model/docking_metrics.h): *FOV exits* are the samples with "
+        "the DS centre outside the AUV camera pyramid (AUV camera) or the AUV centre outside "
+        "the DS camera pyramid (DS camera), with their share of the samples; the *worst excess* "
+        "is the largest angle between the line of sight and a lateral plane of the pyramid it "
+        "is outside of (0 when always inside).\n\n"
+     << "| case | FOV exits AUV camera | FOV exits DS camera | worst excess AUV / DS camera | "
+        "peak abs. roll / pitch |\n|---|---|---|---|---|\n";
+  for (const Row& row : rows) {
+    const RunMetrics& m = row.r.metrics;
+    md << "| " << row.c.name << " | " << m.fov_exit_samples_auv_camera << " ("
+       << fmt(100.0 * m.fov_exit_share_auv_camera, 1) << " %) | " << m.fov_exit_samples_ds_camera
+       << " (" << fmt(100.0 * m.fov_exit_share_ds_camera, 1) << " %) | "
+       << fmt(kDeg * m.fov_worst_excess_auv_camera, 2) << "° / "
+       << fmt(kDeg * m.fov_worst_excess_ds_camera, 2) << "° | " << fmt(kDeg * m.peak_roll, 2)
+       << "° / " << fmt(kDeg * m.peak_pitch, 2) << "° |\n";
+  }
+  // Physical docking (docs/physical_docking.md): the latch beside the 4 cm criterion.
+  md << "\nPhysical docking (scenario key `physical_docking`; contacts between the hulls, the "
+        "probe and the DS's funnel, and the latch; docs/physical_docking.md): *latched* is the "
+        "physical criterion (the probe tip within the latch radius of the throat, slow and "
+        "aligned enough), beside *docked*, the thesis's 4 cm one. Impact speed: the largest "
+        "normal approach speed at a contact point; peak force: the largest total contact force "
+        "in one plant step; both before the latch. Latch trips: entries into the latch sphere "
+        "too fast to latch.\n\n"
+     << "| case | physical | docked (4 cm) | latched at | latch speed | impact speed | peak contact "
+        "force | contact episodes | latch trips |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const Row& row : rows) {
+    const ContactReport& k = row.r.contact;
+    const bool on = row.physical;
+    md << "| " << row.c.name << " | " << (on ? "on" : "off") << " | "
+       << (row.r.metrics.docked ? fmt(row.r.metrics.docking_time) + " s" : "not docked") << " | "
+       << (!on ? "–" : k.latched ? fmt(k.latch_time) + " s" : "**not latched**") << " | "
+       << (on && k.latched ? fmt(k.latch_speed, 3) + " m/s" : "–") << " | "
+       << (on ? fmt(k.impact_speed, 3) + " m/s" : "–") << " | "
+       << (on ? fmt(k.peak_contact_force, 1) + " N" : "–") << " | "
+       << (on ? std::to_string(k.contact_episodes) : "–") << " | "
+       << (on ? std::to_string(k.latch_trips) : "–") << " |\n";
+  }
+}
+
+/** The markdown of the grid's results (results/evaluation.md): how the runs were made, the
+ *  docking table and the errors at docking. */
+std::string evaluationMarkdown(const Options& opt, const MpcSettings& base, const std::vector<Case>& g,
+                               const std::vector<Row>& rows, const std::vector<int>& index) {
+  std::ostringstream md;
+  md << "# Evaluation: the thesis's chapter-6 grid (docs/scenarios.md)\n\n"
+     << "Regenerate: `scripts/evaluate` (this file and `results/evaluation.json`).\n\n"
+     << "In-process C++ closed loop (`src/tools/evaluate.cpp`, `src/sim/closed_loop.cpp`): the "
+        "ODE UnderwaterSimulator with the full Fossen model as the plant, MpcController (Ipopt "
+        "3.11 + the SparseLdl KKT solver) as the controller, in lockstep in one thread, no ROS; no sensor noise or "
+        "delay (the thesis's setting). Settings from `config/mpc.yaml` (soft FOV constraints: "
+     << ((rows.empty() ? base.soft : rows.front().mpc.soft) ? "on" : "off") << ", ρ = "
+     << base.soft_penalty << "; tol " << base.tol << "; max_iter " << base.max_iter
+     << "; wall-clock budget per solve "
+     << (opt.budget_ms > 0 ? fmt(opt.budget_ms, 0) + " ms" : std::string("off, so that the lockstep results do not depend on the machine's load"))
+     << ") and `config/scenarios/*.yaml`; plant step "
+     << SimSettings{}.step * 1e3
+     << " ms (Heun); docking checked every 10 ms on ground truth (every connector-error axis < 4 "
+        "cm). *Pose RMS* is over the settle window ("
+     << (opt.settle >= 0 ? fmt(opt.settle, 1) + " s, --settle"
+                         : std::string("the scenario's run.settle_time"))
+     << ") after the first docking: connector distance and attitude error w.r.t. the docked "
+        "pose (model/docking_metrics.h). *Deadline misses* are controller calls whose wall time (or CPU time of the thread) "
+        "exceeded the control period (100 ms at ph 5, 20 ms at ph 25); the wall time includes "
+        "the time other processes took the cores (load average when this ran: " << loadText() << "). *Failures* are solves that did not converge (budget "
+        "hit, infeasible, failed) / periods that used the fallback command. *Pred (free drift)* "
+        "is the thesis's predictor (3.3); *pred (dist.-aware)* estimates the DS disturbance "
+        "wrench from its odometry (beyond the thesis). Reductions are relative to the row "
+        "without prediction of the same block.\n\n";
+  md << "| case | thesis | docked at | reduction | pose RMS (pos / att) | solve mean / p99 / max "
+        "(wall) | CPU per period p99 / max | iters | failures / fallbacks | deadline misses wall / "
+        "CPU | thesis mean solve |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const Row& row : rows) {
+    const RunMetrics& m = row.r.metrics;
+    md << "| " << row.c.name << " | " << thesisText(row.c, g) << " | "
+       << (m.docked ? fmt(m.docking_time) + " s" : "**not docked** (" + row.r.end_reason + ")")
+       << " | " << reductionText(row, rows, index) << " | "
+       << (m.docked ? fmt(1e3 * m.settle_position_rms, 1) + " mm / " +
+                          fmt(m.settle_attitude_rms * kDeg, 2) + "°"
+                    : "–")
+       << " | " << fmt(meanOf(row.r.solve_ms), 2) << " / " << fmt(quantile(row.r.solve_ms, 0.99), 2)
+       << " / " << fmt(maxOf(row.r.solve_ms), 2) << " ms"
+       << " | " << fmt(quantile(row.r.call_cpu_ms, 0.99), 2) << " / "
+       << fmt(maxOf(row.r.call_cpu_ms), 2) << " ms"
+       << " | " << fmt(meanInt(row.r.iterations), 1)
+       << " | " << row.r.solver_failures << " / " << row.r.fallbacks << " | "
+       << row.r.deadline_misses << " / " << row.r.cpu_deadline_misses << " of " << row.r.periods
+       << " | "
+       << (std::isfinite(row.c.thesis_mean_solve_s) ? fmt(row.c.thesis_mean_solve_s * 1e3, 0) + " ms"
+                                                     : "–")
+       << " |\n";
+  }
+  md << "\nAt the first docking (per row): connector error per axis, attitude error, relative "
+        "speed; and the share of the settle window that still met the 4 cm criterion.\n\n"
+     << "| case | connector error x / y / z | attitude error | relative speed | docked share "
+        "of window | p90 solve | wall time |\n|---|---|---|---|---|---|---|\n";
+  for (const Row& row : rows) {
+    const RunMetrics& m = row.r.metrics;
+    const Vec3& e = m.at_docking.connector_error;
+    md << "| " << row.c.name << " | "
+       << (m.docked ? fmt(e(0) * 1e3, 1) + " / " + fmt(e(1) * 1e3, 1) + " / " +
+                          fmt(e(2) * 1e3, 1) + " mm"
+                    : "–")
+       << " | " << (m.docked ? fmt(m.at_docking.attitude_error * kDeg, 2) + "°" : "–")
+       << " | " << (m.docked ? fmt(m.at_docking.relative_speed, 3) + " m/s" : "–") << " | "
+       << (m.docked ? fmt(100.0 * m.settle_docked_fraction, 0) + " %" : "–") << " | "
+       << fmt(quantile(row.r.solve_ms, 0.9)) << " ms | " << fmt(row.wall_s, 1) << " s |\n";
+  }
+  appendGroundTruthTables(md, rows);
+  return md.str();
+}
+
+/** One row of results/evaluation.json. */
+Json caseJson(const Row& row) {
+  const EpisodeResult& r = row.r;
+  const RunMetrics& m = r.metrics;
+  Json c;
+  c["name"] = row.c.name;
+  c["scenario"] = row.c.scenario;
+  c["horizon"] = row.c.ph;
+  c["control_horizon"] = row.c.ch;
+  c["dt"] = jnum(row.c.dt);
+  c["ds_fov"] = row.c.ds_fov;
+  c["auv_fov"] = row.c.auv_fov;
+  c["soft"] = row.mpc.soft;
+  c["predict"] = row.c.predict;
+  c["predictor"] = toString(row.mpc.predictor.type);
+  c["model"] = toString(row.mpc.model.kind);
+  c["offset_free"] = row.mpc.offset_free.enabled;
+  c["input_weight"] = jnum(row.mpc.input_weight);
+  c["contact_free"] = row.c.contact_free;
+  c["no_envelope"] = row.c.no_envelope;
+  c["odometry_delay_s"] = row.c.odometry_delay;
+  c["approach_corridor"] = row.mpc.approach_corridor.enabled;
+  c["docked"] = m.docked;
+  c["docking_time_s"] = jnum(m.docked ? m.docking_time : std::nan(""));
+  c["thesis_docking_time_s"] = jnum(row.c.thesis_time);
+  c["end_reason"] = r.end_reason;
+  c["settle_window_s"] = jnum(m.settle_window);
+  c["settle_position_rms_m"] = jnum(m.settle_position_rms);
+  c["settle_attitude_rms_rad"] = jnum(m.settle_attitude_rms);
+  c["settle_docked_fraction"] = jnum(m.settle_docked_fraction);
+  c["connector_error_at_docking_m"] =
+      m.docked ? Json::array({m.at_docking.connector_error(0), m.at_docking.connector_error(1),
+                              m.at_docking.connector_error(2)})
+               : Json(nullptr);
+  c["attitude_error_at_docking_rad"] = jnum(m.docked ? m.at_docking.attitude_error : std::nan(""));
+  c["relative_speed_at_docking_mps"] = jnum(m.docked ? m.at_docking.relative_speed : std::nan(""));
+  c["solve_ms"] = {{"mean", jnum(meanOf(r.solve_ms))},
+                   {"median", jnum(quantile(r.solve_ms, 0.5))},
+                   {"p90", jnum(quantile(r.solve_ms, 0.9))},
+                   {"p99", jnum(quantile(r.solve_ms, 0.99))},
+                   {"max", jnum(maxOf(r.solve_ms))}};
+  c["call_ms_max"] = jnum(maxOf(r.call_ms));
+  c["call_cpu_ms"] = {{"mean", jnum(meanOf(r.call_cpu_ms))},
+                      {"median", jnum(quantile(r.call_cpu_ms, 0.5))},
+                      {"p99", jnum(quantile(r.call_cpu_ms, 0.99))},
+                      {"max", jnum(maxOf(r.call_cpu_ms))}};
+  c["cpu_deadline_misses"] = r.cpu_deadline_misses;
+  c["mean_iterations"] = jnum(meanInt(r.iterations));
+  c["periods"] = r.periods;
+  c["deadline_misses"] = r.deadline_misses;
+  c["solver_failures"] = r.solver_failures;
+  c["fallbacks"] = r.fallbacks;
+  Json counts;
+  for (int k = 0; k < 5; ++k) counts[toString(static_cast<SolveStatus>(k))] = row.status_counts[k];
+  c["status_counts"] = counts;
+  c["thrust_bound_violations"] = r.thrust_bound_violations;
+  c["nan_commands"] = r.nan_commands;
+  addGroundTruthJson(c, m);
+  c["plant_mismatch"] = {{"added_mass", row.plant.added_mass},
+                         {"damping", row.plant.damping},
+                         {"inertia", row.plant.inertia}};
+  c["physical_docking"] = row.physical ? Json::parse(contactReportJson(r.contact)) : Json(nullptr);
+  c["wall_time_s"] = jnum(row.wall_s);
+  return c;
+}
+
+/** results/evaluation.json: every row and the loop-speed runs. */
+Json evaluationJson(const Options& opt, const std::vector<Row>& rows, const Json& loop_speed) {
+  Json doc;
+  doc["tool"] = "evaluate (in-process C++, lockstep)";
+  doc["settle_window_s"] = opt.settle >= 0 ? Json(opt.settle) : Json("scenario");
+  doc["time_budget_ms"] = jnum(opt.budget_ms);
+  doc["load"] = loadText();
+  Json cases = Json::array();
+  for (const Row& row : rows) cases.push_back(caseJson(row));
+  doc["cases"] = cases;
+  doc["loop_speed"] = loop_speed;
+  return doc;
 }
 
 int main(int argc, char** argv) {
@@ -558,294 +898,13 @@ int main(int argc, char** argv) {
     setIpoptClock(ipoptClockFromName(base.ipopt_clock));
     const std::vector<Case> g = grid();
     if (opt.crosscheck) return runKktCrosscheck(opt, vehicle, base, g);
-    std::vector<Row> rows;
-    std::vector<int> index(g.size(), -1);
-    std::fprintf(stderr,
-                 "[evaluate] in-process C++ closed loop (UnderwaterSimulator + MpcController, "
-                 "lockstep, one thread, no ROS)\n");
-    auto runRow = [&](const Case& c, bool record) {
-      const ScenarioConfig sc = loadScenario(opt.root + "/config/scenarios/" + c.scenario + ".yaml");
-      Row row;
-      row.c = c;
-      row.mpc = rowSettings(c, base, opt);
-      EpisodeSettings es = rowEpisode(c, sc, opt);
-      row.plant = sc.plant;
-      es.record_trajectory = record;
-      es.sim.physical_docking =
-          !c.contact_free && (opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking);
-      row.physical = es.sim.physical_docking;
-      MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
-      const auto w0 = std::chrono::steady_clock::now();
-      row.r = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, ctrl);
-      row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-      std::copy_n(ctrl.statusCounts(), 5, row.status_counts);
-      return row;
-    };
-    for (size_t k = 0; k < g.size(); ++k) {
-      const Case& c = g[k];
-      if (!opt.only.empty() && c.name.find(opt.only) == std::string::npos) continue;
-      Row row = runRow(c, !opt.trajectories.empty());
-      std::fprintf(stderr, "[evaluate] %-46s %s %6.2f s  solve mean %.2f max %.2f ms  (%.1f s wall)\n",
-                   c.name.c_str(), row.r.metrics.docked ? "docked" : "NOT docked",
-                   row.r.metrics.docked ? row.r.metrics.docking_time : row.r.end_time,
-                   meanOf(row.r.solve_ms),
-                   maxOf(row.r.solve_ms), row.wall_s);
-      if (row.physical) {
-        const ContactReport& k = row.r.contact;
-        std::fprintf(stderr, "[evaluate]   physical: %s, impact %.3f m/s, peak force %.1f N, %d contact episodes, %d latch trips\n",
-                     k.latched ? ("latched at " + fmt(k.latch_time) + " s").c_str() : "NOT latched",
-                     k.impact_speed, k.peak_contact_force, k.contact_episodes, k.latch_trips);
-      }
-      std::fprintf(stderr, "[evaluate]   status: solved %d acceptable %d budget %d infeasible %d failed %d; mean iters %.1f\n",
-                   row.status_counts[0], row.status_counts[1], row.status_counts[2],
-                   row.status_counts[3], row.status_counts[4], meanInt(row.r.iterations));
-      if (!opt.trajectories.empty()) writeTrajectory(opt.trajectories, k, row.r, vehicle);
-      index[k] = static_cast<int>(rows.size());
-      rows.push_back(row);
-    }
-
-    // ---- loop speed: each default row and its reference loop (contact-free, or without the
-    // flight envelope), run alternately ----
-    // The machine's speed drifts within minutes, so one run of each, minutes apart in the grid,
-    // compares two loads as much as two loops. Each pair runs loop_repeats more times back to
-    // back, in the order ABBA..., and the ratio is taken within each repeat.
-    Json loop_speed = Json::array();
-    for (size_t k = 0; k < g.size() && opt.loop_repeats > 0; ++k) {
-      if (!(g[k].contact_free || g[k].no_envelope) || index[k] < 0) continue;
-      const std::string suffix = g[k].contact_free ? ", contact-free loop" : ", no envelope";
-      const std::string full_name = g[k].name.substr(0, g[k].name.size() - suffix.size());
-      size_t kf = g.size();
-      for (size_t j = 0; j < g.size(); ++j) {
-        if (g[j].name == full_name) kf = j;
-      }
-      if (kf == g.size()) continue;
-      struct Sample { double cpu_ms, wall_ms, iterations; int periods; };
-      std::vector<Sample> full, free;
-      std::vector<double> ratio;
-      for (int rep = 0; rep < opt.loop_repeats; ++rep) {
-        Sample sf{}, s0{};
-        for (int o = 0; o < 2; ++o) {
-          const bool run_full = (o == 0) == (rep % 2 == 0);
-          const Row row = runRow(g[run_full ? kf : k], false);
-          Sample smp{meanOf(row.r.call_cpu_ms), 1e3 * row.wall_s / std::max(row.r.periods, 1),
-                     meanInt(row.r.iterations), row.r.periods};
-          (run_full ? sf : s0) = smp;
-        }
-        full.push_back(sf);
-        free.push_back(s0);
-        ratio.push_back(sf.cpu_ms / s0.cpu_ms);
-      }
-      auto series = [](const std::vector<Sample>& v) {
-        Json j;
-        Json cpu = Json::array(), wall = Json::array(), it = Json::array();
-        for (const Sample& smp : v) {
-          cpu.push_back(jnum(smp.cpu_ms));
-          wall.push_back(jnum(smp.wall_ms));
-          it.push_back(jnum(smp.iterations));
-        }
-        j["call_cpu_ms_mean"] = cpu;
-        j["loop_wall_ms_per_period"] = wall;
-        j["mean_iterations"] = it;
-        j["periods"] = v.front().periods;
-        return j;
-      };
-      Json e;
-      e["case"] = full_name;
-      e["repeats"] = opt.loop_repeats;
-      e["order"] = "ABBA..., A = full";
-      e["full"] = series(full);
-      e["reference_kind"] = g[k].contact_free ? "contact-free loop" : "no envelope";
-      e["reference"] = series(free);
-      Json rj = Json::array();
-      for (double x : ratio) rj.push_back(jnum(x));
-      e["cpu_ratio"] = rj;
-      e["cpu_ratio_median"] = jnum(quantile(ratio, 0.5));
-      loop_speed.push_back(e);
-      std::fprintf(stderr, "[evaluate] loop speed %-46s CPU per period full / reference: median %.2f× (%d repeats, %.2f–%.2f×)\n",
-                   full_name.c_str(), quantile(ratio, 0.5), opt.loop_repeats, quantile(ratio, 0.0), maxOf(ratio));
-    }
-
-    // ---- markdown ----
-    std::ostringstream md;
-    md << "# Evaluation: the thesis's chapter-6 grid (docs/scenarios.md)\n\n"
-       << "Regenerate: `scripts/evaluate` (this file and `results/evaluation.json`).\n\n"
-       << "In-process C++ closed loop (`src/tools/evaluate.cpp`, `src/sim/closed_loop.cpp`): the "
-          "ODE UnderwaterSimulator with the full Fossen model as the plant, MpcController (Ipopt "
-          "3.11 + the SparseLdl KKT solver) as the controller, in lockstep in one thread, no ROS; no sensor noise or "
-          "delay (the thesis's setting). Settings from `config/mpc.yaml` (soft FOV constraints: "
-       << ((rows.empty() ? base.soft : rows.front().mpc.soft) ? "on" : "off") << ", ρ = "
-       << base.soft_penalty << "; tol " << base.tol << "; max_iter " << base.max_iter
-       << "; wall-clock budget per solve "
-       << (opt.budget_ms > 0 ? fmt(opt.budget_ms, 0) + " ms" : std::string("off, so that the lockstep results do not depend on the machine's load"))
-       << ") and `config/scenarios/*.yaml`; plant step "
-       << SimSettings{}.step * 1e3
-       << " ms (Heun); docking checked every 10 ms on ground truth (every connector-error axis < 4 "
-          "cm). *Pose RMS* is over the settle window ("
-       << (opt.settle >= 0 ? fmt(opt.settle, 1) + " s, --settle"
-                           : std::string("the scenario's run.settle_time"))
-       << ") after the first docking: connector distance and attitude error w.r.t. the docked "
-          "pose (model/docking_metrics.h). *Deadline misses* are controller calls whose wall time (or CPU time of the thread) "
-          "exceeded the control period (100 ms at ph 5, 20 ms at ph 25); the wall time includes "
-          "the time other processes took the cores (load average when this ran: " << loadText() << "). *Failures* are solves that did not converge (budget "
-          "hit, infeasible, failed) / periods that used the fallback command. *Pred (free drift)* "
-          "is the thesis's predictor (3.3); *pred (dist.-aware)* estimates the DS disturbance "
-          "wrench from its odometry (beyond the thesis). Reductions are relative to the row "
-          "without prediction of the same block.\n\n";
-    md << "| case | thesis | docked at | reduction | pose RMS (pos / att) | solve mean / p99 / max "
-          "(wall) | CPU per period p99 / max | iters | failures / fallbacks | deadline misses wall / "
-          "CPU | thesis mean solve |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const Row& row : rows) {
-      const RunMetrics& m = row.r.metrics;
-      md << "| " << row.c.name << " | " << thesisText(row.c, g) << " | "
-         << (m.docked ? fmt(m.docking_time) + " s" : "**not docked** (" + row.r.end_reason + ")")
-         << " | " << reductionText(row, rows, index) << " | "
-         << (m.docked ? fmt(1e3 * m.settle_position_rms, 1) + " mm / " +
-                            fmt(m.settle_attitude_rms * kDeg, 2) + "°"
-                      : "–")
-         << " | " << fmt(meanOf(row.r.solve_ms), 2) << " / " << fmt(quantile(row.r.solve_ms, 0.99), 2)
-         << " / " << fmt(maxOf(row.r.solve_ms), 2) << " ms"
-         << " | " << fmt(quantile(row.r.call_cpu_ms, 0.99), 2) << " / "
-         << fmt(maxOf(row.r.call_cpu_ms), 2) << " ms"
-         << " | " << fmt(meanInt(row.r.iterations), 1)
-         << " | " << row.r.solver_failures << " / " << row.r.fallbacks << " | "
-         << row.r.deadline_misses << " / " << row.r.cpu_deadline_misses << " of " << row.r.periods
-         << " | "
-         << (std::isfinite(row.c.thesis_mean_solve_s) ? fmt(row.c.thesis_mean_solve_s * 1e3, 0) + " ms"
-                                                       : "–")
-         << " |\n";
-    }
-    md << "\nAt the first docking (per row): connector error per axis, attitude error, relative "
-          "speed; and the share of the settle window that still met the 4 cm criterion.\n\n"
-       << "| case | connector error x / y / z | attitude error | relative speed | docked share "
-          "of window | p90 solve | wall time |\n|---|---|---|---|---|---|---|\n";
-    for (const Row& row : rows) {
-      const RunMetrics& m = row.r.metrics;
-      const Vec3& e = m.at_docking.connector_error;
-      md << "| " << row.c.name << " | "
-         << (m.docked ? fmt(e(0) * 1e3, 1) + " / " + fmt(e(1) * 1e3, 1) + " / " +
-                            fmt(e(2) * 1e3, 1) + " mm"
-                      : "–")
-         << " | " << (m.docked ? fmt(m.at_docking.attitude_error * kDeg, 2) + "°" : "–")
-         << " | " << (m.docked ? fmt(m.at_docking.relative_speed, 3) + " m/s" : "–") << " | "
-         << (m.docked ? fmt(100.0 * m.settle_docked_fraction, 0) + " %" : "–") << " | "
-         << fmt(quantile(row.r.solve_ms, 0.9)) << " ms | " << fmt(row.wall_s, 1) << " s |\n";
-    }
-    md << "\nCo-visibility and attitude on the ground truth (the simulator's true states, every 10 "
-          "ms up to the first docking; model/docking_metrics.h): *FOV exits* are the samples with "
-          "the DS centre outside the AUV camera pyramid (AUV camera) or the AUV centre outside "
-          "the DS camera pyramid (DS camera), with their share of the samples; the *worst excess* "
-          "is the largest angle between the line of sight and a lateral plane of the pyramid it "
-          "is outside of (0 when always inside).\n\n"
-       << "| case | FOV exits AUV camera | FOV exits DS camera | worst excess AUV / DS camera | "
-          "peak abs. roll / pitch |\n|---|---|---|---|---|\n";
-    for (const Row& row : rows) {
-      const RunMetrics& m = row.r.metrics;
-      md << "| " << row.c.name << " | " << m.fov_exit_samples_auv_camera << " ("
-         << fmt(100.0 * m.fov_exit_share_auv_camera, 1) << " %) | " << m.fov_exit_samples_ds_camera
-         << " (" << fmt(100.0 * m.fov_exit_share_ds_camera, 1) << " %) | "
-         << fmt(kDeg * m.fov_worst_excess_auv_camera, 2) << "° / "
-         << fmt(kDeg * m.fov_worst_excess_ds_camera, 2) << "° | " << fmt(kDeg * m.peak_roll, 2)
-         << "° / " << fmt(kDeg * m.peak_pitch, 2) << "° |\n";
-    }
-    // Physical docking (docs/physical_docking.md): the latch beside the 4 cm criterion.
-    md << "\nPhysical docking (scenario key `physical_docking`; contacts between the hulls, the "
-          "probe and the DS's funnel, and the latch; docs/physical_docking.md): *latched* is the "
-          "physical criterion (the probe tip within the latch radius of the throat, slow and "
-          "aligned enough), beside *docked*, the thesis's 4 cm one. Impact speed: the largest "
-          "normal approach speed at a contact point; peak force: the largest total contact force "
-          "in one plant step; both before the latch. Latch trips: entries into the latch sphere "
-          "too fast to latch.\n\n"
-       << "| case | physical | docked (4 cm) | latched at | latch speed | impact speed | peak contact "
-          "force | contact episodes | latch trips |\n|---|---|---|---|---|---|---|---|---|\n";
-    for (const Row& row : rows) {
-      const ContactReport& k = row.r.contact;
-      const bool on = row.physical;
-      md << "| " << row.c.name << " | " << (on ? "on" : "off") << " | "
-         << (row.r.metrics.docked ? fmt(row.r.metrics.docking_time) + " s" : "not docked") << " | "
-         << (!on ? "–" : k.latched ? fmt(k.latch_time) + " s" : "**not latched**") << " | "
-         << (on && k.latched ? fmt(k.latch_speed, 3) + " m/s" : "–") << " | "
-         << (on ? fmt(k.impact_speed, 3) + " m/s" : "–") << " | "
-         << (on ? fmt(k.peak_contact_force, 1) + " N" : "–") << " | "
-         << (on ? std::to_string(k.contact_episodes) : "–") << " | "
-         << (on ? std::to_string(k.latch_trips) : "–") << " |\n";
-    }
-    const std::string table = md.str();
+    const RowRunner runner{opt, vehicle, base};
+    std::vector<int> index;
+    const std::vector<Row> rows = runGrid(runner, g, &index);
+    const Json loop_speed = runLoopSpeed(runner, g, index);
+    const std::string table = evaluationMarkdown(opt, base, g, rows, index);
     std::cout << table;
-
-    // ---- json ----
-    Json doc;
-    doc["tool"] = "evaluate (in-process C++, lockstep)";
-    doc["settle_window_s"] = opt.settle >= 0 ? Json(opt.settle) : Json("scenario");
-    doc["time_budget_ms"] = jnum(opt.budget_ms);
-    doc["load"] = loadText();
-    Json cases = Json::array();
-    for (const Row& row : rows) {
-      const EpisodeResult& r = row.r;
-      const RunMetrics& m = r.metrics;
-      Json c;
-      c["name"] = row.c.name;
-      c["scenario"] = row.c.scenario;
-      c["horizon"] = row.c.ph;
-      c["control_horizon"] = row.c.ch;
-      c["dt"] = jnum(row.c.dt);
-      c["ds_fov"] = row.c.ds_fov;
-      c["auv_fov"] = row.c.auv_fov;
-      c["soft"] = row.mpc.soft;
-      c["predict"] = row.c.predict;
-      c["predictor"] = toString(row.mpc.predictor.type);
-      c["model"] = toString(row.mpc.model.kind);
-      c["offset_free"] = row.mpc.offset_free.enabled;
-      c["input_weight"] = jnum(row.mpc.input_weight);
-      c["contact_free"] = row.c.contact_free;
-      c["no_envelope"] = row.c.no_envelope;
-      c["odometry_delay_s"] = row.c.odometry_delay;
-      c["approach_corridor"] = row.mpc.approach_corridor.enabled;
-      c["docked"] = m.docked;
-      c["docking_time_s"] = jnum(m.docked ? m.docking_time : std::nan(""));
-      c["thesis_docking_time_s"] = jnum(row.c.thesis_time);
-      c["end_reason"] = r.end_reason;
-      c["settle_window_s"] = jnum(m.settle_window);
-      c["settle_position_rms_m"] = jnum(m.settle_position_rms);
-      c["settle_attitude_rms_rad"] = jnum(m.settle_attitude_rms);
-      c["settle_docked_fraction"] = jnum(m.settle_docked_fraction);
-      c["connector_error_at_docking_m"] =
-          m.docked ? Json::array({m.at_docking.connector_error(0), m.at_docking.connector_error(1),
-                                  m.at_docking.connector_error(2)})
-                   : Json(nullptr);
-      c["attitude_error_at_docking_rad"] = jnum(m.docked ? m.at_docking.attitude_error : std::nan(""));
-      c["relative_speed_at_docking_mps"] = jnum(m.docked ? m.at_docking.relative_speed : std::nan(""));
-      c["solve_ms"] = {{"mean", jnum(meanOf(r.solve_ms))},
-                       {"median", jnum(quantile(r.solve_ms, 0.5))},
-                       {"p90", jnum(quantile(r.solve_ms, 0.9))},
-                       {"p99", jnum(quantile(r.solve_ms, 0.99))},
-                       {"max", jnum(maxOf(r.solve_ms))}};
-      c["call_ms_max"] = jnum(maxOf(r.call_ms));
-      c["call_cpu_ms"] = {{"mean", jnum(meanOf(r.call_cpu_ms))},
-                          {"median", jnum(quantile(r.call_cpu_ms, 0.5))},
-                          {"p99", jnum(quantile(r.call_cpu_ms, 0.99))},
-                          {"max", jnum(maxOf(r.call_cpu_ms))}};
-      c["cpu_deadline_misses"] = r.cpu_deadline_misses;
-      c["mean_iterations"] = jnum(meanInt(r.iterations));
-      c["periods"] = r.periods;
-      c["deadline_misses"] = r.deadline_misses;
-      c["solver_failures"] = r.solver_failures;
-      c["fallbacks"] = r.fallbacks;
-      Json counts;
-      for (int k = 0; k < 5; ++k) counts[toString(static_cast<SolveStatus>(k))] = row.status_counts[k];
-      c["status_counts"] = counts;
-      c["thrust_bound_violations"] = r.thrust_bound_violations;
-      c["nan_commands"] = r.nan_commands;
-      addGroundTruthJson(c, m);
-      c["plant_mismatch"] = {{"added_mass", row.plant.added_mass},
-                             {"damping", row.plant.damping},
-                             {"inertia", row.plant.inertia}};
-      c["physical_docking"] = row.physical ? Json::parse(contactReportJson(r.contact)) : Json(nullptr);
-      c["wall_time_s"] = jnum(row.wall_s);
-      cases.push_back(c);
-    }
-    doc["cases"] = cases;
-    doc["loop_speed"] = loop_speed;
+    const Json doc = evaluationJson(opt, rows, loop_speed);
 
     if (opt.write) {
       std::ofstream mdf(opt.out + "/evaluation.md"), jsf(opt.out + "/evaluation.json");

@@ -1,17 +1,19 @@
 // The source layout (README.md#source-layout): each folder of the ROS-free core includes only the
 // folders of the libraries below it, the include graph between the folders of src/ and
 // include/auv_docking/ has no cycle, no header of mpc/ pulls in yaml-cpp, and the model stays a
-// plain Eigen library. Everything is checked by folder, never by file name. Reads the package's
-// own sources.
+// plain Eigen library. Everything is checked by folder, never by file name. And no function of
+// src/ is longer than kMaxFunctionLines. Reads the package's own sources.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -102,6 +104,122 @@ const std::map<std::string, std::set<std::string>>& allowedFolders() {
       {"sim", {"sim", "mpc", "kkt", "vision", "estimation", "config", "model", "common"}},
   };
   return allowed;
+}
+
+/** The longest a function body in src/ may be [lines between its braces]. */
+constexpr int kMaxFunctionLines = 120;
+
+/** The text with comments, string and character literals blanked (their line breaks kept), so
+ *  that the braces left are the code's. */
+std::string codeOnly(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  const std::size_t n = text.size();
+  auto keepLines = [&](std::size_t from, std::size_t to) {
+    for (std::size_t k = from; k < to && k < n; ++k) {
+      if (text[k] == '\n') out += '\n';
+    }
+  };
+  std::size_t i = 0;
+  while (i < n) {
+    if (text.compare(i, 2, "//") == 0) {
+      while (i < n && text[i] != '\n') ++i;
+    } else if (text.compare(i, 2, "/*") == 0) {
+      const std::size_t end = text.find("*/", i + 2);
+      const std::size_t to = end == std::string::npos ? n : end + 2;
+      keepLines(i, to);
+      i = to;
+    } else if (text.compare(i, 2, "R\"") == 0 && (i == 0 || !std::isalnum(static_cast<unsigned char>(text[i - 1])))) {
+      const std::size_t open = text.find('(', i);
+      const std::string close = ")" + text.substr(i + 2, open - i - 2) + "\"";
+      const std::size_t end = text.find(close, open);
+      const std::size_t to = end == std::string::npos ? n : end + close.size();
+      out += "\"\"";
+      keepLines(i, to);
+      i = to;
+    } else if (text[i] == '"' || (text[i] == '\'' && !(i > 0 && std::isxdigit(static_cast<unsigned char>(text[i - 1]))))) {
+      // A literal (a quote after a hex digit is C++14's digit separator, 1'000).
+      const char q = text[i];
+      std::size_t j = i + 1;
+      while (j < n && text[j] != q && text[j] != '\n') j += text[j] == '\\' ? 2 : 1;
+      out += q;
+      out += q;
+      i = j + 1;
+    } else {
+      out += text[i++];
+    }
+  }
+  return out;
+}
+
+struct FunctionBody {
+  std::string name;
+  int line;   // of the opening brace
+  int lines;  // between the braces
+};
+
+/** The bodies of the functions defined at namespace or class scope (lambdas and blocks inside a
+ *  function count as part of it): a brace-matching scan that reads what comes before each `{`
+ *  since the last `;`, `{` or `}` — a namespace, class, struct, union or enum head opens a scope,
+ *  a head ending in `)` (maybe followed by const, noexcept, override, a trailing return type or
+ *  a constructor's initialisers) a function, anything else (an initialiser) a block. */
+std::vector<FunctionBody> functionBodies(const std::string& source) {
+  static const std::regex scope("\\b(namespace|class|struct|union|enum)\\b[^()]*$");
+  static const std::regex function(
+      "\\)\\s*(const|noexcept|override|final|mutable|\\s)*(->[^;{}]*)?$|\\)\\s*:[^;{}]*$");
+  static const std::regex name("([~\\w:]+)\\s*\\(");
+  const std::string code = codeOnly(source);
+  enum Kind { kScope, kFunction, kBlock };
+  struct Open {
+    Kind kind;
+    int line;
+    std::string name;
+    std::size_t head_begin;
+  };
+  std::vector<Open> stack;
+  std::vector<FunctionBody> out;
+  std::size_t head_begin = 0;
+  int line = 1;
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    const char c = code[i];
+    if (c == '\n') {
+      ++line;
+    } else if (c == ';') {
+      head_begin = i + 1;
+    } else if (c == '{') {
+      const std::size_t this_head = head_begin;
+      std::string head = code.substr(head_begin, i - head_begin);
+      head_begin = i + 1;
+      // Trim the trailing white space the patterns anchor on.
+      while (!head.empty() && std::isspace(static_cast<unsigned char>(head.back()))) head.pop_back();
+      if (!stack.empty() && stack.back().kind != kScope) {
+        stack.push_back({kBlock, line, "", this_head});
+      } else if (std::regex_search(head, scope)) {
+        stack.push_back({kScope, line, "", this_head});
+      } else if (std::regex_search(head, function)) {
+        std::smatch m;
+        stack.push_back(
+            {kFunction, line, std::regex_search(head, m, name) ? m[1].str() : head, this_head});
+      } else {
+        stack.push_back({kBlock, line, "", this_head});
+      }
+    } else if (c == '}') {
+      head_begin = i + 1;
+      if (stack.empty()) continue;
+      const Open open = stack.back();
+      stack.pop_back();
+      if (open.kind != kFunction) continue;
+      // A constructor's brace initialiser (": a_{1}, b_(2) {"): the head goes on to the body.
+      std::size_t next = i + 1;
+      while (next < code.size() && std::isspace(static_cast<unsigned char>(code[next]))) ++next;
+      if (next < code.size() && (code[next] == ',' || code[next] == '{')) {
+        head_begin = open.head_begin;
+        continue;
+      }
+      out.push_back({open.name, open.line, line - open.line - 1});
+    }
+  }
+  return out;
 }
 
 std::string where(const Include& inc) {
@@ -214,4 +332,41 @@ TEST(SourceLayout, ModelIncludesOnlyTheStandardLibraryAndEigen) {
                           inc.target.find('.') == std::string::npos;
     EXPECT_TRUE(eigen || standard) << where(inc);
   }
+}
+
+TEST(SourceLayout, FunctionScanFindsLongBodies) {
+  // The scan itself, on a made-up file: a namespace, a class with an inline member, a function
+  // with a lambda, braces in strings and comments, and one body over the limit.
+  std::ostringstream src;
+  src << "namespace a {\nstruct S {\n  int f() const { return 1; }\n};\n"
+      << "int g(int x) {\n  auto h = [](int y) { return y; };  // {\n  const char* s = \"}{\";\n"
+      << "  return h(x);\n}\n"
+      << "S::S() : v_{1}, w_(2) {\n";
+  for (int k = 0; k < kMaxFunctionLines + 5; ++k) src << "  v_ += " << k << ";\n";
+  src << "}\n}  // namespace a\n";
+  const std::vector<FunctionBody> bodies = functionBodies(src.str());
+  std::map<std::string, int> lines;
+  for (const FunctionBody& b : bodies) lines[b.name] = std::max(lines[b.name], b.lines);
+  EXPECT_EQ(lines.count("f"), 1u);
+  EXPECT_EQ(lines["g"], 3);
+  EXPECT_EQ(lines["S::S"], kMaxFunctionLines + 5);
+}
+
+TEST(SourceLayout, NoFunctionInSrcIsLongerThanTheLimit) {
+  // A function over the limit is split along what it does (README.md#source-layout).
+  const fs::path src = root() / "src";
+  int scanned = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(src)) {
+    if (!entry.is_regular_file() || !isSource(entry.path())) continue;
+    std::ifstream in(entry.path());
+    std::stringstream text;
+    text << in.rdbuf();
+    for (const FunctionBody& b : functionBodies(text.str())) {
+      ++scanned;
+      EXPECT_LE(b.lines, kMaxFunctionLines)
+          << fs::relative(entry.path(), root()).string() << ":" << b.line << ": " << b.name << " has "
+          << b.lines << " lines";
+    }
+  }
+  EXPECT_GT(scanned, 100);  // the scan found the package's functions
 }

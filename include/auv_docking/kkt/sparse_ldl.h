@@ -31,6 +31,7 @@
  *  - Inertia. Sylvester's law: the negative eigenvalues of A are those of the block diagonal D.
  */
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -124,7 +125,14 @@ class SparseLdl {
     int offset;  ///< position (in K's rows) of this block's first scalar row
   };
 
+  /** The pivots (1×1, or 2×2 for rows weak against their couplings), their order (minimum
+   *  fill) and the factor's storage, from the pattern and the values it first comes with. */
   void analyse(const std::vector<double>& entry_vals);
+  /** The permuted numbering, the blocks in elimination order and their patterns of L. */
+  void layOutBlocks(const std::vector<int>& order, const std::vector<std::vector<int>>& pattern,
+                    const std::vector<std::array<int, 2>>& members, const std::vector<int>& width);
+  /** A's lower entries per permuted column and each block's left-looking updates. */
+  void buildColumnsAndUpdates(const std::vector<double>& entry_vals);
   Status numeric(const std::vector<double>& entry_vals, std::vector<int>* bad_rows,
                  std::vector<int>* unstable_rows);
   bool verify();

@@ -202,6 +202,14 @@ class DockingNlp : public Ipopt::TNLP {
     int r, c, k;
   };
   void buildStructure();
+  struct ModelMasks;
+  /** The structural nonzeros of the model's Jacobians and Hessians (pat_*_), probed at random
+   *  points; the masks of the second derivatives for buildHessianStructure. */
+  void probeModelPatterns(ModelMasks* masks);
+  /** The pattern of the constraints' Jacobian and each step's offsets into it. */
+  void buildJacobianStructure();
+  /** The pattern of the Lagrangian's Hessian (lower triangle) and its blocks. */
+  void buildHessianStructure(const ModelMasks& masks);
   /** L1 weight of slack j (0-based among all slacks). */
   double slackWeight(int j) const { return layout_.slackWeight(j % slacksPerStep()); }
   /** How many steps use input block b in ε Σ uᵢᵀuᵢ: ph − ch + 1 for an eliminated u_{ch−1}. */

@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/statistics.h"
@@ -154,6 +156,10 @@ class RunRecorder {
   static std::string csvPathFor(const std::string& result_file);
 
  private:
+  /** The answer-time keys of the result JSON (answer_ms, cpu_steal_ms, the missed and late
+   *  periods' details), added to `j`. */
+  void addAnswerTimingJson(nlohmann::ordered_json& j) const;
+
   VehicleConfig auv_;
   VehicleConfig ds_;
   Pose dp_in_ds_;
