@@ -93,7 +93,6 @@ PlantMismatch parsePlantMismatch(YamlMap map) {
 
 MpcOverrides parseMpcOverrides(YamlMap map) {
   MpcOverrides o;
-  // The ranges: validateMpcSettings, on the settings with the overrides applied.
   if (map.has("horizon")) o.horizon = map.getInt("horizon");
   if (map.has("control_horizon")) o.control_horizon = map.getInt("control_horizon");
   if (map.has("dt")) o.dt = map.getDouble("dt");
@@ -107,6 +106,7 @@ MpcOverrides parseMpcOverrides(YamlMap map) {
   if (map.has("time_budget_ms")) o.time_budget_ms = map.getDouble("time_budget_ms");
   // Absent keys keep the mpc.yaml value; finish() names any other key (a typo).
   map.finish();
+  validateMpcOverrides(o, map.path() + ".");
   return o;
 }
 

@@ -2,6 +2,7 @@
 
 #include "auv_docking/common/format_number.h"
 #include "auv_docking/kkt/ipopt_ldl.h"
+#include "auv_docking/mpc/scenario.h"
 
 #include <cmath>
 #include <limits>
@@ -39,8 +40,12 @@ CameraParams mpcCamera(const CameraParams& camera, const MpcSettings& settings) 
 
 namespace {
 
-[[noreturn]] void failSetting(const std::string& key, const std::string& what) {
-  throw ConfigError("mpc." + key + ": " + what);
+/** The prefix of validateMpcSettings's keys. */
+const std::string kMpc = "mpc.";
+
+[[noreturn]] void failSetting(const std::string& key, const std::string& what,
+                              const std::string& prefix = kMpc) {
+  throw ConfigError(prefix + key + ": " + what);
 }
 
 /** The range of one number: [lo, hi], either end open; hi = inf means no upper limit. NaN and the
@@ -63,19 +68,26 @@ std::string rangeText(const Range& r) {
 }
 
 /** "mpc.<key>: must be <range>, got <value>" unless value is in r. */
-void checkNumber(const std::string& key, double value, const Range& r) {
+void checkNumber(const std::string& key, double value, const Range& r,
+                 const std::string& prefix = kMpc) {
   const bool ok = std::isfinite(value) && (r.lo_open ? value > r.lo : value >= r.lo) &&
                   (r.hi_open ? value < r.hi : value <= r.hi);
-  if (!ok) failSetting(key, "must be " + rangeText(r) + ", got " + formatNumber(value));
+  if (!ok) failSetting(key, "must be " + rangeText(r) + ", got " + formatNumber(value), prefix);
 }
 
 /** "mpc.<key>: must be an integer in [lo, hi], got <value>" unless lo <= value <= hi. */
-void checkInteger(const std::string& key, int value, int lo, int hi) {
+void checkInteger(const std::string& key, int value, int lo, int hi,
+                  const std::string& prefix = kMpc) {
   if (value < lo || value > hi) {
     failSetting(key, "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                         "], got " + std::to_string(value));
+                         "], got " + std::to_string(value), prefix);
   }
 }
+
+// The ranges of the settings a scenario may override (validateMpcOverrides).
+constexpr int kMaxHorizon = 1000;
+constexpr Range kDtRange = closed(1e-4, 10.0);
+constexpr Range kTimeBudgetRange = closed(0.0, 1e5);
 
 /** An angle setting in radians, checked in its key's unit, degrees, rounded to 1e-9 deg so that
  *  the message shows the value as written (120, not the radian round trip's 119.99999999999999). */
@@ -92,12 +104,12 @@ void checkDegrees(const std::string& key, double radians, const Range& r) {
 void validateMpcSettings(const MpcSettings& s) {
   // The one range check of every setting, whether it comes from config/mpc.yaml, a scenario's
   // overrides or code; the ranges are those config/mpc.yaml documents.
-  checkInteger("horizon", s.horizon, 1, 1000);
+  checkInteger("horizon", s.horizon, 1, kMaxHorizon);
   if (s.control_horizon < 1 || s.control_horizon > s.horizon) {
     failSetting("control_horizon", "must be in [1, horizon = " + std::to_string(s.horizon) +
                                        "], got " + std::to_string(s.control_horizon));
   }
-  checkNumber("dt", s.dt, closed(1e-4, 10.0));
+  checkNumber("dt", s.dt, kDtRange);
   checkNumber("damping_smoothing", s.model.damping_smoothing, closed(1e-9, 10.0));
   if (s.offset_free.enabled && s.model.kind == ModelKind::kThesis)
     failSetting("offset_free.enabled", "true needs model: fossen (the thesis model (4.2) has no "
@@ -174,7 +186,14 @@ void validateMpcSettings(const MpcSettings& s) {
   if (s.ipopt_clock != "wall" && s.ipopt_clock != "process")
     failSetting("solver.ipopt_clock", "must be wall or process, got " + s.ipopt_clock);
   checkInteger("solver.print_level", s.print_level, 0, 12);
-  checkNumber("solver.time_budget_ms", s.time_budget_ms, closed(0.0, 1e5));
+  checkNumber("solver.time_budget_ms", s.time_budget_ms, kTimeBudgetRange);
+}
+
+void validateMpcOverrides(const MpcOverrides& o, const std::string& prefix) {
+  if (o.horizon) checkInteger("horizon", *o.horizon, 1, kMaxHorizon, prefix);
+  if (o.control_horizon) checkInteger("control_horizon", *o.control_horizon, 1, kMaxHorizon, prefix);
+  if (o.dt) checkNumber("dt", *o.dt, kDtRange, prefix);
+  if (o.time_budget_ms) checkNumber("time_budget_ms", *o.time_budget_ms, kTimeBudgetRange, prefix);
 }
 
 std::vector<IpoptOption> ipoptOptions(const MpcSettings& s) {

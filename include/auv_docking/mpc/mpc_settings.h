@@ -239,8 +239,9 @@ struct IpoptOption {
  *  warm_start_init_point and warm_start_same_structure are switched per solve and not listed. */
 std::vector<IpoptOption> ipoptOptions(const MpcSettings& settings);
 
-/** Cross-field checks (ch ≤ ph, mode strings); throws ConfigError. Called by the parsers and by
- *  MpcController's constructor for settings built in code. */
+/** The one range check of every setting (the ranges config/mpc.yaml documents) and the checks
+ *  between them (ch ≤ ph, mode strings); throws ConfigError "mpc.<key>: must be ..., got ...".
+ *  Called by the parsers, applyMpcOverrides and MpcController's constructor. */
 void validateMpcSettings(const MpcSettings& settings);
 
 const char* toString(HessianMode mode);

@@ -68,6 +68,10 @@ struct ScenarioConfig {
 /** Apply the set overrides to `settings` and re-validate (throws ConfigError naming `what`). */
 void applyMpcOverrides(const MpcOverrides& overrides, MpcSettings* settings);
 
+/** The overrides that are set, each with the same range check as validateMpcSettings's, named
+ *  `prefix` + key (e.g. "scenario.mpc.horizon"); throws ConfigError. */
+void validateMpcOverrides(const MpcOverrides& overrides, const std::string& prefix);
+
 /** A 12-state from its parts. */
 Vec12 makeState(const Vec3& position, const Vec3& rpy, const Vec3& linear_velocity_body,
                 const Vec3& angular_velocity_body);
