@@ -45,3 +45,6 @@ string command_source
 int32 fallback_chain
 # The time the measured states were predicted over before the solve (delay compensation) [s].
 float64 compensated_delay
+# Entries of the solver's first input u_0 beyond the thrust bounds (by more than 1e-6 N) before the
+# node clamped the command into them; 0 when the command is not this solve's u_0.
+int32 plan_bound_violations

@@ -544,6 +544,7 @@ MpcResult MpcController::Impl::step(const MpcInput& in) {
     x_sol = S.guess_x;
   }
   if (usable) {
+    res.plan_bound_violations = thrustBoundViolations(u_sol.col(0), auv.params);
     res.command = clamp(u_sol.col(0));
     res.used_fallback = false;
     res.command_source = CommandSource::kSolution;

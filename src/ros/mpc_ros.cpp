@@ -235,6 +235,7 @@ void MpcNode::step(const ros::Time& stamp) {
   d.command_source = toString(result.command_source);
   d.fallback_chain = result.fallback_chain;
   d.compensated_delay = result.compensated_delay;
+  d.plan_bound_violations = result.plan_bound_violations;
   last_diag_msg_ = d;
   {
     geometry_msgs::WrenchStamped w;

@@ -203,6 +203,7 @@ void SimulatorNode::diagnosticsCallback(const SolverDiagnostics::ConstPtr& msg) 
                       msg->command_source == "stabilising" || msg->command_source == "recovery",
                       msg->command_source == "recovery");
   if (msg->thrust_feedback_used) recorder_->addThrustFeedbackSolve();
+  if (msg->plan_bound_violations > 0) recorder_->addPlanBoundViolation();
   const auto sent = std::find_if(odom_wall_.begin(), odom_wall_.end(),
                                  [&](const std::pair<ros::Time, double>& p) {
                                    return p.first == msg->header.stamp;

@@ -101,7 +101,8 @@ Vec8 tally(const ControlOutput& out, double call_ms, double call_cpu_ms, double 
     return Vec8::Zero();  // never NaN thrust into the plant
   }
   res->max_abs_command = std::max(res->max_abs_command, out.command.cwiseAbs().maxCoeff());
-  if ((out.command.array() < f_min - 1e-9).any() || (out.command.array() > f_max + 1e-9).any()) {
+  if ((out.command.array() < f_min - 1e-9).any() || (out.command.array() > f_max + 1e-9).any() ||
+      out.plan_bound_violations > 0) {
     ++res->thrust_bound_violations;
   }
   return out.command;

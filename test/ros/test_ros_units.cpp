@@ -212,6 +212,9 @@ TEST(RunRecorder, DockingCountersAndFiles) {
   over(3) = 40.5;
   rec.addCommand(over);
   EXPECT_EQ(rec.thrustBoundViolations(), 1);
+  // A plan beyond the bounds that the MPC node clamped (SolverDiagnostics.plan_bound_violations).
+  rec.addPlanBoundViolation();
+  EXPECT_EQ(rec.thrustBoundViolations(), 2);
   rec.addNanCommand();
   rec.addStaleCommandPeriod();
   rec.addStaleCommandPeriod();
@@ -233,7 +236,7 @@ TEST(RunRecorder, DockingCountersAndFiles) {
   EXPECT_DOUBLE_EQ(j.at("solve_ms").at("max").get<double>(), 25.0);
   EXPECT_TRUE(j.at("solve_ms").contains("p90") && j.at("solve_ms").contains("p99"));
   EXPECT_EQ(j.at("deadline_misses"), 1);
-  EXPECT_EQ(j.at("thrust_bound_violations"), 1);
+  EXPECT_EQ(j.at("thrust_bound_violations"), 2);
   EXPECT_EQ(j.at("nan_commands"), 1);
   EXPECT_EQ(j.at("fov_violations"), 1);
   EXPECT_EQ(j.at("stale_command_periods"), 2);

@@ -328,6 +328,25 @@ TEST(ClosedLoop, OdometryNoiseHasTheConfiguredStandardDeviationsAndIsSeeded) {
   EXPECT_GT((other.calls[10].x_auv - rec.calls[10].x_auv).norm(), 1e-4);
 }
 
+TEST(ClosedLoop, PlansBeyondTheThrustBoundsAreCountedThoughTheCommandIsClamped) {
+  // The controller clamps its command into the bounds; the violation of its own plan (the
+  // solver's u_0, ControlOutput::plan_bound_violations) still counts as a thrust-bound violation.
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.timeout = 1.0;
+  int k = 0;
+  FnController clamped([&](double, const Vec12&, const Vec12&) {
+    ControlOutput o;
+    o.command = Vec8::Constant(v.params.thrust_max);
+    o.plan_bound_violations = k++ % 5 == 0 ? 2 : 0;
+    return o;
+  });
+  const EpisodeResult r = runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, clamped);
+  ASSERT_EQ(r.periods, 50);
+  EXPECT_EQ(r.thrust_bound_violations, 10);
+  EXPECT_DOUBLE_EQ(r.max_abs_command, v.params.thrust_max);
+}
+
 TEST(ClosedLoop, OutOfBoundAndNanCommandsAreCountedAndNanNeverReachesThePlant) {
   const VehicleConfig v;
   EpisodeSettings s = quickSettings();

@@ -69,6 +69,20 @@ struct PlantMismatch {
   bool isNominal() const { return added_mass == 1.0 && damping == 1.0 && inertia == 1.0; }
 };
 
+/** How far beyond a thrust bound an input may lie before it counts as violating it [N]. */
+constexpr double kThrustBoundTolerance = 1e-6;
+
+/** The entries of the thrust vector u outside [thrust_min, thrust_max] by more than `tol`
+ *  (a non-finite entry counts). */
+inline int thrustBoundViolations(const Vec8& u, const VehicleParams& p,
+                                 double tol = kThrustBoundTolerance) {
+  int n = 0;
+  for (int k = 0; k < u.size(); ++k) {
+    if (!(u(k) >= p.thrust_min - tol && u(k) <= p.thrust_max + tol)) ++n;
+  }
+  return n;
+}
+
 /** `p` with the factors of `m` applied (the factors are not validated here). */
 inline VehicleParams withMismatch(VehicleParams p, const PlantMismatch& m) {
   p.added_mass *= m.added_mass;

@@ -91,6 +91,11 @@ struct MpcResult {
   Eigen::MatrixXd predicted_ds;
   /** Largest FOV constraint value over the horizon (> 0 means violated) [m]. */
   double max_fov_violation = 0.0;
+  /** Entries of the solver's first input u_0 beyond the thrust bounds (by more than
+   *  kThrustBoundTolerance) before `command` clamped it; 0 when the solve was not usable (the
+   *  command is a fallback). Interior-point iterates keep the bounds, so a count is a fault of
+   *  the plan. */
+  int plan_bound_violations = 0;
   /** τ̂, the AUV body wrench the offset-free MPC held over this horizon [N, N·m] (zero when
    *  offset_free is off or the estimate has too little history). */
   Vec6 wrench_estimate = Vec6::Zero();

@@ -59,6 +59,10 @@ class RunRecorder {
   /** One solve whose τ̂ paired its odometry interval with the thrust feedback (result JSON:
    *  thrust_feedback_solves). */
   void addThrustFeedbackSolve() { ++thrust_feedback_solves_; }
+  /** A solve whose plan (u_0, before the MPC node clamped the command) was beyond the thrust
+   *  bounds (SolverDiagnostics.plan_bound_violations): a thrust-bound violation like a command
+   *  outside them. */
+  void addPlanBoundViolation() { ++thrust_bound_violations_; }
   /** One MPC solve: its wall time [ms], whether it missed the control period, its status name,
    *  whether the command was the fallback, whether it came from the stabilising law and whether
    *  that was the attitude recovery. */

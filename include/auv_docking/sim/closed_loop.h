@@ -42,6 +42,9 @@ struct ControlOutput {
   bool recovery = false;
   /** A holdAt() period: no DS estimate, the controller holds station (not counted as degraded). */
   bool hold = false;
+  /** Entries of the controller's own plan (the solver's u_0) beyond the thrust bounds before it
+   *  clamped them into `command` (MpcResult::plan_bound_violations). */
+  int plan_bound_violations = 0;
 };
 
 /** A feedback law, called once per control period with the measured (noisy, delayed) states. */
@@ -190,7 +193,8 @@ struct EpisodeResult {
   /** localization.mode of the episode, and with camera its figures (all zero with truth). */
   LocalizationMode localization = LocalizationMode::kTruth;
   LocalizationMetrics localization_metrics;
-  /** Commands with an entry outside [thrust_min, thrust_max] (finite ones). */
+  /** Periods whose command, or the controller's plan before it clamped it
+   *  (ControlOutput::plan_bound_violations), had an entry outside [thrust_min, thrust_max]. */
   int thrust_bound_violations = 0;
   /** Commands with a non-finite entry (replaced by zero thrust before the plant). */
   int nan_commands = 0;

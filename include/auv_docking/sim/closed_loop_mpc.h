@@ -57,6 +57,7 @@ class MpcEpisodeController : public EpisodeController {
     out.budget_hit = r.status == SolveStatus::kBudgetHit;
     out.degraded = r.degraded();
     out.recovery = r.recovery();
+    out.plan_bound_violations = r.plan_bound_violations;
     ++status_counts_[static_cast<int>(r.status)];
     return out;
   }
