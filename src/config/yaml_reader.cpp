@@ -82,15 +82,6 @@ std::string closest(const std::string& word, const std::vector<std::string>& can
 
 }  // namespace
 
-std::string formatNumber(double value) {
-  if (std::isnan(value)) return ".nan";
-  if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
-  char buf[64];
-  // Shortest text that reads back as the same double ("40", "0.1", "1e-04").
-  const auto result = std::to_chars(buf, buf + sizeof buf, value);
-  return std::string(buf, result.ptr);
-}
-
 std::string describe(const YAML::Node& node) {
   std::string s;
   if (!node.IsDefined()) {
@@ -221,6 +212,14 @@ double YamlMap::getPositive(const std::string& key, double hi) {
     fail(key, "must be > 0" + (std::isfinite(hi) ? " and <= " + formatNumber(hi) : "") + ", got " +
                   formatNumber(v));
   return v;
+}
+
+int YamlMap::getInt(const std::string& key) {
+  const YAML::Node n = lookup(key);
+  long long v = 0;
+  if (!readInteger(n, &v) || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    fail(key, "expected an integer, got " + describe(n));
+  return static_cast<int>(v);
 }
 
 int YamlMap::getInt(const std::string& key, int lo, int hi) {

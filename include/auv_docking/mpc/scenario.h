@@ -2,7 +2,7 @@
 // Scenario files (config/scenarios/*.yaml, docs/scenarios.md): initial states, the DS disturbance
 // profile, the scenario's MPC overrides of config/mpc.yaml and the run's end conditions. Shared by
 // the simulator, disturbance and MPC nodes so that all three read one file the same way. ROS-free.
-// The loader of the files is config/scenario_loader.h.
+// The loader of the files is loaders/scenario_loader.h.
 #include <optional>
 #include <string>
 
@@ -67,6 +67,10 @@ struct ScenarioConfig {
 
 /** Apply the set overrides to `settings` and re-validate (throws ConfigError naming `what`). */
 void applyMpcOverrides(const MpcOverrides& overrides, MpcSettings* settings);
+
+/** The overrides that are set, each with the same range check as validateMpcSettings's, named
+ *  `prefix` + key (e.g. "scenario.mpc.horizon"); throws ConfigError. */
+void validateMpcOverrides(const MpcOverrides& overrides, const std::string& prefix);
 
 /** A 12-state from its parts. */
 Vec12 makeState(const Vec3& position, const Vec3& rpy, const Vec3& linear_velocity_body,

@@ -1,9 +1,9 @@
-#include "auv_docking/config/scenario_loader.h"
+#include "auv_docking/loaders/scenario_loader.h"
 
 #include <cmath>
 #include <limits>
 
-#include "auv_docking/config/mpc_settings_loader.h"
+#include "auv_docking/loaders/mpc_settings_loader.h"
 #include "auv_docking/model/types.h"
 
 namespace auv_docking {
@@ -93,9 +93,9 @@ PlantMismatch parsePlantMismatch(YamlMap map) {
 
 MpcOverrides parseMpcOverrides(YamlMap map) {
   MpcOverrides o;
-  if (map.has("horizon")) o.horizon = map.getInt("horizon", 1, 1000);
-  if (map.has("control_horizon")) o.control_horizon = map.getInt("control_horizon", 1, 1000);
-  if (map.has("dt")) o.dt = map.getDouble("dt", 1e-4, 10.0);
+  if (map.has("horizon")) o.horizon = map.getInt("horizon");
+  if (map.has("control_horizon")) o.control_horizon = map.getInt("control_horizon");
+  if (map.has("dt")) o.dt = map.getDouble("dt");
   if (map.has("predict")) o.predict = map.getBool("predict");
   if (map.has("ds_fov")) o.ds_fov = map.getBool("ds_fov");
   if (map.has("auv_fov")) o.auv_fov = map.getBool("auv_fov");
@@ -103,9 +103,10 @@ MpcOverrides parseMpcOverrides(YamlMap map) {
   if (map.has("predictor")) {
     o.predictor = map.getChoice("predictor", {"free_drift", "disturbance_aware"});
   }
-  if (map.has("time_budget_ms")) o.time_budget_ms = map.getDouble("time_budget_ms", 0.0, 1e5);
+  if (map.has("time_budget_ms")) o.time_budget_ms = map.getDouble("time_budget_ms");
   // Absent keys keep the mpc.yaml value; finish() names any other key (a typo).
   map.finish();
+  validateMpcOverrides(o, map.path() + ".");
   return o;
 }
 
@@ -125,10 +126,7 @@ ScenarioConfig parseScenario(YamlMap map) {
 }
 
 ScenarioConfig loadScenario(const std::string& file) {
-  YamlMap root(loadYamlFile(file), "", file);
-  ScenarioConfig c = parseScenario(root.getMap("scenario"));
-  root.finish();
-  return c;
+  return loadYamlSection(file, "scenario", parseScenario);
 }
 
 MpcSettings loadRunMpcSettings(const std::string& mpc_file, const std::string& scenario_file) {
