@@ -8,6 +8,12 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# image_transport and rviz pull in Debian's ament-based pluginlib, whose CMake runs Python3 with
+# ament_package: use catkin's (Debian's) python, not whatever python3 comes first on PATH. Set
+# before the first find_package that reaches it.
+if(PYTHON_EXECUTABLE AND NOT Python3_EXECUTABLE)
+  set(Python3_EXECUTABLE ${PYTHON_EXECUTABLE})
+endif()
 find_package(catkin REQUIRED COMPONENTS
   roscpp std_msgs geometry_msgs nav_msgs sensor_msgs image_transport rosgraph_msgs tf2 tf2_ros
   message_generation)
@@ -231,11 +237,8 @@ endif()
 # ---------------------------------------------------------------------------
 # RViz display plugin (FOV pyramids, predicted paths, connectors) and its tests.
 # ---------------------------------------------------------------------------
-# rviz pulls in Debian's ament-based pluginlib, whose CMake runs Python3 with ament_package: use
-# catkin's (Debian's) python, not whatever python3 comes first on PATH.
-if(PYTHON_EXECUTABLE AND NOT Python3_EXECUTABLE)
-  set(Python3_EXECUTABLE ${PYTHON_EXECUTABLE})
-endif()
+# rviz, like image_transport above, pulls in Debian's ament-based pluginlib (Python3 set at the
+# top of this file).
 find_package(rviz REQUIRED)
 find_package(Qt5 REQUIRED COMPONENTS Widgets)
 if(MSG_FILES)
