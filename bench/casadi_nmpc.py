@@ -198,10 +198,12 @@ def corridor_rows(cor, x, throat, throat_velocity, A_t):
 
 def attitude_rows(att, x, ref):
     """The attitude envelope's two rows phi^2 - phi_bar^2, theta^2 - theta_bar^2 at the state x,
-    phi_bar = max(max_roll, |phi_ref| + margin) and theta_bar alike (docs/ocp.md#attitude-envelope)."""
-    m = float(att["reference_margin"])
-    roll_bar = ca.fmax(float(att["max_roll"]), ca.fabs(ref[3]) + m)
-    pitch_bar = ca.fmax(float(att["max_pitch"]), ca.fabs(ref[4]) + m)
+    phi_bar = min(max(max_roll, |phi_ref| + margin), max(max_roll, follow_limit)) and theta_bar
+    alike (docs/ocp.md#attitude-envelope)."""
+    m, cap = float(att["reference_margin"]), float(att["follow_limit"])
+    roll, pitch = float(att["max_roll"]), float(att["max_pitch"])
+    roll_bar = ca.fmin(ca.fmax(roll, ca.fabs(ref[3]) + m), max(roll, cap))
+    pitch_bar = ca.fmin(ca.fmax(pitch, ca.fabs(ref[4]) + m), max(pitch, cap))
     return ca.vertcat(x[3] * x[3] - roll_bar * roll_bar, x[4] * x[4] - pitch_bar * pitch_bar)
 
 

@@ -69,7 +69,7 @@ def default_corridor(enabled=True):
 def default_attitude(enabled=True):
     """config/mpc.yaml's attitude envelope [rad, 1/rad^2]."""
     return dict(enabled=enabled, max_roll=math.radians(15.0), max_pitch=math.radians(15.0),
-                penalty=1000.0, reference_margin=math.radians(5.0))
+                penalty=1000.0, reference_margin=math.radians(5.0), follow_limit=math.radians(25.0))
 
 
 DEFAULT_SETTINGS.update(approach_corridor=default_corridor(), attitude=default_attitude())

@@ -322,7 +322,7 @@ def instance_corridor(inst, ph):
 STEP_KINDS = ("ds_fov", "auv_fov", "approach_corridor", "attitude")
 CORRIDOR_KEYS = ("penalty", "step_spacing", "throat_radius", "curvature", "smoothing",
                  "throat_speed", "speed_gain", "point_in_body")
-ATTITUDE_KEYS = ("max_roll", "max_pitch", "penalty", "reference_margin")
+ATTITUDE_KEYS = ("max_roll", "max_pitch", "penalty", "reference_margin", "follow_limit")
 
 
 def _enabled_block(settings, name, keys):
@@ -346,8 +346,8 @@ def corridor_options(settings):
 
 
 def attitude_options(settings):
-    """settings.attitude (docs/ocp.md#attitude-envelope): max_roll, max_pitch, reference_margin
-    [rad] and the L1 penalty [1/rad^2]; None when the envelope is off."""
+    """settings.attitude (docs/ocp.md#attitude-envelope): max_roll, max_pitch, reference_margin,
+    follow_limit [rad] and the L1 penalty [1/rad^2]; None when the envelope is off."""
     return _enabled_block(settings, "attitude", ATTITUDE_KEYS)
 
 
@@ -447,10 +447,12 @@ def corridor_row_values(cor, throat, throat_velocity, A, x):
 
 def attitude_limits(att, ref):
     """(phi_bar, theta_bar) at a step with reference ref (docs/ocp.md#attitude-envelope):
-    max(limit, |reference angle| + margin) per angle."""
-    m = float(att["reference_margin"])
-    return (max(float(att["max_roll"]), abs(float(ref[3])) + m),
-            max(float(att["max_pitch"]), abs(float(ref[4])) + m))
+    max(limit, |reference angle| + margin) per angle, widened no further than
+    max(limit, follow_limit)."""
+    m, cap = float(att["reference_margin"]), float(att["follow_limit"])
+    roll, pitch = float(att["max_roll"]), float(att["max_pitch"])
+    return (min(max(roll, abs(float(ref[3])) + m), max(roll, cap)),
+            min(max(pitch, abs(float(ref[4])) + m), max(pitch, cap)))
 
 
 class Problem:

@@ -394,17 +394,20 @@ class OcpTest(unittest.TestCase):
         veh = vehicle()
         inst = make_instances.generate("iv", 1, "static")["instances"][0]
         inst["refs"][2][3] = 0.5    # roll of step 3 beyond 15 deg
-        inst["refs"][4][4] = -0.4   # pitch of step 5
+        inst["refs"][4][4] = -0.3   # pitch of step 5, below the follow limit with the margin
         inst["refs"][1][3] = -0.1   # |-0.1 rad| + 5 deg is below 15 deg: the plain limit
         x = np.zeros((5, 12))
         x[:, 3] = 0.1
         want = np.empty((5, 2))
         for i in range(5):
-            roll_bar = max(att["max_roll"], abs(inst["refs"][i][3]) + att["reference_margin"])
-            pitch_bar = max(att["max_pitch"], abs(inst["refs"][i][4]) + att["reference_margin"])
+            roll_bar = min(max(att["max_roll"], abs(inst["refs"][i][3]) + att["reference_margin"]),
+                           max(att["max_roll"], att["follow_limit"]))
+            pitch_bar = min(max(att["max_pitch"], abs(inst["refs"][i][4]) + att["reference_margin"]),
+                            max(att["max_pitch"], att["follow_limit"]))
             want[i] = [0.01 - roll_bar ** 2, -pitch_bar ** 2]
-        self.assertAlmostEqual(want[2, 0], 0.01 - (0.5 + math.radians(5)) ** 2)
-        self.assertAlmostEqual(want[4, 1], -(0.4 + math.radians(5)) ** 2)
+        # 0.5 rad + 5 deg is beyond the 25 deg follow limit: the envelope stops there.
+        self.assertAlmostEqual(want[2, 0], 0.01 - math.radians(25) ** 2)
+        self.assertAlmostEqual(want[4, 1], -(0.3 + math.radians(5)) ** 2)
         self.assertAlmostEqual(want[1, 0], 0.01 - math.radians(15) ** 2)
         prob = ocp_numpy.Problem(s, veh, inst)
         np.testing.assert_allclose(prob.attitude_rows(x), want, atol=1e-14)
@@ -615,11 +618,14 @@ class ModelSamplesTest(unittest.TestCase):
 
 
 def edited_yaml(name, path, edits):
-    """config/NAME with the values of some keys replaced (each key once in the file, any indent)."""
+    """config/NAME with the values of some keys replaced (each key once in the file, at any indent;
+    a key written with leading spaces only at exactly that indent)."""
     with open(os.path.join(run_bench.ROOT, "config", name)) as fh:
         text = fh.read()
     for key, value in edits:
-        text, n = __import__("re").subn(r"(?m)^(\s+%s: )[^#\n]*" % key, r"\g<1>" + value, text)
+        indent = r"\s+" if key == key.lstrip() else key[:len(key) - len(key.lstrip())]
+        pattern = r"(?m)^(%s%s: )[^#\n]*" % (indent, key.lstrip())
+        text, n = __import__("re").subn(pattern, r"\g<1>" + value, text)
         assert n == 1, key
     with open(path, "w") as fh:
         fh.write(text)
@@ -628,7 +634,7 @@ def edited_yaml(name, path, edits):
 # Every restoring and coupling term switched on: slightly heavy, the COG below and off the origin
 # (full M_RB), the COB above it.
 OFFSET_VEHICLE = (("weight", "113.5"), ("r_g", "[0.005, -0.003, -0.02]"),
-                  ("r_b", "[0.0, 0.0, 0.01]"))
+                  ("  r_b", "[0.0, 0.0, 0.01]"))
 
 
 def offset_vehicle_yaml(path, extra=()):
@@ -763,6 +769,7 @@ class CppComparisonTest(unittest.TestCase):
             "throat_velocity": lambda s, i: i["corridor"]["throat_velocity"][4].__setitem__(
                 0, i["corridor"]["throat_velocity"][4][0] + 1e-4),
             "reference_margin": lambda s, i: s["attitude"].update(reference_margin=1e-3),
+            "follow_limit": lambda s, i: s["attitude"].update(follow_limit=s["attitude"]["max_roll"]),
             "max_pitch": lambda s, i: s["attitude"].update(max_pitch=s["attitude"]["max_pitch"]
                                                            * 1.001),
         }

@@ -125,3 +125,13 @@ vehicle:
       # Largest attitude error w.r.t. the docked attitude (yaw, pitch and roll together) [deg].
       # In (0, 180].
       angle_deg: 10.0
+
+  # The docking station (DS): this vehicle with no thrusters and its own ballast
+  # (docs/model.md#docking-station). Everything else of its dynamics is the keys above.
+  station:
+    # Centre of buoyancy r_b of the DS in its body frame [m], each in [-10, 10]; its centre of
+    # gravity is r_g. Above the COG (z > 0, body z up) the DS rights itself in roll and pitch with
+    # the moment B·|r_b − r_g|·sin(angle), as a station built to be docked into is ballasted. At
+    # the COG it has no stiffness in roll or pitch: a current then pitches it steadily (the Munk
+    # moment of its unequal added masses) and a knock tips it over.
+    r_b: [0.0, 0.0, 0.02]

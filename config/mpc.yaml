@@ -65,8 +65,9 @@ mpc:
     # Margin by which the MPC narrows both camera pyramids' half-angles [deg], in [0, 20): the
     # plan keeps the other vehicle this far inside, so that the true states, which the plan only
     # approximates, stay inside the real pyramids (measured on the ground truth:
-    # results/evaluation.md).
-    fov_margin_deg: 1.0
+    # results/evaluation.md, results/mismatch/montecarlo.md). A plant lighter than the model
+    # (plant mismatch) overshoots the plan by a few degrees; 3 deg keeps such runs inside.
+    fov_margin_deg: 3.0
     # Approach corridor (docs/physical_docking.md#approach-corridor): the AUV connector, the
     # probe's tip, inside a round region on the DS funnel's axis at the steps step_spacing apart
     # (below), always with L1 slacks, so that the probe reaches the funnel's mouth inside its rim. Its radius is
@@ -115,6 +116,11 @@ mpc:
       # reference_margin_deg) [deg], in [0, 45): room to align with the station's tilt and
       # follow it, instead of an envelope that ends exactly at the angle docking needs.
       reference_margin_deg: 5.0
+      # The widest the envelope widens to follow the station [deg], in [the larger limit, 90).
+      # A station tilted further (knocked, tipped by a hard contact) is not followed: the
+      # envelope and the recovery hold the AUV within this angle, and docking waits for the
+      # station to right itself (station.r_b in the vehicle file).
+      follow_limit_deg: 25.0
       # Attitude recovery (docs/ocp.md#attitude-recovery), on the state the command acts on: when
       # |roll| or |pitch| exceeds the envelope's bound at the first step by more than
       # recovery_margin_deg [deg, in [0, 45)], the stabilising law (degradation) levels and brakes

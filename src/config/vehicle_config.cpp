@@ -188,6 +188,9 @@ VehicleConfig parseVehicleConfig(YamlMap map) {
   config.camera = parseCamera(map.getMap("camera"));
   config.docking = parseDocking(map.getMap("docking"));
   config.collision = parseCollision(map.getMap("collision"), config.docking);
+  YamlMap station = map.getMap("station");
+  config.station_r_b = station.getVector("r_b", 3, -10.0, 10.0);
+  station.finish();
   map.finish();
   return config;
 }

@@ -17,6 +17,39 @@ Integrator integratorFromName(YamlMap& map, const std::string& key) {
   return name == "rk4" ? Integrator::kRk4 : Integrator::kEuler;
 }
 
+/** constraints: (4.6)-(4.9) (docs/model.md#co-visibility), the corridor and the envelope. */
+void parseConstraints(YamlMap c, MpcSettings* s) {
+  s->ds_fov = c.getBool("ds_fov");
+  s->auv_fov = c.getBool("auv_fov");
+  s->soft = c.getBool("soft");
+  s->soft_penalty = c.getDouble("soft_penalty");
+  s->fov_margin = c.getDouble("fov_margin_deg") * M_PI / 180.0;
+  {  // docs/physical_docking.md#approach-corridor
+    YamlMap a = c.getMap("approach_corridor");
+    s->approach_corridor.enabled = a.getBool("enabled");
+    s->approach_corridor.throat_radius = a.getDouble("throat_radius");
+    s->approach_corridor.margin = a.getDouble("margin");
+    s->approach_corridor.penalty = a.getDouble("penalty");
+    s->approach_corridor.throat_speed = a.getDouble("throat_speed");
+    s->approach_corridor.speed_gain = a.getDouble("speed_gain");
+    s->approach_corridor.step_spacing = a.getDouble("step_spacing");
+    a.finish();
+  }
+  {  // docs/ocp.md#attitude-envelope
+    YamlMap a = c.getMap("attitude");
+    s->attitude.enabled = a.getBool("enabled");
+    s->attitude.max_roll = a.getDouble("max_roll_deg") * M_PI / 180.0;
+    s->attitude.max_pitch = a.getDouble("max_pitch_deg") * M_PI / 180.0;
+    s->attitude.penalty = a.getDouble("penalty");
+    s->attitude.reference_margin = a.getDouble("reference_margin_deg") * M_PI / 180.0;
+    s->attitude.follow_limit = a.getDouble("follow_limit_deg") * M_PI / 180.0;
+    s->attitude.recovery = a.getBool("recovery");
+    s->attitude.recovery_margin = a.getDouble("recovery_margin_deg") * M_PI / 180.0;
+    a.finish();
+  }
+  c.finish();
+}
+
 }  // namespace
 
 MpcSettings parseMpcSettings(YamlMap map) {
@@ -46,37 +79,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.input_weight = w.getDouble("input_weight");
     w.finish();
   }
-  {  // (4.6)-(4.9), docs/model.md#co-visibility
-    YamlMap c = map.getMap("constraints");
-    s.ds_fov = c.getBool("ds_fov");
-    s.auv_fov = c.getBool("auv_fov");
-    s.soft = c.getBool("soft");
-    s.soft_penalty = c.getDouble("soft_penalty");
-    s.fov_margin = c.getDouble("fov_margin_deg") * M_PI / 180.0;
-    {  // docs/physical_docking.md#approach-corridor
-      YamlMap a = c.getMap("approach_corridor");
-      s.approach_corridor.enabled = a.getBool("enabled");
-      s.approach_corridor.throat_radius = a.getDouble("throat_radius");
-      s.approach_corridor.margin = a.getDouble("margin");
-      s.approach_corridor.penalty = a.getDouble("penalty");
-      s.approach_corridor.throat_speed = a.getDouble("throat_speed");
-      s.approach_corridor.speed_gain = a.getDouble("speed_gain");
-      s.approach_corridor.step_spacing = a.getDouble("step_spacing");
-      a.finish();
-    }
-    {  // docs/ocp.md#attitude-envelope
-      YamlMap a = c.getMap("attitude");
-      s.attitude.enabled = a.getBool("enabled");
-      s.attitude.max_roll = a.getDouble("max_roll_deg") * M_PI / 180.0;
-      s.attitude.max_pitch = a.getDouble("max_pitch_deg") * M_PI / 180.0;
-      s.attitude.penalty = a.getDouble("penalty");
-      s.attitude.reference_margin = a.getDouble("reference_margin_deg") * M_PI / 180.0;
-      s.attitude.recovery = a.getBool("recovery");
-      s.attitude.recovery_margin = a.getDouble("recovery_margin_deg") * M_PI / 180.0;
-      a.finish();
-    }
-    c.finish();
-  }
+  parseConstraints(map.getMap("constraints"), &s);
   {  // docs/ocp.md#delay-compensation
     YamlMap d = map.getMap("delay_compensation");
     s.delay_compensation.enabled = d.getBool("enabled");

@@ -75,7 +75,8 @@ std::vector<std::unique_ptr<StepConstraint>> makeStepConstraints(
   }
   if (s.attitude.enabled) {
     c[3] = std::make_unique<AttitudeRows>(s.horizon, s.attitude.max_roll, s.attitude.max_pitch,
-                                          s.attitude.penalty, s.attitude.reference_margin);
+                                          s.attitude.penalty, s.attitude.reference_margin,
+                                          s.attitude.follow_limit);
   }
   return c;
 }

@@ -10,7 +10,7 @@ namespace auv_docking {
 ModelPlant::ModelPlant(const VehicleConfig& auv, const VehicleConfig& ds, const Vec12& x_auv0,
                        const Vec12& x_ds0, double step, const MpcModelOptions& model)
     : auv_model_(auv.params, model),
-      ds_model_(ds.params, model),
+      ds_model_(stationParams(ds), model),
       auv_step_(auv_model_, step, Integrator::kRk4),
       ds_step_(ds_model_, step, Integrator::kRk4),
       thrust_min_(auv.params.thrust_min),

@@ -116,7 +116,7 @@ struct MpcController::Impl {
         auv(auv_in),
         ds(ds_in),
         auv_model(auv_in.params, s.model),
-        ds_model(ds_in.params, s.model),
+        ds_model(stationParams(ds_in), s.model),
         step_model(auv_model, s.dt, s.integrator),
         dp_in_ds(auv_in.docking.dockedPoseInDs()),
         stabilising(s.degradation, auv_in.params) {
@@ -329,7 +329,8 @@ struct MpcController::Impl {
 
   /** Attitude recovery (docs/ocp.md#attitude-recovery): enters when |roll| or |pitch| of x, the
    *  state the command acts on, exceeds the envelope's bound at the first step (the limit, or
-   *  the docked pose's angle plus reference_margin where the station tilts beyond it) by
+   *  the docked pose's angle plus reference_margin where the station tilts beyond it, up to
+   *  follow_limit: envelopeBound) by
    *  recovery_margin; leaves when both are within the bound. Meanwhile the stabilising law's
    *  command replaces whatever the solver or the fallback gave. */
   void applyRecovery(MpcResult* res, const Vec12& x) {
@@ -340,9 +341,10 @@ struct MpcController::Impl {
     }
     const Vec12 r = res->reference.col(0);
     const double roll = std::abs(wrapAngle(x(idx::kAtt))), pitch = std::abs(wrapAngle(x(idx::kAtt + 1)));
-    const double roll_bound = std::max(a.max_roll, std::abs(wrapAngle(r(idx::kAtt))) + a.reference_margin);
+    const double roll_bound =
+        envelopeBound(a.max_roll, wrapAngle(r(idx::kAtt)), a.reference_margin, a.follow_limit);
     const double pitch_bound =
-        std::max(a.max_pitch, std::abs(wrapAngle(r(idx::kAtt + 1))) + a.reference_margin);
+        envelopeBound(a.max_pitch, wrapAngle(r(idx::kAtt + 1)), a.reference_margin, a.follow_limit);
     if (recovering) {
       recovering = !(roll <= roll_bound && pitch <= pitch_bound);
     } else {

@@ -141,6 +141,8 @@ void validateMpcSettings(const MpcSettings& s) {
                rightOpen(0.0, 45.0));
   checkDegrees("constraints.attitude.recovery_margin_deg", s.attitude.recovery_margin,
                rightOpen(0.0, 45.0));
+  checkDegrees("constraints.attitude.follow_limit_deg", s.attitude.follow_limit,
+               rightOpen(std::max(s.attitude.max_roll, s.attitude.max_pitch) * 180.0 / M_PI, 90.0));
 
   checkNumber("delay_compensation.extra_latency_ms", s.delay_compensation.extra_latency * 1e3,
               closed(0.0, 10000.0));

@@ -216,12 +216,18 @@ void CorridorRows::addHessian(int i, const Vec12& x, const double* mu, Mat12* H)
 
 // ---- attitude envelope -----------------------------------------------------------------------
 
+double envelopeBound(double limit, double reference, double margin, double follow_limit) {
+  if (!std::isfinite(reference)) return limit;  // the NLP never sees a NaN bound
+  return std::min(std::max(limit, std::abs(reference) + margin), std::max(limit, follow_limit));
+}
+
 AttitudeRows::AttitudeRows(int horizon, double max_roll, double max_pitch, double penalty,
-                           double reference_margin)
+                           double reference_margin, double follow_limit)
     : max_roll_(max_roll),
       max_pitch_(max_pitch),
       penalty_(penalty),
       margin_(reference_margin),
+      follow_limit_(follow_limit),
       roll_sq_(horizon + 1, max_roll * max_roll),
       pitch_sq_(horizon + 1, max_pitch * max_pitch) {
   jacobian_pattern_ = {{0, idx::kAtt}, {1, idx::kAtt + 1}};
@@ -229,9 +235,8 @@ AttitudeRows::AttitudeRows(int horizon, double max_roll, double max_pitch, doubl
 }
 
 void AttitudeRows::setReference(int i, double roll, double pitch) {
-  // A non-finite reference leaves the plain limits (the NLP never sees a NaN bound).
-  const double r = std::isfinite(roll) ? std::max(max_roll_, std::abs(roll) + margin_) : max_roll_;
-  const double p = std::isfinite(pitch) ? std::max(max_pitch_, std::abs(pitch) + margin_) : max_pitch_;
+  const double r = envelopeBound(max_roll_, roll, margin_, follow_limit_);
+  const double p = envelopeBound(max_pitch_, pitch, margin_, follow_limit_);
   roll_sq_.at(i) = r * r;
   pitch_sq_.at(i) = p * p;
 }

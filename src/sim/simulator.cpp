@@ -575,11 +575,11 @@ UnderwaterSimulator::UnderwaterSimulator(const SimSettings& settings, const Vehi
   // The plant: both vehicles with the mismatch factors applied (validated like any config).
   VehicleConfig auv_plant = auv, ds_plant = ds;
   auv_plant.params = withMismatch(auv.params, settings.plant_mismatch);
-  ds_plant.params = withMismatch(ds.params, settings.plant_mismatch);
+  ds_plant.params = withMismatch(stationParams(ds), settings.plant_mismatch);
   validate("auv", auv_plant.params);
   validate("ds", ds_plant.params);
   validate("auv", auv.params);
-  validate("ds", ds.params);
+  validate("ds", stationParams(ds));
   if (settings.physical_docking) validateContact(ds.collision.contact, ds.collision.latch);
   requireFinite("x_auv0", x_auv0);
   requireFinite("x_ds0", x_ds0);

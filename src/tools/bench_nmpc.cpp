@@ -384,7 +384,8 @@ void addStepRowsJson(Json& sj, const MpcSettings& s, const CorridorSetup& corrid
                     {"max_roll", num(s.attitude.max_roll)},
                     {"max_pitch", num(s.attitude.max_pitch)},
                     {"penalty", num(s.attitude.penalty)},
-                    {"reference_margin", num(s.attitude.reference_margin)}};
+                    {"reference_margin", num(s.attitude.reference_margin)},
+                    {"follow_limit", num(s.attitude.follow_limit)}};
   // Our NLP's layout of the rows within a step (StepLayout): the comparator checks its own.
   Json layout = Json::array();
   for (const StepLayout::Block& b : probe.nlp().layout().blocks()) {

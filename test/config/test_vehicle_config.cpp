@@ -75,6 +75,10 @@ TEST(VehicleConfig, ShippedFileEqualsSpecTable51) {
   EXPECT_DOUBLE_EQ(p.buoyancy, p.weight);
   EXPECT_EQ(p.r_g, Vec3::Zero());
   EXPECT_EQ(p.r_b, Vec3::Zero());
+  // The DS's own ballast: its centre of buoyancy above its COG, and only the DS's dynamics see it.
+  EXPECT_EQ(c.station_r_b, Vec3(0.0, 0.0, 0.02));
+  EXPECT_EQ(stationParams(c).r_b, Vec3(0.0, 0.0, 0.02));
+  EXPECT_EQ(stationParams(c).mass, p.mass);
   EXPECT_DOUBLE_EQ(p.thrust_min, -40.0);
   EXPECT_DOUBLE_EQ(p.thrust_max, 40.0);
   EXPECT_DOUBLE_EQ(p.thruster_time_constant, 0.0);
@@ -222,6 +226,16 @@ TEST(VehicleConfigErrors, WrongTypeMapForList) {
       editError("  r_b: [0.0, 0.0, 0.0]", "  r_b: {x: 0, y: 0, z: 0.01}", "r_b_map");
   EXPECT_TRUE(contains(msg, "vehicle.r_b: expected a list of 3 numbers, got {x: 0, y: 0, z: 0.01}"))
       << msg;
+}
+
+TEST(VehicleConfigErrors, StationCentreOfBuoyancy) {
+  std::string msg = editError("    r_b: [0.0, 0.0, 0.02]", "    r_b: [0.0, 0.0, .nan]", "station_nan");
+  EXPECT_TRUE(contains(msg, "vehicle.station.r_b")) << msg;
+  EXPECT_TRUE(contains(msg, "nan")) << msg;
+  msg = editError("    r_b: [0.0, 0.0, 0.02]", "    r_b: [0.0, 0.02]", "station_short");
+  EXPECT_TRUE(contains(msg, "vehicle.station.r_b")) << msg;
+  msg = editError("  station:\n", "  ballast:\n", "station_missing");
+  EXPECT_TRUE(contains(msg, "station")) << msg;
 }
 
 TEST(VehicleConfigErrors, WrongSize) {

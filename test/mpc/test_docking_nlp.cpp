@@ -516,8 +516,9 @@ TEST(DockingNlpLayout, CorridorRowsConstrainEveryStepIntervalThStepCountedBackFr
 // whose entries were written in another row's order, or a kind placed at another kind's offset,
 // fails here.
 TEST(DockingNlpLayout, AttitudeEnvelopeWidensToAStationTiltedBeyondIt) {
-  // The envelope at step i is max(limit, |reference| + margin) per angle: a station pitched
-  // beyond the limit can still be docked (the docked pose has its pitch), a level one keeps the
+  // The envelope at step i is max(limit, |reference| + margin) per angle, up to the follow
+  // limit: a station pitched beyond the limit can still be docked (the docked pose has its
+  // pitch), a level one keeps the limit, and one knocked far over is followed only to the follow
   // limit.
   const MpcModel model{VehicleParams(), fossenModel(0.05)};
   const Variant v{Integrator::kEuler, true, true, true, true, ModelKind::kFossen, false, 2, true};
@@ -525,31 +526,39 @@ TEST(DockingNlpLayout, AttitudeEnvelopeWidensToAStationTiltedBeyondIt) {
   fillScene(*nlp, model, sceneStart(2), 5);
   const double limit = smallSettings(v).attitude.max_pitch, roll_limit = smallSettings(v).attitude.max_roll;
   const double margin = smallSettings(v).attitude.reference_margin;
+  const double follow = smallSettings(v).attitude.follow_limit;
+  ASSERT_GT(follow, limit + 0.06 + margin) << "the tilted step must stay below the follow limit";
   const int n = nlp->numVariables(), m = nlp->numConstraints();
   std::vector<double> z = randomPoint(*nlp, 3);
-  const int i_tilted = 2, i_level = 3;
-  Vec12 r_tilted = Vec12::Zero(), r_level = Vec12::Zero();
-  r_tilted(idx::kAtt) = -(roll_limit + 0.1);  // rolled beyond the limit, either sign
-  r_tilted(idx::kAtt + 1) = limit + 0.3;
+  const int i_tilted = 2, i_level = 3, i_knocked = 4;
+  Vec12 r_tilted = Vec12::Zero(), r_level = Vec12::Zero(), r_knocked = Vec12::Zero();
+  r_tilted(idx::kAtt) = -(roll_limit + 0.03);  // rolled beyond the limit, either sign
+  r_tilted(idx::kAtt + 1) = limit + 0.06;
+  r_knocked(idx::kAtt) = 1.2;  // a station tipped far over
+  r_knocked(idx::kAtt + 1) = -1.4;
   nlp->setReference(i_tilted, r_tilted);
   nlp->setReference(i_level, r_level);
-  for (int i : {i_tilted, i_level}) {
+  nlp->setReference(i_knocked, r_knocked);
+  for (int i : {i_tilted, i_level, i_knocked}) {
     z[nlp->xIndex(i) + idx::kAtt] = 0.0;
-    z[nlp->xIndex(i) + idx::kAtt + 1] = limit + 0.2;  // between the limit and the tilted reference
+    z[nlp->xIndex(i) + idx::kAtt + 1] = limit + 0.04;  // between the limit and the tilted reference
     for (int k = 0; k < 2; ++k) z[nlp->slackOf(StepConstraintKind::kAttitude, i) + k] = 0.0;
   }
   std::vector<double> g(m);
   ASSERT_TRUE(nlp->eval_g(n, z.data(), true, m, g.data()));
   const int tilted = nlp->rowOf(StepConstraintKind::kAttitude, i_tilted);
   const int level = nlp->rowOf(StepConstraintKind::kAttitude, i_level);
-  const double p = limit + 0.2;
-  const double wide_roll = roll_limit + 0.1 + margin, wide_pitch = limit + 0.3 + margin;
+  const int knocked = nlp->rowOf(StepConstraintKind::kAttitude, i_knocked);
+  const double p = limit + 0.04;
+  const double wide_roll = roll_limit + 0.03 + margin, wide_pitch = limit + 0.06 + margin;
   EXPECT_NEAR(g[tilted + 0], -wide_roll * wide_roll, 1e-12);
   EXPECT_NEAR(g[tilted + 1], p * p - wide_pitch * wide_pitch, 1e-12);
   EXPECT_LT(g[tilted + 1], 0.0) << "inside the widened envelope";
   EXPECT_NEAR(g[level + 0], -roll_limit * roll_limit, 1e-12);
   EXPECT_NEAR(g[level + 1], p * p - limit * limit, 1e-12);
   EXPECT_GT(g[level + 1], 0.0) << "outside the limit where the station is level";
+  EXPECT_NEAR(g[knocked + 0], -follow * follow, 1e-12) << "a knocked station is followed no further";
+  EXPECT_NEAR(g[knocked + 1], p * p - follow * follow, 1e-12);
   // A non-finite reference keeps the plain limit.
   Vec12 r_nan = Vec12::Zero();
   r_nan(idx::kAtt + 1) = std::nan("");

@@ -771,13 +771,26 @@ TEST(MpcStatus, AttitudeRecoveryTakesOverBeyondTheEnvelopeAndHandsBackWithinIt) 
     EXPECT_LT(tau(3), 0.0);
   }
   {
-    // The station rolled 25 deg: the bound is 25 + reference_margin, so 28 deg is no recovery and
-    // 25 + reference_margin + margin + 2 deg is.
+    // The station rolled 18 deg: the bound is 18 + reference_margin (below the follow limit), so
+    // 21 deg is no recovery and 18 + reference_margin + margin + 2 deg is.
     Vec12 ds = x_ds;
-    ds(idx::kAtt) = 25.0 * deg;
-    const double bound = 25.0 * deg + s.attitude.reference_margin;
+    ds(idx::kAtt) = 18.0 * deg;
+    const double bound = 18.0 * deg + s.attitude.reference_margin;
+    ASSERT_LT(bound, s.attitude.follow_limit);
     MpcController mpc(s, veh, veh);
-    const std::vector<MpcResult> r = run(mpc, {{0, 28.0 * deg}, {0, bound + margin + 2 * deg}}, ds);
+    const std::vector<MpcResult> r = run(mpc, {{0, 21.0 * deg}, {0, bound + margin + 2 * deg}}, ds);
+    EXPECT_FALSE(r[0].recovery());
+    EXPECT_TRUE(r[1].recovery());
+  }
+  {
+    // A station knocked to 70 deg of roll is followed only to the follow limit: an AUV rolled
+    // with it beyond the limit plus the margin is recovered, one within the limit is not.
+    Vec12 ds = x_ds;
+    ds(idx::kAtt) = 70.0 * deg;
+    const double bound = s.attitude.follow_limit;
+    MpcController mpc(s, veh, veh);
+    const std::vector<MpcResult> r =
+        run(mpc, {{0, bound - 2 * deg}, {0, bound + margin + 2 * deg}}, ds);
     EXPECT_FALSE(r[0].recovery());
     EXPECT_TRUE(r[1].recovery());
   }

@@ -425,6 +425,41 @@ TEST(UnderwaterSimulator, BuoyancyAboveGravityRightsARolledVehicle) {
   EXPECT_LT(std::abs(sim.auvState()(4)), 1e-9);
 }
 
+// The DS takes its centre of buoyancy from station_r_b (stationParams), the AUV from params. In a
+// steady current the unballasted station (COB at the COG) keeps pitching (the Munk moment of its
+// unequal added masses), the ballasted one stays near level; the AUV, with the AUV's r_b, is not
+// righted when the station is.
+TEST(UnderwaterSimulator, BallastedStationHoldsItsAttitudeInACurrentWhereAnUnballastedOneTurns) {
+  auto peak_ds_tilt = [](const VehicleConfig& cfg, double* auv_roll_end) {
+    const Vec3 current(0.2, -0.03, 0.0);
+    // The DS at rest, slightly pitched, as the campaign's current starts on it: while the water
+    // moves past it the Munk moment grows the pitch.
+    const Vec12 x_ds0 = stateAt(Vec3(0, 0, -2), Vec3(0.0, 0.03, 0.0));
+    const Vec12 x_auv0 = stateAt(Vec3(3.5, 0.4, -2.3), Vec3(0.2, 0.0, M_PI));
+    UnderwaterSimulator sim(SimSettings{}, cfg, cfg, x_auv0, x_ds0);
+    sim.setCurrent(current);
+    double peak = 0.0;
+    for (int k = 0; k < 1000; ++k) {
+      sim.advance(0.02);
+      const Vec12 x = sim.dsState();
+      peak = std::max({peak, std::abs(x(3)), std::abs(x(4))});
+    }
+    *auv_roll_end = sim.auvState()(3);
+    return peak;
+  };
+  VehicleConfig unballasted;  // station_r_b = r_g = 0
+  VehicleConfig ballasted;
+  ballasted.station_r_b = Vec3(0.0, 0.0, 0.02);
+  double auv_roll_a = 0.0, auv_roll_b = 0.0;
+  const double free_peak = peak_ds_tilt(unballasted, &auv_roll_a);
+  const double ballasted_peak = peak_ds_tilt(ballasted, &auv_roll_b);
+  EXPECT_GT(free_peak, 12.0 * kDeg) << "the unballasted station turns in the current";
+  EXPECT_LT(ballasted_peak, 3.0 * kDeg) << "the righting moment holds it near level";
+  // The AUV has no righting moment in either run: its roll is not brought back.
+  EXPECT_GT(std::abs(auv_roll_b), 0.1);
+  EXPECT_NEAR(auv_roll_a, auv_roll_b, 1e-9);
+}
+
 TEST(UnderwaterSimulator, HeavyVehicleSinksAtTheTerminalVelocity) {
   VehicleConfig cfg;
   cfg.params.buoyancy = cfg.params.weight - 5.0;

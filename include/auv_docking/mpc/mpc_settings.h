@@ -58,6 +58,10 @@ struct AttitudeEnvelopeSettings {
   /** Room beyond the docked pose's own roll and pitch where the station tilts [rad], in
    *  [0, π/4): the envelope at a step is max(limit, |reference| + margin) per angle. */
   double reference_margin = 5.0 * M_PI / 180.0;
+  /** The widest the envelope widens to follow a tilted station [rad], in [max(max_roll,
+   *  max_pitch), π/2): a station tilted further (knocked over, tipped by a hard contact) is not
+   *  followed, and the envelope and the recovery hold the AUV within this angle. */
+  double follow_limit = 25.0 * M_PI / 180.0;
   /** Attitude recovery on the measured state (docs/ocp.md#attitude-recovery): when |roll| or
    *  |pitch| of the state the command acts on exceeds the envelope's bound at the first step by
    *  more than recovery_margin, the stabilising law (degradation.*) flies the AUV back until both
@@ -149,7 +153,7 @@ struct MpcSettings {
   /** Margin by which the MPC narrows both camera pyramids' half-angles [rad], >= 0: the plan
    *  keeps the other vehicle this far inside, so that the true states, which the plan only
    *  approximates, stay inside the real pyramids. */
-  double fov_margin = 1.0 * M_PI / 180.0;
+  double fov_margin = 3.0 * M_PI / 180.0;
   /** ρ, the L1 penalty of the FOV rows' slacks [1/m]; must exceed the rows' multipliers to be
    *  exact (the corridor's slacks have approach_corridor.penalty). */
   double soft_penalty = 1000.0;

@@ -135,16 +135,22 @@ class CorridorRows : public StepConstraint {
   std::vector<Mat3> rotation_;
 };
 
+/** The envelope's half-width for one angle at one step (docs/ocp.md#attitude-envelope):
+ *  max(limit, |reference| + margin), widened no further than max(limit, follow_limit), so that a
+ *  station knocked or tipped beyond follow_limit is not followed; the limit where the reference
+ *  is not finite. The plan's rows and the attitude recovery both use it. */
+double envelopeBound(double limit, double reference, double margin, double follow_limit);
+
 /** The attitude envelope (docs/ocp.md#attitude-envelope): φ_i² − φ̄_i² ≤ 0 and θ_i² − θ̄_i² ≤ 0
  *  at every step, each with an L1 slack, so that the plan keeps |roll| ≤ φ̄_i and |pitch| ≤ θ̄_i
  *  where it can and pays penalty per rad² of excess where it cannot (a start outside the
- *  envelope). φ̄_i = max(φ_max, |φ_ref,i| + margin) and θ̄_i alike: where the station itself
- *  tilts beyond the limits, the envelope widens past the docked pose's own roll and pitch, which
- *  docking needs. */
+ *  envelope). φ̄_i = envelopeBound(φ_max, φ_ref,i, margin, follow_limit) and θ̄_i alike: where
+ *  the station itself tilts beyond the limits, the envelope widens past the docked pose's own
+ *  roll and pitch, which docking needs, up to follow_limit. */
 class AttitudeRows : public StepConstraint {
  public:
   AttitudeRows(int horizon, double max_roll, double max_pitch, double penalty,
-               double reference_margin);
+               double reference_margin, double follow_limit);
   StepConstraintKind kind() const override { return StepConstraintKind::kAttitude; }
   int rows() const override { return 2; }
   bool slacked() const override { return true; }
@@ -154,14 +160,14 @@ class AttitudeRows : public StepConstraint {
   void jacobian(int i, const Vec12& x, double* values) const override;
   void addHessian(int i, const Vec12& x, const double* mu, Mat12* H) const override;
   /** The reference (docked-pose) roll and pitch at step i: the envelope there is
-   *  max(limit, |reference| + margin) per angle. */
+   *  envelopeBound(limit, reference, margin, follow_limit) per angle. */
   void setReference(int i, double roll, double pitch);
   /** The envelope's half-widths at step i [rad]. */
   double rollLimit(int i) const { return std::sqrt(roll_sq_[i]); }
   double pitchLimit(int i) const { return std::sqrt(pitch_sq_[i]); }
 
  private:
-  double max_roll_, max_pitch_, penalty_, margin_;
+  double max_roll_, max_pitch_, penalty_, margin_, follow_limit_;
   std::vector<double> roll_sq_, pitch_sq_;  ///< per step 0..ph
 };
 
