@@ -180,6 +180,32 @@ void YamlMap::fail(const std::string& key, const std::string& what) const {
   throw ConfigError(keyPath(key) + ": " + what + where(at));
 }
 
+std::string YamlMap::locate(const std::string& dotted_key) const {
+  // Walk down by copy-constructing each child: assigning one yaml-cpp node to another rebinds
+  // the tree it belongs to.
+  const std::string not_found = file_.empty() ? "" : " (" + file_ + ")";
+  std::vector<YAML::Node> chain{node_};
+  std::size_t begin = 0;
+  for (;;) {
+    const std::size_t dot = dotted_key.find('.', begin);
+    const std::string part = dotted_key.substr(begin, dot == std::string::npos ? dot : dot - begin);
+    const YAML::Node& here = chain.back();
+    if (!here.IsMap()) return not_found;
+    const YAML::Node child = here[part.substr(0, part.find('['))];
+    if (!child.IsDefined()) return not_found;
+    chain.push_back(child);
+    for (std::size_t open = part.find('['); open != std::string::npos; open = part.find('[', open + 1)) {
+      const YAML::Node& seq = chain.back();
+      const std::size_t k = std::strtoul(part.c_str() + open + 1, nullptr, 10);
+      if (!seq.IsSequence() || k >= seq.size()) break;
+      const YAML::Node element = seq[k];
+      chain.push_back(element);
+    }
+    if (dot == std::string::npos) return where(chain.back());
+    begin = dot + 1;
+  }
+}
+
 YAML::Node YamlMap::lookup(const std::string& key) {
   used_.insert(key);
   const YAML::Node& map = node_;

@@ -141,7 +141,15 @@ MpcSettings parseMpcSettings(YamlMap map) {
     o.finish();
   }
   map.finish();
-  validateMpcSettings(s);
+  try {
+    validateMpcSettings(s);
+  } catch (const ConfigError& e) {
+    // "mpc.<key>: ..." names a key of this file: add its file and line, as the getters do.
+    const std::string what = e.what(), prefix = map.path() + ".";
+    const std::size_t colon = what.find(':');
+    if (colon == std::string::npos || what.compare(0, prefix.size(), prefix) != 0) throw;
+    throw ConfigError(what + map.locate(what.substr(prefix.size(), colon - prefix.size())));
+  }
   return s;
 }
 

@@ -57,6 +57,22 @@ TEST(YamlReader, ReadsEveryTypeAndAcceptsACompleteMap) {
   EXPECT_NO_THROW(m.finish());
 }
 
+TEST(YamlReader, LocateGivesTheLineOfANestedKeyAndLeavesTheTreeAsItWas) {
+  const YAML::Node root = YAML::Load("a: 1\nsub:\n  inner:\n    x: 2\n  v: [1, 2,\n      3]\n");
+  YamlMap m(root, "mpc", "mpc.yaml");
+  EXPECT_EQ(m.locate("a"), " (mpc.yaml:1)");
+  EXPECT_EQ(m.locate("sub.inner.x"), " (mpc.yaml:4)");
+  EXPECT_EQ(m.locate("sub.v[2]"), " (mpc.yaml:6)");
+  EXPECT_EQ(m.locate("sub.v[9]"), " (mpc.yaml:5)") << "an index past the end points at the list";
+  EXPECT_EQ(m.locate("sub.missing"), " (mpc.yaml)");
+  EXPECT_EQ(m.locate("a.b"), " (mpc.yaml)") << "a scalar has no keys";
+  // Walking down rebinds nothing: the values read afterwards are the file's.
+  EXPECT_EQ(m.getInt("a"), 1);
+  YamlMap sub = m.getMap("sub");
+  EXPECT_EQ(sub.getMap("inner").getInt("x"), 2);
+  EXPECT_EQ(sub.getVector("v", 3, -10, 10)(2), 3.0);
+}
+
 TEST(YamlReader, KeysAreListedInFileOrderAndStillMustBeRead) {
   YamlMap m = mapOf("far: {id: 0}\nnear: {id: 1}\nmid: {id: 2}\n", "tags.layout");
   EXPECT_EQ(m.keys(), (std::vector<std::string>{"far", "near", "mid"}));

@@ -2,6 +2,7 @@
 // ConfigErrors naming key and value.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -20,14 +21,16 @@ namespace {
 
 const std::string kFile = std::string(AUV_DOCKING_SOURCE_DIR) + "/config/mpc.yaml";
 
-/** Parse config/mpc.yaml after replacing `from` by `to` in its text; returns the error text or "". */
-std::string errorOfEdited(const std::string& from, const std::string& to) {
+/** Parse config/mpc.yaml after replacing `from` by `to` in its text; returns the error text or "".
+ *  `line`, if given, receives the 1-based line where `from` starts. */
+std::string errorOfEdited(const std::string& from, const std::string& to, int* line = nullptr) {
   std::ifstream in(kFile);
   std::stringstream ss;
   ss << in.rdbuf();
   std::string text = ss.str();
   const size_t pos = text.find(from);
   if (pos == std::string::npos) return "pattern not found: " + from;
+  if (line) *line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + pos, '\n'));
   text.replace(pos, from.size(), to);
   try {
     YamlMap map(YAML::Load(text), "");
@@ -205,9 +208,14 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"attitude_gain: 40.0", "attitude_gain: -40", "degradation.attitude_gain", "-40"},
   };
   for (const Case& c : cases) {
-    const std::string err = errorOfEdited(c.from, c.to);
+    int line = 0;
+    const std::string err = errorOfEdited(c.from, c.to, &line);
     EXPECT_NE(err.find(c.key), std::string::npos) << c.to << " -> " << err;
     EXPECT_NE(err.find(c.value), std::string::npos) << c.to << " -> " << err;
+    // The range checks run on the filled struct, after the reading; their errors still point at
+    // the line of the value, as the getters' do.
+    EXPECT_NE(err.find("(line " + std::to_string(line) + ")"), std::string::npos)
+        << c.to << " -> " << err;
   }
 }
 

@@ -66,6 +66,11 @@ class YamlMap {
    *  (e.g. thrust_min < thrust_max). `key` may end in an index, e.g. "inertia[1]". */
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;
 
+  /** " (<file>:<line>)" of a key below this map, given as a dotted path relative to it (e.g.
+   *  "constraints.attitude.max_roll_deg", "weights.q_diag[3]"), for errors found after the
+   *  reading (range checks on the filled struct); " (<file>)" when the key is not in the file. */
+  std::string locate(const std::string& dotted_key) const;
+
  private:
   /** The value of a required key (marks it used); throws if absent. */
   YAML::Node lookup(const std::string& key);
