@@ -11,7 +11,9 @@
 //            states within a tolerance from Ipopt's (OUT/kkt_crosscheck.md; exit 3 if not)
 //
 // --physical overrides the scenario files' physical_docking (contacts, funnel and latch in the
-// plant; docs/physical_docking.md).
+// plant; docs/physical_docking.md). --localization camera: every row's MPC flies on the DS state
+// of the camera chain (sim/camera_localization.h, ROOT/config/camera.yaml; each row's image noise
+// seeded from its name, so that a row replays exactly), and each case gains a "camera" object.
 //
 // Rows: static (ph = ch = 5, dt = 0.1, both FOVs, the thesis's settings); vertical at ph = 5
 // (every constraint); vertical and lateral at ph = 25, ch = 15, dt = 0.02 with the DS FOV only
@@ -26,6 +28,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -79,6 +82,7 @@ struct Options {
   bool crosscheck = false;    // --crosscheck: ldl against mumps (runKktCrosscheck)
   std::string junit;          // --junit FILE: the cross-check's verdict per row as JUnit XML
   int loop_repeats = 4;       // --loop-repeats: alternated runs of each loop-speed pair
+  std::string localization = "truth";  // --localization: where the MPC's DS state comes from
 };
 
 /** One row of the grid. */
@@ -277,7 +281,11 @@ Options parseArgs(int argc, char** argv) {
       .text("--junit", &o.junit, "FILE", "with --crosscheck: one JUnit test case per row")
       .integer("--loop-repeats", &o.loop_repeats, "N",
                "runs of each default row and of its contact-free loop, alternated, for the "
-               "loop-speed table (default 4; 0: none)", 0);
+               "loop-speed table (default 4; 0: none)", 0)
+      .text("--localization", &o.localization, "truth|camera",
+            "the MPC's DS state: the DS's odometry (truth, default) or the camera, the tag detector "
+            "and the DS estimator of ROOT/config/camera.yaml",
+            {"truth", "camera"});
   cl.parseOrExit(argc, argv);
   if (cl.given("--soft")) o.soft = soft ? 1 : 0;
   if (cl.given("--physical")) o.physical = physical ? 1 : 0;
@@ -567,10 +575,19 @@ int runKktCrosscheck(const Options& opt, const VehicleConfig& vehicle, const Mpc
 }
 
 /** What every row of the grid runs with: the options, the vehicle and config/mpc.yaml. */
+/** A stable seed from a row's name (FNV-1a), for its rendered images' noise. */
+unsigned seedOf(const std::string& name) {
+  std::uint32_t h = 2166136261u;
+  for (unsigned char ch : name) h = (h ^ ch) * 16777619u;
+  return h;
+}
+
 struct RowRunner {
   const Options& opt;
   const VehicleConfig& vehicle;
   const MpcSettings& base;
+  /** Where each row's MPC takes the DS state from (--localization). */
+  LocalizationSettings localization;
 
   /** One closed-loop run of row c (its trajectory recorded when `record`). */
   Row run(const Case& c, bool record) const {
@@ -584,6 +601,8 @@ struct RowRunner {
     es.sim.physical_docking =
         !c.contact_free && (opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking);
     row.physical = es.sim.physical_docking;
+    es.localization = localization;
+    es.localization.seed = seedOf(c.name);
     MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);
     const auto w0 = std::chrono::steady_clock::now();
     row.r = runEpisode(es, vehicle, vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, ctrl);
@@ -871,6 +890,9 @@ Json caseJson(const Row& row) {
                          {"damping", row.plant.damping},
                          {"inertia", row.plant.inertia}};
   c["physical_docking"] = row.physical ? Json::parse(contactReportJson(r.contact)) : Json(nullptr);
+  c["localization"] = r.localization == LocalizationMode::kCamera ? "camera" : "truth";
+  c["camera"] = r.localization == LocalizationMode::kCamera ? localizationJson(r.localization_metrics)
+                                                            : Json(nullptr);
   c["wall_time_s"] = jnum(row.wall_s);
   return c;
 }
@@ -882,6 +904,7 @@ Json evaluationJson(const Options& opt, const std::vector<Row>& rows, const Json
   doc["settle_window_s"] = opt.settle >= 0 ? Json(opt.settle) : Json("scenario");
   doc["time_budget_ms"] = jnum(opt.budget_ms);
   doc["load"] = loadText();
+  doc["localization"] = opt.localization;
   Json cases = Json::array();
   for (const Row& row : rows) cases.push_back(caseJson(row));
   doc["cases"] = cases;
@@ -898,7 +921,10 @@ int main(int argc, char** argv) {
     setIpoptClock(ipoptClockFromName(base.ipopt_clock));
     const std::vector<Case> g = grid();
     if (opt.crosscheck) return runKktCrosscheck(opt, vehicle, base, g);
-    const RowRunner runner{opt, vehicle, base};
+    RowRunner runner{opt, vehicle, base, LocalizationSettings{}};
+    runner.localization.mode = localizationModeFromName(opt.localization, "evaluate --localization");
+    if (runner.localization.mode == LocalizationMode::kCamera)
+      runner.localization.config = loadLocalizationConfig(opt.root + "/config/camera.yaml");
     std::vector<int> index;
     const std::vector<Row> rows = runGrid(runner, g, &index);
     const Json loop_speed = runLoopSpeed(runner, g, index);

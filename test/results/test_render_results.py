@@ -128,6 +128,29 @@ class RenderResults(unittest.TestCase):
         self.assertEqual(r.returncode, 1)
         self.assertEqual(self.read("results/realtime_budget8.md"), md)
 
+    def test_camera_grid_table_reads_the_camera_block_and_refuses_a_truth_run(self):
+        camera = {"frames": 40, "frames_detected": 30, "detection_rate": 0.75, "longest_dropout_s": 1.2,
+                  "position_error_rms_m": 0.0314, "position_error_at_docking_m": 0.0127,
+                  "stale_periods": 4, "detection_ms_median": 11.5, "detection_ms_p99": 30.25}
+        case = {"name": "static, ph25, both FOVs", "docked": True, "docking_time_s": 3.5,
+                "physical_docking": {"latched": False, "impact_speed_mps": 0.1234}, "camera": camera}
+        doc = {"commit": "0123abc", "dirty": False, "date": "2026-12-24 09:00 UTC",
+               "localization": "camera", "cases": [case]}
+        self.write("results/evaluation_camera.json", json.dumps(doc))
+        self.write("results/grid.md", "<!-- table:evaluation_camera -->\n<!-- /table -->\n")
+        self.assertEqual(run("--root", self.tmp, self.path("results/grid.md")).returncode, 0)
+        row = next(l for l in self.read("results/grid.md").split("\n") if l.startswith("| static"))
+        for cell in ("3.50 s", "**no**", "30 of 40 (75.0 %)", "1.20 s", "31.4 / 12.7 mm", " 4 ",
+                     "0.123 m/s", "11.5 / 30.2 ms"):
+            self.assertIn(cell, row)
+        # A grid run on the DS's odometry has no camera figures: the table is not made up.
+        doc["localization"] = "truth"
+        case["camera"] = None
+        self.write("results/evaluation_camera.json", json.dumps(doc))
+        r = run("--check", "--strict", "--root", self.tmp, self.path("results/grid.md"))
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("evaluate --localization camera", r.stderr)
+
     def images(self, sidecar_date=None, sidecar_commit=None):
         """docs/img with the README's images, and for each a sidecar (or none: date None)."""
         shutil.copytree(os.path.join(ROOT, "docs", "img"), self.path("docs/img"),
