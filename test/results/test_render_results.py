@@ -151,6 +151,32 @@ class RenderResults(unittest.TestCase):
         self.assertEqual(r.returncode, 1)
         self.assertIn("evaluate --localization camera", r.stderr)
 
+    def test_ds_exits_are_binned_by_the_side_the_station_turns_and_the_range(self):
+        # config/scenarios/lateral.yaml pushes the station's yaw positive (counter-clockwise): its
+        # camera turns toward +y. A start at +y is on the side it turns toward.
+        os.makedirs(self.path("config/scenarios"))
+        shutil.copy(os.path.join(ROOT, "config", "scenarios", "lateral.yaml"), self.path("config/scenarios"))
+        runs = [{"profile": "lateral", "start_position": [2.0, 1.0, -2.0], "start_distance_m": 2.2,
+                 "fov_exit_share_ds_camera": 0.0},
+                {"profile": "lateral", "start_position": [3.0, -2.0, -2.0], "start_distance_m": 3.6,
+                 "fov_exit_share_ds_camera": 0.25},
+                {"profile": "lateral", "start_position": [4.0, -2.5, -2.0], "start_distance_m": 5.0,
+                 "fov_exit_share_ds_camera": 0.04},
+                {"profile": "static", "start_position": [3.0, -2.0, -2.0], "start_distance_m": 3.6,
+                 "fov_exit_share_ds_camera": 0.5}]
+        os.makedirs(self.path("results/c"))
+        self.write("results/c/montecarlo.json", json.dumps({"commit": "0123abc", "dirty": False,
+                                                          "date": "2026-12-24 09:00 UTC", "profiles": {}}))
+        self.write("results/c/montecarlo_runs.jsonl", "\n".join(json.dumps(r) for r in runs) + "\n")
+        self.write("results/x.md", "<!-- table:montecarlo_ds_exits source=c/montecarlo.json -->\n<!-- /table -->\n")
+        self.assertEqual(run("--root", self.tmp, self.path("results/x.md")).returncode, 0)
+        rows = {tuple(c.strip() for c in l.split("|")[1:3]): [c.strip() for c in l.split("|")[3:7]]
+                for l in self.read("results/x.md").split("\n") if l.startswith("| toward") or l.startswith("| away")}
+        self.assertEqual(rows[("toward", "1–2.5 m")], ["1", "**0**", "0.0 %", "0.0 %"])
+        self.assertEqual(rows[("away from", "2.5–4 m")], ["1", "**1**", "25.0 %", "25.0 %"])
+        self.assertEqual(rows[("away from", "4–5 m")], ["1", "**0**", "4.0 %", "4.0 %"], "5 m is in the last band")
+        self.assertEqual(rows[("toward", "4–5 m")], ["0", "**0**", "–", "–"])
+
     def images(self, sidecar_date=None, sidecar_commit=None):
         """docs/img with the README's images, and for each a sidecar (or none: date None)."""
         shutil.copytree(os.path.join(ROOT, "docs", "img"), self.path("docs/img"),
