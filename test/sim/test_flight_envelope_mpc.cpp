@@ -116,6 +116,14 @@ Vec12 lateralSeed116Start() {
   return x;
 }
 
+/** The start of lateral seed 3 of scripts/montecarlo (its replay prints it). */
+Vec12 lateralSeed3Start() {
+  Vec12 x = Vec12::Zero();
+  x.segment<3>(idx::kPos) = Vec3(3.530283702767345, 1.6359645672659908, -2.5414091227890614);
+  x(idx::kAtt + 2) = wrapAngle(M_PI - 0.01947605411786565);  // the docked yaw π, offset −1.1°
+  return x;
+}
+
 double peakAttitudeDeg(const EpisodeResult& r) {
   return std::max(r.metrics.peak_roll, r.metrics.peak_pitch) / kDeg;
 }
@@ -226,7 +234,11 @@ TEST(FlightEnvelopeMpc, UnderComputePressureTheAttitudeRecoveryFliesTheVehicleBa
   ASSERT_TRUE(mpc.attitude.enabled && mpc.attitude.recovery);
   const double bound_deg = std::max(mpc.attitude.max_roll, mpc.attitude.max_pitch) / kDeg;
   const double enter_deg = bound_deg + mpc.attitude.recovery_margin / kDeg;
-  const EnvelopeRun on = runScenario("lateral", mpc, nullptr, 0.05, 9);
+  // A start whose interrupted iterates tip the AUV past the envelope: from the default start
+  // the run stays level at the current defaults.
+  const Vec12 start = lateralSeed3Start();
+  const unsigned noise_seed = 6;
+  const EnvelopeRun on = runScenario("lateral", mpc, &start, 0.05, noise_seed);
   int recovery = 0;
   for (const MpcResult& p : on.periods) recovery += p.recovery();
   EXPECT_GT(recovery, 0) << "the run no longer leaves the envelope: pick another";
@@ -236,7 +248,7 @@ TEST(FlightEnvelopeMpc, UnderComputePressureTheAttitudeRecoveryFliesTheVehicleBa
   EXPECT_LE(peakAttitudeDeg(on.result), enter_deg + 2.0);
 
   mpc.attitude.recovery = false;
-  const EnvelopeRun off = runScenario("lateral", mpc, nullptr, 0.05, 9);
+  const EnvelopeRun off = runScenario("lateral", mpc, &start, 0.05, noise_seed);
   EXPECT_EQ(off.result.recovery_periods, 0);
   EXPECT_GT(peakAttitudeDeg(off.result), peakAttitudeDeg(on.result) + 10.0)
       << "without the recovery the run stays as level: the test shows nothing";
