@@ -127,7 +127,7 @@ vehicle:
       angle_deg: 10.0
 
   # The docking station (DS): this vehicle with no thrusters and its own ballast
-  # (docs/model.md#docking-station). Everything else of its dynamics is the keys above.
+  # (docs/model.md#the-docking-station). Everything else of its dynamics is the keys above.
   station:
     # Centre of buoyancy r_b of the DS in its body frame [m], each in [-10, 10]; its centre of
     # gravity is r_g. Above the COG (z > 0, body z up) the DS rights itself in roll and pitch with

@@ -17,7 +17,7 @@ struct VehicleConfig {
   /** Collision shapes, contact and latch of physical docking. */
   CollisionConfig collision;
   /** The docking station's centre of buoyancy in its body frame [m]. The DS is this vehicle with
-   *  no thrusters and its own ballast (docs/model.md#docking-station): everything else of its
+   *  no thrusters and its own ballast (docs/model.md#the-docking-station): everything else of its
    *  dynamics is `params`. */
   Vec3 station_r_b = Vec3::Zero();
 };
