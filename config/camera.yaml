@@ -119,3 +119,25 @@ search:
   # the heading the search began at, one sweep per scan_period [s], in (0, 3600].
   scan_amplitude_deg: 35.0
   scan_period: 10.0
+  # With an acoustic fix newer than the camera's last pose (acoustic_fix below): face the DS
+  # and fly at up to transit_speed [m/s], in [0, 2], to the viewpoint view_distance [m], in
+  # [0, 100], out from the fix's docked pose along the approach axis, where the tags face the
+  # camera; inside the cone of half-angle view_cone_deg [deg], in [0, 89], about that axis and
+  # nearer than the viewpoint, stay.
+  view_distance: 1.0
+  transit_speed: 0.4
+  view_cone_deg: 30.0
+
+# A coarse fix of the DS from outside the camera (docs/camera.md#acoustic-fix): its position
+# (a USBL on the towing vessel) and heading (its compass), sent over the acoustic modem. Only
+# the search uses it, to find a DS that has moved or turned its tags away while the camera saw
+# nothing; the DS state estimator never fuses it.
+acoustic_fix:
+  # false: the search knows only the camera's poses.
+  enabled: true
+  # Fixes per second [Hz], in (0, 100], and their age on arrival [s], in [0, 60].
+  rate: 1.0
+  latency: 0.5
+  # Sigma of the position per axis [m], in [0, 100], and of the heading [deg], in [0, 180].
+  position_sigma: 0.25
+  yaw_sigma_deg: 5.0

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "auv_docking/DockingStatus.h"
 #include "auv_docking/FovPyramids.h"
@@ -73,9 +74,11 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   ds_sub_ = nh_.subscribe("ds/odom", 1, &MpcNode::dsCallback, this, hints);
   if (camera_localization_) {
     const std::string camera_config = requiredStringParam(pnh_, "camera_config");
-    search_ = std::make_unique<AcquisitionSearch>(loadLocalizationConfig(camera_config).search);
+    search_ = std::make_unique<AcquisitionSearch>(loadLocalizationConfig(camera_config).search,
+                                                  vehicle_.docking.dockedPoseInDs());
     localization_sub_ =
         nh_.subscribe("ds/localization", 1, &MpcNode::localizationCallback, this, hints);
+    acoustic_sub_ = nh_.subscribe("ds/acoustic_fix", 2, &MpcNode::acousticFixCallback, this, hints);
   }
   if (thrust_feedback_ && settings_.offset_free.enabled) {
     // On a queue of its own, served in step() (waitForFeedback): the feedback of a period is
@@ -120,7 +123,24 @@ void MpcNode::localizationCallback(const LocalizationStatus::ConstPtr& msg) {
   status_stamp_ = msg->header.stamp;
   status_has_position_ = msg->has_position;
   status_position_ = Vec3(msg->position.x, msg->position.y, msg->position.z);
+  status_age_ = msg->age;
   tryStep();
+}
+
+void MpcNode::acousticFixCallback(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg) {
+  const auto& p = msg->pose.pose.position;
+  const auto& q = msg->pose.pose.orientation;
+  DsFix fix;
+  fix.stamp = msg->header.stamp.toSec();
+  fix.position = Vec3(p.x, p.y, p.z);
+  fix.yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+  if (!fix.position.allFinite() || !std::isfinite(fix.yaw) || !std::isfinite(fix.stamp)) {
+    ROS_ERROR_STREAM_THROTTLE(1.0, acoustic_sub_.getTopic() << ": rejected a non-finite fix");
+    return;
+  }
+  if (have_acoustic_fix_ && fix.stamp <= acoustic_fix_.stamp) return;
+  acoustic_fix_ = fix;
+  have_acoustic_fix_ = true;
 }
 
 void MpcNode::feedbackCallback(const ThrusterCommand::ConstPtr& msg) {
@@ -236,8 +256,12 @@ void MpcNode::step(const ros::Time& stamp, bool hold) {
   if (search_) {
     // Stale: search for the tags (docs/camera.md#search); fresh: the next search starts over.
     if (hold) {
-      in.hold_reference = search_->reference(in.stamp, auv_.x,
-                                             status_has_position_ ? &status_position_ : nullptr);
+      // The newer of the camera's last pose and the acoustic fix decides.
+      in.hold_reference = search_->reference(
+          in.stamp, auv_.x, status_has_position_ ? &status_position_ : nullptr,
+          std::isfinite(status_age_) ? status_stamp_.toSec() - status_age_
+                                     : -std::numeric_limits<double>::infinity(),
+          have_acoustic_fix_ ? &acoustic_fix_ : nullptr);
     } else {
       search_->stop();
     }

@@ -1,6 +1,8 @@
 #include "auv_docking/loaders/scenario_loader.h"
 #include "auv_docking/ros/simulator_ros.h"
 
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/callback_queue.h>
@@ -120,6 +122,13 @@ void SimulatorNode::setUpCamera() {
     throw ConfigError(std::string("camera_config: ") + e.what());
   }
   camera_rate_ = loc.camera.rate;
+  // The acoustic fixes of the DS for the search (docs/camera.md#acoustic-fix), from the true
+  // DS state, on a noise stream of their own.
+  acoustic_settings_ = loc.acoustic_fix;
+  if (loc.acoustic_fix.enabled) {
+    acoustic_ = std::make_unique<AcousticFixSource>(loc.acoustic_fix, seed);
+    acoustic_pub_ = nh_.advertise<geometry_msgs::PoseWithCovarianceStamped>("ds/acoustic_fix", 2);
+  }
   // The image's frame is the camera's optical frame (x right, y down, z along the optical axis),
   // fixed to the package's camera frame (x along the optical axis).
   const std::string auv_prefix = prefixOf(auv_frame_);
@@ -135,6 +144,24 @@ void SimulatorNode::setUpCamera() {
   localization_sub_ = nh_.subscribe("ds/localization", 50, &SimulatorNode::localizationCallback, this, hints);
   ROS_INFO("simulator: camera %d x %d at %.1f Hz on %s", pinhole.width, pinhole.height, camera_rate_,
            camera_pub_.getTopic().c_str());
+}
+
+void SimulatorNode::publishAcousticFix(const DsFix& fix) {
+  geometry_msgs::PoseWithCovarianceStamped msg;
+  msg.header.stamp = ros::Time(fix.stamp);
+  msg.header.frame_id = world_frame_;
+  msg.pose.pose.position.x = fix.position.x();
+  msg.pose.pose.position.y = fix.position.y();
+  msg.pose.pose.position.z = fix.position.z();
+  msg.pose.pose.orientation.z = std::sin(0.5 * fix.yaw);
+  msg.pose.pose.orientation.w = std::cos(0.5 * fix.yaw);
+  // Position and heading as configured; roll and pitch are not measured.
+  const double sp2 = acoustic_settings_.position_sigma * acoustic_settings_.position_sigma;
+  for (int i = 0; i < 3; ++i) msg.pose.covariance[i * 6 + i] = sp2;
+  msg.pose.covariance[21] = msg.pose.covariance[28] = 1e6;
+  msg.pose.covariance[35] = acoustic_settings_.yaw_sigma * acoustic_settings_.yaw_sigma;
+  acoustic_pub_.publish(msg);
+  ++loc_.acoustic_fixes;
 }
 
 void SimulatorNode::publishFrame(const ros::Time& stamp, const Vec12& x_auv, const Vec12& x_ds) {
@@ -356,6 +383,7 @@ void SimulatorNode::publishState(bool record) {
   feedback_pub_.publish(feedback_msg_);
   if (record && camera_) {
     publishFrame(stamp, x_auv, x_ds);
+    if (acoustic_ && acoustic_->sample(stamp.toSec(), x_ds)) publishAcousticFix(*acoustic_->newest());
     ds_truth_.emplace_back(stamp.toSec(), x_ds);
     while (ds_truth_.size() > 200) ds_truth_.pop_front();
   }
@@ -461,6 +489,7 @@ void SimulatorNode::writeResult() {
     if (!recorder_->docked()) {
       m.position_error_at_docking = m.attitude_error_at_docking = std::numeric_limits<double>::quiet_NaN();
     }
+    m.acoustic_search_periods = -1;  // the search runs in mpc_node: not counted here
     recorder_->setBlock("localization", "camera");
     recorder_->setBlock("camera", localizationJson(m));
   }

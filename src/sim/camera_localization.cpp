@@ -80,7 +80,8 @@ CameraLocalization::CameraLocalization(const LocalizationSettings& settings,
       auv_(auv),
       control_period_(control_period),
       ekf_(checkedEstimator(settings)),
-      search_(settings.config.search) {
+      search_(settings.config.search, auv.docking.dockedPoseInDs()),
+      acoustic_(settings.config.acoustic_fix, settings.seed) {
   const PinholeCamera camera =
       pinholeFromFov(auv.camera, settings.config.camera.width, settings.config.camera.height);
   try {
@@ -113,6 +114,7 @@ void CameraLocalization::sample(double t, const Vec12& x_auv_true, const Vec12& 
     deliver(pending_.front());
     pending_.pop_front();
   }
+  if (acoustic_.sample(t, x_ds_true)) ++m_.acoustic_fixes;
 }
 
 void CameraLocalization::expose(double t, const Vec12& x_auv_true, const Vec12& x_ds_true,
@@ -202,7 +204,44 @@ bool CameraLocalization::estimate(double t_measurement, const Vec12& x_ds_true,
   return true;
 }
 
+AcousticFixSource::AcousticFixSource(const AcousticFixSettings& settings, unsigned seed)
+    : s_(settings), rng_(seed ^ 0x5bd1e995u) {}
+
+bool AcousticFixSource::sample(double t, const Vec12& x_ds_true) {
+  if (!s_.enabled || !std::isfinite(t)) return false;
+  const double period = 1.0 / s_.rate;
+  if (t >= static_cast<double>(next_) * period - kEps && x_ds_true.allFinite()) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    DsFix fix;
+    fix.stamp = t;
+    fix.position = x_ds_true.segment<3>(idx::kPos);
+    for (int i = 0; i < 3; ++i) fix.position(i) += s_.position_sigma * n(rng_);
+    fix.yaw = wrapAngle(x_ds_true(idx::kAtt + 2) + s_.yaw_sigma * n(rng_));
+    pending_.emplace_back(t + s_.latency, fix);
+    next_ = static_cast<long>(std::floor(t / period + kEps)) + 1;
+  }
+  bool fresh = false;
+  while (!pending_.empty() && pending_.front().first <= t + kEps) {
+    newest_ = pending_.front().second;
+    has_newest_ = fresh = true;
+    pending_.pop_front();
+  }
+  return fresh;
+}
+
+Vec3 AcquisitionSearch::viewpoint(const DsFix& fix) const {
+  const Mat3 r_ds = rotation(Vec3(0.0, 0.0, fix.yaw));
+  const Mat3 r_dp = r_ds * dp_in_ds_.R();
+  const Vec3 p_dp = fix.position + r_ds * dp_in_ds_.p;
+  return p_dp - s_.view_distance * r_dp.col(0);
+}
+
 HoldReference AcquisitionSearch::reference(double t, const Vec12& x_auv, const Vec3* ds_position) {
+  return reference(t, x_auv, ds_position, -std::numeric_limits<double>::infinity(), nullptr);
+}
+
+HoldReference AcquisitionSearch::reference(double t, const Vec12& x_auv, const Vec3* ds_position,
+                                           double ds_position_stamp, const DsFix* acoustic) {
   HoldReference ref;
   if (!s_.enabled || !x_auv.allFinite() || !std::isfinite(t)) return ref;
   const double yaw = x_auv(idx::kAtt + 2);
@@ -212,8 +251,33 @@ HoldReference AcquisitionSearch::reference(double t, const Vec12& x_auv, const V
     yaw0_ = yaw;
   }
   ref.active = true;
-  if (ds_position != nullptr && ds_position->allFinite()) {
-    const Vec3 d = *ds_position - x_auv.segment<3>(idx::kPos);
+  const Vec3 p_auv = x_auv.segment<3>(idx::kPos);
+  const bool camera_fix = ds_position != nullptr && ds_position->allFinite();
+  if (acoustic != nullptr && acoustic->position.allFinite() && std::isfinite(acoustic->yaw) &&
+      (!camera_fix || acoustic->stamp > ds_position_stamp)) {
+    // Face the DS. Inside the view cone nearer than the viewpoint the tags face the camera
+    // already: stay. Else fly to the viewpoint, slowing down over the last 0.5 m.
+    const Vec3 d = acoustic->position - p_auv;
+    ref.yaw = std::atan2(d.y(), d.x());
+    ref.acoustic = true;
+    // The cone's apex is the DS (its tags), its axis the approach axis.
+    const Vec3 view = viewpoint(*acoustic);
+    const Mat3 r_dp = rotation(Vec3(0.0, 0.0, acoustic->yaw)) * dp_in_ds_.R();
+    const Vec3 axis = -r_dp.col(0);
+    const Vec3 a = p_auv - acoustic->position;
+    const double along = a.dot(axis);
+    const double off_axis = (a - along * axis).norm();
+    if (along > 0.0 && along <= (view - acoustic->position).dot(axis) &&
+        off_axis <= along * std::tan(s_.view_cone)) {
+      return ref;
+    }
+    const Vec3 e = view - p_auv;
+    const double dist = e.norm();
+    if (dist > 1e-6) ref.velocity_world = s_.transit_speed * std::min(1.0, dist / 0.5) * e / dist;
+    return ref;
+  }
+  if (camera_fix) {
+    const Vec3 d = *ds_position - p_auv;
     ref.yaw = std::atan2(d.y(), d.x());
     const double range = d.norm();
     if (range > s_.standoff && std::abs(wrapAngle(yaw - ref.yaw)) <= s_.facing_tolerance) {
@@ -227,13 +291,19 @@ HoldReference AcquisitionSearch::reference(double t, const Vec12& x_auv, const V
 
 HoldReference CameraLocalization::holdReference(double t_measurement, const Vec12& x_auv_measured) {
   const double age = ekf_.age(t_measurement);
+  HoldReference ref;
   if (!ekf_.initialised() || !std::isfinite(age)) {
-    return search_.reference(t_measurement, x_auv_measured, nullptr);
+    ref = search_.reference(t_measurement, x_auv_measured, nullptr,
+                            -std::numeric_limits<double>::infinity(), acoustic_.newest());
+  } else {
+    // The position at the newest accepted pose: a stale estimate's prediction beyond it drifts
+    // with a velocity nothing has confirmed.
+    const Vec3 p = ekf_.filterState(t_measurement - age).head<3>();
+    ref = search_.reference(t_measurement, x_auv_measured, &p, t_measurement - age,
+                            acoustic_.newest());
   }
-  // The position at the newest accepted pose: a stale estimate's prediction beyond it drifts
-  // with a velocity nothing has confirmed.
-  const Vec3 p = ekf_.filterState(t_measurement - age).head<3>();
-  return search_.reference(t_measurement, x_auv_measured, &p);
+  if (ref.acoustic) ++m_.acoustic_search_periods;
+  return ref;
 }
 
 LocalizationMetrics CameraLocalization::metrics(double end_time, bool docked) const {

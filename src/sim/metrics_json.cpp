@@ -47,6 +47,9 @@ Json localizationJson(const LocalizationMetrics& c) {
   j["acquisition_time_s"] = num(c.acquisition_time);
   j["stale_periods"] = c.stale_periods;
   j["stale_control_periods"] = c.hold_control_periods;
+  j["acoustic_fixes"] = c.acoustic_fixes;
+  j["acoustic_search_periods"] =
+      c.acoustic_search_periods >= 0 ? Json(c.acoustic_search_periods) : Json(nullptr);
   j["longest_stale_s"] = num(c.longest_stale);
   j["observations_accepted"] = c.observations_accepted;
   j["observations_rejected"] = c.observations_rejected;

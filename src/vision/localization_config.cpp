@@ -109,8 +109,22 @@ SearchSettings parseSearch(YamlMap map) {
   s.facing_tolerance = map.getDouble("facing_tolerance_deg", 0.0, 180.0) * M_PI / 180.0;
   s.scan_amplitude = map.getDouble("scan_amplitude_deg", 0.0, 180.0) * M_PI / 180.0;
   s.scan_period = map.getPositive("scan_period", 3600.0);
+  s.view_distance = map.getDouble("view_distance", 0.0, 100.0);
+  s.transit_speed = map.getDouble("transit_speed", 0.0, 2.0);
+  s.view_cone = map.getDouble("view_cone_deg", 0.0, 89.0) * M_PI / 180.0;
   map.finish();
   return s;
+}
+
+AcousticFixSettings parseAcousticFix(YamlMap map) {
+  AcousticFixSettings a;
+  a.enabled = map.getBool("enabled");
+  a.rate = map.getPositive("rate", 100.0);
+  a.latency = map.getDouble("latency", 0.0, 60.0);
+  a.position_sigma = map.getDouble("position_sigma", 0.0, 100.0);
+  a.yaw_sigma = map.getDouble("yaw_sigma_deg", 0.0, 180.0) * M_PI / 180.0;
+  map.finish();
+  return a;
 }
 
 }  // namespace
@@ -122,6 +136,7 @@ LocalizationConfig parseLocalizationConfig(YamlMap map) {
   config.detector = parseDetector(map.getMap("detector"));
   config.estimator = parseEstimator(map.getMap("estimator"));
   config.search = parseSearch(map.getMap("search"));
+  config.acoustic_fix = parseAcousticFix(map.getMap("acoustic_fix"));
   map.finish();
   return config;
 }

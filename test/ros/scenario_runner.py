@@ -129,6 +129,8 @@ class ScenarioTest(unittest.TestCase):
                                 % (cam["frames_detected"], cam["frames"]))
         self.assertIsNotNone(cam["acquisition_time_s"], label + ": the estimate was never fresh")
         self.assertGreater(cam["observations_accepted"], 0, label + ": the estimator fused no pose")
+        # The acoustic fixes for the search (docs/camera.md#acoustic-fix), on with config's camera.yaml.
+        self.assertGreater(cam["acoustic_fixes"], 0, label + ": no acoustic fix on ds/acoustic_fix")
         self.assertLess(cam["position_error_at_docking_m"], 0.02,
                         label + ": the estimate was %.3f m off the DS at docking"
                         % cam["position_error_at_docking_m"])

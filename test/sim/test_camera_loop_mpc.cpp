@@ -30,12 +30,13 @@ struct LoopRun {
   EpisodeResult result;
 };
 
-/** The static scenario with config/mpc.yaml and the scenario's overrides, no wall-clock budget
- *  (max_iter bounds a solve: the run does not depend on the machine's speed). */
-LoopRun runStatic(const LocalizationSettings& loc, const Vec12* x_auv0 = nullptr) {
+/** A scenario of config/scenarios with config/mpc.yaml and the scenario's overrides, no
+ *  wall-clock budget (max_iter bounds a solve: the run does not depend on the machine's speed). */
+LoopRun runScenario(const std::string& name, const LocalizationSettings& loc,
+                    const Vec12* x_auv0 = nullptr) {
   LoopRun run;
   run.vehicle = loadVehicleConfig(kRoot + "/config/bluerov2_heavy.yaml");
-  const std::string scenario_file = kRoot + "/config/scenarios/static.yaml";
+  const std::string scenario_file = kRoot + "/config/scenarios/" + name + ".yaml";
   const ScenarioConfig sc = loadScenario(scenario_file);
   MpcSettings mpc = loadRunMpcSettings(kRoot + "/config/mpc.yaml", scenario_file);
   mpc.time_budget_ms = 0.0;
@@ -52,6 +53,10 @@ LoopRun runStatic(const LocalizationSettings& loc, const Vec12* x_auv0 = nullptr
   run.result = runEpisode(es, run.vehicle, run.vehicle, x_auv0 ? *x_auv0 : sc.x_auv0, sc.x_ds0,
                           sc.disturbance, controller);
   return run;
+}
+
+LoopRun runStatic(const LocalizationSettings& loc, const Vec12* x_auv0 = nullptr) {
+  return runScenario("static", loc, x_auv0);
 }
 
 void print(const char* what, const EpisodeResult& r) {
@@ -297,6 +302,120 @@ TEST(CameraLoopMpc, ASearchFindsTagsThatTheStartLeavesOutOfTheImage) {
   print("camera, tags outside the image, search off", holding.result);
   EXPECT_FALSE(holding.result.contact.latched);
   EXPECT_EQ(holding.result.localization_metrics.frames_detected, 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The acoustic fix (docs/camera.md#acoustic-fix).
+
+TEST(AcousticFixSource, FixesAtTheRateAfterTheLatencyWithTheirNoise) {
+  AcousticFixSettings s;
+  s.rate = 2.0;
+  s.latency = 0.3;
+  s.position_sigma = 0.2;
+  s.yaw_sigma = 0.05;
+  AcousticFixSource source(s, 11);
+  Vec12 ds = Vec12::Zero();
+  ds.head<3>() = Vec3(1.0, -2.0, -3.0);
+  ds(idx::kAtt + 2) = 0.7;
+  EXPECT_FALSE(source.sample(0.0, ds));
+  EXPECT_EQ(source.newest(), nullptr) << "a fix before its latency";
+  EXPECT_FALSE(source.sample(0.29, ds));
+  ASSERT_TRUE(source.sample(0.30, ds));
+  ASSERT_NE(source.newest(), nullptr);
+  EXPECT_DOUBLE_EQ(source.newest()->stamp, 0.0);
+  EXPECT_FALSE(source.sample(0.5, ds)) << "the fix of 0.5 s arrives at 0.8 s";
+  EXPECT_TRUE(source.sample(0.8, ds));
+  EXPECT_DOUBLE_EQ(source.newest()->stamp, 0.5);
+  // The noise: unbiased, with the configured sigma.
+  double sum = 0.0, sum_sq = 0.0, yaw_sq = 0.0;
+  int n = 0;
+  for (int k = 9; k < 10009; ++k) {  // odometry instants 0.1 s apart, as in a loop
+    const double t = 0.1 * k;
+    if (!source.sample(t, ds)) continue;
+    const DsFix& f = *source.newest();
+    EXPECT_NEAR(f.stamp, t - s.latency, 1e-9) << "a fix arrives latency after its stamp";
+    const double e = f.position.x() - 1.0;
+    sum += e;
+    sum_sq += e * e;
+    yaw_sq += std::pow(wrapAngle(f.yaw - 0.7), 2);
+    ++n;
+  }
+  ASSERT_EQ(n, 2000);
+  EXPECT_NEAR(sum / n, 0.0, 0.02);
+  EXPECT_NEAR(std::sqrt(sum_sq / n), 0.2, 0.02);
+  EXPECT_NEAR(std::sqrt(yaw_sq / n), 0.05, 0.005);
+  s.enabled = false;
+  AcousticFixSource off(s, 11);
+  for (double t = 0.0; t < 3.0; t += 0.1) EXPECT_FALSE(off.sample(t, ds));
+  EXPECT_EQ(off.newest(), nullptr);
+}
+
+TEST(AcquisitionSearch, FliesToTheViewpointOfANewerAcousticFixFacingTheDs) {
+  SearchSettings s;
+  s.view_distance = 1.5;
+  s.transit_speed = 0.4;
+  const Pose dp_in_ds = DockingGeometry().dockedPoseInDs();  // (1, 0, 0), yaw pi
+  AcquisitionSearch search(s, dp_in_ds);
+  DsFix fix;
+  fix.stamp = 2.0;
+  fix.position = Vec3(0.0, 0.0, -2.0);
+  fix.yaw = M_PI / 2.0;  // the DS faces world +y: its tags look along +y
+  const Vec3 view = search.viewpoint(fix);
+  EXPECT_NEAR((view - Vec3(0.0, 2.5, -2.0)).norm(), 0.0, 1e-12)
+      << view.transpose() << ": view_distance out from the docked pose along the approach axis";
+  Vec12 x = Vec12::Zero();
+  x.head<3>() = Vec3(3.0, -1.0, -2.0);  // beside the DS, its tags turned away
+  const Vec3 camera_fix(0.5, 0.5, -2.0);
+  HoldReference r = search.reference(3.0, x, &camera_fix, 1.0, &fix);
+  ASSERT_TRUE(r.active);
+  EXPECT_TRUE(r.acoustic);
+  EXPECT_NEAR(r.yaw, std::atan2(1.0, -3.0), 1e-12) << "facing the fix's DS position";
+  EXPECT_NEAR(r.velocity_world.norm(), s.transit_speed, 1e-12);
+  EXPECT_NEAR(r.velocity_world.normalized().dot((view - x.head<3>()).normalized()), 1.0, 1e-12);
+  // Near the viewpoint it slows down; at it, it stops.
+  x.head<3>() = view + Vec3(0.0, 0.25, 0.0);  // beyond it on the axis
+  EXPECT_NEAR(search.reference(3.1, x, &camera_fix, 1.0, &fix).velocity_world.norm(),
+              0.5 * s.transit_speed, 1e-12);
+  x.head<3>() = view;
+  EXPECT_EQ(search.reference(3.2, x, &camera_fix, 1.0, &fix).velocity_world.norm(), 0.0);
+  // Inside the view cone about the approach axis from the DS, nearer than the viewpoint (the
+  // tags face the camera): it stays. Just outside the cone, or beyond the viewpoint, it flies.
+  const double tan_cone = std::tan(s.view_cone);
+  x.head<3>() = fix.position + Vec3(0.9 * 2.0 * tan_cone, 2.0, 0.0);
+  r = search.reference(3.21, x, &camera_fix, 1.0, &fix);
+  EXPECT_TRUE(r.acoustic);
+  EXPECT_EQ(r.velocity_world.norm(), 0.0);
+  x.head<3>() = fix.position + Vec3(1.1 * 2.0 * tan_cone, 2.0, 0.0);
+  EXPECT_GT(search.reference(3.22, x, &camera_fix, 1.0, &fix).velocity_world.norm(), 0.0);
+  x.head<3>() = fix.position + Vec3(0.0, 2.6, 0.0);
+  EXPECT_GT(search.reference(3.23, x, &camera_fix, 1.0, &fix).velocity_world.norm(), 0.0);
+  // A camera pose newer than the fix decides: face it (no acoustic flag).
+  x.head<3>() = Vec3(3.0, -1.0, -2.0);
+  r = search.reference(3.3, x, &camera_fix, 2.5, &fix);
+  EXPECT_FALSE(r.acoustic);
+  EXPECT_NEAR(r.yaw, std::atan2(1.5, -2.5), 1e-12);
+  // Without a camera pose the fix decides; the old overload ignores fixes.
+  EXPECT_TRUE(search.reference(3.4, x, nullptr, 0.0, &fix).acoustic);
+  EXPECT_FALSE(search.reference(3.5, x, &camera_fix).acoustic);
+}
+
+TEST(CameraLoopMpc, TheAcousticFixFindsAStationThatTurnedItsTagsAway) {
+  // A lateral start 2.6 m out: the station turns under its push and shows the AUV its side.
+  // Without the acoustic fix the heading sweep never finds a tag; with it the search flies to
+  // where the tags face the camera, acquires and latches.
+  Vec12 x0 = Vec12::Zero();
+  x0.head<3>() = Vec3(2.885, -1.655, -1.276);
+  x0(idx::kAtt + 2) = -174.8 * M_PI / 180.0;
+  LocalizationSettings loc = cameraSettings();
+  const LoopRun with_fix = runScenario("lateral", loc, &x0);
+  print("lateral, acoustic fix on", with_fix.result);
+  EXPECT_TRUE(with_fix.result.contact.latched) << with_fix.result.end_reason;
+  EXPECT_GT(with_fix.result.localization_metrics.acoustic_search_periods, 0);
+  loc.config.acoustic_fix.enabled = false;
+  const LoopRun without = runScenario("lateral", loc, &x0);
+  print("lateral, acoustic fix off", without.result);
+  EXPECT_FALSE(without.result.contact.latched);
+  EXPECT_EQ(without.result.localization_metrics.acoustic_search_periods, 0);
 }
 
 }  // namespace

@@ -13,6 +13,8 @@ struct HoldReference {
   double yaw = 0.0;
   /** Velocity to fly at, world frame [m/s]. */
   Vec3 velocity_world = Vec3::Zero();
+  /** The search flies to an acoustic fix's viewpoint (for the figures only). */
+  bool acoustic = false;
 };
 
 }  // namespace auv_docking

@@ -10,6 +10,7 @@
 // of its stamp (it is published just before the odometry, but on another connection) for up to
 // ~thrust_feedback_wait of wall time [s, default 0.002]; without it τ̂ falls back to the previous
 // command for that interval (throttled warning; SolverDiagnostics.thrust_feedback_used).
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <geometry_msgs/WrenchStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/callback_queue.h>
@@ -50,6 +51,8 @@ class MpcNode {
   void feedbackCallback(const ThrusterCommand::ConstPtr& msg);
   /** ~localization camera: the DS estimator's status of each AUV odometry stamp. */
   void localizationCallback(const LocalizationStatus::ConstPtr& msg);
+  /** ~localization camera: the acoustic fixes of the DS (ds/acoustic_fix) for the search. */
+  void acousticFixCallback(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg);
   /** Serve the feedback queue; wait up to ~thrust_feedback_wait for the feedback of `stamp`. */
   void waitForFeedback(const ros::Time& stamp);
   /** Mean thrust fed back over (from, to]; false when the feedback of `to` is missing. */
@@ -101,6 +104,10 @@ class MpcNode {
   std::unique_ptr<AcquisitionSearch> search_;
   bool status_has_position_ = false;
   Vec3 status_position_ = Vec3::Zero();
+  double status_age_ = 0.0;
+  ros::Subscriber acoustic_sub_;
+  bool have_acoustic_fix_ = false;
+  DsFix acoustic_fix_;
   bool solved_once_ = false;
   /** The last command came from the controller's stabilising law (mpc/docking_status). */
   bool degraded_ = false;

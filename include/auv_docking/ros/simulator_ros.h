@@ -30,6 +30,9 @@
 // camera's rate, on auv/camera/image_raw + camera_info (image_transport), before the odometry of
 // the same stamp. In lockstep each period with a frame also waits for its ds/tag_detections (the
 // frame is re-sent while waiting), so the chain sees every frame whatever the detector's speed.
+// With the camera and acoustic_fix.enabled of ~camera_config it also publishes the acoustic fixes
+// of the DS on ds/acoustic_fix (geometry_msgs/PoseWithCovarianceStamped, world frame, stamped at
+// the measurement, sent latency later), which mpc_node's search uses (docs/camera.md#acoustic-fix).
 // The result JSON then gains a `camera` block: frames, the detections and
 // detection times of ds/tag_detections, the estimate on ds/odom_estimate against the truth at
 // its stamp, and the stale periods of ds/localization (sim/metrics_json.h localizationJson).
@@ -83,6 +86,8 @@ class SimulatorNode {
   /** The camera (~camera): renderer, publisher, and the localization chain's topics. */
   void setUpCamera();
   /** Render and publish the frame of `stamp` if one is due. */
+  /** Publish a delivered acoustic fix on ds/acoustic_fix, stamped at its measurement. */
+  void publishAcousticFix(const DsFix& fix);
   void publishFrame(const ros::Time& stamp, const Vec12& x_auv, const Vec12& x_ds);
   void detectionsCallback(const TagDetectionArray::ConstPtr& msg);
   void estimateCallback(const nav_msgs::Odometry::ConstPtr& msg);
@@ -129,6 +134,10 @@ class SimulatorNode {
   ros::Subscriber thrust_sub_, disturbance_sub_, current_sub_, diag_sub_;
   // Camera (~camera).
   std::unique_ptr<CameraRenderer> camera_;
+  // The acoustic fixes of the DS (ds/acoustic_fix), with the camera.
+  std::unique_ptr<AcousticFixSource> acoustic_;
+  AcousticFixSettings acoustic_settings_;
+  ros::Publisher acoustic_pub_;
   double camera_rate_ = 0.0;
   long next_frame_ = 0;
   std::string camera_optical_frame_;

@@ -14,12 +14,14 @@
 #include <deque>
 #include <limits>
 #include <memory>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/estimation/ds_state_ekf.h"
+#include "auv_docking/model/docking.h"
 #include "auv_docking/model/hold_reference.h"
 #include "auv_docking/model/types.h"
 #include "auv_docking/vision/localization_config.h"
@@ -98,28 +100,73 @@ struct LocalizationMetrics {
    *  estimate was stale and the controller held station; the longest run [s]. */
   int stale_periods = 0;
   double longest_stale = 0.0;
-  /** Control periods held for want of an estimate, acquisition included. */
+  /** Control periods held for want of an estimate, acquisition included; of them those whose
+   *  search flew to an acoustic fix's viewpoint (−1: not counted, JSON null). */
   int hold_control_periods = 0;
+  int acoustic_search_periods = 0;
+  /** Acoustic fixes delivered (docs/camera.md#acoustic-fix). */
+  int acoustic_fixes = 0;
   /** Detection rate frames_detected / frames (NaN without frames). */
   double detectionRate() const;
 };
 
+/** A fix of the DS: where it was at `stamp` [s] (world frame) and its heading [rad]. */
+struct DsFix {
+  double stamp = 0.0;
+  Vec3 position = Vec3::Zero();
+  double yaw = 0.0;
+};
+
+/** The simulated acoustic fixes of the DS (docs/camera.md#acoustic-fix): at k / rate the true
+ *  DS position and heading plus seeded Gaussian noise, delivered `latency` later. The in-process
+ *  loop (CameraLocalization) and simulator_node both draw them from here. */
+class AcousticFixSource {
+ public:
+  AcousticFixSource(const AcousticFixSettings& settings, unsigned seed);
+  /** One instant t with the DS's true state: take a fix if one is due; true when a fix was
+   *  delivered at or before t that is newer than the last one delivered. */
+  bool sample(double t, const Vec12& x_ds_true);
+  /** The newest fix delivered by the last sample() (nullptr: none yet, or fixes off). */
+  const DsFix* newest() const { return has_newest_ ? &newest_ : nullptr; }
+
+ private:
+  AcousticFixSettings s_;
+  std::mt19937 rng_;
+  long next_ = 0;
+  std::deque<std::pair<double, DsFix>> pending_;
+  DsFix newest_;
+  bool has_newest_ = false;
+};
+
 /** The search for the DS's tags while the estimate is stale (docs/camera.md#search): the
- *  stabilising law's reference, from the DS position of the newest accepted pose if there is
- *  one (face it, close in to the standoff), else a heading sweep about the heading the search
- *  began at. The in-process loop (CameraLocalization) and mpc_node both run it. */
+ *  stabilising law's reference. With an acoustic fix newer than the camera's last pose: fly to
+ *  the viewpoint on the fix's approach axis, facing the DS. Else with the DS position of the
+ *  newest accepted camera pose: face it, close in to the standoff. Else a heading sweep about
+ *  the heading the search began at. The in-process loop (CameraLocalization) and mpc_node both
+ *  run it. */
 class AcquisitionSearch {
  public:
-  explicit AcquisitionSearch(const SearchSettings& settings) : s_(settings) {}
+  /** `dp_in_ds` the docked pose in the DS frame (DockingGeometry::dockedPoseInDs). */
+  explicit AcquisitionSearch(const SearchSettings& settings,
+                             const Pose& dp_in_ds = DockingGeometry().dockedPoseInDs())
+      : s_(settings), dp_in_ds_(dp_in_ds) {}
   /** The reference at time t [s] for the AUV at x_auv (its odometry), `ds_position` the DS
-   *  position of the newest accepted pose (nullptr: none). Inactive when search is off. */
+   *  position of the newest accepted camera pose (nullptr: none). Inactive when search is off. */
   HoldReference reference(double t, const Vec12& x_auv, const Vec3* ds_position);
+  /** The same with the camera pose's stamp and the newest acoustic fix (nullptr: none): the
+   *  newer of the two decides. */
+  HoldReference reference(double t, const Vec12& x_auv, const Vec3* ds_position,
+                          double ds_position_stamp, const DsFix* acoustic);
+  /** The viewpoint of a fix: `view_distance` out from its docked pose along the approach axis
+   *  (the docked pose's −x), the fix taken level at its heading. */
+  Vec3 viewpoint(const DsFix& fix) const;
   /** The estimate is fresh again: the next search starts over (a new sweep centre). */
   void stop() { searching_ = false; }
   bool searching() const { return searching_; }
 
  private:
   SearchSettings s_;
+  Pose dp_in_ds_;
   bool searching_ = false;
   double t0_ = 0.0, yaw0_ = 0.0;
 };
@@ -150,7 +197,8 @@ class CameraLocalization {
    *  errors at docking are NaN. */
   LocalizationMetrics metrics(double end_time, bool docked) const;
   /** The hold's reference of a control period whose estimate() was false (docs/camera.md#search):
-   *  AcquisitionSearch on the DS position of the newest accepted pose. */
+   *  AcquisitionSearch on the DS position of the newest accepted pose and the newest acoustic
+   *  fix. */
   HoldReference holdReference(double t_measurement, const Vec12& x_auv_measured);
   const DsStateEkf& filter() const { return ekf_; }
 
@@ -171,6 +219,7 @@ class CameraLocalization {
   std::unique_ptr<TagDetector> detector_;
   DsStateEkf ekf_;
   AcquisitionSearch search_;
+  AcousticFixSource acoustic_;
   std::deque<Pending> pending_;
   long next_frame_ = 0;
   double last_detection_t_ = 0.0;

@@ -3,6 +3,7 @@
 // estimator (docs/camera.md). Strict like every file of the package: each key is required, an
 // unknown key, a bad value, a missing tag layout or an unknown tag family is a ConfigError naming
 // the key and the value.
+#include <cmath>
 #include <string>
 
 #include "auv_docking/config/yaml_reader.h"
@@ -26,6 +27,27 @@ struct SearchSettings {
    *  search began at, with period scan_period [s]. */
   double scan_amplitude = 0.6;
   double scan_period = 10.0;
+  /** With an acoustic fix newer than the camera's (AcousticFixSettings): fly at up to
+   *  `transit_speed` [m/s] to the viewpoint `view_distance` [m] out from the fix's docked pose
+   *  along the approach axis, facing the DS; but stay (facing it) while inside the cone of
+   *  half-angle `view_cone` [rad] about that axis and nearer than the viewpoint, where the tags
+   *  face the camera already. */
+  double view_distance = 1.0;
+  double transit_speed = 0.4;
+  double view_cone = 30.0 * M_PI / 180.0;
+};
+
+/** A coarse fix of the DS's position and heading from outside the camera (docs/camera.md#
+ *  acoustic-fix): a USBL on the towing vessel and the DS's compass, sent to the AUV over the
+ *  acoustic modem. Only the search uses it; the filter never fuses it. */
+struct AcousticFixSettings {
+  bool enabled = true;
+  /** Fixes per second [Hz], and their age on arrival [s]. */
+  double rate = 1.0;
+  double latency = 0.5;
+  /** σ of the position per axis [m] and of the heading [rad]. */
+  double position_sigma = 0.25;
+  double yaw_sigma = 5.0 * M_PI / 180.0;
 };
 
 struct LocalizationConfig {
@@ -34,9 +56,11 @@ struct LocalizationConfig {
   DetectorSettings detector;
   DsEkfSettings estimator;
   SearchSettings search;
+  AcousticFixSettings acoustic_fix;
 };
 
-/** Parse the file's top-level map (keys camera, tags, detector, estimator, search). */
+/** Parse the file's top-level map (keys camera, tags, detector, estimator, search,
+ *  acoustic_fix). */
 LocalizationConfig parseLocalizationConfig(YamlMap map);
 /** Load config/camera.yaml (or another file of the same shape). Throws ConfigError. */
 LocalizationConfig loadLocalizationConfig(const std::string& file);
