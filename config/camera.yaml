@@ -69,6 +69,11 @@ detector:
   # near_range in [0, 100], 0 = never.
   near_decimate: 2.0
   near_range: 3.5
+  # Search window [px], in [0, 10000]: after a frame with tags the next is searched first in
+  # their corners' bounding box grown on each side by its own size, at least this much, and in
+  # the whole image only if no tag is found there. Far away, where the whole image costs most,
+  # the window is a small part of it. 0 = always the whole image.
+  window_margin: 40.0
   # Gaussian blur sigma before the quad search [px] (quad_sigma). In [0, 20].
   blur_sigma: 0.0
   # Snap the quad edges to strong gradients (refine_edges).

@@ -253,21 +253,27 @@ HoldReference AcquisitionSearch::reference(double t, const Vec12& x_auv, const V
   ref.active = true;
   const Vec3 p_auv = x_auv.segment<3>(idx::kPos);
   const bool camera_fix = ds_position != nullptr && ds_position->allFinite();
-  if (acoustic != nullptr && acoustic->position.allFinite() && std::isfinite(acoustic->yaw) &&
-      (!camera_fix || acoustic->stamp > ds_position_stamp)) {
-    // Face the DS. Inside the view cone nearer than the viewpoint the tags face the camera
-    // already: stay. Else fly to the viewpoint, slowing down over the last 0.5 m.
-    const Vec3 d = acoustic->position - p_auv;
-    ref.yaw = std::atan2(d.y(), d.x());
+  if (acoustic != nullptr && acoustic->position.allFinite() && std::isfinite(acoustic->yaw)) {
+    // The DS position of the newer fix, the heading of the acoustic one (a far camera pose
+    // fixes the DS's attitude poorly). Face the DS. Inside the view cone nearer than the
+    // viewpoint the tags face the camera already: stay. Else fly to the viewpoint, slowing
+    // down over the last 0.5 m.
+    DsFix fix = *acoustic;
+    if (camera_fix && ds_position_stamp > acoustic->stamp) {
+      fix.position = *ds_position;
+      fix.stamp = ds_position_stamp;
+    }
     ref.acoustic = true;
+    const Vec3 d = fix.position - p_auv;
+    ref.yaw = std::atan2(d.y(), d.x());
     // The cone's apex is the DS (its tags), its axis the approach axis.
-    const Vec3 view = viewpoint(*acoustic);
-    const Mat3 r_dp = rotation(Vec3(0.0, 0.0, acoustic->yaw)) * dp_in_ds_.R();
+    const Vec3 view = viewpoint(fix);
+    const Mat3 r_dp = rotation(Vec3(0.0, 0.0, fix.yaw)) * dp_in_ds_.R();
     const Vec3 axis = -r_dp.col(0);
-    const Vec3 a = p_auv - acoustic->position;
+    const Vec3 a = p_auv - fix.position;
     const double along = a.dot(axis);
     const double off_axis = (a - along * axis).norm();
-    if (along > 0.0 && along <= (view - acoustic->position).dot(axis) &&
+    if (along > 0.0 && along <= (view - fix.position).dot(axis) &&
         off_axis <= along * std::tan(s_.view_cone)) {
       return ref;
     }

@@ -1,6 +1,8 @@
 // camera_bench: the simulator's camera, the AprilTag detector and the DS pose on an approach
 // along the docking axis, as a table: per range bin, the share of frames with a pose, the pose
-// error against the truth and the detection time (median and p99 over all frames).
+// error against the truth and the detection time (median per bin, and median and p99 over all
+// frames), each frame detected twice: with the search window of the frame before it (5 cm
+// farther out, a tenth of a second earlier on an approach at 0.5 m/s) and on the whole image.
 //
 //   camera_bench [--vehicle FILE] [--camera FILE] [--frames N] [--seed N]
 //
@@ -39,30 +41,41 @@ struct Sample {
   bool valid = false;
   double position_error = 0.0;
   double attitude_error = 0.0;
+  double time_window = 0.0;  // [s], detector.window_margin of the camera file
+  double time_whole = 0.0;   // [s], the whole image
 };
 
-void printTable(const std::vector<Sample>& samples, const std::vector<double>& times) {
+void printTable(const std::vector<Sample>& samples) {
   const double edges[] = {0.0, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0};
-  std::printf("%-12s %7s %9s %13s %13s %14s\n", "range [m]", "frames", "with pose",
-              "pos err med", "pos err p95", "att err med");
+  std::printf("%-12s %7s %9s %13s %13s %14s %15s %15s\n", "range [m]", "frames", "with pose",
+              "pos err med", "pos err p95", "att err med", "window med", "whole med");
+  std::vector<double> window, whole;
+  for (const Sample& s : samples) {
+    window.push_back(1e3 * s.time_window);
+    whole.push_back(1e3 * s.time_whole);
+  }
   for (int b = 0; b + 1 < static_cast<int>(std::size(edges)); ++b) {
-    std::vector<double> pos, att;
+    std::vector<double> pos, att, tw, ti;
     int n = 0;
     for (const Sample& s : samples) {
       if (s.range < edges[b] || s.range >= edges[b + 1]) continue;
       ++n;
+      tw.push_back(1e3 * s.time_window);
+      ti.push_back(1e3 * s.time_whole);
       if (!s.valid) continue;
       pos.push_back(s.position_error);
       att.push_back(s.attitude_error);
     }
     if (n == 0) continue;
-    std::printf("%4.2f - %4.2f  %7d %8.1f%% %10.2f mm %10.2f mm %10.3f deg\n", edges[b],
-                edges[b + 1], n, 100.0 * pos.size() / n, 1e3 * quantile(pos, 0.5),
-                1e3 * quantile(pos, 0.95), quantile(att, 0.5));
+    std::printf("%4.2f - %4.2f  %7d %8.1f%% %10.2f mm %10.2f mm %10.3f deg %12.2f ms %12.2f ms\n",
+                edges[b], edges[b + 1], n, 100.0 * pos.size() / n, 1e3 * quantile(pos, 0.5),
+                1e3 * quantile(pos, 0.95), quantile(att, 0.5), quantile(tw, 0.5), quantile(ti, 0.5));
   }
-  std::printf("detection time per frame: median %.2f ms, p99 %.2f ms, max %.2f ms (%zu frames)\n",
-              1e3 * quantile(times, 0.5), 1e3 * quantile(times, 0.99), 1e3 * maxOf(times),
-              times.size());
+  std::printf("detection time per frame with the window: median %.2f ms, p99 %.2f ms, max %.2f ms\n",
+              quantile(window, 0.5), quantile(window, 0.99), maxOf(window));
+  std::printf("detection time per frame, whole image:    median %.2f ms, p99 %.2f ms, max %.2f ms "
+              "(%zu frames)\n", quantile(whole, 0.5), quantile(whole, 0.99), maxOf(whole),
+              samples.size());
 }
 
 }  // namespace
@@ -97,30 +110,38 @@ int main(int argc, char** argv) {
   const Pose dp_in_ds = vehicle.docking.dockedPoseInDs();
   const Vec12 x_ds = Vec12::Zero();
   std::vector<Sample> samples;
-  std::vector<double> times;
   for (int i = 0; i < frames; ++i) {
     Vec12 x_auv = Vec12::Zero();
     x_auv.head<3>() = dp_in_ds.p + Vec3(along(rng), lateral(rng), lateral(rng));
     x_auv.segment<3>(3) = dp_in_ds.rpy + Vec3(0.0, 0.0, yaw(rng));
+    Vec12 x_before = x_auv;
+    x_before(0) += 0.05;  // the frame before, on an approach along the docking axis
     const Pose cam = auvFrames(x_auv, vehicle.docking, vehicle.camera).camera;
+    const Pose cam_before = auvFrames(x_before, vehicle.docking, vehicle.camera).camera;
     const Pose ds = poseOf(x_ds);
     const RenderedImage image = renderer.render(cam, ds);
+    const RenderedImage before = renderer.render(cam_before, ds);
     // The range hint of an approach, where the previous frame's pose is a tenth of a second
     // away: the frames here are independent poses, so the hint is this one's true range.
     detector.setRangeHint(compose(inverse(cam), ds).p.norm());
+    detector.resetWindow();
+    detector.detect(before.image);  // its tags set the window
     const TagDetections found = detector.detect(image.image);
-    times.push_back(found.detection_time);
+    detector.resetWindow();
+    const TagDetections whole = detector.detect(image.image);
     const DsPoseMeasurement m = estimateDsPose(found.tags, loc.tags, camera, loc.detector.corner_sigma);
     const Pose truth = compose(inverse(cam), ds);
     Sample s;
     s.range = truth.p.norm();
     s.valid = m.valid;
+    s.time_window = found.detection_time;
+    s.time_whole = whole.detection_time;
     if (m.valid) {
       s.position_error = (m.ds_in_camera.p - truth.p).norm();
       s.attitude_error = rotationAngleBetween(m.ds_in_camera.R(), truth.R()) * 180.0 / M_PI;
     }
     samples.push_back(s);
   }
-  printTable(samples, times);
+  printTable(samples);
   return 0;
 }

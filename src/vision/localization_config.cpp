@@ -77,6 +77,7 @@ DetectorSettings parseDetector(YamlMap map) {
   d.decimate = map.getDouble("decimate", 1.0, 16.0);
   d.near_decimate = map.getDouble("near_decimate", 1.0, 16.0);
   d.near_range = map.getDouble("near_range", 0.0, 100.0);
+  d.window_margin = map.getDouble("window_margin", 0.0, 10000.0);
   d.blur_sigma = map.getDouble("blur_sigma", 0.0, 20.0);
   d.refine_edges = map.getBool("refine_edges");
   d.threads = map.getInt("threads", 1, 64);

@@ -24,6 +24,8 @@ void validate(const DetectorSettings& s) {
     throw std::invalid_argument("near_decimate: must be >= 1, got " + valueText(s.near_decimate));
   if (!(s.near_range >= 0.0) || !std::isfinite(s.near_range))
     throw std::invalid_argument("near_range: must be >= 0, got " + valueText(s.near_range));
+  if (!(s.window_margin >= 0.0) || !std::isfinite(s.window_margin))
+    throw std::invalid_argument("window_margin: must be >= 0, got " + valueText(s.window_margin));
   if (!(s.blur_sigma >= 0.0) || !std::isfinite(s.blur_sigma))
     throw std::invalid_argument("blur_sigma: must be >= 0, got " + valueText(s.blur_sigma));
   if (s.threads < 1)
@@ -101,18 +103,55 @@ TagDetections TagDetector::detect(const cv::Mat& grey) {
   if (grey.type() != CV_8UC1 || grey.empty())
     throw std::invalid_argument("TagDetector::detect: expected a non-empty 8-bit grey image");
   const auto start = std::chrono::steady_clock::now();
-  const bool near = range_hint_ < settings_.near_range && settings_.near_decimate != settings_.decimate;
-  TagDetections out = search(grey, near ? settings_.near_decimate : settings_.decimate);
-  if (near && out.tags.empty()) out = search(grey, settings_.decimate);
+  TagDetections out;
+  const cv::Rect image(0, 0, grey.cols, grey.rows);
+  const bool use_window = has_window_ && settings_.window_margin > 0.0 &&
+                          (window_ & image).area() > 0 && (window_ & image) != image;
+  if (use_window) {
+    const cv::Rect w = window_ & image;
+    out = searchAtRange(grey, &w);
+    out.windowed = !out.tags.empty();
+  }
+  if (out.tags.empty()) out = searchAtRange(grey, nullptr);
+  // The next frame's window: the corners' bounding box, grown on each side by its own size
+  // (the tags move between frames, and the layout's other tags lie around the ones found).
+  has_window_ = !out.tags.empty();
+  if (has_window_) {
+    double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+    for (const TagDetection& d : out.tags) {
+      for (const Eigen::Vector2d& c : d.corners) {
+        x0 = std::min(x0, c.x());
+        y0 = std::min(y0, c.y());
+        x1 = std::max(x1, c.x());
+        y1 = std::max(y1, c.y());
+      }
+    }
+    const double gx = std::max(settings_.window_margin, x1 - x0);
+    const double gy = std::max(settings_.window_margin, y1 - y0);
+    const int left = static_cast<int>(std::floor(std::max(0.0, x0 - gx)));
+    const int top = static_cast<int>(std::floor(std::max(0.0, y0 - gy)));
+    const int right = static_cast<int>(std::ceil(std::min<double>(grey.cols, x1 + gx)));
+    const int bottom = static_cast<int>(std::ceil(std::min<double>(grey.rows, y1 + gy)));
+    window_ = cv::Rect(left, top, std::max(0, right - left), std::max(0, bottom - top));
+  }
   out.detection_time =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 
-TagDetections TagDetector::search(const cv::Mat& grey, double decimate) {
+TagDetections TagDetector::searchAtRange(const cv::Mat& grey, const cv::Rect* window) {
+  const bool near = range_hint_ < settings_.near_range && settings_.near_decimate != settings_.decimate;
+  TagDetections out = search(grey, near ? settings_.near_decimate : settings_.decimate, window);
+  if (near && out.tags.empty()) out = search(grey, settings_.decimate, window);
+  return out;
+}
+
+TagDetections TagDetector::search(const cv::Mat& grey, double decimate, const cv::Rect* window) {
   detector_->quad_decimate = static_cast<float>(decimate);
-  image_u8_t im = {grey.cols, grey.rows, static_cast<int32_t>(grey.step[0]),
-                   const_cast<uint8_t*>(grey.ptr<uint8_t>(0))};
+  const cv::Mat part = window != nullptr ? grey(*window) : grey;
+  image_u8_t im = {part.cols, part.rows, static_cast<int32_t>(part.step[0]),
+                   const_cast<uint8_t*>(part.ptr<uint8_t>(0))};
+  const double ox = window != nullptr ? window->x : 0.0, oy = window != nullptr ? window->y : 0.0;
   zarray_t* found = apriltag_detector_detect(detector_, &im);
   TagDetections out;
   out.decimate = decimate;
@@ -125,7 +164,7 @@ TagDetections TagDetector::search(const cv::Mat& grey, double decimate) {
     d.id = det->id;
     d.hamming = det->hamming;
     d.decision_margin = det->decision_margin;
-    for (int k = 0; k < 4; ++k) d.corners[k] = Eigen::Vector2d(det->p[k][0], det->p[k][1]);
+    for (int k = 0; k < 4; ++k) d.corners[k] = Eigen::Vector2d(det->p[k][0] + ox, det->p[k][1] + oy);
     out.tags.push_back(d);
   }
   apriltag_detections_destroy(found);

@@ -389,12 +389,17 @@ TEST(AcquisitionSearch, FliesToTheViewpointOfANewerAcousticFixFacingTheDs) {
   EXPECT_GT(search.reference(3.22, x, &camera_fix, 1.0, &fix).velocity_world.norm(), 0.0);
   x.head<3>() = fix.position + Vec3(0.0, 2.6, 0.0);
   EXPECT_GT(search.reference(3.23, x, &camera_fix, 1.0, &fix).velocity_world.norm(), 0.0);
-  // A camera pose newer than the fix decides: face it (no acoustic flag).
+  // A camera pose newer than the fix gives the DS position, the fix its heading.
   x.head<3>() = Vec3(3.0, -1.0, -2.0);
   r = search.reference(3.3, x, &camera_fix, 2.5, &fix);
-  EXPECT_FALSE(r.acoustic);
+  EXPECT_TRUE(r.acoustic);
   EXPECT_NEAR(r.yaw, std::atan2(1.5, -2.5), 1e-12);
-  // Without a camera pose the fix decides; the old overload ignores fixes.
+  DsFix moved = fix;
+  moved.position = camera_fix;
+  EXPECT_NEAR(r.velocity_world.normalized().dot((search.viewpoint(moved) - x.head<3>()).normalized()),
+              1.0, 1e-12);
+  // Without a camera pose the fix decides; the old overload ignores fixes (and then faces the
+  // camera's position).
   EXPECT_TRUE(search.reference(3.4, x, nullptr, 0.0, &fix).acoustic);
   EXPECT_FALSE(search.reference(3.5, x, &camera_fix).acoustic);
 }

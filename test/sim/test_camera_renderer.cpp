@@ -134,6 +134,58 @@ TEST(CameraDetector, ANearRangeHintDecimatesAndAFailedDecimatedSearchIsRepeatedI
   EXPECT_EQ(repeated.decimate, 1.0);
 }
 
+TEST(CameraDetector, TheSearchWindowFollowsTheTagsAndFallsBackToTheWholeImage) {
+  // detector.window_margin: after a frame with tags the next is searched in a window around
+  // them first. It finds the same tags at the same corners as the whole image does; tags that
+  // left the window are found by the whole-image search of the same frame; margin 0 never
+  // windows.
+  LocalizationConfig config = shippedConfig();
+  ASSERT_GT(config.detector.window_margin, 0.0) << "the shipped detector has a window";
+  const PinholeCamera camera = cameraOf(config);
+  TagDetector detector(config.detector, "tag36h11");
+  DetectorSettings whole_settings = config.detector;
+  whole_settings.window_margin = 0.0;
+  TagDetector whole(whole_settings, "tag36h11");
+  const TagLayout layout = oneTag(5, 0.15);
+  CameraRenderer renderer(camera, config.camera.rendering, layout, 9);
+  auto frameAt = [&](const Vec3& tag_position) {
+    const Pose tag_in_camera(tag_position, Vec3(0.0, 0.0, M_PI));
+    return renderer.render(Pose(), compose(tag_in_camera, inverse(layout.tags[0].pose_in_ds)));
+  };
+  const RenderedImage first = frameAt(Vec3(4.0, 0.0, 0.0));
+  const TagDetections a = detector.detect(first.image);
+  ASSERT_EQ(a.tags.size(), 1u);
+  EXPECT_FALSE(a.windowed) << "no window before the first tags";
+  // The next frame, 5 cm nearer and 2 cm aside: searched in the window, the same corners.
+  const RenderedImage next = frameAt(Vec3(3.95, 0.02, 0.0));
+  const TagDetections b = detector.detect(next.image);
+  const TagDetections b_whole = whole.detect(next.image);
+  ASSERT_EQ(b.tags.size(), 1u);
+  ASSERT_EQ(b_whole.tags.size(), 1u);
+  EXPECT_TRUE(b.windowed);
+  EXPECT_FALSE(b_whole.windowed);
+  EXPECT_EQ(b.tags[0].id, 5);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_LT((b.tags[0].corners[k] - b_whole.tags[0].corners[k]).norm(), config.detector.corner_sigma)
+        << "corner " << k << " in the window's pixels, not the image's";
+    EXPECT_LT((b.tags[0].corners[k] - next.tags[0].corners[k]).norm(), 4.0 * config.detector.corner_sigma);
+  }
+  // The tag jumps to the image's side, out of the window: the whole image finds it.
+  const RenderedImage jumped = frameAt(Vec3(4.0, 2.0, 0.0));
+  ASSERT_EQ(jumped.tags.size(), 1u);
+  ASSERT_TRUE(jumped.tags[0].whole);
+  const TagDetections c = detector.detect(jumped.image);
+  ASSERT_EQ(c.tags.size(), 1u) << "the whole-image search after an empty window";
+  EXPECT_FALSE(c.windowed);
+  EXPECT_LT((c.tags[0].corners[0] - jumped.tags[0].corners[0]).norm(), 4.0 * config.detector.corner_sigma);
+  // And the window follows it there.
+  EXPECT_TRUE(detector.detect(jumped.image).windowed);
+  detector.resetWindow();
+  EXPECT_FALSE(detector.detect(jumped.image).windowed);
+  EXPECT_FALSE(whole.detect(jumped.image).windowed);
+  EXPECT_FALSE(whole.detect(jumped.image).windowed);
+}
+
 /** Rendering without blur and noise, so that an empty image is exactly the water's level. */
 UnderwaterRendering clean(const LocalizationConfig& c) {
   UnderwaterRendering r = c.camera.rendering;

@@ -96,6 +96,17 @@ TEST(LocalizationConfig, OtherBadValuesNameTheirKeys) {
   const std::string near_range =
       errorAfter([](YAML::Node& r) { r["detector"]["near_range"] = -1.0; });
   EXPECT_TRUE(contains(near_range, "detector.near_range")) << near_range;
+  const std::string window =
+      errorAfter([](YAML::Node& r) { r["detector"]["window_margin"] = -5.0; });
+  EXPECT_TRUE(contains(window, "detector.window_margin") && contains(window, "-5")) << window;
+  const std::string cone =
+      errorAfter([](YAML::Node& r) { r["search"]["view_cone_deg"] = 90.0; });
+  EXPECT_TRUE(contains(cone, "search.view_cone_deg") && contains(cone, "90")) << cone;
+  const std::string fix_rate =
+      errorAfter([](YAML::Node& r) { r["acoustic_fix"]["rate"] = 0.0; });
+  EXPECT_TRUE(contains(fix_rate, "acoustic_fix.rate")) << fix_rate;
+  const std::string fix_missing = errorAfter([](YAML::Node& r) { r.remove("acoustic_fix"); });
+  EXPECT_TRUE(contains(fix_missing, "acoustic_fix")) << fix_missing;
   const std::string speed = errorAfter([](YAML::Node& r) { r["search"]["speed"] = 5.0; });
   EXPECT_TRUE(contains(speed, "search.speed") && contains(speed, "5")) << speed;
   const std::string gate = errorAfter([](YAML::Node& r) { r["estimator"]["gate_chi2"] = -3.0; });

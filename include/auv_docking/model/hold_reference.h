@@ -13,7 +13,7 @@ struct HoldReference {
   double yaw = 0.0;
   /** Velocity to fly at, world frame [m/s]. */
   Vec3 velocity_world = Vec3::Zero();
-  /** The search flies to an acoustic fix's viewpoint (for the figures only). */
+  /** The search flies to a viewpoint on an acoustic fix's heading (for the figures only). */
   bool acoustic = false;
 };
 

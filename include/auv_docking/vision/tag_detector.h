@@ -33,6 +33,11 @@ struct DetectorSettings {
   double near_decimate = 1.0;
   /** Range below which near_decimate applies [m]; 0 = never. >= 0. */
   double near_range = 0.0;
+  /** Search window: after a frame with detections the next frame is searched first in the
+   *  bounding box of their corners grown by max(window_margin px, its own size) on each side
+   *  (clipped to the image), and in the whole image only if the window holds no tag. 0: every
+   *  frame searches the whole image. >= 0. */
+  double window_margin = 0.0;
   /** Gaussian blur σ applied before the quad search [px] (quad_sigma); >= 0. */
   double blur_sigma = 0.0;
   /** Snap the quad edges to strong gradients (refine_edges). */
@@ -61,10 +66,12 @@ struct TagDetection {
 struct TagDetections {
   /** Accepted detections, by increasing id. */
   std::vector<TagDetection> tags;
-  /** Wall time of the detection [s] (both searches, when the decimated one found nothing). */
+  /** Wall time of the detection [s] (every search of the frame). */
   double detection_time = 0.0;
   /** The decimation of the search that gave `tags`. */
   double decimate = 1.0;
+  /** The tags came from the search window (not the whole image). */
+  bool windowed = false;
 };
 
 class TagDetector {
@@ -81,16 +88,23 @@ class TagDetector {
   /** The DS's range in the previous frame [m] (infinite: unknown, e.g. no pose): the next
    *  detect() searches at near_decimate when it is below near_range. */
   void setRangeHint(double range) { range_hint_ = range; }
+  /** Forget the search window: the next detect() searches the whole image first. */
+  void resetWindow() { has_window_ = false; }
   const DetectorSettings& settings() const { return settings_; }
 
  private:
-  /** One quad search and decode at this decimation. */
-  TagDetections search(const cv::Mat& grey, double decimate);
+  /** One quad search and decode at this decimation, of the whole image or of `window`
+   *  (corners in the whole image's pixels). */
+  TagDetections search(const cv::Mat& grey, double decimate, const cv::Rect* window = nullptr);
+  /** The near decimation first if the range hint asks for it, then `decimate`. */
+  TagDetections searchAtRange(const cv::Mat& grey, const cv::Rect* window);
 
   DetectorSettings settings_;
   std::unique_ptr<TagFamily> family_;
   apriltag_detector* detector_ = nullptr;
   double range_hint_ = std::numeric_limits<double>::infinity();
+  bool has_window_ = false;
+  cv::Rect window_;
 };
 
 /** The DS pose seen by the camera. */
