@@ -177,6 +177,8 @@ void SimulatorNode::publishFrame(const ros::Time& stamp, const Vec12& x_auv, con
   frame_info_msg_ = cameraInfoMsg(camera_->camera(), stamp, camera_optical_frame_);
   frame_stamp_ = stamp;
   have_frame_ = true;
+  frame_wall_.emplace_back(t, ros::WallTime::now());
+  while (frame_wall_.size() > 100) frame_wall_.pop_front();
   camera_pub_.publish(frame_msg_, frame_info_msg_);
 }
 
@@ -186,6 +188,8 @@ void SimulatorNode::detectionsCallback(const TagDetectionArray::ConstPtr& msg) {
   loc_.detection_ms.push_back(msg->detection_ms);
   if (!msg->pose_valid) return;
   const double t = msg->header.stamp.toSec();
+  detected_unfused_.push_back(t);
+  while (detected_unfused_.size() > 100) detected_unfused_.pop_front();
   ++loc_.frames_detected;
   loc_.longest_dropout =
       std::max(loc_.longest_dropout, t - (loc_.frames_detected > 1 ? last_detection_t_ : 0.0));
@@ -219,6 +223,13 @@ void SimulatorNode::localizationCallback(const LocalizationStatus::ConstPtr& msg
   loc_.observations_accepted = msg->accepted;
   loc_.observations_rejected = msg->rejected;
   loc_.reinitialisations = msg->reinitialisations;
+  // The poses the estimator took in since its last status are the oldest detected frames; a
+  // fresh status means the command of its stamp flies on them (a stale one: a hold).
+  for (int k = last_status_poses_; k < msg->accepted + msg->rejected && !detected_unfused_.empty(); ++k) {
+    if (!msg->stale) fused_awaiting_command_.emplace_back(t, detected_unfused_.front());
+    detected_unfused_.pop_front();
+  }
+  last_status_poses_ = msg->accepted + msg->rejected;
   if (!msg->stale) {
     if (!acquired_) loc_.acquisition_time = t;
     acquired_ = true;
@@ -256,6 +267,17 @@ void SimulatorNode::thrustCallback(const ThrusterCommand::ConstPtr& msg) {
     return;
   }
   recorder_->addCommand(f);
+  const double stamp = msg->header.stamp.toSec();
+  while (!fused_awaiting_command_.empty() && fused_awaiting_command_.front().first <= stamp + 1e-9) {
+    const auto fused = fused_awaiting_command_.front();
+    fused_awaiting_command_.pop_front();
+    if (std::abs(fused.first - stamp) > 1e-9) continue;  // that period's command never came
+    for (const auto& frame : frame_wall_) {
+      if (std::abs(frame.first - fused.second) > 1e-9) continue;
+      loc_.image_to_command_ms.push_back(1e3 * (ros::WallTime::now() - frame.second).toSec());
+      break;
+    }
+  }
 }
 
 void SimulatorNode::applyCommand() {

@@ -104,6 +104,7 @@ bool CameraLocalization::blackedOut(double t) const {
 
 void CameraLocalization::sample(double t, const Vec12& x_auv_true, const Vec12& x_ds_true,
                                 const Vec12& x_auv_odometry) {
+  now_ = t;
   // Frames at k / rate, exposed at the first odometry instant at or after it.
   const double period = 1.0 / settings_.config.camera.rate;
   if (t >= static_cast<double>(next_frame_) * period - kEps) {
@@ -170,6 +171,7 @@ void CameraLocalization::deliver(const Pending& p) {
   if (reinitialised) ++m_.reinitialisations;
   if (r.status == ObservationStatus::kAccepted || r.status == ObservationStatus::kInitialised) {
     ++m_.observations_accepted;
+    fused_unused_.push_back(p.pose.stamp);
   } else {
     ++m_.observations_rejected;
   }
@@ -178,6 +180,7 @@ void CameraLocalization::deliver(const Pending& p) {
 bool CameraLocalization::estimate(double t_measurement, const Vec12& x_ds_true,
                                   bool before_docking, Vec12* x_ds) {
   if (ekf_.stale(t_measurement)) {
+    fused_unused_.clear();  // a hold uses no DS estimate
     ++m_.hold_control_periods;
     if (!acquired_) return false;  // still acquiring: not a stale period
     if (!stale_run_) ++m_.stale_periods;
@@ -189,6 +192,8 @@ bool CameraLocalization::estimate(double t_measurement, const Vec12& x_ds_true,
   if (!acquired_) m_.acquisition_time = t_measurement;
   acquired_ = true;
   search_.stop();
+  for (double exposure : fused_unused_) m_.image_to_command_ms.push_back(1e3 * (now_ - exposure));
+  fused_unused_.clear();
   stale_run_ = false;
   stale_run_periods_ = 0;
   *x_ds = ekf_.dsState(t_measurement);

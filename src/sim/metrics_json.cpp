@@ -44,6 +44,8 @@ Json localizationJson(const LocalizationMetrics& c) {
   j["attitude_error_at_docking_rad"] = num(c.attitude_error_at_docking);
   j["detection_ms_median"] = num(quantile(c.detection_ms, 0.5));
   j["detection_ms_p99"] = num(quantile(c.detection_ms, 0.99));
+  j["image_to_command_ms_median"] = num(quantile(c.image_to_command_ms, 0.5));
+  j["image_to_command_ms_max"] = num(maxOf(c.image_to_command_ms));
   j["acquisition_time_s"] = num(c.acquisition_time);
   j["stale_periods"] = c.stale_periods;
   j["stale_control_periods"] = c.hold_control_periods;

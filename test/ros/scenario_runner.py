@@ -131,6 +131,9 @@ class ScenarioTest(unittest.TestCase):
         self.assertGreater(cam["observations_accepted"], 0, label + ": the estimator fused no pose")
         # The acoustic fixes for the search (docs/camera.md#acoustic-fix), on with config's camera.yaml.
         self.assertGreater(cam["acoustic_fixes"], 0, label + ": no acoustic fix on ds/acoustic_fix")
+        # Image to command: frames whose pose reached an MPC command, timed from publication.
+        self.assertIsNotNone(cam["image_to_command_ms_median"], label + ": no frame reached a command")
+        self.assertGreater(cam["image_to_command_ms_median"], 0.0, label)
         self.assertLess(cam["position_error_at_docking_m"], 0.02,
                         label + ": the estimate was %.3f m off the DS at docking"
                         % cam["position_error_at_docking_m"])

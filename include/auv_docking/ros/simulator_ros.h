@@ -156,6 +156,13 @@ class SimulatorNode {
   int stale_run_periods_ = 0;
   double last_status_t_ = -1.0;
   std::deque<std::pair<double, Vec12>> ds_truth_;
+  // Image to command (LocalizationMetrics::image_to_command_ms): the wall time each frame was
+  // first published (by stamp), the stamps of frames with a pose waiting for the estimator, and
+  // (command stamp, frame stamp) pairs of fused poses waiting for the command of that stamp.
+  std::deque<std::pair<double, ros::WallTime>> frame_wall_;
+  std::deque<double> detected_unfused_;
+  std::deque<std::pair<double, double>> fused_awaiting_command_;
+  int last_status_poses_ = 0;
   tf2_ros::TransformBroadcaster tf_;
   tf2_ros::StaticTransformBroadcaster static_tf_;
 

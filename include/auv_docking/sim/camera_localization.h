@@ -106,6 +106,12 @@ struct LocalizationMetrics {
   int acoustic_search_periods = 0;
   /** Acoustic fixes delivered (docs/camera.md#acoustic-fix). */
   int acoustic_fixes = 0;
+  /** Time from image to command [ms], per frame whose pose reached an MPC command: from the
+   *  exposure to the first control period after its pose was fused whose estimate was fresh
+   *  (frames fused during a hold reach no MPC command and are not counted). In-process this is
+   *  simulated time (camera.latency and the wait for the next control period); through ROS the
+   *  wall time from the image's publication to the simulator's receipt of that command. */
+  std::vector<double> image_to_command_ms;
   /** Detection rate frames_detected / frames (NaN without frames). */
   double detectionRate() const;
 };
@@ -221,6 +227,9 @@ class CameraLocalization {
   AcquisitionSearch search_;
   AcousticFixSource acoustic_;
   std::deque<Pending> pending_;
+  /** Exposure stamps of fused poses not yet used by an MPC command; the newest odometry instant. */
+  std::vector<double> fused_unused_;
+  double now_ = 0.0;
   long next_frame_ = 0;
   double last_detection_t_ = 0.0;
   bool acquired_ = false;
