@@ -124,11 +124,11 @@ search:
   # the heading the search began at, one sweep per scan_period [s], in (0, 3600].
   scan_amplitude_deg: 35.0
   scan_period: 10.0
-  # With an acoustic fix newer than the camera's last pose (acoustic_fix below): face the DS
-  # and fly at up to transit_speed [m/s], in [0, 2], to the viewpoint view_distance [m], in
-  # [0, 100], out from the fix's docked pose along the approach axis, where the tags face the
-  # camera; inside the cone of half-angle view_cone_deg [deg], in [0, 89], about that axis and
-  # nearer than the viewpoint, stay.
+  # With an acoustic fix (acoustic_fix below): face the DS and fly at up to transit_speed
+  # [m/s], in [0, 2], to the viewpoint view_distance [m], in [0, 100], out from the docked pose
+  # along the approach axis (the DS position of the newer of the fix and the camera's last
+  # pose, the fix's heading), where the tags face the camera; inside the cone of half-angle
+  # view_cone_deg [deg], in [0, 89], about that axis and nearer than the viewpoint, stay.
   view_distance: 1.0
   transit_speed: 0.4
   view_cone_deg: 30.0

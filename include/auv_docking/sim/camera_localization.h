@@ -145,11 +145,11 @@ class AcousticFixSource {
 };
 
 /** The search for the DS's tags while the estimate is stale (docs/camera.md#search): the
- *  stabilising law's reference. With an acoustic fix newer than the camera's last pose: fly to
- *  the viewpoint on the fix's approach axis, facing the DS. Else with the DS position of the
- *  newest accepted camera pose: face it, close in to the standoff. Else a heading sweep about
- *  the heading the search began at. The in-process loop (CameraLocalization) and mpc_node both
- *  run it. */
+ *  stabilising law's reference. With an acoustic fix: fly to the viewpoint on the approach
+ *  axis, facing the DS (the DS position of the newer of the fix and the camera's last pose, the
+ *  fix's heading). Else with the DS position of the newest accepted camera pose: face it, close
+ *  in to the standoff. Else a heading sweep about the heading the search began at. The
+ *  in-process loop (CameraLocalization) and mpc_node both run it. */
 class AcquisitionSearch {
  public:
   /** `dp_in_ds` the docked pose in the DS frame (DockingGeometry::dockedPoseInDs). */
@@ -159,8 +159,8 @@ class AcquisitionSearch {
   /** The reference at time t [s] for the AUV at x_auv (its odometry), `ds_position` the DS
    *  position of the newest accepted camera pose (nullptr: none). Inactive when search is off. */
   HoldReference reference(double t, const Vec12& x_auv, const Vec3* ds_position);
-  /** The same with the camera pose's stamp and the newest acoustic fix (nullptr: none): the
-   *  newer of the two decides. */
+  /** The same with the camera pose's stamp and the newest acoustic fix (nullptr: none): with a
+   *  fix, the viewpoint of the newer DS position at the fix's heading. */
   HoldReference reference(double t, const Vec12& x_auv, const Vec3* ds_position,
                           double ds_position_stamp, const DsFix* acoustic);
   /** The viewpoint of a fix: `view_distance` out from its docked pose along the approach axis

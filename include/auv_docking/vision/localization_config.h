@@ -27,9 +27,10 @@ struct SearchSettings {
    *  search began at, with period scan_period [s]. */
   double scan_amplitude = 0.6;
   double scan_period = 10.0;
-  /** With an acoustic fix newer than the camera's (AcousticFixSettings): fly at up to
-   *  `transit_speed` [m/s] to the viewpoint `view_distance` [m] out from the fix's docked pose
-   *  along the approach axis, facing the DS; but stay (facing it) while inside the cone of
+  /** With an acoustic fix (AcousticFixSettings): fly at up to
+   *  `transit_speed` [m/s] to the viewpoint `view_distance` [m] out from the docked pose along
+   *  the approach axis (the newer of the fix's and the camera's DS position, the fix's heading),
+   *  facing the DS; but stay (facing it) while inside the cone of
    *  half-angle `view_cone` [rad] about that axis and nearer than the viewpoint, where the tags
    *  face the camera already. */
   double view_distance = 1.0;
