@@ -97,6 +97,14 @@ mpc:
       # dt = 0.02 s) still leads the fixed-goal runs into the funnel, where constraining only
       # steps 25 and 10 did not (docs/physical_docking.md#approach-corridor).
       step_spacing: 0.2
+      # How far past the DS connector, along the funnel axis toward the hull, the references put
+      # the AUV connector [m], in [0, 0.1] and below throat_speed / speed_gain: the seat stops the
+      # probe at the connector, so the approach ends pushing through the latch sphere (radius
+      # vehicle collision.latch.radius) instead of hovering at its centre, where a DS estimate
+      # that is a few centimetres short along the line of sight (the camera's) holds the probe
+      # just outside it. 0 = aim at the connector, as a scenario without physical_docking does
+      # (no seat; docs/physical_docking.md#insertion).
+      insertion_depth: 0.03
     # Attitude envelope (docs/ocp.md#attitude-envelope): the plan keeps |roll| <= max_roll_deg and
     # |pitch| <= max_pitch_deg at every step, as rows phi^2 - phi_max^2 <= s, theta^2 - theta_max^2
     # <= s with L1 slacks s >= 0 (a start outside the envelope is allowed and pays for its

@@ -33,6 +33,7 @@ void parseConstraints(YamlMap c, MpcSettings* s) {
     s->approach_corridor.throat_speed = a.getDouble("throat_speed");
     s->approach_corridor.speed_gain = a.getDouble("speed_gain");
     s->approach_corridor.step_spacing = a.getDouble("step_spacing");
+    s->approach_corridor.insertion_depth = a.getDouble("insertion_depth");
     a.finish();
   }
   {  // docs/ocp.md#attitude-envelope

@@ -131,7 +131,13 @@ ScenarioConfig loadScenario(const std::string& file) {
 
 MpcSettings loadRunMpcSettings(const std::string& mpc_file, const std::string& scenario_file) {
   MpcSettings settings = loadMpcSettings(mpc_file);
-  if (!scenario_file.empty()) applyMpcOverrides(loadScenario(scenario_file).mpc, &settings);
+  if (!scenario_file.empty()) {
+    const ScenarioConfig sc = loadScenario(scenario_file);
+    applyMpcOverrides(sc.mpc, &settings);
+    // A contact-free plant has no seat to stop the probe: aim at the connector itself
+    // (docs/physical_docking.md#insertion).
+    if (!sc.physical_docking) settings.approach_corridor.insertion_depth = 0.0;
+  }
   return settings;
 }
 

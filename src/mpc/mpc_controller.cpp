@@ -121,6 +121,11 @@ struct MpcController::Impl {
         dp_in_ds(auv_in.docking.dockedPoseInDs()),
         stabilising(s.degradation, auv_in.params) {
     validateMpcSettings(settings);
+    // The aim point past the connector (approach_corridor.insertion_depth): the funnel opens
+    // along the DS body +x (checked with the corridor), so inward is −x.
+    if (settings.approach_corridor.enabled) {
+      dp_in_ds.p.x() -= settings.approach_corridor.insertion_depth;
+    }
     PredictorSettings ps = settings.predictor;
     if (!settings.predict) ps.type = PredictorType::kFixed;  // fixed goal (3.2)
     predictor = makePredictor(ps, ds_model);

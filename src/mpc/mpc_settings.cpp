@@ -134,6 +134,16 @@ void validateMpcSettings(const MpcSettings& s) {
   checkNumber("constraints.approach_corridor.throat_speed", a.throat_speed, closed(1e-3, 10.0));
   checkNumber("constraints.approach_corridor.speed_gain", a.speed_gain, closed(0.0, 100.0));
   checkNumber("constraints.approach_corridor.step_spacing", a.step_spacing, closed(0.0, 10.0));
+  checkNumber("constraints.approach_corridor.insertion_depth", a.insertion_depth, closed(0.0, 0.1));
+  // The closing speed allowed at the aim point, throat_speed − speed_gain · depth, stays > 0.
+  if (!(a.throat_speed - a.speed_gain * a.insertion_depth > 0.0)) {
+    failSetting("constraints.approach_corridor.insertion_depth",
+                "must be below throat_speed / speed_gain = " +
+                    formatNumber(a.throat_speed / a.speed_gain) +
+                    " m (the corridor allows no closing speed deeper in), got " +
+                    formatNumber(a.insertion_depth),
+                kMpc);
+  }
   checkDegrees("constraints.attitude.max_roll_deg", s.attitude.max_roll, open(0.0, 90.0));
   checkDegrees("constraints.attitude.max_pitch_deg", s.attitude.max_pitch, open(0.0, 90.0));
   checkNumber("constraints.attitude.penalty", s.attitude.penalty, above(0.0));

@@ -601,6 +601,9 @@ struct RowRunner {
     es.sim.physical_docking =
         !c.contact_free && (opt.physical >= 0 ? opt.physical == 1 : sc.physical_docking);
     row.physical = es.sim.physical_docking;
+    // Without physical docking there is no seat to stop the probe: aim at the connector itself
+    // (docs/physical_docking.md#insertion).
+    if (!row.physical) row.mpc.approach_corridor.insertion_depth = 0.0;
     es.localization = localization;
     es.localization.seed = seedOf(c.name);
     MpcEpisodeController ctrl(row.mpc, vehicle, vehicle);

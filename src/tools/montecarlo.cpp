@@ -266,7 +266,11 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   es.localization = loc;
   // The rendered images' noise: the (profile, seed) stream 5.
   es.localization.seed = static_cast<unsigned>(rngFor(o.profile, seed, 5)());
-  MpcEpisodeController ctrl(mpc, v, v);
+  // Without physical docking there is no seat to stop the probe: aim at the connector itself
+  // (docs/physical_docking.md#insertion).
+  MpcSettings run_mpc = mpc;
+  if (!es.sim.physical_docking) run_mpc.approach_corridor.insertion_depth = 0.0;
+  MpcEpisodeController ctrl(run_mpc, v, v);
   const auto w0 = std::chrono::steady_clock::now();
   out.r = runEpisode(es, v, v, out.start.x_auv0, out.profile.x_ds0, out.profile.disturbance, ctrl);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();

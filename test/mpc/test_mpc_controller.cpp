@@ -187,6 +187,36 @@ TEST(MpcController, NonFiniteStatesGiveTheFiniteFallback) {
   EXPECT_EQ(mpc.step(0.06, x_auv, x_ds).status, SolveStatus::kSolved);
 }
 
+TEST(MpcController, TheReferencesAimInsertionDepthPastTheConnector) {
+  // approach_corridor.insertion_depth (docs/physical_docking.md#insertion): with the corridor on,
+  // the references are the docked pose moved that far along the DS's −x, into the funnel; the
+  // DS turned 90° in yaw makes that the world's −y. With the corridor off they are the docked
+  // pose itself.
+  const VehicleConfig veh = vehicle();
+  Vec12 x_ds = Vec12::Zero();
+  x_ds(2) = -2.0;
+  x_ds(5) = M_PI / 2.0;
+  const Vec12 dp = dockedPoseState(x_ds, veh.docking.dockedPoseInDs());
+  Vec12 x_auv = dp;
+  x_auv.head<3>() += Vec3(0.2, 1.5, -0.1);  // out in front of the DS (its +x is the world's +y)
+  for (const bool corridor : {true, false}) {
+    MpcSettings s = loopSettings(10, 6, 0.02, true);
+    s.approach_corridor.enabled = corridor;
+    s.approach_corridor.insertion_depth = 0.05;
+    MpcController mpc(s, veh, veh);
+    const MpcResult r = mpc.step(0.0, x_auv, x_ds);
+    ASSERT_EQ(r.reference.cols(), s.horizon);
+    const Vec3 expected = dp.head<3>() - (corridor ? Vec3(0.0, 0.05, 0.0) : Vec3::Zero());
+    for (int i = 0; i < s.horizon; ++i) {
+      EXPECT_LT((r.reference.col(i).head<3>() - expected).norm(), 1e-9)
+          << "corridor " << corridor << " step " << i << ": " << r.reference.col(i).head<3>().transpose();
+      EXPECT_LT((r.reference.col(i).segment<3>(3) - dp.segment<3>(3)).norm(), 1e-9);  // attitude kept
+    }
+    EXPECT_LT((mpc.dockedPoseInDs().p - veh.docking.dockedPoseInDs().p -
+               (corridor ? Vec3(-0.05, 0.0, 0.0) : Vec3::Zero())).norm(), 1e-12);
+  }
+}
+
 TEST(MpcController, ResultHoldsPathsReferencesAndTheShiftedWarmStart) {
   const VehicleConfig veh = vehicle();
   MpcSettings s = loopSettings(12, 8, 0.02, true);
@@ -201,9 +231,12 @@ TEST(MpcController, ResultHoldsPathsReferencesAndTheShiftedWarmStart) {
   EXPECT_EQ(r1.reference.cols(), s.horizon);
   EXPECT_EQ(r1.predicted_ds.cols(), s.horizon);
   // The DS at rest is predicted at rest; the reference is the DP (1, 0, 0, 0, 0, π) in the DS
-  // frame, i.e. (1, 0, −2) yaw π in the world, unwrapped next to the AUV's yaw π.
+  // frame moved insertion_depth in along the DS's −x (the corridor is on), i.e.
+  // (1 − depth, 0, −2) yaw π in the world, unwrapped next to the AUV's yaw π.
+  ASSERT_TRUE(s.approach_corridor.enabled);
+  const double depth = s.approach_corridor.insertion_depth;
   for (int i = 0; i < s.horizon; ++i) {
-    EXPECT_LT((r1.reference.col(i).head<3>() - Vec3(1.0, 0.0, -2.0)).norm(), 1e-9);
+    EXPECT_LT((r1.reference.col(i).head<3>() - Vec3(1.0 - depth, 0.0, -2.0)).norm(), 1e-9);
     EXPECT_NEAR(r1.reference(5, i), M_PI, 1e-9);
   }
   EXPECT_LT(r1.max_fov_violation, 0.0);

@@ -104,6 +104,8 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.approach_corridor.throat_speed, code.approach_corridor.throat_speed);
   EXPECT_DOUBLE_EQ(file.approach_corridor.speed_gain, code.approach_corridor.speed_gain);
   EXPECT_DOUBLE_EQ(file.approach_corridor.penalty, code.approach_corridor.penalty);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.insertion_depth, 0.03);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.insertion_depth, code.approach_corridor.insertion_depth);
   // The file constrains steps 0.2 s apart; settings built in code every step.
   EXPECT_DOUBLE_EQ(file.approach_corridor.step_spacing, 0.2);
   EXPECT_DOUBLE_EQ(code.approach_corridor.step_spacing, 0.0);
@@ -238,7 +240,7 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   const char* const lines[] = {"      enabled: true\n", "      throat_radius: 0.04\n",
                                "      margin: 0.01\n", "      throat_speed: 0.15\n",
                                "      speed_gain: 1.0\n", "      penalty: 1000.0\n",
-                               "      step_spacing: 0.2\n"};
+                               "      step_spacing: 0.2\n", "      insertion_depth: 0.03\n"};
   for (const char* line : lines) {
     const std::string text(line);
     const std::string key = text.substr(6, text.find(':') - 6);
@@ -261,9 +263,10 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   EXPECT_NE(err.find("mpc.constraints.approach_corridor"), std::string::npos) << err;
   EXPECT_NE(err.find("approach_corridors"), std::string::npos) << err;
   // Settings built in code are checked by validateMpcSettings, naming the key and the value.
-  for (int which = 0; which < 5; ++which) {
+  for (int which = 0; which < 6; ++which) {
     MpcSettings s;
     std::string key;
+    if (which == 5) s.approach_corridor.insertion_depth = -0.5, key = "insertion_depth";
     if (which == 0) s.approach_corridor.throat_radius = -0.5, key = "throat_radius";
     if (which == 1) s.approach_corridor.margin = -0.5, key = "margin";
     if (which == 2) s.approach_corridor.penalty = -0.5, key = "penalty";
@@ -277,6 +280,36 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
       EXPECT_NE(what.find("mpc.constraints.approach_corridor." + key), std::string::npos) << what;
       EXPECT_NE(what.find("-0.5"), std::string::npos) << what;
     }
+  }
+  // insertion_depth: at most 0.1 m, and shallow enough that the closing-speed row still allows
+  // an approach at the aim point (throat_speed − speed_gain · depth > 0).
+  for (const double v : {0.2, std::nan("")}) {
+    MpcSettings s;
+    s.approach_corridor.insertion_depth = v;
+    try {
+      validateMpcSettings(s);
+      ADD_FAILURE() << "insertion_depth " << v << ": no error";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("mpc.constraints.approach_corridor.insertion_depth"), std::string::npos) << what;
+      EXPECT_NE(what.find("got " + formatNumber(v)), std::string::npos) << what;
+    }
+  }
+  {
+    MpcSettings s;
+    s.approach_corridor.speed_gain = 2.0;  // throat_speed 0.15: the allowance ends at 0.075 m
+    s.approach_corridor.insertion_depth = 0.08;
+    try {
+      validateMpcSettings(s);
+      ADD_FAILURE() << "insertion_depth 0.08 with speed_gain 2: no error";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("mpc.constraints.approach_corridor.insertion_depth"), std::string::npos) << what;
+      EXPECT_NE(what.find("0.075"), std::string::npos) << what;
+      EXPECT_NE(what.find("got 0.08"), std::string::npos) << what;
+    }
+    s.approach_corridor.insertion_depth = 0.07;
+    EXPECT_NO_THROW(validateMpcSettings(s));
   }
   // step_spacing: finite and >= 0 (0 = every step; beyond the horizon = the last step only).
   for (const double v : {-0.25, std::nan(""), std::numeric_limits<double>::infinity()}) {

@@ -158,6 +158,9 @@ MpcSettings settingsWithOffsetFree(bool offset_free) {
   s.model = fossenModel();
   s.offset_free.enabled = offset_free;
   s.time_budget_ms = 0.0;
+  // The model plant has no funnel or seat: aim at the connector itself, so that the offset
+  // measured is the controller's (docs/physical_docking.md#insertion).
+  s.approach_corridor.insertion_depth = 0.0;
   return s;
 }
 

@@ -13,6 +13,7 @@
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/model/approach_corridor.h"
 #include "auv_docking/model/docking.h"
+#include "auv_docking/model/kinematics.h"
 #include "auv_docking/mpc/scenario.h"
 #include "auv_docking/sim/closed_loop.h"
 #include "auv_docking/sim/closed_loop_mpc.h"
@@ -31,7 +32,24 @@ struct StaticRun {
 /** The static scenario with config/mpc.yaml and the scenario's overrides, physical docking on,
  *  the corridor on or off. No wall-clock budget per solve (max_iter still bounds it), so that the
  *  run does not depend on the machine's speed. */
-StaticRun runStatic(bool corridor) {
+/** An MPC whose DS state is `bias` off along the DS's own +x (out of the funnel, toward the
+ *  AUV): a DS estimate that is short along the line of sight, as a camera's range error is. */
+class ShortDsEstimate : public MpcEpisodeController {
+ public:
+  ShortDsEstimate(const MpcSettings& s, const VehicleConfig& v, double bias)
+      : MpcEpisodeController(s, v, v), bias_(bias) {}
+  ControlOutput controlAt(double t_control, double t, const Vec12& x_auv, const Vec12& x_ds,
+                          const Vec8& thrust_since_last) override {
+    Vec12 biased = x_ds;
+    biased.head<3>() += rotation(x_ds.segment<3>(3)) * Vec3(bias_, 0.0, 0.0);
+    return MpcEpisodeController::controlAt(t_control, t, x_auv, biased, thrust_since_last);
+  }
+
+ private:
+  double bias_;
+};
+
+StaticRun runStatic(bool corridor, double insertion_depth = -1.0, double ds_bias = 0.0) {
   StaticRun run;
   run.vehicle = loadVehicleConfig(kRoot + "/config/bluerov2_heavy.yaml");
   const std::string scenario_file = kRoot + "/config/scenarios/static.yaml";
@@ -39,6 +57,7 @@ StaticRun runStatic(bool corridor) {
   run.mpc = loadRunMpcSettings(kRoot + "/config/mpc.yaml", scenario_file);
   run.mpc.time_budget_ms = 0.0;
   run.mpc.approach_corridor.enabled = corridor;
+  if (insertion_depth >= 0.0) run.mpc.approach_corridor.insertion_depth = insertion_depth;
   EpisodeSettings es;
   es.control_period = run.mpc.dt;
   es.odometry_period = 0.01;
@@ -47,7 +66,7 @@ StaticRun runStatic(bool corridor) {
   es.sim.plant_mismatch = sc.plant;
   es.sim.physical_docking = true;
   es.record_trajectory = true;
-  MpcEpisodeController controller(run.mpc, run.vehicle, run.vehicle);
+  ShortDsEstimate controller(run.mpc, run.vehicle, ds_bias);
   run.result = runEpisode(es, run.vehicle, run.vehicle, sc.x_auv0, sc.x_ds0, sc.disturbance, controller);
   return run;
 }
@@ -110,6 +129,41 @@ TEST(PhysicalDockingMpc, StaticScenarioLatchesWithTheCorridorAndNotWithoutIt) {
     break;
   }
   EXPECT_TRUE(found);
+}
+
+TEST(PhysicalDockingMpc, TheInsertionTargetLatchesThroughAShortDsEstimate) {
+  // docs/physical_docking.md#insertion. The MPC's DS state is 2.5 cm short along the funnel's
+  // axis (out toward the AUV). Aimed at the connector itself, the AUV settles with its probe
+  // about that far out, outside the latch sphere (radius 1.5 cm), and never latches; aimed
+  // insertion_depth (3 cm) past it, the probe reaches the seat and latches, slowly.
+  constexpr double kBias = 0.025;
+  const StaticRun at = runStatic(true, 0.0, kBias);
+  const ContactReport& c0 = at.result.contact;
+  EXPECT_FALSE(c0.latched) << at.result.end_reason;
+  EXPECT_EQ(at.result.end_reason, "timeout");
+  // Settled short of the connector: over the last second the probe's tip stays outside the
+  // latch sphere, on the funnel's side of the connector.
+  const VehicleConfig& veh = at.vehicle;
+  const Vec3 r_ac = veh.docking.auv_connector_in_auv.p;
+  int late = 0;
+  for (const EpisodeSample& s : at.result.trajectory) {
+    if (s.t < at.result.trajectory.back().t - 1.0) continue;
+    const Vec3 d = corridorOffset(makeApproachCorridor(at.mpc.approach_corridor, veh.docking,
+                                                       veh.collision.geometry.receptacle,
+                                                       veh.collision.geometry.probe_radius),
+                                  poseOf(s.x_ds), bodyPointInWorld(s.x_auv, r_ac));
+    EXPECT_GT(d.norm(), veh.collision.latch.radius) << "t " << s.t << " d " << d.transpose();
+    EXPECT_GT(d.x(), 0.0) << "t " << s.t;
+    ++late;
+  }
+  EXPECT_GT(late, 50);
+
+  const StaticRun in = runStatic(true, 0.03, kBias);
+  const ContactReport& c = in.result.contact;
+  ASSERT_TRUE(c.latched) << in.result.end_reason;
+  EXPECT_LE(c.latch_speed, veh.collision.latch.speed);
+  EXPECT_LT(c.peak_contact_force, 100.0);
+  EXPECT_EQ(in.result.nan_commands, 0);
 }
 
 }  // namespace

@@ -26,7 +26,8 @@ PlantMismatch parsePlantMismatch(YamlMap map);
 /** Parse an `mpc:` override map (keys of MpcOverrides; unknown keys throw). */
 MpcOverrides parseMpcOverrides(YamlMap map);
 
-/** config/mpc.yaml, then the scenario's overrides (if a scenario file is given). */
+/** config/mpc.yaml, then the scenario's overrides (if a scenario file is given); a scenario
+ *  without physical_docking also sets approach_corridor.insertion_depth to 0 (no seat). */
 MpcSettings loadRunMpcSettings(const std::string& mpc_file, const std::string& scenario_file);
 
 }  // namespace auv_docking

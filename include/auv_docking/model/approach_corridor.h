@@ -46,6 +46,13 @@ struct ApproachCorridorSettings {
    *  ph − 2k, ... counted back from the last, k = round(step_spacing / dt) within [1, ph]; 0 (or
    *  anything up to 1.5 dt) = every step. */
   double step_spacing = 0.0;
+  /** How far past the DS connector, along the funnel's axis toward the DS hull, the MPC aims
+   *  the AUV connector [m], >= 0 (with the corridor enabled): the docked pose of the MPC's
+   *  references moves this far in. The seat stops the probe at the connector, so the approach
+   *  ends pushing through the latch sphere instead of hovering at its centre, where a tracking
+   *  error of the DS estimate's size (a camera's centimetres along its line of sight) can hold
+   *  the probe just outside it. */
+  double insertion_depth = 0.03;
 };
 
 /** The corridor of one DS: everything the row needs besides the DS's pose. */

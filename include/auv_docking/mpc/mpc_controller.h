@@ -164,7 +164,9 @@ class MpcController {
    *  value. */
   void setTimeBudget(double time_budget_ms);
 
-  /** The DP of the AUV body frame in the DS frame, η_dp^ds (docs/model.md#docked-pose). */
+  /** The DP of the AUV body frame in the DS frame that the references aim at, η_dp^ds
+   *  (docs/model.md#docked-pose), moved approach_corridor.insertion_depth along the DS's −x when
+   *  the corridor is on. */
   const Pose& dockedPoseInDs() const;
 
  private:
