@@ -105,6 +105,12 @@ mpc:
       # just outside it. 0 = aim at the connector, as a scenario without physical_docking does
       # (no seat; docs/physical_docking.md#insertion).
       insertion_depth: 0.03
+      # Radial distance of the AUV connector from the funnel's axis at which the depth has faded
+      # to 0 [m], >= 0: the depth used is insertion_depth * max(0, 1 - rho / this), rho on the
+      # MPC's states. Off the axis the probe rests on the funnel's wall, and an aim point past the
+      # connector would press it into the wall instead of letting the cone centre it. 0 = the
+      # full depth everywhere.
+      insertion_fade_radius: 0.05
     # Attitude envelope (docs/ocp.md#attitude-envelope): the plan keeps |roll| <= max_roll_deg and
     # |pitch| <= max_pitch_deg at every step, as rows phi^2 - phi_max^2 <= s, theta^2 - theta_max^2
     # <= s with L1 slacks s >= 0 (a start outside the envelope is allowed and pays for its

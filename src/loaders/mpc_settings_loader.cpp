@@ -34,6 +34,7 @@ void parseConstraints(YamlMap c, MpcSettings* s) {
     s->approach_corridor.speed_gain = a.getDouble("speed_gain");
     s->approach_corridor.step_spacing = a.getDouble("step_spacing");
     s->approach_corridor.insertion_depth = a.getDouble("insertion_depth");
+    s->approach_corridor.insertion_fade_radius = a.getDouble("insertion_fade_radius");
     a.finish();
   }
   {  // docs/ocp.md#attitude-envelope

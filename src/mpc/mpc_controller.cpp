@@ -119,13 +119,10 @@ struct MpcController::Impl {
         ds_model(stationParams(ds_in), s.model),
         step_model(auv_model, s.dt, s.integrator),
         dp_in_ds(auv_in.docking.dockedPoseInDs()),
+        dp_at_connector(dp_in_ds),
         stabilising(s.degradation, auv_in.params) {
     validateMpcSettings(settings);
-    // The aim point past the connector (approach_corridor.insertion_depth): the funnel opens
-    // along the DS body +x (checked with the corridor), so inward is −x.
-    if (settings.approach_corridor.enabled) {
-      dp_in_ds.p.x() -= settings.approach_corridor.insertion_depth;
-    }
+    dp_at_connector = dp_in_ds;
     PredictorSettings ps = settings.predictor;
     if (!settings.predict) ps.type = PredictorType::kFixed;  // fixed goal (3.2)
     predictor = makePredictor(ps, ds_model);
@@ -469,6 +466,8 @@ struct MpcController::Impl {
   static SolveStatus statusOf(Ipopt::ApplicationReturnStatus st, const DockingNlp::Solution& sol);
   /** Largest FOV row value over the horizon of the plan x_sol (enabled constraints only). */
   double maxFovViolation(const Eigen::MatrixXd& x_sol, const Eigen::MatrixXd& predicted_ds, int ph) const;
+  /** The insertion depth of this period (approach_corridor.insertion_fade_radius) [m]. */
+  double insertionDepth(const Vec12& x_auv, const Vec12& x_ds) const;
   /** Compute pressure: the reduced or the full horizon for the next period. */
   void adaptHorizon(const DockingNlp::Solution& sol, bool converged, double solve_ms);
 
@@ -476,7 +475,8 @@ struct MpcController::Impl {
   VehicleConfig auv, ds;
   MpcModel auv_model, ds_model;
   DiscreteModel step_model;
-  Pose dp_in_ds;
+  Pose dp_in_ds;          ///< the DP the references aim at this period (with the insertion depth)
+  Pose dp_at_connector;   ///< the DP with the AUV connector at the DS connector
   ApproachCorridor corridor;  ///< the approach corridor (when enabled)
   std::unique_ptr<DsPredictor> predictor;
   std::unique_ptr<WrenchEstimator> wrench_estimator;  ///< τ̂ (offset-free), null when off
@@ -618,11 +618,29 @@ Vec12 MpcController::Impl::predictStates(const MpcInput& in, double apply, int p
     for (int i = 0; i < ph; ++i) res->predicted_ds.col(i) = x_ds;  // fixed goal (3.2) fallback
   }
   // Step 4: DP reference per predicted DS state (3.1), angles unwrapped
-  // (docs/decisions.md#docked-pose).
+  // (docs/decisions.md#docked-pose), aimed insertion_depth past the connector.
+  dp_in_ds = dp_at_connector;
+  dp_in_ds.p.x() -= insertionDepth(x_auv, x_ds);
+  res->insertion_depth = dp_at_connector.p.x() - dp_in_ds.p.x();
   for (int i = 0; i < ph; ++i) res->reference.col(i) = dockedPoseState(res->predicted_ds.col(i), dp_in_ds);
   unwrapReferenceAngles(x_auv.segment<3>(idx::kAtt), res->reference);
 
   return x_auv;
+}
+
+double MpcController::Impl::insertionDepth(const Vec12& x_auv, const Vec12& x_ds) const {
+  // docs/physical_docking.md#insertion: the funnel opens along the DS body +x (checked with the
+  // corridor), so inward is −x; the depth fades with the AUV connector's distance from the axis.
+  const ApproachCorridorSettings& a = settings.approach_corridor;
+  if (!a.enabled || a.insertion_depth <= 0.0) return 0.0;
+  if (a.insertion_fade_radius <= 0.0) return a.insertion_depth;
+  const Pose ds_pose = poseOf(x_ds);
+  const Vec3 connector = x_auv.segment<3>(idx::kPos) +
+                         rotation(x_auv.segment<3>(idx::kAtt)) * auv.docking.auv_connector_in_auv.p;
+  const Vec3 in_ds = ds_pose.R().transpose() * (connector - ds_pose.p) - corridor.throat_in_ds;
+  const double rho = std::hypot(in_ds.y(), in_ds.z());
+  if (!std::isfinite(rho)) return 0.0;
+  return a.insertion_depth * std::max(0.0, 1.0 - rho / a.insertion_fade_radius);
 }
 
 void MpcController::Impl::setOcpData(DockingNlp* nlp, const Vec12& x_auv, const MpcResult& res, int ph) {

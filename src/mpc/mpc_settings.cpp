@@ -135,6 +135,8 @@ void validateMpcSettings(const MpcSettings& s) {
   checkNumber("constraints.approach_corridor.speed_gain", a.speed_gain, closed(0.0, 100.0));
   checkNumber("constraints.approach_corridor.step_spacing", a.step_spacing, closed(0.0, 10.0));
   checkNumber("constraints.approach_corridor.insertion_depth", a.insertion_depth, closed(0.0, 0.1));
+  checkNumber("constraints.approach_corridor.insertion_fade_radius", a.insertion_fade_radius,
+              closed(0.0, 1.0));
   // The closing speed allowed at the aim point, throat_speed − speed_gain · depth, stays > 0.
   if (!(a.throat_speed - a.speed_gain * a.insertion_depth > 0.0)) {
     failSetting("constraints.approach_corridor.insertion_depth",

@@ -203,6 +203,7 @@ TEST(MpcController, TheReferencesAimInsertionDepthPastTheConnector) {
     MpcSettings s = loopSettings(10, 6, 0.02, true);
     s.approach_corridor.enabled = corridor;
     s.approach_corridor.insertion_depth = 0.05;
+    s.approach_corridor.insertion_fade_radius = 0.0;  // the full depth off the axis too
     MpcController mpc(s, veh, veh);
     const MpcResult r = mpc.step(0.0, x_auv, x_ds);
     ASSERT_EQ(r.reference.cols(), s.horizon);
@@ -214,6 +215,49 @@ TEST(MpcController, TheReferencesAimInsertionDepthPastTheConnector) {
     }
     EXPECT_LT((mpc.dockedPoseInDs().p - veh.docking.dockedPoseInDs().p -
                (corridor ? Vec3(-0.05, 0.0, 0.0) : Vec3::Zero())).norm(), 1e-12);
+  }
+}
+
+TEST(MpcController, TheInsertionDepthFadesWithTheConnectorsDistanceFromTheFunnelAxis) {
+  // approach_corridor.insertion_fade_radius (docs/physical_docking.md#insertion): the depth is
+  // insertion_depth · max(0, 1 − ρ/ρ_f), ρ the AUV connector's distance from the funnel's axis
+  // (the DS's body x through its connector), on the MPC's own states. The DS is turned 90° in
+  // yaw and the AUV kept at the docked attitude, 0.3 m out along the axis and ρ off it.
+  const VehicleConfig veh = vehicle();
+  Vec12 x_ds = Vec12::Zero();
+  x_ds(2) = -2.0;
+  x_ds(5) = M_PI / 2.0;
+  const Pose dp = veh.docking.dockedPoseInDs();
+  const double depth = 0.04, fade = 0.03;
+  struct Case {
+    double fade_radius;
+    Vec3 offset;  // of the AUV connector from the DS connector, DS frame
+    double expected;
+  };
+  const Case cases[] = {
+      {fade, Vec3(0.3, 0.0, 0.0), depth},                              // on the axis
+      {fade, Vec3(0.3, 0.0, 0.015), depth / 2.0},                      // half way out
+      {fade, Vec3(0.3, -0.009, 0.012), depth * (1.0 - 0.015 / fade)},  // the radius, not y or z
+      {fade, Vec3(0.3, 0.03, 0.0), 0.0},                               // at ρ_f
+      {fade, Vec3(0.3, 0.0, -0.2), 0.0},                               // far off it
+      {0.0, Vec3(0.3, 0.0, -0.2), depth},                              // no fade
+  };
+  for (const Case& c : cases) {
+    MpcSettings s = loopSettings(10, 6, 0.02, true);
+    s.approach_corridor.enabled = true;
+    s.approach_corridor.insertion_depth = depth;
+    s.approach_corridor.insertion_fade_radius = c.fade_radius;
+    s.delay_compensation.enabled = false;  // ρ of the state as given
+    Pose at = dp;
+    at.p += c.offset;  // the AUV moved in the DS frame moves its connector alike
+    const Vec12 x_auv = dockedPoseState(x_ds, at);
+    MpcController mpc(s, veh, veh);
+    const MpcResult r = mpc.step(0.0, x_auv, x_ds);
+    EXPECT_NEAR(r.insertion_depth, c.expected, 1e-9) << c.offset.transpose() << " fade " << c.fade_radius;
+    // The references aim that far in: along the DS's −x, the world's −y.
+    const Vec3 expected = dockedPoseState(x_ds, dp).head<3>() - Vec3(0.0, c.expected, 0.0);
+    EXPECT_LT((r.reference.col(0).head<3>() - expected).norm(), 1e-9) << c.offset.transpose();
+    EXPECT_NEAR(dp.p.x() - mpc.dockedPoseInDs().p.x(), c.expected, 1e-9);
   }
 }
 
@@ -231,10 +275,13 @@ TEST(MpcController, ResultHoldsPathsReferencesAndTheShiftedWarmStart) {
   EXPECT_EQ(r1.reference.cols(), s.horizon);
   EXPECT_EQ(r1.predicted_ds.cols(), s.horizon);
   // The DS at rest is predicted at rest; the reference is the DP (1, 0, 0, 0, 0, π) in the DS
-  // frame moved insertion_depth in along the DS's −x (the corridor is on), i.e.
-  // (1 − depth, 0, −2) yaw π in the world, unwrapped next to the AUV's yaw π.
+  // frame, (1, 0, −2) yaw π in the world, unwrapped next to the AUV's yaw π. The corridor is
+  // on, but the AUV connector starts far off the funnel's axis, where the insertion depth has
+  // faded to 0 (tested above).
   ASSERT_TRUE(s.approach_corridor.enabled);
-  const double depth = s.approach_corridor.insertion_depth;
+  ASSERT_GT(s.approach_corridor.insertion_fade_radius, 0.0);
+  const double depth = r1.insertion_depth;
+  EXPECT_EQ(depth, 0.0);
   for (int i = 0; i < s.horizon; ++i) {
     EXPECT_LT((r1.reference.col(i).head<3>() - Vec3(1.0 - depth, 0.0, -2.0)).norm(), 1e-9);
     EXPECT_NEAR(r1.reference(5, i), M_PI, 1e-9);

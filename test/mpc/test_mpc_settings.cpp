@@ -106,6 +106,8 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_DOUBLE_EQ(file.approach_corridor.penalty, code.approach_corridor.penalty);
   EXPECT_DOUBLE_EQ(file.approach_corridor.insertion_depth, 0.03);
   EXPECT_DOUBLE_EQ(file.approach_corridor.insertion_depth, code.approach_corridor.insertion_depth);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.insertion_fade_radius, 0.05);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.insertion_fade_radius, code.approach_corridor.insertion_fade_radius);
   // The file constrains steps 0.2 s apart; settings built in code every step.
   EXPECT_DOUBLE_EQ(file.approach_corridor.step_spacing, 0.2);
   EXPECT_DOUBLE_EQ(code.approach_corridor.step_spacing, 0.0);
@@ -240,7 +242,8 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   const char* const lines[] = {"      enabled: true\n", "      throat_radius: 0.04\n",
                                "      margin: 0.01\n", "      throat_speed: 0.15\n",
                                "      speed_gain: 1.0\n", "      penalty: 1000.0\n",
-                               "      step_spacing: 0.2\n", "      insertion_depth: 0.03\n"};
+                               "      step_spacing: 0.2\n", "      insertion_depth: 0.03\n",
+                               "      insertion_fade_radius: 0.05\n"};
   for (const char* line : lines) {
     const std::string text(line);
     const std::string key = text.substr(6, text.find(':') - 6);
@@ -263,9 +266,10 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   EXPECT_NE(err.find("mpc.constraints.approach_corridor"), std::string::npos) << err;
   EXPECT_NE(err.find("approach_corridors"), std::string::npos) << err;
   // Settings built in code are checked by validateMpcSettings, naming the key and the value.
-  for (int which = 0; which < 6; ++which) {
+  for (int which = 0; which < 7; ++which) {
     MpcSettings s;
     std::string key;
+    if (which == 6) s.approach_corridor.insertion_fade_radius = -0.5, key = "insertion_fade_radius";
     if (which == 5) s.approach_corridor.insertion_depth = -0.5, key = "insertion_depth";
     if (which == 0) s.approach_corridor.throat_radius = -0.5, key = "throat_radius";
     if (which == 1) s.approach_corridor.margin = -0.5, key = "margin";

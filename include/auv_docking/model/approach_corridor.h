@@ -53,6 +53,13 @@ struct ApproachCorridorSettings {
    *  error of the DS estimate's size (a camera's centimetres along its line of sight) can hold
    *  the probe just outside it. */
   double insertion_depth = 0.03;
+  /** Radial distance of the AUV connector from the funnel's axis at which the aim point is back
+   *  at the connector [m], >= 0: the depth used is insertion_depth · max(0, 1 − ρ/ρ_f), with ρ
+   *  measured on the MPC's own states (the AUV's and the DS estimate). A probe off the axis
+   *  rests on the funnel's wall, and an aim point past the connector presses it harder into the
+   *  wall instead of letting the cone centre it; on the axis the full depth pushes it through
+   *  the latch sphere. 0 = no fade (the full depth everywhere). */
+  double insertion_fade_radius = 0.05;
 };
 
 /** The corridor of one DS: everything the row needs besides the DS's pose. */

@@ -79,6 +79,9 @@ struct MpcResult {
   int fallback_chain = 0;
   /** The time the initial state was predicted over (delay compensation) [s]; 0 without it. */
   double compensated_delay = 0.0;
+  /** How far past the DS connector the references aimed this period [m]
+   *  (approach_corridor.insertion_depth, faded off the funnel's axis). */
+  double insertion_depth = 0.0;
   /** The horizon this period solved over [steps]: mpc.horizon, or degradation.reduced_horizon
    *  under compute pressure. */
   int horizon = 0;
@@ -164,9 +167,9 @@ class MpcController {
    *  value. */
   void setTimeBudget(double time_budget_ms);
 
-  /** The DP of the AUV body frame in the DS frame that the references aim at, η_dp^ds
-   *  (docs/model.md#docked-pose), moved approach_corridor.insertion_depth along the DS's −x when
-   *  the corridor is on. */
+  /** The DP of the AUV body frame in the DS frame that the references aimed at in the last
+   *  step, η_dp^ds (docs/model.md#docked-pose), moved the period's insertion depth along the
+   *  DS's −x when the corridor is on (MpcResult::insertion_depth). */
   const Pose& dockedPoseInDs() const;
 
  private:
