@@ -540,7 +540,9 @@ def run_file(data, tight=True, check=False, progress=None):
     ws = normalise_status(data["settings"].get("warm_start", "primal")) in ("primaldual",) and any(
         has_dual_guess(inst) for inst in data["instances"])
     loop = CasadiNmpc(data["settings"], veh, dual_warm_start=ws)
-    tight_solver = CasadiNmpc(data["settings"], veh, tol=TIGHT_TOL, dual_warm_start=ws) \
+    # The tight re-solve starts as bench_nmpc's does (TightSolver): from the same primal guess,
+    # with no dual warm start, so that the two sides' tight costs compare like for like.
+    tight_solver = CasadiNmpc(data["settings"], veh, tol=TIGHT_TOL, dual_warm_start=False) \
         if tight else None
     out = []
     for k, inst in enumerate(data["instances"]):
