@@ -122,7 +122,6 @@ struct MpcController::Impl {
         dp_at_connector(dp_in_ds),
         stabilising(s.degradation, auv_in.params) {
     validateMpcSettings(settings);
-    dp_at_connector = dp_in_ds;
     PredictorSettings ps = settings.predictor;
     if (!settings.predict) ps.type = PredictorType::kFixed;  // fixed goal (3.2)
     predictor = makePredictor(ps, ds_model);
