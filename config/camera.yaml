@@ -87,6 +87,12 @@ detector:
   # Sigma of a detected corner [px]: the pose covariance is corner_sigma^2 (J^T J)^-1, J the
   # corners' pixels' Jacobian w.r.t. the pose. In (0, 100].
   corner_sigma: 0.5
+  # Sigma of the DS's roll and pitch [deg], in [0, 90], in the prior that chooses between the
+  # two poses of the planar ambiguity (docs/camera.md#detector): of the two, the pose with the
+  # smaller sum of its corners' chi-square (reprojection / corner_sigma) and
+  # (roll^2 + pitch^2) / level_sigma^2 is fused. The DS is ballasted and floats level. 0: the
+  # better-fitting pose always.
+  level_sigma_deg: 10.0
 
 # The DS state estimator (a Kalman filter of the DS pose and velocity in the world frame).
 estimator:

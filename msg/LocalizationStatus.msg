@@ -21,3 +21,7 @@ int32 poses
 int32 accepted
 int32 rejected
 int32 reinitialisations
+# Poses fused with the planar ambiguity's other pose at hand (from ds/tag_detections), and
+# those of them fused from that other pose (the level prior chose it).
+int32 poses_with_alternative
+int32 alternative_poses

@@ -14,3 +14,12 @@ float64 detection_ms
 bool pose_valid
 float64 reprojection_rms
 float64 range
+# The layout's tags in that pose (4 corners each).
+int32 pose_tags
+# The planar ambiguity's other pose (docs/camera.md#detector), when the corners allow one
+# (has_alternative): the DS in the camera frame, its covariance (as on ds/camera_pose) and its
+# RMS corner reprojection error [px]. ds_estimator_node chooses which of the two it fuses.
+bool has_alternative
+geometry_msgs/Pose alternative_pose
+float64[36] alternative_covariance
+float64 alternative_reprojection_rms

@@ -183,6 +183,15 @@ void TagDetectorNode::imageCallback(const sensor_msgs::ImageConstPtr& image,
   d.pose_valid = pose.valid;
   d.reprojection_rms = pose.valid ? pose.reprojection_rms : std::numeric_limits<double>::quiet_NaN();
   d.range = pose.valid ? pose.range : std::numeric_limits<double>::quiet_NaN();
+  d.pose_tags = pose.valid ? static_cast<int>(pose.ids.size()) : 0;
+  d.has_alternative = pose.valid && pose.has_alternative;
+  if (d.has_alternative) {
+    d.alternative_pose = poseToMsg(pose.alternative_in_camera);
+    for (int r = 0; r < 6; ++r) {
+      for (int col = 0; col < 6; ++col) d.alternative_covariance[6 * r + col] = pose.alternative_covariance(r, col);
+    }
+    d.alternative_reprojection_rms = pose.alternative_reprojection_rms;
+  }
   // The pose first: the detections of a stamp tell a lockstep simulator the frame is done.
   if (pose.valid) pose_pub_.publish(measurementToMsg(pose, image->header.stamp, camera_frame_));
   detections_pub_.publish(d);
@@ -237,6 +246,8 @@ DsEstimatorNode::DsEstimatorNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   status_pub_ = nh_.advertise<LocalizationStatus>("ds/localization", 10);
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   pose_sub_ = nh_.subscribe("ds/camera_pose", 20, &DsEstimatorNode::poseCallback, this, hints);
+  detections_sub_ =
+      nh_.subscribe("ds/tag_detections", 20, &DsEstimatorNode::detectionsCallback, this, hints);
   auv_sub_ = nh_.subscribe("auv/odom", 10, &DsEstimatorNode::auvCallback, this, hints);
   ROS_INFO("ds_estimator: poses fused %.3f s after their stamp, stale after %.2f s or %.3f m",
            pose_delay_, config_.estimator.stale_age, config_.estimator.stale_position_sigma);
@@ -271,11 +282,76 @@ void DsEstimatorNode::poseCallback(const geometry_msgs::PoseWithCovarianceStampe
   if (!auv_history_.empty()) fuseDue(auv_history_.back().first);
 }
 
+void DsEstimatorNode::detectionsCallback(const TagDetectionArray::ConstPtr& msg) {
+  if (!msg->pose_valid) return;
+  // The alternative travels with the detections; the pose of the same stamp waits for them
+  // (fuseDue) and takes it up when it is fused.
+  Alternative x;
+  x.stamp = msg->header.stamp.toSec();
+  if (!msg->has_alternative) {
+    alternatives_.push_back(x);
+    while (alternatives_.size() > 50) alternatives_.pop_front();
+    if (!auv_history_.empty()) fuseDue(auv_history_.back().first);
+    return;
+  }
+  geometry_msgs::PoseWithCovarianceStamped alt;
+  alt.header = msg->header;
+  alt.pose.pose = msg->alternative_pose;
+  for (int k = 0; k < 36; ++k) alt.pose.covariance[k] = msg->alternative_covariance[k];
+  DsPoseMeasurement a;
+  std::string why;
+  if (!msgToMeasurement(alt, &a, &why) || !std::isfinite(msg->reprojection_rms) ||
+      !std::isfinite(msg->alternative_reprojection_rms) || msg->pose_tags < 1) {
+    ROS_ERROR_THROTTLE(1.0, "ds_estimator: %s: rejected an alternative pose (%s)",
+                       detections_sub_.getTopic().c_str(),
+                       why.empty() ? "a non-finite reprojection error or no tag" : why.c_str());
+    return;
+  }
+  x.has_alternative = true;
+  x.tags = msg->pose_tags;
+  x.reprojection_rms = msg->reprojection_rms;
+  x.pose = a.ds_in_camera;
+  x.covariance = a.covariance;
+  x.alternative_reprojection_rms = msg->alternative_reprojection_rms;
+  alternatives_.push_back(x);
+  while (alternatives_.size() > 50) alternatives_.pop_front();
+  if (!auv_history_.empty()) fuseDue(auv_history_.back().first);
+}
+
+bool DsEstimatorNode::detectionsArrived(double stamp) const {
+  for (const Alternative& a : alternatives_) {
+    if (std::abs(a.stamp - stamp) <= 1e-6) return true;
+  }
+  return false;
+}
+
+void DsEstimatorNode::attachAlternative(double stamp, DsPoseMeasurement* m) {
+  for (auto it = alternatives_.begin(); it != alternatives_.end(); ++it) {
+    if (std::abs(it->stamp - stamp) > 1e-6) continue;
+    if (!it->has_alternative) {
+      alternatives_.erase(alternatives_.begin(), it + 1);
+      return;
+    }
+    m->has_alternative = true;
+    m->alternative_in_camera = it->pose;
+    m->alternative_covariance = it->covariance;
+    m->alternative_reprojection_rms = it->alternative_reprojection_rms;
+    m->reprojection_rms = it->reprojection_rms;
+    m->ids.assign(static_cast<std::size_t>(it->tags), -1);
+    alternatives_.erase(alternatives_.begin(), it + 1);
+    return;
+  }
+}
+
 void DsEstimatorNode::fuseDue(double t) {
   while (!pending_.empty() && pending_.front().first + pose_delay_ <= t + 1e-9) {
     const double stamp = pending_.front().first;
-    const DsPoseMeasurement m = pending_.front().second;
+    // A pose waits for the detections of its frame (the planar ambiguity's other pose), at most
+    // kDetectionsWait of odometry time.
+    if (!detectionsArrived(stamp) && t < stamp + pose_delay_ + kDetectionsWait) break;
+    DsPoseMeasurement m = pending_.front().second;
     pending_.pop_front();
+    attachAlternative(stamp, &m);
     Vec12 x_auv;
     if (!auvAt(stamp, &x_auv)) {
       ROS_WARN_THROTTLE(1.0, "ds_estimator: no auv/odom near the pose stamped %.3f s; pose dropped",
@@ -284,7 +360,12 @@ void DsEstimatorNode::fuseDue(double t) {
     }
     // The camera's pose as the AUV's odometry gives it, and its error in every observation.
     const Pose camera = auvFrames(x_auv, auv_.docking, auv_.camera).camera;
-    DsPoseObservation z = dsObservationInWorld(m, camera, stamp);
+    // Of the planar ambiguity's two poses, the one the corners and a level DS make likelier.
+    const bool alternative = choosePlanarBranch(m, camera, config_.detector.corner_sigma,
+                                                config_.detector.level_sigma);
+    if (m.has_alternative) ++poses_with_alternative_;
+    if (alternative) ++alternative_poses_;
+    DsPoseObservation z = dsObservationInWorld(m, camera, stamp, alternative);
     const double sp = odometry_position_sigma_, sa = odometry_attitude_sigma_;
     z.covariance.topLeftCorner<3, 3>() += (sp * sp + sa * sa * m.range * m.range) * Mat3::Identity();
     z.covariance.bottomRightCorner<3, 3>() += sa * sa * Mat3::Identity();
@@ -347,6 +428,8 @@ void DsEstimatorNode::auvCallback(const nav_msgs::Odometry::ConstPtr& msg) {
   s.accepted = ekf_.acceptedCount();
   s.rejected = ekf_.rejectedCount();
   s.reinitialisations = reinitialisations_;
+  s.poses_with_alternative = poses_with_alternative_;
+  s.alternative_poses = alternative_poses_;
   status_pub_.publish(s);
 }
 

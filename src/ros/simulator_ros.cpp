@@ -223,6 +223,8 @@ void SimulatorNode::localizationCallback(const LocalizationStatus::ConstPtr& msg
   loc_.observations_accepted = msg->accepted;
   loc_.observations_rejected = msg->rejected;
   loc_.reinitialisations = msg->reinitialisations;
+  loc_.poses_with_alternative = msg->poses_with_alternative;
+  loc_.alternative_poses = msg->alternative_poses;
   // The poses the estimator took in since its last status are the oldest detected frames; a
   // fresh status means the command of its stamp flies on them (a stale one: a hold).
   for (int k = last_status_poses_; k < msg->accepted + msg->rejected && !detected_unfused_.empty(); ++k) {

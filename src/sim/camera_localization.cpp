@@ -139,7 +139,12 @@ void CameraLocalization::expose(double t, const Vec12& x_auv_true, const Vec12& 
   const Pose cam_odometry = auvFrames(x_auv_odometry, auv_.docking, auv_.camera).camera;
   Pending p;
   p.deliver_at = t + settings_.config.camera.latency;
-  p.pose = dsObservationInWorld(pose, cam_odometry, t);
+  // Of the planar ambiguity's two poses, the one the corners and a level DS make likelier.
+  const bool alternative = choosePlanarBranch(pose, cam_odometry, settings_.config.detector.corner_sigma,
+                                              settings_.config.detector.level_sigma);
+  if (pose.has_alternative) ++m_.poses_with_alternative;
+  if (alternative) ++m_.alternative_poses;
+  p.pose = dsObservationInWorld(pose, cam_odometry, t, alternative);
   // The camera's pose is the odometry's, not exact: its error enters every observation.
   const double sp = settings_.odometry_position_sigma, sa = settings_.odometry_attitude_sigma;
   const double var_p = sp * sp + sa * sa * pose.range * pose.range;
@@ -164,8 +169,9 @@ ObservationResult fuseCameraObservation(DsStateEkf* ekf, const DsPoseObservation
 }
 
 void CameraLocalization::deliver(const Pending& p) {
-  // The planar ambiguity (docs/camera.md#closed-loop): the better fitting pose, always. Choosing
-  // the one nearer the filter's prediction keeps a filter that started on the wrong branch there.
+  // The planar ambiguity's pose was chosen at the exposure, without the filter
+  // (choosePlanarBranch): choosing the one nearer the filter's prediction keeps a filter that
+  // started on the wrong branch there.
   bool reinitialised = false;
   const ObservationResult r = fuseCameraObservation(&ekf_, p.pose, &reinitialised);
   if (reinitialised) ++m_.reinitialisations;

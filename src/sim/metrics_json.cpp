@@ -56,6 +56,8 @@ Json localizationJson(const LocalizationMetrics& c) {
   j["observations_accepted"] = c.observations_accepted;
   j["observations_rejected"] = c.observations_rejected;
   j["reinitialisations"] = c.reinitialisations;
+  j["poses_with_alternative"] = c.poses_with_alternative;
+  j["alternative_poses"] = c.alternative_poses;
   return j;
 }
 

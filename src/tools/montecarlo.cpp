@@ -458,14 +458,14 @@ void printReplay(const Options& o, const VehicleConfig& v, const RunOutput& x) {
     std::printf("  camera: %d frames, %d with a detection (%.1f %%), longest dropout %.2f s; estimate "
                 "error RMS %.1f mm / %.2f deg, at docking %.1f mm / %.2f deg; detection median %.2f "
                 "ms p99 %.2f ms; image to command (simulated) median %.0f ms max %.0f ms; acquired at %.2f s; %d stale periods (longest %.2f s; %d control periods "
-                "held in all, %d of them flying to an acoustic fix), %d re-initialisations\n",
+                "held in all, %d of them flying to an acoustic fix), %d re-initialisations, %d poses from the planar ambiguity's alternative\n",
                 c.frames, c.frames_detected, 100 * c.detectionRate(), c.longest_dropout,
                 1e3 * c.position_error_rms, kDeg * c.attitude_error_rms,
                 1e3 * c.position_error_at_docking, kDeg * c.attitude_error_at_docking,
                 quantile(c.detection_ms, 0.5), quantile(c.detection_ms, 0.99),
                 quantile(c.image_to_command_ms, 0.5), maxOf(c.image_to_command_ms), c.acquisition_time,
                 c.stale_periods, c.longest_stale, c.hold_control_periods, c.acoustic_search_periods,
-                c.reinitialisations);
+                c.reinitialisations, c.alternative_poses);
   }
   std::printf("  odometry delay %.0f ms, budget %s\n", o.delay_ms,
               o.budget_ms > 0.0 ? (std::to_string(o.budget_ms).substr(0, 5) + " ms").c_str() : "none");

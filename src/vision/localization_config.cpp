@@ -84,6 +84,7 @@ DetectorSettings parseDetector(YamlMap map) {
   d.max_hamming = map.getInt("max_hamming", 0, 3);
   d.min_decision_margin = map.getDouble("min_decision_margin", 0.0, 1e6);
   d.corner_sigma = map.getPositive("corner_sigma", 100.0);
+  d.level_sigma = map.getDouble("level_sigma_deg", 0.0, 90.0) * M_PI / 180.0;
   map.finish();
   return d;
 }

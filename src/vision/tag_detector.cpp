@@ -37,6 +37,9 @@ void validate(const DetectorSettings& s) {
                                 valueText(s.min_decision_margin));
   if (!(s.corner_sigma > 0.0) || !std::isfinite(s.corner_sigma))
     throw std::invalid_argument("corner_sigma: must be > 0, got " + valueText(s.corner_sigma));
+  if (!(s.level_sigma >= 0.0 && s.level_sigma <= 0.5 * M_PI))
+    throw std::invalid_argument("level_sigma_deg: must be in [0, 90], got " +
+                                valueText(s.level_sigma * 180.0 / M_PI));
 }
 
 /** True when the points lie on one plane (IPPE's case): the smallest spread of their scatter is
@@ -272,6 +275,24 @@ DsPoseObservation dsObservationInWorld(const DsPoseMeasurement& measurement,
   z.covariance = T * covariance * T.transpose();
   z.covariance = 0.5 * (z.covariance + z.covariance.transpose());
   return z;
+}
+
+bool choosePlanarBranch(const DsPoseMeasurement& measurement, const Pose& camera_in_world,
+                        double corner_sigma, double level_sigma) {
+  if (!measurement.valid || !measurement.has_alternative || !(level_sigma > 0.0) ||
+      !(corner_sigma > 0.0))
+    return false;
+  const double corners = 4.0 * static_cast<double>(measurement.ids.size());
+  auto score = [&](const Pose& ds_in_camera, double rms) {
+    const Vec3 rpy = compose(camera_in_world, ds_in_camera).rpy;
+    const double roll = wrapAngle(rpy(0)), pitch = wrapAngle(rpy(1));
+    return corners * rms * rms / (corner_sigma * corner_sigma) +
+           (roll * roll + pitch * pitch) / (level_sigma * level_sigma);
+  };
+  const double best = score(measurement.ds_in_camera, measurement.reprojection_rms);
+  const double alternative =
+      score(measurement.alternative_in_camera, measurement.alternative_reprojection_rms);
+  return std::isfinite(alternative) && alternative < best;
 }
 
 }  // namespace auv_docking

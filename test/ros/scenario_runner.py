@@ -129,6 +129,11 @@ class ScenarioTest(unittest.TestCase):
                                 % (cam["frames_detected"], cam["frames"]))
         self.assertIsNotNone(cam["acquisition_time_s"], label + ": the estimate was never fresh")
         self.assertGreater(cam["observations_accepted"], 0, label + ": the estimator fused no pose")
+        # The planar ambiguity's other pose reaches ds_estimator with the detections
+        # (docs/camera.md#detector): a single face's corners nearly always allow one.
+        self.assertGreater(cam["poses_with_alternative"], 0,
+                           label + ": no pose was fused with its alternative at hand")
+        self.assertLessEqual(cam["alternative_poses"], cam["poses_with_alternative"], label)
         # The acoustic fixes for the search (docs/camera.md#acoustic-fix), on with config's camera.yaml.
         self.assertGreater(cam["acoustic_fixes"], 0, label + ": no acoustic fix on ds/acoustic_fix")
         # Image to command: frames whose pose reached an MPC command, timed from publication.

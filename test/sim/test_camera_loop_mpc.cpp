@@ -423,5 +423,61 @@ TEST(CameraLoopMpc, TheAcousticFixFindsAStationThatTurnedItsTagsAway) {
   EXPECT_EQ(without.result.localization_metrics.acoustic_search_periods, 0);
 }
 
+TEST(CameraLoopMpc, TheLevelPriorKeepsTheEstimateOnTheTruePoseOfThePlanarAmbiguity) {
+  // A lateral start 2 m out, where only the large tag decodes and the station turns under its
+  // push: the better-fitting pose of the planar ambiguity is, frame after frame, the one tilted
+  // 10-17 deg with its heading turning the wrong way. With the level prior the filter fuses the
+  // level pose and its heading follows the station's; with the prior off it follows the
+  // mirrored pose.
+  Vec12 x0 = Vec12::Zero();
+  x0.head<3>() = Vec3(3.030, 0.286, -2.313);
+  x0(idx::kAtt + 2) = -164.0 * M_PI / 180.0;
+  LocalizationSettings loc = cameraSettings();
+  const LoopRun with_prior = runScenario("lateral", loc, &x0);
+  print("lateral, level prior", with_prior.result);
+  loc.config.detector.level_sigma = 0.0;
+  const LoopRun without = runScenario("lateral", loc, &x0);
+  print("lateral, better-fitting pose always", without.result);
+  const LocalizationMetrics& a = with_prior.result.localization_metrics;
+  const LocalizationMetrics& b = without.result.localization_metrics;
+  std::printf("alternative poses %d / %d, re-initialisations %d / %d, rejected %d / %d\n",
+              a.alternative_poses, b.alternative_poses, a.reinitialisations, b.reinitialisations,
+              a.observations_rejected, b.observations_rejected);
+  EXPECT_GT(a.alternative_poses, 0);
+  EXPECT_EQ(b.alternative_poses, 0);
+  EXPECT_TRUE(with_prior.result.contact.latched) << with_prior.result.end_reason;
+  EXPECT_LT(a.attitude_error_rms, 0.75 * b.attitude_error_rms);
+}
+
+TEST(PlanarBranch, TheCornersDecideNearAndTheLevelPriorFar) {
+  // The camera level, looking along the world's x axis; the DS 3 m ahead. The better-fitting
+  // pose is pitched 20 deg, the alternative level.
+  const Pose camera(Vec3::Zero(), Vec3::Zero());
+  DsPoseMeasurement m;
+  m.valid = true;
+  m.ids = {0};
+  m.ds_in_camera = Pose(Vec3(3.0, 0.0, 0.0), Vec3(0.0, 20.0 * M_PI / 180.0, 0.0));
+  m.alternative_in_camera = Pose(Vec3(3.0, 0.0, 0.0), Vec3(0.0, 0.0, 0.1));
+  m.has_alternative = true;
+  const double sigma_px = 0.5, level = 10.0 * M_PI / 180.0;
+  // Far: both fit the four corners within a tenth of a pixel; the prior, (20/10)^2 = 4, decides.
+  m.reprojection_rms = 0.03;
+  m.alternative_reprojection_rms = 0.10;
+  EXPECT_TRUE(choosePlanarBranch(m, camera, sigma_px, level));
+  // Near: the alternative misfits by 1 px, chi-square 4 * 1 / 0.25 = 16 > 4: the corners decide.
+  m.alternative_reprojection_rms = 1.0;
+  EXPECT_FALSE(choosePlanarBranch(m, camera, sigma_px, level));
+  // The tilt is the world's, through the camera's attitude: a camera pitched -20 deg sees the
+  // first pose level and the alternative tilted.
+  m.alternative_reprojection_rms = 0.10;
+  const Pose pitched(Vec3::Zero(), Vec3(0.0, -20.0 * M_PI / 180.0, 0.0));
+  EXPECT_FALSE(choosePlanarBranch(m, pitched, sigma_px, level));
+  // Off, or nothing to choose from.
+  EXPECT_FALSE(choosePlanarBranch(m, camera, sigma_px, 0.0));
+  m.has_alternative = false;
+  EXPECT_FALSE(choosePlanarBranch(m, camera, sigma_px, level));
+}
+
 }  // namespace
 }  // namespace auv_docking
+

@@ -99,6 +99,11 @@ TEST(LocalizationConfig, OtherBadValuesNameTheirKeys) {
   const std::string window =
       errorAfter([](YAML::Node& r) { r["detector"]["window_margin"] = -5.0; });
   EXPECT_TRUE(contains(window, "detector.window_margin") && contains(window, "-5")) << window;
+  const std::string level =
+      errorAfter([](YAML::Node& r) { r["detector"]["level_sigma_deg"] = 90.5; });
+  EXPECT_TRUE(contains(level, "detector.level_sigma_deg") && contains(level, "90.5")) << level;
+  const std::string no_level = errorAfter([](YAML::Node& r) { r["detector"].remove("level_sigma_deg"); });
+  EXPECT_TRUE(contains(no_level, "level_sigma_deg")) << no_level;
   const std::string cone =
       errorAfter([](YAML::Node& r) { r["search"]["view_cone_deg"] = 90.0; });
   EXPECT_TRUE(contains(cone, "search.view_cone_deg") && contains(cone, "90")) << cone;

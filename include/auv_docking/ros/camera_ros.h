@@ -90,7 +90,9 @@ class DsEstimatorNode {
    *  vehicle_config (the AUV camera's pose in the body), pose_delay (a pose stamped t is
    *  fused once the odometry reaches t + pose_delay [s]; default camera.latency: the
    *  simulator's chain takes no simulated time; 0 for a real camera, whose poses arrive when
-   *  they arrive), odometry_position_sigma / odometry_attitude_sigma (the AUV odometry's σ,
+   *  they arrive), and once the frame's ds/tag_detections, which carry the planar ambiguity's
+   *  other pose (choosePlanarBranch), arrived, or kDetectionsWait later;
+   *  odometry_position_sigma / odometry_attitude_sigma (the AUV odometry's σ,
    *  which each pose inherits through the camera's pose; default 0), world_frame, ds_frame.
    *  Throws ConfigError. */
   DsEstimatorNode(ros::NodeHandle nh, ros::NodeHandle pnh);
@@ -98,6 +100,14 @@ class DsEstimatorNode {
  private:
   void auvCallback(const nav_msgs::Odometry::ConstPtr& msg);
   void poseCallback(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg);
+  /** The planar ambiguity's alternative pose of a frame (ds/tag_detections), kept until the
+   *  pose of its stamp is fused. */
+  void detectionsCallback(const TagDetectionArray::ConstPtr& msg);
+  /** Give *m the alternative of its stamp, if one arrived (and drop the older ones). */
+  void attachAlternative(double stamp, DsPoseMeasurement* m);
+  bool detectionsArrived(double stamp) const;
+  /** How long a pose waits for its frame's ds/tag_detections [s of odometry time]. */
+  static constexpr double kDetectionsWait = 0.05;
   /** Fuse the queued poses due by odometry stamp t. */
   void fuseDue(double t);
   /** The AUV odometry at stamp t (nearest within half a period); false if none. */
@@ -112,8 +122,18 @@ class DsEstimatorNode {
   DsStateEkf ekf_;
   std::deque<std::pair<double, Vec12>> auv_history_;
   std::deque<std::pair<double, DsPoseMeasurement>> pending_;
-  int poses_ = 0, reinitialisations_ = 0;
-  ros::Subscriber auv_sub_, pose_sub_;
+  struct Alternative {
+    double stamp = 0.0;
+    bool has_alternative = false;
+    int tags = 0;
+    double reprojection_rms = 0.0, alternative_reprojection_rms = 0.0;
+    Pose pose;
+    Mat6 covariance = Mat6::Identity();
+  };
+  std::deque<Alternative> alternatives_;
+  int poses_ = 0, reinitialisations_ = 0, alternative_poses_ = 0,
+      poses_with_alternative_ = 0;
+  ros::Subscriber auv_sub_, pose_sub_, detections_sub_;
   ros::Publisher odom_pub_, status_pub_;
 };
 

@@ -79,6 +79,10 @@ struct LocalizationMetrics {
   int observations_accepted = 0;
   int observations_rejected = 0;
   int reinitialisations = 0;
+  /** Poses that came with the planar ambiguity's alternative, and those of them fused from the
+   *  alternative (choosePlanarBranch). */
+  int poses_with_alternative = 0;
+  int alternative_poses = 0;
   /** The longest time between consecutive frames with a detection (from the episode's start
    *  to the first, and from the last to the episode's end, included) [s]. */
   double longest_dropout = 0.0;

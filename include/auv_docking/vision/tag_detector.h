@@ -52,6 +52,9 @@ struct DetectorSettings {
   /** σ of a detected corner's pixel coordinates [px], the noise the pose covariance derives
    *  from; > 0. */
   double corner_sigma = 0.5;
+  /** σ of the DS's roll and pitch [rad] in the prior that chooses between the two poses of the
+   *  planar ambiguity (choosePlanarBranch); in [0, π/2], 0 = the better-fitting pose always. */
+  double level_sigma = 10.0 * M_PI / 180.0;
 };
 
 /** One decoded tag in an image. */
@@ -150,5 +153,17 @@ Mat6 dsPoseCovariance(const Pose& ds_in_camera, const std::vector<Vec3>& corners
 DsPoseObservation dsObservationInWorld(const DsPoseMeasurement& measurement,
                                        const Pose& camera_in_world, double stamp,
                                        bool alternative = false);
+
+/** Which pose of the planar ambiguity to fuse (docs/camera.md#detector): true for the
+ *  measurement's alternative. Each pose scores its corners' χ², n·rms²/σ_px² (n the corners in
+ *  the solution, rms its reprojection RMS), plus the prior of a level DS, (φ² + θ²)/σ_level² with
+ *  φ, θ its roll and pitch in the world frame (through `camera_in_world`); the lower score wins.
+ *  The DS is ballasted and floats level, and the two poses of a tilted view differ most in the
+ *  face's tilt, so far away, where their corners fit about equally well, the prior decides;
+ *  near, where the wrong pose misfits by pixels, the corners do. False without an alternative
+ *  or with `level_sigma` 0. The prior is independent of the filter, so a filter that started on
+ *  the wrong pose cannot keep itself there. */
+bool choosePlanarBranch(const DsPoseMeasurement& measurement, const Pose& camera_in_world,
+                        double corner_sigma, double level_sigma);
 
 }  // namespace auv_docking
