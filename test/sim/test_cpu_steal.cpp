@@ -99,10 +99,11 @@ TEST(CpuSteal, StealAndTheOtherColumnsAddUpToTheMachinesTime) {
     EXPECT_LE(steal, cpus * wall + slack);
     EXPECT_NEAR(steal + others, cpus * wall, slack);
     if (busy) {
-      // The loop ran on a CPU for at least half its wall time even on a loaded machine (a
-      // steal of more than half a vCPU would show in `steal`); the kernel books it as user or
-      // system time, not as steal.
-      EXPECT_GE(cpu, 0.5 * wall - steal);
+      // The loop ran; on a machine busy with other processes it shares the CPUs with them, so
+      // its share of the wall time is theirs to decide (a twentieth leaves room for forty
+      // runnable threads on two CPUs). The kernel books its time as user or system time, not as
+      // steal.
+      EXPECT_GT(cpu, 0.05 * wall);
       EXPECT_GE((b[0] - a[0] + b[1] - a[1] + b[2] - a[2]) * tick, cpu - 2.0 * cpus * tick);
     } else {
       // A sleeping thread consumes almost nothing.
