@@ -303,5 +303,8 @@ mpc:
     # room in the 20 ms control period for the last iteration's overrun, the prediction,
     # publishing and transport through ROS; and it must let the full model's harder solves (the
     # lateral push) converge, or their unusable iterates chain into fallbacks. How often it is
-    # hit, and the deadline misses through ROS: results/realtime.md and results/sil.md.
+    # hit, and the deadline misses through ROS: results/realtime.md and results/sil.md. mpc_node
+    # counts it from the arrival of the period's AUV odometry: what the node waited for (the DS
+    # estimator's answer with localization camera, the thrust feedback) comes out of the solve's
+    # share.
     time_budget_ms: 16.0

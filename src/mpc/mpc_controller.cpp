@@ -461,7 +461,7 @@ struct MpcController::Impl {
   /** The primal (and dual) starting point of the solve. */
   void prepareGuess(Solver& S, const Vec12& x_auv, MpcResult* res);
   /** The solve, timed, with the solve's counters into res. */
-  Ipopt::ApplicationReturnStatus solveOcp(Solver& S, MpcResult* res);
+  Ipopt::ApplicationReturnStatus solveOcp(Solver& S, double budget_used_ms, MpcResult* res);
   static SolveStatus statusOf(Ipopt::ApplicationReturnStatus st, const DockingNlp::Solution& sol);
   /** Largest FOV row value over the horizon of the plan x_sol (enabled constraints only). */
   double maxFovViolation(const Eigen::MatrixXd& x_sol, const Eigen::MatrixXd& predicted_ds, int ph) const;
@@ -522,7 +522,7 @@ MpcResult MpcController::Impl::step(const MpcInput& in) {
   const Vec12 x_auv = predictStates(in, apply, ph, &res);
   setOcpData(nlp, x_auv, res, ph);
   prepareGuess(S, x_auv, &res);
-  const Ipopt::ApplicationReturnStatus st = solveOcp(S, &res);
+  const Ipopt::ApplicationReturnStatus st = solveOcp(S, in.budget_used_ms, &res);
   const DockingNlp::Solution& sol = nlp->solution();
   res.status = statusOf(st, sol);
 
@@ -711,10 +711,14 @@ void MpcController::Impl::prepareGuess(Solver& S, const Vec12& x_auv, MpcResult*
   }
 }
 
-Ipopt::ApplicationReturnStatus MpcController::Impl::solveOcp(Solver& S, MpcResult* res) {
+Ipopt::ApplicationReturnStatus MpcController::Impl::solveOcp(Solver& S, double budget_used_ms,
+                                                              MpcResult* res) {
   DockingNlp* nlp = Ipopt::GetRawPtr(S.nlp);
   const Clock::time_point t0 = Clock::now();
-  nlp->setDeadline(t0 + std::chrono::microseconds(static_cast<long>(settings.time_budget_ms * 1e3)),
+  // The budget counts from the arrival of the period's measurements (MpcInput::budget_used_ms).
+  const double used = std::isfinite(budget_used_ms) ? std::max(budget_used_ms, 0.0) : 0.0;
+  const double budget_ms = std::max(settings.time_budget_ms - used, 0.0);
+  nlp->setDeadline(t0 + std::chrono::microseconds(static_cast<long>(budget_ms * 1e3)),
                    settings.time_budget_ms > 0.0);
   nlp->resetEvalTime();
   Ipopt::ApplicationReturnStatus st;

@@ -105,6 +105,7 @@ bool MpcNode::store(const nav_msgs::Odometry& msg, const ros::Subscriber& sub, O
   }
   odom->x = x;
   odom->stamp = msg.header.stamp;
+  odom->received = ros::WallTime::now();
   odom->valid = true;
   return true;
 }
@@ -266,6 +267,9 @@ void MpcNode::step(const ros::Time& stamp, bool hold) {
       search_->stop();
     }
   }
+  // The solve's budget counts from the AUV odometry's arrival: the wait for the estimator's
+  // answer and for the thrust feedback comes out of it (MpcInput::budget_used_ms).
+  in.budget_used_ms = std::max((ros::WallTime::now() - auv_.received).toSec() * 1e3, 0.0);
   const MpcResult result = hold ? controller_->hold(in) : controller_->step(in);
   degraded_ = result.degraded();
   holding_ = hold;

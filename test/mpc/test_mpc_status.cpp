@@ -116,6 +116,46 @@ TEST(MpcStatus, TinyTimeBudgetStopsAtTheGuessWhichCountsAsAFallback) {
   }
 }
 
+TEST(MpcStatus, TheBudgetCountsFromTheMeasurementsArrival) {
+  // A generous budget (10 s, never reached by a converging solve) of which the period has
+  // already spent all but 10 µs before step() (MpcInput::budget_used_ms, e.g. mpc_node waiting
+  // for the estimator's answer): the solve stops before its first iteration, as with a 10 µs
+  // budget. The same period with nothing spent converges.
+  const VehicleConfig veh = statusVehicle();
+  MpcSettings s = statusSettings(true);
+  s.time_budget_ms = 1e4;
+  Vec12 x_auv, x_ds;
+  statusStaticStart(&x_auv, &x_ds);
+  MpcInput in;
+  in.stamp = 0.0;
+  in.x_auv = x_auv;
+  in.x_ds = x_ds;
+  {
+    MpcController mpc(s, veh, veh);
+    in.budget_used_ms = s.time_budget_ms - 0.01;
+    const MpcResult r = mpc.step(in);
+    EXPECT_EQ(r.status, SolveStatus::kBudgetHit) << toString(r.status);
+    EXPECT_EQ(r.iterations, 0);
+    EXPECT_TRUE(r.used_fallback);
+    expectFiniteWithinBounds(r.command, veh.params, "spent budget");
+    // More than the whole budget spent, or a non-finite figure: no negative or NaN deadline.
+    for (double used : {2.0 * s.time_budget_ms, std::numeric_limits<double>::infinity()}) {
+      in.budget_used_ms = used;
+      const MpcResult q = mpc.step(in);
+      EXPECT_TRUE(q.command.allFinite()) << used;
+    }
+  }
+  {
+    MpcController mpc(s, veh, veh);
+    in.budget_used_ms = 0.0;
+    const MpcResult r = mpc.step(in);
+    EXPECT_TRUE(r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable)
+        << toString(r.status);
+    EXPECT_GT(r.iterations, 0);
+    EXPECT_FALSE(r.used_fallback);
+  }
+}
+
 TEST(MpcStatus, TinyTimeBudgetWithAGuessOffTheDynamicsGivesTheShiftedPlan) {
   // Without the re-simulation of the guess (warm_start_rollout false), a measurement 0.3 m off
   // the last prediction leaves the shifted guess 0.3 m off the dynamics row of step 1. Stopped

@@ -41,6 +41,13 @@ struct MpcInput {
    *  (thrust feedback), if there is one. */
   bool has_thrust_feedback = false;
   Vec8 thrust_since_last = Vec8::Zero();
+  /** Wall-clock time this period has already spent before step() was called [ms], >= 0: the
+   *  solve's budget (time_budget_ms) is counted from when the period's measurements arrived,
+   *  so that the command meets the period's deadline after a wait for them (mpc_node waits for
+   *  the DS estimator's answer to each odometry, and for the thrust feedback). The solve gets
+   *  time_budget_ms minus this; none left, it stops before its first iteration (a fallback,
+   *  counted as a budget hit). 0 in-process. */
+  double budget_used_ms = 0.0;
   /** hold() only: what the stabilising law holds (a search for the DS, docs/camera.md#search);
    *  inactive: level and brake. */
   HoldReference hold_reference;

@@ -43,6 +43,7 @@ class MpcNode {
   struct Odom {
     Vec12 x = Vec12::Zero();
     ros::Time stamp;
+    ros::WallTime received;  ///< when the callback stored it (the period's budget starts here)
     bool valid = false;
   };
 
