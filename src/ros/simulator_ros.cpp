@@ -405,17 +405,20 @@ void SimulatorNode::publishState(bool record) {
     have_feedback_ = true;
   }
   feedback_pub_.publish(feedback_msg_);
+  ds_odom_pub_.publish(stateToOdometry(x_ds, stamp, world_frame_, ds_frame_));
+  auv_odom_pub_.publish(stateToOdometry(x_auv, stamp, world_frame_, auv_frame_));
+  tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{
+      transformMsg(poseOf(x_auv), stamp, world_frame_, auv_frame_),
+      transformMsg(poseOf(x_ds), stamp, world_frame_, ds_frame_)});
+  // The camera's frame after the odometry: rendering is the simulation's own work (a real
+  // camera is a device of its own), and rendered first it would delay every subscriber's
+  // odometry of the period by the rendering time.
   if (record && camera_) {
     publishFrame(stamp, x_auv, x_ds);
     if (acoustic_ && acoustic_->sample(stamp.toSec(), x_ds)) publishAcousticFix(*acoustic_->newest());
     ds_truth_.emplace_back(stamp.toSec(), x_ds);
     while (ds_truth_.size() > 200) ds_truth_.pop_front();
   }
-  ds_odom_pub_.publish(stateToOdometry(x_ds, stamp, world_frame_, ds_frame_));
-  auv_odom_pub_.publish(stateToOdometry(x_auv, stamp, world_frame_, auv_frame_));
-  tf_.sendTransform(std::vector<geometry_msgs::TransformStamped>{
-      transformMsg(poseOf(x_auv), stamp, world_frame_, auv_frame_),
-      transformMsg(poseOf(x_ds), stamp, world_frame_, ds_frame_)});
   if (!record) return;
   recorder_->addSteal(stamp.toSec(), cpuStealSeconds());
   if (scenario_.physical_docking) {
