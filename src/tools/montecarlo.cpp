@@ -52,6 +52,7 @@
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/docking_metrics.h"
 #include "auv_docking/model/fov.h"
+#include "auv_docking/kkt/ipopt_ldl.h"
 #include "auv_docking/mpc/ipopt_clock.h"
 #include "auv_docking/model/statistics.h"
 #include "auv_docking/mpc/mpc_settings.h"
@@ -243,6 +244,9 @@ struct RunOutput {
   double wall_s;
   /** The MPC's FOV constraints (the configuration's). */
   bool ds_fov = true, auv_fov = true;
+  /** The KKT solver's factorisations in this run, those whose verification failed and those
+   *  that needed a threshold repair (kkt/ipopt_ldl.h; 0 with MUMPS). */
+  std::int64_t kkt_factorizations = 0, kkt_verify_failures = 0, kkt_threshold_repairs = 0;
 };
 
 RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mpc,
@@ -272,8 +276,14 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   if (!es.sim.physical_docking) run_mpc.approach_corridor.insertion_depth = 0.0;
   MpcEpisodeController ctrl(run_mpc, v, v);
   const auto w0 = std::chrono::steady_clock::now();
+  const SparseLdlIpoptCounters k0 = sparseLdlIpoptCounters();
   out.r = runEpisode(es, v, v, out.start.x_auv0, out.profile.x_ds0, out.profile.disturbance, ctrl);
+  const SparseLdlIpoptCounters k1 = sparseLdlIpoptCounters();
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  // What the KKT solver did in this run (a worker runs its runs one after another).
+  out.kkt_factorizations = k1.factorizations - k0.factorizations;
+  out.kkt_verify_failures = k1.verify_failures - k0.verify_failures;
+  out.kkt_threshold_repairs = k1.threshold_repairs - k0.threshold_repairs;
   return out;
 }
 
@@ -307,6 +317,9 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   j["solver_failures"] = r.solver_failures;
   j["fallbacks"] = r.fallbacks;
   j["budget_hits"] = r.budget_hits;
+  j["kkt_factorizations"] = x.kkt_factorizations;
+  j["kkt_verify_failures"] = x.kkt_verify_failures;
+  j["kkt_threshold_repairs"] = x.kkt_threshold_repairs;
   j["longest_fallback_chain"] = r.longest_fallback_chain;
   j["degraded_periods"] = r.degraded_periods;
   j["recovery_periods"] = r.recovery_periods;
