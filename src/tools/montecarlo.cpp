@@ -247,6 +247,7 @@ struct RunOutput {
   /** The KKT solver's factorisations in this run, those whose verification failed and those
    *  that needed a threshold repair (kkt/ipopt_ldl.h; 0 with MUMPS). */
   std::int64_t kkt_factorizations = 0, kkt_verify_failures = 0, kkt_threshold_repairs = 0;
+  double control_period = 0.02;  ///< [s], the MPC's
 };
 
 RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mpc,
@@ -255,6 +256,7 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   out.seed = seed;
   out.ds_fov = mpc.ds_fov;
   out.auv_fov = mpc.auv_fov;
+  out.control_period = mpc.dt;
   out.profile = profileFor(o, o.profile, seed);
   out.start = sampleStart(o, o.profile, seed, out.profile.x_ds0, v);
   EpisodeSettings es;
@@ -338,6 +340,31 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
     j["iterations_median"] = jnum(quantile(it, 0.5));
     j["iterations_p90"] = jnum(quantile(it, 0.9));
     j["iterations_max"] = jnum(maxOf(it));
+    // The distribution of iterations per solve, with the CPU time of each bucket's periods, the
+    // periods over a control period of CPU, and where in the run the long solves fall.
+    const std::vector<int> edges = {1, 3, 5, 7, 11, 21, 50};  // bucket b: [edges[b-1], edges[b])
+    const int nbucket = static_cast<int>(edges.size()) + 1;
+    std::vector<long> periods(nbucket, 0), over(nbucket, 0);
+    std::vector<double> cpu(nbucket, 0.0);
+    long long_solves = 0, long_first_s = 0;
+    const double dt = x.control_period;
+    for (std::size_t k = 0; k < r.iterations.size(); ++k) {
+      const int n = r.iterations[k];
+      const int b = static_cast<int>(std::upper_bound(edges.begin(), edges.end(), n) - edges.begin());
+      ++periods[b];
+      const double c = k < r.call_cpu_ms.size() ? r.call_cpu_ms[k] : 0.0;
+      cpu[b] += c;
+      if (c > 1e3 * dt) ++over[b];
+      if (n >= 11) {
+        ++long_solves;
+        if (static_cast<double>(k) * dt < 1.0) ++long_first_s;
+      }
+    }
+    Json cpu_j = Json::array();
+    for (double c : cpu) cpu_j.push_back(jnum(c));
+    j["iterations_histogram"] = {{"edges", edges}, {"periods", periods}, {"cpu_ms", cpu_j}, {"over_period_cpu", over}};
+    j["solves_11plus_iterations"] = long_solves;
+    j["solves_11plus_iterations_first_s"] = long_first_s;
   }
   // Ground truth before the first docking (model/docking_metrics.h).
   addGroundTruthJson(j, m);
