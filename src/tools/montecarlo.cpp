@@ -362,7 +362,9 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
     }
     Json cpu_j = Json::array();
     for (double c : cpu) cpu_j.push_back(jnum(c));
-    j["iterations_histogram"] = {{"edges", edges}, {"periods", periods}, {"cpu_ms", cpu_j}, {"over_period_cpu", over}};
+    j["iterations_histogram"] = {{"edges", edges}, {"periods", periods}};
+    // Timing (machine-dependent), apart from the deterministic counts.
+    j["iterations_histogram_cpu"] = {{"cpu_ms", cpu_j}, {"over_period_cpu", over}};
     j["solves_11plus_iterations"] = long_solves;
     j["solves_11plus_iterations_first_s"] = long_first_s;
   }
