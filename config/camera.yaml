@@ -112,6 +112,12 @@ estimator:
   # Sigma of the velocity [m/s] and of the Euler rates [rad/s] at the first pose. > 0.
   initial_velocity_sigma: 0.3
   initial_angular_rate_sigma: 0.3
+  # The camera's pose at an exposure, which places each DS pose in the world frame, from the
+  # AUV's odometry of this window before the exposure [s]: each sample carried to the exposure
+  # with the odometry's velocities, averaged (docs/camera.md#camera-pose). The odometry's own
+  # error then enters a DS pose divided by about the square root of the samples' number.
+  # In [0, 1]; 0 = the odometry sample of the exposure alone.
+  odometry_window: 0.5
 
 # While the DS estimate is stale (no pose yet, or none for stale_age, or its sigma above the
 # limit), the controller's stabilising law holds the AUV level instead of flying to a guessed

@@ -47,6 +47,9 @@ void validate(const DsEkfSettings& s) {
   requirePositive("stale_position_sigma", s.stale_position_sigma);
   requirePositive("initial_velocity_sigma", s.initial_velocity_sigma);
   requirePositive("initial_angular_rate_sigma", s.initial_angular_rate_sigma);
+  if (!(s.odometry_window >= 0.0 && s.odometry_window <= 1.0))
+    throw std::invalid_argument("odometry_window: must be in [0, 1] s, got " +
+                                valueText(s.odometry_window));
 }
 
 DsStateEkf::DsStateEkf(const DsEkfSettings& settings) : settings_(settings) { validate(settings_); }

@@ -236,7 +236,8 @@ DsEstimatorNode::DsEstimatorNode(ros::NodeHandle nh, ros::NodeHandle pnh)
       pnh_(pnh),
       auv_(loadVehicleConfigFromParams(pnh)),
       config_(loadLocalizationConfig(requiredStringParam(pnh, "camera_config"))),
-      ekf_(config_.estimator) {
+      ekf_(config_.estimator),
+      odometry_(config_.estimator.odometry_window, 5.0) {
   pose_delay_ = doubleParam(pnh_, "pose_delay", config_.camera.latency, 0.0, 10.0);
   odometry_position_sigma_ = doubleParam(pnh_, "odometry_position_sigma", 0.0, 0.0, 10.0);
   odometry_attitude_sigma_ = doubleParam(pnh_, "odometry_attitude_sigma", 0.0, 0.0, 1.0);
@@ -352,8 +353,11 @@ void DsEstimatorNode::fuseDue(double t) {
     DsPoseMeasurement m = pending_.front().second;
     pending_.pop_front();
     attachAlternative(stamp, &m);
+    // The camera's pose: the odometry of the window before the stamp, averaged, or else the
+    // sample nearest the stamp.
     Vec12 x_auv;
-    if (!auvAt(stamp, &x_auv)) {
+    int odometry_samples = 1;
+    if (!odometry_.stateAt(stamp, 0.05, &x_auv, &odometry_samples) && !auvAt(stamp, &x_auv)) {
       ROS_WARN_THROTTLE(1.0, "ds_estimator: no auv/odom near the pose stamped %.3f s; pose dropped",
                         stamp);
       continue;
@@ -366,9 +370,8 @@ void DsEstimatorNode::fuseDue(double t) {
     if (m.has_alternative) ++poses_with_alternative_;
     if (alternative) ++alternative_poses_;
     DsPoseObservation z = dsObservationInWorld(m, camera, stamp, alternative);
-    const double sp = odometry_position_sigma_, sa = odometry_attitude_sigma_;
-    z.covariance.topLeftCorner<3, 3>() += (sp * sp + sa * sa * m.range * m.range) * Mat3::Identity();
-    z.covariance.bottomRightCorner<3, 3>() += sa * sa * Mat3::Identity();
+    addCameraPoseError(&z.covariance, m.range, odometry_position_sigma_, odometry_attitude_sigma_,
+                       odometry_samples);
     bool reinitialised = false;
     fuseCameraObservation(&ekf_, z, &reinitialised);
     if (reinitialised) {
@@ -391,11 +394,13 @@ void DsEstimatorNode::auvCallback(const nav_msgs::Odometry::ConstPtr& msg) {
   if (!auv_history_.empty() && t < auv_history_.back().first) {
     // The simulated clock restarted: start over.
     auv_history_.clear();
+    odometry_.clear();
     pending_.clear();
     ekf_.reset();
   }
   const bool repeat = !auv_history_.empty() && t == auv_history_.back().first;
   if (!repeat) auv_history_.emplace_back(t, x);
+  odometry_.add(t, x);
   while (auv_history_.size() > 500) auv_history_.pop_front();
   fuseDue(t);
 

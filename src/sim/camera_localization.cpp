@@ -80,6 +80,7 @@ CameraLocalization::CameraLocalization(const LocalizationSettings& settings,
       auv_(auv),
       control_period_(control_period),
       ekf_(checkedEstimator(settings)),
+      odometry_(settings.config.estimator.odometry_window),
       search_(settings.config.search, auv.docking.dockedPoseInDs()),
       acoustic_(settings.config.acoustic_fix, settings.seed) {
   const PinholeCamera camera =
@@ -105,6 +106,7 @@ bool CameraLocalization::blackedOut(double t) const {
 void CameraLocalization::sample(double t, const Vec12& x_auv_true, const Vec12& x_ds_true,
                                 const Vec12& x_auv_odometry) {
   now_ = t;
+  odometry_.add(t, x_auv_odometry);
   // Frames at k / rate, exposed at the first odometry instant at or after it.
   const double period = 1.0 / settings_.config.camera.rate;
   if (t >= static_cast<double>(next_frame_) * period - kEps) {
@@ -135,8 +137,12 @@ void CameraLocalization::expose(double t, const Vec12& x_auv_true, const Vec12& 
   const double gap = t - (m_.frames_detected > 1 ? last_detection_t_ : 0.0);
   m_.longest_dropout = std::max(m_.longest_dropout, gap);
   last_detection_t_ = t;
-  // The camera's pose as the controller knows it: from the AUV's odometry at the exposure.
-  const Pose cam_odometry = auvFrames(x_auv_odometry, auv_.docking, auv_.camera).camera;
+  // The camera's pose as the controller knows it: from the AUV's odometry at the exposure,
+  // averaged over the window before it (OdometryHistory).
+  Vec12 x_cam_odometry = x_auv_odometry;
+  int odometry_samples = 1;
+  if (!odometry_.stateAt(t, 1e-9, &x_cam_odometry, &odometry_samples)) odometry_samples = 1;
+  const Pose cam_odometry = auvFrames(x_cam_odometry, auv_.docking, auv_.camera).camera;
   Pending p;
   p.deliver_at = t + settings_.config.camera.latency;
   // Of the planar ambiguity's two poses, the one the corners and a level DS make likelier.
@@ -146,10 +152,8 @@ void CameraLocalization::expose(double t, const Vec12& x_auv_true, const Vec12& 
   if (alternative) ++m_.alternative_poses;
   p.pose = dsObservationInWorld(pose, cam_odometry, t, alternative);
   // The camera's pose is the odometry's, not exact: its error enters every observation.
-  const double sp = settings_.odometry_position_sigma, sa = settings_.odometry_attitude_sigma;
-  const double var_p = sp * sp + sa * sa * pose.range * pose.range;
-  p.pose.covariance.topLeftCorner<3, 3>() += var_p * Mat3::Identity();
-  p.pose.covariance.bottomRightCorner<3, 3>() += sa * sa * Mat3::Identity();
+  addCameraPoseError(&p.pose.covariance, pose.range, settings_.odometry_position_sigma,
+                     settings_.odometry_attitude_sigma, odometry_samples);
   pending_.push_back(p);
 }
 

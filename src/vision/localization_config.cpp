@@ -99,6 +99,7 @@ DsEkfSettings parseEstimator(YamlMap map) {
   e.stale_position_sigma = map.getPositive("stale_position_sigma");
   e.initial_velocity_sigma = map.getPositive("initial_velocity_sigma");
   e.initial_angular_rate_sigma = map.getPositive("initial_angular_rate_sigma");
+  e.odometry_window = map.getDouble("odometry_window", 0.0, 1.0);
   map.finish();
   return e;
 }

@@ -6,6 +6,7 @@
 // localization truth ignores every camera setting.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -33,7 +34,8 @@ struct LoopRun {
 /** A scenario of config/scenarios with config/mpc.yaml and the scenario's overrides, no
  *  wall-clock budget (max_iter bounds a solve: the run does not depend on the machine's speed). */
 LoopRun runScenario(const std::string& name, const LocalizationSettings& loc,
-                    const Vec12* x_auv0 = nullptr) {
+                    const Vec12* x_auv0 = nullptr,
+                    const OdometryNoiseSettings& noise = OdometryNoiseSettings{}) {
   LoopRun run;
   run.vehicle = loadVehicleConfig(kRoot + "/config/bluerov2_heavy.yaml");
   const std::string scenario_file = kRoot + "/config/scenarios/" + name + ".yaml";
@@ -49,6 +51,7 @@ LoopRun runScenario(const std::string& name, const LocalizationSettings& loc,
   es.sim.physical_docking = sc.physical_docking;
   es.record_trajectory = true;
   es.localization = loc;
+  es.noise = noise;
   MpcEpisodeController controller(mpc, run.vehicle, run.vehicle);
   run.result = runEpisode(es, run.vehicle, run.vehicle, x_auv0 ? *x_auv0 : sc.x_auv0, sc.x_ds0,
                           sc.disturbance, controller);
@@ -169,6 +172,47 @@ TEST(CameraLoopMpc, HoldsStationWhileBlindAndReacquires) {
   EXPECT_TRUE(r.metrics.docked);
   EXPECT_EQ(r.nan_commands, 0);
   EXPECT_EQ(r.thrust_bound_violations, 0);
+}
+
+TEST(CameraLoopMpc, TheOdometryWindowAveragesTheCameraPosesOdometryError) {
+  // With the campaigns' odometry noise (σ 1 cm, 0.5°, 1 cm/s, 0.5°/s per sample, independent
+  // between samples) and no delay, the DS estimate within 1.5 m of the DS: from the odometry
+  // sample of each exposure alone, and from the 0.5 s window before it (docs/camera.md#camera-pose).
+  // The detector's own error there is a millimetre or two; the sample's error is about 1 cm per
+  // axis, and the window's 51 samples divide it by several. Both runs latch.
+  OdometryNoiseSettings noise;
+  noise.position_sigma = 0.01;
+  noise.attitude_sigma = 0.5 * M_PI / 180.0;
+  noise.linear_velocity_sigma = 0.01;
+  noise.angular_velocity_sigma = 0.5 * M_PI / 180.0;
+  noise.seed = 11;
+  auto nearRms = [](const EpisodeResult& r) {
+    double sq = 0.0;
+    int n = 0;
+    for (const EpisodeSample& s : r.trajectory) {
+      const double range = (s.x_auv.head<3>() - s.x_ds.head<3>()).norm();
+      if (s.hold || range > 1.5 || s.latched) continue;
+      sq += (s.x_ds_measured.head<3>() - s.x_ds.head<3>()).squaredNorm();
+      ++n;
+    }
+    EXPECT_GT(n, 50);
+    return std::sqrt(sq / std::max(n, 1));
+  };
+  LocalizationSettings single = cameraSettings(), window = cameraSettings();
+  single.config.estimator.odometry_window = 0.0;
+  window.config.estimator.odometry_window = 0.5;
+  const LoopRun a = runScenario("static", single, nullptr, noise);
+  const LoopRun b = runScenario("static", window, nullptr, noise);
+  print("camera, one odometry sample per exposure", a.result);
+  print("camera, 0.5 s odometry window", b.result);
+  EXPECT_TRUE(a.result.contact.latched) << a.result.end_reason;
+  EXPECT_TRUE(b.result.contact.latched) << b.result.end_reason;
+  const double rms_single = nearRms(a.result), rms_window = nearRms(b.result);
+  std::printf("  DS position error within 1.5 m, RMS: one sample %.1f mm, window %.1f mm\n",
+              1e3 * rms_single, 1e3 * rms_window);
+  EXPECT_GT(rms_single, 0.006);
+  EXPECT_LT(rms_window, 0.5 * rms_single);
+  EXPECT_LT(rms_window, 0.006);
 }
 
 TEST(CameraLoopMpc, TruthIgnoresTheCameraSettings) {

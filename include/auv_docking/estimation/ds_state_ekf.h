@@ -38,6 +38,10 @@ struct DsEkfSettings {
   /** σ of the velocity and the Euler rates taken at the first measurement [m/s, rad/s]; > 0. */
   double initial_velocity_sigma = 0.3;
   double initial_angular_rate_sigma = 0.3;
+  /** The camera's pose at an exposure from the AUV odometry of this window before it, averaged
+   *  (OdometryHistory) [s]; 0 = the exposure's sample alone. In [0, 1]. Not used by the filter
+   *  itself, by the two that feed it camera poses. */
+  double odometry_window = 0.0;
 };
 
 /** Throws std::invalid_argument naming the first bad field and its value. */

@@ -28,6 +28,7 @@
 #include "auv_docking/TagDetectionArray.h"
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/estimation/ds_state_ekf.h"
+#include "auv_docking/estimation/odometry_history.h"
 #include "auv_docking/vision/camera_model.h"
 #include "auv_docking/vision/localization_config.h"
 #include "auv_docking/vision/tag_detector.h"
@@ -121,6 +122,8 @@ class DsEstimatorNode {
   std::string world_frame_, ds_frame_;
   DsStateEkf ekf_;
   std::deque<std::pair<double, Vec12>> auv_history_;
+  /** The same odometry, for the camera's pose at a pose's stamp (averaged over the window). */
+  OdometryHistory odometry_;
   std::deque<std::pair<double, DsPoseMeasurement>> pending_;
   struct Alternative {
     double stamp = 0.0;

@@ -21,6 +21,7 @@
 
 #include "auv_docking/config/vehicle_config.h"
 #include "auv_docking/estimation/ds_state_ekf.h"
+#include "auv_docking/estimation/odometry_history.h"
 #include "auv_docking/model/docking.h"
 #include "auv_docking/model/hold_reference.h"
 #include "auv_docking/model/types.h"
@@ -228,6 +229,7 @@ class CameraLocalization {
   std::unique_ptr<CameraRenderer> renderer_;
   std::unique_ptr<TagDetector> detector_;
   DsStateEkf ekf_;
+  OdometryHistory odometry_;  ///< the AUV's odometry, for the camera's pose at an exposure
   AcquisitionSearch search_;
   AcousticFixSource acoustic_;
   std::deque<Pending> pending_;
