@@ -40,7 +40,7 @@ struct DsEkfSettings {
   double initial_angular_rate_sigma = 0.3;
   /** The camera's pose at an exposure from the AUV odometry of this window before it, averaged
    *  (OdometryHistory) [s]; 0 = the exposure's sample alone. In [0, 1]. Not used by the filter
-   *  itself, by the two that feed it camera poses. */
+   *  itself but by the two that feed it camera poses (CameraLocalization, ds_estimator_node). */
   double odometry_window = 0.0;
 };
 
