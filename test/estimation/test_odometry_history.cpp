@@ -30,9 +30,14 @@ Vec12 truthAt(double t) {
   return x;
 }
 
+/** The exact samples k = 0..last of truthAt, one per odometry period. */
+void addTruth(OdometryHistory* h, int last) {
+  for (int k = 0; k <= last; ++k) h->add(k * kPeriod, truthAt(k * kPeriod));
+}
+
 TEST(OdometryHistory, CarriedSamplesLandOnTheTruePoseOfAMovingVehicle) {
   OdometryHistory h(0.2);
-  for (int k = 0; k <= 100; ++k) h.add(k * kPeriod, truthAt(k * kPeriod));
+  addTruth(&h, 100);
   Vec12 x;
   int n = 0;
   ASSERT_TRUE(h.stateAt(2.0, 1e-9, &x, &n));
@@ -92,7 +97,7 @@ TEST(OdometryHistory, AveragingDividesTheNoiseByTheRootOfTheSamples) {
 
 TEST(OdometryHistory, WindowGapsAndOrder) {
   OdometryHistory single(0.0);
-  for (int k = 0; k <= 10; ++k) single.add(k * kPeriod, truthAt(k * kPeriod));
+  addTruth(&single, 10);
   Vec12 x;
   int n = 0;
   ASSERT_TRUE(single.stateAt(0.2, 1e-9, &x, &n));
@@ -103,7 +108,7 @@ TEST(OdometryHistory, WindowGapsAndOrder) {
   EXPECT_FALSE(single.stateAt(0.3, 0.05, &x, &n));
   // A query inside the history uses the samples at or before it only.
   OdometryHistory h(0.1, 1.0);
-  for (int k = 0; k <= 50; ++k) h.add(k * kPeriod, truthAt(k * kPeriod));
+  addTruth(&h, 50);
   ASSERT_TRUE(h.stateAt(0.5, 1e-9, &x, &n));
   EXPECT_EQ(n, 6);
   EXPECT_LT((x.segment<3>(idx::kPos) - truthAt(0.5).segment<3>(idx::kPos)).norm(), 2e-4);
