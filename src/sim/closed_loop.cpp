@@ -209,7 +209,9 @@ EpisodeResult runEpisode(const EpisodeSettings& s, const VehicleConfig& auv, con
     const Vec12 xa = sim.auvState(), xd = sim.dsState();
     if (!xa.allFinite() || !xd.allFinite()) return false;
     metrics.add(t, xa, xd);
-    fifo.push_back({t, noisy(xa, s.noise, rng), noisy(xd, s.noise, rng), sim.thrustImpulse(), xd});
+    const Vec12 ya = noisy(xa, s.noise, rng);
+    const Vec12 yd = noisy(xd, s.noise, rng);
+    fifo.push_back({t, ya, s.noise.ds_noise ? yd : xd, sim.thrustImpulse(), xd});
     if (camera) camera->sample(t, xa, xd, fifo.back().x_auv);
     while (static_cast<int>(fifo.size()) > delay_samples + 1) fifo.pop_front();
     if (s.record_trajectory) {

@@ -4,7 +4,7 @@
 // process per core, each with its own MpcController / Ipopt / MUMPS) and aggregates their output.
 //
 //   montecarlo --profile static|vertical|lateral|current --seeds FIRST:LAST[:STRIDE] --jsonl FILE
-//              [--mismatch F] [--localization truth|camera]
+//              [--mismatch F] [--localization truth|camera] [--ds-odometry noisy|exact]
 //   montecarlo --profile NAME --seed S --replay [--csv FILE] [--mismatch F]   one run, in detail
 //
 // A run with seed S is fully determined by (profile, S, F): the random start, the odometry noise,
@@ -95,6 +95,8 @@ struct Options {
   /** Where the MPC's DS state comes from: "truth" (the DS's odometry) or "camera" (the rendered
    *  image, the tag detector and the DS estimator of ROOT/config/camera.yaml). */
   std::string localization = "truth";
+  /** --ds-odometry: "noisy" (default) or "exact" (the DS's odometry sample without its noise). */
+  std::string ds_odometry = "noisy";
 };
 
 /** The campaign's fixed odometry imperfections (docs/scenarios.md, beyond the thesis). */
@@ -265,6 +267,7 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   es.timeout = o.timeout;
   es.settle_window = o.settle;
   es.noise = campaignNoise(seed, o.delay_ms);
+  es.noise.ds_noise = o.ds_odometry != "exact";
   out.plant = plantFor(o, out.profile, seed);
   es.sim.plant_mismatch = out.plant;
   es.record_trajectory = record;
@@ -315,6 +318,7 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   j["relative_speed_at_docking_mps"] = jnum(m.docked ? m.at_docking.relative_speed : std::nan(""));
   j["periods"] = r.periods;
   j["odometry_delay_ms"] = o.delay_ms;
+  j["ds_odometry"] = o.ds_odometry;
   j["budget_ms"] = o.budget_ms;
   j["solver_failures"] = r.solver_failures;
   j["fallbacks"] = r.fallbacks;
@@ -433,6 +437,10 @@ Options parseArgs(int argc, char** argv) {
             "the MPC's DS state: the DS's odometry (truth, default) or the camera, the tag detector "
             "and the DS estimator of ROOT/config/camera.yaml",
             {"truth", "camera"})
+      .text("--ds-odometry", &o.ds_odometry, "noisy|exact",
+            "the DS's odometry sample: with the campaign's noise (default) or the DS's true state "
+            "(still delayed; the AUV's noise unchanged)",
+            {"noisy", "exact"})
       .text("--physical", &o.physical, "true|false",
             "override the scenario file's physical_docking (contacts, funnel and latch)",
             {"true", "false"})
@@ -446,6 +454,10 @@ Options parseArgs(int argc, char** argv) {
   if (!(o.mismatch < 1.0)) {
     fail("--mismatch: expected a factor half-width F in [0, 1) (0.2 = +-20 %), got " +
          std::to_string(o.mismatch));
+  }
+  if (o.ds_odometry != "noisy" && o.localization != "truth") {
+    fail("--ds-odometry " + o.ds_odometry +
+         ": the DS's odometry is the MPC's DS state only with --localization truth");
   }
   if (cl.given("--seed")) o.first = o.last = seed;
   if (!cl.given("--seed") && !cl.given("--seeds")) fail("--seeds FIRST:LAST or --seed S is required");

@@ -331,6 +331,34 @@ TEST(ClosedLoop, OdometryNoiseHasTheConfiguredStandardDeviationsAndIsSeeded) {
   EXPECT_GT((other.calls[10].x_auv - rec.calls[10].x_auv).norm(), 1e-4);
 }
 
+TEST(ClosedLoop, AnExactDsOdometryIsTheDsStateAndLeavesTheAuvNoiseAsItWas) {
+  // noise.ds_noise = false (montecarlo --ds-odometry exact): the controller gets the DS's true
+  // state, still delayed, and the AUV's samples are those of the noisy run with the same seed.
+  const VehicleConfig v;
+  EpisodeSettings s = quickSettings();
+  s.timeout = 2.0;
+  s.noise.position_sigma = 0.01;
+  s.noise.attitude_sigma = 0.5 * M_PI / 180.0;
+  s.noise.linear_velocity_sigma = 0.01;
+  s.noise.angular_velocity_sigma = 0.02;
+  s.noise.delay = 0.05;
+  s.noise.seed = 7;
+  FnController noisy(zeroThrust), exact(zeroThrust);
+  runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, noisy);
+  s.noise.ds_noise = false;
+  runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, exact);
+  ASSERT_EQ(exact.calls.size(), noisy.calls.size());
+  ASSERT_GT(exact.calls.size(), 50u);
+  double noisy_ds_error = 0.0;
+  for (std::size_t k = 0; k < exact.calls.size(); ++k) {
+    // Nothing moves under zero thrust: the DS's true state is its start.
+    ASSERT_EQ((exact.calls[k].x_ds - kDs0).norm(), 0.0) << "call " << k;
+    ASSERT_EQ((exact.calls[k].x_auv - noisy.calls[k].x_auv).norm(), 0.0) << "call " << k;
+    noisy_ds_error = std::max(noisy_ds_error, (noisy.calls[k].x_ds - kDs0).norm());
+  }
+  EXPECT_GT(noisy_ds_error, 0.01);  // the noisy run's DS samples were noisy
+}
+
 TEST(ClosedLoop, PlansBeyondTheThrustBoundsAreCountedThoughTheCommandIsClamped) {
   // The controller clamps its command into the bounds; the violation of its own plan (the
   // solver's u_0, ControlOutput::plan_bound_violations) still counts as a thrust-bound violation.

@@ -100,6 +100,10 @@ struct OdometryNoiseSettings {
   double delay = 0.0;
   /** Seed of the noise generator (the same seed gives the same noise sequence). */
   unsigned seed = 1;
+  /** The DS's odometry sample carries the noise too (false: the DS's true state, still delayed;
+   *  its noise is drawn and discarded, so that the AUV's noise sequence is the same either
+   *  way). */
+  bool ds_noise = true;
 };
 
 struct EpisodeSettings {
