@@ -177,6 +177,31 @@ class RenderResults(unittest.TestCase):
         self.assertEqual(rows[("away from", "4–5 m")], ["1", "**0**", "4.0 %", "4.0 %"], "5 m is in the last band")
         self.assertEqual(rows[("toward", "4–5 m")], ["0", "**0**", "–", "–"])
 
+    def test_contacts_by_ds_state_count_the_runs_of_each_source_by_profile(self):
+        def pd(contacts, impact, latch):
+            return {"latched": latch is not None, "latch_speed_mps": latch, "impact_speed_mps": impact,
+                    "contact_episodes": contacts}
+        sources = {
+            "": [("static", pd(0, 0, 0.05)), ("static", pd(0, 0, 0.07)), ("lateral", pd(1, 0.04, 0.06))],
+            "exact_ds/": [("static", pd(2, 0.02, 0.05)), ("static", pd(0, 0, 0.05)), ("lateral", pd(0, 0, 0.05))],
+            "camera/": [("static", pd(1, 0.03, 0.06)), ("static", pd(3, 0.05, None)), ("lateral", pd(0, 0, 0.04))],
+        }
+        for d, runs in sources.items():
+            if d:
+                os.makedirs(self.path("results/" + d), exist_ok=True)
+            self.write("results/%smontecarlo.json" % d, json.dumps(
+                {"commit": "0123abc", "dirty": False, "date": "2026-12-24 09:00 UTC",
+                 "profiles": {"static": {}, "lateral": {}}}))
+            self.write("results/%smontecarlo_runs.jsonl" % d, "\n".join(
+                json.dumps({"profile": p, "physical_docking": x}) for p, x in runs) + "\n")
+        self.write("results/x.md", "<!-- table:contacts_by_ds_state -->\n<!-- /table -->\n")
+        self.assertEqual(run("--root", self.tmp, self.path("results/x.md")).returncode, 0)
+        rows = {l.split("|")[1].strip(): [c.strip() for c in l.split("|")[2:6]]
+                for l in self.read("results/x.md").split("\n") if l.startswith("| static") or l.startswith("| lateral")}
+        self.assertEqual(rows["static"], ["2 of 2 / 1 of 2 / 0 of 2", "– / 0.020 / 0.040 m/s",
+                                          "0.000 / 0.010 / 0.040 m/s", "0.060 / 0.050 / 0.060 m/s"])
+        self.assertEqual(rows["lateral"][0], "0 of 1 / 1 of 1 / 1 of 1")
+
     def images(self, sidecar_date=None, sidecar_commit=None):
         """docs/img with the README's images, and for each a sidecar (or none: date None)."""
         shutil.copytree(os.path.join(ROOT, "docs", "img"), self.path("docs/img"),
