@@ -97,9 +97,12 @@ detector:
 # The DS state estimator (a Kalman filter of the DS pose and velocity in the world frame).
 estimator:
   # Spectral densities of the white-noise accelerations of the constant-velocity model
-  # [m^2/s^3, rad^2/s^3]. > 0.
+  # [m^2/s^3, rad^2/s^3]. > 0. The angular one is the larger: a station pushed into a turn
+  # changes its yaw rate, and a filter that follows the rate more slowly let the AUV meet the
+  # funnel with its heading behind the station's (the lateral profile's contacts,
+  # the camera localization section of results/README.md).
   accel_noise_linear: 0.02
-  accel_noise_angular: 0.02
+  accel_noise_angular: 0.1
   # Mahalanobis gate: a pose whose normalised innovation squared exceeds this is rejected
   # (chi-square, 6 dof: 22.46 keeps 99.9 % of consistent poses). > 0.
   gate_chi2: 22.46
