@@ -146,6 +146,26 @@ class MontecarloShards(unittest.TestCase):
         r = montecarlo("--merge", self.full, "--out", os.path.join(self.tmp, "bad4"))
         self.assertIn("is not a shard", r.stderr)
 
+    def test_a_campaign_file_names_its_own_command_files_and_replay_flags(self):
+        template = "# T\n\nRegenerate: `scripts/montecarlo` (the default campaign's).\n\nrest\n"
+        doc = {"campaign_command": "scripts/montecarlo --runs 20 --mismatch 0.2 --localization camera "
+                                   "--profile lateral --config NOFOV"}
+        out = MC.with_regenerate_line(template, doc, os.path.join(ROOT, "results", "x"))
+        line = out.split("\n")[2]
+        self.assertIn("`scripts/montecarlo --runs 20 --mismatch 0.2 --localization camera --profile lateral "
+                      "--config NOFOV --out results/x` (`results/x/montecarlo.json`", line)
+        self.assertIn("`scripts/montecarlo --profile NAME --seed S --replay --mismatch 0.2 --localization "
+                      "camera --config NOFOV`.", line)
+        self.assertTrue(out.startswith("# T\n\nRegenerate: ") and out.endswith("\n\nrest\n"))
+        nominal = MC.with_regenerate_line(template, {"campaign_command": "scripts/montecarlo"},
+                                          os.path.join(ROOT, "results")).split("\n")[2]
+        self.assertTrue(nominal.startswith("Regenerate: `scripts/montecarlo` (`results/montecarlo.json`"))
+        self.assertTrue(nominal.endswith("`scripts/montecarlo --profile NAME --seed S --replay`."))
+        # The campaign of setUpClass, written outside the checkout, names its directory DIR.
+        with open(os.path.join(self.full, "montecarlo.md")) as fh:
+            self.assertIn("--timeout 6 --settle 0.5 --profile static --profile current --out DIR`",
+                          fh.read().split("\n")[2])
+
     def test_bad_shard_arguments_are_refused(self):
         for arg, why in (("0/3", "1 <= K <= N"), ("4/3", "1 <= K <= N"), ("2", "expected K/N")):
             r = montecarlo("--shard", arg, "--runs", "3", "--out", os.path.join(self.tmp, "x"))
