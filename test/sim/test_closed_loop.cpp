@@ -288,14 +288,23 @@ TEST(ClosedLoop, ThrustFeedbackIsTheMeanAppliedThrustOverTheDelayedMeasurementIn
   EXPECT_NEAR(rec.feedback[10](0), v.params.thrust_max, 1e-9);
 }
 
+namespace {
+/** Odometry noise on every component (σ 1 cm, 0.5°, 1 cm/s, 0.02 rad/s), no delay, seed 1. */
+OdometryNoiseSettings someNoise() {
+  OdometryNoiseSettings n;
+  n.position_sigma = 0.01;
+  n.attitude_sigma = 0.5 * M_PI / 180.0;
+  n.linear_velocity_sigma = 0.01;
+  n.angular_velocity_sigma = 0.02;
+  return n;
+}
+}  // namespace
+
 TEST(ClosedLoop, OdometryNoiseHasTheConfiguredStandardDeviationsAndIsSeeded) {
   const VehicleConfig v;
   EpisodeSettings s = quickSettings();
   s.timeout = 20.0;
-  s.noise.position_sigma = 0.01;
-  s.noise.attitude_sigma = 0.5 * M_PI / 180.0;
-  s.noise.linear_velocity_sigma = 0.01;
-  s.noise.angular_velocity_sigma = 0.02;
+  s.noise = someNoise();
   s.noise.seed = 7;
   FnController rec(zeroThrust);
   runEpisode(s, v, v, kAuv0, kDs0, DisturbanceSettings{}, rec);
@@ -337,10 +346,7 @@ TEST(ClosedLoop, AnExactDsOdometryIsTheDsStateAndLeavesTheAuvNoiseAsItWas) {
   const VehicleConfig v;
   EpisodeSettings s = quickSettings();
   s.timeout = 2.0;
-  s.noise.position_sigma = 0.01;
-  s.noise.attitude_sigma = 0.5 * M_PI / 180.0;
-  s.noise.linear_velocity_sigma = 0.01;
-  s.noise.angular_velocity_sigma = 0.02;
+  s.noise = someNoise();
   s.noise.delay = 0.05;
   s.noise.seed = 7;
   FnController noisy(zeroThrust), exact(zeroThrust);
