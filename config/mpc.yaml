@@ -79,6 +79,12 @@ mpc:
       # funnel's throat: the funnel's wall guides the last centimetres, and the MPC sees the
       # connector's offset only as well as the odometry gives it.
       throat_radius: 0.04
+      # The radius at the throat instead of throat_radius when the MPC's DS state is the camera's
+      # estimate (localization camera) [m], in [1e-4, 1], below the radius at the mouth. The
+      # filtered estimate is smooth, like an exact DS state: a connector a few centimetres off
+      # the axis stays inside a wide throat without the cost pulling it in, and meets the funnel's
+      # wall; a narrower throat centres it before the mouth (docs/camera.md#corridor).
+      camera_throat_radius: 0.025
       # Clearance inside the funnel's rim at the mouth [m], in [0, 1].
       margin: 0.01
       # Closing speed of the connector along the funnel axis allowed at the throat [m/s], in

@@ -28,6 +28,7 @@ void parseConstraints(YamlMap c, MpcSettings* s) {
     YamlMap a = c.getMap("approach_corridor");
     s->approach_corridor.enabled = a.getBool("enabled");
     s->approach_corridor.throat_radius = a.getDouble("throat_radius");
+    s->approach_corridor.camera_throat_radius = a.getDouble("camera_throat_radius");
     s->approach_corridor.margin = a.getDouble("margin");
     s->approach_corridor.penalty = a.getDouble("penalty");
     s->approach_corridor.throat_speed = a.getDouble("throat_speed");

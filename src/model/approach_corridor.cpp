@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace auv_docking {
 
@@ -16,13 +17,19 @@ ApproachCorridor makeApproachCorridor(const ApproachCorridorSettings& settings,
        << receptacle.mouth_radius - probe_radius << " m, got " << settings.margin;
     throw std::invalid_argument(os.str());
   }
-  const double r_t = settings.throat_radius;
-  if (!(std::isfinite(r_t) && r_t > 0.0 && r_t < r_m)) {
-    std::ostringstream os;
-    os << "approach_corridor.throat_radius: must be in (0, " << r_m
-       << ") m (the corridor's radius at the funnel's mouth), got " << r_t;
-    throw std::invalid_argument(os.str());
+  // Both throats are checked, so that a bad camera_throat_radius fails with either source.
+  const std::pair<const char*, double> throats[] = {
+      {"throat_radius", settings.throat_radius},
+      {"camera_throat_radius", settings.camera_throat_radius}};
+  for (const auto& [key, value] : throats) {
+    if (!(std::isfinite(value) && value > 0.0 && value < r_m)) {
+      std::ostringstream os;
+      os << "approach_corridor." << key << ": must be in (0, " << r_m
+         << ") m (the corridor's radius at the funnel's mouth), got " << value;
+      throw std::invalid_argument(os.str());
+    }
   }
+  const double r_t = settings.throat_radius;
   if (!(std::isfinite(settings.throat_speed) && settings.throat_speed > 0.0)) {
     std::ostringstream os;
     os << "approach_corridor.throat_speed: must be finite and > 0, got " << settings.throat_speed;

@@ -38,6 +38,11 @@ CameraParams mpcCamera(const CameraParams& camera, const MpcSettings& settings) 
   return c;
 }
 
+MpcSettings withCameraEstimate(MpcSettings settings) {
+  settings.approach_corridor.throat_radius = settings.approach_corridor.camera_throat_radius;
+  return settings;
+}
+
 namespace {
 
 /** The prefix of validateMpcSettings's keys. */
@@ -129,6 +134,8 @@ void validateMpcSettings(const MpcSettings& s) {
   checkDegrees("constraints.fov_margin_deg", s.fov_margin, rightOpen(0.0, 20.0));
   const ApproachCorridorSettings& a = s.approach_corridor;
   checkNumber("constraints.approach_corridor.throat_radius", a.throat_radius, closed(1e-4, 1.0));
+  checkNumber("constraints.approach_corridor.camera_throat_radius", a.camera_throat_radius,
+              closed(1e-4, 1.0));
   checkNumber("constraints.approach_corridor.margin", a.margin, closed(0.0, 1.0));
   checkNumber("constraints.approach_corridor.penalty", a.penalty, closed(1e-9, 1e12));
   checkNumber("constraints.approach_corridor.throat_speed", a.throat_speed, closed(1e-3, 10.0));

@@ -36,6 +36,8 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
     camera_localization_ =
         localizationModeFromName(localization, pnh_.resolveName("localization")) ==
         LocalizationMode::kCamera;
+    // On the camera's estimate the corridor's throat is approach_corridor.camera_throat_radius.
+    if (camera_localization_) settings_ = withCameraEstimate(settings_);
   }
   // The DS is the same vehicle with no thrusters (docs/model.md).
   // Ipopt's timing clock is opt-in (ipopt_clock.h): this node runs the configured one.

@@ -595,6 +595,8 @@ struct RowRunner {
     Row row;
     row.c = c;
     row.mpc = rowSettings(c, base, opt);
+    // On the camera's estimate the corridor's throat is approach_corridor.camera_throat_radius.
+    if (localization.mode == LocalizationMode::kCamera) row.mpc = withCameraEstimate(row.mpc);
     EpisodeSettings es = rowEpisode(c, sc, opt);
     row.plant = sc.plant;
     es.record_trajectory = record;
@@ -853,6 +855,7 @@ Json caseJson(const Row& row) {
   c["no_envelope"] = row.c.no_envelope;
   c["odometry_delay_s"] = row.c.odometry_delay;
   c["approach_corridor"] = row.mpc.approach_corridor.enabled;
+  c["corridor_throat_radius_m"] = jnum(row.mpc.approach_corridor.throat_radius);
   c["docked"] = m.docked;
   c["docking_time_s"] = jnum(m.docked ? m.docking_time : std::nan(""));
   c["thesis_docking_time_s"] = jnum(row.c.thesis_time);

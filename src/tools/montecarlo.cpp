@@ -246,6 +246,9 @@ struct RunOutput {
   double wall_s;
   /** The MPC's FOV constraints (the configuration's). */
   bool ds_fov = true, auv_fov = true;
+  /** The approach corridor's radius at the throat the MPC ran with [m] (with --localization
+   *  camera, approach_corridor.camera_throat_radius). */
+  double corridor_throat_radius = 0.0;
   /** The KKT solver's factorisations in this run, those whose verification failed and those
    *  that needed a threshold repair (kkt/ipopt_ldl.h; 0 with MUMPS). */
   std::int64_t kkt_factorizations = 0, kkt_verify_failures = 0, kkt_threshold_repairs = 0;
@@ -258,6 +261,7 @@ RunOutput runOne(const Options& o, const VehicleConfig& v, const MpcSettings& mp
   out.seed = seed;
   out.ds_fov = mpc.ds_fov;
   out.auv_fov = mpc.auv_fov;
+  out.corridor_throat_radius = mpc.approach_corridor.throat_radius;
   out.control_period = mpc.dt;
   out.profile = profileFor(o, o.profile, seed);
   out.start = sampleStart(o, o.profile, seed, out.profile.x_ds0, v);
@@ -376,6 +380,7 @@ std::string jsonLine(const Options& o, const RunOutput& x) {
   addGroundTruthJson(j, m);
   j["mpc_ds_fov"] = x.ds_fov;
   j["mpc_auv_fov"] = x.auv_fov;
+  j["mpc_corridor_throat_radius_m"] = x.corridor_throat_radius;
   j["localization"] = o.localization;
   j["hold_periods"] = r.hold_periods;
   j["camera"] = r.localization == LocalizationMode::kCamera ? localizationJson(r.localization_metrics)
@@ -563,12 +568,14 @@ int main(int argc, char** argv) {
   const Options o = parseArgs(argc, argv);
   try {
     const VehicleConfig v = loadVehicleConfig(o.root + "/config/bluerov2_heavy.yaml");
-    const MpcSettings mpc = campaignMpc(o);
     LocalizationSettings loc;
     loc.mode = localizationModeFromName(o.localization, "montecarlo --localization");
     if (loc.mode == LocalizationMode::kCamera) {
       loc.config = loadLocalizationConfig(o.root + "/config/camera.yaml");
     }
+    // On the camera's estimate the corridor's throat is approach_corridor.camera_throat_radius.
+    const MpcSettings mpc = loc.mode == LocalizationMode::kCamera ? withCameraEstimate(campaignMpc(o))
+                                                                  : campaignMpc(o);
     if (o.replay) {
       printReplay(o, v, runOne(o, v, mpc, loc, static_cast<unsigned>(o.first), !o.csv.empty()));
       return 0;

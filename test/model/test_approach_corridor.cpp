@@ -300,6 +300,14 @@ TEST(ApproachCorridorGeometry, BadSettingsAreNamedWithTheirValue) {
   expectNamed(s, "throat_radius", "0");
   s.throat_radius = std::nan("");
   expectNamed(s, "throat_radius", "nan");
+  // The camera's throat is checked with the odometry's, whichever the MPC runs with.
+  s = ApproachCorridorSettings();
+  s.camera_throat_radius = 0.12;
+  expectNamed(s, "camera_throat_radius", "0.12");
+  s.camera_throat_radius = 0.0;
+  expectNamed(s, "camera_throat_radius", "0");
+  s.camera_throat_radius = std::nan("");
+  expectNamed(s, "camera_throat_radius", "nan");
   s = ApproachCorridorSettings();
   s.margin = 0.2;  // beyond the rim altogether
   expectNamed(s, "margin", "0.2");

@@ -95,6 +95,9 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_TRUE(file.approach_corridor.enabled);
   EXPECT_FALSE(code.approach_corridor.enabled);
   EXPECT_DOUBLE_EQ(file.approach_corridor.throat_radius, 0.04);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.camera_throat_radius, 0.025);
+  EXPECT_DOUBLE_EQ(file.approach_corridor.camera_throat_radius,
+                   code.approach_corridor.camera_throat_radius);
   EXPECT_DOUBLE_EQ(file.approach_corridor.margin, 0.01);
   EXPECT_DOUBLE_EQ(file.approach_corridor.throat_speed, 0.15);
   EXPECT_DOUBLE_EQ(file.approach_corridor.speed_gain, 1.0);
@@ -176,6 +179,8 @@ TEST(MpcSettings, BadValuesNameTheKeyAndTheValue) {
       {"throat_radius: 0.04", "throat_radius: 0.00005", "mpc.constraints.approach_corridor.throat_radius", "5e-05"},
       {"throat_radius: 0.04", "throat_radius: 1.25", "mpc.constraints.approach_corridor.throat_radius", "1.25"},
       {"throat_radius: 0.04", "throat_radius: .nan", "mpc.constraints.approach_corridor.throat_radius", "nan"},
+      {"camera_throat_radius: 0.025", "camera_throat_radius: 1.5", "mpc.constraints.approach_corridor.camera_throat_radius", "1.5"},
+      {"camera_throat_radius: 0.025", "camera_throat_radius: .nan", "mpc.constraints.approach_corridor.camera_throat_radius", "nan"},
       {"margin: 0.01", "margin: -0.02", "mpc.constraints.approach_corridor.margin", "-0.02"},
       {"margin: 0.01", "margin: 1.5", "mpc.constraints.approach_corridor.margin", "1.5"},
       {"throat_speed: 0.15", "throat_speed: 0.0005", "mpc.constraints.approach_corridor.throat_speed", "5e-04"},
@@ -240,6 +245,7 @@ TEST(MpcSettings, UnknownAndMissingKeysAreErrors) {
 
 TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   const char* const lines[] = {"      enabled: true\n", "      throat_radius: 0.04\n",
+                               "      camera_throat_radius: 0.025\n",
                                "      margin: 0.01\n", "      throat_speed: 0.15\n",
                                "      speed_gain: 1.0\n", "      penalty: 1000.0\n",
                                "      step_spacing: 0.2\n", "      insertion_depth: 0.03\n",
@@ -266,9 +272,10 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
   EXPECT_NE(err.find("mpc.constraints.approach_corridor"), std::string::npos) << err;
   EXPECT_NE(err.find("approach_corridors"), std::string::npos) << err;
   // Settings built in code are checked by validateMpcSettings, naming the key and the value.
-  for (int which = 0; which < 7; ++which) {
+  for (int which = 0; which < 8; ++which) {
     MpcSettings s;
     std::string key;
+    if (which == 7) s.approach_corridor.camera_throat_radius = -0.5, key = "camera_throat_radius";
     if (which == 6) s.approach_corridor.insertion_fade_radius = -0.5, key = "insertion_fade_radius";
     if (which == 5) s.approach_corridor.insertion_depth = -0.5, key = "insertion_depth";
     if (which == 0) s.approach_corridor.throat_radius = -0.5, key = "throat_radius";
@@ -334,6 +341,20 @@ TEST(MpcSettings, ApproachCorridorKeysAreRequiredAndChecked) {
     s.approach_corridor.step_spacing = v;
     EXPECT_NO_THROW(validateMpcSettings(s)) << v;
   }
+}
+
+TEST(MpcSettings, TheCameraEstimateNarrowsOnlyTheCorridorsThroat) {
+  const MpcSettings file = loadMpcSettings(kFile);
+  const MpcSettings camera = withCameraEstimate(file);
+  EXPECT_DOUBLE_EQ(camera.approach_corridor.throat_radius,
+                   file.approach_corridor.camera_throat_radius);
+  EXPECT_LT(camera.approach_corridor.throat_radius, file.approach_corridor.throat_radius);
+  // Everything else as configured.
+  EXPECT_DOUBLE_EQ(camera.approach_corridor.margin, file.approach_corridor.margin);
+  EXPECT_DOUBLE_EQ(camera.approach_corridor.insertion_depth, file.approach_corridor.insertion_depth);
+  EXPECT_EQ(camera.ds_fov, file.ds_fov);
+  EXPECT_EQ(camera.auv_fov, file.auv_fov);
+  EXPECT_EQ(camera.horizon, file.horizon);
 }
 
 TEST(MpcSettings, ValidationRejectsInconsistentSettingsBuiltInCode) {

@@ -34,6 +34,12 @@ struct ApproachCorridorSettings {
    *  funnel's throat: the funnel does the last centimetres, and the measured connector offset
    *  is only as good as the odometry. */
   double throat_radius = 0.04;
+  /** The radius at the throat used instead of throat_radius when the MPC's DS state is the
+   *  camera's estimate (withCameraEstimate, mpc_settings.h) [m], > 0. The filtered estimate is
+   *  smooth like an exact DS state, and a smooth state leaves a connector a few centimetres off
+   *  the axis inside a wide throat, where the cost does not pull it in: it meets the funnel's
+   *  wall (docs/camera.md#corridor). */
+  double camera_throat_radius = 0.025;
   /** Clearance inside the funnel's rim at the mouth [m], >= 0. */
   double margin = 0.01;
   /** L1 penalty of the corridor rows' slacks in soft mode, > 0. */

@@ -248,6 +248,11 @@ std::vector<IpoptOption> ipoptOptions(const MpcSettings& settings);
  *  Called by the parsers, applyMpcOverrides and MpcController's constructor. */
 void validateMpcSettings(const MpcSettings& settings);
 
+/** The settings of an MPC whose DS state is the camera's estimate (localization camera):
+ *  `settings` with the approach corridor's throat at approach_corridor.camera_throat_radius.
+ *  The evaluate and montecarlo tools and mpc_node apply it in camera mode. */
+MpcSettings withCameraEstimate(MpcSettings settings);
+
 const char* toString(HessianMode mode);
 const char* toString(WarmStart mode);
 const char* integratorName(Integrator integrator);
