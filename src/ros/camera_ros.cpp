@@ -223,14 +223,6 @@ void TagDetectorNode::imageCallback(const sensor_msgs::ImageConstPtr& image,
 
 // ---------------------------------------------------------------------------------------------
 
-namespace {
-
-DsEkfSettings estimatorOf(const std::string& camera_config) {
-  return loadLocalizationConfig(camera_config).estimator;
-}
-
-}  // namespace
-
 DsEstimatorNode::DsEstimatorNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     : nh_(nh),
       pnh_(pnh),

@@ -214,6 +214,22 @@ class RenderResults(unittest.TestCase):
                      "shows": ["results/sil_lockstep.json"]}))
         return names
 
+    def test_a_campaign_page_without_its_tables_fails_the_check(self):
+        # Every committed campaign directory passes.
+        r = run("--check", "--root", self.tmp)
+        self.assertNotIn("results/camera/montecarlo.md", r.stderr)
+        # An empty page beside the JSON (a copy that lost the file) fails, naming it.
+        self.write("results/camera/montecarlo.md", "")
+        r = run("--check", "--root", self.tmp)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("results/camera/montecarlo.md: has no table:montecarlo block", r.stderr)
+        self.assertIn("results/camera/montecarlo.md: its Regenerate line does not name --out "
+                      "results/camera", r.stderr)
+        os.remove(self.path("results/camera/montecarlo.md"))
+        r = run("--check", "--root", self.tmp)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("results/camera/montecarlo.md: missing beside its montecarlo.json", r.stderr)
+
     def test_an_image_without_provenance_fails_the_check(self):
         names = self.images()
         r = run("--check", "--root", self.tmp)
