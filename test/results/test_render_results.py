@@ -214,6 +214,31 @@ class RenderResults(unittest.TestCase):
                      "shows": ["results/sil_lockstep.json"]}))
         return names
 
+    def test_the_speed_targets_are_judged_on_the_default_ocp(self):
+        summary = lambda: self.read("results/bench.md").split("<!-- table:bench_summary -->")[1]
+        self.assertIn("(ii) ph 25, the default OCP (1b)", summary())
+        # Above 5x with a p99 under 4 ms, ii meets both; the FOV-only rows are judged by nothing.
+        doc = json.loads(self.read("results/bench_default_ocp.json"))
+        ii = next(r for r in doc["rows"] if r["config"] == "ii")
+        ii["speedup_median_cpu"] = 5.2
+        ii["ours"]["cpu_p99_ms"] = 3.9
+        self.write("results/bench_default_ocp.json", json.dumps(doc))
+        r = run("--root", self.tmp, self.path("results/bench.md"))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        block = summary().split("<!-- /table -->")[0]
+        ii_line = next(l for l in block.splitlines() if l.startswith("| (ii) ph 25, the default OCP"))
+        self.assertIn("≥ 5×: **met**; p99 ≤ 4 ms: **met**", ii_line)
+        iii_line = next(l for l in block.splitlines() if l.startswith("| (iii)"))
+        self.assertIn("p99 ≤ 8 ms", iii_line)
+        for line in block.splitlines():
+            if "FOV rows only" in line:
+                self.assertTrue(line.rstrip().endswith("| — |"), line)
+        # Just below 5x: not met.
+        ii["speedup_median_cpu"] = 4.99
+        self.write("results/bench_default_ocp.json", json.dumps(doc))
+        run("--root", self.tmp, self.path("results/bench.md"))
+        self.assertIn("≥ 5×: **not met**; p99 ≤ 4 ms: **met**", summary())
+
     def test_a_campaign_page_without_its_tables_fails_the_check(self):
         # Every committed campaign directory passes.
         r = run("--check", "--root", self.tmp)
