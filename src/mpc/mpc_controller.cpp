@@ -276,8 +276,18 @@ struct MpcController::Impl {
     const double t = in.stamp;
     if (in.x_auv.allFinite() && std::isfinite(t)) observeWrench(in);
     res.wrench_estimate = full->nlp->wrenchOffset();
-    res.command = in.x_auv.allFinite()
-                      ? clamp(stabilising.thrust(in.x_auv, full->nlp->wrenchOffset(), in.hold_reference))
+    // The law acts on the AUV state predicted to when the command takes effect, as a solve's
+    // plan does (delay compensation): on the delayed sample itself it chases a past attitude.
+    Vec12 x = in.x_auv;
+    if (settings.delay_compensation.enabled && x.allFinite() && std::isfinite(t)) {
+      const double delay = compensationDelay(t, std::isnan(in.apply_time) ? t : in.apply_time);
+      if (delay > 1e-9) {
+        const Vec12 xa = predictAuv(x, t, t + delay);
+        if (xa.allFinite()) x = xa;
+      }
+    }
+    res.command = x.allFinite()
+                      ? clamp(stabilising.thrust(x, full->nlp->wrenchOffset(), in.hold_reference))
                       : clamp(Vec8::Zero());
     // Nothing of the last plan applies to the DS state the next solve will be given.
     for (Solver* v : {full.get(), reduced.get()}) {
@@ -424,6 +434,13 @@ struct MpcController::Impl {
     for (double e : z_l) finite = finite && std::isfinite(e);
     for (double e : z_u) finite = finite && std::isfinite(e);
     v.has_dual = finite;
+  }
+
+  /** Delay compensation: how far to predict a sample stamped t for a command applied at
+   *  `apply` (plus delay_compensation.extra_latency) [s], never more than a second (a stale
+   *  sample is not extrapolated by seconds). */
+  double compensationDelay(double t, double apply) const {
+    return std::min(std::max(apply, t) + settings.delay_compensation.extra_latency - t, 1.0);
   }
 
   /** Delay compensation: x predicted from `from` to `to` on the MPC model (with τ̂) under the
@@ -600,8 +617,7 @@ Vec12 MpcController::Impl::predictStates(const MpcInput& in, double apply, int p
   predictor->observe(t, in.x_ds);
   Vec12 x_auv = in.x_auv, x_ds = in.x_ds;
   if (settings.delay_compensation.enabled) {
-    const double to = std::max(apply, t) + settings.delay_compensation.extra_latency;
-    const double delay = std::min(to - t, 1.0);  // never extrapolate a stale sample by seconds
+    const double delay = compensationDelay(t, apply);
     if (delay > 1e-9) {
       const Vec12 xa = predictAuv(in.x_auv, t, t + delay);
       const Eigen::MatrixXd xd = predictor->predict(in.x_ds, 1, delay);

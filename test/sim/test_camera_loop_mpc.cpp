@@ -35,13 +35,15 @@ struct LoopRun {
  *  wall-clock budget (max_iter bounds a solve: the run does not depend on the machine's speed). */
 LoopRun runScenario(const std::string& name, const LocalizationSettings& loc,
                     const Vec12* x_auv0 = nullptr,
-                    const OdometryNoiseSettings& noise = OdometryNoiseSettings{}) {
+                    const OdometryNoiseSettings& noise = OdometryNoiseSettings{},
+                    bool delay_compensation = true) {
   LoopRun run;
   run.vehicle = loadVehicleConfig(kRoot + "/config/bluerov2_heavy.yaml");
   const std::string scenario_file = kRoot + "/config/scenarios/" + name + ".yaml";
   const ScenarioConfig sc = loadScenario(scenario_file);
   MpcSettings mpc = loadRunMpcSettings(kRoot + "/config/mpc.yaml", scenario_file);
   mpc.time_budget_ms = 0.0;
+  mpc.delay_compensation.enabled = delay_compensation;
   EpisodeSettings es;
   es.control_period = mpc.dt;
   es.odometry_period = 0.01;
@@ -172,6 +174,39 @@ TEST(CameraLoopMpc, HoldsStationWhileBlindAndReacquires) {
   EXPECT_TRUE(r.metrics.docked);
   EXPECT_EQ(r.nan_commands, 0);
   EXPECT_EQ(r.thrust_bound_violations, 0);
+}
+
+TEST(CameraLoopMpc, TheHoldIsDelayCompensatedAndStaysLevelUnderALongDelay) {
+  // Blind from 1 s to 9 s with a 150 ms odometry delay: the AUV holds and searches for most of
+  // the run on the stabilising law. That law acts on the AUV state predicted to when its command
+  // takes effect, as a solve does; on the delayed sample itself it chases a past attitude.
+  LocalizationSettings loc = cameraSettings();
+  loc.blackouts = {{1.0, 9.0}};
+  OdometryNoiseSettings noise;
+  noise.delay = 0.15;
+  auto peakWhileHolding = [](const EpisodeResult& r, int* held) {
+    double peak = 0.0;
+    *held = 0;
+    for (const EpisodeSample& s : r.trajectory) {
+      if (!s.hold || s.t < 1.0) continue;
+      ++*held;
+      peak = std::max({peak, std::abs(wrapAngle(s.x_auv(idx::kAtt))),
+                       std::abs(wrapAngle(s.x_auv(idx::kAtt + 1)))});
+    }
+    return peak * 180.0 / M_PI;
+  };
+  const LoopRun on = runScenario("static", loc, nullptr, noise, true);
+  const LoopRun off = runScenario("static", loc, nullptr, noise, false);
+  int held_on = 0, held_off = 0;
+  const double peak_on = peakWhileHolding(on.result, &held_on);
+  const double peak_off = peakWhileHolding(off.result, &held_off);
+  std::printf("peak |roll|, |pitch| while holding, 150 ms delay: compensated %.1f deg (%d periods), "
+              "uncompensated %.1f deg (%d periods)\n", peak_on, held_on, peak_off, held_off);
+  EXPECT_GT(held_on, 200);
+  EXPECT_LE(peak_on, 20.0);
+  // The same run with the law on the delayed sample rocks past the envelope.
+  EXPECT_GT(peak_off, 20.0);
+  EXPECT_EQ(on.result.nan_commands, 0);
 }
 
 TEST(CameraLoopMpc, TheOdometryWindowAveragesTheCameraPosesOdometryError) {
