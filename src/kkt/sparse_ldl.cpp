@@ -854,8 +854,12 @@ void SparseLdl::solve(double* b) const {
       xn = std::max(xn, std::fabs(b[i]));
     }
     if (!(rn < last)) {
-      // The last correction made it worse: take it back.
-      for (int i = 0; i < n; ++i) b[i] -= corr_[i];
+      // The last correction made it worse: take it back. A residual that is not finite after
+      // the first solve (a right-hand side with inf or NaN, or one whose solution overflows)
+      // has no correction to take back: the solution stays as solved.
+      if (it > 0) {
+        for (int i = 0; i < n; ++i) b[i] -= corr_[i];
+      }
       break;
     }
     if (!(rn > opt_.refinement_tol * (row_abs_max_ * xn + bnorm)) || !(rn < 0.5 * last)) break;

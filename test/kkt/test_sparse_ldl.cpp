@@ -338,6 +338,39 @@ TEST(SparseLdl, NonFiniteValuesAreSingularAndLeaveTheAnalysisIntact) {
   EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-14);
 }
 
+TEST(SparseLdl, NonFiniteRightHandSidesGiveNonFiniteSolutionsAndLeaveTheFactorIntact) {
+  // A solution that overflows leaves a residual that is not finite after the first solve: there
+  // is no refinement correction to take back (on a fresh solver none was ever made; reading one
+  // was out of bounds). diag(1e-10, 1) with b = (1e300, 1): x_0 overflows to inf.
+  {
+    const std::vector<int> r = {0, 1}, c = {0, 1};
+    const std::vector<double> v = {1e-10, 1.0};
+    SparseLdl ldl;
+    ldl.setPattern(2, 2, r.data(), c.data(), 0);
+    ASSERT_EQ(ldl.factor(v.data()), SparseLdl::Status::kOk);
+    std::vector<double> b = {1e300, 1.0};
+    ldl.solve(b.data());
+    EXPECT_FALSE(std::isfinite(b[0]));
+    EXPECT_DOUBLE_EQ(b[1], 1.0);
+  }
+  // NaN or inf in the right-hand side of an OCP's KKT system: the solution says so, and the
+  // factor still solves the next system.
+  std::mt19937 rng(21);
+  const Eigen::MatrixXd K = ocpKkt(8, 1e-8, &rng);
+  const Triplets t = lowerTriplets(K);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), inf, -inf}) {
+    SparseLdl ldl;
+    ldl.setPattern(static_cast<int>(K.rows()), static_cast<int>(t.r.size()), t.r.data(), t.c.data(), 1);
+    ASSERT_EQ(ldl.factor(t.v.data()), SparseLdl::Status::kOk);
+    std::vector<double> b(K.rows(), 1.0);
+    b[b.size() / 3] = bad;
+    ldl.solve(b.data());
+    EXPECT_FALSE(std::all_of(b.begin(), b.end(), [](double x) { return std::isfinite(x); })) << bad;
+    EXPECT_LT(relativeResidual(K, ldl, &rng), 1e-14) << bad;
+  }
+}
+
 TEST(SparseLdl, ExtremeScalesOfA2x2PivotAreNotSingular) {
   // [[0, s], [s, s]]: one negative eigenvalue at any scale (the determinant is formed scaled).
   for (double s : {1e-300, 1e-150, 1.0, 1e150, 1e300}) {
