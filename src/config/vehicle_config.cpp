@@ -1,6 +1,9 @@
 #include "auv_docking/config/vehicle_config.h"
 
 #include <cmath>
+#include <string>
+
+#include <Eigen/SVD>
 #include <limits>
 #include <stdexcept>
 
@@ -171,6 +174,18 @@ VehicleConfig parseVehicleConfig(YamlMap map) {
   p.r_b = map.getVector("r_b", 3, -10.0, 10.0);
   // Thrusters (5.1), (4.10).
   p.tcm = map.getMatrix("tcm", 6, 8, -100.0, 100.0);
+  {
+    // Every body-frame wrench must be reachable: the stabilising law and the thrust allocation
+    // invert T Tᵀ, which a rank-deficient T (a zero row, two thrusters written as zero columns
+    // of a 6-thruster vehicle) makes singular.
+    const Eigen::JacobiSVD<Mat6x8> svd(p.tcm);
+    const Vec6 sv = svd.singularValues();
+    const int rank = static_cast<int>((sv.array() > 1e-6 * sv(0)).count());
+    if (!(sv(0) > 0.0) || rank < 6)
+      map.fail("tcm", "must have rank 6 (every body-frame force and moment reachable), got rank " +
+                          std::to_string(sv(0) > 0.0 ? rank : 0) + " (singular values " +
+                          formatNumber(sv(0)) + " ... " + formatNumber(sv(5)) + ")");
+  }
   p.thrust_min = map.getDouble("thrust_min");
   p.thrust_max = map.getDouble("thrust_max");
   if (!(p.thrust_min < p.thrust_max))

@@ -193,12 +193,15 @@ double DsStateEkf::age(double t) const {
 double DsStateEkf::positionSigma(double t) const {
   if (!initialised_) return kInf;
   const Eigen::SelfAdjointEigenSolver<Mat3> eig(covariance(t).topLeftCorner<3, 3>());
-  return std::sqrt(std::max(0.0, eig.eigenvalues().maxCoeff()));
+  const double v = eig.eigenvalues().maxCoeff();
+  // A covariance that is not finite is no certainty at all (std::max(0, NaN) would be 0).
+  if (!std::isfinite(v)) return kInf;
+  return std::sqrt(std::max(0.0, v));
 }
 
 bool DsStateEkf::stale(double t) const {
-  return !initialised_ || age(t) > settings_.stale_age ||
-         positionSigma(t) > settings_.stale_position_sigma;
+  return !initialised_ || !(age(t) <= settings_.stale_age) ||
+         !(positionSigma(t) <= settings_.stale_position_sigma);
 }
 
 int DsStateEkf::acceptedCount() const {

@@ -104,8 +104,15 @@ bool msgToMeasurement(const geometry_msgs::PoseWithCovarianceStamped& msg, DsPos
   const geometry_msgs::Pose& p = msg.pose.pose;
   const Eigen::Quaterniond q(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
   const Vec3 pos(p.position.x, p.position.y, p.position.z);
-  if (!pos.allFinite() || !q.coeffs().allFinite() || std::abs(q.norm() - 1.0) > 1e-3) {
-    *why = "non-finite position or a quaternion that is not unit";
+  if (!pos.allFinite()) {
+    *why = "pose.position (" + std::to_string(pos.x()) + ", " + std::to_string(pos.y()) + ", " +
+           std::to_string(pos.z()) + ") is not finite";
+    return false;
+  }
+  if (!q.coeffs().allFinite() || !(std::abs(q.norm() - 1.0) <= 1e-3)) {
+    *why = "pose.orientation (w " + std::to_string(q.w()) + ", x " + std::to_string(q.x()) + ", y " +
+           std::to_string(q.y()) + ", z " + std::to_string(q.z()) + ") has norm " +
+           std::to_string(q.norm()) + ", not 1";
     return false;
   }
   Mat6 cov;
@@ -128,12 +135,32 @@ bool msgToMeasurement(const geometry_msgs::PoseWithCovarianceStamped& msg, DsPos
   return true;
 }
 
+std::string alternativePoseRejection(const TagDetectionArray& msg, int layout_tags,
+                                     DsPoseMeasurement* alternative) {
+  geometry_msgs::PoseWithCovarianceStamped alt;
+  alt.header = msg.header;
+  alt.pose.pose = msg.alternative_pose;
+  for (int k = 0; k < 36; ++k) alt.pose.covariance[k] = msg.alternative_covariance[k];
+  std::string why;
+  if (!msgToMeasurement(alt, alternative, &why)) return "alternative_pose: " + why;
+  if (!std::isfinite(msg.reprojection_rms) || !std::isfinite(msg.alternative_reprojection_rms)) {
+    return "reprojection_rms " + std::to_string(msg.reprojection_rms) +
+           ", alternative_reprojection_rms " + std::to_string(msg.alternative_reprojection_rms) +
+           " (both must be finite)";
+  }
+  if (msg.pose_tags < 1 || msg.pose_tags > layout_tags) {
+    return "pose_tags " + std::to_string(msg.pose_tags) + " (must be 1 to the layout's " +
+           std::to_string(layout_tags) + " tags)";
+  }
+  return "";
+}
+
 // ---------------------------------------------------------------------------------------------
 
 TagDetectorNode::TagDetectorNode(ros::NodeHandle nh, ros::NodeHandle pnh)
     : nh_(nh), pnh_(pnh), it_(nh) {
   config_ = loadLocalizationConfig(requiredStringParam(pnh_, "camera_config"));
-  pnh_.param<std::string>("camera_frame", camera_frame_, "auv/camera_link");
+  camera_frame_ = stringParam(pnh_, "camera_frame", "auv/camera_link");
   try {
     detector_ = std::make_unique<TagDetector>(config_.detector, config_.tags.family);
   } catch (const std::invalid_argument& e) {
@@ -233,8 +260,8 @@ DsEstimatorNode::DsEstimatorNode(ros::NodeHandle nh, ros::NodeHandle pnh)
   pose_delay_ = doubleParam(pnh_, "pose_delay", config_.camera.latency, 0.0, 10.0);
   odometry_position_sigma_ = doubleParam(pnh_, "odometry_position_sigma", 0.0, 0.0, 10.0);
   odometry_attitude_sigma_ = doubleParam(pnh_, "odometry_attitude_sigma", 0.0, 0.0, 1.0);
-  pnh_.param<std::string>("world_frame", world_frame_, "world");
-  pnh_.param<std::string>("ds_frame", ds_frame_, "ds/base_link");
+  world_frame_ = stringParam(pnh_, "world_frame", "world");
+  ds_frame_ = stringParam(pnh_, "ds_frame", "ds/base_link");
   odom_pub_ = nh_.advertise<nav_msgs::Odometry>("ds/odom_estimate", 10);
   status_pub_ = nh_.advertise<LocalizationStatus>("ds/localization", 10);
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
@@ -287,17 +314,12 @@ void DsEstimatorNode::detectionsCallback(const TagDetectionArray::ConstPtr& msg)
     if (!auv_history_.empty()) fuseDue(auv_history_.back().first);
     return;
   }
-  geometry_msgs::PoseWithCovarianceStamped alt;
-  alt.header = msg->header;
-  alt.pose.pose = msg->alternative_pose;
-  for (int k = 0; k < 36; ++k) alt.pose.covariance[k] = msg->alternative_covariance[k];
   DsPoseMeasurement a;
-  std::string why;
-  if (!msgToMeasurement(alt, &a, &why) || !std::isfinite(msg->reprojection_rms) ||
-      !std::isfinite(msg->alternative_reprojection_rms) || msg->pose_tags < 1) {
-    ROS_ERROR_THROTTLE(1.0, "ds_estimator: %s: rejected an alternative pose (%s)",
-                       detections_sub_.getTopic().c_str(),
-                       why.empty() ? "a non-finite reprojection error or no tag" : why.c_str());
+  const std::string why =
+      alternativePoseRejection(*msg, static_cast<int>(config_.tags.tags.size()), &a);
+  if (!why.empty()) {
+    ROS_ERROR_THROTTLE(1.0, "ds_estimator: %s: rejected an alternative pose: %s",
+                       detections_sub_.getTopic().c_str(), why.c_str());
     return;
   }
   x.has_alternative = true;
@@ -384,7 +406,10 @@ void DsEstimatorNode::auvCallback(const nav_msgs::Odometry::ConstPtr& msg) {
   }
   const double t = msg->header.stamp.toSec();
   if (!auv_history_.empty() && t < auv_history_.back().first) {
-    // The simulated clock restarted: start over.
+    // The clock went back (a restarted simulator or bag): start over.
+    ROS_WARN("ds_estimator: %s: odometry at t = %.3f s is older than the last (t = %.3f s): the "
+             "clock went back; the estimate starts over",
+             auv_sub_.getTopic().c_str(), t, auv_history_.back().first);
     auv_history_.clear();
     odometry_.clear();
     pending_.clear();

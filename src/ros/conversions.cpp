@@ -84,8 +84,13 @@ bool odometryToState(const nav_msgs::Odometry& odom, Vec12* x, std::string* why)
   }
   Eigen::Quaterniond quat(q.w, q.x, q.y, q.z);
   const double n = quat.norm();
-  if (n < 1e-6) {
-    if (why) *why = "pose.orientation has zero norm";
+  if (!(std::abs(n - 1.0) <= kQuaternionNormTolerance)) {
+    if (why) {
+      std::ostringstream os;
+      os << "pose.orientation (w " << q.w << ", x " << q.x << ", y " << q.y << ", z " << q.z
+         << ") has norm " << n << ", not 1 (tolerance " << kQuaternionNormTolerance << ")";
+      *why = os.str();
+    }
     return false;
   }
   quat.coeffs() /= n;

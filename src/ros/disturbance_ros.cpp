@@ -13,7 +13,7 @@ namespace auv_docking {
 DisturbanceNode::DisturbanceNode(ros::NodeHandle nh, ros::NodeHandle pnh) {
   const ScenarioConfig scenario = loadScenario(requiredStringParam(pnh, "scenario_file"));
   profile_ = std::make_unique<DisturbanceProfile>(scenario.disturbance);
-  pnh.param<std::string>("world_frame", world_frame_, "world");
+  world_frame_ = stringParam(pnh, "world_frame", "world");
   wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("ds/disturbance", 10);
   current_pub_ = nh.advertise<geometry_msgs::Vector3Stamped>("ocean_current", 10);
   odom_sub_ = nh.subscribe("ds/odom", 10, &DisturbanceNode::odomCallback, this,

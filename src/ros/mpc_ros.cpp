@@ -28,11 +28,11 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   fov_depth_ = doubleParam(pnh_, "fov_depth", 2.0, 0.01, 100.0);
   thrust_feedback_ = optionalBoolParam(pnh_, "thrust_feedback").value_or(true);
   thrust_feedback_wait_ = doubleParam(pnh_, "thrust_feedback_wait", 0.002, 0.0, 0.1);
-  pnh_.param<std::string>("world_frame", world_frame_, "world");
-  pnh_.param<std::string>("auv_frame", auv_body_frame_, "auv/base_link");
+  world_frame_ = stringParam(pnh_, "world_frame", "world");
+  auv_body_frame_ = stringParam(pnh_, "auv_frame", "auv/base_link");
   {
     std::string localization;
-    pnh_.param<std::string>("localization", localization, "truth");
+    localization = stringParam(pnh_, "localization", "truth");
     camera_localization_ =
         localizationModeFromName(localization, pnh_.resolveName("localization")) ==
         LocalizationMode::kCamera;
@@ -105,6 +105,17 @@ bool MpcNode::store(const nav_msgs::Odometry& msg, const ros::Subscriber& sub, O
     ROS_ERROR_STREAM_THROTTLE(1.0, sub.getTopic() << ": rejected odometry (" << why << ")");
     return false;
   }
+  // Stamped ahead of the clock by more than a late clock message explains: kept, it would hold
+  // back every later period behind it (one step per period), and the watchdog would take it for
+  // fresh. (Before the first /clock message, with use_sim_time, the clock reads 0: no check.)
+  const ros::Time now = ros::Time::now();
+  const double ahead = now.isZero() ? 0.0 : (msg.header.stamp - now).toSec();
+  if (ahead > odom_timeout_) {
+    ROS_ERROR_STREAM_THROTTLE(1.0, sub.getTopic() << ": rejected odometry stamped " << ahead
+                                                  << " s ahead of the clock (header.stamp "
+                                                  << msg.header.stamp.toSec() << " s)");
+    return false;
+  }
   odom->x = x;
   odom->stamp = msg.header.stamp;
   odom->received = ros::WallTime::now();
@@ -136,9 +147,24 @@ void MpcNode::acousticFixCallback(const geometry_msgs::PoseWithCovarianceStamped
   DsFix fix;
   fix.stamp = msg->header.stamp.toSec();
   fix.position = Vec3(p.x, p.y, p.z);
-  fix.yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-  if (!fix.position.allFinite() || !std::isfinite(fix.yaw) || !std::isfinite(fix.stamp)) {
-    ROS_ERROR_STREAM_THROTTLE(1.0, acoustic_sub_.getTopic() << ": rejected a non-finite fix");
+  const double qn = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+  if (!fix.position.allFinite() || !std::isfinite(fix.stamp) ||
+      !(std::abs(qn - 1.0) <= kQuaternionNormTolerance)) {
+    ROS_ERROR_STREAM_THROTTLE(1.0, acoustic_sub_.getTopic()
+                                       << ": rejected a fix with position (" << p.x << ", " << p.y
+                                       << ", " << p.z << ") and pose.orientation of norm " << qn
+                                       << " (must be finite, and the norm 1)");
+    return;
+  }
+  // The heading of the unit quaternion.
+  const double w = q.w / qn, x = q.x / qn, y = q.y / qn, z = q.z / qn;
+  fix.yaw = std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+  const ros::Time now = ros::Time::now();
+  const double ahead = now.isZero() ? 0.0 : fix.stamp - now.toSec();
+  if (ahead > odom_timeout_) {
+    // Kept, it would hide every later fix (only newer ones replace it).
+    ROS_ERROR_STREAM_THROTTLE(1.0, acoustic_sub_.getTopic() << ": rejected a fix stamped " << ahead
+                                                            << " s ahead of the clock");
     return;
   }
   if (have_acoustic_fix_ && fix.stamp <= acoustic_fix_.stamp) return;
@@ -210,6 +236,16 @@ void MpcNode::tryStep() {
     if (!auv_.valid || !ds_.valid) return;
     if (std::abs((auv_.stamp - ds_.stamp).toSec()) > pair_tolerance_) return;  // wait for the pair
     stamp = std::max(auv_.stamp, ds_.stamp);
+  }
+  // Odometry older than the last solved period means the clock went back (a restarted
+  // simulator or bag): the controller starts over from it instead of waiting for the old time to
+  // come back. (Odometry stamped ahead of the clock never gets here: store().)
+  if (solved_once_ && stamp < last_solve_stamp_) {
+    ROS_WARN("mpc: odometry at t = %.3f s is older than the last solved period (t = %.3f s): the "
+             "clock went back; the controller starts over",
+             stamp.toSec(), last_solve_stamp_.toSec());
+    controller_->reset();
+    solved_once_ = false;
   }
   if (solved_once_ && stamp == last_solve_stamp_) {
     // The lockstep simulator re-sent this period's odometry (it missed the answer): re-send it.

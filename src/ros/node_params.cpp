@@ -101,6 +101,15 @@ std::string requiredStringParam(const ros::NodeHandle& nh, const std::string& na
   return s;
 }
 
+std::string stringParam(const ros::NodeHandle& nh, const std::string& name, const std::string& fallback) {
+  XmlRpc::XmlRpcValue v;
+  if (!nh.getParam(name, v)) return fallback;
+  if (v.getType() != XmlRpc::XmlRpcValue::TypeString) {
+    throw ConfigError(fullName(nh, name) + ": expected a string, got " + describeParam(v));
+  }
+  return static_cast<std::string>(v);
+}
+
 std::optional<bool> optionalBoolParam(const ros::NodeHandle& nh, const std::string& name) {
   XmlRpc::XmlRpcValue v;
   if (!nh.getParam(name, v)) return std::nullopt;
@@ -139,8 +148,7 @@ double doubleParam(const ros::NodeHandle& nh, const std::string& name, double fa
 
 MpcSettings loadMpcSettingsFromParams(const ros::NodeHandle& pnh) {
   const std::string mpc_file = requiredStringParam(pnh, "mpc_config");
-  std::string scenario_file;
-  pnh.getParam("scenario_file", scenario_file);
+  const std::string scenario_file = stringParam(pnh, "scenario_file", "");
   MpcSettings settings = loadRunMpcSettings(mpc_file, scenario_file);
   MpcOverrides o;
   o.predict = optionalBoolParam(pnh, "predict");

@@ -65,10 +65,10 @@ SimulatorNode::SimulatorNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh),
   scenario_.run.settle_time =
       doubleParam(pnh_, "settle_time", scenario_.run.settle_time, 0.0, 600.0);
   wait_for_disturbance_ = optionalBoolParam(pnh_, "wait_for_disturbance").value_or(true);
-  pnh_.param<std::string>("result_file", result_file_, "");
-  pnh_.param<std::string>("world_frame", world_frame_, "world");
-  pnh_.param<std::string>("auv_frame", auv_frame_, "auv/base_link");
-  pnh_.param<std::string>("ds_frame", ds_frame_, "ds/base_link");
+  result_file_ = stringParam(pnh_, "result_file", "");
+  world_frame_ = stringParam(pnh_, "world_frame", "world");
+  auv_frame_ = stringParam(pnh_, "auv_frame", "auv/base_link");
+  ds_frame_ = stringParam(pnh_, "ds_frame", "ds/base_link");
 
   SimSettings sim_settings;
   sim_settings.step = doubleParam(pnh_, "sim_step", sim_settings.step, 1e-5, 0.1);

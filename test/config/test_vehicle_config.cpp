@@ -254,6 +254,19 @@ TEST(VehicleConfigErrors, WrongSizeTcmRow) {
   EXPECT_TRUE(contains(msg, "got [-0.025, -0.025, 0.025, 0.025]")) << msg;
 }
 
+TEST(VehicleConfigErrors, RankDeficientTcmIsNamed) {
+  // A zero row: no thruster makes a heave force, T Tᵀ is singular.
+  std::string msg =
+      editError("    - [ 0.000,   0.000,   0.000,   0.000,   1.000,  1.000,   1.000,  1.000]\n",
+                "    - [ 0.000,   0.000,   0.000,   0.000,   0.000,  0.000,   0.000,  0.000]\n", "tcm_zero_row");
+  EXPECT_TRUE(contains(msg, "vehicle.tcm: must have rank 6")) << msg;
+  EXPECT_TRUE(contains(msg, "got rank 5")) << msg;
+  // Two equal rows (surge written twice, sway missing).
+  msg = editError("    - [-0.500,   0.500,   0.499,  -0.499,   0.000,  0.000,   0.000,  0.000]\n",
+                  "    - [ 0.866,   0.866,  -0.866,  -0.866,   0.000,  0.000,   0.000,  0.000]\n", "tcm_twice");
+  EXPECT_TRUE(contains(msg, "got rank 5")) << msg;
+}
+
 TEST(VehicleConfigErrors, OutOfRangeNegativeDampingAsPrintedInTable51) {
   const std::string file = kData + "uuv_simulator_damping.yaml";
   const std::string msg = loadError(file);

@@ -12,6 +12,9 @@ current time, and records every thrust command.
                     for message delivery) the thrust must go to zero and stay zero, and those
                     zero commands keep the stamp of the last odometry (their age is that of the
                     state, msg/ThrusterCommand.msg).
+  ~fault = ahead    for a while the odometry is stamped 1000 s ahead of the clock, then it is
+                    stamped right again: no command may answer the odometry from the future, and
+                    the node must control again afterwards (it used to wait for the future time).
 """
 import math
 import sys
@@ -65,11 +68,11 @@ class OdometryFaultTest(unittest.TestCase):
         with self.lock:
             self.statuses.append(msg.status)
 
-    def publish_for(self, seconds, bad=False):
+    def publish_for(self, seconds, bad=False, ahead_s=0.0):
         period = 1.0 / RATE
         end = time.time() + seconds
         while time.time() < end and not rospy.is_shutdown():
-            stamp = rospy.Time.now()
+            stamp = rospy.Time.now() + rospy.Duration(ahead_s)
             auv = odometry(stamp, "auv/base_link", 3.5, 0.4, -2.3, math.pi)
             ds = odometry(stamp, "ds/base_link", 0.0, 0.0, -2.0, 0.0)
             if bad:
@@ -77,7 +80,8 @@ class OdometryFaultTest(unittest.TestCase):
                 ds.twist.twist.linear.z = float("inf")
             self.ds_pub.publish(ds)
             self.auv_pub.publish(auv)
-            self.last_odom_stamp = stamp.to_sec()
+            if ahead_s == 0.0:
+                self.last_odom_stamp = stamp.to_sec()
             time.sleep(period)
 
     def commands_since(self, t0):
@@ -126,6 +130,20 @@ class OdometryFaultTest(unittest.TestCase):
             for t, s in stamps_after:
                 self.assertLessEqual(s, self.last_odom_stamp + 1e-9)
                 self.assertGreater(t - s, timeout, "zero command stamped %.3f s" % s)
+        elif fault == "ahead":
+            t_ahead = time.time()
+            self.publish_for(0.5, ahead_s=1000.0)
+            t_resume = time.time()
+            self.publish_for(2.0)
+            with self.lock:
+                stamps = list(self.stamps)
+            for t, s in stamps:
+                self.assertLess(s, t + 10.0, "a command answered odometry stamped %.3f s (at %.3f s)" % (s, t))
+            after = self.commands_since(t_resume + 0.5)
+            self.assertGreater(len(after), 10, "mpc_node stopped answering after odometry from the future")
+            self.assertTrue(any(max(abs(f) for f in d) > 1e-3 for _, d in after),
+                            "mpc_node does not control after the odometry's stamps came right")
+            self.assertTrue(t_ahead < t_resume)
         else:
             self.fail("unknown ~fault '%s'" % fault)
 

@@ -508,6 +508,14 @@ TEST(Conversions, NonFiniteOdometryIsRejectedNamingTheField) {
   o.pose.pose.orientation.w = 0.0;
   EXPECT_FALSE(odometryToState(o, &x, &why));
   EXPECT_NE(why.find("orientation"), std::string::npos) << why;
+  // A quaternion far from unit is an error naming its norm; within tf2's tolerance it is
+  // normalised.
+  o.pose.pose.orientation.w = 0.7;
+  EXPECT_FALSE(odometryToState(o, &x, &why));
+  EXPECT_NE(why.find("has norm 0.7"), std::string::npos) << why;
+  o.pose.pose.orientation.w = 1.005;
+  EXPECT_TRUE(odometryToState(o, &x, &why)) << why;
+  EXPECT_LT(x.segment<3>(3).norm(), 1e-12);
 }
 
 TEST(Conversions, ThrustMessages) {
@@ -637,4 +645,46 @@ TEST(CameraRos, PoseMeasurementRoundTripsAndABadCovarianceIsRejected) {
   auto nan_pose = msg;
   nan_pose.pose.pose.position.x = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(auv_docking::msgToMeasurement(nan_pose, &back, &why));
+  EXPECT_NE(why.find("pose.position"), std::string::npos) << why;
+  auto long_q = msg;
+  long_q.pose.pose.orientation.w *= 1.5;
+  EXPECT_FALSE(auv_docking::msgToMeasurement(long_q, &back, &why));
+  EXPECT_NE(why.find("pose.orientation"), std::string::npos) << why;
+  EXPECT_NE(why.find("has norm"), std::string::npos) << why;
+}
+
+TEST(CameraRos, AnAlternativePoseFromMoreTagsThanTheLayoutHasIsRejectedByName) {
+  // The alternative (mirrored) pose of a detection message: its tag count sizes a buffer, so a
+  // count outside 1 .. the layout's tags is an error naming the field and the value.
+  auv_docking::DsPoseMeasurement m;
+  m.valid = true;
+  m.ds_in_camera = auv_docking::Pose(auv_docking::Vec3(2.0, -0.3, 0.4), auv_docking::Vec3(0.1, -0.2, 2.9));
+  m.covariance = 1e-4 * Eigen::Matrix<double, 6, 6>::Identity();
+  const auto pose = auv_docking::measurementToMsg(m, ros::Time(3.0), "auv/camera_link");
+  auv_docking::TagDetectionArray msg;
+  msg.header = pose.header;
+  msg.pose_valid = true;
+  msg.has_alternative = true;
+  msg.alternative_pose = pose.pose.pose;
+  for (int k = 0; k < 36; ++k) msg.alternative_covariance[k] = pose.pose.covariance[k];
+  msg.reprojection_rms = 0.4;
+  msg.alternative_reprojection_rms = 0.6;
+  msg.pose_tags = 3;
+  auv_docking::DsPoseMeasurement alt;
+  EXPECT_EQ(auv_docking::alternativePoseRejection(msg, 6, &alt), "");
+  EXPECT_LT((alt.ds_in_camera.p - m.ds_in_camera.p).norm(), 1e-12);
+  for (int tags : {0, -4, 7, 2147483647}) {
+    auto bad = msg;
+    bad.pose_tags = tags;
+    const std::string why = auv_docking::alternativePoseRejection(bad, 6, &alt);
+    EXPECT_NE(why.find("pose_tags " + std::to_string(tags)), std::string::npos) << why;
+  }
+  auto nan_rms = msg;
+  nan_rms.alternative_reprojection_rms = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(auv_docking::alternativePoseRejection(nan_rms, 6, &alt).find("alternative_reprojection_rms"),
+            std::string::npos);
+  auto bad_q = msg;
+  bad_q.alternative_pose.orientation.x = 5.0;
+  EXPECT_NE(auv_docking::alternativePoseRejection(bad_q, 6, &alt).find("alternative_pose: pose.orientation"),
+            std::string::npos);
 }

@@ -59,6 +59,11 @@ geometry_msgs::PoseWithCovarianceStamped measurementToMsg(const DsPoseMeasuremen
  *  or a covariance that is not symmetric positive definite. */
 bool msgToMeasurement(const geometry_msgs::PoseWithCovarianceStamped& msg, DsPoseMeasurement* m,
                       std::string* why);
+/** Why the alternative (mirrored) pose carried by a detection message is rejected, naming the
+ *  field and its value; empty when it is usable (then *alternative holds it). pose_tags, the tags
+ *  the pose was solved from, must be 1 to layout_tags. */
+std::string alternativePoseRejection(const TagDetectionArray& msg, int layout_tags,
+                                     DsPoseMeasurement* alternative);
 
 /** tag_detector_node: libapriltag on each image, the DS pose from the layout's tags. */
 class TagDetectorNode {

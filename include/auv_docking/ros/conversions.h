@@ -24,9 +24,13 @@ namespace auv_docking {
 nav_msgs::Odometry stateToOdometry(const Vec12& x, const ros::Time& stamp,
                                    const std::string& world_frame, const std::string& body_frame);
 
-/** 12-state from odometry. Returns false and sets `why` (naming the field) when a value is
- *  non-finite or the quaternion has (near) zero norm; x is untouched then. The quaternion is
- *  normalised before conversion. */
+/** How far from 1 a quaternion's norm in a message may be (tf2's tolerance for a normalised
+ *  quaternion); further is an error, not a rotation to guess. */
+constexpr double kQuaternionNormTolerance = 1e-2;
+
+/** 12-state from odometry. Returns false and sets `why` (naming the field and the value) when a
+ *  value is non-finite or the quaternion's norm is not within kQuaternionNormTolerance of 1; x
+ *  is untouched then. The quaternion is normalised before conversion. */
 bool odometryToState(const nav_msgs::Odometry& odom, Vec12* x, std::string* why);
 
 geometry_msgs::Pose poseToMsg(const Pose& pose);

@@ -30,6 +30,10 @@ struct WallThrottle {
 /** A required string parameter (a file path); throws ConfigError if unset, empty or not a string. */
 std::string requiredStringParam(const ros::NodeHandle& nh, const std::string& name);
 
+/** An optional string parameter: unset → fallback; a string → it; any other type (a number, a
+ *  bool: `localization:=true`) throws ConfigError "<ns>/<name>: expected a string, got ...". */
+std::string stringParam(const ros::NodeHandle& nh, const std::string& name, const std::string& fallback);
+
 /** An optional bool parameter: unset or "" → nullopt; true/false or "true"/"false" → the value;
  *  anything else throws ConfigError "<ns>/<name>: expected true or false, got ...". */
 std::optional<bool> optionalBoolParam(const ros::NodeHandle& nh, const std::string& name);
