@@ -126,6 +126,30 @@ def rel_diff(a, b):
     return abs(a - b) / max(abs(a), abs(b), COST_FLOOR)
 
 
+def tail_breakdown(insts, recs):
+    """Where our slow solves come from: our CPU time per solve by our Ipopt iteration count (with
+    CasADi's on the same instances), and the slowest 1 % of our solves (the p99 tail) with the
+    closed-loop step each instance was dumped at."""
+    by = {}
+    for i, r in zip(insts, recs):
+        by.setdefault(int(i["ours"]["iters"]), []).append((i["ours"]["cpu_ms"], r["cpu_ms"], r["iters"]))
+    rows = []
+    for it in sorted(by):
+        v = by[it]
+        rows.append(dict(iterations=it, solves=len(v),
+                         cpu_median_ms=float(np.median([a for a, _, _ in v])),
+                         cpu_max_ms=float(max(a for a, _, _ in v)),
+                         casadi_cpu_median_ms=float(np.median([b for _, b, _ in v])),
+                         casadi_iters_median=float(np.median([c for _, _, c in v]))))
+    order = sorted(range(len(insts)), key=lambda k: -insts[k]["ours"]["cpu_ms"])
+    tail = []
+    for k in order[:max(1, int(np.ceil(0.01 * len(insts))))]:
+        tail.append(dict(episode=insts[k].get("episode"), step=insts[k].get("step"),
+                         iterations=int(insts[k]["ours"]["iters"]), cpu_ms=float(insts[k]["ours"]["cpu_ms"]),
+                         casadi_iterations=int(recs[k]["iters"]), casadi_cpu_ms=float(recs[k]["cpu_ms"])))
+    return {"ours_by_iterations": rows, "ours_tail": tail}
+
+
 def compare(data, recs):
     """Summary of one configuration: ours vs CasADi stats, speed-up, cost differences."""
     s = data["settings"]
@@ -157,6 +181,7 @@ def compare(data, recs):
         ours["cpu_p99_ms"] = float(np.percentile([i["ours"]["cpu_ms"] for i in insts], 99))
         out["speedup_median_cpu"] = cas["cpu_median_ms"] / ours["cpu_median_ms"] \
             if ours["cpu_median_ms"] > 0 else None
+        out.update(tail_breakdown(insts, recs))
     # Cost differences only where both sides converged (a failure is counted, not compared).
     loop = [rel_diff(i["ours"]["cost"], r["cost"]) for i, r in zip(insts, recs)
             if casadi_nmpc.is_success(i["ours"]["status"]) and casadi_nmpc.is_success(r["status"])]

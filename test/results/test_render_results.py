@@ -239,6 +239,31 @@ class RenderResults(unittest.TestCase):
         run("--root", self.tmp, self.path("results/bench.md"))
         self.assertIn("≥ 5×: **not met**; p99 ≤ 4 ms: **met**", summary())
 
+    def test_the_bench_tail_is_broken_down_by_iterations(self):
+        block = lambda: self.read("results/bench.md").split("<!-- table:bench_tail")[1].split("<!-- /table -->")[0]
+        doc = json.loads(self.read("results/bench_default_ocp.json"))
+        ii = next(r for r in doc["rows"] if r["config"] == "ii")
+        ii["ours_by_iterations"] = [
+            dict(iterations=3, solves=150, cpu_median_ms=3.1, cpu_max_ms=4.0, casadi_cpu_median_ms=12.0,
+                 casadi_iters_median=3),
+            dict(iterations=11, solves=50, cpu_median_ms=9.5, cpu_max_ms=21.2, casadi_cpu_median_ms=30.0,
+                 casadi_iters_median=11)]
+        ii["ours_tail"] = [dict(episode=0, step=0, iterations=11, cpu_ms=21.2, casadi_iterations=11,
+                                casadi_cpu_ms=41.0)]
+        for r in doc["rows"]:
+            if r is not ii:
+                r.pop("ours_by_iterations", None)
+                r.pop("ours_tail", None)
+        self.write("results/bench_default_ocp.json", json.dumps(doc))
+        r = run("--root", self.tmp, self.path("results/bench.md"))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        text = block()
+        self.assertIn("| 3 | 150 (75.0 %) | 3.10 / 4.00 ms | 12.00 ms (3) |", text)
+        self.assertIn("| 11 | 50 (25.0 %) | 9.50 / 21.20 ms | 30.00 ms (11) |", text)
+        self.assertIn("step 0, 11 iterations, 21.20 ms (CasADi 11, 41.00 ms)", text)
+        self.assertIn("Config ii (ph 25), 200 solves pooled", text)
+        self.assertNotIn("Config iii", text)
+
     def test_a_campaign_page_without_its_tables_fails_the_check(self):
         # Every committed campaign directory passes.
         r = run("--check", "--root", self.tmp)
