@@ -299,9 +299,10 @@ mpc:
     ipopt_clock: wall
     # Held inputs u_i = u_{ch-1}, i >= ch (4.5), as tied copies (true: one input per step plus
     # the linear equalities u_i - u_{i-1} = 0) or eliminated (false: steps >= ch use u_{ch-1}).
-    # The same problem; the copies keep the KKT matrix banded, where an eliminated u_{ch-1} couples
-    # every later step (much slower at small ch).
-    held_input_copies: true
+    # The same problem, solved in the same iterations. With linear_solver ldl eliminated takes
+    # fewer instructions per solve (results/bench.md#held-inputs-tied-copies-or-eliminated); the
+    # copies were chosen for MUMPS, whose fronts grow when u_{ch-1} couples every later step.
+    held_input_copies: false
     # Ipopt's console output: 0 = silent (libraries do not print).
     print_level: 0
     # Wall-clock budget of one solve [ms]: Ipopt does not start an iteration that, as long as the

@@ -767,9 +767,12 @@ TEST(SparseLdlInIpopt, WrongStepsAreCaughtWithFastStepComputation) {
     const MpcResult b = clean.step(plant.time(), plant.auvState(), plant.dsState());
     ASSERT_FALSE(a.used_fallback) << "step " << k << " " << toString(a.status);
     ASSERT_FALSE(b.used_fallback) << "step " << k << " " << toString(b.status);
-    // The repaired factorisations give the clean steps (to the rounding of a re-analysis).
+    // The repaired factorisations give the clean steps: the same iterations and the same
+    // command to the solver's tolerance (a re-analysis orders and pairs the pivots anew, from
+    // other values, so the steps differ by rounding; the solves stop at tol 1e-6 on iterates
+    // that differ by it: below a milli-newton on thrusts of tens of newtons).
     EXPECT_EQ(a.iterations, b.iterations) << "step " << k;
-    EXPECT_LT((a.command - b.command).cwiseAbs().maxCoeff(), 1e-6) << "step " << k;
+    EXPECT_LT((a.command - b.command).cwiseAbs().maxCoeff(), 1e-3) << "step " << k;
     plant.advance(s.dt, b.command, Vec6::Zero());
   }
   // Factorisations that stay wrong: Ipopt sees singular matrices, regularises in vain and the

@@ -329,6 +329,7 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(DockingNlpLayout, DimensionsFollowDocsOcp) {
   MpcSettings s;  // ph 25, ch 15, both FOVs, soft, the attitude envelope
   s.approach_corridor.enabled = false;
+  s.held_input_copies = true;
   const MpcModel model{VehicleParams(), thesisModel()};
   DockingNlp nlp(s, model, CameraParams());
   // Held copies: u_0..u_24 (u_15..u_24 tied to u_14 by 8 equalities each), x_1..x_25,

@@ -231,6 +231,10 @@ TEST(FlightEnvelopeMpc, UnderComputePressureTheAttitudeRecoveryFliesTheVehicleBa
   // One iteration per solve: interrupted iterates are flown and tip the AUV past the envelope.
   MpcSettings mpc = campaignMpc();
   mpc.max_iter = 1;
+  // The start below was found with the held inputs as tied copies. A solve stopped after one
+  // iteration flies an iterate that depends on the NLP's layout (the copies' equality rows and
+  // their multipliers move it), and with the inputs eliminated this run stays level.
+  mpc.held_input_copies = true;
   ASSERT_TRUE(mpc.attitude.enabled && mpc.attitude.recovery);
   const double bound_deg = std::max(mpc.attitude.max_roll, mpc.attitude.max_pitch) / kDeg;
   const double enter_deg = bound_deg + mpc.attitude.recovery_margin / kDeg;

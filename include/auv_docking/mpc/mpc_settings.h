@@ -128,10 +128,10 @@ struct MpcSettings {
   OffsetFreeSettings offset_free;
   /** How the held inputs u_i = u_{ch−1}, i ≥ ch (4.5), enter the NLP: false = eliminated (steps
    *  i ≥ ch use the variable u_{ch−1} directly); true = one copy per held step tied by the linear
-   *  equalities u_i − u_{i−1} = 0. Same problem and solution; the copies keep the KKT matrix
-   *  banded (eliminated, u_{ch−1} couples every later step and MUMPS's fronts grow), which is
-   *  faster at ph = 25, ch = 15. */
-  bool held_input_copies = true;
+   *  equalities u_i − u_{i−1} = 0. Same problem and solution. With SparseLdl (linear_solver
+   *  ldl) eliminated takes fewer instructions per solve; the copies were chosen for MUMPS (an
+   *  eliminated u_{ch−1} couples every later step and MUMPS's fronts grow). config/mpc.yaml. */
+  bool held_input_copies = false;
 
   /** Q of (4.3) B: stage state weights [1/m², 1/rad², s²/m², s²/rad²];
    *  docs/decisions.md#optimal-control-problem. */
