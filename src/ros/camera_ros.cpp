@@ -109,7 +109,7 @@ bool msgToMeasurement(const geometry_msgs::PoseWithCovarianceStamped& msg, DsPos
            std::to_string(pos.z()) + ") is not finite";
     return false;
   }
-  if (!q.coeffs().allFinite() || !(std::abs(q.norm() - 1.0) <= 1e-3)) {
+  if (!q.coeffs().allFinite() || !(std::abs(q.norm() - 1.0) <= kQuaternionNormTolerance)) {
     *why = "pose.orientation (w " + std::to_string(q.w()) + ", x " + std::to_string(q.x()) + ", y " +
            std::to_string(q.y()) + ", z " + std::to_string(q.z()) + ") has norm " +
            std::to_string(q.norm()) + ", not 1";

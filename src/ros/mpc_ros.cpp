@@ -31,8 +31,7 @@ MpcNode::MpcNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   world_frame_ = stringParam(pnh_, "world_frame", "world");
   auv_body_frame_ = stringParam(pnh_, "auv_frame", "auv/base_link");
   {
-    std::string localization;
-    localization = stringParam(pnh_, "localization", "truth");
+    const std::string localization = stringParam(pnh_, "localization", "truth");
     camera_localization_ =
         localizationModeFromName(localization, pnh_.resolveName("localization")) ==
         LocalizationMode::kCamera;

@@ -647,7 +647,7 @@ TEST(CameraRos, PoseMeasurementRoundTripsAndABadCovarianceIsRejected) {
   EXPECT_FALSE(auv_docking::msgToMeasurement(nan_pose, &back, &why));
   EXPECT_NE(why.find("pose.position"), std::string::npos) << why;
   auto long_q = msg;
-  long_q.pose.pose.orientation.w *= 1.5;
+  long_q.pose.pose.orientation.w += 0.5;  // norm about 1.1
   EXPECT_FALSE(auv_docking::msgToMeasurement(long_q, &back, &why));
   EXPECT_NE(why.find("pose.orientation"), std::string::npos) << why;
   EXPECT_NE(why.find("has norm"), std::string::npos) << why;
