@@ -29,6 +29,27 @@ find_package(nlohmann_json 3 REQUIRED)
 # maths (Debian libopencv-dev).
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+# The allocator of the executables that run the controller (tools and nodes):
+# AUV_DOCKING_ALLOCATOR=tcmalloc (default; Debian libgoogle-perftools-dev), tcmalloc's
+# thread-caching malloc, or libc. Ipopt allocates and frees its iterate vectors every iteration,
+# and with libc's malloc a solve spends a measurable share of its instructions in malloc and free
+# (results/bench.md#allocator). libc is for memory checkers (valgrind's memcheck, sanitizers),
+# which replace libc's malloc. Linked into each executable, so that its malloc comes before
+# libc's; the libraries leave the choice to the executable.
+set(AUV_DOCKING_ALLOCATOR tcmalloc CACHE STRING "malloc of the tools and nodes: tcmalloc or libc")
+set_property(CACHE AUV_DOCKING_ALLOCATOR PROPERTY STRINGS tcmalloc libc)
+set(ALLOCATOR_LIBRARY "")
+if(AUV_DOCKING_ALLOCATOR STREQUAL "tcmalloc")
+  find_library(TCMALLOC_MINIMAL_LIBRARY NAMES tcmalloc_minimal)
+  if(NOT TCMALLOC_MINIMAL_LIBRARY)
+    message(FATAL_ERROR "AUV_DOCKING_ALLOCATOR=tcmalloc: libtcmalloc_minimal not found; install "
+      "the Debian package libgoogle-perftools-dev (scripts/setup does), or configure with "
+      "-DAUV_DOCKING_ALLOCATOR=libc")
+  endif()
+  set(ALLOCATOR_LIBRARY ${TCMALLOC_MINIMAL_LIBRARY})
+elseif(NOT AUV_DOCKING_ALLOCATOR STREQUAL "libc")
+  message(FATAL_ERROR "AUV_DOCKING_ALLOCATOR must be tcmalloc or libc, got '${AUV_DOCKING_ALLOCATOR}'")
+endif()
 
 # ROS messages of the MPC node (docking status, solver diagnostics, FOV geometry).
 file(GLOB MSG_FILES RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/msg CONFIGURE_DEPENDS msg/*.msg)
@@ -130,7 +151,9 @@ file(GLOB TOOL_SRC CONFIGURE_DEPENDS src/tools/*.cpp)
 foreach(tool_src ${TOOL_SRC})
   get_filename_component(tool ${tool_src} NAME_WE)
   add_executable(${tool} ${tool_src})
-  target_link_libraries(${tool} auv_docking_config auv_docking_model nlohmann_json::nlohmann_json)
+  target_link_libraries(${tool} ${ALLOCATOR_LIBRARY} auv_docking_config auv_docking_model
+    nlohmann_json::nlohmann_json)
+  target_link_options(${tool} PRIVATE "LINKER:--no-as-needed")  # keep the allocator, used or not
   if(TARGET auv_docking_mpc)
     target_link_libraries(${tool} auv_docking_loaders auv_docking_mpc)
   endif()
@@ -164,7 +187,8 @@ foreach(node_src ${ROS_NODE_SRC})
   get_filename_component(node ${node_src} NAME_WE)
   add_executable(${node} ${node_src})
   target_include_directories(${node} PRIVATE include ${catkin_INCLUDE_DIRS})
-  target_link_libraries(${node} auv_docking_ros ${catkin_LIBRARIES})
+  target_link_libraries(${node} ${ALLOCATOR_LIBRARY} auv_docking_ros ${catkin_LIBRARIES})
+  target_link_options(${node} PRIVATE "LINKER:--no-as-needed")
 endforeach()
 
 # ---------------------------------------------------------------------------

@@ -30,6 +30,8 @@
   <depend>ipopt</depend>
   <depend>libode-dev</depend>
   <depend>yaml-cpp</depend>
+  <!-- tcmalloc, the allocator of the tools and nodes (CMakeLists.txt AUV_DOCKING_ALLOCATOR) -->
+  <depend>google-perftools</depend>
   <build_depend>nlohmann-json-dev</build_depend>
 
   <test_depend>gtest</test_depend>

@@ -41,6 +41,7 @@ ROSDEP_KEYS = {
     "libode-dev": "libode-dev",
     "gtest": "libgtest-dev",
     "nlohmann-json-dev": "nlohmann-json3-dev",
+    "google-perftools": "libgoogle-perftools-dev",
 }
 DEBIAN_BIN = "/usr/bin:/usr/sbin:/bin:/sbin"
 # Find modules shipped with CMake (cmake-data): the package to list is cmake.
