@@ -107,7 +107,7 @@ target_link_libraries(auv_docking_estimation PUBLIC auv_docking_model)
 # Ipopt's HSL loader.
 file(GLOB KKT_SRC CONFIGURE_DEPENDS src/kkt/*.cpp)
 add_library(auv_docking_kkt ${KKT_SRC})
-target_include_directories(auv_docking_kkt PUBLIC include)
+target_include_directories(auv_docking_kkt PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(auv_docking_kkt PUBLIC auv_docking_ipopt)
 if(AUV_DOCKING_HAVE_HSL_LOADER)
   target_compile_definitions(auv_docking_kkt PRIVATE AUV_DOCKING_HAVE_HSL_LOADER=1)

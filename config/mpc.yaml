@@ -288,6 +288,13 @@ mpc:
     # verification costs: results/kkt_solver.md; costs equal to the comparator's (which
     # gets the same option) at tol 1e-8: results/bench.md, dJ columns.
     fast_step_computation: true
+    # With linear_solver ldl: true = the OCP's KKT matrices are factorised stage by stage (the
+    # inequality rows condensed into each step's state block, then a Riccati recursion on the
+    # dense stage blocks; docs/kkt_solver.md#stage-wise-factorisation); what that method does not
+    # take (the restoration phase's matrices, a regularised Jacobian, an indefinite reduced
+    # Hessian, the held-input copies' layout) SparseLdl factorises. false = SparseLdl for all.
+    # The same solves to rounding (test_kkt: StageKkt); the speed: results/bench.md.
+    stage_kkt: true
     # Clock of Ipopt 3.11's timing statistics, which it keeps for many sections of every
     # iteration whether printed or not (Ipopt 3.14, the comparator's, made them optional and off
     # by default). wall: the monotonic clock (no system call); Ipopt's CPU-time statistics and

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "auv_docking/kkt/sparse_ldl.h"
+#include "auv_docking/kkt/stage_kkt.h"
 
 namespace auv_docking {
 namespace {
@@ -27,9 +28,14 @@ constexpr ipfint kSingular = -5;
 constexpr ipfint kFatal = -1;
 constexpr ipfint kMagic = 0x4C444C54;  // "LDLT": marks our handle in IKEEP / IW
 
-/** One MA27 solver's factorisation, with the CNTL(1) of its first factorisation. */
+/** One MA27 solver's factorisation, with the CNTL(1) of its first factorisation. A pattern with
+ *  the OCP's structure (the thread's ocpKktLayoutHint() when it was analysed) also has a
+ *  StageKkt, which factorises it where it can (stage_kkt.h); SparseLdl takes every matrix the
+ *  stage-wise method does not (and is analysed only when it first does). */
 struct Ma27Factor : SparseLdl {
   double base_pivtol = -1.0;
+  std::unique_ptr<StageKkt> stage;
+  bool stage_active = false;  ///< the last factorisation is the stage-wise one
 };
 
 struct Slot {
@@ -52,6 +58,10 @@ class Table {
   ipfint create(ipfint n, ipfint nz, const ipfint* irn, const ipfint* icn) {
     auto ldl = std::make_shared<Ma27Factor>();
     ldl->setPattern(n, nz, irn, icn, 1);  // may throw (bad index): nothing is inserted
+    if (const OcpKktLayout* hint = ocpKktLayoutHint()) {
+      auto stage = std::make_unique<StageKkt>();
+      if (stage->analyse(*hint, n, nz, irn, icn, 1)) ldl->stage = std::move(stage);
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     Slot* s = nullptr;
     if (slots_.size() < kMaxSlots) {
@@ -133,6 +143,7 @@ std::atomic<std::int64_t> g_missing_handles{0};
 std::atomic<std::int64_t> g_verify_failures{0};
 std::atomic<std::int64_t> g_threshold_repairs{0};
 std::atomic<std::int64_t> g_factorizations{0};
+std::atomic<std::int64_t> g_stage_factorizations{0};
 std::atomic<int> g_fault{static_cast<int>(SparseLdlFault::kNone)};
 std::atomic<int> g_fault_count{0};
 
@@ -208,11 +219,25 @@ extern "C" void ldlMa27bd(ipfint* n, ipfint* nz, const ipfint* irn, const ipfint
     const double u = std::isfinite(cntl[0]) ? std::min(std::max(cntl[0], 0.0), 0.5) : 0.0;
     if (ldl->base_pivtol < 0.0) ldl->base_pivtol = u;
     ldl->setPivotThreshold(u > ldl->base_pivtol ? u : 0.0);
+    g_factorizations.fetch_add(1);
+    ldl->stage_active = false;
+    // The stage-wise factorisation where it applies (an injected fault is SparseLdl's: a test of
+    // its verification skips it).
+    if (ldl->stage != nullptr && g_fault.load() == static_cast<int>(SparseLdlFault::kNone) &&
+        ldl->stage->factor(a) == StageKkt::Status::kOk) {
+      ldl->stage_active = true;
+      g_stage_factorizations.fetch_add(1);
+      remember(ikeep[1], ldl);
+      iw[0] = kMagic;
+      iw[1] = ikeep[1];
+      info[0] = kOk;
+      info[14] = ldl->stage->negativeEigenvalues();
+      return;
+    }
     if (takeFault(SparseLdlFault::kCorruptFactor)) ldl->corruptNextFactorizationsForTesting(1);
     if (takeFault(SparseLdlFault::kCorruptFactorAlways)) ldl->corruptNextFactorizationsForTesting(2);
     const SparseLdl::Stats before = ldl->stats();
     const SparseLdl::Status st = ldl->factor(a);
-    g_factorizations.fetch_add(1);
     g_verify_failures.fetch_add(ldl->stats().verify_failures - before.verify_failures);
     g_threshold_repairs.fetch_add(ldl->stats().threshold_repairs - before.threshold_repairs);
     ldl->corruptNextFactorizationsForTesting(0);
@@ -245,7 +270,11 @@ extern "C" void ldlMa27cd(ipfint* n, double* /*a*/, ipfint* /*la*/, ipfint* iw, 
     for (ipfint i = 0; i < *n; ++i) rhs[i] = std::numeric_limits<double>::quiet_NaN();
     return;
   }
-  ldl->solve(rhs);
+  if (ldl->stage_active) {
+    ldl->stage->solve(rhs);
+  } else {
+    ldl->solve(rhs);
+  }
 }
 
 std::once_flag g_once;
@@ -264,6 +293,7 @@ bool sparseLdlRegistered() { return LSL_isMA27available() != 0; }
 SparseLdlIpoptCounters sparseLdlIpoptCounters() {
   SparseLdlIpoptCounters c;
   c.factorizations = g_factorizations.load();
+  c.stage_factorizations = g_stage_factorizations.load();
   c.verify_failures = g_verify_failures.load();
   c.threshold_repairs = g_threshold_repairs.load();
   c.missing_handles = g_missing_handles.load();

@@ -138,6 +138,7 @@ MpcSettings parseMpcSettings(YamlMap map) {
     s.mumps_mem_percent = o.getInt("mumps_mem_percent");
     s.bound_relax_factor = o.getDouble("bound_relax_factor");
     s.fast_step_computation = o.getBool("fast_step_computation");
+    s.stage_kkt = o.getBool("stage_kkt");
     s.ipopt_clock = o.getChoice("ipopt_clock", {"wall", "process"});
     s.print_level = o.getInt("print_level");
     s.time_budget_ms = o.getDouble("time_budget_ms");

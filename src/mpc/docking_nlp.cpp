@@ -151,6 +151,18 @@ DockingNlp::DockingNlp(const MpcSettings& settings, const MpcModel& model,
   buildStructure();
 }
 
+OcpKktLayout DockingNlp::kktLayout() const {
+  OcpKktLayout l;
+  if (held_copies_) return l;
+  l.ph = ph_;
+  l.ch = ch_;
+  l.nx = kNx;
+  l.nu = kNu;
+  l.slacks_per_step = slacksPerStep();
+  l.ineq_rows_per_step = inequalityRowsPerStep();
+  return l;
+}
+
 int DockingNlp::rowOf(StepConstraintKind kind, int i) const {
   const StepLayout::Block* b = layout_.block(kind);
   return b ? inequalityRow(i) + b->row : -1;

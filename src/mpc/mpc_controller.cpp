@@ -738,11 +738,19 @@ Ipopt::ApplicationReturnStatus MpcController::Impl::solveOcp(Solver& S, double b
                    settings.time_budget_ms > 0.0);
   nlp->resetEvalTime();
   Ipopt::ApplicationReturnStatus st;
+  // The KKT solver factorises the OCP's matrices stage-wise where it can (stage_kkt.h); it
+  // matches the layout to the matrices it analyses in this solve (this thread's).
+  if (settings.linear_solver == "ldl" && settings.stage_kkt) {
+    setOcpKktLayoutHint(nlp->kktLayout());
+  } else {
+    clearOcpKktLayoutHint();
+  }
   try {
     st = S.first_solve ? S.app->OptimizeTNLP(S.nlp) : S.app->ReOptimizeTNLP(S.nlp);
   } catch (...) {
     st = Ipopt::NonIpopt_Exception_Thrown;
   }
+  clearOcpKktLayoutHint();
   // A status below -10 (problem definition, options, exceptions, memory) means Ipopt may not
   // have set the problem's structure up: the next period then starts over with OptimizeTNLP.
   if (S.first_solve && static_cast<int>(st) > -10) {

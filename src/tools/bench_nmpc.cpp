@@ -671,9 +671,10 @@ void printSummary(const Options& opt, const MpcSettings& s, const BenchStats& b)
       b.docked_episodes, opt.episodes, b.dock_times.empty() ? std::nan("") : b.dock_times.front());
   if (s.linear_solver == "ldl") {
     const SparseLdlIpoptCounters k = sparseLdlIpoptCounters();
-    std::printf("ldl: %lld factorisations, %lld threshold repairs, %lld verification failures, "
-                "%lld solves without a factorisation\n",
-                static_cast<long long>(k.factorizations), static_cast<long long>(k.threshold_repairs),
+    std::printf("ldl: %lld factorisations (%lld stage-wise), %lld threshold repairs, %lld verification "
+                "failures, %lld solves without a factorisation\n",
+                static_cast<long long>(k.factorizations), static_cast<long long>(k.stage_factorizations),
+                static_cast<long long>(k.threshold_repairs),
                 static_cast<long long>(k.verify_failures), static_cast<long long>(k.missing_handles));
   }
   // Whether the clock took effect: the calls libipopt made to the interposed clock.

@@ -89,6 +89,7 @@ TEST(MpcSettings, ConfigFileHoldsTheSpecDefaults) {
   EXPECT_EQ(file.mumps_mem_percent, code.mumps_mem_percent);
   EXPECT_DOUBLE_EQ(file.bound_relax_factor, code.bound_relax_factor);
   EXPECT_EQ(file.fast_step_computation, code.fast_step_computation);
+  EXPECT_EQ(file.stage_kkt, code.stage_kkt);
   EXPECT_EQ(file.ipopt_clock, code.ipopt_clock);
   // The approach corridor of physical docking: on in the file, off for settings built in code;
   // its numbers are the in-class defaults.

@@ -45,6 +45,7 @@ bool sparseLdlRegistered();
 /** Process-wide counts of what the entry points did (tests, benchmarks). */
 struct SparseLdlIpoptCounters {
   std::int64_t factorizations = 0;     ///< MA27BD calls with a matrix
+  std::int64_t stage_factorizations = 0;  ///< of them factorised stage-wise (stage_kkt.h)
   std::int64_t verify_failures = 0;    ///< factorisations whose verification solve missed
   std::int64_t threshold_repairs = 0;  ///< re-analyses for pivots below CNTL(1)
   std::int64_t missing_handles = 0;    ///< MA27CD calls with no factorisation (answered NaN)

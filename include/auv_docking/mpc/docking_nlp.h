@@ -13,6 +13,7 @@
 #include <chrono>
 #include <vector>
 
+#include "auv_docking/kkt/stage_kkt.h"
 #include "auv_docking/model/approach_corridor.h"
 #include "auv_docking/model/fov.h"
 #include "auv_docking/model/mpc_model.h"
@@ -56,6 +57,9 @@ class DockingNlp : public Ipopt::TNLP {
   /** With held copies: first row of the 8 equalities u_k − u_{k−1} = 0, k = ch..ph−1. */
   int heldRow(int k) const { return rows_per_step_ * ph_ + kNu * (k - ch_); }
   bool heldCopies() const { return held_copies_; }
+  /** The layout of Ipopt's KKT matrix for the stage-wise factorisation (stage_kkt.h); invalid
+   *  (ph = 0) with the held-input copies, whose tie rows it does not take. */
+  OcpKktLayout kktLayout() const;
   /** Index of x_i's first component, i = 1..ph. */
   int xIndex(int i) const { return n_u_ + kNx * (i - 1); }
   /** The per-step inequality rows (step_constraints.h): which kinds are enabled and where their

@@ -218,6 +218,12 @@ struct MpcSettings {
    *  refinement of the search direction). Applies with linear_solver "ldl" only, which verifies
    *  its factorisations and refines its solves itself; with "mumps" Ipopt keeps its check. */
   bool fast_step_computation = true;
+  /** With linear_solver "ldl": the OCP's KKT matrices are factorised stage-wise (StageKkt,
+   *  include/auv_docking/kkt/stage_kkt.h: the inequality rows condensed, a Riccati recursion on
+   *  the stage blocks); matrices outside that method (the restoration phase's, a regularised
+   *  Jacobian, an indefinite reduced Hessian) and the held-input copies' layout go to SparseLdl.
+   *  false: SparseLdl factorises everything. */
+  bool stage_kkt = true;
   /** Clock behind Ipopt 3.11's always-on timing statistics (ipopt_clock.h): "wall" (monotonic,
    *  no system call) or "process" (Ipopt's own: two getrusage calls per timed section). Not an
    *  Ipopt option and process-wide: the programs that honour it call setIpoptClock(). */
