@@ -63,7 +63,10 @@ struct StageKkt::Impl {
   std::vector<int> ent_i, ent_j;
   std::vector<double*> dest1, dest2;
   std::vector<double> vals;  ///< the last factorised values, per input entry
-  double row_abs_max = 0.0;
+  double row_abs_max = 0.0;  ///< max_i Σ_j |a_ij| of the last factorised matrix
+  double sink = 0.0;         ///< dest2 of the entries with one place (branch-free scatter)
+  double unrefined_error = INFINITY;  ///< the verification's backward error before refinement
+  bool refine_solves = true;          ///< whether this factorisation's solves are refined
 
   // Blocks assembled from the values (per step i = 1..ph at [i], [0] unused; per input k).
   std::vector<MatXX> Q, Ix, Am;  ///< (x_i,x_i); (λ_i,x_i) = I; (λ_i,x_{i−1}) = −A_{i−1}
@@ -79,6 +82,7 @@ struct StageKkt::Impl {
   bool simple_slacks = true;
   std::vector<std::vector<int>> row_slack;  ///< per step and row: its slack (local) or -1
   std::vector<std::vector<int>> slack_row;  ///< per step and slack: its row or -1
+  std::vector<std::vector<std::vector<int>>> ax_cols;  ///< per step and row: its entries on x
   // Factor.
   std::vector<Eigen::VectorXd> mss, msy, myy;  ///< M⁻¹ of each row's (s, y) pair
   std::vector<Eigen::VectorXd> hrow;            ///< simple slacks: pivot of each slack
@@ -88,15 +92,15 @@ struct StageKkt::Impl {
   std::vector<MatZZ> Pnext;                       ///< P_{k+1} per transition k
   std::vector<MatXX> Amat;                        ///< A_k per transition k (k >= 1)
   std::vector<MatXU> Bmat;                        ///< B_k per transition k
-  std::vector<MatUZ> K;
+  std::vector<MatUZ> V;
   std::vector<Eigen::LLT<MatUU>> Rt;
   // Solve work.
   mutable std::vector<VecX> rx, lam, xs;
-  mutable std::vector<VecU> us, kvec;
+  mutable std::vector<VecU> us, yvec;
   mutable std::vector<Eigen::VectorXd> re, es;
   mutable std::vector<double> rhs_copy, resid, corr;
   std::vector<double> row_sums, probe_resid;
-  std::vector<double> probe_x, probe_b, probe_sol;
+  std::vector<double> probe_b, probe_sol;
 
   int nU() const { return lay.nu * lay.ch; }
   int nXv() const { return lay.nx * lay.ph; }
@@ -143,6 +147,7 @@ struct StageKkt::Impl {
     hrow.assign(ph + 1, Eigen::VectorXd::Zero(se));
     row_slack.assign(ph + 1, std::vector<int>(nd, -1));
     slack_row.assign(ph + 1, std::vector<int>(se, -1));
+    ax_cols.assign(ph + 1, std::vector<std::vector<int>>(nd));
     simple_slacks = true;
     Hxe.assign(ph + 1, Eigen::MatrixXd::Zero(kNx, se));
     Hee.assign(ph + 1, Eigen::LLT<Eigen::MatrixXd>(se));
@@ -150,13 +155,13 @@ struct StageKkt::Impl {
     Pnext.assign(ph, MatZZ::Zero());
     Amat.assign(ph, MatXX::Zero());
     Bmat.assign(ph, MatXU::Zero());
-    K.assign(ch, MatUZ::Zero());
+    V.assign(ch, MatUZ::Zero());
     Rt.assign(ch, Eigen::LLT<MatUU>());
     rx.assign(ph + 2, VecX::Zero());
     lam.assign(ph + 2, VecX::Zero());
     xs.assign(ph + 1, VecX::Zero());
     us.assign(ch, VecU::Zero());
-    kvec.assign(ch, VecU::Zero());
+    yvec.assign(ch, VecU::Zero());
     re.assign(ph + 1, Eigen::VectorXd::Zero(se));
     es.assign(ph + 1, Eigen::VectorXd::Zero(se));
   }
@@ -248,6 +253,10 @@ struct StageKkt::Impl {
         }
         if (B.kind == Kind::kX) {
           *d1 = &ax[A.stage](A.local, B.local);
+          std::vector<int>& cols = ax_cols[A.stage][A.local];
+          if (std::find(cols.begin(), cols.end(), B.local) == cols.end()) {
+            cols.insert(std::upper_bound(cols.begin(), cols.end(), B.local), B.local);
+          }
           return true;
         }
         if (B.kind == Kind::kE) {
@@ -306,8 +315,12 @@ struct StageKkt::Impl {
         hrow[i](e) = h;
         gamma = c * de / h;
       }
-      const VecX a = ax[i].row(j).transpose();
-      Qt[i].noalias() += (gamma * a).lazyProduct(a.transpose());
+      // γ a aᵀ over the row's entries on x (a few of the twelve).
+      const std::vector<int>& cols = ax_cols[i][j];
+      for (int cb : cols) {
+        const double gb = gamma * ax[i](j, cb);
+        for (int ca : cols) Qt[i](ca, cb) += gb * ax[i](j, ca);
+      }
     }
     for (int e = 0; e < se; ++e) {
       if (slack_row[i][e] >= 0) continue;
@@ -370,55 +383,62 @@ struct StageKkt::Impl {
       neg_result(negatives, true);
       return Status::kWrongInertia;
     }
-    // Riccati backward over z = (x, w).
-    MatZZ P = MatZZ::Zero();
-    P.topLeftCorner<kNx, kNx>() = Qt[ph];
+    if (!riccati()) {
+      neg_result(negatives, true);
+      return Status::kWrongInertia;
+    }
+    negatives += kNx * ph;  // the (x_{i}, λ_i) pairs
+    neg_result(negatives, false);
+    return Status::kOk;
+  }
+
+  /** The backward Riccati recursion over z = (x, w) after the condensation: Pnext[k] = P_{k+1};
+   *  for each free input its Cholesky R̃_k = L Lᵀ and V_k = L⁻¹ M_uz (so that K_k = L⁻ᵀ V_k and
+   *  P_k = M_zz − V_kᵀ V_k). False: an R̃_k is not positive definite. */
+  bool riccati() {
+    const int ph = lay.ph, ch = lay.ch;
     for (int k = 0; k < ph; ++k) {
       Bmat[k] = -Bm[k + 1];
       if (k >= 1) Amat[k] = -Am[k + 1];
     }
+    Pnext[ph - 1].setZero();
+    Pnext[ph - 1].topLeftCorner<kNx, kNx>() = Qt[ph];
     for (int k = ph - 1; k >= 0; --k) {
-      Pnext[k] = P;
+      const MatZZ& P = Pnext[k];
       const auto Pxx = P.topLeftCorner<kNx, kNx>();
       const auto Pxw = P.topRightCorner<kNx, kNu>();
       const auto Pww = P.bottomRightCorner<kNu, kNu>();
-      const MatXU Bk = B(k);
+      const MatXU& Bk = B(k);
       const MatXU PxxB = Pxx.lazyProduct(Bk);
       const MatXU PxxB_Pxw = PxxB + Pxw;
       const MatUU BtPxw = Bk.transpose().lazyProduct(Pxw);
       const MatUU BPB = Bk.transpose().lazyProduct(PxxB) + BtPxw + BtPxw.transpose() + Pww;
-      MatZZ Pn = MatZZ::Zero();
-      if (k >= 1) {
-        const MatXX Ak = A(k);
+      if (k >= ch) {  // held input: no decision, w carried (k >= ch >= 1)
+        MatZZ& Pk = Pnext[k - 1];
+        const MatXX& Ak = A(k);
         const MatXX PxxA = Pxx.lazyProduct(Ak);
-        Pn.topLeftCorner<kNx, kNx>() = Qt[k] + Ak.transpose().lazyProduct(PxxA);
-      }
-      if (k >= ch) {  // held input: no decision, w carried
-        const MatXX Ak = A(k);
-        Pn.topRightCorner<kNx, kNu>() = C[k] + Ak.transpose().lazyProduct(PxxB_Pxw);
-        Pn.bottomLeftCorner<kNu, kNx>() = Pn.topRightCorner<kNx, kNu>().transpose();
-        Pn.bottomRightCorner<kNu, kNu>() = BPB;
-        P = Pn;
+        Pk.topLeftCorner<kNx, kNx>().noalias() = Qt[k] + Ak.transpose().lazyProduct(PxxA);
+        Pk.topRightCorner<kNx, kNu>().noalias() = C[k] + Ak.transpose().lazyProduct(PxxB_Pxw);
+        Pk.bottomLeftCorner<kNu, kNx>() = Pk.topRightCorner<kNx, kNu>().transpose();
+        Pk.bottomRightCorner<kNu, kNu>() = BPB;
         continue;
       }
       // Decision u_k over z_k = (x_k, u_{k−1}).
       const MatUU Ruut = Ruu[k] + BPB;
       Rt[k].compute(0.5 * (Ruut + Ruut.transpose()));
-      if (Rt[k].info() != Eigen::Success) {
-        neg_result(negatives, true);
-        return Status::kWrongInertia;
-      }
+      if (Rt[k].info() != Eigen::Success) return false;
       if (k == 0) break;
-      MatZU Mzu = MatZU::Zero();
-      Mzu.topRows<kNx>() = C[k] + A(k).transpose().lazyProduct(PxxB_Pxw);
+      const MatXX& Ak = A(k);
+      MatZU Mzu;
+      Mzu.topRows<kNx>() = C[k] + Ak.transpose().lazyProduct(PxxB_Pxw);
       Mzu.bottomRows<kNu>() = Rud[k].transpose();
-      K[k] = Rt[k].solve(Mzu.transpose());
-      P = Pn - Mzu.lazyProduct(K[k]);
-      P = 0.5 * (P + P.transpose()).eval();
+      V[k] = Rt[k].matrixL().solve(Mzu.transpose());
+      MatZZ& Pk = Pnext[k - 1];
+      const MatXX PxxA = Pxx.lazyProduct(Ak);
+      Pk.noalias() = -V[k].transpose().lazyProduct(V[k]);
+      Pk.topLeftCorner<kNx, kNx>() += Qt[k] + Ak.transpose().lazyProduct(PxxA);
     }
-    negatives += kNx * ph;  // the (x_{i}, λ_i) pairs
-    neg_result(negatives, false);
-    return Status::kOk;
+    return true;
   }
 
   void neg_result(int negatives, bool wrong) {
@@ -478,12 +498,12 @@ struct StageKkt::Impl {
         continue;
       }
       const VecU mu = ru(k) + gu;
-      kvec[k] = Rt[k].solve(mu);
+      yvec[k] = Rt[k].matrixL().solve(mu);  // u_k = L⁻ᵀ (y_k − V_k z_k)
       if (k == 0) break;
-      p = pk - K[k].transpose().lazyProduct(mu);
+      p = pk - V[k].transpose().lazyProduct(yvec[k]);
     }
     // 4. Forward.
-    VecU w = kvec[0];
+    VecU w = Rt[0].matrixU().solve(yvec[0]);
     us[0] = w;
     xs[1] = B(0).lazyProduct(w) + f(0);
     for (int k = 1; k <= ph - 1; ++k) {
@@ -491,7 +511,7 @@ struct StageKkt::Impl {
         VecZ z;
         z.head<kNx>() = xs[k];
         z.tail<kNu>() = us[k - 1];
-        us[k] = kvec[k] - K[k].lazyProduct(z);
+        us[k] = Rt[k].matrixU().solve(yvec[k] - V[k].lazyProduct(z));
         w = us[k];
       }
       xs[k + 1] = A(k).lazyProduct(xs[k]) + B(k).lazyProduct(w) + f(k);
@@ -554,7 +574,7 @@ struct StageKkt::Impl {
   }
 
   void solve(double* b) const {
-    if (opt.max_refinement <= 0) {
+    if (opt.max_refinement <= 0 || !refine_solves) {
       solveOnce(b);
       return;
     }
@@ -571,28 +591,56 @@ struct StageKkt::Impl {
     }
   }
 
+  /** row_abs_max from the values (verify() computes it with its product). */
+  void rowSums() {
+    row_sums.assign(n, 0.0);
+    for (std::size_t e = 0; e < ent_i.size(); ++e) {
+      const double av = std::fabs(vals[e]);
+      row_sums[ent_i[e]] += av;
+      if (ent_i[e] != ent_j[e]) row_sums[ent_j[e]] += av;
+    }
+    row_abs_max = 0.0;
+    for (double v : row_sums) row_abs_max = std::max(row_abs_max, v);
+  }
+
   bool verify() {
-    if (!(opt.verify_tol > 0.0)) return true;
-    if (static_cast<int>(probe_x.size()) != n) {
-      probe_x.resize(n);
+    if (!(opt.verify_tol > 0.0)) {
+      rowSums();
+      return true;
+    }
+    // A fixed right-hand side with entries of both signs and varied sizes in [0.25, 1.25]; the
+    // backward error of its solve is the check.
+    if (static_cast<int>(probe_b.size()) != n) {
+      probe_b.resize(n);
       for (int i = 0; i < n; ++i) {
         const double fr = static_cast<double>((i * 7919 + 13) % 101) / 100.0;
-        probe_x[i] = (i % 2 == 0 ? 1.0 : -1.0) * (0.25 + fr);
+        probe_b[i] = (i % 2 == 0 ? 1.0 : -1.0) * (0.25 + fr);
       }
-    }
-    probe_b.assign(n, 0.0);
-    for (std::size_t e = 0; e < ent_i.size(); ++e) {
-      const int i = ent_i[e], j = ent_j[e];
-      probe_b[i] += vals[e] * probe_x[j];
-      if (i != j) probe_b[j] += vals[e] * probe_x[i];
     }
     probe_sol = probe_b;
     solveOnce(probe_sol.data());
+    // r = b - A x, and with it the row sums of |A| (the backward error's scale).
     std::vector<double>& r = probe_resid;
-    double rn = residual(probe_sol.data(), probe_b.data(), r);
+    r = probe_b;
+    row_sums.assign(n, 0.0);
+    const double* x = probe_sol.data();
+    for (std::size_t e = 0; e < ent_i.size(); ++e) {
+      const int i = ent_i[e], j = ent_j[e];
+      const double v = vals[e], av = std::fabs(v);
+      r[i] -= v * x[j];
+      row_sums[i] += av;
+      if (i != j) {
+        r[j] -= v * x[i];
+        row_sums[j] += av;
+      }
+    }
+    row_abs_max = 0.0;
+    for (double v : row_sums) row_abs_max = std::max(row_abs_max, v);
+    double rn = maxAbs(r.data(), n);
     const double bn = maxAbs(probe_b.data(), n);
     double denom = row_abs_max * maxAbs(probe_sol.data(), n) + bn;
     verify_error = denom > 0.0 ? rn / denom : (rn > 0.0 ? INFINITY : 0.0);
+    unrefined_error = verify_error;
     if (!(verify_error <= opt.verify_tol) && opt.max_refinement > 0) {
       probe_sol = probe_b;
       solve(probe_sol.data());
@@ -630,6 +678,7 @@ bool StageKkt::analyse(const OcpKktLayout& layout, int n, int nz, const int* row
     s.ent_i[k] = i;
     s.ent_j[k] = j;
     if (!s.place(i, j, &s.dest1[k], &s.dest2[k])) return false;
+    if (s.dest2[k] == nullptr) s.dest2[k] = &s.sink;
   }
   s.vals.assign(nz, 0.0);
   s.analysed = true;
@@ -644,24 +693,24 @@ StageKkt::Status StageKkt::factor(const double* vals) {
   if (!s.analysed) return Status::kNotApplicable;
   const std::size_t nz = s.ent_i.size();
   s.zeroBlocks();
-  std::vector<double>& rs = s.row_sums;
-  rs.assign(s.n, 0.0);
   double sum = 0.0;  // not finite if any value is not
+  double* const* d1 = s.dest1.data();
+  double* const* d2 = s.dest2.data();
+  double* kept = s.vals.data();
   for (std::size_t k = 0; k < nz; ++k) {
     const double v = vals[k];
     sum += v * 0.0;
-    s.vals[k] = v;
-    *s.dest1[k] += v;
-    if (s.dest2[k] != nullptr) *s.dest2[k] += v;
-    rs[s.ent_i[k]] += std::fabs(v);
-    if (s.ent_i[k] != s.ent_j[k]) rs[s.ent_j[k]] += std::fabs(v);
+    kept[k] = v;
+    *d1[k] += v;
+    *d2[k] += v;  // the sink for an entry with one place
   }
   if (!std::isfinite(sum)) return Status::kSingular;
-  s.row_abs_max = 0.0;
-  for (double v : rs) s.row_abs_max = std::max(s.row_abs_max, v);
   const Status st = s.numeric();
   if (st != Status::kOk) return st;
+  s.unrefined_error = INFINITY;
+  s.refine_solves = true;
   if (!s.verify()) return Status::kSingular;
+  s.refine_solves = !(s.opt.verify_tol > 0.0 && s.unrefined_error <= s.opt.refine_above);
   s.factored = true;
   return Status::kOk;
 }

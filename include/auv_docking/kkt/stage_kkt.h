@@ -42,9 +42,11 @@
  *  kNotApplicable and the caller factorises that matrix with SparseLdl.
  *
  * Solves run the same elimination on a right-hand side (condensation, the Riccati backward and
- * forward passes, the multipliers from the states' stationarity rows backwards), refined against
- * the original matrix as SparseLdl::solve() does. Each factorisation is verified by one solve of
- * a known right-hand side (SparseLdl::Options::verify_tol); one that misses is reported singular.
+ * forward passes, the multipliers from the states' stationarity rows backwards). Each
+ * factorisation is verified by one solve of a known right-hand side (SparseLdl's verify_tol); one
+ * that misses is reported singular. The solves of a factorisation whose verification needed no
+ * refinement (Options::refine_above) are not refined; the others are, against the original
+ * matrix, as SparseLdl::solve() does.
  */
 
 #include <cstdint>
@@ -85,6 +87,10 @@ class StageKkt {
     double verify_tol = 1e-10;     ///< as SparseLdl::Options::verify_tol (<= 0: none)
     int max_refinement = 2;        ///< as SparseLdl::Options::max_refinement
     double refinement_tol = 1e-15;  ///< as SparseLdl::Options::refinement_tol
+    /** A factorisation whose verification solve (before refinement) has a backward error of at
+     *  most this solves without the refinement's residual check: it solved its known right-hand
+     *  side to this accuracy. Above it, or without verification, every solve is refined. */
+    double refine_above = 1e-14;
   };
 
   StageKkt();
