@@ -61,6 +61,10 @@ struct StageKkt::Impl {
   // Pattern (normalised i >= j), and where each entry's value goes (two places for an
   // off-diagonal entry of a symmetric block, else one; -1 none).
   std::vector<int> ent_i, ent_j;
+  // The entries reordered, off-diagonal ones first (products with A without a branch): ord_i/j
+  // and vals in that order, pos[k] the place of input entry k.
+  std::vector<int> ord_i, ord_j, pos;
+  std::size_t n_off = 0;
   std::vector<double*> dest1, dest2;
   std::vector<double> vals;  ///< the last factorised values, per input entry
   double row_abs_max = 0.0;  ///< max_i Σ_j |a_ij| of the last factorised matrix
@@ -92,7 +96,7 @@ struct StageKkt::Impl {
   std::vector<MatZZ> Pnext;                       ///< P_{k+1} per transition k
   std::vector<MatXX> Amat;                        ///< A_k per transition k (k >= 1)
   std::vector<MatXU> Bmat;                        ///< B_k per transition k
-  std::vector<MatUZ> V;
+  std::vector<MatZU> VT;  ///< V_kᵀ = M_zu L⁻ᵀ per free input
   std::vector<Eigen::LLT<MatUU>> Rt;
   // Solve work.
   mutable std::vector<VecX> rx, lam, xs;
@@ -155,7 +159,7 @@ struct StageKkt::Impl {
     Pnext.assign(ph, MatZZ::Zero());
     Amat.assign(ph, MatXX::Zero());
     Bmat.assign(ph, MatXU::Zero());
-    V.assign(ch, MatUZ::Zero());
+    VT.assign(ch, MatZU::Zero());
     Rt.assign(ch, Eigen::LLT<MatUU>());
     rx.assign(ph + 2, VecX::Zero());
     lam.assign(ph + 2, VecX::Zero());
@@ -393,8 +397,8 @@ struct StageKkt::Impl {
   }
 
   /** The backward Riccati recursion over z = (x, w) after the condensation: Pnext[k] = P_{k+1};
-   *  for each free input its Cholesky R̃_k = L Lᵀ and V_k = L⁻¹ M_uz (so that K_k = L⁻ᵀ V_k and
-   *  P_k = M_zz − V_kᵀ V_k). False: an R̃_k is not positive definite. */
+   *  for each free input its Cholesky R̃_k = L Lᵀ and V_k = L⁻¹ M_uz, kept as V_kᵀ (so that
+   *  K_k = L⁻ᵀ V_k and P_k = M_zz − V_kᵀ V_k). False: an R̃_k is not positive definite. */
   bool riccati() {
     const int ph = lay.ph, ch = lay.ch;
     for (int k = 0; k < ph; ++k) {
@@ -432,10 +436,17 @@ struct StageKkt::Impl {
       MatZU Mzu;
       Mzu.topRows<kNx>() = C[k] + Ak.transpose().lazyProduct(PxxB_Pxw);
       Mzu.bottomRows<kNu>() = Rud[k].transpose();
-      V[k] = Rt[k].matrixL().solve(Mzu.transpose());
+      // Vᵀ = Mzu L⁻ᵀ by forward substitution, a column of 20 at a time.
+      const MatUU& L = Rt[k].matrixLLT();  // L in its lower triangle
+      MatZU& Vt = VT[k];
+      for (int r = 0; r < kNu; ++r) {
+        VecZ col = Mzu.col(r);
+        for (int c = 0; c < r; ++c) col -= L(r, c) * Vt.col(c);
+        Vt.col(r) = col / L(r, r);
+      }
       MatZZ& Pk = Pnext[k - 1];
       const MatXX PxxA = Pxx.lazyProduct(Ak);
-      Pk.noalias() = -V[k].transpose().lazyProduct(V[k]);
+      Pk.noalias() = -Vt.lazyProduct(Vt.transpose());
       Pk.topLeftCorner<kNx, kNx>() += Qt[k] + Ak.transpose().lazyProduct(PxxA);
     }
     return true;
@@ -500,7 +511,7 @@ struct StageKkt::Impl {
       const VecU mu = ru(k) + gu;
       yvec[k] = Rt[k].matrixL().solve(mu);  // u_k = L⁻ᵀ (y_k − V_k z_k)
       if (k == 0) break;
-      p = pk - V[k].transpose().lazyProduct(yvec[k]);
+      p = pk - VT[k].lazyProduct(yvec[k]);
     }
     // 4. Forward.
     VecU w = Rt[0].matrixU().solve(yvec[0]);
@@ -511,7 +522,7 @@ struct StageKkt::Impl {
         VecZ z;
         z.head<kNx>() = xs[k];
         z.tail<kNu>() = us[k - 1];
-        us[k] = Rt[k].matrixU().solve(yvec[k] - V[k].lazyProduct(z));
+        us[k] = Rt[k].matrixU().solve(yvec[k] - VT[k].transpose().lazyProduct(z));
         w = us[k];
       }
       xs[k + 1] = A(k).lazyProduct(xs[k]) + B(k).lazyProduct(w) + f(k);
@@ -556,12 +567,14 @@ struct StageKkt::Impl {
   /** r = b - A x over the pattern; returns max|r|. */
   double residual(const double* x, const double* b, std::vector<double>& r) const {
     r.assign(b, b + n);
-    for (std::size_t e = 0; e < ent_i.size(); ++e) {
-      const int i = ent_i[e], j = ent_j[e];
+    double* rr = r.data();
+    for (std::size_t e = 0; e < n_off; ++e) {
+      const int i = ord_i[e], j = ord_j[e];
       const double v = vals[e];
-      r[i] -= v * x[j];
-      if (i != j) r[j] -= v * x[i];
+      rr[i] -= v * x[j];
+      rr[j] -= v * x[i];
     }
+    for (std::size_t e = n_off; e < ord_i.size(); ++e) rr[ord_i[e]] -= vals[e] * x[ord_i[e]];
     double m = 0.0;
     for (double v : r) m = std::max(m, std::fabs(v));
     return m;
@@ -594,10 +607,10 @@ struct StageKkt::Impl {
   /** row_abs_max from the values (verify() computes it with its product). */
   void rowSums() {
     row_sums.assign(n, 0.0);
-    for (std::size_t e = 0; e < ent_i.size(); ++e) {
+    for (std::size_t e = 0; e < ord_i.size(); ++e) {
       const double av = std::fabs(vals[e]);
-      row_sums[ent_i[e]] += av;
-      if (ent_i[e] != ent_j[e]) row_sums[ent_j[e]] += av;
+      row_sums[ord_i[e]] += av;
+      if (e < n_off) row_sums[ord_j[e]] += av;
     }
     row_abs_max = 0.0;
     for (double v : row_sums) row_abs_max = std::max(row_abs_max, v);
@@ -624,15 +637,20 @@ struct StageKkt::Impl {
     r = probe_b;
     row_sums.assign(n, 0.0);
     const double* x = probe_sol.data();
-    for (std::size_t e = 0; e < ent_i.size(); ++e) {
-      const int i = ent_i[e], j = ent_j[e];
+    double* rr = r.data();
+    double* rs = row_sums.data();
+    for (std::size_t e = 0; e < n_off; ++e) {
+      const int i = ord_i[e], j = ord_j[e];
       const double v = vals[e], av = std::fabs(v);
-      r[i] -= v * x[j];
-      row_sums[i] += av;
-      if (i != j) {
-        r[j] -= v * x[i];
-        row_sums[j] += av;
-      }
+      rr[i] -= v * x[j];
+      rr[j] -= v * x[i];
+      rs[i] += av;
+      rs[j] += av;
+    }
+    for (std::size_t e = n_off; e < ord_i.size(); ++e) {
+      const int i = ord_i[e];
+      rr[i] -= vals[e] * x[i];
+      rs[i] += std::fabs(vals[e]);
     }
     row_abs_max = 0.0;
     for (double v : row_sums) row_abs_max = std::max(row_abs_max, v);
@@ -680,6 +698,18 @@ bool StageKkt::analyse(const OcpKktLayout& layout, int n, int nz, const int* row
     if (!s.place(i, j, &s.dest1[k], &s.dest2[k])) return false;
     if (s.dest2[k] == nullptr) s.dest2[k] = &s.sink;
   }
+  s.n_off = 0;
+  for (int k = 0; k < nz; ++k) s.n_off += s.ent_i[k] != s.ent_j[k] ? 1 : 0;
+  s.ord_i.resize(nz);
+  s.ord_j.resize(nz);
+  s.pos.resize(nz);
+  std::size_t off = 0, diag = s.n_off;
+  for (int k = 0; k < nz; ++k) {
+    const std::size_t p = s.ent_i[k] != s.ent_j[k] ? off++ : diag++;
+    s.pos[k] = static_cast<int>(p);
+    s.ord_i[p] = s.ent_i[k];
+    s.ord_j[p] = s.ent_j[k];
+  }
   s.vals.assign(nz, 0.0);
   s.analysed = true;
   return true;
@@ -700,7 +730,7 @@ StageKkt::Status StageKkt::factor(const double* vals) {
   for (std::size_t k = 0; k < nz; ++k) {
     const double v = vals[k];
     sum += v * 0.0;
-    kept[k] = v;
+    kept[s.pos[k]] = v;
     *d1[k] += v;
     *d2[k] += v;  // the sink for an entry with one place
   }
