@@ -221,10 +221,22 @@ extern "C" void ldlMa27bd(ipfint* n, ipfint* nz, const ipfint* irn, const ipfint
     ldl->setPivotThreshold(u > ldl->base_pivtol ? u : 0.0);
     g_factorizations.fetch_add(1);
     ldl->stage_active = false;
-    // The stage-wise factorisation where it applies (an injected fault is SparseLdl's: a test of
-    // its verification skips it).
-    if (ldl->stage != nullptr && g_fault.load() == static_cast<int>(SparseLdlFault::kNone) &&
-        ldl->stage->factor(a) == StageKkt::Status::kOk) {
+    // The stage-wise factorisation where it applies (an injected fault of SparseLdl's skips it).
+    // Whatever it does not factorise, or factorises but fails to verify, SparseLdl does.
+    const int fault = g_fault.load();
+    const bool stage_fault = fault == static_cast<int>(SparseLdlFault::kCorruptStageFactor);
+    StageKkt::Status stage_st = StageKkt::Status::kNotApplicable;
+    if (ldl->stage != nullptr && (fault == static_cast<int>(SparseLdlFault::kNone) || stage_fault)) {
+      if (stage_fault && takeFault(SparseLdlFault::kCorruptStageFactor)) {
+        ldl->stage->corruptNextFactorizationsForTesting(1);
+      }
+      stage_st = ldl->stage->factor(a);
+      ldl->stage->corruptNextFactorizationsForTesting(0);
+      if (stage_st == StageKkt::Status::kSingular && ldl->stage->lastVerifyError() > 0.0) {
+        g_verify_failures.fetch_add(1);  // (a singular pivot leaves the error at 0)
+      }
+    }
+    if (stage_st == StageKkt::Status::kOk) {
       ldl->stage_active = true;
       g_stage_factorizations.fetch_add(1);
       remember(ikeep[1], ldl);

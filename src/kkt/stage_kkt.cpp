@@ -71,6 +71,7 @@ struct StageKkt::Impl {
   double sink = 0.0;         ///< dest2 of the entries with one place (branch-free scatter)
   double unrefined_error = INFINITY;  ///< the verification's backward error before refinement
   bool refine_solves = true;          ///< whether this factorisation's solves are refined
+  int corrupt_count = 0;              ///< tests: factorisations to corrupt
 
   // Blocks assembled from the values (per step i = 1..ph at [i], [0] unused; per input k).
   std::vector<MatXX> Q, Ix, Am;  ///< (x_i,x_i); (λ_i,x_i) = I; (λ_i,x_{i−1}) = −A_{i−1}
@@ -104,7 +105,7 @@ struct StageKkt::Impl {
   mutable std::vector<Eigen::VectorXd> re, es;
   mutable std::vector<double> rhs_copy, resid, corr;
   std::vector<double> row_sums, probe_resid;
-  std::vector<double> probe_b, probe_sol;
+  std::vector<double> probe_b, probe_sol, probe_scale;
 
   int nU() const { return lay.nu * lay.ch; }
   int nXv() const { return lay.nx * lay.ph; }
@@ -639,6 +640,9 @@ struct StageKkt::Impl {
     const double* x = probe_sol.data();
     double* rr = r.data();
     double* rs = row_sums.data();
+    std::vector<double>& ax_abs = probe_scale;  // (|A| |x|)_i
+    ax_abs.assign(n, 0.0);
+    double* sc = ax_abs.data();
     for (std::size_t e = 0; e < n_off; ++e) {
       const int i = ord_i[e], j = ord_j[e];
       const double v = vals[e], av = std::fabs(v);
@@ -646,26 +650,37 @@ struct StageKkt::Impl {
       rr[j] -= v * x[i];
       rs[i] += av;
       rs[j] += av;
+      sc[i] += av * std::fabs(x[j]);
+      sc[j] += av * std::fabs(x[i]);
     }
     for (std::size_t e = n_off; e < ord_i.size(); ++e) {
       const int i = ord_i[e];
+      const double av = std::fabs(vals[e]);
       rr[i] -= vals[e] * x[i];
-      rs[i] += std::fabs(vals[e]);
+      rs[i] += av;
+      sc[i] += av * std::fabs(x[i]);
     }
     row_abs_max = 0.0;
     for (double v : row_sums) row_abs_max = std::max(row_abs_max, v);
-    double rn = maxAbs(r.data(), n);
-    const double bn = maxAbs(probe_b.data(), n);
-    double denom = row_abs_max * maxAbs(probe_sol.data(), n) + bn;
-    verify_error = denom > 0.0 ? rn / denom : (rn > 0.0 ? INFINITY : 0.0);
-    unrefined_error = verify_error;
-    if (!(verify_error <= opt.verify_tol) && opt.max_refinement > 0) {
-      probe_sol = probe_b;
-      solve(probe_sol.data());
-      rn = residual(probe_sol.data(), probe_b.data(), r);
-      denom = row_abs_max * maxAbs(probe_sol.data(), n) + bn;
-      verify_error = denom > 0.0 ? rn / denom : (rn > 0.0 ? INFINITY : 0.0);
+    // The backward error row by row (Oettli–Prager's componentwise one, max_i |r_i| / (|A| |x| +
+    // |b|)_i), each row's scale floored at verify_row_floor times the normwise scale
+    // (max_i Σ_j |a_ij| · max|x| + max|b|). The normwise error alone, scaled by the largest row,
+    // hides wrong solutions of the rows far below it: a KKT matrix's barrier terms span many
+    // orders of magnitude.
+    const double floor =
+        opt.verify_row_floor * (row_abs_max * maxAbs(x, n) + maxAbs(probe_b.data(), n));
+    double worst = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double d = std::max(sc[i] + std::fabs(probe_b[i]), floor);
+      const double ri = std::fabs(rr[i]);
+      const double e = d > 0.0 ? ri / d : (ri > 0.0 ? INFINITY : 0.0);
+      if (!(e <= worst)) worst = e;  // NaN stays
     }
+    verify_error = worst;
+    unrefined_error = verify_error;
+    // A sound factorisation solves to rounding without refinement; one that needs refinement to
+    // pass is not trusted (refinement that mends one right-hand side need not mend the others),
+    // and SparseLdl factorises that matrix instead.
     return verify_error <= opt.verify_tol;
   }
 };
@@ -737,6 +752,11 @@ StageKkt::Status StageKkt::factor(const double* vals) {
   if (!std::isfinite(sum)) return Status::kSingular;
   const Status st = s.numeric();
   if (st != Status::kOk) return st;
+  if (s.corrupt_count > 0) {  // tests: a wrong factorisation, as a bad update would leave
+    --s.corrupt_count;
+    for (MatZU& v : s.VT) v *= -3.0;
+    for (MatXX& q : s.Qt) q *= -3.0;
+  }
   s.unrefined_error = INFINITY;
   s.refine_solves = true;
   if (!s.verify()) return Status::kSingular;
@@ -752,6 +772,8 @@ void StageKkt::solve(double* b) const {
   }
   impl_->solve(b);
 }
+
+void StageKkt::corruptNextFactorizationsForTesting(int count) { impl_->corrupt_count = count; }
 
 int StageKkt::negativeEigenvalues() const { return impl_->neg; }
 int StageKkt::n() const { return impl_->n; }

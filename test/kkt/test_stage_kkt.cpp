@@ -139,6 +139,7 @@ TEST(StageKkt, SolvesMatchDenseAndTheInertiaIsSylvesters) {
       std::mt19937 gen(seed);
       std::uniform_real_distribution<double> U(-1.0, 1.0);
       const Eigen::VectorXd b = Eigen::VectorXd::NullaryExpr(k.K.rows(), [&]() { return U(gen); });
+      EXPECT_LE(s.lastVerifyError(), 1e-10);
       Eigen::VectorXd x = b;
       s.solve(x.data());
       const Eigen::VectorXd ref = k.K.fullPivLu().solve(b);
@@ -187,6 +188,23 @@ TEST(StageKkt, RegularisedDynamicsRowsAndNonFiniteValuesAreLeftToSparseLdl) {
   bad[3] = std::nan("");
   EXPECT_EQ(s.factor(bad.data()), StageKkt::Status::kSingular);
   EXPECT_EQ(s.factor(k2.v.data()), StageKkt::Status::kOk);  // and the next good matrix factorises
+}
+
+TEST(StageKkt, AWrongFactorisationIsCaughtByItsVerificationAndNeverHandedOut) {
+  const Kkt k = randomKkt(smallLayout(), 11);
+  StageKkt s;
+  ASSERT_TRUE(s.analyse(k.lay, k.K.rows(), k.v.size(), k.r.data(), k.c.data(), 1));
+  s.corruptNextFactorizationsForTesting(1);
+  EXPECT_EQ(s.factor(k.v.data()), StageKkt::Status::kSingular);  // the inertia was right, the factor not
+  EXPECT_GT(s.lastVerifyError(), 1e-10);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(k.K.rows(), -1.0, 1.0);
+  Eigen::VectorXd x = b;
+  s.solve(x.data());  // not factorised: NaN, never a step
+  EXPECT_TRUE(std::isnan(x(0)));
+  ASSERT_EQ(s.factor(k.v.data()), StageKkt::Status::kOk);  // the next factorisation is clean
+  x = b;
+  s.solve(x.data());
+  EXPECT_LT((k.K * x - b).lpNorm<Eigen::Infinity>(), 1e-10);
 }
 
 TEST(StageKkt, APatternOutsideTheStructureIsNotTaken) {
@@ -245,4 +263,37 @@ TEST(StageKkt, TheClosedLoopSolvesTheSameWithAndWithoutIt) {
   // [N], of commands up to 40 N: the same solves to rounding (amplified by the KKT systems'
   // conditioning at tol 1e-9; the cross-check against MUMPS allows 1e-4 N).
   EXPECT_LT(worst_du, 2e-5);
+}
+
+TEST(StageKkt, InIpoptAWrongStageFactorisationIsAnsweredBySparseLdl) {
+  if (!sparseLdlAvailable()) GTEST_SKIP() << "built without Ipopt's HSL loader";
+  const std::string root = AUV_DOCKING_SOURCE_DIR;
+  const VehicleConfig veh = loadVehicleConfig(root + "/config/bluerov2_heavy.yaml");
+  MpcSettings s = loadMpcSettings(root + "/config/mpc.yaml");
+  s.linear_solver = "ldl";
+  s.time_budget_ms = 0.0;
+  s.tol = s.acceptable_tol = 1e-9;
+  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
+  x_ds(2) = -2.0;
+  x_auv.head<3>() = Vec3(3.5, 0.4, -2.3);
+  x_auv(5) = M_PI;
+  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002);
+  MpcController faulty(s, veh, veh), clean(s, veh, veh);
+  double worst_du = 0.0;
+  std::int64_t caught = 0;
+  for (int k = 0; k < 10; ++k) {
+    const MpcResult b = clean.step(plant.time(), plant.auvState(), plant.dsState());
+    injectSparseLdlFaultForTesting(SparseLdlFault::kCorruptStageFactor, 1000);
+    const std::int64_t before = sparseLdlIpoptCounters().verify_failures;
+    const MpcResult a = faulty.step(plant.time(), plant.auvState(), plant.dsState());
+    caught += sparseLdlIpoptCounters().verify_failures - before;
+    injectSparseLdlFaultForTesting(SparseLdlFault::kNone, 0);
+    ASSERT_FALSE(a.used_fallback) << "step " << k << " " << toString(a.status);
+    EXPECT_EQ(a.iterations, b.iterations) << "step " << k;
+    ASSERT_FALSE(b.used_fallback) << "step " << k << " " << toString(b.status);
+    worst_du = std::max(worst_du, (a.command - b.command).cwiseAbs().maxCoeff());
+    plant.advance(0.02, b.command, Vec6::Zero());
+  }
+  EXPECT_GE(caught, 10);  // every corrupted factorisation was caught (at least one per solve)
+  EXPECT_LT(worst_du, 1e-4);  // [N]: SparseLdl's answers, as in the cross-check against MUMPS
 }

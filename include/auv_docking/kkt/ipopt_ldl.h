@@ -55,8 +55,9 @@ SparseLdlIpoptCounters sparseLdlIpoptCounters();
 /** Tests only: faults the entry points inject into the next `count` calls that can take them.
  *  kCorruptFactor: one factorisation comes out wrong once (its repair is clean);
  *  kCorruptFactorAlways: it and its repair come out wrong; kLoseHandle: MA27CD finds no
- *  factorisation. kNone clears. */
-enum class SparseLdlFault { kNone, kCorruptFactor, kCorruptFactorAlways, kLoseHandle };
+ *  factorisation; kCorruptStageFactor: a stage-wise factorisation (stage_kkt.h) comes out wrong
+ *  (its verification must catch it, and SparseLdl factorise that matrix). kNone clears. */
+enum class SparseLdlFault { kNone, kCorruptFactor, kCorruptFactorAlways, kLoseHandle, kCorruptStageFactor };
 void injectSparseLdlFaultForTesting(SparseLdlFault fault, int count);
 
 }  // namespace auv_docking

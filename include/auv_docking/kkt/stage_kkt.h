@@ -43,8 +43,9 @@
  *
  * Solves run the same elimination on a right-hand side (condensation, the Riccati backward and
  * forward passes, the multipliers from the states' stationarity rows backwards). Each
- * factorisation is verified by one solve of a known right-hand side (SparseLdl's verify_tol); one
- * that misses is reported singular. The solves of a factorisation whose verification needed no
+ * factorisation is verified by one solve of a fixed right-hand side, its backward error taken row
+ * by row (Options::verify_tol); one that misses is reported singular, and the caller factorises
+ * that matrix with SparseLdl. The solves of a factorisation whose verification needed no
  * refinement (Options::refine_above) are not refined; the others are, against the original
  * matrix, as SparseLdl::solve() does.
  */
@@ -84,7 +85,12 @@ class StageKkt {
   enum class Status { kOk, kSingular, kWrongInertia, kNotApplicable };
 
   struct Options {
-    double verify_tol = 1e-10;     ///< as SparseLdl::Options::verify_tol (<= 0: none)
+    /** The verification: the backward error of one solve of a fixed right-hand side, before
+     *  refinement, row by row (|r_i| / (|A| |x| + |b|)_i, each row's scale at least
+     *  verify_row_floor times the normwise max_i Σ_j |a_ij| · max|x| + max|b|), must be at most
+     *  this (<= 0: none). */
+    double verify_tol = 1e-10;
+    double verify_row_floor = 1e-8;
     int max_refinement = 2;        ///< as SparseLdl::Options::max_refinement
     double refinement_tol = 1e-15;  ///< as SparseLdl::Options::refinement_tol
     /** A factorisation whose verification solve (before refinement) has a backward error of at
@@ -113,6 +119,11 @@ class StageKkt {
 
   /** Solves A x = b in place after a factor() that returned kOk. */
   void solve(double* b) const;
+
+  /** Tests: the next `count` factorisations come out wrong after their elimination (the
+   *  feedback gains and state blocks scaled by −3), as a bad update would leave them; the
+   *  verification must catch each (factor() then reports kSingular). */
+  void corruptNextFactorizationsForTesting(int count);
 
   /** Negative eigenvalues of the last factorised matrix (kOk: the number of constraints). */
   int negativeEigenvalues() const;
