@@ -419,7 +419,7 @@ Json comparatorIpoptOptions(const MpcSettings& s) {
   for (const IpoptOption& o : ipoptOptions(s)) {
     if (std::find(own.begin(), own.end(), o.name) != own.end()) continue;
     if (o.name == "linear_solver" && o.text == "ma27") {
-      // Ours is SparseLdl installed as Ipopt's MA27 (ipopt_ldl.h); the comparator's Ipopt has
+      // Ours is StageKkt / SparseLdl installed as Ipopt's MA27 (ipopt_ldl.h); the comparator's Ipopt has
       // no such hook and runs MUMPS with the same MUMPS options.
       options[o.name] = "mumps";
     } else if (o.type == IpoptOption::Type::kString) {

@@ -480,7 +480,8 @@ std::string crosscheckMarkdown(const Options& opt, const VehicleConfig& vehicle,
   md << "# KKT solvers cross-checked on the chapter-6 grid\n\n"
      << "Regenerate: `scripts/evaluate --crosscheck` (run by `scripts/test`).\n\n"
      << "Every row of `scripts/evaluate`'s grid" << (opt.only.empty() ? "" : " matching `" + opt.only + "`")
-     << " twice: once with `linear_solver: ldl` (SparseLdl, `docs/kkt_solver.md`) and once with "
+     << " twice: once with `linear_solver: ldl` (StageKkt for the OCP's matrices, SparseLdl for the "
+        "others, `docs/kkt_solver.md`) and once with "
         "`mumps`, the lockstep closed loop of `results/evaluation.md` (no solve budget). The docking "
         "times must agree within one control period. The commands are compared on the same "
         "states: in the ldl loop a second controller with MUMPS solves every period on the same "
@@ -769,7 +770,7 @@ std::string evaluationMarkdown(const Options& opt, const MpcSettings& base, cons
      << "Regenerate: `scripts/evaluate` (this file and `results/evaluation.json`).\n\n"
      << "In-process C++ closed loop (`src/tools/evaluate.cpp`, `src/sim/closed_loop.cpp`): the "
         "ODE UnderwaterSimulator with the full Fossen model as the plant, MpcController (Ipopt "
-        "3.11 + the SparseLdl KKT solver) as the controller, in lockstep in one thread, no ROS; no sensor noise or "
+        "3.11 + the package's KKT solver) as the controller, in lockstep in one thread, no ROS; no sensor noise or "
         "delay (the thesis's setting). Settings from `config/mpc.yaml` (soft FOV constraints: "
      << ((rows.empty() ? base.soft : rows.front().mpc.soft) ? "on" : "off") << ", ρ = "
      << base.soft_penalty << "; tol " << base.tol << "; max_iter " << base.max_iter
