@@ -381,15 +381,23 @@ class ShadowedController : public EpisodeController {
     const MpcInput in = MpcInput::withFeedback(t, t_control, x_auv, x_ds, thrust_since_last);
     return compare(primary_.controlAt(t_control, t, x_auv, x_ds, thrust_since_last), shadow_.step(in));
   }
-  int compared = 0, status_mismatches = 0;
-  double max_du = 0.0;
+  int compared = 0, compared_acceptable = 0, status_mismatches = 0;
+  double max_du = 0.0, max_du_acceptable = 0.0;
 
  private:
   ControlOutput compare(const ControlOutput& out, const MpcResult& r) {
     const bool shadow_ok = r.status == SolveStatus::kSolved || r.status == SolveStatus::kAcceptable;
     if (!out.solver_failed && shadow_ok) {
-      ++compared;
-      max_du = std::max(max_du, (out.command - r.command).cwiseAbs().maxCoeff());
+      // Where MUMPS stopped at the acceptable level the difference is reported apart
+      // (crosscheckMarkdown says why it is not held to the tolerance).
+      const double du = (out.command - r.command).cwiseAbs().maxCoeff();
+      if (r.status == SolveStatus::kSolved) {
+        ++compared;
+        max_du = std::max(max_du, du);
+      } else {
+        ++compared_acceptable;
+        max_du_acceptable = std::max(max_du_acceptable, du);
+      }
     } else if (out.solver_failed != !shadow_ok) {
       ++status_mismatches;  // one converged, the other did not
     }
@@ -415,8 +423,8 @@ std::string xmlEscape(const std::string& in) {
 /** The cross-check of one row of the grid. */
 struct CrosscheckRow {
     std::string name;
-    double dt = 0.0, t_ldl = -1.0, t_mumps = -1.0, max_du = 0.0;
-    int compared = 0, periods = 0, status_mismatches = 0;
+    double dt = 0.0, t_ldl = -1.0, t_mumps = -1.0, max_du = 0.0, max_du_acceptable = 0.0;
+    int compared = 0, compared_acceptable = 0, periods = 0, status_mismatches = 0;
     bool docked_ldl = false, docked_mumps = false;
     std::string failure;
 };
@@ -445,6 +453,8 @@ CrosscheckRow crosscheckRow(const Case& c, const Options& opt, const VehicleConf
   ch.t_mumps = b.metrics.docking_time;
   ch.max_du = shadowed.max_du;
   ch.compared = shadowed.compared;
+  ch.max_du_acceptable = shadowed.max_du_acceptable;
+  ch.compared_acceptable = shadowed.compared_acceptable;
   ch.periods = a.periods;
   ch.status_mismatches = shadowed.status_mismatches;
   char buf[256];
@@ -460,14 +470,16 @@ CrosscheckRow crosscheckRow(const Case& c, const Options& opt, const VehicleConf
     std::snprintf(buf, sizeof buf, "commands on the same states differ by %.3g N > %.3g N",
                   ch.max_du, du_tol);
     ch.failure = buf;
-  } else if (ch.compared < a.periods / 2) {
-    std::snprintf(buf, sizeof buf, "only %d of %d periods had both solves converged", ch.compared,
-                  a.periods);
+  } else if (ch.compared + ch.compared_acceptable < a.periods / 2) {
+    std::snprintf(buf, sizeof buf, "only %d of %d periods had both solves converged",
+                  ch.compared + ch.compared_acceptable, a.periods);
     ch.failure = buf;
   }
-  std::fprintf(stderr, "[crosscheck] %-46s docked %s / %s s, max |du| %.2e N over %d periods%s%s\n",
+  std::fprintf(stderr, "[crosscheck] %-46s docked %s / %s s, max |du| %.2e N over %d periods "
+               "(acceptable: %.2e N over %d)%s%s\n",
                c.name.c_str(), a.metrics.docked ? fmt(a.metrics.docking_time).c_str() : "no",
                b.metrics.docked ? fmt(b.metrics.docking_time).c_str() : "no", ch.max_du, ch.compared,
+               ch.max_du_acceptable, ch.compared_acceptable,
                ch.failure.empty() ? "" : "  FAILED: ", ch.failure.c_str());
   return ch;
 }
@@ -491,16 +503,25 @@ std::string crosscheckMarkdown(const Options& opt, const VehicleConfig& vehicle,
      << "), the objective's curvature in the inputs at least 2·min(S) = " << 2.0 * min_s
      << ", and Ipopt's gradient scaling at most 100, so each solve's inputs lie within "
         "100·acceptable_tol/(2·min S) of the optimum and two solves within "
-     << du_tol << " N of each other (of commands up to " << vehicle.params.thrust_max << " N).\n\n"
-     << "| case | docked at (ldl / mumps) | difference | control period | max \\|Δu\\| same states | periods compared | verdict |\n"
-     << "|---|---|---|---|---|---|---|\n";
+     << du_tol << " N of each other (of commands up to " << vehicle.params.thrust_max << " N). "
+        "The periods where the MUMPS solve converged to tol are held to it. Those where it stopped "
+        "at the acceptable level (the error below acceptable_tol for acceptable_iter iterations, "
+        "not below tol) are counted and their largest difference shown beside, without a bound: "
+        "there Ipopt's dual error is divided by its multiplier scaling s_d = max(100, "
+        "(‖y‖₁ + ‖z‖₁)/(m + n))/100, which the soft rows' large multipliers raise, so the "
+        "argument above does not bound their inputs. Two KKT solvers, each exact to rounding, "
+        "stop such solves at different iterates.\n\n"
+     << "| case | docked at (ldl / mumps) | difference | control period | max \\|Δu\\| same states, MUMPS converged to tol | periods compared | max \\|Δu\\| where MUMPS stopped at the acceptable level (periods) | verdict |\n"
+     << "|---|---|---|---|---|---|---|---|\n";
   for (const CrosscheckRow& ch : checks) {
-    char du[32];
+    char du[32], dua[32];
     std::snprintf(du, sizeof du, "%.2e N", ch.max_du);
+    std::snprintf(dua, sizeof dua, "%.2e N", ch.max_du_acceptable);
     md << "| " << ch.name << " | " << (ch.docked_ldl ? fmt(ch.t_ldl) + " s" : "not docked") << " / "
        << (ch.docked_mumps ? fmt(ch.t_mumps) + " s" : "not docked") << " | "
        << (ch.docked_ldl && ch.docked_mumps ? fmt(std::fabs(ch.t_ldl - ch.t_mumps), 3) + " s" : "–")
        << " | " << fmt(ch.dt, 2) << " s | " << du << " | " << ch.compared << " of " << ch.periods
+       << " | " << dua << " (" << ch.compared_acceptable << ")"
        << " | " << (ch.failure.empty() ? "agree" : "**" + ch.failure + "**") << " |\n";
   }
   md << "\n" << checks.size() - failed << " of " << checks.size() << " rows agree; " << fmt(wall, 0)
