@@ -226,22 +226,41 @@ TEST(StageKkt, APatternOutsideTheStructureIsNotTaken) {
   EXPECT_FALSE(s.analyse(other, k.K.rows(), k.v.size(), k.r.data(), k.c.data(), 1));
 }
 
+namespace {
+
+/** The closed loops of the tests below: the shipped configuration with ldl, no budget, a tight
+ *  tolerance, and the plant at the default start. */
+struct Loop {
+  VehicleConfig veh;
+  MpcSettings settings;
+  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
+};
+
+Loop defaultLoop() {
+  const std::string root = AUV_DOCKING_SOURCE_DIR;
+  Loop l;
+  l.veh = loadVehicleConfig(root + "/config/bluerov2_heavy.yaml");
+  l.settings = loadMpcSettings(root + "/config/mpc.yaml");
+  l.settings.linear_solver = "ldl";
+  l.settings.time_budget_ms = 0.0;
+  l.settings.tol = l.settings.acceptable_tol = 1e-9;
+  l.x_ds(2) = -2.0;
+  l.x_auv.head<3>() = Vec3(3.5, 0.4, -2.3);
+  l.x_auv(5) = M_PI;
+  return l;
+}
+
+}  // namespace
+
 TEST(StageKkt, TheClosedLoopSolvesTheSameWithAndWithoutIt) {
   if (!sparseLdlAvailable()) GTEST_SKIP() << "built without Ipopt's HSL loader";
-  const std::string root = AUV_DOCKING_SOURCE_DIR;
-  const VehicleConfig veh = loadVehicleConfig(root + "/config/bluerov2_heavy.yaml");
-  MpcSettings s = loadMpcSettings(root + "/config/mpc.yaml");
-  s.linear_solver = "ldl";
-  s.time_budget_ms = 0.0;
-  s.tol = s.acceptable_tol = 1e-9;
+  const Loop l = defaultLoop();
+  const VehicleConfig& veh = l.veh;
+  const MpcSettings& s = l.settings;
   ASSERT_TRUE(s.stage_kkt);  // the shipped configuration factorises stage-wise
   MpcSettings off = s;
   off.stage_kkt = false;
-  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
-  x_ds(2) = -2.0;
-  x_auv.head<3>() = Vec3(3.5, 0.4, -2.3);
-  x_auv(5) = M_PI;
-  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002);
+  ModelPlant plant(veh, veh, l.x_auv, l.x_ds, 0.002);
   MpcController with(s, veh, veh), without(off, veh, veh);
   double worst_du = 0.0;
   std::int64_t stage_with = 0, stage_without = 0;
@@ -267,17 +286,10 @@ TEST(StageKkt, TheClosedLoopSolvesTheSameWithAndWithoutIt) {
 
 TEST(StageKkt, InIpoptAWrongStageFactorisationIsAnsweredBySparseLdl) {
   if (!sparseLdlAvailable()) GTEST_SKIP() << "built without Ipopt's HSL loader";
-  const std::string root = AUV_DOCKING_SOURCE_DIR;
-  const VehicleConfig veh = loadVehicleConfig(root + "/config/bluerov2_heavy.yaml");
-  MpcSettings s = loadMpcSettings(root + "/config/mpc.yaml");
-  s.linear_solver = "ldl";
-  s.time_budget_ms = 0.0;
-  s.tol = s.acceptable_tol = 1e-9;
-  Vec12 x_auv = Vec12::Zero(), x_ds = Vec12::Zero();
-  x_ds(2) = -2.0;
-  x_auv.head<3>() = Vec3(3.5, 0.4, -2.3);
-  x_auv(5) = M_PI;
-  ModelPlant plant(veh, veh, x_auv, x_ds, 0.002);
+  const Loop l = defaultLoop();
+  const VehicleConfig& veh = l.veh;
+  const MpcSettings& s = l.settings;
+  ModelPlant plant(veh, veh, l.x_auv, l.x_ds, 0.002);
   MpcController faulty(s, veh, veh), clean(s, veh, veh);
   double worst_du = 0.0;
   std::int64_t caught = 0;
